@@ -117,7 +117,7 @@ class _PolyLoops:
         mags = np.array([m for m in mags if m > 1e-12]) if mags else np.array([])
         lo = float(mags.min()) if mags.size else 1.0
         hi = float(mags.max()) if mags.size else 1.0
-        # Where |L| ~ 1 asymptotically: |b_p / a_q| w^(p - q) = 1.
+        # Where |L| ~ 1 on the high- and low-frequency asymptotes c w^e.
         for nrow, drow in zip(self.num, self.den, strict=True):
             nn, dd = np.trim_zeros(nrow, "f"), np.trim_zeros(drow, "f")
             if nn.size == 0:
@@ -125,7 +125,11 @@ class _PolyLoops:
             rel = (dd.size - 1) - (nn.size - 1)
             if rel > 0:
                 hi = max(hi, abs(nn[0] / dd[0]) ** (1.0 / rel))
-            lo = min(lo, abs(nn[-1] / dd[-1]) if dd[-1] != 0 and nn[-1] != 0 else lo)
+            nb, db = np.trim_zeros(nn, "b"), np.trim_zeros(dd, "b")
+            e = (nn.size - nb.size) - (dd.size - db.size)  # zeros at 0 minus poles at 0
+            if e != 0:
+                wc = abs(nb[-1] / db[-1]) ** (-1.0 / e)
+                lo, hi = min(lo, wc), max(hi, wc)
         return lo, hi
 
 
