@@ -77,6 +77,7 @@ def test_unstable_is_inf_and_hidden_unstable_mode_is_not():
 
 def test_l1_at_least_hinf_and_dc_for_random_siso():
     rng = np.random.default_rng(1)
+    np.random.seed(1)  # noqa: NPY002 (control.rss draws from the global generator)
     for _ in range(20):
         n = int(rng.integers(1, 6))
         sys = control.rss(n, 1, 1, strictly_proper=bool(rng.integers(0, 2)))
@@ -92,8 +93,11 @@ stable_poly = st.lists(st.floats(0.05, 20.0), min_size=1, max_size=4)
 
 
 @settings(max_examples=40, deadline=None)
-@given(poles=stable_poly, k=st.floats(-10, 10).filter(lambda x: abs(x) > 1e-3),
-       tau=st.floats(1e-3, 100.0))
+@given(
+    poles=stable_poly,
+    k=st.floats(-10, 10).filter(lambda x: abs(x) > 1e-3),
+    tau=st.floats(1e-3, 100.0),
+)
 def test_properties(poles, k, tau):
     den = np.poly(-np.asarray(poles))
     G = tf([1.0], den)
@@ -119,7 +123,8 @@ def test_l1_bound_section_17_4():
     # closed form for 1/(s+1) at a: sqrt(1/(2(1-a)) / (2a))
     a = 0.3
     assert l1_norm_bound(tf([1], [1, 1]), a=a) == pytest.approx(
-        math.sqrt(1 / (2 * (1 - a)) / (2 * a)), rel=1e-10)
+        math.sqrt(1 / (2 * (1 - a)) / (2 * a)), rel=1e-10
+    )
 
 
 def test_eq_17_27_counterexample():

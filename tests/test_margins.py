@@ -53,8 +53,9 @@ def test_several_gain_crossovers_give_the_smallest_delay_margin():
     # more around the resonance.
     m = loop_margins(tf([200.0], [1, 0.4, 100, 0]))
     assert len(m.gain_crossovers) == 3
-    ratios = [math.radians(p) / w for w, p in zip(m.gain_crossovers, m.phase_margins_deg,
-                                                    strict=True)]
+    ratios = [
+        math.radians(p) / w for w, p in zip(m.gain_crossovers, m.phase_margins_deg, strict=True)
+    ]
     assert m.delay_margin == pytest.approx(min(ratios), rel=1e-12)
 
 
@@ -79,8 +80,10 @@ def test_agrees_with_python_control_without_delay():
 
 def test_batch_equals_loop_of_singles():
     rng = np.random.default_rng(11)
-    loops = [tf([float(k)], np.polymul([1, 0], np.poly(-rng.uniform(1, 30, 2))))
-             for k in rng.uniform(10, 300, 25)]
+    loops = [
+        tf([float(k)], np.polymul([1, 0], np.poly(-rng.uniform(1, 30, 2))))
+        for k in rng.uniform(10, 300, 25)
+    ]
     delays = rng.uniform(0, 0.05, 25)
     batch = loop_margins_batch(loops, delay=delays)
     assert len(batch) == 25
@@ -98,7 +101,7 @@ def test_batch_array_form():
 
 
 def test_pade_and_zoh():
-    # third-order Pade phase error at 60 rad/s for T = 0.02 is tiny (spec part 4 item 37: < 0.01 deg)
+    # 3rd-order Pade phase error at 60 rad/s for T = 0.02 is tiny (spec part 4 item 37: < 0.01 deg)
     P = pade(0.02, 3)
     w = 60.0
     err = np.degrees(np.angle(P(1j * w) / delay_response(0.02, w)))

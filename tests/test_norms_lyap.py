@@ -5,6 +5,7 @@ import math
 import control
 import numpy as np
 import pytest
+from scipy.optimize import minimize_scalar
 
 from adaptflight.errors import DimensionError, ParameterError
 from adaptflight.lti import h2_norm, h2_norm_sq, hinf_norm, lyapunov
@@ -23,23 +24,34 @@ def test_first_order():
 def test_resonant_peak(zeta):
     # peak of 1/(s^2 + 2 zeta s + 1) is 1/(2 zeta sqrt(1 - zeta^2)) for zeta < 1/sqrt(2)
     assert hinf_norm(tf([1], [1, 2 * zeta, 1])) == pytest.approx(
-        1 / (2 * zeta * math.sqrt(1 - zeta**2)), rel=1e-8)
+        1 / (2 * zeta * math.sqrt(1 - zeta**2)), rel=1e-8
+    )
 
 
 def test_against_grid_for_random_mimo_with_feedthrough():
     rng = np.random.default_rng(3)
+    np.random.seed(3)  # noqa: NPY002 (control.rss draws from the global generator)
     for _ in range(10):
         sys = control.rss(4, 2, 3)
         if np.max(np.linalg.eigvals(sys.A).real) > -1e-2:
             continue
         sys = control.ss(sys.A, sys.B, sys.C, rng.normal(size=(2, 3)))
-        w = np.concatenate([[0.0], np.logspace(-3, 3, 200_000)])
+        w = np.concatenate([[0.0], np.logspace(-3, 3, 20_000)])
         resp = np.moveaxis(sys(1j * w), -1, 0)  # (n_w, 2, 3)
-        grid = np.linalg.svd(resp, compute_uv=False)[:, 0].max()
+        sv = np.linalg.svd(resp, compute_uv=False)[:, 0]
+        k = int(np.argmax(sv))
+        # independent peak: dense grid, then a bounded local search around the grid maximum
+        lo, hi = w[max(k - 1, 0)], w[min(k + 1, w.size - 1)]
+        res = minimize_scalar(
+            lambda x, g=sys: -np.linalg.norm(g(1j * x), 2),
+            bounds=(lo, hi),
+            method="bounded",
+            options={"xatol": 1e-12},
+        )
+        peak = max(sv[k], -res.fun)
         val = hinf_norm(sys)
-        # the grid is a lower bound; a grid this dense is within 1e-4 of the peak
-        assert val >= grid * (1 - 1e-9)
-        assert val <= grid * (1 + 1e-4)
+        assert val >= peak * (1 - 1e-9)
+        assert val <= peak * (1 + 1e-6)
 
 
 def test_unstable_and_proper():

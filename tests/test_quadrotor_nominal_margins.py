@@ -2,7 +2,9 @@
 
 Loop model: continuous PID/PD of Tables 12.2/12.3 (from the printed transfer functions), motor lag
 1/(tau s + 1), and a pure loop delay of 2 samples (0.02 s) for the nominal tables, 3 samples for the
-worst case of Table 12.8 (spec part 4 Sec. 5.5, 7.3). Tolerances: spec part 4 Sec. 17 items 16-18.
+worst case of Table 12.8 (spec part 4 Sec. 5.5, 7.3); the outer loop adds the mean delay t_s/2 of
+its own ZOH. Tolerances: spec part 4 Sec. 17 items 16-18 (w_pc of Table 12.5 with the inner-loop
+tolerance, rel 3 %).
 """
 
 import control
@@ -40,13 +42,24 @@ def test_table_12_5_outer():
     assert ox.w_gc == pytest.approx(1.51, rel=0.03)
     assert ox.phase_margin_deg == pytest.approx(78.3, abs=1.5)
     assert ox.delay_margin == pytest.approx(0.9, abs=0.03)
+    assert ox.w_pc == pytest.approx(34.2, rel=0.03)
     assert ox.gain_margin == pytest.approx(24.55, rel=0.08)
     _, oz = cascade_margins(NOM, "z")
     assert oz.w_gc == pytest.approx(1.29, rel=0.03)
     assert oz.phase_margin_deg == pytest.approx(74.9, abs=1.5)
     assert oz.delay_margin == pytest.approx(1.02, abs=0.03)
-    # 20 %: the delay model is not stated; docs/reproduction.md records 63.9 vs 54.95
-    assert oz.gain_margin == pytest.approx(54.95, rel=0.20)
+    assert oz.w_pc == pytest.approx(32.0, rel=0.03)
+    # spec item 17 allows 20 % (its recipe, without the outer ZOH, gives 63.9); we get 54.2
+    assert oz.gain_margin == pytest.approx(54.95, rel=0.08)
+
+
+def test_outer_loop_without_its_zoh_matches_the_spec_recipe():
+    # spec part 4 Sec. 7.3 [R] (no outer ZOH): X outer 1.51 / 78.8 deg / 0.91 s / 37.2 / 25.8
+    _, ox = cascade_margins(NOM, "x", outer_delay=0.0)
+    assert ox.w_gc == pytest.approx(1.51, rel=0.01)
+    assert ox.phase_margin_deg == pytest.approx(78.8, abs=0.1)
+    assert ox.w_pc == pytest.approx(37.2, rel=0.01)
+    assert ox.gain_margin == pytest.approx(25.8, rel=0.01)
 
 
 def test_table_12_8_worst_case_inner():
@@ -59,17 +72,22 @@ def test_table_12_8_worst_case_inner():
 def test_phase_margin_ratio_is_delay_margin_for_a_single_crossover():
     inner, _ = cascade_margins(NOM, "y")
     assert len(inner.gain_crossovers) == 1
-    assert inner.delay_margin == pytest.approx(np.radians(inner.phase_margin_deg) / inner.w_gc,
-                                               rel=1e-12)
+    assert inner.delay_margin == pytest.approx(
+        np.radians(inner.phase_margin_deg) / inner.w_gc, rel=1e-12
+    )
 
 
-@pytest.mark.parametrize("axis,num,den,rtol", [
-    # Sec. 13.1 (Theorem 8.1.3). Our PID comes from Table 12.2's coefficients, printed to three
-    # digits: the relative rounding is up to 2e-3 for X (5.29, 30.1) and 7e-3 for Z (0.72, 13.5),
-    # which bounds the agreement (the thesis computed H R with unrounded gains: 270.8 = 20 x 13.54).
-    ("x", [151.1, 860.1, 868.6], [1, 252.4, 992.3, 868.6], 2e-3),
-    ("z", [14.38, 270.8, 77.8], [1, 114.7, 307.8, 77.8], 7e-3),
-])
+@pytest.mark.parametrize(
+    "axis,num,den,rtol",
+    [
+        # Sec. 13.1 (Theorem 8.1.3). Our PID comes from Table 12.2's coefficients, printed to
+        # three digits: the relative rounding is up to 2e-3 for X (5.29, 30.1) and 7e-3 for Z
+        # (0.72, 13.5), which bounds the agreement (the thesis used unrounded gains:
+        # 270.8 = 20 x 13.54).
+        ("x", [151.1, 860.1, 868.6], [1, 252.4, 992.3, 868.6], 2e-3),
+        ("z", [14.38, 270.8, 77.8], [1, 114.7, 307.8, 77.8], 7e-3),
+    ],
+)
 def test_theorem_8_1_3_HR(axis, num, den, rtol):
     k = {"x": 0, "z": 2}[axis]
     # H R with A = K_n A_n, B = K_n, R = R_PID, C = 1 (no actuator, no delay); K_n A_n = -1.32 for X

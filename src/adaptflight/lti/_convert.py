@@ -46,8 +46,10 @@ def as_ss(sys: Any, name: str = "sys") -> tuple[np.ndarray, np.ndarray, np.ndarr
     if isinstance(sys, tuple | list):
         if len(sys) != 4:
             raise ParameterError(describe(name, "an LTI system or an (A, B, C, D) tuple", sys))
-        A, B, C, D = (_matrix(m, f"{name}[{k}] ({lbl})") for k, (m, lbl) in
-                      enumerate(zip(sys, "ABCD", strict=True)))
+        A, B, C, D = (
+            _matrix(m, f"{name}[{k}] ({lbl})")
+            for k, (m, lbl) in enumerate(zip(sys, "ABCD", strict=True))
+        )
         if A.size == 0:
             A = np.zeros((0, 0))
     elif isinstance(sys, control.TransferFunction):
@@ -59,17 +61,25 @@ def as_ss(sys: Any, name: str = "sys") -> tuple[np.ndarray, np.ndarray, np.ndarr
                 if not np.all(np.isfinite(num)) or not np.all(np.isfinite(den)):
                     raise ParameterError(describe(name, "finite (no NaN or inf coefficients)", sys))
                 if len(num) > len(den):
-                    raise ParameterError(describe(
-                        name, "proper (numerator degree <= denominator degree)",
-                        f"entry ({i}, {j}) of degree {len(num) - 1}/{len(den) - 1}"))
+                    raise ParameterError(
+                        describe(
+                            name,
+                            "proper (numerator degree <= denominator degree)",
+                            f"entry ({i}, {j}) of degree {len(num) - 1}/{len(den) - 1}",
+                        )
+                    )
         return as_ss(_tf_to_ss(sys), name)
     elif isinstance(sys, control.StateSpace):
         _check_continuous(sys, name)
         return as_ss((sys.A, sys.B, sys.C, sys.D), name)
     else:
-        raise ParameterError(describe(
-            name, "a control.StateSpace, control.TransferFunction or (A, B, C, D) tuple",
-            type(sys).__name__))
+        raise ParameterError(
+            describe(
+                name,
+                "a control.StateSpace, control.TransferFunction or (A, B, C, D) tuple",
+                type(sys).__name__,
+            )
+        )
     n = A.shape[0]
     if A.shape != (n, n):
         raise DimensionError(describe(f"{name} A", "square", A.shape))
@@ -81,8 +91,11 @@ def as_ss(sys: Any, name: str = "sys") -> tuple[np.ndarray, np.ndarray, np.ndarr
     if C.shape[1] != n:
         raise DimensionError(describe(f"{name} C", f"of shape (l, {n}) to match A", C.shape))
     if D.shape != (C.shape[0], B.shape[1]):
-        raise DimensionError(describe(
-            f"{name} D", f"of shape ({C.shape[0]}, {B.shape[1]}) to match C and B", D.shape))
+        raise DimensionError(
+            describe(
+                f"{name} D", f"of shape ({C.shape[0]}, {B.shape[1]}) to match C and B", D.shape
+            )
+        )
     return A, B, C, D
 
 
@@ -110,9 +123,9 @@ def _tf_to_ss(sys: control.TransferFunction):
     k = 0
     for i, j, Ae, Be, Ce in blocks:
         r = Ae.shape[0]
-        A[k:k + r, k:k + r] = Ae
-        B[k:k + r, j] = Be[:, 0]
-        C[i, k:k + r] = Ce[0]
+        A[k : k + r, k : k + r] = Ae
+        B[k : k + r, j] = Be[:, 0]
+        C[i, k : k + r] = Ce[0]
         k += r
     return A, B, C, D
 

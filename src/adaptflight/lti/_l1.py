@@ -63,23 +63,49 @@ def _bisect_cubic(coef, lo, hi, iters=60):
     return 0.5 * (lo + hi)
 
 
-def _refine_zeros(A, c, x_start, h, tau, lo, hi):
+class _SubstepExp:
+    """``e^{A tau h} x`` for many ``tau`` in [0, 1]: a sub-step table plus a short Taylor series.
+
+    ``e^{A tau h} = E^j e^{A d}`` with ``E = e^{A h / M}``, ``j = floor(tau M)`` and
+    ``||A d|| <= 0.25``, so 14 Taylor terms are exact to round-off (remainder < 1e-21).
+    """
+
+    def __init__(self, A: np.ndarray, h: float):
+        self.A, self.h = A, h
+        self.M = int(min(4096, max(1, np.ceil(np.linalg.norm(A * h, 1) / 0.25))))
+        E = sla.expm(A * (h / self.M))
+        P = [np.eye(A.shape[0])]
+        for _ in range(self.M):
+            P.append(E @ P[-1])
+        self.P = np.array(P)  # (M + 1, n, n)
+
+    def __call__(self, x_start: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        j = np.clip(np.floor(tau * self.M).astype(int), 0, self.M)
+        d = (tau - j / self.M) * self.h  # in [0, h/M]
+        y = np.einsum("kij,kj->ki", self.P[j], x_start)
+        term = y
+        out = y.copy()
+        At = self.A.T
+        for i in range(1, 15):
+            term = (term @ At) * (d[:, None] / i)
+            out += term
+        return out
+
+
+def _refine_zeros(expa, c, cA, x_start, h, tau, lo, hi):
     """Newton on the exact ``g`` for zeros at ``t_k + tau h``; returns tau and the states there."""
-    cA = c @ A
-    for _ in range(4):
-        E = sla.expm(A[None] * (tau * h)[:, None, None])
-        X = np.einsum("kij,kj->ki", E, x_start)
+    for _ in range(6):
+        X = expa(x_start, tau)
         g = X @ c
         dg = (X @ cA) * h
         with np.errstate(divide="ignore", invalid="ignore"):
             step = np.where(dg != 0, g / dg, 0.0)
         new = np.clip(tau - step, lo, hi)
-        if np.all(np.abs(new - tau) < 1e-14):
-            tau = new
-            break
+        done = np.all(np.abs(new - tau) < 1e-14)
         tau = new
-    E = sla.expm(A[None] * (tau * h)[:, None, None])
-    return tau, np.einsum("kij,kj->ki", E, x_start)
+        if done:
+            break
+    return tau, expa(x_start, tau)
 
 
 def impulse_l1(A: np.ndarray, b: np.ndarray, c: np.ndarray, rtol: float):
@@ -143,7 +169,8 @@ def impulse_l1(A: np.ndarray, b: np.ndarray, c: np.ndarray, rtol: float):
         nxt = death[order][alive]
         horizon = float(np.min(nxt)) - t if nxt.size else np.inf
         m = int(min(_CHUNK, max(1, np.ceil(horizon / h))))
-        Phi = sla.expm(A * h)
+        expa = _SubstepExp(A, h)
+        Phi = expa.P[-1]
         X = _propagate(Phi, x, m)  # (n, m+1)
         g = c @ X
         dg = (cA @ X) * h
@@ -171,7 +198,7 @@ def impulse_l1(A: np.ndarray, b: np.ndarray, c: np.ndarray, rtol: float):
         k1 = np.flatnonzero(flip)
         if k1.size:
             tau0 = _bisect_cubic(tuple(q[k1] for q in coef), np.zeros(k1.size), np.ones(k1.size))
-            _, xz = _refine_zeros(A, c, X[:, k1].T, h, tau0, 0.0, 1.0)
+            _, xz = _refine_zeros(expa, c, cA, X[:, k1].T, h, tau0, 0.0, 1.0)
             left = (xz - X[:, k1].T) @ w
             right = (X[:, k1 + 1].T - xz) @ w
             contrib[k1] = np.abs(left) + np.abs(right)
@@ -180,20 +207,24 @@ def impulse_l1(A: np.ndarray, b: np.ndarray, c: np.ndarray, rtol: float):
         if k2.size:
             # Exact value at the cubic's extremum decides whether two zeros hide in the step.
             te = tau_ext[k2]
-            E = sla.expm(A[None] * (te * h)[:, None, None])
-            xe = np.einsum("kij,kj->ki", E, X[:, k2].T)
+            xe = expa(X[:, k2].T, te)
             ge = xe @ c
             two = np.signbit(ge) != np.signbit(g0[k2])
             if np.any(two):
                 kk = k2[two]
                 xs = X[:, kk].T
                 cf = tuple(q[kk] for q in coef)
-                za, xa = _refine_zeros(A, c, xs, h, _bisect_cubic(cf, np.zeros(kk.size), te[two]),
-                                       0.0, te[two])
-                zb, xb = _refine_zeros(A, c, xs, h, _bisect_cubic(cf, te[two], np.ones(kk.size)),
-                                       te[two], 1.0)
-                contrib[kk] = (np.abs((xa - xs) @ w) + np.abs((xb - xa) @ w)
-                               + np.abs((X[:, kk + 1].T - xb) @ w))
+                za, xa = _refine_zeros(
+                    expa, c, cA, xs, h, _bisect_cubic(cf, np.zeros(kk.size), te[two]), 0.0, te[two]
+                )
+                zb, xb = _refine_zeros(
+                    expa, c, cA, xs, h, _bisect_cubic(cf, te[two], np.ones(kk.size)), te[two], 1.0
+                )
+                contrib[kk] = (
+                    np.abs((xa - xs) @ w)
+                    + np.abs((xb - xa) @ w)
+                    + np.abs((X[:, kk + 1].T - xb) @ w)
+                )
                 n_zeros += 2 * kk.size
         value += float(np.sum(contrib))
         x = X[:, -1]
@@ -205,6 +236,7 @@ def impulse_l1(A: np.ndarray, b: np.ndarray, c: np.ndarray, rtol: float):
         if steps > _MAX_STEPS:
             raise RuntimeError(
                 f"L1 norm did not converge within {_MAX_STEPS} steps (t = {t:.3g} s, tail bound "
-                f"{tb:.3g}); the system may be too stiff or too lightly damped")
+                f"{tb:.3g}); the system may be too stiff or too lightly damped"
+            )
     roundoff = 64 * np.finfo(float).eps * (value + n_zeros * np.max(np.abs(seg), initial=0.0))
     return value, tb + roundoff, t, n_zeros

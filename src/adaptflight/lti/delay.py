@@ -54,6 +54,6 @@ def zoh_response(ts: float, w) -> np.ndarray:
 
 
 def zoh_lag(ts: float) -> control.TransferFunction:
-    """First-order rational model of the ZOH, ``1 / (ts/2 s + 1)`` (thesis Eq. (13.45): 200/(s+200))."""
+    """First-order rational ZOH model ``1 / (ts/2 s + 1)`` (thesis Eq. (13.45): 200/(s+200))."""
     ts = _positive("ts", ts)
     return control.tf([1.0], [ts / 2, 1.0])

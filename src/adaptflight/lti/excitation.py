@@ -19,8 +19,13 @@ def _validate(signal, dt, window):
         raise ParameterError(describe("dt", "a finite number > 0 (s)", dt))
     n_win = int(round(window / dt)) if isinstance(window, int | float) else -1
     if not (np.isfinite(window) and window > 0 and 1 <= n_win < psi.shape[-2]):
-        raise ParameterError(describe(
-            "window", f"in (0, {(psi.shape[-2] - 1) * dt:g}] s and at least one sample dt", window))
+        raise ParameterError(
+            describe(
+                "window",
+                f"in (0, {(psi.shape[-2] - 1) * dt:g}] s and at least one sample dt",
+                window,
+            )
+        )
     return psi, n_win
 
 
@@ -44,7 +49,8 @@ def excitation_profile(signal, dt: float, window: float) -> np.ndarray:
     Notes
     -----
     Thesis Definition 17.3.2/17.3.3 (Tao) with the spec's correction: the integrand is the outer
-    product ``psi psi^T`` (the thesis prints ``psi^T psi``), and ``T, gamma`` are fixed for all ``t``.
+    product ``psi psi^T`` (the thesis prints ``psi^T psi``), and ``T, gamma`` are fixed for all
+    ``t``.
     """
     psi, n_win = _validate(signal, dt, window)
     outer = psi[..., :, None] * psi[..., None, :]
@@ -56,7 +62,7 @@ def excitation_profile(signal, dt: float, window: float) -> np.ndarray:
 
 
 def excitation(signal, dt: float, window: float) -> float | np.ndarray:
-    """Persistency-of-excitation level ``gamma``: the minimum over windows of :func:`excitation_profile`.
+    """Persistency-of-excitation level ``gamma``: minimum over windows of the profile.
 
     Returns a float for a single signal ``(n_steps, N)`` and an array of shape ``(...)`` for a batch
     ``(..., n_steps, N)``. A level near 0 means the regressor is not exciting over windows of

@@ -44,8 +44,12 @@ def lyapunov(A, Q) -> np.ndarray:
         raise ParameterError(describe("Q", "symmetric", Q.tolist()))
     sa = spectral_abscissa(A)
     if not sa < 0:
-        raise ParameterError(describe(
-            "A", "Hurwitz (all eigenvalues with negative real part)",
-            f"matrix with an eigenvalue of real part {sa:.6g}"))
+        raise ParameterError(
+            describe(
+                "A",
+                "Hurwitz (all eigenvalues with negative real part)",
+                f"matrix with an eigenvalue of real part {sa:.6g}",
+            )
+        )
     P = sla.solve_continuous_lyapunov(A.T, -Q)
     return 0.5 * (P + P.T)

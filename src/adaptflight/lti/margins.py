@@ -83,8 +83,12 @@ class MarginsBatch:
         return self.gain_margin.shape[0]
 
     def __getitem__(self, i: int) -> Margins:
-        return Margins(*(float(getattr(self, f)[i]) for f in
-                         ("gain_margin", "phase_margin_deg", "w_gc", "w_pc", "delay_margin")))
+        return Margins(
+            *(
+                float(getattr(self, f)[i])
+                for f in ("gain_margin", "phase_margin_deg", "w_gc", "w_pc", "delay_margin")
+            )
+        )
 
 
 # --------------------------------------------------------------------------- evaluators
@@ -153,17 +157,22 @@ def _grid(loops, n_loops: int, w_range: tuple[float, float] | None) -> np.ndarra
         w_lo, w_hi = lo / 100, hi * 100
     else:
         w_lo, w_hi = w_range
-    decades = math.log10(w_hi / w_lo)
-    w = np.logspace(math.log10(w_lo), math.log10(w_hi), int(decades * _PER_DECADE) + 2)
     T = float(np.max(loops.delay))
     if T > 0:
-        # Beyond w_top the loop gain is below the floor, so no relevant phase crossover remains.
-        mag = np.abs(loops(np.repeat(np.arange(n_loops)[:, None], w.size, 1),
-                           np.broadcast_to(w, (n_loops, w.size))))
+        # A delay adds phase crossovers up to where the loop gain falls below the floor;
+        # beyond w_top none is relevant. Probe coarsely, far past the corners.
+        top = w_hi if w_range is not None else w_hi * 1e6
+        probe = np.logspace(math.log10(w_lo), math.log10(top), 20 * int(math.log10(top / w_lo)) + 2)
+        idx = np.repeat(np.arange(n_loops)[:, None], probe.size, 1)
+        mag = np.abs(loops(idx, np.broadcast_to(probe, (n_loops, probe.size))))
         above = np.nonzero(np.any(mag >= _GAIN_FLOOR, axis=0))[0]
-        w_top = float(w[above[-1]]) * 1.5 if above.size else w_lo
+        w_top = min(top, float(probe[above[-1]]) * 1.5) if above.size else w_lo
+        w_hi = max(w_hi, w_top)
+    decades = math.log10(w_hi / w_lo)
+    w = np.logspace(math.log10(w_lo), math.log10(w_hi), int(decades * _PER_DECADE) + 2)
+    if T > 0:
         n_lin = min(_MAX_LINEAR, int(math.ceil(w_top * T / (np.pi / 8))) + 2)
-        w = np.union1d(w, np.linspace(w_lo, min(w_top, w_hi), n_lin))
+        w = np.union1d(w, np.linspace(w_lo, w_top, n_lin))
     return w
 
 
@@ -196,8 +205,11 @@ def _crossings(loops, n_loops: int, w: np.ndarray):
         return loops(i, x).imag
 
     # Gain crossovers: sign changes of log|L|.
-    gi, gk = np.nonzero(np.diff(np.signbit(logmag), axis=1) & np.isfinite(logmag[:, 1:])
-                        & np.isfinite(logmag[:, :-1]))
+    gi, gk = np.nonzero(
+        np.diff(np.signbit(logmag), axis=1)
+        & np.isfinite(logmag[:, 1:])
+        & np.isfinite(logmag[:, :-1])
+    )
     wg = _bisect(f_gain, gi, w[gk], w[gk + 1]) if gi.size else np.zeros(0)
     # Phase crossovers: L crosses the negative real axis (Im changes sign with Re < 0).
     im, re = Lw.imag, Lw.real
@@ -247,8 +259,9 @@ def _check_delay(delay, n: int) -> np.ndarray:
     return d
 
 
-def loop_margins(L: Any, *, delay: float = 0.0,
-                 omega_range: tuple[float, float] | None = None) -> Margins:
+def loop_margins(
+    L: Any, *, delay: float = 0.0, omega_range: tuple[float, float] | None = None
+) -> Margins:
     """Gain, phase and delay margins of a SISO loop ``L(s) e^{-s delay}``.
 
     Parameters
@@ -282,8 +295,17 @@ def loop_margins(L: Any, *, delay: float = 0.0,
     grid = _grid(loops, 1, w_range)
     (gm, pm, wgc, wpc, dm), detail = _assemble(loops, 1, *_crossings(loops, 1, grid))
     g, p, pc, gms = detail[0]
-    return Margins(float(gm[0]), float(pm[0]), float(wgc[0]), float(wpc[0]), float(dm[0]),
-                   tuple(g), tuple(p), tuple(pc), tuple(gms))
+    return Margins(
+        float(gm[0]),
+        float(pm[0]),
+        float(wgc[0]),
+        float(wpc[0]),
+        float(dm[0]),
+        tuple(g),
+        tuple(p),
+        tuple(pc),
+        tuple(gms),
+    )
 
 
 def _check_range(r) -> tuple[float, float]:
@@ -296,9 +318,12 @@ def _check_range(r) -> tuple[float, float]:
     return lo, hi
 
 
-def loop_margins_batch(loops: Sequence[Any] | tuple[np.ndarray, np.ndarray], *,
-                       delay: float | np.ndarray = 0.0,
-                       omega_range: tuple[float, float] | None = None) -> MarginsBatch:
+def loop_margins_batch(
+    loops: Sequence[Any] | tuple[np.ndarray, np.ndarray],
+    *,
+    delay: float | np.ndarray = 0.0,
+    omega_range: tuple[float, float] | None = None,
+) -> MarginsBatch:
     """Margins of many SISO loops at once (vectorised over the loops).
 
     Parameters
@@ -316,12 +341,18 @@ def loop_margins_batch(loops: Sequence[Any] | tuple[np.ndarray, np.ndarray], *,
     MarginsBatch
         Arrays of shape ``(n,)``; ``batch[i]`` gives loop ``i`` as :class:`Margins`.
     """
-    if isinstance(loops, tuple) and len(loops) == 2 and all(isinstance(x, np.ndarray)
-                                                            for x in loops):
+    if (
+        isinstance(loops, tuple)
+        and len(loops) == 2
+        and all(isinstance(x, np.ndarray) for x in loops)
+    ):
         num, den = (np.atleast_2d(np.asarray(x, float)) for x in loops)
         if num.shape[0] != den.shape[0]:
-            raise DimensionError(describe("loops", "num and den with the same number of rows",
-                                          (num.shape, den.shape)))
+            raise DimensionError(
+                describe(
+                    "loops", "num and den with the same number of rows", (num.shape, den.shape)
+                )
+            )
         for name, P in (("num", num), ("den", den)):
             if not np.all(np.isfinite(P)):
                 raise ParameterError(describe(f"loops {name}", "finite", "NaN or inf entries"))
@@ -331,8 +362,11 @@ def loop_margins_batch(loops: Sequence[Any] | tuple[np.ndarray, np.ndarray], *,
             raise ParameterError(describe("loops den", "nonzero in every row", "a zero row"))
         bad = np.flatnonzero(np.any(num != 0, axis=1) & (deg_n > deg_d))
         if bad.size:
-            raise ParameterError(describe("loops", "proper (deg num <= deg den)",
-                                          f"improper loop at index {int(bad[0])}"))
+            raise ParameterError(
+                describe(
+                    "loops", "proper (deg num <= deg den)", f"improper loop at index {int(bad[0])}"
+                )
+            )
     else:
         pairs = [as_tf_siso(L, f"loops[{k}]") for k, L in enumerate(loops)]
         p = max(len(a) for a, _ in pairs)

@@ -162,7 +162,7 @@ def h2_norm_sq(sys: Any) -> float:
 
 
 def h2_norm(sys: Any) -> float:
-    """H2 norm ``sqrt(trace(C W C^T))``, ``A W + W A^T + B B^T = 0`` (``inf`` if it does not exist)."""
+    """H2 norm ``sqrt(trace(C W C^T))`` with ``A W + W A^T + B B^T = 0`` (``inf`` if none)."""
     return math.sqrt(h2_norm_sq(sys))
 
 
@@ -201,10 +201,12 @@ def hinf_norm(sys: Any, *, rtol: float = 1e-9) -> float:
         R = D.T @ D - gam**2 * np.eye(D.shape[1])
         S = D @ D.T - gam**2 * np.eye(D.shape[0])
         Ri = np.linalg.inv(R)
-        H = np.block([
-            [A - B @ Ri @ D.T @ C, -gam * B @ Ri @ B.T],
-            [gam * C.T @ np.linalg.inv(S) @ C, -(A - B @ Ri @ D.T @ C).T],
-        ])
+        H = np.block(
+            [
+                [A - B @ Ri @ D.T @ C, -gam * B @ Ri @ B.T],
+                [gam * C.T @ np.linalg.inv(S) @ C, -(A - B @ Ri @ D.T @ C).T],
+            ]
+        )
         ev = np.linalg.eigvals(H)
         tol = 1e-8 * max(1.0, np.max(np.abs(ev)))
         wi = np.sort(ev.imag[(np.abs(ev.real) < tol) & (ev.imag >= 0)])
@@ -254,6 +256,10 @@ def l1_norm_bound(sys: Any, a: float | None = None) -> float:
         if not (isinstance(a, int | float) and 0 < a < alpha):
             raise ParameterError(describe("a", f"in (0, alpha) = (0, {alpha:.6g})", a))
         return bound(float(a))
-    res = minimize_scalar(bound, bounds=(1e-9 * alpha, alpha * (1 - 1e-9)), method="bounded",
-                          options={"xatol": 1e-10 * alpha})
+    res = minimize_scalar(
+        bound,
+        bounds=(1e-9 * alpha, alpha * (1 - 1e-9)),
+        method="bounded",
+        options={"xatol": 1e-10 * alpha},
+    )
     return float(res.fun)

@@ -1,4 +1,4 @@
-"""PID/PD gains of the nominal cascade (thesis Tables 12.2 and 12.3) and their transfer functions."""
+"""PID/PD gains of the nominal cascade (thesis Tables 12.2, 12.3) and their transfer functions."""
 
 from __future__ import annotations
 
@@ -41,8 +41,8 @@ class PIDGains:
     def from_printed_tf(cls, c2: float, c1: float, c0: float, t_f: float = 0.01) -> PIDGains:
         """Gains from the printed ``(c2 s^2 + c1 s + c0)/(s^2 + s/t_f)`` of Table 12.2.
 
-        ``c0 = k_i/t_f``, ``c1 = k_p/t_f + k_i``, ``c2 = k_p + k_d/t_f``; the printed gains are rounded,
-        so the printed coefficients are the more precise data (spec part 4 Sec. 6.1).
+        ``c0 = k_i/t_f``, ``c1 = k_p/t_f + k_i``, ``c2 = k_p + k_d/t_f``; the printed gains are
+        rounded, so the printed coefficients are the more precise data (spec part 4 Sec. 6.1).
         """
         k_i = c0 * t_f
         k_p = (c1 - k_i) * t_f

@@ -61,24 +61,43 @@ class QuadrotorParams:
     tau_motor: float = 0.0553
     ts: float = 0.01
     effectiveness: float = 1.0
-    provenance: dict = field(default_factory=lambda: {
-        "mass": "T ch.14 (about 1.5 kg)", "g": "A", "arm": "T ch.14",
-        "inertia": "T Table 12.1", "damping": "T Table 12.1, sign D (12.51)",
-        "k_thrust": "D Tables 12.8-12.9", "k_torque": "D Tables 12.12-12.13",
-        "tau_motor": "T 12.1.2", "ts": "T 12.29", "effectiveness": "T 12.31",
-    }, compare=False, repr=False)
+    provenance: dict = field(
+        default_factory=lambda: {
+            "mass": "T ch.14 (about 1.5 kg)",
+            "g": "A",
+            "arm": "T ch.14",
+            "inertia": "T Table 12.1",
+            "damping": "T Table 12.1, sign D (12.51)",
+            "k_thrust": "D Tables 12.8-12.9",
+            "k_torque": "D Tables 12.12-12.13",
+            "tau_motor": "T 12.1.2",
+            "ts": "T 12.29",
+            "effectiveness": "T 12.31",
+        },
+        compare=False,
+        repr=False,
+    )
 
     def __post_init__(self):
         object.__setattr__(self, "inertia", _vec3("inertia", self.inertia))
         object.__setattr__(self, "damping", _vec3("damping", self.damping))
-        for name in ("mass", "g", "arm", "k_thrust", "k_torque", "tau_motor", "ts",
-                     "effectiveness"):
+        for name in (
+            "mass",
+            "g",
+            "arm",
+            "k_thrust",
+            "k_torque",
+            "tau_motor",
+            "ts",
+            "effectiveness",
+        ):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
                 raise ParameterError(describe(name, "a finite number > 0", v))
         if min(self.inertia) <= 0:
-            raise ParameterError(describe("inertia", "positive on every axis (kg m^2)",
-                                          self.inertia))
+            raise ParameterError(
+                describe("inertia", "positive on every axis (kg m^2)", self.inertia)
+            )
 
     # Derived quantities (thesis Eq. (12.2), (12.16), (12.51)-(12.53)).
     @property
@@ -119,5 +138,10 @@ def worst_case_params() -> QuadrotorParams:
     ``A = -0.03``, ``K_T = 2.52e-5`` (hence ``lambda = 2.52/2.465 = 1.022``, Eq. (12.32)).
     """
     p = QuadrotorParams()
-    return p.with_(inertia=(0.03, 0.03, p.inertia[2]), damping=(-0.03, -0.03, p.damping[2]),
-                   tau_motor=0.05, k_thrust=2.52e-5, effectiveness=2.52e-5 / p.k_thrust)
+    return p.with_(
+        inertia=(0.03, 0.03, p.inertia[2]),
+        damping=(-0.03, -0.03, p.damping[2]),
+        tau_motor=0.05,
+        k_thrust=2.52e-5,
+        effectiveness=2.52e-5 / p.k_thrust,
+    )

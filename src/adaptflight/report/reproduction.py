@@ -1,0 +1,194 @@
+"""Side-by-side reproduction of thesis values: each check names its source and tolerance.
+
+The tolerances are those of ``shared/spec`` (and of the tests); a check whose thesis value is a
+known erratum is labelled so, with the reason, instead of being forced to "pass".
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from adaptflight.analysis import baseline_loop, cascade_margins
+from adaptflight.lti import l1_norm, lyapunov
+from adaptflight.plants import dc8_short_period
+from adaptflight.plants.quadrotor import nominal_params, worst_case_params
+
+__all__ = ["Check", "nominal_design_checks"]
+
+
+@dataclass(frozen=True)
+class Check:
+    """One thesis value beside ours.
+
+    Attributes
+    ----------
+    item : str
+        What is compared.
+    source : str
+        Where the thesis states it.
+    thesis, ours : float
+        The printed value and our computed value.
+    rel, abs_ : float
+        Tolerance (either may be 0): a match is ``|ours - thesis| <= abs_ + rel |thesis|``.
+    erratum : str
+        Non-empty when the printed value is known to be wrong; then the status is ``erratum``.
+    """
+
+    item: str
+    source: str
+    thesis: float
+    ours: float
+    rel: float = 0.0
+    abs_: float = 0.0
+    erratum: str = ""
+
+    @property
+    def ratio(self) -> float:
+        """``ours / thesis``."""
+        return self.ours / self.thesis if self.thesis else math.nan
+
+    @property
+    def status(self) -> str:
+        """``match``, ``differs`` or ``erratum``."""
+        if self.erratum:
+            return "erratum"
+        ok = abs(self.ours - self.thesis) <= self.abs_ + self.rel * abs(self.thesis)
+        return "match" if ok else "differs"
+
+    @property
+    def tolerance(self) -> str:
+        """Human-readable tolerance."""
+        parts = [f"rel {self.rel:g}"] if self.rel else []
+        parts += [f"abs {self.abs_:g}"] if self.abs_ else []
+        return " + ".join(parts) or "-"
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d.update(ratio=self.ratio, status=self.status)
+        return d
+
+
+def _margin_checks(table: str, label: str, m, thesis: dict, tol: dict) -> list[Check]:
+    values = {
+        "w_gc": m.w_gc,
+        "phi_m": m.phase_margin_deg,
+        "tau_m": m.delay_margin,
+        "w_pc": m.w_pc,
+        "g_m": m.gain_margin,
+    }
+    out = []
+    for key, th in thesis.items():
+        r, a = tol.get(key, (0.0, 0.0))
+        out.append(Check(f"{label} {key}", table, th, float(values[key]), rel=r, abs_=a))
+    return out
+
+
+def nominal_design_checks() -> list[Check]:
+    """Analysis of the thesis's nominal designs (quadrotor cascade, DC-8 baseline).
+
+    Returns
+    -------
+    list of Check
+        Tables 12.4, 12.5, 12.8 (inner/outer margins with a 0.02 s / 0.03 s loop delay),
+        Theorem 8.1.3's ``||H R||_L1``, and the DC-8 numbers of Sec. 9.5.
+    """
+    nom = nominal_params()
+    checks: list[Check] = []
+    inner_tol = {
+        "w_gc": (0.03, 0),
+        "phi_m": (0, 1.5),
+        "tau_m": (0, 0.005),
+        "w_pc": (0.03, 0),
+        "g_m": (0.05, 0),
+    }
+    z_tol = {
+        "w_gc": (0.03, 0),
+        "phi_m": (0, 1.0),
+        "tau_m": (0, 0.01),
+        "w_pc": (0.03, 0),
+        "g_m": (0.05, 0),
+    }
+    outer_tol = {
+        "w_gc": (0.03, 0),
+        "phi_m": (0, 1.5),
+        "tau_m": (0, 0.03),
+        "w_pc": (0.03, 0),
+        "g_m": (0.08, 0),
+    }
+    ix, ox = cascade_margins(nom, "x")
+    iz, oz = cascade_margins(nom, "z")
+    checks += _margin_checks(
+        "Table 12.4",
+        "inner X/Y",
+        ix,
+        {"w_gc": 20.4, "phi_m": 84.5, "tau_m": 0.07, "w_pc": 61.7, "g_m": 2.84},
+        inner_tol,
+    )
+    checks += _margin_checks(
+        "Table 12.4",
+        "inner Z",
+        iz,
+        {"w_gc": 2.65, "phi_m": 86.9, "tau_m": 0.57, "w_pc": 53.6, "g_m": 23.9},
+        z_tol,
+    )
+    checks += _margin_checks(
+        "Table 12.5",
+        "outer X/Y",
+        ox,
+        {"w_gc": 1.51, "phi_m": 78.3, "tau_m": 0.9, "w_pc": 34.2, "g_m": 24.55},
+        outer_tol,
+    )
+    checks += _margin_checks(
+        "Table 12.5",
+        "outer Z",
+        oz,
+        {"w_gc": 1.29, "phi_m": 74.9, "tau_m": 1.02, "w_pc": 32.0, "g_m": 54.95},
+        outer_tol,
+    )
+    iw, _ = cascade_margins(worst_case_params(), "y", loop_delay=0.03)
+    checks += _margin_checks(
+        "Table 12.8",
+        "worst inner Y",
+        iw,
+        {"g_m": 1.55, "phi_m": 47.57, "tau_m": 0.03},
+        {"g_m": (0.05, 0), "phi_m": (0, 3.0), "tau_m": (0, 0.005)},
+    )
+    # Theorem 8.1.3 (Sec. 13.1): H R with A = K_n A_n, B = K_n, R = PID.
+    from adaptflight.controllers.baseline import THESIS_INNER_GAINS
+
+    for axis, k, knan in (("X/Y", 0, -1.32), ("Z", 2, -0.37)):
+        R = THESIS_INNER_GAINS["x" if k == 0 else "z"].transfer_function()
+        hr = baseline_loop([[knan]], [[nom.input_gain[k]]], [[1.0]], R).HR
+        checks.append(
+            Check(f"||H R||_L1 {axis}", "Sec. 13.1 (Thm 8.1.3)", 1.0, l1_norm(hr), abs_=1e-3)
+        )
+    # DC-8 short period, Sec. 9.5.
+    sp = dc8_short_period()
+    ev = np.linalg.eigvals(sp.A)
+    checks.append(Check("DC-8 omega_n (rad/s)", "Sec. 9.5", 3.58, float(abs(ev[0])), abs_=0.005))
+    checks.append(Check("DC-8 zeta", "Sec. 9.5", 0.753, float(-ev[0].real / abs(ev[0])), abs_=5e-4))
+    loop = baseline_loop(sp.A, sp.B, sp.C, sp.thesis_baseline())
+    checks.append(Check("DC-8 ||T_xr||_L1", "Sec. 9.5", 7.8, l1_norm(loop.T_xr), abs_=0.05))
+    checks.append(
+        Check(
+            "DC-8 ||T_ur||_L1",
+            "Sec. 9.5",
+            1.2,
+            l1_norm(loop.T_ur),
+            erratum="impossible: R(s) is biproper with feedthrough -125, so the norm is >= 125",
+        )
+    )
+    P = lyapunov(sp.A, np.eye(2))
+    checks.append(
+        Check(
+            "DC-8 P[0,0] of A^T P + P A = -I",
+            "Sec. 9.5",
+            0.2518,
+            float(P[0, 0]),
+            erratum="the printed P solves A P + P A^T = -I (MATLAB lyap), not the stated equation",
+        )
+    )
+    return checks
