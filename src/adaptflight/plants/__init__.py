@@ -1,5 +1,13 @@
 """Plants: LTI and aircraft models, the quadrotor, uncertainty."""
 
 from adaptflight.plants.aircraft import ShortPeriod, dc8_short_period
+from adaptflight.plants.uncertainty import EtaBounds, UncertaintyModel, eta_bounds, ratio_moments
 
-__all__ = ["ShortPeriod", "dc8_short_period"]
+__all__ = [
+    "EtaBounds",
+    "ShortPeriod",
+    "UncertaintyModel",
+    "dc8_short_period",
+    "eta_bounds",
+    "ratio_moments",
+]
