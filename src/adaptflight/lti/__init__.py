@@ -6,6 +6,7 @@ tuples; continuous time, SI units.
 
 from adaptflight.lti._convert import as_ss, as_tf_siso, is_hurwitz, spectral_abscissa
 from adaptflight.lti.delay import delay_response, pade, zoh_lag, zoh_response
+from adaptflight.lti.discrete import DelayLine, DiscreteLTI, saturate, zoh_discretize
 from adaptflight.lti.excitation import excitation, excitation_profile
 from adaptflight.lti.lyapunov import lyapunov
 from adaptflight.lti.margins import Margins, MarginsBatch, loop_margins, loop_margins_batch
@@ -20,6 +21,10 @@ from adaptflight.lti.norms import (
 )
 
 __all__ = [
+    "DelayLine",
+    "DiscreteLTI",
+    "saturate",
+    "zoh_discretize",
     "L1Norm",
     "Margins",
     "MarginsBatch",

@@ -1,10 +1,12 @@
 """Plants: LTI and aircraft models, the quadrotor, uncertainty."""
 
 from adaptflight.plants.aircraft import ShortPeriod, dc8_short_period
+from adaptflight.plants.lti_plant import LTIPlant
 from adaptflight.plants.uncertainty import EtaBounds, UncertaintyModel, eta_bounds, ratio_moments
 
 __all__ = [
     "EtaBounds",
+    "LTIPlant",
     "ShortPeriod",
     "UncertaintyModel",
     "dc8_short_period",

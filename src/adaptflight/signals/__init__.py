@@ -1,5 +1,22 @@
-"""Signals: reference shapes (step, pulse wave, sum of sines) and the prefilter."""
+"""Signals: reference shapes (step, pulse wave, sum of sines), the prefilter, event schedules."""
 
+from adaptflight.signals.events import (
+    DisturbanceStep,
+    Event,
+    MotorLoss,
+    ParameterChange,
+    event_ticks,
+)
 from adaptflight.signals.references import PulseWave, Step, SumOfSines, prefilter
 
-__all__ = ["PulseWave", "Step", "SumOfSines", "prefilter"]
+__all__ = [
+    "DisturbanceStep",
+    "Event",
+    "MotorLoss",
+    "ParameterChange",
+    "PulseWave",
+    "Step",
+    "SumOfSines",
+    "event_ticks",
+    "prefilter",
+]

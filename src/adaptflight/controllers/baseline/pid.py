@@ -1,0 +1,74 @@
+"""Discrete PID with derivative filter and back-calculation anti-windup (Eq. (12.55)-(12.57)).
+
+Discretisation (forward Euler at the controller period ``t_s``, the thesis's 100 Hz)::
+
+    D_k   = k_d (e_k - f_k) / t_f,          f_{k+1} = f_k + (t_s/t_f)(e_k - f_k)
+    v_k   = k_p e_k + I_k + D_k,            u_k = sat(v_k)
+    I_{k+1} = I_k + t_s (k_i e_k + k_aw (u_k - v_k))
+
+With ``t_f = t_s`` the derivative is the backward difference ``k_d (e_k - e_{k-1}) / t_s`` (the
+derivative "kick" of Sec. 12.4 on a step). The thesis's back-calculation gain equals ``T_f``
+(Eq. (12.56)), i.e. ``k_aw = 0.01`` 1/s, which is weak; it is configurable.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from adaptflight.controllers.baseline.gains import PIDGains
+from adaptflight.errors import ParameterError, describe
+from adaptflight.lti.discrete import saturate
+
+__all__ = ["DiscretePID"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class DiscretePID:
+    """Batched discrete PID (a PD when ``gains.k_i == 0``).
+
+    Parameters
+    ----------
+    gains : PIDGains
+    ts : float
+        Controller period, s.
+    u_sat : float, optional
+        Output saturation (``None``: none), units of the output.
+    k_aw : float
+        Back-calculation anti-windup gain, 1/s (thesis: ``T_f`` = 0.01).
+    """
+
+    gains: PIDGains
+    ts: float = 0.01
+    u_sat: float | None = None
+    k_aw: float = 0.01
+
+    def __post_init__(self):
+        if not (isinstance(self.ts, int | float) and math.isfinite(self.ts) and self.ts > 0):
+            raise ParameterError(describe("ts", "a finite number > 0 (s)", self.ts))
+        if self.u_sat is not None and not (math.isfinite(self.u_sat) and self.u_sat > 0):
+            raise ParameterError(describe("u_sat", "None or a finite number > 0", self.u_sat))
+        if not (math.isfinite(self.k_aw) and self.k_aw >= 0):
+            raise ParameterError(describe("k_aw", "a finite number >= 0 (1/s)", self.k_aw))
+        if self.gains.t_f < self.ts:
+            raise ParameterError(
+                describe("gains.t_f", f">= ts = {self.ts} (forward Euler stable)", self.gains.t_f)
+            )
+
+    def init(self, n_runs: int, width: int = 1) -> dict:
+        z = np.zeros((n_runs, width))
+        return {"i": z, "f": z.copy()}
+
+    def step(self, state: dict, e: np.ndarray) -> tuple[dict, np.ndarray, np.ndarray]:
+        """Returns the new state, the saturated output ``u`` and the unsaturated ``v``."""
+        g = self.gains
+        deriv = g.k_d * (e - state["f"]) / g.t_f
+        v = g.k_p * e + state["i"] + deriv
+        u = saturate(v, self.u_sat)
+        new = {
+            "i": state["i"] + self.ts * (g.k_i * e + self.k_aw * (u - v)),
+            "f": state["f"] + (self.ts / g.t_f) * (e - state["f"]),
+        }
+        return new, u, v

@@ -1,0 +1,118 @@
+"""Generic LTI plant with matched uncertainty (thesis Eq. (8.3)), e.g. the DC-8 short period."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from adaptflight.errors import DimensionError, describe
+from adaptflight.lti import as_ss
+from adaptflight.plants._linear import linear_advance, linear_state, per_run
+from adaptflight.signals.events import ParameterChange
+
+__all__ = ["LTIPlant"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class LTIPlant:
+    """``x' = A x + B Lambda (u + theta^T x) + E d``, ``y = C x`` (Eq. (8.3) with ``psi(x) = x``).
+
+    Parameters
+    ----------
+    A, B, C : array_like
+        Nominal plant, shapes (n, n), (n, m), (p, n).
+    Lambda : float or array_like
+        Input effectiveness, scalar or per run ``(n_runs,)`` (SISO input) [-].
+    theta : array_like, optional
+        Matched uncertainty weights ``(n,)`` or per run ``(n_runs, n)``; default 0 (m = 1 only).
+    E : array_like, optional
+        Disturbance input matrix ``(n, q)``; default ``B`` (a matched input disturbance).
+    x0 : array_like, optional
+        Initial state ``(n,)`` or ``(n_runs, n)``.
+    """
+
+    A: object
+    B: object
+    C: object
+    Lambda: object = 1.0
+    theta: object = None
+    E: object = None
+    x0: object = None
+
+    def __post_init__(self):
+        A, B, C, _ = as_ss(
+            (
+                self.A,
+                self.B,
+                self.C,
+                np.zeros((np.atleast_2d(self.C).shape[0], np.atleast_2d(self.B).shape[1])),
+            ),
+            "plant",
+        )
+        E = B if self.E is None else np.atleast_2d(np.asarray(self.E, float))
+        if E.shape[0] != A.shape[0]:
+            raise DimensionError(describe("E", f"with {A.shape[0]} rows", E.shape))
+        if self.theta is not None and B.shape[1] != 1:
+            raise DimensionError(describe("B", "a single column when theta is given", B.shape))
+        object.__setattr__(self, "_mats", (A, B, C, E))
+
+    @property
+    def n_inputs(self) -> int:
+        return self._mats[1].shape[1]
+
+    @property
+    def n_disturbances(self) -> int:
+        return self._mats[3].shape[1]
+
+    @property
+    def n_outputs(self) -> int:
+        return self._mats[2].shape[0]
+
+    def _continuous(self, n_runs: int, lam: np.ndarray, theta: np.ndarray):
+        A, B, _, E = self._mats
+        n = A.shape[0]
+        Ac = A[None] + lam[:, None, None] * (B[None] @ theta[:, None, :])
+        Bc = np.concatenate(
+            [lam[:, None, None] * B[None], np.broadcast_to(E, (n_runs, *E.shape))], axis=2
+        )
+        return Ac.reshape(n_runs, n, n), Bc
+
+    def init(self, n_runs: int, ts: float) -> dict:
+        A = self._mats[0]
+        n = A.shape[0]
+        lam = per_run("Lambda", self.Lambda, n_runs)
+        theta = per_run("theta", np.zeros(n) if self.theta is None else self.theta, n_runs, (n,))
+        x0 = per_run("x0", np.zeros(n) if self.x0 is None else self.x0, n_runs, (n,))
+        Ac, Bc = self._continuous(n_runs, lam, theta)
+        st = linear_state(Ac, Bc, ts, x0)
+        st.update(Lambda=lam, theta=theta, ts=ts)
+        return st
+
+    def output(self, state: dict) -> np.ndarray:
+        return state["x"] @ self._mats[2].T
+
+    def advance(self, state: dict, u: np.ndarray, d: np.ndarray) -> dict:
+        new = dict(state)
+        new["x"] = linear_advance(state, np.concatenate([u, d], axis=1))
+        return new
+
+    def apply_event(self, state: dict, event) -> dict:
+        """``ParameterChange`` of ``Lambda`` or ``theta`` (re-discretised exactly)."""
+        if not isinstance(event, ParameterChange) or event.name not in ("Lambda", "theta"):
+            raise DimensionError(
+                describe("event", "a ParameterChange of 'Lambda' or 'theta'", event)
+            )
+        n_runs = state["x"].shape[0]
+        vals = {"Lambda": state["Lambda"], "theta": state["theta"]}
+        tail = () if event.name == "Lambda" else (state["x"].shape[1],)
+        cur = vals[event.name]
+        vals[event.name] = (
+            per_run(event.name, event.value, n_runs, tail)
+            if event.value is not None
+            else cur * per_run("factor", event.factor, n_runs, tail)
+        )
+        Ac, Bc = self._continuous(n_runs, vals["Lambda"], vals["theta"])
+        new = linear_state(Ac, Bc, state["ts"], state["x"])
+        new.update(Lambda=vals["Lambda"], theta=vals["theta"], ts=state["ts"])
+        return new

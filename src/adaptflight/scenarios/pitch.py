@@ -1,0 +1,187 @@
+"""The single-axis (pitch) scenarios S1-S4 of thesis Sec. 12.4 and the nominal rows of Ch. 13.
+
+=====  =====================================  ================================  ===============
+id     vehicle                                 reference                         disturbance
+=====  =====================================  ================================  ===============
+S1     nominal                                 10 deg step, unfiltered [A]      none
+S2     worst case (Table 12.8)                 10 deg step, unfiltered [A]      none
+S3     worst case                              30 deg pulse wave, prefiltered   load from 7 s
+S4     worst case                              30 deg pulse wave, prefiltered   30 % thrust loss
+                                                                                 of motor 1, 7 s
+=====  =====================================  ================================  ===============
+
+Metrics of S3/S4 compare ``Theta`` with the *desired response*: the same vehicle, the same
+(nominal) controller, no disturbance (spec part 4 Sec. 9), simulated in the same batch.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from adaptflight.controllers.baseline import CascadeAxisController
+from adaptflight.errors import ParameterError, describe
+from adaptflight.plants.quadrotor import QuadrotorParams, nominal_params, worst_case_params
+from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
+from adaptflight.signals import DisturbanceStep, MotorLoss, PulseWave, Step
+from adaptflight.sim import CommandPath, Loop, SimConfig, SimResult, simulate
+from adaptflight.sim.metrics import disturbance_metrics, overshoot, settling_time
+
+__all__ = [
+    "CALIBRATED_LOAD",
+    "PitchScenario",
+    "ScenarioOutcome",
+    "literal_load",
+    "run_pitch",
+    "vehicle",
+]
+
+#: Load moment that reproduces the nominal row of Table 13.1 (spec part 4 Sec. 8), N m.
+CALIBRATED_LOAD = -0.077
+
+
+def literal_load(params: QuadrotorParams, mass: float = 0.5) -> float:
+    """Pitch moment of ``mass`` kg on a rotor tip as printed in Eq. (12.66): ``-m g b/sqrt(2)``."""
+    return -mass * params.g * params.arm / math.sqrt(2.0)
+
+
+def vehicle(case: str) -> QuadrotorParams:
+    """``nominal``, ``worst`` (Table 12.8 as printed) or ``worst-5sigma`` (I 0.029, A -0.034)."""
+    if case == "nominal":
+        return nominal_params()
+    if case == "worst":
+        return worst_case_params()
+    if case == "worst-5sigma":
+        w = worst_case_params()
+        return w.with_(inertia=(0.029, 0.029, w.inertia[2]), damping=(-0.034, -0.034, w.damping[2]))
+    raise ParameterError(describe("vehicle case", "'nominal', 'worst' or 'worst-5sigma'", case))
+
+
+@dataclass(frozen=True, kw_only=True)
+class PitchScenario:
+    """A pitch-axis scenario (spec part 4 Sec. 8, 13).
+
+    Attributes
+    ----------
+    name : str
+    vehicle : str
+        See :func:`vehicle`.
+    reference : str
+        ``step`` or ``pulse``.
+    amplitude_deg : float
+        Reference amplitude, deg.
+    prefilter : bool
+        Pass the reference through ``2 pi/(s + 2 pi)`` (Eq. (12.65)).
+    disturbance : str or None
+        ``load``, ``loss`` or None.
+    load_moment_mode : str
+        ``calibrated`` (-0.077 N m, reproduces Table 13.1) or ``literal`` (Eq. (12.66), -0.971 N m).
+    loss_fraction : float
+        Thrust lost by motor 1 in ``loss`` (0.3).
+    t_dist, t_end : float
+        Disturbance onset and duration, s.
+    pulse_period, pulse_duty : float
+        Pulse wave shape (figure-only in the thesis: [A] 10 s, 50 %).
+    u_sat : float or None
+        Moment saturation of the inner PID, N m.
+    delay_samples : int
+        Computation delay ``n`` (nominal 1).
+    """
+
+    name: str
+    vehicle: str = "nominal"
+    reference: str = "step"
+    amplitude_deg: float = 10.0
+    prefilter: bool = False
+    disturbance: str | None = None
+    load_moment_mode: str = "calibrated"
+    loss_fraction: float = 0.3
+    t_dist: float = 7.0
+    t_end: float = 10.0
+    pulse_period: float = 10.0
+    pulse_duty: float = 0.5
+    u_sat: float | None = None
+    delay_samples: int = 1
+
+    def __post_init__(self):
+        vehicle(self.vehicle)
+        if self.reference not in ("step", "pulse"):
+            raise ParameterError(describe("reference", "'step' or 'pulse'", self.reference))
+        if self.disturbance not in (None, "load", "loss"):
+            raise ParameterError(
+                describe("disturbance", "None, 'load' or 'loss'", self.disturbance)
+            )
+        if self.load_moment_mode not in ("calibrated", "literal"):
+            raise ParameterError(
+                describe("load_moment_mode", "'calibrated' or 'literal'", self.load_moment_mode)
+            )
+
+    def with_(self, **changes) -> PitchScenario:
+        return replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class ScenarioOutcome:
+    """Result of :func:`run_pitch`: the simulation (run 0 disturbed, run 1 desired) and metrics."""
+
+    scenario: PitchScenario
+    result: SimResult
+    metrics: dict
+
+
+def _reference(sc: PitchScenario):
+    amp = math.radians(sc.amplitude_deg)
+    if sc.reference == "step":
+        return Step(amplitude=amp)
+    return PulseWave(period=sc.pulse_period, duty=sc.pulse_duty, amplitude=amp)
+
+
+def run_pitch(
+    sc: PitchScenario, controller=None, *, extra_delay_samples: int = 0
+) -> ScenarioOutcome:
+    """Simulate a scenario with ``controller`` (default: the nominal cascade).
+
+    For a disturbance scenario the batch holds two runs: run 0 with the disturbance, run 1
+    the desired response (nominal cascade, no disturbance). Metrics are in degrees and seconds.
+    """
+    params = vehicle(sc.vehicle)
+    nominal_ctrl = CascadeAxisController(
+        u_sat=sc.u_sat, prefilter_bandwidth=2 * math.pi if sc.prefilter else None
+    )
+    ctrl = nominal_ctrl if controller is None else controller
+    cfg = SimConfig(t_end=sc.t_end)
+    cmd = CommandPath(delay_samples=sc.delay_samples, extra_delay_samples=extra_delay_samples)
+    plant = PitchAxisPlant(params=params)
+    ref = _reference(sc)
+    if sc.disturbance is None:
+        res = simulate(Loop(plant=plant, controller=ctrl, reference=ref, command=cmd), cfg)
+        th = np.degrees(res["y"][:, :, 0])
+        amp = sc.amplitude_deg
+        return ScenarioOutcome(
+            sc,
+            res,
+            {
+                "settling_time": settling_time(res.t, th, final=amp),
+                "overshoot": overshoot(th, final=amp),
+            },
+        )
+    if sc.disturbance == "load":
+        m = CALIBRATED_LOAD if sc.load_moment_mode == "calibrated" else literal_load(params)
+        ev = DisturbanceStep(time=sc.t_dist, value=np.array([m, 0.0]))
+    else:
+        ev = MotorLoss(time=sc.t_dist, motor=1, fraction=np.array([sc.loss_fraction, 0.0]))
+    res = simulate(
+        Loop(plant=plant, controller=ctrl, reference=ref, command=cmd, events=(ev,)), cfg, n_runs=2
+    )
+    if controller is not None:
+        # the desired response always uses the nominal controller
+        des = simulate(Loop(plant=plant, controller=nominal_ctrl, reference=ref, command=cmd), cfg)
+        desired = des["y"][0, :, 0]
+    else:
+        desired = res["y"][1, :, 0]
+    met = disturbance_metrics(
+        res.t, res["y"][:1, :, 0], desired[None], sc.t_dist, scale=180 / math.pi
+    )
+    return ScenarioOutcome(sc, res, {k: float(v[0]) for k, v in met.items()})

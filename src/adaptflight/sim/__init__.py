@@ -1,0 +1,17 @@
+"""The batched sampled-data simulation engine, its configuration and results."""
+
+from adaptflight.sim.config import CommandPath, Measurement, SimConfig
+from adaptflight.sim.engine import Loop, simulate
+from adaptflight.sim.result import STATUS_DIVERGED, STATUS_NONFINITE, STATUS_OK, SimResult
+
+__all__ = [
+    "STATUS_DIVERGED",
+    "STATUS_NONFINITE",
+    "STATUS_OK",
+    "CommandPath",
+    "Loop",
+    "Measurement",
+    "SimConfig",
+    "SimResult",
+    "simulate",
+]

@@ -1,0 +1,250 @@
+"""The batched sampled-data engine (docs/architecture.md, "The simulation engine").
+
+Per controller tick ``k`` (``t_k = k / controller_rate``, integer counters throughout):
+
+1. events scheduled at tick ``k`` are applied (disturbance steps, parameter changes, faults);
+2. the plant output is measured (measurement delay line, then noise from the run's stream);
+3. the controller steps (discrete, explicit state);
+4. command path: saturation -> ``n``-sample delay line -> plant input, held over the period (ZOH);
+5. signals are logged (every ``log_every`` ticks) and online metrics updated;
+6. the plant advances one period (exactly if linear, RK4 substeps if not);
+7. runs whose state is not finite or exceeds ``divergence_limit`` are marked and frozen.
+
+Every array carries the batch axis first; one code path serves one run or ten thousand.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from importlib.metadata import version
+
+import numpy as np
+
+from adaptflight.errors import DimensionError, ParameterError, describe
+from adaptflight.lti.discrete import DelayLine, saturate
+from adaptflight.signals.events import DisturbanceStep, event_ticks
+from adaptflight.sim.config import CommandPath, Measurement, SimConfig
+from adaptflight.sim.result import STATUS_DIVERGED, STATUS_NONFINITE, STATUS_OK, SimResult
+
+__all__ = ["Loop", "simulate"]
+
+_NOISE_BLOCK = 512
+
+
+@dataclass(frozen=True, kw_only=True)
+class Loop:
+    """A closed loop: plant, controller, reference, command and measurement paths, events.
+
+    Parameters
+    ----------
+    plant : object
+        ``init(n_runs, ts)``, ``output(state)``, ``advance(state, u, d)``, ``apply_event``;
+        attributes ``n_inputs``, ``n_disturbances``, ``n_outputs``.
+    controller : object
+        ``init(n_runs)``, ``step(state, t, r, y) -> (state, u, extras)``.
+    reference : callable
+        ``r(t)`` for the array of tick times; returns shape ``(n_ticks,)``, ``(n_ticks, n_r)``
+        or per run ``(n_runs, n_ticks[, n_r])``.
+    command, measurement : CommandPath, Measurement
+    events : sequence of events
+    """
+
+    plant: object
+    controller: object
+    reference: Callable[[np.ndarray], np.ndarray]
+    command: CommandPath = field(default_factory=CommandPath)
+    measurement: Measurement = field(default_factory=Measurement)
+    events: Sequence = ()
+
+
+def _reference(loop: Loop, t: np.ndarray, n_runs: int) -> np.ndarray:
+    r = np.asarray(loop.reference(t), dtype=float)
+    n = t.size
+    if r.shape == (n,):
+        r = r[None, :, None]
+    elif r.ndim == 2 and r.shape[0] == n:
+        r = r[None]
+    elif r.shape == (n_runs, n):
+        r = r[:, :, None]
+    elif not (r.ndim == 3 and r.shape[:2] == (n_runs, n)):
+        raise DimensionError(
+            describe(
+                "reference(t)", f"of shape ({n},), ({n}, n_r) or ({n_runs}, {n}[, n_r])", r.shape
+            )
+        )
+    if not np.all(np.isfinite(r)):
+        raise ParameterError(describe("reference(t)", "finite", "NaN or inf values"))
+    return r
+
+
+def _mask(new, old, keep: np.ndarray, n_runs: int):
+    """Where ``keep`` is False, keep ``old`` (freezes failed runs), recursing into dicts."""
+    if isinstance(new, dict):
+        return {k: _mask(v, old[k], keep, n_runs) if k in old else v for k, v in new.items()}
+    if (
+        isinstance(new, np.ndarray)
+        and new.ndim >= 1
+        and new.shape[0] == n_runs
+        and isinstance(old, np.ndarray)
+        and old.shape == new.shape
+    ):
+        return np.where(keep.reshape((-1,) + (1,) * (new.ndim - 1)), new, old)
+    return new
+
+
+def _streams(seed, run_ids) -> list[np.random.Generator]:
+    """Per-run generators: stream ``i`` is child ``i`` of ``SeedSequence(seed)``."""
+    root = np.random.SeedSequence(seed)
+    return [
+        np.random.default_rng(np.random.SeedSequence(root.entropy, spawn_key=(int(i),)))
+        for i in run_ids
+    ]
+
+
+def simulate(
+    loop: Loop,
+    config: SimConfig,
+    *,
+    n_runs: int = 1,
+    seed: int | None = None,
+    run_ids: Sequence[int] | None = None,
+    metrics: Sequence = (),
+) -> SimResult:
+    """Simulate ``n_runs`` closed loops in one batch.
+
+    Parameters
+    ----------
+    loop : Loop
+    config : SimConfig
+    n_runs : int
+        Batch size; per-run parameters of the plant must have this length.
+    seed : int, optional
+        Root of the per-run random streams (noise). Recorded in the metadata; when noise is on
+        and ``seed`` is None a fresh seed is drawn and recorded.
+    run_ids : sequence of int, optional
+        Stream index of each run (default ``range(n_runs)``): a single run with
+        ``run_ids=[i]`` reproduces run ``i`` of a batch exactly.
+    metrics : sequence of online metrics
+        Objects with ``name``, ``init(n_runs)``, ``update(state, k, t, signals)``,
+        ``result(state)``; computed while running so memory stays bounded.
+
+    Returns
+    -------
+    SimResult
+    """
+    if not (isinstance(n_runs, int) and n_runs >= 1):
+        raise ParameterError(describe("n_runs", "an integer >= 1", n_runs))
+    run_ids = list(range(n_runs)) if run_ids is None else list(run_ids)
+    if len(run_ids) != n_runs:
+        raise DimensionError(describe("run_ids", f"of length n_runs = {n_runs}", len(run_ids)))
+    plant, ctrl = loop.plant, loop.controller
+    ts, n_ticks = config.ts, config.n_ticks
+    t = np.arange(n_ticks) * ts
+    r_all = _reference(loop, t, n_runs)
+    events = event_ticks(loop.events, config.controller_rate, n_ticks)
+
+    ps = plant.init(n_runs, ts)
+    cs = ctrl.init(n_runs)
+    n_out, n_u = plant.n_outputs, plant.n_inputs
+    cmd = DelayLine(loop.command.delay_samples + loop.command.extra_delay_samples, n_u)
+    cmd_state = cmd.init(n_runs)
+    meas = DelayLine(loop.measurement.delay_samples, n_out)
+    meas_state = meas.init(n_runs)
+    d = np.zeros((n_runs, plant.n_disturbances))
+    std = np.broadcast_to(np.asarray(loop.measurement.noise_std, float), (n_out,))
+    noisy = bool(np.any(std > 0))
+    if noisy and seed is None:
+        seed = int(np.random.SeedSequence().entropy % (2**63))
+    gens = _streams(seed, run_ids) if noisy else []
+    noise = None
+
+    status = np.full(n_runs, STATUS_OK, dtype=object)
+    failed_at = np.full(n_runs, np.nan)
+    active = np.ones(n_runs, dtype=bool)
+    log_names = config.log
+    logs: dict[str, np.ndarray] = {}
+    n_log = (n_ticks + config.log_every - 1) // config.log_every
+    mstates = [m.init(n_runs) for m in metrics]
+    ev_i = 0
+    limit = config.divergence_limit
+
+    for k in range(n_ticks):
+        while ev_i < len(events) and events[ev_i][0] == k:
+            ev = events[ev_i][1]
+            if isinstance(ev, DisturbanceStep):
+                if not 0 <= ev.channel < d.shape[1]:
+                    raise ParameterError(
+                        describe("DisturbanceStep.channel", f"in [0, {d.shape[1]})", ev.channel)
+                    )
+                d = d.copy()
+                d[:, ev.channel] += np.broadcast_to(np.asarray(ev.value, float), (n_runs,))
+            else:
+                ps = plant.apply_event(ps, ev)
+            ev_i += 1
+        y = plant.output(ps)
+        meas_state, y_m = meas.step(meas_state, y)
+        if noisy:
+            j = k % _NOISE_BLOCK
+            if j == 0:
+                m = min(_NOISE_BLOCK, n_ticks - k)
+                noise = np.stack([g.standard_normal((m, n_out)) for g in gens]) * std
+            y_m = y_m + noise[:, j]
+        r = (
+            r_all[:, k]
+            if r_all.shape[0] == n_runs
+            else np.broadcast_to(r_all[0, k], (n_runs, r_all.shape[2]))
+        )
+        cs_new, u, extras = ctrl.step(cs, t[k], r, y_m)
+        u_sat = saturate(u, loop.command.saturation)
+        cmd_state, u_app = cmd.step(cmd_state, u_sat)
+        sig = {
+            "y": y,
+            "y_meas": y_m,
+            "r": r,
+            "u": u_sat,
+            "u_applied": u_app,
+            "x": ps["x"],
+            "d": d,
+            **extras,
+        }
+        for mi, m in enumerate(metrics):
+            mstates[mi] = m.update(mstates[mi], k, t[k], sig)
+        if k % config.log_every == 0:
+            row = k // config.log_every
+            for name, val in sig.items():
+                if log_names is not None and name not in log_names:
+                    continue
+                if name not in logs:
+                    logs[name] = np.full((n_runs, n_log, val.shape[1]), np.nan)
+                logs[name][:, row] = val
+        ps_new = plant.advance(ps, u_app, d)
+        x = ps_new["x"]
+        finite = np.isfinite(x).all(axis=1)
+        big = finite & (np.abs(x) > limit).any(axis=1)
+        bad = (~finite | big) & active
+        if bad.any():
+            status[bad & ~finite] = STATUS_NONFINITE
+            status[bad & big] = STATUS_DIVERGED
+            failed_at[bad] = t[k] + ts
+            active = active & ~bad
+        if not active.all():
+            ps_new = _mask(ps_new, ps, active, n_runs)
+            cs_new = _mask(cs_new, cs, active, n_runs)
+        ps, cs = ps_new, cs_new
+
+    meta = {
+        "config": config,
+        "seed": seed,
+        "run_ids": run_ids,
+        "n_runs": n_runs,
+        "versions": {"adaptflight": version("adaptflight"), "numpy": np.__version__},
+    }
+    return SimResult(
+        t=t[:: config.log_every],
+        signals=logs,
+        status=status.astype(str),
+        failed_at=failed_at,
+        metrics={m.name: m.result(s) for m, s in zip(metrics, mstates, strict=True)},
+        metadata=meta,
+    )
