@@ -62,29 +62,41 @@ def saturate(u: np.ndarray, limit: float | np.ndarray | None) -> np.ndarray:
 class DelayLine:
     """Delay of exactly ``n`` samples: the output at tick ``k`` is the input of tick ``k - n``.
 
-    The initial contents are zero (the loop starts at rest). State: array ``(n_runs, n, width)``
-    used as a ring buffer, plus the write index (shared by all runs, an integer counter).
+    ``n`` is an integer, or an integer array ``(n_runs,)`` giving each run its own delay (a
+    time-delay-margin search runs all candidate delays in one batch). The initial contents are
+    zero (the loop starts at rest). State: a ring buffer ``(n_runs, max(n) + 1, width)`` and the
+    tick counter.
     """
 
-    n: int
+    n: object
     width: int
 
     def __post_init__(self):
-        if not (isinstance(self.n, int | np.integer) and self.n >= 0):
-            raise ParameterError(describe("delay samples n", "an integer >= 0", self.n))
+        n = np.asarray(self.n)
+        if not (np.issubdtype(n.dtype, np.integer) and n.ndim <= 1 and np.all(n >= 0)):
+            raise ParameterError(describe("delay samples n", "integers >= 0", self.n))
         if not (isinstance(self.width, int | np.integer) and self.width >= 1):
             raise ParameterError(describe("width", "an integer >= 1", self.width))
 
     def init(self, n_runs: int) -> dict:
-        return {"buf": np.zeros((n_runs, max(self.n, 1), self.width)), "k": 0}
+        n = np.asarray(self.n)
+        if n.ndim == 1 and n.shape != (n_runs,):
+            raise ParameterError(describe("delay samples n", f"a scalar or of shape ({n_runs},)",
+                                          n.shape))
+        size = int(n.max(initial=0)) + 1
+        return {"buf": np.zeros((n_runs, size, self.width)), "k": 0}
 
     def step(self, state: dict, u: np.ndarray) -> tuple[dict, np.ndarray]:
-        if self.n == 0:
+        n = np.asarray(self.n)
+        if n.ndim == 0 and n == 0:
             return state, u
         buf, k = state["buf"], state["k"]
-        i = k % self.n
-        y = buf[:, i].copy()
-        buf[:, i] = u
+        size = buf.shape[1]
+        buf[:, k % size] = u
+        if n.ndim == 0:
+            y = buf[:, (k - int(n)) % size].copy()
+        else:
+            y = buf[np.arange(buf.shape[0]), (k - n) % size].copy()
         return {"buf": buf, "k": k + 1}, y
 
 

@@ -78,7 +78,8 @@ class LTIPlant:
         )
         return Ac.reshape(n_runs, n, n), Bc
 
-    def init(self, n_runs: int, ts: float) -> dict:
+    def init(self, n_runs: int, ts: float, substeps: int = 1) -> dict:
+        # linear: advanced exactly over the period, whatever the substeps
         A = self._mats[0]
         n = A.shape[0]
         lam = per_run("Lambda", self.Lambda, n_runs)

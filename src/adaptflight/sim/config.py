@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from adaptflight.errors import ParameterError, describe
 
 __all__ = ["CommandPath", "Measurement", "SimConfig"]
@@ -95,18 +97,22 @@ class CommandPath:
     """Controller output -> saturation -> ``delay_samples`` computation delay -> plant input.
 
     ``delay_samples`` is the thesis's ``n`` (nominal 1, range [1, 2], Sec. 12.1.2). A delay-margin
-    search adds its delay here (``extra_delay_samples``), never inside a controller.
+    search adds its delay here (``extra_delay_samples``, a scalar or one value per run), never
+    inside a controller.
     """
 
     saturation: float | None = None
     delay_samples: int = 1
-    extra_delay_samples: int = 0
+    extra_delay_samples: object = 0
 
     def __post_init__(self):
-        for name in ("delay_samples", "extra_delay_samples"):
-            v = getattr(self, name)
-            if not (isinstance(v, int) and v >= 0):
-                raise ParameterError(describe(name, "an integer >= 0", v))
+        if not (isinstance(self.delay_samples, int) and self.delay_samples >= 0):
+            raise ParameterError(describe("delay_samples", "an integer >= 0", self.delay_samples))
+        extra = np.asarray(self.extra_delay_samples)
+        if not (np.issubdtype(extra.dtype, np.integer) and extra.ndim <= 1 and np.all(extra >= 0)):
+            raise ParameterError(describe("extra_delay_samples",
+                                          "an integer >= 0 or one per run (n_runs,)",
+                                          self.extra_delay_samples))
         if self.saturation is not None and not self.saturation > 0:
             raise ParameterError(describe("saturation", "None or > 0", self.saturation))
 

@@ -39,7 +39,8 @@ class Loop:
     Parameters
     ----------
     plant : object
-        ``init(n_runs, ts)``, ``output(state)``, ``advance(state, u, d)``, ``apply_event``;
+        ``init(n_runs, ts, substeps)``, ``output(state)``, ``advance(state, u, d)``,
+        ``apply_event``;
         attributes ``n_inputs``, ``n_disturbances``, ``n_outputs``.
     controller : object
         ``init(n_runs)``, ``step(state, t, r, y) -> (state, u, extras)``.
@@ -144,10 +145,10 @@ def simulate(
     r_all = _reference(loop, t, n_runs)
     events = event_ticks(loop.events, config.controller_rate, n_ticks)
 
-    ps = plant.init(n_runs, ts)
+    ps = plant.init(n_runs, ts, config.substeps)
     cs = ctrl.init(n_runs)
     n_out, n_u = plant.n_outputs, plant.n_inputs
-    cmd = DelayLine(loop.command.delay_samples + loop.command.extra_delay_samples, n_u)
+    cmd = DelayLine(loop.command.delay_samples + np.asarray(loop.command.extra_delay_samples), n_u)
     cmd_state = cmd.init(n_runs)
     meas = DelayLine(loop.measurement.delay_samples, n_out)
     meas_state = meas.init(n_runs)

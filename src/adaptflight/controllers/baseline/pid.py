@@ -31,7 +31,8 @@ class DiscretePID:
 
     Parameters
     ----------
-    gains : PIDGains
+    gains : PIDGains or tuple of PIDGains
+        One set for every channel, or one per channel (e.g. the three attitude axes).
     ts : float
         Controller period, s.
     u_sat : float, optional
@@ -40,7 +41,7 @@ class DiscretePID:
         Back-calculation anti-windup gain, 1/s (thesis: ``T_f`` = 0.01).
     """
 
-    gains: PIDGains
+    gains: PIDGains | tuple[PIDGains, ...]
     ts: float = 0.01
     u_sat: float | None = None
     k_aw: float = 0.01
@@ -52,23 +53,33 @@ class DiscretePID:
             raise ParameterError(describe("u_sat", "None or a finite number > 0", self.u_sat))
         if not (math.isfinite(self.k_aw) and self.k_aw >= 0):
             raise ParameterError(describe("k_aw", "a finite number >= 0 (1/s)", self.k_aw))
-        if self.gains.t_f < self.ts:
+        gs = self.gains if isinstance(self.gains, tuple) else (self.gains,)
+        if not all(isinstance(g, PIDGains) for g in gs):
+            raise ParameterError(describe("gains", "PIDGains or a tuple of PIDGains", self.gains))
+        k = {f: np.array([getattr(g, f) for g in gs]) for f in ("k_p", "k_i", "k_d", "t_f")}
+        if np.any(k["t_f"] < self.ts):
             raise ParameterError(
-                describe("gains.t_f", f">= ts = {self.ts} (forward Euler stable)", self.gains.t_f)
+                describe("gains.t_f", f">= ts = {self.ts} (forward Euler stable)", k["t_f"].tolist())
             )
+        object.__setattr__(self, "_k", k)
 
-    def init(self, n_runs: int, width: int = 1) -> dict:
-        z = np.zeros((n_runs, width))
+    @property
+    def width(self) -> int:
+        """Number of channels with their own gains (1 if shared)."""
+        return self._k["k_p"].size
+
+    def init(self, n_runs: int, width: int | None = None) -> dict:
+        z = np.zeros((n_runs, self.width if width is None else width))
         return {"i": z, "f": z.copy()}
 
     def step(self, state: dict, e: np.ndarray) -> tuple[dict, np.ndarray, np.ndarray]:
         """Returns the new state, the saturated output ``u`` and the unsaturated ``v``."""
-        g = self.gains
-        deriv = g.k_d * (e - state["f"]) / g.t_f
-        v = g.k_p * e + state["i"] + deriv
+        g = self._k
+        deriv = g["k_d"] * (e - state["f"]) / g["t_f"]
+        v = g["k_p"] * e + state["i"] + deriv
         u = saturate(v, self.u_sat)
         new = {
-            "i": state["i"] + self.ts * (g.k_i * e + self.k_aw * (u - v)),
-            "f": state["f"] + (self.ts / g.t_f) * (e - state["f"]),
+            "i": state["i"] + self.ts * (g["k_i"] * e + self.k_aw * (u - v)),
+            "f": state["f"] + (self.ts / g["t_f"]) * (e - state["f"]),
         }
         return new, u, v

@@ -96,7 +96,8 @@ class PitchAxisPlant:
         Bc[:, 2, 0] = 1.0 / v["tau_motor"]
         return Ac, Bc
 
-    def init(self, n_runs: int, ts: float) -> dict:
+    def init(self, n_runs: int, ts: float, substeps: int = 1) -> dict:
+        # linear: advanced exactly over the period, whatever the substeps
         v = self._values(n_runs)
         x0 = per_run("x0", np.zeros(3) if self.x0 is None else self.x0, n_runs, (3,))
         st = linear_state(*self._continuous(v), ts, x0)

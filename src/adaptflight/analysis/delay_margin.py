@@ -1,0 +1,82 @@
+"""Time-delay margin of a sampled-data loop by simulation (thesis Sec. 13.2.6, 13.7.1).
+
+All candidate delays run as one batch: run ``i`` gets ``i`` extra samples in the command path
+(``CommandPath.extra_delay_samples``); nothing inside the controller changes. A run is stable if it
+stays ``ok`` and its output is within ``band`` of the target over the last ``window`` seconds.
+The margin is the largest extra delay such that it and every smaller candidate are stable, so it
+is a multiple of the controller period, like every value the thesis reports.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from adaptflight.errors import ParameterError, describe
+from adaptflight.sim import Loop, SimConfig, simulate
+
+__all__ = ["DelayMarginResult", "simulated_delay_margin"]
+
+
+@dataclass(frozen=True)
+class DelayMarginResult:
+    """Outcome of :func:`simulated_delay_margin`.
+
+    Attributes
+    ----------
+    margin : float
+        Largest stable extra delay, s (0 if even the nominal loop fails the test).
+    delays : ndarray, shape (n,)
+        Candidate extra delays, s.
+    stable : ndarray of bool, shape (n,)
+    tail_error : ndarray, shape (n,)
+        Max ``|y - target|`` over the last window (``inf`` for diverged runs).
+    """
+
+    margin: float
+    delays: np.ndarray
+    stable: np.ndarray
+    tail_error: np.ndarray
+
+
+def simulated_delay_margin(loop: Loop, config: SimConfig, *, max_extra_samples: int = 30,
+                           channel: int = 0, band: float = 0.05, window: float = 5.0,
+                           target: float | None = None) -> DelayMarginResult:
+    """Find the time-delay margin of ``loop`` by simulating every candidate delay in one batch.
+
+    Parameters
+    ----------
+    loop : Loop
+        The loop; its plant parameters must be common to all runs (the batch axis is the delay).
+    config : SimConfig
+        Horizon (the thesis used long runs; 40 s is the default of the scenarios).
+    max_extra_samples : int
+        Candidates are ``0, 1, ..., max_extra_samples`` extra controller periods.
+    channel : int
+        Plant output judged (0: the angle).
+    band : float
+        Relative band around ``target`` (5 %).
+    window : float
+        Final window judged, s.
+    target : float, optional
+        Final value; default the reference at the last tick.
+    """
+    if not (isinstance(max_extra_samples, int) and max_extra_samples >= 1):
+        raise ParameterError(describe("max_extra_samples", "an integer >= 1", max_extra_samples))
+    if not 0 < window < config.t_end:
+        raise ParameterError(describe("window", f"in (0, t_end = {config.t_end})", window))
+    extra = np.arange(max_extra_samples + 1)
+    batch = replace(loop, command=replace(loop.command, extra_delay_samples=extra))
+    cfg = replace(config, log=("y",), log_every=1)
+    res = simulate(batch, cfg, n_runs=extra.size)
+    if target is None:
+        target = float(np.ravel(loop.reference(np.array([res.t[-1]])))[0])
+    tail = res.t >= res.t[-1] - window + 1e-9
+    err = np.abs(res["y"][:, tail, channel] - target).max(axis=1)
+    err = np.where(res.ok, err, np.inf)
+    stable = err <= band * max(abs(target), 1e-12)
+    first_bad = int(np.argmin(stable)) if not stable.all() else extra.size
+    margin = (first_bad - 1) * config.ts if first_bad > 0 else 0.0
+    return DelayMarginResult(margin=float(max(margin, 0.0)), delays=extra * config.ts,
+                             stable=stable, tail_error=err)
