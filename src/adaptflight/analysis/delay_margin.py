@@ -40,9 +40,16 @@ class DelayMarginResult:
     tail_error: np.ndarray
 
 
-def simulated_delay_margin(loop: Loop, config: SimConfig, *, max_extra_samples: int = 30,
-                           channel: int = 0, band: float = 0.05, window: float = 5.0,
-                           target: float | None = None) -> DelayMarginResult:
+def simulated_delay_margin(
+    loop: Loop,
+    config: SimConfig,
+    *,
+    max_extra_samples: int = 30,
+    channel: int = 0,
+    band: float = 0.05,
+    window: float = 5.0,
+    target: float | None = None,
+) -> DelayMarginResult:
     """Find the time-delay margin of ``loop`` by simulating every candidate delay in one batch.
 
     Parameters
@@ -78,5 +85,6 @@ def simulated_delay_margin(loop: Loop, config: SimConfig, *, max_extra_samples: 
     stable = err <= band * max(abs(target), 1e-12)
     first_bad = int(np.argmin(stable)) if not stable.all() else extra.size
     margin = (first_bad - 1) * config.ts if first_bad > 0 else 0.0
-    return DelayMarginResult(margin=float(max(margin, 0.0)), delays=extra * config.ts,
-                             stable=stable, tail_error=err)
+    return DelayMarginResult(
+        margin=float(max(margin, 0.0)), delays=extra * config.ts, stable=stable, tail_error=err
+    )

@@ -81,8 +81,9 @@ class DelayLine:
     def init(self, n_runs: int) -> dict:
         n = np.asarray(self.n)
         if n.ndim == 1 and n.shape != (n_runs,):
-            raise ParameterError(describe("delay samples n", f"a scalar or of shape ({n_runs},)",
-                                          n.shape))
+            raise ParameterError(
+                describe("delay samples n", f"a scalar or of shape ({n_runs},)", n.shape)
+            )
         size = int(n.max(initial=0)) + 1
         return {"buf": np.zeros((n_runs, size, self.width)), "k": 0}
 
@@ -90,7 +91,7 @@ class DelayLine:
         n = np.asarray(self.n)
         if n.ndim == 0 and n == 0:
             return state, u
-        buf, k = state["buf"], state["k"]
+        buf, k = state["buf"].copy(), state["k"]  # explicit state: never write into the input
         size = buf.shape[1]
         buf[:, k % size] = u
         if n.ndim == 0:

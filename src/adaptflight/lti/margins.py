@@ -137,6 +137,19 @@ class _PolyLoops:
         return lo, hi
 
 
+class _FnLoops:
+    """``n`` loops given by one vectorised callable ``f(idx, s)`` (``idx``: loop index array)."""
+
+    def __init__(self, f: Callable, delay: np.ndarray, omega_range: tuple[float, float]):
+        self.f, self.delay, self.range = f, delay, omega_range
+
+    def __call__(self, idx: np.ndarray, w: np.ndarray) -> np.ndarray:
+        return np.asarray(self.f(idx, 1j * w), complex) * np.exp(-1j * w * self.delay[idx])
+
+    def corners(self) -> tuple[float, float]:
+        return self.range[0] * 100, self.range[1] / 100
+
+
 class _CallableLoop:
     def __init__(self, f: Callable, delay: float, omega_range: tuple[float, float]):
         self.f, self.delay, self.range = f, np.array([delay]), omega_range
@@ -319,10 +332,11 @@ def _check_range(r) -> tuple[float, float]:
 
 
 def loop_margins_batch(
-    loops: Sequence[Any] | tuple[np.ndarray, np.ndarray],
+    loops: Sequence[Any] | tuple[np.ndarray, np.ndarray] | Callable,
     *,
     delay: float | np.ndarray = 0.0,
     omega_range: tuple[float, float] | None = None,
+    n_loops: int | None = None,
 ) -> MarginsBatch:
     """Margins of many SISO loops at once (vectorised over the loops).
 
@@ -336,11 +350,25 @@ def loop_margins_batch(
     omega_range : (float, float), optional
         Frequency range searched, rad/s; default from the corners of all loops.
 
+    n_loops : int, optional
+        With a callable ``loops(idx, s)`` (vectorised over loop indices ``idx`` and complex
+        ``s``, e.g. outer loops around delayed inner loops): the number of loops; then
+        ``omega_range`` is required.
+
     Returns
     -------
     MarginsBatch
         Arrays of shape ``(n,)``; ``batch[i]`` gives loop ``i`` as :class:`Margins`.
     """
+    if callable(loops):
+        if not (isinstance(n_loops, int) and n_loops >= 1):
+            raise ParameterError(describe("n_loops", "an integer >= 1 with a callable", n_loops))
+        if omega_range is None:
+            raise ParameterError(describe("omega_range", "given when loops is a callable", None))
+        ev = _FnLoops(loops, _check_delay(delay, n_loops), _check_range(omega_range))
+        grid = _grid(ev, n_loops, ev.range)
+        fields, _ = _assemble(ev, n_loops, *_crossings(ev, n_loops, grid))
+        return MarginsBatch(*fields)
     if (
         isinstance(loops, tuple)
         and len(loops) == 2

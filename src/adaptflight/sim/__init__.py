@@ -1,5 +1,6 @@
 """The batched sampled-data simulation engine, its configuration and results."""
 
+from adaptflight.sim.checks import ConformanceError, check_controller, check_plant
 from adaptflight.sim.config import CommandPath, Measurement, SimConfig
 from adaptflight.sim.engine import Loop, simulate
 from adaptflight.sim.result import STATUS_DIVERGED, STATUS_NONFINITE, STATUS_OK, SimResult
@@ -9,9 +10,12 @@ __all__ = [
     "STATUS_NONFINITE",
     "STATUS_OK",
     "CommandPath",
+    "ConformanceError",
     "Loop",
     "Measurement",
     "SimConfig",
     "SimResult",
+    "check_controller",
+    "check_plant",
     "simulate",
 ]

@@ -110,9 +110,13 @@ class CommandPath:
             raise ParameterError(describe("delay_samples", "an integer >= 0", self.delay_samples))
         extra = np.asarray(self.extra_delay_samples)
         if not (np.issubdtype(extra.dtype, np.integer) and extra.ndim <= 1 and np.all(extra >= 0)):
-            raise ParameterError(describe("extra_delay_samples",
-                                          "an integer >= 0 or one per run (n_runs,)",
-                                          self.extra_delay_samples))
+            raise ParameterError(
+                describe(
+                    "extra_delay_samples",
+                    "an integer >= 0 or one per run (n_runs,)",
+                    self.extra_delay_samples,
+                )
+            )
         if self.saturation is not None and not self.saturation > 0:
             raise ParameterError(describe("saturation", "None or > 0", self.saturation))
 

@@ -213,18 +213,18 @@ def simulate(
             mstates[mi] = m.update(mstates[mi], k, t[k], sig)
         if k % config.log_every == 0:
             row = k // config.log_every
-            for name, val in sig.items():
-                if log_names is not None and name not in log_names:
-                    continue
-                if name not in logs:
-                    logs[name] = np.full((n_runs, n_log, val.shape[1]), np.nan)
-                logs[name][:, row] = val
+            if not logs:
+                names = [n for n in sig if log_names is None or n in log_names]
+                logs = {n: np.full((n_runs, n_log, sig[n].shape[1]), np.nan) for n in names}
+            for name, arr in logs.items():
+                arr[:, row] = sig[name]
         ps_new = plant.advance(ps, u_app, d)
         x = ps_new["x"]
-        finite = np.isfinite(x).all(axis=1)
-        big = finite & (np.abs(x) > limit).any(axis=1)
-        bad = (~finite | big) & active
-        if bad.any():
+        # one reduction on the fast path; NaN fails the comparison too
+        if not np.abs(x).max() <= limit:
+            finite = np.isfinite(x).all(axis=1)
+            big = finite & (np.abs(x) > limit).any(axis=1)
+            bad = (~finite | big) & active
             status[bad & ~finite] = STATUS_NONFINITE
             status[bad & big] = STATUS_DIVERGED
             failed_at[bad] = t[k] + ts

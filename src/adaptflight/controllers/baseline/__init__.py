@@ -10,6 +10,7 @@ from adaptflight.controllers.baseline.gains import (
     PIDGains,
 )
 from adaptflight.controllers.baseline.pid import DiscretePID
+from adaptflight.controllers.baseline.rate import RateController
 
 __all__ = [
     "THESIS_INNER_GAINS",
@@ -20,5 +21,6 @@ __all__ = [
     "DiscretePID",
     "HoverController",
     "PIDGains",
+    "RateController",
     "SingleAxis",
 ]

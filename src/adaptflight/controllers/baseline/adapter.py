@@ -42,4 +42,4 @@ class SingleAxis:
         r3 = np.zeros((n, 3))
         r3[:, k] = r[:, 0]
         st, u3, extras = self.controller.step(state, t, r3, y3)
-        return st, u3[:, k:k + 1], {name: v[:, k:k + 1] for name, v in extras.items()}
+        return st, u3[:, k : k + 1], {name: v[:, k : k + 1] for name, v in extras.items()}

@@ -58,15 +58,21 @@ class AttitudeCascade3:
 
     def __post_init__(self):
         if len(self.outer) != 3 or len(self.inner) != 3:
-            raise ParameterError(describe("outer/inner", "three PIDGains each",
-                                          (len(self.outer), len(self.inner))))
+            raise ParameterError(
+                describe("outer/inner", "three PIDGains each", (len(self.outer), len(self.inner)))
+            )
         pf = None
         if self.prefilter_bandwidth is not None:
             pf = DiscreteLTI(prefilter(self.prefilter_bandwidth), self.ts)
-        object.__setattr__(self, "_blocks", (
-            DiscretePID(gains=tuple(self.outer), ts=self.ts),
-            DiscretePID(gains=tuple(self.inner), ts=self.ts, u_sat=self.u_sat, k_aw=self.k_aw),
-            pf))
+        object.__setattr__(
+            self,
+            "_blocks",
+            (
+                DiscretePID(gains=tuple(self.outer), ts=self.ts),
+                DiscretePID(gains=tuple(self.inner), ts=self.ts, u_sat=self.u_sat, k_aw=self.k_aw),
+                pf,
+            ),
+        )
 
     def init(self, n_runs: int) -> dict:
         outer, inner, pf = self._blocks

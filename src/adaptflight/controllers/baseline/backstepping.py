@@ -65,11 +65,13 @@ class BacksteppingAttitude:
 
     def __post_init__(self):
         if not (self.a_m1 < 0 and self.a_m2 < 0):
-            raise ParameterError(describe("a_m1, a_m2", "negative (Hurwitz A_m1, A_m2)",
-                                          (self.a_m1, self.a_m2)))
+            raise ParameterError(
+                describe("a_m1, a_m2", "negative (Hurwitz A_m1, A_m2)", (self.a_m1, self.a_m2))
+            )
         if self.prefilter_bandwidth is not None and not self.prefilter_bandwidth > 0:
-            raise ParameterError(describe("prefilter_bandwidth", "None or > 0 (rad/s)",
-                                          self.prefilter_bandwidth))
+            raise ParameterError(
+                describe("prefilter_bandwidth", "None or > 0 (rad/s)", self.prefilter_bandwidth)
+            )
 
     @property
     def satisfies_design_rule(self) -> bool:
@@ -77,8 +79,11 @@ class BacksteppingAttitude:
         return abs(self.a_m1) < abs(self.a_m2) < 10.0
 
     def init(self, n_runs: int) -> dict:
-        return {"alpha_r": np.zeros((n_runs, 3)), "w_r_prev": np.zeros((n_runs, 3)),
-                "started": np.zeros((n_runs, 1))}
+        return {
+            "alpha_r": np.zeros((n_runs, 3)),
+            "w_r_prev": np.zeros((n_runs, 3)),
+            "started": np.zeros((n_runs, 1)),
+        }
 
     def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
         p = self.params
@@ -105,4 +110,4 @@ class BacksteppingAttitude:
         inner = np.einsum("rji,rj->ri", Ei, a_t) + hn * gyro_coupling(w) - dw_r - self.a_m2 * w_t
         u = saturate(-an * w - inner / kn, self.u_sat)
         new = {"alpha_r": a_r_next, "w_r_prev": w_r, "started": np.ones_like(state["started"])}
-        return new, u, {"alpha_r": a_r, "omega_ref": w_r}
+        return new, u, {"r_f": a_r, "omega_ref": w_r}

@@ -20,7 +20,6 @@ import numpy as np
 
 from adaptflight.controllers.baseline.gains import PIDGains
 from adaptflight.errors import ParameterError, describe
-from adaptflight.lti.discrete import saturate
 
 __all__ = ["DiscretePID"]
 
@@ -59,14 +58,16 @@ class DiscretePID:
         k = {f: np.array([getattr(g, f) for g in gs]) for f in ("k_p", "k_i", "k_d", "t_f")}
         if np.any(k["t_f"] < self.ts):
             raise ParameterError(
-                describe("gains.t_f", f">= ts = {self.ts} (forward Euler stable)", k["t_f"].tolist())
+                describe("gains.t_f", f">= ts = {self.ts} (forward Euler)", k["t_f"].tolist())
             )
+        if len(gs) == 1:  # plain floats: cheaper than broadcasting 1-element arrays
+            k = {f: float(v[0]) for f, v in k.items()}
         object.__setattr__(self, "_k", k)
 
     @property
     def width(self) -> int:
         """Number of channels with their own gains (1 if shared)."""
-        return self._k["k_p"].size
+        return int(np.size(self._k["k_p"]))
 
     def init(self, n_runs: int, width: int | None = None) -> dict:
         z = np.zeros((n_runs, self.width if width is None else width))
@@ -75,11 +76,12 @@ class DiscretePID:
     def step(self, state: dict, e: np.ndarray) -> tuple[dict, np.ndarray, np.ndarray]:
         """Returns the new state, the saturated output ``u`` and the unsaturated ``v``."""
         g = self._k
-        deriv = g["k_d"] * (e - state["f"]) / g["t_f"]
-        v = g["k_p"] * e + state["i"] + deriv
-        u = saturate(v, self.u_sat)
+        f = state["f"]
+        diff = e - f
+        v = g["k_p"] * e + state["i"] + (g["k_d"] / g["t_f"]) * diff
+        u = v if self.u_sat is None else np.clip(v, -self.u_sat, self.u_sat)
         new = {
             "i": state["i"] + self.ts * (g["k_i"] * e + self.k_aw * (u - v)),
-            "f": state["f"] + (self.ts / g["t_f"]) * (e - state["f"]),
+            "f": f + (self.ts / g["t_f"]) * diff,
         }
         return new, u, v

@@ -7,7 +7,12 @@ from adaptflight.plants.quadrotor.frames import (
     euler_rate_matrix_inv,
     gyro_coupling,
 )
-from adaptflight.plants.quadrotor.mixer import mixer_inverse, mixer_matrix, rotor_positions
+from adaptflight.plants.quadrotor.mixer import (
+    mixer_inverse,
+    mixer_inverse_printed,
+    mixer_matrix,
+    rotor_positions,
+)
 from adaptflight.plants.quadrotor.params import (
     QuadrotorParams,
     nominal_params,
@@ -26,6 +31,7 @@ __all__ = [
     "euler_rate_matrix_inv",
     "gyro_coupling",
     "mixer_inverse",
+    "mixer_inverse_printed",
     "mixer_matrix",
     "nominal_params",
     "rotor_positions",

@@ -58,15 +58,22 @@ class AttitudePlant3:
         ``plant_rate / controller_rate``)."""
         p = self.params
         v = {
-            "inertia": per_run("inertia", p.inertia if self.inertia is None else self.inertia,
-                               n_runs, (3,)),
-            "damping": per_run("damping", p.damping if self.damping is None else self.damping,
-                               n_runs, (3,)),
+            "inertia": per_run(
+                "inertia", p.inertia if self.inertia is None else self.inertia, n_runs, (3,)
+            ),
+            "damping": per_run(
+                "damping", p.damping if self.damping is None else self.damping, n_runs, (3,)
+            ),
             "gyro": per_run("gyro", p.gyro if self.gyro is None else self.gyro, n_runs, (3,)),
-            "effectiveness": per_run("effectiveness", p.effectiveness if self.effectiveness is None
-                                     else self.effectiveness, n_runs, (3,)),
-            "tau_motor": per_run("tau_motor", p.tau_motor if self.tau_motor is None
-                                 else self.tau_motor, n_runs)[:, None],
+            "effectiveness": per_run(
+                "effectiveness",
+                p.effectiveness if self.effectiveness is None else self.effectiveness,
+                n_runs,
+                (3,),
+            ),
+            "tau_motor": per_run(
+                "tau_motor", p.tau_motor if self.tau_motor is None else self.tau_motor, n_runs
+            )[:, None],
         }
         x0 = per_run("x0", np.zeros(9) if self.x0 is None else self.x0, n_runs, (9,))
         return {"x": x0, "values": v, "h": ts / substeps, "substeps": substeps}
@@ -79,8 +86,9 @@ class AttitudePlant3:
         ang, w, m = x[:, :3], x[:, 3:6], x[:, 6:9]
         Ei = euler_rate_matrix_inv(ang[:, 0], ang[:, 1])
         dang = np.einsum("rij,rj->ri", Ei, w)
-        dw = (v["damping"] * w + v["effectiveness"] * m + d) / v["inertia"] \
-            + v["gyro"] * gyro_coupling(w)
+        dw = (v["damping"] * w + v["effectiveness"] * m + d) / v["inertia"] + v[
+            "gyro"
+        ] * gyro_coupling(w)
         dm = (u - m) / v["tau_motor"]
         return np.concatenate([dang, dw, dm], axis=1)
 
@@ -94,11 +102,15 @@ class AttitudePlant3:
     def apply_event(self, state: dict, event) -> dict:
         """:class:`ParameterChange` of inertia, damping, gyro, effectiveness or tau_motor."""
         if not isinstance(event, ParameterChange) or event.name not in state["values"]:
-            raise ParameterError(describe("event", f"a ParameterChange of one of "
-                                          f"{sorted(state['values'])}", event))
+            raise ParameterError(
+                describe("event", f"a ParameterChange of one of {sorted(state['values'])}", event)
+            )
         v = dict(state["values"])
         n_runs = state["x"].shape[0]
         tail = v[event.name].shape[1:]
-        v[event.name] = (per_run(event.name, event.value, n_runs, tail) if event.value is not None
-                         else v[event.name] * per_run("factor", event.factor, n_runs, tail))
+        v[event.name] = (
+            per_run(event.name, event.value, n_runs, tail)
+            if event.value is not None
+            else v[event.name] * per_run("factor", event.factor, n_runs, tail)
+        )
         return {**state, "values": v}

@@ -13,8 +13,14 @@ __all__ = ["dcm_body_from_earth", "euler_rate_matrix", "euler_rate_matrix_inv", 
 def dcm_body_from_earth(phi, theta, psi) -> np.ndarray:
     """``T_BE = R_X(phi) R_Y(theta) R_Z(psi)`` (Eq. (11.1)-(11.4)), earth -> body."""
     phi, theta, psi = (np.asarray(a, float) for a in (phi, theta, psi))
-    cf, sf, ct, st, cp, sp = (np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta),
-                              np.cos(psi), np.sin(psi))
+    cf, sf, ct, st, cp, sp = (
+        np.cos(phi),
+        np.sin(phi),
+        np.cos(theta),
+        np.sin(theta),
+        np.cos(psi),
+        np.sin(psi),
+    )
     T = np.empty((*phi.shape, 3, 3))
     T[..., 0, 0] = ct * cp
     T[..., 0, 1] = ct * sp

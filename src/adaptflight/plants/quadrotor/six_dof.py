@@ -1,6 +1,7 @@
 """6-DOF quadrotor: rigid body (NED, Euler 3-2-1), X mixer, first-order motors, faults.
 
-State ``x`` (16): ``[P_e (3, m), V_b (3, m/s), alpha_e (3, rad), omega_b (3, rad/s), Omega (4, rad/s)]``.
+State ``x`` (16): ``[P_e (3, m), V_b (3, m/s), alpha_e (3, rad), omega_b (3, rad/s),
+Omega (4, rad/s)]``.
 Input ``u`` (4): commanded ``[T (N), L, M, N (N m)]``; the mixer inverse gives
 ``Omega_ref = sqrt(max(chi^{-1} u, 0))`` (Eq. (11.32), clipped [A]), each motor follows
 ``Omega' = (Omega_ref - Omega)/tau`` (Eq. (11.33)). Disturbance ``d`` (6): body moment (3, N m) and
@@ -11,8 +12,8 @@ body force (3, N). Equations (Eq. (11.8)-(11.29))::
     alpha_e' = E^{-1} omega_b
     omega_b' = I^{-1} (chi[1:4] (eff_i Omega_i^2) + A omega_b - omega_b x I omega_b + M_d)
 
-with ``T_i = eff_i K_T Omega_i^2``; the moments are the rows of ``chi`` (no leading minus: Eq. (11.25)
-prints one, spec part 4 erratum 1). Nonlinear: RK4 substeps per controller period.
+with ``T_i = eff_i K_T Omega_i^2``; the moments are the rows of ``chi`` (no leading minus:
+Eq. (11.25) prints one, spec part 4 erratum 1). Nonlinear: RK4 substeps per controller period.
 """
 
 from __future__ import annotations
@@ -72,16 +73,26 @@ class Quadrotor6DOF:
 
     def init(self, n_runs: int, ts: float, substeps: int = 10) -> dict:
         p = self.params
-        v = {name: per_run(name, getattr(p, name) if getattr(self, name, None) is None
-                           else getattr(self, name), n_runs) for name in _SCALARS}
-        v["inertia"] = per_run("inertia", p.inertia if self.inertia is None else self.inertia,
-                               n_runs, (3,))
-        v["damping"] = per_run("damping", p.damping if self.damping is None else self.damping,
-                               n_runs, (3,))
+        v = {
+            name: per_run(
+                name,
+                getattr(p, name) if getattr(self, name, None) is None else getattr(self, name),
+                n_runs,
+            )
+            for name in _SCALARS
+        }
+        v["inertia"] = per_run(
+            "inertia", p.inertia if self.inertia is None else self.inertia, n_runs, (3,)
+        )
+        v["damping"] = per_run(
+            "damping", p.damping if self.damping is None else self.damping, n_runs, (3,)
+        )
         v["motor_effectiveness"] = per_run(
             "motor_effectiveness",
             np.ones(4) if self.motor_effectiveness is None else self.motor_effectiveness,
-            n_runs, (4,))
+            n_runs,
+            (4,),
+        )
         for name in ("mass", "k_thrust", "k_torque", "arm", "tau_motor"):
             if not np.all(v[name] > 0):
                 raise ParameterError(describe(name, "> 0 in every run", getattr(self, name)))
@@ -90,8 +101,13 @@ class Quadrotor6DOF:
             x0[:, 12:] = np.sqrt(v["mass"] * p.g / (4 * v["k_thrust"]))[:, None]
         else:
             x0 = per_run("x0", self.x0, n_runs, (16,))
-        return {"x": x0, "values": v, "h": ts / substeps, "substeps": substeps,
-                "chi_inv": mixer_inverse(v["k_thrust"], v["k_torque"], v["arm"])}
+        return {
+            "x": x0,
+            "values": v,
+            "h": ts / substeps,
+            "substeps": substeps,
+            "chi_inv": mixer_inverse(v["k_thrust"], v["k_torque"], v["arm"]),
+        }
 
     def output(self, state: dict) -> np.ndarray:
         return state["x"][:, :12]
@@ -110,9 +126,14 @@ class Quadrotor6DOF:
         om2 = v["motor_effectiveness"] * om * om
         thrust = v["k_thrust"][:, None] * om2
         a = v["arm"][:, None] / np.sqrt(2.0) * thrust
-        mom = np.stack([a[:, 0] - a[:, 1] - a[:, 2] + a[:, 3],
-                        a[:, 0] + a[:, 1] - a[:, 2] - a[:, 3],
-                        v["k_torque"] * (-om2[:, 0] + om2[:, 1] - om2[:, 2] + om2[:, 3])], axis=1)
+        mom = np.stack(
+            [
+                a[:, 0] - a[:, 1] - a[:, 2] + a[:, 3],
+                a[:, 0] + a[:, 1] - a[:, 2] - a[:, 3],
+                v["k_torque"] * (-om2[:, 0] + om2[:, 1] - om2[:, 2] + om2[:, 3]),
+            ],
+            axis=1,
+        )
         m = v["mass"][:, None]
         force = m * g * T[:, :, 2] + d[:, 3:6]
         force[:, 2] -= thrust.sum(axis=1)
@@ -142,12 +163,15 @@ class Quadrotor6DOF:
             v["motor_effectiveness"] = eff
         elif isinstance(event, ParameterChange) and event.name in v:
             tail = v[event.name].shape[1:]
-            v[event.name] = (per_run(event.name, event.value, n_runs, tail)
-                             if event.value is not None
-                             else v[event.name] * per_run("factor", event.factor, n_runs, tail))
+            v[event.name] = (
+                per_run(event.name, event.value, n_runs, tail)
+                if event.value is not None
+                else v[event.name] * per_run("factor", event.factor, n_runs, tail)
+            )
         else:
-            raise ParameterError(describe("event", f"a MotorLoss or a ParameterChange of one of "
-                                          f"{sorted(v)}", event))
+            raise ParameterError(
+                describe("event", f"a MotorLoss or a ParameterChange of one of {sorted(v)}", event)
+            )
         new = {**state, "values": v}
         new["chi_inv"] = mixer_inverse(v["k_thrust"], v["k_torque"], v["arm"])
         return new
