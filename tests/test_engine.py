@@ -208,3 +208,28 @@ def test_result_plot(tmp_path):
     assert len(axes) == 2
     axes[0].figure.savefig(tmp_path / "r.png")
     assert (tmp_path / "r.png").stat().st_size > 1000
+
+
+def test_matched_uncertainty_plant_linear_and_nonlinear_paths_agree():
+    # psi(x) = x given as a callable takes the RK4 path; it must match the exact linear path
+    # (RK4 at 2 kHz on a 10 rad/s system: ~1e-10)
+    A = np.array([[-0.8060, 1.0], [-9.1486, -4.59]])  # DC-8, Eq. (9.34)
+    B = np.array([[-0.04], [-4.59]])
+    theta = np.array([-2.0, -0.5])
+    u = np.sin(np.arange(200) * 0.05)[:, None]
+    cfg = SimConfig(t_end=2.0)
+    lin = LTIPlant(A=A, B=B, C=np.eye(2), Lambda=0.8, theta=theta)
+    nonlin = LTIPlant(A=A, B=B, C=np.eye(2), Lambda=0.8, theta=theta, psi=lambda x: x)
+    ra, rb = (
+        simulate(
+            Loop(
+                plant=p,
+                controller=Sequence(u),
+                reference=_zero_ref,
+                command=CommandPath(delay_samples=0),
+            ),
+            cfg,
+        )
+        for p in (lin, nonlin)
+    )
+    np.testing.assert_allclose(ra["x"], rb["x"], atol=1e-10)

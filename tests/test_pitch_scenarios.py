@@ -91,3 +91,14 @@ def test_metric_definitions_on_analytic_signals():
     assert max_error(t, e[None], 7.0)[0] == pytest.approx(math.exp(-1), rel=1e-4)
     # mean over [7, 10) of s e^{-s}, s in [0, 3): (1 - 4 e^{-3}) / 3
     assert average_error(t, e[None], 7.0)[0] == pytest.approx((1 - 4 * math.exp(-3)) / 3, rel=2e-3)
+
+
+def test_improvement_ratios_of_the_thesis():
+    # item 20: thesis ratios 1.07/0.32 = 3.34, 2.80/0.25 = 11.2, 8.53/1.04 = 8.2 (exact arithmetic);
+    # item 31: MRAC load percentages (70.1, 80.3, 91.1) from Table 13.1 (abs 0.1)
+    from adaptflight.sim.metrics import improvement
+
+    r = improvement([1.07, 4.61, 2.80], [0.32, 0.91, 0.25])
+    np.testing.assert_allclose(r["ratio"][[0, 2]], [3.34375, 11.2], rtol=1e-12)
+    assert improvement(8.53, 1.04)["ratio"] == pytest.approx(8.2019, abs=1e-4)
+    np.testing.assert_allclose(r["percent"], [70.1, 80.3, 91.1], atol=0.1)

@@ -113,3 +113,22 @@ def test_loop_delay_validation():
         axis_loops(NOM, "y", loop_delay=-0.01)
     with pytest.raises(ParameterError, match="axis must be one of"):
         axis_loops(NOM, "pitch")
+
+
+def test_pid_transfer_functions_from_the_printed_gains():
+    # items 13-14: the printed gains give the printed transfer functions: p/q
+    # (5.29, 30.1, 30.4)/(s^2 + 100 s) within 0.5 %, r (0.72, 13.5, 3.89) within 2 %,
+    # PD leads (K_P + 100 K_D) = 2.11 (printed 2.122, 1 %) and 23.01 (0.5 %)
+    from adaptflight.controllers.baseline import PIDGains
+
+    pq = PIDGains(k_p=0.298, k_i=0.304, k_d=0.050).transfer_function()
+    np.testing.assert_allclose(
+        np.asarray(pq.num[0][0]) / pq.den[0][0][0], [5.29, 30.1, 30.4], rtol=5e-3
+    )
+    r = PIDGains(k_p=0.135, k_i=0.039, k_d=0.006).transfer_function()
+    np.testing.assert_allclose(
+        np.asarray(r.num[0][0]) / r.den[0][0][0], [0.72, 13.5, 3.89], rtol=2.1e-2
+    )
+    assert 1.61 + 100 * 0.005 == pytest.approx(2.122, rel=1e-2)
+    assert 1.41 + 100 * 0.216 == pytest.approx(23.01, rel=5e-3)
+    np.testing.assert_allclose(np.asarray(pq.den[0][0]) / pq.den[0][0][0], [1, 100, 0])

@@ -96,3 +96,22 @@ def test_bad_input():
         nominal_params().with_(inertia=(0.035, 0.0, 0.05))
     with pytest.raises(ParameterError, match="tau_motor must be a finite number > 0"):
         nominal_params().with_(tau_motor=-1.0)
+
+
+def test_mrac_parameter_bounds_eq_13_27():
+    # item 9: alpha_2 Y [-0.2068, 0.1463] (abs 5e-4; printed "0.01463" is a typo), alpha_1 Y
+    # [-0.0188, 0.0216] (abs 3e-4), alpha_2 Z [-0.1494, 0.1150] (abs 5e-4)
+    from adaptflight.plants import mrac_parameter_bounds
+
+    b = mrac_parameter_bounds()
+    np.testing.assert_allclose(b["alpha_2"][1], [-0.2068, 0.1463], atol=5e-4)
+    np.testing.assert_allclose(b["alpha_1"][1], [-0.0188, 0.0216], atol=3e-4)
+    np.testing.assert_allclose(b["alpha_2"][2], [-0.1494, 0.1150], atol=5e-4)
+
+
+def test_z_axis_rate_pole():
+    # item 6 / Eq. (12.51): the thesis prints K_n A_n = -0.37 for Z, but Table 12.1 gives
+    # A33 = -19e-3 and Izz = 0.05, i.e. -0.38 exactly; -0.37 needs A33 = -0.0185. We keep the table
+    # value (docs/reproduction.md); the difference is right at the spec's abs 0.01 tolerance.
+    assert nominal_params().rate_pole[2] == pytest.approx(-0.019 / 0.05, rel=1e-12)
+    assert abs(nominal_params().rate_pole[2] - (-0.37)) <= 0.01 + 1e-12

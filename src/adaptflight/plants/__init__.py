@@ -2,7 +2,13 @@
 
 from adaptflight.plants.aircraft import ShortPeriod, dc8_short_period
 from adaptflight.plants.lti_plant import LTIPlant
-from adaptflight.plants.uncertainty import EtaBounds, UncertaintyModel, eta_bounds, ratio_moments
+from adaptflight.plants.uncertainty import (
+    EtaBounds,
+    UncertaintyModel,
+    eta_bounds,
+    mrac_parameter_bounds,
+    ratio_moments,
+)
 
 __all__ = [
     "EtaBounds",
@@ -11,5 +17,6 @@ __all__ = [
     "UncertaintyModel",
     "dc8_short_period",
     "eta_bounds",
+    "mrac_parameter_bounds",
     "ratio_moments",
 ]

@@ -1,4 +1,8 @@
-"""Generic LTI plant with matched uncertainty (thesis Eq. (8.3)), e.g. the DC-8 short period."""
+"""Generic LTI plant with matched uncertainty (thesis Eq. (8.3)), e.g. the DC-8 short period.
+
+With ``psi(x) = x`` (the default) the plant is linear and advanced exactly over each controller
+period; with a nonlinear regressor ``psi`` it is advanced by RK4 substeps.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +12,7 @@ import numpy as np
 
 from adaptflight.errors import DimensionError, describe
 from adaptflight.lti import as_ss
+from adaptflight.plants._integrate import rk4_step
 from adaptflight.plants._linear import linear_advance, linear_state, per_run
 from adaptflight.signals.events import ParameterChange
 
@@ -16,7 +21,7 @@ __all__ = ["LTIPlant"]
 
 @dataclass(frozen=True, kw_only=True)
 class LTIPlant:
-    """``x' = A x + B Lambda (u + theta^T x) + E d``, ``y = C x`` (Eq. (8.3) with ``psi(x) = x``).
+    """``x' = A x + B Lambda (u + theta^T psi(x)) + E d``, ``y = C x`` (Eq. (8.3)).
 
     Parameters
     ----------
@@ -25,7 +30,9 @@ class LTIPlant:
     Lambda : float or array_like
         Input effectiveness, scalar or per run ``(n_runs,)`` (SISO input) [-].
     theta : array_like, optional
-        Matched uncertainty weights ``(n,)`` or per run ``(n_runs, n)``; default 0 (m = 1 only).
+        Matched uncertainty weights ``(N,)`` or per run ``(n_runs, N)``; default 0 (m = 1 only).
+    psi : callable, optional
+        Regressor ``psi(x) -> (n_runs, N)`` for ``x`` of shape ``(n_runs, n)``; default ``x``.
     E : array_like, optional
         Disturbance input matrix ``(n, q)``; default ``B`` (a matched input disturbance).
     x0 : array_like, optional
@@ -37,6 +44,7 @@ class LTIPlant:
     C: object
     Lambda: object = 1.0
     theta: object = None
+    psi: object = None
     E: object = None
     x0: object = None
 
@@ -53,6 +61,10 @@ class LTIPlant:
         E = B if self.E is None else np.atleast_2d(np.asarray(self.E, float))
         if E.shape[0] != A.shape[0]:
             raise DimensionError(describe("E", f"with {A.shape[0]} rows", E.shape))
+        if self.psi is not None and not callable(self.psi):
+            raise DimensionError(describe("psi", "a callable psi(x) -> (n_runs, N)", self.psi))
+        if self.psi is not None and self.theta is None:
+            raise DimensionError(describe("theta", "given with psi", None))
         if self.theta is not None and B.shape[1] != 1:
             raise DimensionError(describe("B", "a single column when theta is given", B.shape))
         object.__setattr__(self, "_mats", (A, B, C, E))
@@ -72,22 +84,29 @@ class LTIPlant:
     def _continuous(self, n_runs: int, lam: np.ndarray, theta: np.ndarray):
         A, B, _, E = self._mats
         n = A.shape[0]
-        Ac = A[None] + lam[:, None, None] * (B[None] @ theta[:, None, :])
+        lin = np.zeros((n_runs, n)) if self.psi is not None else theta  # psi(x) = x folds into A
+        Ac = A[None] + lam[:, None, None] * (B[None] @ lin[:, None, :])
         Bc = np.concatenate(
             [lam[:, None, None] * B[None], np.broadcast_to(E, (n_runs, *E.shape))], axis=2
         )
         return Ac.reshape(n_runs, n, n), Bc
 
     def init(self, n_runs: int, ts: float, substeps: int = 1) -> dict:
-        # linear: advanced exactly over the period, whatever the substeps
+        # linear: advanced exactly over the period; with psi, `substeps` RK4 steps
         A = self._mats[0]
         n = A.shape[0]
         lam = per_run("Lambda", self.Lambda, n_runs)
-        theta = per_run("theta", np.zeros(n) if self.theta is None else self.theta, n_runs, (n,))
         x0 = per_run("x0", np.zeros(n) if self.x0 is None else self.x0, n_runs, (n,))
+        if self.psi is None:
+            theta = per_run(
+                "theta", np.zeros(n) if self.theta is None else self.theta, n_runs, (n,)
+            )
+        else:
+            N = np.asarray(self.psi(x0)).shape[1]
+            theta = per_run("theta", self.theta, n_runs, (N,))
         Ac, Bc = self._continuous(n_runs, lam, theta)
         st = linear_state(Ac, Bc, ts, x0)
-        st.update(Lambda=lam, theta=theta, ts=ts)
+        st.update(Lambda=lam, theta=theta, ts=ts, Ac=Ac, Bc=Bc, substeps=substeps)
         return st
 
     def output(self, state: dict) -> np.ndarray:
@@ -95,7 +114,24 @@ class LTIPlant:
 
     def advance(self, state: dict, u: np.ndarray, d: np.ndarray) -> dict:
         new = dict(state)
-        new["x"] = linear_advance(state, np.concatenate([u, d], axis=1))
+        ud = np.concatenate([u, d], axis=1)
+        if self.psi is None:
+            new["x"] = linear_advance(state, ud)
+            return new
+        B = self._mats[1]
+        lam, theta = state["Lambda"], state["theta"]
+        Ac, Bc = state["Ac"], state["Bc"]
+        drive = np.einsum("rij,rj->ri", Bc, ud)
+
+        def f(x):
+            unc = lam * np.sum(theta * np.asarray(self.psi(x)), axis=1)
+            return np.einsum("rij,rj->ri", Ac, x) + drive + unc[:, None] * B[:, 0]
+
+        x = state["x"]
+        h = state["ts"] / state["substeps"]
+        for _ in range(state["substeps"]):
+            x = rk4_step(f, x, h)
+        new["x"] = x
         return new
 
     def apply_event(self, state: dict, event) -> dict:
@@ -106,7 +142,7 @@ class LTIPlant:
             )
         n_runs = state["x"].shape[0]
         vals = {"Lambda": state["Lambda"], "theta": state["theta"]}
-        tail = () if event.name == "Lambda" else (state["x"].shape[1],)
+        tail = () if event.name == "Lambda" else (state["theta"].shape[1],)
         cur = vals[event.name]
         vals[event.name] = (
             per_run(event.name, event.value, n_runs, tail)
@@ -115,5 +151,12 @@ class LTIPlant:
         )
         Ac, Bc = self._continuous(n_runs, vals["Lambda"], vals["theta"])
         new = linear_state(Ac, Bc, state["ts"], state["x"])
-        new.update(Lambda=vals["Lambda"], theta=vals["theta"], ts=state["ts"])
+        new.update(
+            Lambda=vals["Lambda"],
+            theta=vals["theta"],
+            ts=state["ts"],
+            Ac=Ac,
+            Bc=Bc,
+            substeps=state["substeps"],
+        )
         return new

@@ -16,6 +16,7 @@ from adaptflight.errors import ParameterError, describe
 
 __all__ = [
     "EtaBounds",
+    "mrac_parameter_bounds",
     "UncertaintyModel",
     "eta_bounds",
     "ratio_moments",
@@ -147,6 +148,32 @@ class UncertaintyModel:
             "tau_motor": rng.uniform(*self.tau_range, size=n),
             "k_thrust_ratio": tn(1.0, self.k_thrust_rel_std, n),
         }
+
+
+def mrac_parameter_bounds(model: UncertaintyModel | None = None) -> dict[str, np.ndarray]:
+    """Intervals of the MRAC parameters ``alpha_1``, ``alpha_2`` per axis (Eq. (13.11), (13.27)).
+
+    ``alpha_2 = 1 - 1/Lambda_K`` with ``|Lambda_K - 1| <= b`` (Eq. (12.54)) and
+    ``alpha_1 = alpha_2 A_n + A_delta`` with ``|A_delta| <= n_sigma sigma_A``.
+
+    Returns
+    -------
+    dict
+        ``alpha_1`` and ``alpha_2``, each ``(3, 2)`` rows ``[low, high]`` for X, Y, Z. Thesis:
+        ``alpha_2`` Y ``[-0.2068, 0.1463]`` (printed "0.01463", a typo), Z ``[-0.1494, 0.1150]``;
+        ``alpha_1`` Y ``[-0.0188, 0.0216]``.
+    """
+    m = model or UncertaintyModel()
+    b = m.bounds["lambda_K_minus_1"]
+    kn, sk = m.input_gain_moments
+    # the thesis rounds sigma_K to 0.98 / 0.52 and K_n to 28.6 / 20 before taking 5 sigma
+    b = m.n_sigma * np.round(sk, 2) / np.round(kn, 1)
+    a2 = np.stack([1 - 1 / (1 - b), 1 - 1 / (1 + b)], axis=1)
+    an = np.asarray(m.damping_mean)[:, None]
+    da = m.n_sigma * np.asarray(m.damping_std)
+    ends = a2 * an  # alpha_2 A_n at both ends (A_n < 0 flips the order)
+    a1 = np.stack([ends.min(axis=1) - da, ends.max(axis=1) + da], axis=1)
+    return {"alpha_1": a1, "alpha_2": a2}
 
 
 @dataclass(frozen=True)

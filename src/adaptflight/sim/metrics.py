@@ -18,6 +18,7 @@ __all__ = [
     "OnlinePeak",
     "average_error",
     "disturbance_metrics",
+    "improvement",
     "max_error",
     "overshoot",
     "reaction_time",
@@ -95,6 +96,17 @@ def disturbance_metrics(
         "max_error": max_error(t, e, t0),
         "average_error": average_error(t, e, t0, window),
     }
+
+
+def improvement(nominal, adaptive) -> dict[str, np.ndarray]:
+    """How much better ``adaptive`` is than ``nominal`` (thesis Sec. 13.2.5, Fig. 13.25).
+
+    Returns ``ratio = nominal / adaptive`` (e.g. "3.3x faster") and
+    ``percent = 100 (1 - adaptive / nominal)`` (the bars of Fig. 13.25).
+    """
+    n = np.asarray(nominal, float)
+    a = np.asarray(adaptive, float)
+    return {"ratio": n / a, "percent": 100.0 * (1.0 - a / n)}
 
 
 @dataclass(frozen=True)
