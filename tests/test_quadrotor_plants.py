@@ -170,6 +170,7 @@ PLANTS = [
     AttitudePlant3(params=P),
     Quadrotor6DOF(params=P),
     LTIPlant(A=SP.A, B=SP.B, C=SP.C, Lambda=0.5, theta=SP.thesis_uncertainty[0]),
+    LTIPlant(A=SP.A, B=SP.B, C=SP.C, theta=[0.5, -1.0], psi=np.tanh),
 ]
 CONTROLLERS = [
     (CascadeAxisController(), 2, 1),
