@@ -30,14 +30,14 @@ def version() -> None:
 
 @app.command()
 def reproduce(json_out: bool = typer.Option(False, "--json", help="Machine-readable output.")):
-    """Reproduce the thesis's nominal-design analysis and print it beside the thesis values."""
-    from adaptflight.report import nominal_design_checks
+    """Reproduce the thesis's results so far and print them beside the thesis values."""
+    from adaptflight.report import all_checks
 
-    checks = nominal_design_checks()
+    checks = all_checks()
     if json_out:
         typer.echo(json.dumps([c.as_dict() for c in checks], indent=2))
         return
-    table = Table(title="adaptflight: thesis values beside ours (nominal design analysis)")
+    table = Table(title="adaptflight: thesis values beside ours")
     for col in ("item", "source", "thesis", "ours", "ratio", "tolerance", "status"):
         table.add_column(col, justify="right" if col in ("thesis", "ours", "ratio") else "left")
     style = {"match": "green", "differs": "yellow", "erratum": "magenta"}

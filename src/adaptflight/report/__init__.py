@@ -1,5 +1,11 @@
 """User-facing reports: thesis reproduction tables (plots and HTML as they land)."""
 
-from adaptflight.report.reproduction import Check, nominal_design_checks
+from adaptflight.report.reproduction import (
+    Check,
+    all_checks,
+    nominal_design_checks,
+    robustness_checks,
+    scenario_checks,
+)
 
-__all__ = ["Check", "nominal_design_checks"]
+__all__ = ["Check", "all_checks", "nominal_design_checks", "robustness_checks", "scenario_checks"]

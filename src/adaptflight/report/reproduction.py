@@ -16,7 +16,7 @@ from adaptflight.lti import l1_norm, lyapunov
 from adaptflight.plants import dc8_short_period
 from adaptflight.plants.quadrotor import nominal_params, worst_case_params
 
-__all__ = ["Check", "nominal_design_checks"]
+__all__ = ["Check", "all_checks", "nominal_design_checks", "robustness_checks", "scenario_checks"]
 
 
 @dataclass(frozen=True)
@@ -55,7 +55,9 @@ class Check:
         """``match``, ``differs`` or ``erratum``."""
         if self.erratum:
             return "erratum"
-        ok = abs(self.ours - self.thesis) <= self.abs_ + self.rel * abs(self.thesis)
+        # the last term only absorbs round-off (delays are multiples of 0.01 s)
+        slack = self.abs_ + self.rel * abs(self.thesis) + 1e-9 * max(1.0, abs(self.thesis))
+        ok = abs(self.ours - self.thesis) <= slack
         return "match" if ok else "differs"
 
     @property
@@ -192,3 +194,105 @@ def nominal_design_checks() -> list[Check]:
         )
     )
     return checks
+
+
+def scenario_checks() -> list[Check]:
+    """Scenarios S1, S3, S4 of Sec. 12.4 and the nominal rows of Tables 13.1 / 13.2."""
+    from adaptflight.scenarios import get_scenario, run_pitch
+
+    s1 = run_pitch(get_scenario("S1")).metrics
+    s3 = run_pitch(get_scenario("S3")).metrics
+    s4 = run_pitch(get_scenario("S4")).metrics
+    return [
+        Check(
+            "S1 settling time (s)",
+            "Fig. 12.6 (about 1.8 s)",
+            1.8,
+            float(s1["settling_time"][0]),
+            abs_=0.3,
+        ),
+        Check("S3 load: reaction time (s)", "Table 13.1", 1.07, s3["reaction_time"], abs_=0.12),
+        Check("S3 load: max error (deg)", "Table 13.1", 4.61, s3["max_error"], rel=0.05),
+        Check("S3 load: average error (deg)", "Table 13.1", 2.80, s3["average_error"], rel=0.06),
+        Check("S4 loss: reaction time (s)", "Table 13.2", 1.11, s4["reaction_time"], abs_=0.15),
+        Check("S4 loss: max error (deg)", "Table 13.2", 14.03, s4["max_error"], rel=0.05),
+        Check("S4 loss: average error (deg)", "Table 13.2", 8.53, s4["average_error"], rel=0.05),
+    ]
+
+
+def robustness_checks() -> list[Check]:
+    """Monte Carlo means (Tables 12.6, 12.7, 12.10, 12.11) and simulated delay margins."""
+    import math as _m
+
+    from adaptflight.analysis.delay_margin import simulated_delay_margin
+    from adaptflight.analysis.monte_carlo import monte_carlo_margins
+    from adaptflight.controllers.baseline import (
+        BacksteppingAttitude,
+        CascadeAxisController,
+        SingleAxis,
+    )
+    from adaptflight.plants.quadrotor import PitchAxisPlant
+    from adaptflight.scenarios import vehicle
+    from adaptflight.signals import Step
+    from adaptflight.sim import Loop, SimConfig
+
+    out: list[Check] = []
+    for axis, rows in (
+        ("Y", (("Table 12.6", "inner", 2.57, 76.74), ("Table 12.7", "outer", 17.07, 78.01))),
+        ("Z", (("Table 12.10", "inner", 19.56, 82.56), ("Table 12.11", "outer", 40.93, 74.20))),
+    ):
+        mc = monte_carlo_margins(2000, seed=0, axis=axis.lower())
+        for table, loop, gm, pm in rows:
+            t = mc.table(loop)["mean"]
+            out.append(
+                Check(
+                    f"MC {axis} {loop} mean g_m",
+                    table,
+                    gm,
+                    t["g_m"],
+                    rel=0.10 if axis == "Y" else 0.15,
+                )
+            )
+            out.append(Check(f"MC {axis} {loop} mean phi_m", table, pm, t["phi_m"], abs_=4.0))
+
+    def tdm(ctrl, case="nominal", n=25):
+        loop = Loop(
+            plant=PitchAxisPlant(params=vehicle(case)),
+            controller=ctrl,
+            reference=Step(amplitude=_m.radians(10)),
+        )
+        return simulated_delay_margin(loop, SimConfig(t_end=40.0), max_extra_samples=n).margin
+
+    out.append(
+        Check(
+            "TDM cascade, nominal (s)",
+            "Table 13.12",
+            0.07,
+            tdm(CascadeAxisController(u_sat=None)),
+            abs_=0.01,
+        )
+    )
+    out.append(
+        Check(
+            "TDM cascade, min phi_m case (s)",
+            "Table 13.12",
+            0.03,
+            tdm(CascadeAxisController(u_sat=None), "worst"),
+            abs_=0.01,
+        )
+    )
+    out.append(
+        Check(
+            "TDM backstepping, nominal (s)",
+            "Sec. 13.7.1",
+            0.14,
+            tdm(SingleAxis(controller=BacksteppingAttitude())),
+            abs_=0.02,
+        )
+    )
+    return out
+
+
+def all_checks() -> list[Check]:
+    """Every reproduction check implemented so far."""
+    return nominal_design_checks() + scenario_checks() + robustness_checks()
