@@ -33,7 +33,9 @@ def plot_result(result, signals=("y", "u"), runs=None, ax=None):
         data = result.signals[name]
         for i in runs:
             for c in range(data.shape[2]):
-                a.plot(result.t, data[i, :, c], lw=1)
+                a.plot(result.t, data[i, :, c], lw=1, label=f"run {i}, {name}[{c}]")
+        if len(a.lines) <= 8:
+            a.legend(fontsize="small", loc="best")
         a.set_ylabel(name)
         a.grid(True, alpha=0.3)
     ax[-1].set_xlabel("t [s]")
