@@ -122,10 +122,13 @@ class LTIPlant:
         lam, theta = state["Lambda"], state["theta"]
         Ac, Bc = state["Ac"], state["Bc"]
         drive = np.einsum("rij,rj->ri", Bc, ud)
+        AcT = Ac[0].T if state["shared"] else None
+        lb = lam[:, None] * B[:, 0]
 
         def f(x):
-            unc = lam * np.sum(theta * np.asarray(self.psi(x)), axis=1)
-            return np.einsum("rij,rj->ri", Ac, x) + drive + unc[:, None] * B[:, 0]
+            unc = np.sum(theta * self.psi(x), axis=1)
+            lin = x @ AcT if AcT is not None else np.einsum("rij,rj->ri", Ac, x)
+            return lin + drive + unc[:, None] * lb
 
         x = state["x"]
         h = state["ts"] / state["substeps"]

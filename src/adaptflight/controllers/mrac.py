@@ -1,0 +1,248 @@
+"""Classical MRAC schemes (thesis Ch. 4): direct MRAC (Sec. 4.2) and indirect MRAC (Sec. 4.3).
+
+Working plant (Eq. (4.18)): ``x' = A_n x + B Lambda (u + theta^T psi(x))``, the full state measured.
+Controllers are discrete (period ``ts``): the reference model / predictor is discretised exactly
+(ZOH) and the adaptive laws take forward-Euler steps through :class:`~adaptflight.laws.AdaptiveLaw`,
+so every option of the library (projection, dead zone, modifications, adaptive gain) applies.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from adaptflight.errors import DimensionError, ParameterError, describe
+from adaptflight.laws import AdaptiveLaw, IntervalProjection
+from adaptflight.laws._validate import positive
+from adaptflight.lti import lyapunov, spectral_abscissa
+from adaptflight.lti.discrete import zoh_discretize
+
+__all__ = ["DirectMRAC", "IndirectMRAC"]
+
+
+def _identity(x: np.ndarray) -> np.ndarray:
+    return x
+
+
+def _model(A_n, B, K_r, Q, ts):
+    A = np.atleast_2d(np.asarray(A_n, float))
+    n = A.shape[0]
+    if A.shape != (n, n):
+        raise DimensionError(describe("A_n", "square", A.shape))
+    if not spectral_abscissa(A) < 0:
+        raise ParameterError(
+            describe("A_n", "Hurwitz (the reference model must be stable)", A.tolist())
+        )
+    Bm = np.asarray(B, float).reshape(n, -1)
+    Kr = np.atleast_2d(np.asarray(K_r, float))
+    if Kr.shape[0] != Bm.shape[1]:
+        raise DimensionError(describe("K_r", f"with {Bm.shape[1]} rows (one per input)", Kr.shape))
+    Qm = np.eye(n) if Q is None else np.atleast_2d(np.asarray(Q, float))
+    P = lyapunov(A, Qm)
+    positive("ts", ts)
+    Phi, Gam = zoh_discretize(A, np.eye(n), ts)
+    return A, Bm, Kr, P, Phi, Gam
+
+
+@dataclass(frozen=True, kw_only=True)
+class DirectMRAC:
+    """Direct MRAC (Eq. (4.19)-(4.31)), ``e = x_n - x``.
+
+    ::
+
+        x_n' = A_n x_n + B K_r r                      reference model (4.19)
+        u    = -theta^T psi(x) + K_r_hat^T r          (4.23, dimension fix E2)
+        theta'   = -Gamma_1 psi e^T P B               (4.30)
+        K_r_hat' = +Gamma_2 r e^T P B                 (4.31)
+
+    Parameters
+    ----------
+    A_n, B, K_r : array_like
+        Reference model ``(n, n)`` Hurwitz, input matrix ``(n, m)``, command gain ``(m, n_r)``.
+    theta_law : AdaptiveLaw
+        Law (gain and options) of ``theta_hat (N, m)``.
+    kr_law : AdaptiveLaw, optional
+        Law of ``K_r_hat (n_r, m)``; ``None`` keeps ``K_r_hat = kr0`` fixed (e.g. the example of
+        Sec. 6.1, ``u = -theta x + r``).
+    psi : callable, optional
+        Regressor ``psi(x) -> (n_runs, N)``; default ``x``.
+    Q : array_like, optional
+        Lyapunov weight (``P A_n + A_n^T P = -Q``); default identity.
+    theta0, kr0 : array_like, optional
+        Initial estimates (default 0).
+    ts : float
+        Controller period, s.
+    """
+
+    A_n: object
+    B: object
+    K_r: object
+    theta_law: AdaptiveLaw
+    kr_law: AdaptiveLaw | None = None
+    psi: Callable = _identity
+    Q: object = None
+    theta0: object = None
+    kr0: object = None
+    ts: float = 0.01
+
+    def __post_init__(self):
+        object.__setattr__(self, "_m", _model(self.A_n, self.B, self.K_r, self.Q, self.ts))
+
+    @property
+    def P(self) -> np.ndarray:
+        """Lyapunov matrix of ``A_n``."""
+        return self._m[3]
+
+    @property
+    def n_outputs(self) -> int:
+        return self._m[1].shape[1]
+
+    def init(self, n_runs: int) -> dict:
+        A, B, Kr, *_ = self._m
+        n, m = B.shape
+        N = self.psi(np.zeros((1, n))).shape[1]
+        th0 = np.zeros((N, m)) if self.theta0 is None else self.theta0
+        kr0 = np.zeros((Kr.shape[1], m)) if self.kr0 is None else self.kr0
+        kr = (AdaptiveLaw(gamma=1.0) if self.kr_law is None else self.kr_law).init(n_runs, kr0)
+        return {"x_n": np.zeros((n_runs, n)), "theta": self.theta_law.init(n_runs, th0), "k_r": kr}
+
+    def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
+        A, B, Kr, P, Phi, Gam = self._m
+        x = y
+        e = state["x_n"] - x
+        ePB = e @ (P @ B)
+        psi = self.psi(x)
+        th, kr = state["theta"]["theta"], state["k_r"]["theta"]
+        u = -np.einsum("rn,rnm->rm", psi, th) + np.einsum("rj,rjm->rm", r, kr)
+        new = {
+            "theta": self.theta_law.step(state["theta"], self.ts, psi, ePB, e),
+            "k_r": (
+                state["k_r"]
+                if self.kr_law is None
+                else self.kr_law.step(state["k_r"], self.ts, -r, ePB, e)
+            ),
+            "x_n": state["x_n"] @ Phi.T + (r @ Kr.T @ B.T) @ Gam.T,
+        }
+        n_runs = x.shape[0]
+        return (
+            new,
+            u,
+            {
+                "x_ref": state["x_n"],
+                "e": e,
+                "theta": th.reshape(n_runs, -1),
+                "k_r": kr.reshape(n_runs, -1),
+            },
+        )
+
+    def lyapunov_function(self, e, theta, kr, theta_true, kr_ideal, Lambda=1.0) -> np.ndarray:
+        """``V = e^T P e + Tr(dtheta^T G1^-1 dtheta L) + Tr(dK^T G2^-1 dK L)`` (Eq. (4.26)), for
+        constant scalar gains without options; arrays with the batch axis first."""
+        P = self.P
+        g1 = float(np.asarray(self.theta_law.gamma).ravel()[0])
+        g2 = float(np.asarray(self.kr_law.gamma).ravel()[0])
+        dth = theta - theta_true
+        dk = kr - kr_ideal
+        return np.einsum("...i,ij,...j->...", e, P, e) + Lambda * (
+            np.sum(dth * dth, axis=(-2, -1)) / g1 + np.sum(dk * dk, axis=(-2, -1)) / g2
+        )
+
+
+@dataclass(frozen=True, kw_only=True)
+class IndirectMRAC:
+    """Indirect MRAC (Eq. (4.36)-(4.49)), ``e = x_hat - x``.
+
+    ::
+
+        x_hat' = A_n x_hat + B Lambda_hat (u + theta^T psi(x))       predictor (4.37)
+        u      = -theta^T psi(x) + Lambda_hat^{-1} K_r r              (4.38)
+        theta'      = -Gamma_theta psi e^T P B                        (4.47)
+        Lambda_hat' = -Gamma_Lambda diag((B^T P e)_i (u + theta^T psi)_i)   (4.48, transposed: E6)
+
+    ``Lambda_hat`` is diagonal; it must stay invertible, so it is projected onto
+    ``[lambda_min, lambda_max]`` (an :class:`~adaptflight.laws.IntervalProjection`, [A]).
+
+    Parameters
+    ----------
+    A_n, B, K_r : array_like
+    theta_law : AdaptiveLaw
+    gamma_lambda : float or array_like (m,)
+        Gain of ``Lambda_hat``.
+    lambda_bounds : (float, float)
+        Interval of each ``Lambda_hat_ii``; the lower bound must be > 0.
+    lambda0 : float or array_like (m,)
+        Initial ``Lambda_hat`` diagonal (default 1).
+    psi, Q, theta0, ts : as in :class:`DirectMRAC`
+    """
+
+    A_n: object
+    B: object
+    K_r: object
+    theta_law: AdaptiveLaw
+    gamma_lambda: object = 1.0
+    lambda_bounds: tuple[float, float] = (0.05, 20.0)
+    lambda0: object = 1.0
+    psi: Callable = _identity
+    Q: object = None
+    theta0: object = None
+    ts: float = 0.01
+    eps: float = 0.1
+
+    def __post_init__(self):
+        object.__setattr__(self, "_m", _model(self.A_n, self.B, self.K_r, self.Q, self.ts))
+        lo, hi = self.lambda_bounds
+        if not (0 < lo < hi):
+            raise ParameterError(describe("lambda_bounds", "0 < low < high", self.lambda_bounds))
+        g = np.atleast_1d(np.asarray(self.gamma_lambda, float))
+        if not np.all(g > 0):
+            raise ParameterError(describe("gamma_lambda", "> 0", self.gamma_lambda))
+        object.__setattr__(self, "_proj", IntervalProjection(low=lo, high=hi, eps=self.eps))
+
+    @property
+    def P(self) -> np.ndarray:
+        return self._m[3]
+
+    @property
+    def n_outputs(self) -> int:
+        return self._m[1].shape[1]
+
+    def init(self, n_runs: int) -> dict:
+        A, B, *_ = self._m
+        n, m = B.shape
+        N = self.psi(np.zeros((1, n))).shape[1]
+        th0 = np.zeros((N, m)) if self.theta0 is None else self.theta0
+        lam = np.broadcast_to(np.asarray(self.lambda0, float), (m,))
+        return {
+            "x_hat": np.zeros((n_runs, n)),
+            "theta": self.theta_law.init(n_runs, th0),
+            "lambda": np.broadcast_to(lam, (n_runs, m)).copy(),
+        }
+
+    def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
+        A, B, Kr, P, Phi, Gam = self._m
+        x = y
+        e = state["x_hat"] - x
+        ePB = e @ (P @ B)
+        psi = self.psi(x)
+        th = state["theta"]["theta"]
+        lam = state["lambda"]
+        tpsi = np.einsum("rn,rnm->rm", psi, th)
+        u = -tpsi + (r @ Kr.T) / lam
+        v = u + tpsi
+        ylam = (-v * ePB)[:, None, :]
+        g = np.atleast_1d(np.asarray(self.gamma_lambda, float))
+        dlam = self._proj.apply(lam[:, None, :], ylam, np.eye(1))[:, 0, :] * g
+        lam_new = self._proj.contain((lam + self.ts * dlam)[:, None, :])[:, 0, :]
+        new = {
+            "theta": self.theta_law.step(state["theta"], self.ts, psi, ePB, e),
+            "lambda": lam_new,
+            "x_hat": state["x_hat"] @ Phi.T + ((lam * v) @ B.T) @ Gam.T,
+        }
+        n_runs = x.shape[0]
+        return (
+            new,
+            u,
+            {"x_hat": state["x_hat"], "e": e, "theta": th.reshape(n_runs, -1), "lambda": lam},
+        )

@@ -1,0 +1,190 @@
+"""The base adaptive law of the library (thesis Eq. (16.1)-(16.5)) with composable options.
+
+::
+
+    theta' = Proj_Gamma( theta,  mu(|e|) (-psi e^T P B) + sum_i y_i )          P, DZ, RM
+    Gamma  = constant, or Gamma(t) from a gain law                              K
+
+Options: ``projection`` (P), ``dead_zone`` (DZ), ``modifications`` (RM, any additive term), and
+``gain`` (K, a time-varying gain such as :class:`~adaptflight.laws.CovarianceGain`). The discrete
+step is forward Euler at the controller period followed by the projection's containment, so the
+estimate can never leave its set.
+
+Shapes: ``theta`` ``(n_runs, N, m)``; ``psi`` ``(n_runs, N)``; ``ePB`` (the row ``e^T P B``)
+``(n_runs, m)``; ``e`` ``(n_runs, n)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from adaptflight.errors import DimensionError, ParameterError, describe
+from adaptflight.laws._validate import gain_matrix, positive
+
+__all__ = ["AdaptiveLaw", "CovarianceGain"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class CovarianceGain:
+    """Covariance adaptive gain with forgetting (Eq. (6.66)-(6.71))::
+
+        Gamma' = alpha_1 Gamma - alpha_2 Gamma psi psi^T Gamma,  alpha_1 = alpha_10 (1 - |Gamma|/K)
+
+    (spectral norm), so ``|Gamma|`` stays bounded by ``K`` (ref. [19] of the thesis).
+    """
+
+    alpha_10: float
+    k_alpha: float
+    alpha_2: float
+
+    def __post_init__(self):
+        positive("alpha_10", self.alpha_10)
+        positive("k_alpha", self.k_alpha)
+        positive("alpha_2", self.alpha_2, allow_zero=True)
+
+    def rate(self, G: np.ndarray, psi: np.ndarray) -> np.ndarray:
+        norm = np.linalg.norm(G, ord=2, axis=(1, 2))
+        a1 = self.alpha_10 * (1 - norm / self.k_alpha)
+        Gp = np.einsum("rij,rj->ri", G, psi)
+        return a1[:, None, None] * G - self.alpha_2 * Gp[:, :, None] * Gp[:, None, :]
+
+
+@dataclass(frozen=True, kw_only=True)
+class AdaptiveLaw:
+    """``theta' = Proj_Gamma(theta, -mu psi e^T P B + modifications)``.
+
+    Parameters
+    ----------
+    gamma : float, array_like (N,) or (N, N)
+        Adaptation gain (symmetric positive definite); with ``gain`` it is ``Gamma(0)``.
+    projection : BallProjection or IntervalProjection, optional
+    dead_zone : DeadZone, optional
+    modifications : tuple
+        Terms with ``term(theta, psi, ePB, ctx) -> (y, scaled)``.
+    gain : CovarianceGain, optional
+        Time-varying gain law.
+    """
+
+    gamma: object
+    projection: object = None
+    dead_zone: object = None
+    modifications: tuple = ()
+    gain: object = None
+
+    def __post_init__(self):
+        g = gain_matrix("gamma", self.gamma) if np.ndim(self.gamma) else None
+        if g is None:
+            positive("gamma", self.gamma)
+        # validated once; a scalar gain stays a float (the cheap path of the hot loop)
+        object.__setattr__(self, "_g", float(self.gamma) if g is None else g)
+        object.__setattr__(self, "_cache", {})
+        from adaptflight.laws.projection import IntervalProjection
+
+        if (
+            isinstance(self.projection, IntervalProjection)
+            and g is not None
+            and not np.allclose(g, np.diag(np.diag(g)))
+        ):
+            raise ParameterError(
+                describe("gamma", "diagonal with an IntervalProjection", self.gamma)
+            )
+        for m in self.modifications:
+            if not hasattr(m, "term"):
+                raise ParameterError(describe("modifications", "objects with a term() method", m))
+
+    def _gamma(self, N: int) -> np.ndarray:
+        G = self._cache.get(N)
+        if G is None:
+            G = gain_matrix("gamma", self.gamma, N)
+            self._cache[N] = G
+        return G
+
+    def init(self, n_runs: int, theta0) -> dict:
+        """State ``{"theta": (n_runs, N, m)[, "gamma": (n_runs, N, N)]}``; ``theta0`` is ``(N,)``,
+        ``(N, m)`` or per run ``(n_runs, N, m)``."""
+        t0 = np.asarray(theta0, dtype=float)
+        if t0.ndim == 1:
+            t0 = t0[:, None]
+        if t0.ndim == 2:
+            t0 = np.broadcast_to(t0, (n_runs, *t0.shape))
+        if t0.ndim != 3 or t0.shape[0] != n_runs:
+            raise DimensionError(
+                describe("theta0", f"of shape (N,), (N, m) or ({n_runs}, N, m)", np.shape(theta0))
+            )
+        N = t0.shape[1]
+        G = self._gamma(N)
+        if self.projection is not None:
+            self.projection.check_shape(t0.shape[1:])
+        st = {"theta": t0.copy()}
+        if self.gain is not None:
+            st["gamma"] = np.broadcast_to(G, (n_runs, N, N)).copy()
+        return st
+
+    def rate(
+        self,
+        state: dict,
+        psi: np.ndarray,
+        ePB: np.ndarray,
+        e: np.ndarray | None = None,
+        ctx: dict | None = None,
+    ) -> dict:
+        """Time derivatives of the state (``theta`` and, with a gain law, ``gamma``)."""
+        theta = state["theta"]
+        N = theta.shape[1]
+        if psi.shape != theta.shape[:2]:
+            raise DimensionError(
+                describe("psi", f"of shape {theta.shape[:2]} (n_runs, N)", psi.shape)
+            )
+        y = -psi[:, :, None] * ePB[:, None, :]
+        if self.dead_zone is not None:
+            if e is None:
+                raise DimensionError(describe("e", "given with a dead zone", None))
+            y = y * self.dead_zone.factor(np.linalg.norm(e, axis=1))[:, None, None]
+        direct = 0.0
+        for m in self.modifications:
+            term, scaled = m.term(theta, psi, ePB, ctx)
+            if scaled:
+                y = y + term
+            else:
+                direct = direct + term
+        out = {}
+        if self.gain is not None:
+            G = state["gamma"]
+            if self.projection is not None:
+                dth = np.stack(
+                    [
+                        self.projection.apply(theta[i : i + 1], y[i : i + 1], G[i])[0]
+                        for i in range(theta.shape[0])
+                    ]
+                )
+            else:
+                dth = np.einsum("rij,rjk->rik", G, y)
+            out["gamma"] = self.gain.rate(G, psi)
+        elif self.projection is not None:
+            dth = self.projection.apply(theta, y, self._gamma(N))
+        elif isinstance(self._g, float):
+            dth = self._g * y
+        else:
+            dth = np.einsum("ij,rjk->rik", self._g, y)
+        out["theta"] = dth + direct
+        return out
+
+    def step(
+        self,
+        state: dict,
+        ts: float,
+        psi: np.ndarray,
+        ePB: np.ndarray,
+        e: np.ndarray | None = None,
+        ctx: dict | None = None,
+    ) -> dict:
+        """Forward-Euler step of ``ts`` seconds; the projection's set is never left."""
+        r = self.rate(state, psi, ePB, e, ctx)
+        new = {k: state[k] + ts * r[k] for k in r}
+        if self.projection is not None:
+            new["theta"] = self.projection.contain(new["theta"])
+        if "gamma" in new:
+            new["gamma"] = 0.5 * (new["gamma"] + np.swapaxes(new["gamma"], 1, 2))
+        return new

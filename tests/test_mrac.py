@@ -1,0 +1,164 @@
+"""Direct and indirect MRAC (thesis Sec. 4.2-4.3) and the parameter-drift example of Sec. 6.1."""
+
+import numpy as np
+import pytest
+
+from adaptflight.controllers import DirectMRAC, IndirectMRAC
+from adaptflight.errors import ParameterError
+from adaptflight.laws import (
+    AdaptiveLaw,
+    EModification,
+    OptimalModification,
+    SigmaModification,
+)
+from adaptflight.lti import excitation
+from adaptflight.plants import LTIPlant
+from adaptflight.sim import CommandPath, Loop, SimConfig, check_controller, simulate
+
+
+def _run(plant, ctrl, ref, t_end, rate, log_every=1):
+    return simulate(
+        Loop(plant=plant, controller=ctrl, reference=ref, command=CommandPath(delay_samples=0)),
+        SimConfig(t_end=t_end, controller_rate=rate, plant_rate=rate, log_every=log_every),
+    )
+
+
+def test_python_control_oracle():
+    # python-control examples/mrac_siso_lyapunov.py: plant a = -1, b = 0.5; model a_m = -2,
+    # b_m = 2 -> k_r* = b_m/b = 4, k_x* = (a_m - a)/b = -2. In the form of Eq. (4.18):
+    # A_n = -2, B = 2, Lambda = 0.25, theta = 2 (u = -theta x + K_r r). A two-sine reference (PE),
+    # gamma = 4, 100 s at 100 Hz: within 2 %.
+    mrac = DirectMRAC(
+        A_n=[[-2.0]],
+        B=[[2.0]],
+        K_r=[[1.0]],
+        theta_law=AdaptiveLaw(gamma=4.0),
+        kr_law=AdaptiveLaw(gamma=4.0),
+        ts=0.01,
+    )
+    plant = LTIPlant(A=[[-2.0]], B=[[2.0]], C=[[1.0]], Lambda=0.25, theta=[2.0])
+    res = _run(plant, mrac, lambda t: np.sin(0.5 * t) + np.sin(1.7 * t), 100.0, 100)
+    assert res["k_r"][0, -1, 0] == pytest.approx(4.0, rel=0.02)
+    assert -res["theta"][0, -1, 0] == pytest.approx(-2.0, rel=0.02)  # k_x = -theta
+
+
+A_N = np.array([[0.0, 1.0], [-4.0, -2.8]])
+B_N = np.array([[0.0], [1.0]])
+THETA = np.array([1.5, -0.7, 2.0])
+LAM = 0.6
+
+
+def _psi(x):
+    return np.stack([x[:, 0], x[:, 1], np.tanh(x[:, 0])], axis=1)
+
+
+def _ref(t):
+    return np.sin(t) + 0.5 * np.sin(3.1 * t)
+
+
+PLANT = LTIPlant(A=A_N, B=B_N, C=np.eye(2), Lambda=LAM, theta=THETA, psi=_psi, x0=[1.0, 0.0])
+
+
+def test_direct_mrac_lyapunov_and_spec_example():
+    # spec part 2 Sec. 4.2 [R] (continuous): V 7.38 -> 0.072 over 200 s, |e| ~ 0.03,
+    # K_r_hat = 6.41 (ideal 4/0.6 = 6.667), theta_hat = [1.81, -0.93, 1.38]. Here at 250 Hz.
+    mrac = DirectMRAC(
+        A_n=A_N,
+        B=B_N,
+        K_r=[[4.0]],
+        theta_law=AdaptiveLaw(gamma=5.0),
+        kr_law=AdaptiveLaw(gamma=5.0),
+        psi=_psi,
+        ts=0.004,
+    )
+    res = _run(PLANT, mrac, _ref, 200.0, 250, log_every=5)
+    e = res["e"][0]
+    th = res["theta"][0].reshape(-1, 3, 1)
+    kr = res["k_r"][0].reshape(-1, 1, 1)
+    V = mrac.lyapunov_function(e, th, kr, THETA[:, None], np.array([[4 / LAM]]), LAM)
+    assert V[0] == pytest.approx(7.385, abs=0.01)
+    assert V[-1] == pytest.approx(0.072, rel=0.1)
+    # non-increasing up to the O(ts) discretisation of the laws (continuous theory: exactly)
+    assert np.diff(V).max() <= 1e-6 * V[0]
+    # Eq. (4.33)-(4.35): |e(t)| <= sqrt(V(0)/lambda_min(P))
+    bound = np.sqrt(V[0] / np.linalg.eigvalsh(mrac.P).min())
+    assert np.linalg.norm(e, axis=1).max() <= bound
+    assert kr[-1, 0, 0] == pytest.approx(6.41, abs=0.05)
+    np.testing.assert_allclose(th[-1, :, 0], [1.81, -0.93, 1.38], atol=0.05)
+    # the regressor [x, tanh x1, r] is persistently exciting under the two-sine reference
+    reg = np.concatenate([res["x"][0], np.tanh(res["x"][0][:, :1]), res["r"][0]], axis=1)
+    assert excitation(reg[len(reg) // 2 :], 0.02, 10.0) > 1e-3
+
+
+def test_indirect_mrac_identifies_lambda():
+    # spec Sec. 4.3 [R]: Lambda_0 = 1, Gamma_theta = 5, Gamma_Lambda = 2: Lambda_hat -> 0.6004
+    # after 200 s, min over the run 0.31 (so the projection floor 0.05 is never active)
+    ind = IndirectMRAC(
+        A_n=A_N,
+        B=B_N,
+        K_r=[[4.0]],
+        theta_law=AdaptiveLaw(gamma=5.0),
+        gamma_lambda=2.0,
+        psi=_psi,
+        ts=0.004,
+    )
+    res = _run(PLANT, ind, _ref, 200.0, 250, log_every=5)
+    lam = res["lambda"][0, :, 0]
+    assert lam[-1] == pytest.approx(0.6, abs=0.005)
+    assert 0.05 < lam.min() < 0.6
+    assert np.linalg.norm(res["e"][0, -1]) < 0.02
+
+
+def _drift(law):
+    # Sec. 6.1: x' = -0.1 x + tau, tau = 0.5/(s + 0.5) u (unmodelled), x_n' = -x_n + r, r = 1,
+    # u = -theta x + r, theta' = -Gamma x e / 2 (P = 1/2); 100 s at the thesis's 100 Hz
+    plant = LTIPlant(
+        A=[[-0.1, 1.0], [0.0, -0.5]], B=[[0.0], [0.5]], C=[[1.0, 0.0]], E=np.zeros((2, 1))
+    )
+    ctrl = DirectMRAC(A_n=[[-1.0]], B=[[1.0]], K_r=[[1.0]], theta_law=law, kr0=[[1.0]], ts=0.01)
+    res = _run(plant, ctrl, np.ones_like, 100.0, 100)
+    return res["theta"][0, :, 0], res["e"][0, :, 0]
+
+
+def test_parameter_drift_example_6_1():
+    # spec Sec. 6.1 [R]: Gamma = 0.1: theta(100) in [0.85, 0.95], |e(100)| < 0.02;
+    # Gamma = 40: max |theta| > 10 (bursting)
+    th, e = _drift(AdaptiveLaw(gamma=0.1))
+    assert 0.85 <= th[-1] <= 0.95 and abs(e[-1]) < 0.02
+    th, _ = _drift(AdaptiveLaw(gamma=40.0))
+    assert np.abs(th).max() > 10
+
+
+@pytest.mark.parametrize(
+    "mod",
+    [
+        SigmaModification(sigma=1.0),
+        EModification(sigma=1.0),
+        OptimalModification(sigma=1.0, A_n=[[-1.0]], B=[[1.0]]),
+    ],
+    ids=lambda m: type(m).__name__,
+)
+def test_modifications_bound_the_drift(mod):
+    # spec Sec. 6.1 [R] at Gamma = 40, sigma = 1: max|theta| 0.91 / 1.59 / 0.90; test: < 2
+    th, _ = _drift(AdaptiveLaw(gamma=40.0, modifications=(mod,)))
+    assert np.abs(th).max() < 2.0
+
+
+def test_mrac_conforms_and_validates():
+    mrac = DirectMRAC(
+        A_n=A_N,
+        B=B_N,
+        K_r=[[4.0]],
+        theta_law=AdaptiveLaw(gamma=5.0),
+        kr_law=AdaptiveLaw(gamma=5.0),
+        psi=_psi,
+    )
+    check_controller(mrac, 2)
+    ind = IndirectMRAC(A_n=A_N, B=B_N, K_r=[[4.0]], theta_law=AdaptiveLaw(gamma=5.0), psi=_psi)
+    check_controller(ind, 2)
+    with pytest.raises(ParameterError, match="A_n must be Hurwitz"):
+        DirectMRAC(A_n=[[1.0]], B=[[1.0]], K_r=[[1.0]], theta_law=AdaptiveLaw(gamma=1.0))
+    with pytest.raises(ParameterError, match="lambda_bounds must be 0 < low < high"):
+        IndirectMRAC(
+            A_n=A_N, B=B_N, K_r=[[4.0]], theta_law=AdaptiveLaw(gamma=1.0), lambda_bounds=(0.0, 2.0)
+        )
