@@ -129,7 +129,8 @@ def test_optimal_modification_damping_and_sigma_max():
     mod = OptimalModification(sigma=1.0, A_n=A, B=B)
     M = mod._M
     assert np.linalg.eigvalsh(0.5 * (M + M.T)).max() < 0  # sym(B^T P A_n^-1 B) < 0 (spec 6.5 (a))
-    # scalar closed form (spec Sec. 6.5 (b)): A_n = -a, B = b, Q = q -> sigma_max = 4 a^2/(b^2 th0^2)
+    # scalar closed form (spec Sec. 6.5 (b)): A_n = -a, B = b, Q = q:
+    # sigma_max = 4 a^2/(b^2 th0^2)
     a, b, q, th0 = 2.0, 3.0, 1.7, 0.8
     sm = OptimalModification(sigma=1.0, A_n=[[-a]], B=[[b]], Q=[[q]]).sigma_max(th0)
     assert sm == pytest.approx(4 * a * a / (b * b * th0 * th0), rel=1e-12)

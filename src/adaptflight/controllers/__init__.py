@@ -1,5 +1,6 @@
 """Controllers: baselines, classical MRAC and L1, and the augmentation of a black-box baseline."""
 
+from adaptflight.controllers.l1 import L1InputGain
 from adaptflight.controllers.mrac import DirectMRAC, IndirectMRAC
 
-__all__ = ["DirectMRAC", "IndirectMRAC"]
+__all__ = ["DirectMRAC", "IndirectMRAC", "L1InputGain"]

@@ -163,7 +163,9 @@ class AdaptiveLaw:
                 dth = np.einsum("rij,rjk->rik", G, y)
             out["gamma"] = self.gain.rate(G, psi)
         elif self.projection is not None:
-            dth = self.projection.apply(theta, y, self._gamma(N))
+            dth = self.projection.apply(
+                theta, y, self._g if isinstance(self._g, float) else self._gamma(N)
+            )
         elif isinstance(self._g, float):
             dth = self._g * y
         else:

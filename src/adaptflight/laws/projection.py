@@ -9,7 +9,8 @@ centre, Eq. (6.20)-(6.26), written directly in ``theta``)::
 ``Omega_0 = {f <= 0}`` (radius ``theta_max/sqrt(1+eps)``, where ``y`` passes unchanged) and
 ``Omega_1 = {f <= 1}`` (radius ``theta_max``, never left). The Gamma-weighted operator::
 
-    Proj_G(theta, y) = G y - G grad f grad f^T G y f / (grad f^T G grad f)   if f > 0 and y^T G grad f > 0
+    Proj_G(theta, y) = G y - G grad f grad f^T G y f / (grad f^T G grad f)
+                                                     if f > 0 and y^T G grad f > 0
                      = G y                                                     otherwise
 
 (the printed Eq. (6.14) mixes the weighted and unweighted forms, spec erratum E16). The law is
@@ -19,9 +20,9 @@ Matrix parameters ``theta`` of shape ``(N, m)`` are projected column by column, 
 own set. :class:`IntervalProjection` treats every element as its own 1-D set (the thesis's quadrotor
 bounds, e.g. Eq. (13.27)); it requires a diagonal gain.
 
-The discrete step :meth:`BallProjection.step` integrates ``theta + ts Proj(theta, y)`` and then maps a
-result outside ``Omega_1`` radially back onto its boundary, so a sampled estimate can never leave
-the set whatever the step size.
+A discrete law step (:meth:`~adaptflight.laws.AdaptiveLaw.step`) integrates
+``theta + ts Proj(theta, y)`` and then :meth:`contain` maps a result outside ``Omega_1`` back onto
+its boundary, so a sampled estimate can never leave the set whatever the step size.
 """
 
 from __future__ import annotations
@@ -86,28 +87,42 @@ class BallProjection:
         r = np.atleast_1d(np.asarray(self.radius, float))
         return r * np.sqrt(1 + self.eps) if self.mode == "truth_in_prior" else r
 
-    def _center(self, theta: np.ndarray) -> np.ndarray:
-        c = np.asarray(self.center, float)
-        if c.ndim == 1:
-            c = c[:, None]
-        return np.broadcast_to(c, theta.shape[-2:])
+    def _geometry(self, shape: tuple[int, int]):
+        """Centre ``(N, m)``, ``theta_max`` and ``theta_max^2`` per column, cached per shape."""
+        cache = self.__dict__.setdefault("_cache", {})
+        if shape not in cache:
+            c = np.asarray(self.center, float)
+            if c.ndim == 1:
+                c = c[:, None]
+            tm = np.broadcast_to(self.theta_max, (shape[1],)).copy()
+            cache[shape] = (np.broadcast_to(c, shape).copy(), tm, tm * tm)
+        return cache[shape]
 
     def f(self, theta: np.ndarray) -> np.ndarray:
         """Convex function per column, shape ``(..., m)``."""
-        d = theta - self._center(theta)
-        tm2 = self.theta_max**2
+        c, _, tm2 = self._geometry(theta.shape[-2:])
+        d = theta - c
         return ((1 + self.eps) * np.sum(d * d, axis=-2) - tm2) / (self.eps * tm2)
 
     def grad(self, theta: np.ndarray) -> np.ndarray:
         """Gradient of :meth:`f`, shape of ``theta``."""
-        return 2 * (1 + self.eps) * (theta - self._center(theta)) / (self.eps * self.theta_max**2)
+        c, _, tm2 = self._geometry(theta.shape[-2:])
+        return 2 * (1 + self.eps) * (theta - c) / (self.eps * tm2)
 
-    def apply(self, theta: np.ndarray, y: np.ndarray, gamma: np.ndarray) -> np.ndarray:
-        """``Proj_Gamma(theta, y)`` for ``theta, y`` of shape ``(n_runs, N, m)``, Gamma ``(N, N)``."""
-        gy = np.einsum("ij,rjk->rik", gamma, y)
-        gf = self.grad(theta)
-        ggf = np.einsum("ij,rjk->rik", gamma, gf)
-        f = self.f(theta)
+    def apply(self, theta: np.ndarray, y: np.ndarray, gamma) -> np.ndarray:
+        """``Proj_Gamma(theta, y)`` for ``theta, y`` of shape ``(n_runs, N, m)``; ``gamma`` a float
+        or an ``(N, N)`` matrix."""
+        c, _, tm2 = self._geometry(theta.shape[-2:])
+        d = theta - c
+        f = ((1 + self.eps) * np.sum(d * d, axis=-2) - tm2) / (self.eps * tm2)
+        if not np.any(f > 0):  # the usual case: strictly inside the transition band
+            return gamma * y if np.ndim(gamma) == 0 else np.einsum("ij,rjk->rik", gamma, y)
+        gf = (2 * (1 + self.eps) / (self.eps * tm2)) * d
+        if np.ndim(gamma) == 0:
+            gy, ggf = gamma * y, gamma * gf
+        else:
+            gy = np.einsum("ij,rjk->rik", gamma, y)
+            ggf = np.einsum("ij,rjk->rik", gamma, gf)
         push = np.sum(y * ggf, axis=-2)  # y^T G grad f per column
         den = np.sum(gf * ggf, axis=-2)
         active = (f > 0) & (push > 0)
@@ -117,10 +132,12 @@ class BallProjection:
 
     def contain(self, theta: np.ndarray) -> np.ndarray:
         """Map points outside ``Omega_1`` radially onto its boundary (inside points unchanged)."""
-        c = self._center(theta)
+        c, tm, tm2 = self._geometry(theta.shape[-2:])
         d = theta - c
-        norm = np.sqrt(np.sum(d * d, axis=-2))
-        scale = np.where(norm > self.theta_max, self.theta_max / np.maximum(norm, 1e-300), 1.0)
+        n2 = np.sum(d * d, axis=-2)
+        if not np.any(n2 > tm2):
+            return theta
+        scale = np.where(n2 > tm2, tm / np.sqrt(np.maximum(n2, 1e-300)), 1.0)
         return c + d * scale[..., None, :]
 
     def check_shape(self, shape: tuple[int, int]) -> None:
@@ -136,7 +153,7 @@ class BallProjection:
 
 @dataclass(frozen=True, kw_only=True)
 class IntervalProjection:
-    """Element-wise projection onto intervals ``[low, high]`` (translated centre, Eq. (6.21)-(6.26)).
+    """Element-wise projection onto intervals ``[low, high]`` (translated centre, Eq. 6.21-6.26).
 
     Each element is a scalar projection with centre ``(low + high)/2`` and ``theta_max =
     (high - low)/2`` (``mode="estimate_in_prior"``: the estimate stays in ``[low, high]``).
@@ -188,20 +205,21 @@ class IntervalProjection:
         tm = 0.5 * (hi - lo)
         if self.mode == "truth_in_prior":
             tm = tm * np.sqrt(1 + self.eps)
-        return c, tm
+        return c, tm, c - tm, c + tm
 
-    def apply(self, theta: np.ndarray, y: np.ndarray, gamma: np.ndarray) -> np.ndarray:
-        g = np.diag(gamma)
-        c, tm = self._cm(theta.shape[-2:])
+    def apply(self, theta: np.ndarray, y: np.ndarray, gamma) -> np.ndarray:
+        """Element-wise ``Proj``; ``gamma`` a float or a diagonal ``(N, N)`` matrix."""
+        g = gamma if np.ndim(gamma) == 0 else np.diag(gamma)[:, None]
+        c, tm, lo, hi = self._cm(theta.shape[-2:])
         d = theta - c
-        f = ((1 + self.eps) * d * d - tm**2) / (self.eps * tm**2)
-        gy = g[:, None] * y
+        f = ((1 + self.eps) * d * d - tm * tm) / (self.eps * tm * tm)
+        gy = g * y
         active = (f > 0) & (y * d > 0)
         return np.where(active, gy * (1 - f), gy)
 
     def contain(self, theta: np.ndarray) -> np.ndarray:
-        c, tm = self._cm(theta.shape[-2:])
-        return np.clip(theta, c - tm, c + tm)
+        _, _, lo, hi = self._cm(theta.shape[-2:])
+        return np.minimum(np.maximum(theta, lo), hi)
 
     def check_shape(self, shape: tuple[int, int]) -> None:
         for name, v in (("low", self.low), ("high", self.high)):
