@@ -1,6 +1,7 @@
 """Controllers: baselines, classical MRAC and L1, and the augmentation of a black-box baseline."""
 
 from adaptflight.controllers.l1 import L1InputGain
+from adaptflight.controllers.l1_pwc import L1PiecewiseConstant
 from adaptflight.controllers.mrac import DirectMRAC, IndirectMRAC
 
-__all__ = ["DirectMRAC", "IndirectMRAC", "L1InputGain"]
+__all__ = ["DirectMRAC", "IndirectMRAC", "L1InputGain", "L1PiecewiseConstant"]

@@ -2,6 +2,7 @@
 
 from adaptflight.plants.aircraft import ShortPeriod, dc8_short_period
 from adaptflight.plants.lti_plant import LTIPlant
+from adaptflight.plants.nonlinear import NonlinearPlant
 from adaptflight.plants.uncertainty import (
     EtaBounds,
     UncertaintyModel,
@@ -13,6 +14,7 @@ from adaptflight.plants.uncertainty import (
 __all__ = [
     "EtaBounds",
     "LTIPlant",
+    "NonlinearPlant",
     "ShortPeriod",
     "UncertaintyModel",
     "dc8_short_period",

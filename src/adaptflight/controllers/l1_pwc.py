@@ -1,0 +1,214 @@
+"""L1 with the piecewise-constant (sampled) adaptive law (thesis Sec. 7.3, Eq. (7.49)-(7.79)).
+
+Plant ``x' = A_n x + B_m (omega u + f_m) + B_um f_um`` with unmatched uncertainty, regulated
+output ``y = C x``. At every controller tick ``k`` (period ``T_s``), Eq. (7.78)::
+
+    e_k     = x_hat_k - x_k
+    h_k     = h_{k-1} - e_k,                  h_0 = 0            (modified law; basic: h = 0)
+    sigma_k = -Phi^{-1} e^{A_e T_s} e_k + Phi^{-1} h_k
+    Phi     = A_e^{-1} (e^{A_e T_s} - I) [B_m, B_um]
+    x_hat'  = A_n x_hat + B_m (omega_0 u + sigma_m) + B_um sigma_um + L e              (7.58)
+    u(s)    = -K D(s) (omega_0 u + sigma_m + H_m^{-1} H_um sigma_um - K_g r)           (7.59)-(7.60)
+
+``A_e = A_n + L`` (the text's "A_n - L" contradicts (7.78), spec erratum E32); ``Phi`` uses the full
+square ``B = [B_m, B_um]`` (E36). No adaptation gain and no projection. The unmatched path
+``-K D(s) H_m^{-1}(s) H_um(s)`` is built as one proper transfer function (an improper one is
+rejected: ``H_m^{-1} H_um`` alone is not proper in general, E34); it is implemented for a single
+regulated output (m = 1) or with no unmatched channel (m = n).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control
+import numpy as np
+import scipy.linalg as sla
+
+from adaptflight.errors import DimensionError, ParameterError, describe
+from adaptflight.laws._validate import positive
+from adaptflight.lti import as_ss, as_tf_siso, spectral_abscissa
+from adaptflight.lti.discrete import DiscreteLTI, zoh_discretize
+
+__all__ = ["L1PiecewiseConstant"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class L1PiecewiseConstant:
+    """Parameters
+    ----------
+    A_n, B_m, C : array_like
+        ``(n, n)`` Hurwitz, ``(n, m)`` full rank, ``(m, n)``.
+    B_um : array_like, optional
+        ``(n, n - m)`` with ``B_m^T B_um = 0``; default an orthonormal basis of ``null(B_m^T)``.
+    K : float
+        Filter gain (``K I``), with ``D(s) = 1/s`` per channel: ``C(s) = omega K/(s + omega K)``.
+    omega0 : float
+        Nominal input gain ``omega_0``.
+    L : array_like, optional
+        Predictor error feedback; ``A_n + L`` Hurwitz (default 0).
+    K_g : array_like, optional
+        Static prefilter (default ``-(C A_n^-1 B_m)^-1``, so ``M(0) = I``).
+    law : str
+        ``modified`` (Eq. (7.74), error O(T_s^2)) or ``basic`` (Eq. (7.70), O(T_s)).
+    ts : float
+        ``T_s``, the controller period, s.
+    """
+
+    A_n: object
+    B_m: object
+    C: object
+    K: float
+    B_um: object = None
+    omega0: float = 1.0
+    L: object = None
+    K_g: object = None
+    law: str = "modified"
+    ts: float = 0.01
+
+    def __post_init__(self):
+        A = np.atleast_2d(np.asarray(self.A_n, float))
+        n = A.shape[0]
+        if A.shape != (n, n) or not spectral_abscissa(A) < 0:
+            raise ParameterError(describe("A_n", "a square Hurwitz matrix", A.tolist()))
+        Bm = np.asarray(self.B_m, float).reshape(n, -1)
+        m = Bm.shape[1]
+        if np.linalg.matrix_rank(Bm) != m:
+            raise ParameterError(describe("B_m", "of full column rank", Bm.tolist()))
+        Bum = (
+            sla.null_space(Bm.T)
+            if self.B_um is None
+            else np.asarray(self.B_um, float).reshape(n, -1)
+        )
+        if Bum.shape[1] != n - m or (Bum.size and np.linalg.matrix_rank(np.hstack([Bm, Bum])) != n):
+            raise DimensionError(
+                describe("B_um", f"({n}, {n - m}) completing B_m to full rank", Bum.shape)
+            )
+        Cy = np.atleast_2d(np.asarray(self.C, float))
+        if Cy.shape != (m, n):
+            raise DimensionError(describe("C", f"of shape ({m}, {n})", Cy.shape))
+        if self.law not in ("modified", "basic"):
+            raise ParameterError(describe("law", "'modified' or 'basic'", self.law))
+        positive("K", self.K)
+        positive("ts", self.ts)
+        positive("omega0", self.omega0)
+        Lm = np.zeros((n, n)) if self.L is None else np.atleast_2d(np.asarray(self.L, float))
+        Ae = A + Lm
+        if not spectral_abscissa(Ae) < 0:
+            raise ParameterError(describe("A_n + L", "Hurwitz", Ae.tolist()))
+        Bfull = np.hstack([Bm, Bum])
+        eA = sla.expm(Ae * self.ts)
+        Phi = np.linalg.solve(Ae, (eA - np.eye(n)) @ Bfull)
+        Phi_inv = np.linalg.inv(Phi)
+        Kg = (
+            -np.linalg.inv(Cy @ np.linalg.solve(A, Bm))
+            if self.K_g is None
+            else np.atleast_2d(np.asarray(self.K_g, float))
+        )
+        # predictor, exact ZOH with u, sigma and x held over the period
+        PhiP, GamP = zoh_discretize(Ae, np.eye(n), self.ts)
+        # matched path: x_D' = omega0 u + sigma_m - K_g r, u = -K x_D - (unmatched filter)
+        unm = None
+        if Bum.shape[1]:
+            if m != 1:
+                raise DimensionError(
+                    describe(
+                        "B_m",
+                        "a single column when B_um is not empty "
+                        "(H_m^-1 H_um for m > 1 is not implemented)",
+                        Bm.shape,
+                    )
+                )
+            Hm = control.ss2tf(control.ss(A, Bm, Cy, 0))
+            hm_num, _ = as_tf_siso(Hm)
+            blocks = []
+            for j in range(Bum.shape[1]):
+                hu_num, _ = as_tf_siso(control.ss2tf(control.ss(A, Bum[:, j : j + 1], Cy, 0)))
+                # K D H_m^-1 H_um = K/s * hu_num/hm_num (same denominators cancel)
+                num = self.K * np.atleast_1d(hu_num)
+                den = np.polymul([1.0, 0.0], np.atleast_1d(hm_num))
+                if len(np.trim_zeros(num, "f")) > len(np.trim_zeros(den, "f")):
+                    raise ParameterError(
+                        describe(
+                            "K D(s) H_m^-1(s) H_um(s)",
+                            "proper (C(s) H_m^-1 must be proper)",
+                            f"column {j} of degree {len(num) - 1}/{len(den) - 1}",
+                        )
+                    )
+                tf = control.minreal(control.tf(num, den), verbose=False)
+                Ad, Bd, Cd, Dd = as_ss(tf, "unmatched filter")
+                if spectral_abscissa(Ad) > 1e-9:
+                    raise ParameterError(
+                        describe("H_m", "minimum phase (Assumption 7.3.5)", np.roots(hm_num))
+                    )
+                blocks.append(DiscreteLTI((Ad, Bd, Cd, Dd), self.ts))
+            unm = blocks
+        object.__setattr__(
+            self,
+            "_m",
+            dict(
+                n=n,
+                m=m,
+                A=A,
+                Bm=Bm,
+                Bum=Bum,
+                B=Bfull,
+                L=Lm,
+                eA=eA,
+                Phi_inv=Phi_inv,
+                Kg=Kg,
+                PhiP=PhiP,
+                GamP=GamP,
+                unm=unm,
+            ),
+        )
+
+    @property
+    def n_outputs(self) -> int:
+        return self._m["m"]
+
+    @property
+    def prefilter_gain(self) -> np.ndarray:
+        """``K_g`` in use (given or ``-(C A_n^-1 B_m)^-1``)."""
+        return self._m["Kg"]
+
+    def init(self, n_runs: int) -> dict:
+        md = self._m
+        st = {
+            "x_hat": np.zeros((n_runs, md["n"])),
+            "h": np.zeros((n_runs, md["n"])),
+            "x_d": np.zeros((n_runs, md["m"])),
+            "started": np.zeros((n_runs, 1)),
+        }
+        if md["unm"]:
+            st["unm"] = {str(j): b.init(n_runs) for j, b in enumerate(md["unm"])}
+        return st
+
+    def sigma_hat(self, e: np.ndarray, h: np.ndarray) -> np.ndarray:
+        """Eq. (7.78): ``-Phi^-1 e^{A_e T_s} e + Phi^-1 h`` (rows: runs)."""
+        md = self._m
+        return (-e @ md["eA"].T + h) @ md["Phi_inv"].T
+
+    def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
+        md = self._m
+        x = y
+        # x_hat(0) = x(0) (Eq. (7.58)): the first measurement initialises the predictor
+        x_hat = np.where(state["started"] > 0, state["x_hat"], x)
+        e = x_hat - x
+        h = state["h"] - e if self.law == "modified" else state["h"]
+        sig = self.sigma_hat(e, h)
+        m = md["m"]
+        s_m, s_um = sig[:, :m], sig[:, m:]
+        u = -self.K * state["x_d"]
+        new = {"h": h, "started": np.ones_like(state["started"])}
+        if md["unm"]:
+            new["unm"] = {}
+            for j, blk in enumerate(md["unm"]):
+                xs, yj = blk.step(state["unm"][str(j)], s_um[:, j : j + 1])
+                u = u - yj
+                new["unm"][str(j)] = xs
+        eta = self.omega0 * u + s_m - r @ md["Kg"].T
+        new["x_d"] = state["x_d"] + self.ts * eta  # D = 1/s: exact for eta held
+        drive = self.omega0 * u @ md["Bm"].T + sig @ md["B"].T - x @ md["L"].T
+        new["x_hat"] = x_hat @ md["PhiP"].T + drive @ md["GamP"].T
+        return new, u, {"x_hat": x_hat, "e": e, "sigma": sig}
