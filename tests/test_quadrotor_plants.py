@@ -14,7 +14,7 @@ from adaptflight.controllers.baseline import (
     SingleAxis,
 )
 from adaptflight.errors import ParameterError
-from adaptflight.plants import LTIPlant, dc8_short_period
+from adaptflight.plants import LTIPlant, NonlinearPlant, dc8_short_period
 from adaptflight.plants.quadrotor import (
     AttitudePlant3,
     PitchAxisPlant,
@@ -171,6 +171,7 @@ PLANTS = [
     Quadrotor6DOF(params=P),
     LTIPlant(A=SP.A, B=SP.B, C=SP.C, Lambda=0.5, theta=SP.thesis_uncertainty[0]),
     LTIPlant(A=SP.A, B=SP.B, C=SP.C, theta=[0.5, -1.0], psi=np.tanh),
+    NonlinearPlant(f=lambda x, u, d: -(x**3) + u + d, n_states=1, n_inputs=1),
 ]
 CONTROLLERS = [
     (CascadeAxisController(), 2, 1),

@@ -1,7 +1,14 @@
 """The adaptive-control library: projection, the base adaptive law and its options, modifications,
-adaptive gains (and, as they land, estimators, features, observers, hedging)."""
+adaptive gains, estimators, feature maps, observers."""
 
 from adaptflight.laws.adaptive_law import AdaptiveLaw, CovarianceGain
+from adaptflight.laws.estimators import (
+    GradientEstimator,
+    MITRule,
+    RecursiveLeastSquares,
+    batch_least_squares,
+)
+from adaptflight.laws.features import ModulationFunction, RBFNetwork, SigmoidNN, rbf_default_width
 from adaptflight.laws.modifications import (
     AdaptiveLoopRecovery,
     DeadZone,
@@ -9,6 +16,7 @@ from adaptflight.laws.modifications import (
     OptimalModification,
     SigmaModification,
 )
+from adaptflight.laws.observers import DerivativeEstimator, LuenbergerObserver, signal_norm
 from adaptflight.laws.projection import BallProjection, IntervalProjection
 
 __all__ = [
@@ -17,8 +25,19 @@ __all__ = [
     "BallProjection",
     "CovarianceGain",
     "DeadZone",
+    "DerivativeEstimator",
     "EModification",
+    "GradientEstimator",
     "IntervalProjection",
+    "LuenbergerObserver",
+    "MITRule",
+    "ModulationFunction",
     "OptimalModification",
+    "RBFNetwork",
+    "RecursiveLeastSquares",
     "SigmaModification",
+    "SigmoidNN",
+    "batch_least_squares",
+    "rbf_default_width",
+    "signal_norm",
 ]
