@@ -26,7 +26,7 @@ def _identity(x: np.ndarray) -> np.ndarray:
     return x
 
 
-def _model(A_n, B, K_r, Q, ts):
+def _model(A_n, B, K_r, Q, ts, L=None):
     A = np.atleast_2d(np.asarray(A_n, float))
     n = A.shape[0]
     if A.shape != (n, n):
@@ -40,10 +40,16 @@ def _model(A_n, B, K_r, Q, ts):
     if Kr.shape[0] != Bm.shape[1]:
         raise DimensionError(describe("K_r", f"with {Bm.shape[1]} rows (one per input)", Kr.shape))
     Qm = np.eye(n) if Q is None else np.atleast_2d(np.asarray(Q, float))
-    P = lyapunov(A, Qm)
+    Lm = np.zeros((n, n)) if L is None else np.atleast_2d(np.asarray(L, float))
+    if Lm.shape != (n, n):
+        raise DimensionError(describe("L", f"of shape ({n}, {n})", Lm.shape))
+    Ae = A + Lm
+    if not spectral_abscissa(Ae) < 0:
+        raise ParameterError(describe("A_n + L", "Hurwitz", Ae.tolist()))
+    P = lyapunov(Ae, Qm)
     positive("ts", ts)
-    Phi, Gam = zoh_discretize(A, np.eye(n), ts)
-    return A, Bm, Kr, P, Phi, Gam
+    Phi, Gam = zoh_discretize(Ae, np.eye(n), ts)
+    return A, Bm, Kr, P, Phi, Gam, Lm
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -74,6 +80,13 @@ class DirectMRAC:
         Initial estimates (default 0).
     ts : float
         Controller period, s.
+    L : array_like, optional
+        Closed-loop reference model (CRM, Sec. 6.6, Eq. (6.103)):
+        ``x_n' = A_n x_n + B K_r r + L e``, ``A_n + L`` Hurwitz; ``P`` then solves the Lyapunov
+        equation of ``A_n + L``. Default: the open-loop model.
+    hedge : callable, optional
+        Actuator model ``f(u)`` (e.g. a saturation) for hedging (Sec. 6.4.1, Eq. (6.75)-(6.78)):
+        the reference model gets ``B (f(u) - u)``, hiding the actuator from the adaptation.
     """
 
     A_n: object
@@ -81,6 +94,8 @@ class DirectMRAC:
     K_r: object
     theta_law: AdaptiveLaw
     kr_law: AdaptiveLaw | None = None
+    L: object = None
+    hedge: Callable | None = None
     psi: Callable = _identity
     Q: object = None
     theta0: object = None
@@ -88,11 +103,13 @@ class DirectMRAC:
     ts: float = 0.01
 
     def __post_init__(self):
-        object.__setattr__(self, "_m", _model(self.A_n, self.B, self.K_r, self.Q, self.ts))
+        object.__setattr__(self, "_m", _model(self.A_n, self.B, self.K_r, self.Q, self.ts, self.L))
+        if self.hedge is not None and not callable(self.hedge):
+            raise ParameterError(describe("hedge", "None or a callable f(u)", self.hedge))
 
     @property
     def P(self) -> np.ndarray:
-        """Lyapunov matrix of ``A_n``."""
+        """Lyapunov matrix of ``A_n + L``."""
         return self._m[3]
 
     @property
@@ -109,7 +126,7 @@ class DirectMRAC:
         return {"x_n": np.zeros((n_runs, n)), "theta": self.theta_law.init(n_runs, th0), "k_r": kr}
 
     def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
-        A, B, Kr, P, Phi, Gam = self._m
+        A, B, Kr, P, Phi, Gam, Lm = self._m
         x = y
         e = state["x_n"] - x
         ePB = e @ (P @ B)
@@ -123,7 +140,7 @@ class DirectMRAC:
                 if self.kr_law is None
                 else self.kr_law.step(state["k_r"], self.ts, -r, ePB, e)
             ),
-            "x_n": state["x_n"] @ Phi.T + (r @ Kr.T @ B.T) @ Gam.T,
+            "x_n": state["x_n"] @ Phi.T + (self._model_drive(r, u, Kr, B) - x @ Lm.T) @ Gam.T,
         }
         n_runs = x.shape[0]
         return (
@@ -136,6 +153,12 @@ class DirectMRAC:
                 "k_r": kr.reshape(n_runs, -1),
             },
         )
+
+    def _model_drive(self, r, u, Kr, B):
+        drive = r @ Kr.T
+        if self.hedge is not None:
+            drive = drive + (np.asarray(self.hedge(u)) - u)  # control deficiency (6.75)
+        return drive @ B.T
 
     def lyapunov_function(self, e, theta, kr, theta_true, kr_ideal, Lambda=1.0) -> np.ndarray:
         """``V = e^T P e + Tr(dtheta^T G1^-1 dtheta L) + Tr(dK^T G2^-1 dK L)`` (Eq. (4.26)), for
@@ -221,7 +244,7 @@ class IndirectMRAC:
         }
 
     def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
-        A, B, Kr, P, Phi, Gam = self._m
+        A, B, Kr, P, Phi, Gam, _ = self._m
         x = y
         e = state["x_hat"] - x
         ePB = e @ (P @ B)

@@ -1,7 +1,7 @@
 """The adaptive-control library: projection, the base adaptive law and its options, modifications,
 adaptive gains, estimators, feature maps, observers."""
 
-from adaptflight.laws.adaptive_law import AdaptiveLaw, CovarianceGain
+from adaptflight.laws.adaptive_law import AdaptiveLaw, CovarianceGain, KalmanGain
 from adaptflight.laws.estimators import (
     GradientEstimator,
     MITRule,
@@ -29,6 +29,7 @@ __all__ = [
     "EModification",
     "GradientEstimator",
     "IntervalProjection",
+    "KalmanGain",
     "LuenbergerObserver",
     "MITRule",
     "ModulationFunction",

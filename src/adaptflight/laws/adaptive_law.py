@@ -23,7 +23,7 @@ import numpy as np
 from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.laws._validate import gain_matrix, positive
 
-__all__ = ["AdaptiveLaw", "CovarianceGain"]
+__all__ = ["AdaptiveLaw", "CovarianceGain", "KalmanGain"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -44,11 +44,56 @@ class CovarianceGain:
         positive("k_alpha", self.k_alpha)
         positive("alpha_2", self.alpha_2, allow_zero=True)
 
-    def rate(self, G: np.ndarray, psi: np.ndarray) -> np.ndarray:
+    def effective(self, G: np.ndarray) -> np.ndarray:
+        return G
+
+    def rate(self, G: np.ndarray, psi: np.ndarray, e=None, ePB=None) -> np.ndarray:
         norm = np.linalg.norm(G, ord=2, axis=(1, 2))
         a1 = self.alpha_10 * (1 - norm / self.k_alpha)
         Gp = np.einsum("rij,rj->ri", G, psi)
         return a1[:, None, None] * G - self.alpha_2 * Gp[:, :, None] * Gp[:, None, :]
+
+
+@dataclass(frozen=True, kw_only=True)
+class KalmanGain:
+    """Kalman-filter adaptive gain of the e-modification (Eq. (6.65))::
+
+        theta' = -S R^-1 (psi e^T P B + sigma |e| theta)
+        S'     = -sigma |e| S R^-1 S + Q_K
+
+    The law's ``gamma`` is ``S(0)``; ``R`` and ``Q_K`` are ``(N, N)`` SPD (scalars allowed). Uses
+    ``|e|`` as printed in (6.65) (``use_ePB=True`` switches to ``|e^T P B|`` of (6.9)).
+    """
+
+    sigma: float
+    q_k: object
+    r: object = 1.0
+    use_ePB: bool = False
+
+    def __post_init__(self):
+        positive("sigma", self.sigma)
+        for name in ("q_k", "r"):
+            v = getattr(self, name)
+            gain_matrix(name, v) if np.ndim(v) else positive(name, v)
+
+    def _mats(self, N):
+        Q = gain_matrix("q_k", self.q_k, N)
+        R = gain_matrix("r", self.r, N)
+        return Q, np.linalg.inv(R)
+
+    def _size(self, e, ePB):
+        return np.linalg.norm(ePB if self.use_ePB else e, axis=1)
+
+    def effective(self, S: np.ndarray) -> np.ndarray:
+        return S @ self._mats(S.shape[1])[1]
+
+    def leakage(self, theta, e, ePB):
+        return -self.sigma * self._size(e, ePB)[:, None, None] * theta
+
+    def rate(self, S: np.ndarray, psi: np.ndarray, e=None, ePB=None) -> np.ndarray:
+        Q, Ri = self._mats(S.shape[1])
+        size = self._size(e, ePB)
+        return -self.sigma * size[:, None, None] * (S @ Ri @ S) + Q
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -151,7 +196,11 @@ class AdaptiveLaw:
                 direct = direct + term
         out = {}
         if self.gain is not None:
-            G = state["gamma"]
+            if hasattr(self.gain, "leakage"):
+                if e is None:
+                    raise DimensionError(describe("e", "given with a KalmanGain", None))
+                y = y + self.gain.leakage(theta, e, ePB)
+            G = self.gain.effective(state["gamma"])
             if self.projection is not None:
                 dth = np.stack(
                     [
@@ -161,7 +210,7 @@ class AdaptiveLaw:
                 )
             else:
                 dth = np.einsum("rij,rjk->rik", G, y)
-            out["gamma"] = self.gain.rate(G, psi)
+            out["gamma"] = self.gain.rate(state["gamma"], psi, e, ePB)
         elif self.projection is not None:
             dth = self.projection.apply(
                 theta, y, self._g if isinstance(self._g, float) else self._gamma(N)

@@ -55,8 +55,7 @@ class LuenbergerObserver:
         Ae = A - L @ C
         if self.discrete:
             if np.max(np.abs(np.linalg.eigvals(Ae))) >= 1:
-                raise ParameterError(describe("A - L C", "Schur (discrete observer)",
-                                              Ae.tolist()))
+                raise ParameterError(describe("A - L C", "Schur (discrete observer)", Ae.tolist()))
             Phi, Gam = Ae, np.hstack([B, L])
         else:
             if not spectral_abscissa(Ae) < 0:
