@@ -212,8 +212,10 @@ class IntervalProjection:
         g = gamma if np.ndim(gamma) == 0 else np.diag(gamma)[:, None]
         c, tm, lo, hi = self._cm(theta.shape[-2:])
         d = theta - c
-        f = ((1 + self.eps) * d * d - tm * tm) / (self.eps * tm * tm)
         gy = g * y
+        if np.all(np.abs(d) * np.sqrt(1 + self.eps) <= tm):  # f <= 0 everywhere: no correction
+            return gy
+        f = ((1 + self.eps) * d * d - tm * tm) / (self.eps * tm * tm)
         active = (f > 0) & (y * d > 0)
         return np.where(active, gy * (1 - f), gy)
 
