@@ -34,7 +34,9 @@ def test_cli_reproduce_json():
     assert any(r["source"] == "Table 12.4" for r in rows)
 
 
-def test_cli_reproduce_table():
-    result = CliRunner().invoke(app, ["reproduce"])
+def test_cli_reproduce_table_with_monte_carlo_cells():
+    result = CliRunner().invoke(app, ["reproduce", "--tables"])
     assert result.exit_code == 0, result.output
     assert "Table 12.4" in result.output and "erratum" in result.output
+    assert "Table 12.13" in result.output and "soft (Monte Carlo cells)" in result.output
+    assert Check("a", "s", 1.0, 5.0, soft=True).status == "soft"

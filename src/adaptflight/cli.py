@@ -29,18 +29,21 @@ def version() -> None:
 
 
 @app.command()
-def reproduce(json_out: bool = typer.Option(False, "--json", help="Machine-readable output.")):
+def reproduce(
+    json_out: bool = typer.Option(False, "--json", help="Machine-readable output."),
+    tables: bool = typer.Option(False, "--tables", help="Also every cell of Tables 12.6-12.13."),
+):
     """Reproduce the thesis's results so far and print them beside the thesis values."""
     from adaptflight.report import all_checks
 
-    checks = all_checks()
+    checks = all_checks(include_tables=tables)
     if json_out:
         typer.echo(json.dumps([c.as_dict() for c in checks], indent=2))
         return
     table = Table(title="adaptflight: thesis values beside ours")
     for col in ("item", "source", "thesis", "ours", "ratio", "tolerance", "status"):
         table.add_column(col, justify="right" if col in ("thesis", "ours", "ratio") else "left")
-    style = {"match": "green", "differs": "yellow", "erratum": "magenta"}
+    style = {"match": "green", "differs": "yellow", "erratum": "magenta", "soft": "cyan"}
     for c in checks:
         table.add_row(
             c.item,
@@ -57,9 +60,10 @@ def reproduce(json_out: bool = typer.Option(False, "--json", help="Machine-reada
         if c.erratum:
             console.print(f"[magenta]erratum[/] {c.item}: {c.erratum}")
     counts = {s: sum(c.status == s for c in checks) for s in style}
+    soft = f", {counts['soft']} soft (Monte Carlo cells)" if counts["soft"] else ""
     console.print(
         f"{counts['match']} match, {counts['differs']} differ (see "
-        f"docs/reproduction.md), {counts['erratum']} thesis errata"
+        f"docs/reproduction.md), {counts['erratum']} thesis errata{soft}"
     )
 
 

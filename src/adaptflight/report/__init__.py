@@ -3,9 +3,17 @@
 from adaptflight.report.reproduction import (
     Check,
     all_checks,
+    monte_carlo_table_checks,
     nominal_design_checks,
     robustness_checks,
     scenario_checks,
 )
 
-__all__ = ["Check", "all_checks", "nominal_design_checks", "robustness_checks", "scenario_checks"]
+__all__ = [
+    "Check",
+    "all_checks",
+    "monte_carlo_table_checks",
+    "nominal_design_checks",
+    "robustness_checks",
+    "scenario_checks",
+]

@@ -16,7 +16,14 @@ from adaptflight.lti import l1_norm, lyapunov
 from adaptflight.plants import dc8_short_period
 from adaptflight.plants.quadrotor import nominal_params, worst_case_params
 
-__all__ = ["Check", "all_checks", "nominal_design_checks", "robustness_checks", "scenario_checks"]
+__all__ = [
+    "Check",
+    "all_checks",
+    "monte_carlo_table_checks",
+    "nominal_design_checks",
+    "robustness_checks",
+    "scenario_checks",
+]
 
 
 @dataclass(frozen=True)
@@ -44,6 +51,7 @@ class Check:
     rel: float = 0.0
     abs_: float = 0.0
     erratum: str = ""
+    soft: bool = False
 
     @property
     def ratio(self) -> float:
@@ -55,6 +63,8 @@ class Check:
         """``match``, ``differs`` or ``erratum``."""
         if self.erratum:
             return "erratum"
+        if self.soft:
+            return "soft"
         # the last term only absorbs round-off (delays are multiples of 0.01 s)
         slack = self.abs_ + self.rel * abs(self.thesis) + 1e-9 * max(1.0, abs(self.thesis))
         ok = abs(self.ours - self.thesis) <= slack
@@ -63,6 +73,8 @@ class Check:
     @property
     def tolerance(self) -> str:
         """Human-readable tolerance."""
+        if self.soft:
+            return "soft (sampling unstated)"
         parts = [f"rel {self.rel:g}"] if self.rel else []
         parts += [f"abs {self.abs_:g}"] if self.abs_ else []
         return " + ".join(parts) or "-"
@@ -220,7 +232,7 @@ def scenario_checks() -> list[Check]:
     ]
 
 
-def robustness_checks() -> list[Check]:
+def robustness_checks(mc: dict | None = None) -> list[Check]:
     """Monte Carlo means (Tables 12.6, 12.7, 12.10, 12.11) and simulated delay margins."""
     import math as _m
 
@@ -241,9 +253,9 @@ def robustness_checks() -> list[Check]:
         ("Y", (("Table 12.6", "inner", 2.57, 76.74), ("Table 12.7", "outer", 17.07, 78.01))),
         ("Z", (("Table 12.10", "inner", 19.56, 82.56), ("Table 12.11", "outer", 40.93, 74.20))),
     ):
-        mc = monte_carlo_margins(2000, seed=0, axis=axis.lower())
+        res = (mc or {}).get(axis.lower()) or monte_carlo_margins(2000, seed=0, axis=axis.lower())
         for table, loop, gm, pm in rows:
-            t = mc.table(loop)["mean"]
+            t = res.table(loop)["mean"]
             out.append(
                 Check(
                     f"MC {axis} {loop} mean g_m",
@@ -293,6 +305,123 @@ def robustness_checks() -> list[Check]:
     return out
 
 
-def all_checks() -> list[Check]:
-    """Every reproduction check implemented so far."""
-    return nominal_design_checks() + scenario_checks() + robustness_checks()
+# Tables 12.6-12.13 as printed: statistic -> (g_m, phi_m, tau_m, settling, overshoot %)
+_MC_TABLES = {
+    ("y", "inner"): (
+        "Table 12.6",
+        {
+            "mean": (2.57, 76.74, 0.09, 1.01, 1.35),
+            "std": (0.52, 8.97, 0.03, 0.25, 3.02),
+            "best": (3.86, 91.71, 0.16, 0.62, 0.00),
+            "worst": (1.55, 47.57, 0.02, 1.68, 19.24),
+        },
+    ),
+    ("y", "outer"): (
+        "Table 12.7",
+        {
+            "mean": (17.07, 78.01, 0.89, 1.83, 0.26),
+            "std": (1.24, 1.02, 0.02, 0.05, 0.26),
+            "max": (19.64, 80.41, 0.95, 1.97, 0.86),
+            "min": (13.23, 75.57, 0.83, 1.71, 0.00),
+        },
+    ),
+    ("z", "inner"): (
+        "Table 12.10",
+        {
+            "mean": (19.56, 82.56, 0.55, 2.59, 0.06),
+            "std": (3.10, 2.76, 0.05, 1.29, 0.21),
+            "max": (27.05, 88.50, 0.67, 5.00, 1.29),
+            "min": (13.30, 75.89, 0.44, 0.95, 0.00),
+        },
+    ),
+    ("z", "outer"): (
+        "Table 12.11",
+        {
+            "mean": (40.93, 74.20, 1.00, 1.92, 0.80),
+            "std": (3.43, 2.04, 0.03, 0.13, 0.44),
+            "max": (48.26, 78.68, 1.08, 2.59, 21.13),
+            "min": (33.28, 69.05, 0.90, 1.62, 0.00),
+        },
+    ),
+}
+# Tables 12.8/12.9/12.12/12.13: case -> (tau, I, A, g_m, phi_m, tau_m)
+_MC_EXTREMES = {
+    ("y", "inner"): (
+        "Table 12.8",
+        {
+            "min phi_m": (0.05, 0.03, -0.03, 1.55, 47.57, 0.03),
+            "min g_m": (0.05, 0.03, -0.03, 1.55, 47.57, 0.03),
+        },
+    ),
+    ("y", "outer"): (
+        "Table 12.9",
+        {
+            "min phi_m": (0.10, 0.04, -0.06, 18.83, 75.57, 0.88),
+            "min g_m": (0.05, 0.03, -0.03, 13.23, 80.41, 0.90),
+        },
+    ),
+    ("z", "inner"): (
+        "Table 12.12",
+        {
+            "min phi_m": (0.10, 0.04, -0.01, 19.87, 75.89, 0.44),
+            "min g_m": (0.05, 0.04, -0.01, 13.30, 83.91, 0.47),
+        },
+    ),
+    ("z", "outer"): (
+        "Table 12.13",
+        {
+            "min phi_m": (0.10, 0.06, -0.01, 46.52, 69.05, 0.90),
+            "min g_m": (0.05, 0.04, -0.01, 33.28, 77.65, 1.01),
+        },
+    ),
+}
+_COLS = ("g_m", "phi_m", "tau_m", "settling_time", "overshoot")
+
+
+def monte_carlo_table_checks(mc: dict) -> list[Check]:
+    """Every cell of Tables 12.6-12.13 beside ours, as soft checks (the thesis does not state
+    its sampling; the judged checks are the means in :func:`robustness_checks`)."""
+    out = []
+    for (axis, loop), (table, rows) in _MC_TABLES.items():
+        t = mc[axis].table(loop)
+        better = {
+            "g_m": "max",
+            "phi_m": "max",
+            "tau_m": "max",
+            "settling_time": "min",
+            "overshoot": "min",
+        }
+        for stat, values in rows.items():
+            for col, th in zip(_COLS, values, strict=True):
+                key = stat
+                if stat in ("best", "worst"):
+                    key = (
+                        better[col]
+                        if stat == "best"
+                        else ("min" if better[col] == "max" else "max")
+                    )
+                out.append(
+                    Check(f"{axis.upper()} {loop} {stat} {col}", table, th, t[key][col], soft=True)
+                )
+    for (axis, loop), (table, rows) in _MC_EXTREMES.items():
+        ex = mc[axis].extremes(loop)
+        for case, values in rows.items():
+            ours = ex[case]
+            for name, th in zip(
+                ("tau_motor", "inertia", "damping", "g_m", "phi_m", "tau_m"), values, strict=True
+            ):
+                out.append(
+                    Check(f"{axis.upper()} {loop} {case}: {name}", table, th, ours[name], soft=True)
+                )
+    return out
+
+
+def all_checks(include_tables: bool = False) -> list[Check]:
+    """Every reproduction check implemented so far (``include_tables``: every Monte Carlo cell)."""
+    from adaptflight.analysis.monte_carlo import monte_carlo_margins
+
+    mc = {a: monte_carlo_margins(2000, seed=0, axis=a) for a in ("y", "z")}
+    out = nominal_design_checks() + scenario_checks() + robustness_checks(mc)
+    if include_tables:
+        out += monte_carlo_table_checks(mc)
+    return out
