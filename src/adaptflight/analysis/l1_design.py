@@ -14,12 +14,22 @@ import control
 import numpy as np
 
 from adaptflight.errors import ParameterError, describe
-from adaptflight.lti import as_ss, l1_norm, loop_margins, spectral_abscissa
+from adaptflight.lti import (
+    as_ss,
+    as_tf_siso,
+    l1_norm,
+    l1_norm_info,
+    loop_margins,
+    spectral_abscissa,
+)
 
 __all__ = [
+    "PerformanceBounds",
     "ReferenceSystemCheck",
-    "l1_filter",
     "l0_delay_margin",
+    "l1_filter",
+    "performance_bounds",
+    "pwc_design_norms",
     "reference_system_check",
     "small_gain_condition",
 ]
@@ -130,3 +140,128 @@ def l0_delay_margin(A_n, B, C_filter, theta) -> float:
     Cf = control.ss(C_filter)
     L0 = control.ss2tf(Cf * control.feedback(1, Cf, sign=1) * (1 + Hbar))
     return loop_margins(control.minreal(L0, verbose=False)).delay_margin
+
+
+@dataclass(frozen=True)
+class PerformanceBounds:
+    """Theorem 7.2.3: ``|x_ref - x| <= gamma_1/sqrt(Gamma)`` and
+    ``|u_ref - u| <= gamma_2/sqrt(Gamma)``."""
+
+    theta_m: float
+    gamma_1: float
+    gamma_2: float
+
+    def state_bound(self, Gamma: float) -> float:
+        return self.gamma_1 / np.sqrt(Gamma)
+
+    def control_bound(self, Gamma: float) -> float:
+        return self.gamma_2 / np.sqrt(Gamma)
+
+
+def performance_bounds(
+    A_n,
+    B,
+    C_filter,
+    *,
+    L_theta: float,
+    theta_max: float,
+    delta: float,
+    omega_bounds: tuple[float, float],
+    d_theta: float = 0.0,
+    d_sigma: float = 0.0,
+    P=None,
+    Q=None,
+    c0=None,
+) -> PerformanceBounds:
+    """Constants of Theorem 7.2.3 (Eq. (7.35)-(7.36)) and ``theta_m`` of Eq. (7.15).
+
+    Parameters
+    ----------
+    A_n, B, C_filter : the design (``C_filter`` for the worst ``omega``).
+    L_theta : float
+        ``max ||theta||_1`` over ``Theta``.
+    theta_max : float
+        ``max ||theta||_2`` over ``Theta``.
+    delta : float
+        Bound of the projection set of ``sigma_hat``.
+    omega_bounds : (float, float)
+        ``Omega = [omega_l, omega_u]``.
+    d_theta, d_sigma : float
+        Rate bounds of Assumption 7.2.2.
+    P, Q : array_like, optional
+        Lyapunov pair of the predictor error (default ``Q = I`` and ``P`` of ``A_n``).
+    c0 : array_like, optional
+        Vector making ``H_1 = C(s) c0^T / (c0^T H(s))`` proper and BIBO stable (default all
+        ones); a bad choice is rejected.
+
+    Raises
+    ------
+    ParameterError
+        If the small-gain condition (7.32) fails (the bounds need it).
+    """
+    from adaptflight.lti import lyapunov
+
+    A = np.atleast_2d(np.asarray(A_n, float))
+    n = A.shape[0]
+    Bv = np.asarray(B, float).reshape(n, 1)
+    Qm = np.eye(n) if Q is None else np.atleast_2d(np.asarray(Q, float))
+    Pm = lyapunov(A, Qm) if P is None else np.atleast_2d(np.asarray(P, float))
+    sg = small_gain_condition(A, Bv, C_filter, L_theta)
+    if not sg.satisfied:
+        raise ParameterError(
+            describe("design", "satisfying ||G||_L1 L < 1 (Eq. (7.32))", f"lambda = {sg.lam:.4g}")
+        )
+    wl, wu = omega_bounds
+    lmax, lmin = np.linalg.eigvalsh(Pm).max(), np.linalg.eigvalsh(Pm).min()
+    theta_m = (
+        4 * theta_max**2
+        + 4 * delta**2
+        + (wu - wl) ** 2
+        + 4 * lmax / np.linalg.eigvalsh(Qm).min() * (d_theta * theta_max + d_sigma * delta)
+    )
+    base = np.sqrt(theta_m / lmin)
+    normC = l1_norm(C_filter)
+    g1 = normC / (1 - sg.lam) * base
+    c = np.ones(n) if c0 is None else np.asarray(c0, float).reshape(n)
+    cH = control.ss(A, Bv, c[None, :], 0)  # c0^T H(s)
+    num_c, den_c = as_tf_siso(C_filter)
+    num_h, den_h = as_tf_siso(cH)
+    if len(np.polymul(num_c, den_h)) > len(np.polymul(den_c, num_h)):
+        raise ParameterError(describe("c0", "such that H_1 = C(s)/(c0^T H(s)) is proper", c))
+    H1 = control.minreal(
+        control.tf(np.polymul(num_c, den_h), np.polymul(den_c, num_h)), verbose=False
+    )
+    nH1 = l1_norm(H1) * np.abs(c).max()  # ||H_1 c0^T||_L1: each row scales by |c0_j|
+    if not np.isfinite(nH1):
+        raise ParameterError(
+            describe(
+                "c0", "such that H_1 = C(s)/(c0^T H(s)) is BIBO stable (c0^T H minimum phase)", c
+            )
+        )
+    g2 = normC / wl * L_theta * g1 + nH1 / wl * base
+    return PerformanceBounds(theta_m=float(theta_m), gamma_1=float(g1), gamma_2=float(g2))
+
+
+def pwc_design_norms(A_n, B_m, B_um, C, C_filter) -> tuple[float, float]:
+    """``||G_m||_L1`` and ``||G_um||_L1`` of the piecewise-constant design (Eq. (7.63)-(7.64)),
+    for a single regulated output: ``G_m = H_xm (1 - C)`` and
+    ``G_um = (I - H_xm C H_m^-1 c) H_xum``."""
+    A = np.atleast_2d(np.asarray(A_n, float))
+    n = A.shape[0]
+    Bm = np.asarray(B_m, float).reshape(n, 1)
+    Bum = np.asarray(B_um, float).reshape(n, -1)
+    Cy = np.asarray(C, float).reshape(1, n)
+    Hxm = control.ss(A, Bm, np.eye(n), 0)
+    Cf = control.ss(C_filter)
+    Gm = l1_norm(Hxm * (1 - Cf))
+    Hm = control.ss2tf(control.ss(A, Bm, Cy, 0))
+    out = 0.0
+    rows = np.zeros(n)
+    for j in range(Bum.shape[1]):
+        Hxum = control.ss(A, Bum[:, j : j + 1], np.eye(n), 0)
+        Hum = control.ss2tf(control.ss(A, Bum[:, j : j + 1], Cy, 0))
+        ratio = control.minreal(control.ss2tf(Cf) * Hum / Hm, verbose=False)  # C H_m^-1 H_um
+        G = control.ss(Hxum) - control.ss(Hxm) * control.ss(ratio)
+        rows = rows + l1_norm_info(G).entries[:, 0]
+    out = float(rows.max()) if Bum.shape[1] else 0.0
+    return float(Gm), out

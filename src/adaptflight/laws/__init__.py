@@ -2,6 +2,7 @@
 adaptive gains, estimators, feature maps, observers."""
 
 from adaptflight.laws.adaptive_law import AdaptiveLaw, CovarianceGain, KalmanGain
+from adaptflight.laws.derivative_free import DerivativeFreeLaw, pseudo_control_hedge
 from adaptflight.laws.estimators import (
     GradientEstimator,
     MITRule,
@@ -26,6 +27,7 @@ __all__ = [
     "CovarianceGain",
     "DeadZone",
     "DerivativeEstimator",
+    "DerivativeFreeLaw",
     "EModification",
     "GradientEstimator",
     "IntervalProjection",
@@ -39,6 +41,7 @@ __all__ = [
     "SigmaModification",
     "SigmoidNN",
     "batch_least_squares",
+    "pseudo_control_hedge",
     "rbf_default_width",
     "signal_norm",
 ]

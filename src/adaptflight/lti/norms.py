@@ -92,14 +92,17 @@ def l1_norm_info(sys: Any, *, rtol: float = 1e-6) -> L1Norm:
     err = np.zeros_like(entries)
     t_end = 0.0
     zeros = 0
-    stable = is_hurwitz(A)
+    # a pole within round-off of the imaginary axis (e.g. an integrator left by a cancellation)
+    # counts as marginal: the impulse response is not integrable in practice
+    margin = 1e-9 * max(1.0, float(np.abs(A).max(initial=0.0)))
+    stable = spectral_abscissa(A) < -margin
     for i in range(ell):
         for j in range(m):
             Ai, b, c = A, B[:, j], C[i]
             if not stable:
                 # hidden unstable modes do not count
                 Ai, b, c = minimal_siso(A, b, c)
-                if Ai.shape[0] and spectral_abscissa(Ai) >= 0.0:
+                if Ai.shape[0] and spectral_abscissa(Ai) >= -margin:
                     entries[i, j] = math.inf
                     continue
             val, e, te, nz = impulse_l1(Ai, b, c, rtol)
