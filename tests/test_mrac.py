@@ -162,3 +162,69 @@ def test_mrac_conforms_and_validates():
         IndirectMRAC(
             A_n=A_N, B=B_N, K_r=[[4.0]], theta_law=AdaptiveLaw(gamma=1.0), lambda_bounds=(0.0, 2.0)
         )
+
+
+def test_composite_mrac_corrected_sign_bounded_printed_sign_diverges():
+    # spec Sec. 4.6 / E11 [R]: with lambda_f = 10, gamma_f = 1, Gamma_Lambda = 5 the corrected
+    # law stays bounded and tracks (final error band below plain MRAC's), while the printed
+    # minus of Eq. (4.76) (gradient ascent on e_y) diverges within 20 s
+    from adaptflight.controllers import CompositeMRAC
+
+    def comp(sign, gamma_f=1.0):
+        return CompositeMRAC(
+            A_n=A_N,
+            B=B_N,
+            K_r=[[4.0]],
+            gamma_theta=5.0,
+            gamma_kr=5.0,
+            gamma_lambda=5.0,
+            gamma_f=gamma_f,
+            lambda_f=10.0,
+            psi=_psi,
+            sign=sign,
+            ts=0.002,
+        )
+
+    good = _run(PLANT, comp("corrected"), _ref, 20.0, 500)
+    plain = _run(
+        PLANT,
+        DirectMRAC(
+            A_n=A_N,
+            B=B_N,
+            K_r=[[4.0]],
+            theta_law=AdaptiveLaw(gamma=5.0),
+            kr_law=AdaptiveLaw(gamma=5.0),
+            psi=_psi,
+            ts=0.002,
+        ),
+        _ref,
+        20.0,
+        500,
+    )
+    late = good.t > 15
+    band_good = np.linalg.norm(good["e"][0, late], axis=1).max()
+    band_plain = np.linalg.norm(plain["e"][0, late], axis=1).max()
+    d_theta = np.linalg.norm(good["theta"][0] - THETA, axis=1)
+    assert good.ok.all() and d_theta[-1] < d_theta[0] and band_good < band_plain
+    bad = _run(PLANT, comp("thesis"), _ref, 20.0, 500)
+    d_bad = np.linalg.norm(bad["theta"][0] - THETA, axis=1)
+    assert (not bad.ok.all()) or d_bad.max() > 10 * d_bad[0]
+    # gamma_f = 0 is direct MRAC exactly
+    short = _run(PLANT, comp("corrected", gamma_f=0.0), _ref, 2.0, 500)
+    ref = _run(
+        PLANT,
+        DirectMRAC(
+            A_n=A_N,
+            B=B_N,
+            K_r=[[4.0]],
+            theta_law=AdaptiveLaw(gamma=5.0),
+            kr_law=AdaptiveLaw(gamma=5.0),
+            psi=_psi,
+            ts=0.002,
+        ),
+        _ref,
+        2.0,
+        500,
+    )
+    np.testing.assert_array_equal(short["u"], ref["u"])
+    check_controller(comp("corrected"), 2)

@@ -2,6 +2,6 @@
 
 from adaptflight.controllers.l1 import L1InputGain
 from adaptflight.controllers.l1_pwc import L1PiecewiseConstant
-from adaptflight.controllers.mrac import DirectMRAC, IndirectMRAC
+from adaptflight.controllers.mrac import CompositeMRAC, DirectMRAC, IndirectMRAC
 
-__all__ = ["DirectMRAC", "IndirectMRAC", "L1InputGain", "L1PiecewiseConstant"]
+__all__ = ["CompositeMRAC", "DirectMRAC", "IndirectMRAC", "L1InputGain", "L1PiecewiseConstant"]

@@ -19,7 +19,7 @@ from adaptflight.laws._validate import positive
 from adaptflight.lti import lyapunov, spectral_abscissa
 from adaptflight.lti.discrete import zoh_discretize
 
-__all__ = ["DirectMRAC", "IndirectMRAC"]
+__all__ = ["CompositeMRAC", "DirectMRAC", "IndirectMRAC"]
 
 
 def _identity(x: np.ndarray) -> np.ndarray:
@@ -126,6 +126,9 @@ class DirectMRAC:
         return {"x_n": np.zeros((n_runs, n)), "theta": self.theta_law.init(n_runs, th0), "k_r": kr}
 
     def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
+        return self._step(state, t, r, y, None)
+
+    def _step(self, state, t, r, y, ctx):
         A, B, Kr, P, Phi, Gam, Lm = self._m
         x = y
         e = state["x_n"] - x
@@ -134,7 +137,7 @@ class DirectMRAC:
         th, kr = state["theta"]["theta"], state["k_r"]["theta"]
         u = -np.einsum("rn,rnm->rm", psi, th) + np.einsum("rj,rjm->rm", r, kr)
         new = {
-            "theta": self.theta_law.step(state["theta"], self.ts, psi, ePB, e),
+            "theta": self.theta_law.step(state["theta"], self.ts, psi, ePB, e, ctx),
             "k_r": (
                 state["k_r"]
                 if self.kr_law is None
@@ -259,7 +262,7 @@ class IndirectMRAC:
         dlam = self._proj.apply(lam[:, None, :], ylam, np.eye(1))[:, 0, :] * g
         lam_new = self._proj.contain((lam + self.ts * dlam)[:, None, :])[:, 0, :]
         new = {
-            "theta": self.theta_law.step(state["theta"], self.ts, psi, ePB, e),
+            "theta": self.theta_law.step(state["theta"], self.ts, psi, ePB, e, ctx),
             "lambda": lam_new,
             "x_hat": state["x_hat"] @ Phi.T + ((lam * v) @ B.T) @ Gam.T,
         }
@@ -269,3 +272,120 @@ class IndirectMRAC:
             u,
             {"x_hat": state["x_hat"], "e": e, "theta": th.reshape(n_runs, -1), "lambda": lam},
         )
+
+
+@dataclass(frozen=True, kw_only=True)
+class _PredictionTerm:
+    """The filtered-predictor term of the composite law: ``-/+ gamma_f psi_f e_y^T``."""
+
+    gamma_f: float
+    sign: float
+
+    def term(self, theta, psi, ePB, ctx):
+        return -self.sign * self.gamma_f * ctx["psi_f"][:, :, None] * ctx["e_y"][:, None, :], True
+
+
+@dataclass(frozen=True, kw_only=True)
+class CompositeMRAC:
+    """Composite (combined) MRAC (Sec. 4.4.2-4.4.3, Eq. (4.60)-(4.78)), corrected sign.
+
+    Direct MRAC plus a filtered (algebraic) predictor, ``G(s) = l_f/(s + l_f)`` on ``x``, ``u``,
+    ``psi``::
+
+        Y   = B^+ ((x - x_f) l_f - A_n x_f)             known signal (4.67)
+        e_y = Lambda_hat (u_f + theta^T psi_f) - Y      (4.69)-(4.70)
+        theta'      = -Gamma_1 (psi e^T P B + gamma_f psi_f e_y^T)      (4.76 with E11's sign)
+        K_r_hat'    = +Gamma_2 r e^T P B                                 (4.77)
+        Lambda_hat' = -Gamma_L gamma_f (u_f + theta^T psi_f) e_y         (4.78, own gain)
+
+    ``sign="thesis"`` keeps the printed minus of (4.76), which is gradient ascent on the
+    prediction error and diverges (spec [R]); it exists only to reproduce that finding.
+    ``gamma_f = 0`` is exactly :class:`DirectMRAC`. SISO input (``Lambda_hat`` scalar).
+    """
+
+    A_n: object
+    B: object
+    K_r: object
+    gamma_theta: float
+    gamma_kr: float
+    gamma_lambda: float
+    gamma_f: float = 1.0
+    lambda_f: float = 10.0
+    lambda_bounds: tuple[float, float] = (0.05, 20.0)
+    lambda0: float = 1.0
+    psi: Callable = _identity
+    Q: object = None
+    theta0: object = None
+    kr0: object = None
+    sign: str = "corrected"
+    ts: float = 0.01
+
+    def __post_init__(self):
+        m = _model(self.A_n, self.B, self.K_r, self.Q, self.ts)
+        if m[1].shape[1] != 1:
+            raise DimensionError(describe("B", "a single column (SISO input)", m[1].shape))
+        if self.sign not in ("corrected", "thesis"):
+            raise ParameterError(describe("sign", "'corrected' or 'thesis'", self.sign))
+        positive("lambda_f", self.lambda_f)
+        positive("gamma_f", self.gamma_f, allow_zero=True)
+        s = 1.0 if self.sign == "corrected" else -1.0
+        mods = (_PredictionTerm(gamma_f=self.gamma_f, sign=s),) if self.gamma_f > 0 else ()
+        direct = DirectMRAC(
+            A_n=self.A_n,
+            B=self.B,
+            K_r=self.K_r,
+            Q=self.Q,
+            psi=self.psi,
+            theta_law=AdaptiveLaw(gamma=self.gamma_theta, modifications=mods),
+            kr_law=AdaptiveLaw(gamma=self.gamma_kr),
+            theta0=self.theta0,
+            kr0=self.kr0,
+            ts=self.ts,
+        )
+        lo, hi = self.lambda_bounds
+        lam_law = AdaptiveLaw(
+            gamma=self.gamma_lambda, projection=IntervalProjection(low=lo, high=hi, eps=0.1)
+        )
+        a = np.exp(-self.lambda_f * self.ts)
+        object.__setattr__(self, "_parts", (direct, lam_law, a, np.linalg.pinv(m[1]), m))
+
+    n_outputs = 1
+
+    def init(self, n_runs: int) -> dict:
+        direct, lam_law, *_ = self._parts
+        n = direct._m[0].shape[0]
+        N = self.psi(np.zeros((1, n))).shape[1]
+        return {
+            "direct": direct.init(n_runs),
+            "lambda": lam_law.init(n_runs, [[self.lambda0]]),
+            "x_f": np.zeros((n_runs, n)),
+            "u_f": np.zeros((n_runs, 1)),
+            "psi_f": np.zeros((n_runs, N)),
+            "started": np.zeros((n_runs, 1)),
+        }
+
+    def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
+        direct, lam_law, a, Bp, m = self._parts
+        A = m[0]
+        x = y
+        x_f = np.where(state["started"] > 0, state["x_f"], x)  # x_f(0) = x(0) (spec Sec. 4.5)
+        psi = self.psi(x)
+        Y = ((x - x_f) * self.lambda_f - x_f @ A.T) @ Bp.T
+        th = state["direct"]["theta"]["theta"]
+        lam = state["lambda"]["theta"][:, 0, :]
+        v = state["u_f"] + np.einsum("rn,rnm->rm", state["psi_f"], th)
+        e_y = lam * v - Y
+        # the direct part; the predictor term enters its theta law through the context
+        d_new, u, extras = direct._step(
+            state["direct"], t, r, y, {"psi_f": state["psi_f"], "e_y": e_y}
+        )
+        lam_new = lam_law.step(state["lambda"], self.ts, (self.gamma_f * v), e_y)
+        new = {
+            "direct": d_new,
+            "lambda": lam_new,
+            "x_f": a * x_f + (1 - a) * x,
+            "u_f": a * state["u_f"] + (1 - a) * u,
+            "psi_f": a * state["psi_f"] + (1 - a) * psi,
+            "started": np.ones_like(x[:, :1]),
+        }
+        return new, u, {**extras, "e_y": e_y, "lambda": lam}
