@@ -262,7 +262,7 @@ class IndirectMRAC:
         dlam = self._proj.apply(lam[:, None, :], ylam, np.eye(1))[:, 0, :] * g
         lam_new = self._proj.contain((lam + self.ts * dlam)[:, None, :])[:, 0, :]
         new = {
-            "theta": self.theta_law.step(state["theta"], self.ts, psi, ePB, e, ctx),
+            "theta": self.theta_law.step(state["theta"], self.ts, psi, ePB, e),
             "lambda": lam_new,
             "x_hat": state["x_hat"] @ Phi.T + ((lam * v) @ B.T) @ Gam.T,
         }
