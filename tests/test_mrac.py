@@ -228,3 +228,37 @@ def test_composite_mrac_corrected_sign_bounded_printed_sign_diverges():
     )
     np.testing.assert_array_equal(short["u"], ref["u"])
     check_controller(comp("corrected"), 2)
+
+
+def test_concurrent_learning_converges_without_pe():
+    # spec Sec. 6.11 (b) [A, expected from refs [8, 12]]: with a history stack recorded during a
+    # short excitation and then a constant reference (no PE), |W_hat - W| keeps decreasing
+    # exponentially while plain MRAC stalls
+    from adaptflight.controllers import ConcurrentLearningMRAC
+    from adaptflight.controllers.concurrent import min_singular_value
+
+    An = np.array([[0.0, 1.0], [-4.0, -2.8]])
+    W = np.array([1.5, -0.7])
+    plant = LTIPlant(A=An, B=B_N, C=np.eye(2), theta=W)
+
+    def ref(t):
+        return np.where(t < 10, np.sin(2 * t) + np.sin(0.7 * t), 1.0)
+
+    cl = ConcurrentLearningMRAC(A_n=An, B=B_N, K_r=[[4.0]], gamma=5.0, stack_size=8, ts=0.01)
+    plain = DirectMRAC(
+        A_n=An, B=B_N, K_r=[[4.0]], theta_law=AdaptiveLaw(gamma=5.0), kr0=[[4.0]], ts=0.01
+    )
+    errs = {}
+    for name, c in (("cl", cl), ("plain", plain)):
+        res = _run(plant, c, ref, 40.0, 100)
+        errs[name] = np.linalg.norm(res["theta"][0] - W, axis=1)
+        if name == "cl":
+            assert res["stack_size"][0, -1, 0] == 8 and res["stack_min_sv"][0, -1, 0] > 0.1
+    k20, k40 = 2000, -1  # 10 s after the excitation ended, and the end
+    assert errs["cl"][k40] < 0.2 * errs["cl"][k20]  # keeps learning without PE
+    assert errs["plain"][k40] > 0.5 * errs["plain"][k20]  # plain MRAC stalls
+    assert errs["cl"][k40] < 0.2 * errs["plain"][k40]
+    assert min_singular_value(np.eye(3)[None]) == pytest.approx(1.0)
+    check_controller(cl, 2)
+    with pytest.raises(ParameterError, match="stack_size must be an integer >= 1"):
+        ConcurrentLearningMRAC(A_n=An, B=B_N, K_r=[[4.0]], gamma=5.0, stack_size=0)

@@ -1,7 +1,15 @@
 """Controllers: baselines, classical MRAC and L1, and the augmentation of a black-box baseline."""
 
+from adaptflight.controllers.concurrent import ConcurrentLearningMRAC
 from adaptflight.controllers.l1 import L1InputGain
 from adaptflight.controllers.l1_pwc import L1PiecewiseConstant
 from adaptflight.controllers.mrac import CompositeMRAC, DirectMRAC, IndirectMRAC
 
-__all__ = ["CompositeMRAC", "DirectMRAC", "IndirectMRAC", "L1InputGain", "L1PiecewiseConstant"]
+__all__ = [
+    "CompositeMRAC",
+    "ConcurrentLearningMRAC",
+    "DirectMRAC",
+    "IndirectMRAC",
+    "L1InputGain",
+    "L1PiecewiseConstant",
+]
