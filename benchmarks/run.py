@@ -140,6 +140,50 @@ def pitch_peer_fused(u_sat=1.0):
     return control.nlsys(upd, None, inputs=1, states=8, outputs=8)
 
 
+def scalar_loop_pitch(t_end=20.0):
+    """The same sampled-data pitch loop as plain Python floats (no numpy in the loop): prefilter,
+    PD, PID with anti-windup, 1-sample delay, exact ZOH of the lag + plant at 100 Hz."""
+    import math
+
+    from adaptflight.lti.discrete import zoh_discretize
+    from adaptflight.plants.quadrotor import worst_case_params
+
+    _, gi, go = _pitch_blocks()
+    p = worst_case_params()  # the vehicle of scenario S3
+    I, A, tau, lam = p.inertia[1], p.damping[1], p.tau_motor, p.effectiveness
+    Ac = np.array([[0, 1, 0], [0, A / I, lam / I], [0, 0, -1 / tau]])
+    Phi, Gam = zoh_discretize(Ac, np.array([[0.0], [0.0], [1 / tau]]), 0.01)
+    P = Phi.tolist()
+    G = Gam[:, 0].tolist()
+    epf = math.exp(-2 * math.pi * 0.01)
+    x0 = x1 = x2 = 0.0
+    xf = fo = fi = ii = u_prev = 0.0
+    ts, usat = 0.01, 1.0
+    amp = math.radians(30)
+    y_last = 0.0
+    for k in range(int(round(t_end / ts))):
+        t = k * ts
+        y_last = x0  # the measurement of the last tick, as the engine logs it
+        r = amp if (t % 10) < 5 else 0.0
+        rf = xf
+        xf = epf * xf + (1 - epf) * r
+        eo = rf - x0
+        w_ref = go.k_p * eo + go.k_d * (eo - fo) / go.t_f
+        fo += (ts / go.t_f) * (eo - fo)
+        ei = w_ref - x1
+        v = gi.k_p * ei + ii + gi.k_d * (ei - fi) / gi.t_f
+        u = min(max(v, -usat), usat)
+        ii += ts * (gi.k_i * ei + 0.01 * (u - v))
+        fi += (ts / gi.t_f) * (ei - fi)
+        ua, u_prev = u_prev, u
+        x0, x1, x2 = (
+            P[0][0] * x0 + P[0][1] * x1 + P[0][2] * x2 + G[0] * ua,
+            P[1][0] * x0 + P[1][1] * x1 + P[1][2] * x2 + G[1] * ua,
+            P[2][0] * x0 + P[2][1] * x1 + P[2][2] * x2 + G[2] * ua,
+        )
+    return y_last
+
+
 def bench_engine():
     import math
     import subprocess
@@ -154,7 +198,13 @@ def bench_engine():
     fused = pitch_peer_fused()
     t_fused, _ = best_of(lambda: control.input_output_response(fused, T, U, np.zeros(8)), repeat=3)
     sc = get_scenario("S3").with_(disturbance=None, t_end=20.0, u_sat=1.0)
-    t_one, _ = best_of(lambda: run_pitch(sc), repeat=5)
+    t_one, out = best_of(lambda: run_pitch(sc), repeat=5)
+    t_scalar, th_scalar = best_of(scalar_loop_pitch, repeat=5)
+    assert abs(th_scalar - out.result["y"][0, -1, 0]) < 1e-9  # same equations, same answer
+    print(
+        f"plain scalar Python loop of the same sampled-data equations: {t_scalar * 1e3:.1f} ms "
+        f"(engine / scalar loop time ratio {t_one / t_scalar:.2f})"
+    )
     print(
         f"pitch scenario 20 s (cascade, lag, delay, 100 Hz / 2 kHz): {t_one * 1e3:.1f} ms; "
         f"python-control input_output_response on the interconnected blocks "
