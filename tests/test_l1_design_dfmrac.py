@@ -100,3 +100,14 @@ def test_pseudo_control_hedge():
     np.testing.assert_allclose(
         pseudo_control_hedge(f_hat, x, x, u, np.clip(u, -1, 1)), b * (u - np.clip(u, -1, 1))
     )
+
+
+def test_actuator_recast_7_2_5():
+    # spec Sec. 7.2 [D]: F = 1/(0.05 s + 1), omega in [0.8, 1.2] -> c = 1,
+    # F - 1 = -tau s/(tau s + 1): impulse -delta + (1/tau) e^{-t/tau}, ||F - 1||_L1 = 2
+    from adaptflight.analysis.l1_design import actuator_recast
+
+    dm, ds = actuator_recast(control.tf([1.0], [0.05, 1.0]), 0.8, 1.2, rho_u=3.0, d_u=10.0)
+    assert dm == pytest.approx(2 * 3.0, rel=1e-6) and ds == pytest.approx(2 * 10.0, rel=1e-6)
+    with pytest.raises(ParameterError, match="0 < omega_l < omega_u"):
+        actuator_recast(control.tf([1.0], [1.0, 1.0]), 1.2, 0.8, 1.0, 1.0)

@@ -189,3 +189,21 @@ def test_bad_parameters():
         AdaptiveLaw(gamma=np.eye(3)).init(1, [0.0, 0.0])
     with pytest.raises(ParameterError, match="diagonal with an IntervalProjection"):
         AdaptiveLaw(gamma=[[1.0, 0.2], [0.2, 1.0]], projection=IntervalProjection(low=0, high=1))
+
+
+def test_k_modification_short_window_is_extra_leakage():
+    # Eq. (6.27) with e = 0 and a short window T: int_{t-T}^t theta ~ T theta, so
+    # theta' ~ -(sigma + k T) theta -> theta(t) ~ e^{-(sigma + k T) t} theta(0)
+    from adaptflight.laws import KModification
+
+    ts, n, k, sigma = 1e-3, 2, 50.0, 0.5
+    law = AdaptiveLaw(gamma=1.0, modifications=(KModification(sigma=sigma, k=k, window_samples=n),))
+    s = law.init(1, [1.0])
+    for _ in range(1000):
+        s = law.step(s, ts, np.zeros((1, 1)), np.zeros((1, 1)))
+    assert s["theta"][0, 0, 0] == pytest.approx(np.exp(-(sigma + k * n * ts) * 1.0), rel=1e-2)
+    # the window integral is exact for the sampled estimate: z = ts * (last n values)
+    buf = s["mods"]["0"]["buf"][0, :, 0, 0]
+    assert s["mods"]["0"]["z"][0, 0, 0] == pytest.approx(ts * buf.sum(), rel=1e-12)
+    with pytest.raises(ParameterError, match="window_samples must be an integer >= 1"):
+        KModification(sigma=0.1, k=1.0, window_samples=0)

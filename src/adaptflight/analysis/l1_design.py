@@ -25,6 +25,7 @@ from adaptflight.lti import (
 
 __all__ = [
     "PerformanceBounds",
+    "actuator_recast",
     "ReferenceSystemCheck",
     "l0_delay_margin",
     "l1_filter",
@@ -265,3 +266,24 @@ def pwc_design_norms(A_n, B_m, B_um, C, C_filter) -> tuple[float, float]:
         rows = rows + l1_norm_info(G).entries[:, 0]
     out = float(rows.max()) if Bum.shape[1] else 0.0
     return float(Gm), out
+
+
+def actuator_recast(
+    F, omega_l: float, omega_u: float, rho_u: float, d_u: float
+) -> tuple[float, float]:
+    """Recast unmodelled actuator dynamics ``mu = F(s) u`` as ``omega u + sigma_mu`` (Sec. 7.2.5).
+
+    Returns ``(Delta_mu, d_sigma_mu)`` of Eq. (7.47)-(7.48):
+    ``||F - (omega_l + omega_u)/2||_L1 rho_u`` and ``... d_u``; the projection bound of
+    ``sigma_hat`` must include ``Delta_mu``. The L1 norm counts the feedthrough of ``F - c``.
+    """
+    if not (0 < omega_l < omega_u):
+        raise ParameterError(
+            describe("omega_l, omega_u", "0 < omega_l < omega_u", (omega_l, omega_u))
+        )
+    for name, v in (("rho_u", rho_u), ("d_u", d_u)):
+        if not (np.isfinite(v) and v >= 0):
+            raise ParameterError(describe(name, "a finite number >= 0", v))
+    c = 0.5 * (omega_l + omega_u)
+    n = l1_norm(control.tf(F) - c)
+    return float(n * rho_u), float(n * d_u)

@@ -14,6 +14,7 @@ from adaptflight.laws.modifications import (
     AdaptiveLoopRecovery,
     DeadZone,
     EModification,
+    KModification,
     OptimalModification,
     SigmaModification,
 )
@@ -32,6 +33,7 @@ __all__ = [
     "GradientEstimator",
     "IntervalProjection",
     "KalmanGain",
+    "KModification",
     "LuenbergerObserver",
     "MITRule",
     "ModulationFunction",

@@ -136,8 +136,10 @@ class AdaptiveLaw:
                 describe("gamma", "diagonal with an IntervalProjection", self.gamma)
             )
         for m in self.modifications:
-            if not hasattr(m, "term"):
-                raise ParameterError(describe("modifications", "objects with a term() method", m))
+            if not (hasattr(m, "term") or hasattr(m, "update")):
+                raise ParameterError(
+                    describe("modifications", "objects with term() or update()", m)
+                )
 
     def _gamma(self, N: int) -> np.ndarray:
         G = self._cache.get(N)
@@ -163,6 +165,11 @@ class AdaptiveLaw:
         if self.projection is not None:
             self.projection.check_shape(t0.shape[1:])
         st = {"theta": t0.copy()}
+        stateful = {
+            str(i): m.init(t0) for i, m in enumerate(self.modifications) if hasattr(m, "update")
+        }
+        if stateful:
+            st["mods"] = stateful
         if self.gain is not None:
             st["gamma"] = np.broadcast_to(G, (n_runs, N, N)).copy()
         return st
@@ -188,7 +195,10 @@ class AdaptiveLaw:
                 raise DimensionError(describe("e", "given with a dead zone", None))
             y = y * self.dead_zone.factor(np.linalg.norm(e, axis=1))[:, None, None]
         direct = 0.0
-        for m in self.modifications:
+        for i, m in enumerate(self.modifications):
+            if hasattr(m, "update"):  # stateful terms enter theta' directly (K-modification)
+                direct = direct + m.term_with(theta, state["mods"][str(i)], ctx["ts"])
+                continue
             term, scaled = m.term(theta, psi, ePB, ctx)
             if scaled:
                 y = y + term
@@ -232,8 +242,15 @@ class AdaptiveLaw:
         ctx: dict | None = None,
     ) -> dict:
         """Forward-Euler step of ``ts`` seconds; the projection's set is never left."""
+        if "mods" in state:
+            ctx = {**(ctx or {}), "ts": ts}
         r = self.rate(state, psi, ePB, e, ctx)
         new = {k: state[k] + ts * r[k] for k in r}
+        if "mods" in state:
+            new["mods"] = {
+                key: self.modifications[int(key)].update(ms, state["theta"], ts)
+                for key, ms in state["mods"].items()
+            }
         if self.projection is not None:
             new["theta"] = self.projection.contain(new["theta"])
         if "gamma" in new:

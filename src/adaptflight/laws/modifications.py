@@ -19,6 +19,7 @@ from adaptflight.lti.lyapunov import lyapunov
 
 __all__ = [
     "AdaptiveLoopRecovery",
+    "KModification",
     "DeadZone",
     "EModification",
     "OptimalModification",
@@ -153,3 +154,42 @@ class AdaptiveLoopRecovery:
             raise DimensionError(describe("ctx['psi_x']", "given for adaptive loop recovery", None))
         J = ctx["psi_x"]
         return -self.k * np.einsum("rik,rjk,rjm->rim", J, J, theta), False
+
+
+@dataclass(frozen=True, kw_only=True)
+class KModification:
+    """Stiffness term ``theta' = -Gamma psi e^T P B - sigma theta - k int_{t-T}^t theta``
+    (Eq. (6.27)).
+
+    ``sigma`` and ``k`` are not multiplied by ``Gamma`` (as printed). The window integral
+    ``z = int_{t-T}^t theta`` is kept exactly for the piecewise-constant (sampled) estimate with a
+    ring buffer of ``window_samples`` past values (``T = window_samples ts``); the history
+    before ``t = 0`` is ``theta(0)`` ([A]: constant history, ``z(0) = T theta(0)``). The law keeps
+    its state under ``"mods"``.
+    """
+
+    sigma: float
+    k: float
+    window_samples: int
+
+    def __post_init__(self):
+        positive("sigma", self.sigma, allow_zero=True)
+        positive("k", self.k)
+        if not (isinstance(self.window_samples, int) and self.window_samples >= 1):
+            raise ParameterError(describe("window_samples", "an integer >= 1", self.window_samples))
+
+    def init(self, theta: np.ndarray, ts: float | None = None) -> dict:
+        buf = np.repeat(theta[:, None], self.window_samples, axis=1)
+        return {"buf": buf, "i": 0, "z": None}
+
+    def term_with(self, theta, mstate, ts):
+        z = mstate["z"] if mstate["z"] is not None else self.window_samples * ts * theta
+        return -self.sigma * theta - self.k * z
+
+    def update(self, mstate, theta, ts):
+        z = mstate["z"] if mstate["z"] is not None else self.window_samples * ts * theta
+        buf = mstate["buf"].copy()
+        i = mstate["i"] % self.window_samples
+        oldest = buf[:, i].copy()
+        buf[:, i] = theta
+        return {"buf": buf, "i": mstate["i"] + 1, "z": z + ts * (theta - oldest)}
