@@ -207,3 +207,33 @@ def test_k_modification_short_window_is_extra_leakage():
     assert s["mods"]["0"]["z"][0, 0, 0] == pytest.approx(ts * buf.sum(), rel=1e-12)
     with pytest.raises(ParameterError, match="window_samples must be an integer >= 1"):
         KModification(sigma=0.1, k=1.0, window_samples=0)
+
+
+LAWS = [
+    AdaptiveLaw(gamma=2.0),
+    AdaptiveLaw(gamma=np.diag([1.0, 2.0, 3.0])),
+    AdaptiveLaw(gamma=2.0, projection=BallProjection(radius=0.5, eps=0.2)),
+    AdaptiveLaw(gamma=2.0, projection=IntervalProjection(low=-0.2, high=0.3)),
+    AdaptiveLaw(gamma=2.0, dead_zone=DeadZone(e0=0.05, delta=0.5)),
+    AdaptiveLaw(gamma=2.0, modifications=(SigmaModification(sigma=0.5), EModification(sigma=1.0))),
+    AdaptiveLaw(gamma=2.0, gain=CovarianceGain(alpha_10=1.0, k_alpha=10.0, alpha_2=0.5)),
+]
+
+
+@pytest.mark.parametrize("law", LAWS, ids=lambda law: repr(law)[:60])
+def test_builtin_laws_conform(law):
+    from adaptflight.sim import check_law
+
+    check_law(law, np.zeros((3, 2)))
+
+
+def test_stateful_and_delay_laws_conform():
+    from adaptflight.laws import DerivativeFreeLaw, KalmanGain, KModification
+    from adaptflight.sim import check_law
+
+    check_law(DerivativeFreeLaw(alpha_1=0.5, alpha_2=0.1, delay_samples=3), np.zeros((3, 1)))
+    check_law(
+        AdaptiveLaw(gamma=1.0, modifications=(KModification(sigma=0.1, k=1.0, window_samples=4),)),
+        np.ones((3, 1)),
+    )
+    check_law(AdaptiveLaw(gamma=np.eye(3), gain=KalmanGain(sigma=0.5, q_k=0.1)), np.zeros(3))

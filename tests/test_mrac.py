@@ -262,3 +262,38 @@ def test_concurrent_learning_converges_without_pe():
     check_controller(cl, 2)
     with pytest.raises(ParameterError, match="stack_size must be an integer >= 1"):
         ConcurrentLearningMRAC(A_n=An, B=B_N, K_r=[[4.0]], gamma=5.0, stack_size=0)
+
+
+def test_split_indirect_mrac():
+    # Eq. (4.50)-(4.56): V = e^T P e + dtheta_1^2/G1 + |dtheta_2|^2/G2 is non-increasing (no Lambda
+    # in V); "previous_sample" (no inverse) stays within a small band of the exact solve
+    from adaptflight.controllers import SplitIndirectMRAC
+    from adaptflight.laws import IntervalProjection
+
+    def ctrl(solve):
+        return SplitIndirectMRAC(
+            A_n=A_N,
+            B=B_N,
+            K_r=[[4.0]],
+            psi=_psi,
+            solve=solve,
+            ts=0.004,
+            theta1_law=AdaptiveLaw(gamma=2.0, projection=IntervalProjection(low=-0.9, high=2.0)),
+            theta2_law=AdaptiveLaw(gamma=5.0),
+        )
+
+    ex = _run(PLANT, ctrl("exact"), _ref, 60.0, 250, log_every=5)
+    th1_true, th2_true = LAM - 1, LAM * THETA
+    c = ctrl("exact")
+    e = ex["e"][0]
+    V = (
+        np.einsum("ti,ij,tj->t", e, c.P, e)
+        + (ex["theta1"][0, :, 0] - th1_true) ** 2 / 2.0
+        + np.sum((ex["theta2"][0] - th2_true) ** 2, axis=1) / 5.0
+    )
+    # continuous time: V' = -e^T Q e; the sampled (forward-Euler, 250 Hz) laws add O(ts^2) per
+    # step: increments of at most 5e-6 V(0) per logged 20 ms
+    assert np.diff(V).max() <= 5e-6 * V[0] and V[-1] < 0.5 * V[0]
+    ps = _run(PLANT, ctrl("previous_sample"), _ref, 60.0, 250, log_every=5)
+    assert np.abs(ps["x"][0] - ex["x"][0]).max() < 0.05
+    check_controller(c, 2)

@@ -3,7 +3,12 @@
 from adaptflight.controllers.concurrent import ConcurrentLearningMRAC
 from adaptflight.controllers.l1 import L1InputGain
 from adaptflight.controllers.l1_pwc import L1PiecewiseConstant
-from adaptflight.controllers.mrac import CompositeMRAC, DirectMRAC, IndirectMRAC
+from adaptflight.controllers.mrac import (
+    CompositeMRAC,
+    DirectMRAC,
+    IndirectMRAC,
+    SplitIndirectMRAC,
+)
 
 __all__ = [
     "CompositeMRAC",
@@ -12,4 +17,5 @@ __all__ = [
     "IndirectMRAC",
     "L1InputGain",
     "L1PiecewiseConstant",
+    "SplitIndirectMRAC",
 ]

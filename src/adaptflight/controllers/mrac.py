@@ -19,7 +19,7 @@ from adaptflight.laws._validate import positive
 from adaptflight.lti import lyapunov, spectral_abscissa
 from adaptflight.lti.discrete import zoh_discretize
 
-__all__ = ["CompositeMRAC", "DirectMRAC", "IndirectMRAC"]
+__all__ = ["CompositeMRAC", "DirectMRAC", "IndirectMRAC", "SplitIndirectMRAC"]
 
 
 def _identity(x: np.ndarray) -> np.ndarray:
@@ -389,3 +389,84 @@ class CompositeMRAC:
             "started": np.ones_like(x[:, :1]),
         }
         return new, u, {**extras, "e_y": e_y, "lambda": lam}
+
+
+@dataclass(frozen=True, kw_only=True)
+class SplitIndirectMRAC:
+    """Indirect MRAC with split laws (Sec. 4.3, Eq. (4.50)-(4.56)), ``e = x_hat - x``.
+
+    ::
+
+        x' = A_n x + B (u + theta_1 u + theta_2^T psi)
+        theta_1 = Lambda - 1,  theta_2 = Lambda theta
+        x_hat' = A_n x_hat + B (u + theta_1_hat u + theta_2_hat^T psi)      (4.53)
+        theta_1_hat' = -Gamma_1 u e^T P B,  theta_2_hat' = -Gamma_2 psi e^T P B   (4.54)-(4.55)
+
+    The control (4.56) is an algebraic loop in ``u`` (spec gap E8): ``solve="exact"`` uses
+    ``u = (K_r r - theta_2_hat^T psi)/(1 + theta_1_hat)`` (``theta_1_hat`` projected so that
+    ``1 + theta_1_hat >= lambda_min``), ``solve="previous_sample"`` uses the last ``u`` on the right
+    (what a sampled implementation does, and no inverse). SISO input.
+    """
+
+    A_n: object
+    B: object
+    K_r: object
+    theta1_law: AdaptiveLaw
+    theta2_law: AdaptiveLaw
+    psi: Callable = _identity
+    Q: object = None
+    solve: str = "exact"
+    ts: float = 0.01
+
+    def __post_init__(self):
+        m = _model(self.A_n, self.B, self.K_r, self.Q, self.ts)
+        if m[1].shape[1] != 1:
+            raise DimensionError(describe("B", "a single column (SISO input)", m[1].shape))
+        if self.solve not in ("exact", "previous_sample"):
+            raise ParameterError(describe("solve", "'exact' or 'previous_sample'", self.solve))
+        object.__setattr__(self, "_m", m)
+
+    n_outputs = 1
+
+    @property
+    def P(self) -> np.ndarray:
+        return self._m[3]
+
+    def init(self, n_runs: int) -> dict:
+        n = self._m[0].shape[0]
+        N = self.psi(np.zeros((1, n))).shape[1]
+        return {
+            "x_hat": np.zeros((n_runs, n)),
+            "theta1": self.theta1_law.init(n_runs, [[0.0]]),
+            "theta2": self.theta2_law.init(n_runs, np.zeros((N, 1))),
+            "u_prev": np.zeros((n_runs, 1)),
+        }
+
+    def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
+        A, B, Kr, P, Phi, Gam, _ = self._m
+        x = y
+        e = state["x_hat"] - x
+        ePB = e @ (P @ B)
+        psi = self.psi(x)
+        t1 = state["theta1"]["theta"][:, 0, :]
+        t2psi = np.einsum("rn,rnm->rm", psi, state["theta2"]["theta"])
+        cmd = r @ Kr.T - t2psi
+        u = cmd / (1 + t1) if self.solve == "exact" else cmd - t1 * state["u_prev"]
+        v = u + t1 * u + t2psi
+        new = {
+            "theta1": self.theta1_law.step(state["theta1"], self.ts, u, ePB, e),
+            "theta2": self.theta2_law.step(state["theta2"], self.ts, psi, ePB, e),
+            "x_hat": state["x_hat"] @ Phi.T + (v @ B.T) @ Gam.T,
+            "u_prev": u,
+        }
+        n_runs = x.shape[0]
+        return (
+            new,
+            u,
+            {
+                "x_hat": state["x_hat"],
+                "e": e,
+                "theta1": t1,
+                "theta2": state["theta2"]["theta"].reshape(n_runs, -1),
+            },
+        )

@@ -1,6 +1,6 @@
 """The batched sampled-data simulation engine, its configuration and results."""
 
-from adaptflight.sim.checks import ConformanceError, check_controller, check_plant
+from adaptflight.sim.checks import ConformanceError, check_controller, check_law, check_plant
 from adaptflight.sim.config import CommandPath, Measurement, SimConfig
 from adaptflight.sim.engine import Loop, simulate
 from adaptflight.sim.result import STATUS_DIVERGED, STATUS_NONFINITE, STATUS_OK, SimResult
@@ -16,6 +16,7 @@ __all__ = [
     "SimConfig",
     "SimResult",
     "check_controller",
+    "check_law",
     "check_plant",
     "simulate",
 ]

@@ -13,7 +13,7 @@ import dataclasses
 
 import numpy as np
 
-__all__ = ["ConformanceError", "check_controller", "check_plant"]
+__all__ = ["ConformanceError", "check_controller", "check_law", "check_plant"]
 
 
 class ConformanceError(AssertionError):
@@ -138,4 +138,54 @@ def check_controller(
             _fail(
                 np.allclose(u1[0], outs[k][i], rtol=1e-12, atol=1e-15),
                 f"batched step differs from a single run (run {i}, step {k})",
+            )
+
+
+def check_law(
+    law, theta0, *, n_runs: int = 3, steps: int = 5, ts: float = 0.01, seed: int = 0, ctx=None
+) -> None:
+    """Check an adaptive law: ``init(n_runs, theta0)``, ``step(state, ts, psi, ePB, e, ctx)``;
+    explicit state, shapes kept, batch equals single runs.
+
+    Raises
+    ------
+    ConformanceError
+    """
+    _frozen(law, type(law).__name__)
+    rng = np.random.default_rng(seed)
+    st = law.init(n_runs, theta0)
+    th = st["theta"]
+    _fail(th.ndim == 3 and th.shape[0] == n_runs, f"theta must be (n_runs, N, m); got {th.shape}")
+    N, m = th.shape[1:]
+    psi = rng.standard_normal((steps, n_runs, N))
+    ePB = 0.1 * rng.standard_normal((steps, n_runs, m))
+    e = 0.1 * rng.standard_normal((steps, n_runs, 2))
+    states = []
+    s = st
+    for k in range(steps):
+        before = copy.deepcopy(s)
+        a = law.step(s, ts, psi[k], ePB[k], e[k], ctx)
+        _fail(_same(s, before), "step must not modify its input state")
+        b = law.step(s, ts, psi[k], ePB[k], e[k], ctx)
+        _fail(_same(a, b), "step must be a function of its arguments only")
+        _fail(
+            a["theta"].shape == th.shape and np.all(np.isfinite(a["theta"])),
+            "step must keep theta's shape and stay finite",
+        )
+        states.append(a["theta"])
+        s = a
+    for i in range(n_runs):
+        s1 = law.init(1, theta0)
+        for k in range(steps):
+            s1 = law.step(
+                s1,
+                ts,
+                psi[k, i : i + 1],
+                ePB[k, i : i + 1],
+                e[k, i : i + 1],
+                None if ctx is None else {key: v[i : i + 1] for key, v in ctx.items()},
+            )
+            _fail(
+                np.allclose(s1["theta"][0], states[k][i], rtol=1e-12, atol=1e-15),
+                f"batched law step differs from a single run (run {i}, step {k})",
             )
