@@ -9,11 +9,14 @@ from adaptflight.controllers.mrac import (
     IndirectMRAC,
     SplitIndirectMRAC,
 )
+from adaptflight.controllers.posicast import AdaptivePosicast, FiniteSpectrumAssignment
 
 __all__ = [
+    "AdaptivePosicast",
     "CompositeMRAC",
     "ConcurrentLearningMRAC",
     "DirectMRAC",
+    "FiniteSpectrumAssignment",
     "IndirectMRAC",
     "L1InputGain",
     "L1PiecewiseConstant",
