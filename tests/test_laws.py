@@ -123,7 +123,6 @@ def test_e_modification_vanishes_at_zero_error():
 
 
 def test_optimal_modification_damping_and_sigma_max():
-    rng = np.random.default_rng(5)
     A = np.array([[0.0, 1.0], [-4.0, -2.8]])
     B = np.array([[0.0], [1.0]])
     mod = OptimalModification(sigma=1.0, A_n=A, B=B)
@@ -134,7 +133,6 @@ def test_optimal_modification_damping_and_sigma_max():
     a, b, q, th0 = 2.0, 3.0, 1.7, 0.8
     sm = OptimalModification(sigma=1.0, A_n=[[-a]], B=[[b]], Q=[[q]]).sigma_max(th0)
     assert sm == pytest.approx(4 * a * a / (b * b * th0 * th0), rel=1e-12)
-    del rng
 
 
 def test_dead_zone():

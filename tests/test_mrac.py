@@ -297,3 +297,43 @@ def test_split_indirect_mrac():
     ps = _run(PLANT, ctrl("previous_sample"), _ref, 60.0, 250, log_every=5)
     assert np.abs(ps["x"][0] - ex["x"][0]).max() < 0.05
     check_controller(c, 2)
+
+
+def test_q_modification():
+    # Sec. 6.2.7 with the signs of E19/E20, Lambda = I. (a) at theta_hat = theta~ the memory
+    # residual theta^T q - c vanishes up to the trapezoid error of the window integrals;
+    # (b) [A, expected] without PE (sine for 5 s, then constant r) the Q-modification ends
+    # closer to theta~ than plain MRAC (k = 0) at the same Gamma
+    from adaptflight.controllers import QModificationMRAC
+
+    An = np.array([[0.0, 1.0], [-4.0, -2.8]])
+    plant = LTIPlant(A=An, B=B_N, C=np.eye(2), theta=[1.5, -0.7])
+    ideal = np.array([-4.0, 1.5, -0.7])
+    frozen = QModificationMRAC(
+        A_n=An,
+        B=B_N,
+        K_r=[[4.0]],
+        gamma=1e-12,
+        k=1.0,
+        window_samples=50,
+        theta0=ideal[:, None],
+        ts=0.01,
+    )
+    res = _run(plant, frozen, lambda t: np.sin(2 * t), 3.0, 100)
+    full = res.t >= 0.52
+    resid, c = res["q_residual"][0, full, 0], res["c"][0, full, 0]
+    assert np.abs(resid).max() < 0.01 * np.abs(c).max()
+
+    def ref(t):
+        return np.where(t < 5, np.sin(2 * t), 1.0)
+
+    final = {}
+    for k in (0.0, 5.0):
+        c_k = QModificationMRAC(
+            A_n=An, B=B_N, K_r=[[4.0]], gamma=5.0, k=k, window_samples=100, ts=0.01
+        )
+        out = _run(plant, c_k, ref, 40.0, 100)
+        final[k] = np.linalg.norm(out["theta"][0, -1] - ideal)
+        assert out.ok.all()
+    assert final[5.0] < 0.5 * final[0.0]
+    check_controller(frozen, 2)

@@ -10,6 +10,7 @@ from adaptflight.controllers.mrac import (
     SplitIndirectMRAC,
 )
 from adaptflight.controllers.posicast import AdaptivePosicast, FiniteSpectrumAssignment
+from adaptflight.controllers.qmod import QModificationMRAC
 
 __all__ = [
     "AdaptivePosicast",
@@ -20,5 +21,6 @@ __all__ = [
     "IndirectMRAC",
     "L1InputGain",
     "L1PiecewiseConstant",
+    "QModificationMRAC",
     "SplitIndirectMRAC",
 ]
