@@ -112,20 +112,20 @@ class L1InputGain:
             raise ParameterError(describe("D", "strictly proper", D))
         Phi, Gam = zoh_discretize(Ae, np.eye(n), self.ts)
         kg = -1.0 / float((Cy @ np.linalg.solve(A, B)).item())
+        # omega_hat and sigma_hat form one element-wise law on the regressor [u; 1] with the
+        # diagonal gain diag(G1, G3) and the box Omega x [-Delta, Delta]: the same equations as
+        # two scalar laws (7.7), (7.9); theta_hat keeps its ball (7.8)
         laws = (
             AdaptiveLaw(
-                gamma=float(g[0]), projection=IntervalProjection(low=lo, high=hi, eps=self.eps)
+                gamma=np.array([g[0], g[2]]),
+                projection=IntervalProjection(
+                    low=[lo, -self.sigma_bound], high=[hi, self.sigma_bound], eps=self.eps
+                ),
             ),
             AdaptiveLaw(
                 gamma=float(g[1]),
                 projection=BallProjection(
                     radius=self.theta_radius, center=self.theta_center, eps=self.eps
-                ),
-            ),
-            AdaptiveLaw(
-                gamma=float(g[2]),
-                projection=IntervalProjection(
-                    low=-self.sigma_bound, high=self.sigma_bound, eps=self.eps
                 ),
             ),
         )
@@ -134,7 +134,21 @@ class L1InputGain:
             self,
             "_m",
             dict(
-                A=A, B=B, P=P, L=Lm, Phi=Phi, Gam=Gam, kg=kg, laws=laws, filt=filt, PB=P @ B, Cd=Cd
+                A=A,
+                B=B,
+                P=P,
+                L=Lm,
+                Phi=Phi,
+                Gam=Gam,
+                kg=kg,
+                laws=laws,
+                filt=filt,
+                PB=P @ B,
+                Cd=Cd,
+                BGamT=B.T @ Gam.T,
+                LGamT=Lm.T @ Gam.T,
+                has_L=bool(np.any(Lm)),
+                filt_mats=(filt._mats[0].T.copy(), filt._mats[1].T.copy()),
             ),
         )
 
@@ -155,36 +169,38 @@ class L1InputGain:
         lo, hi = self.omega_bounds
         w0 = 0.5 * (lo + hi) if self.omega0 is None else self.omega0
         th0 = np.zeros(n) if self.theta0 is None else self.theta0
-        lw, lt, ls = m["laws"]
+        lws, lt = m["laws"]
         return {
             "x_hat": np.zeros((n_runs, n)),
-            "omega": lw.init(n_runs, [[w0]]),
+            "omega_sigma": lws.init(n_runs, [w0, self.sigma0]),
             "theta": lt.init(n_runs, th0),
-            "sigma": ls.init(n_runs, [[self.sigma0]]),
             "filter": m["filt"].init(n_runs),
         }
 
     def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
         m = self._m
         x = y
-        lw, lt, ls = m["laws"]
+        lws, lt = m["laws"]
         fstate = state["filter"]
         u = -self.K * (fstate @ m["Cd"].T)  # D strictly proper: u depends on the filter state only
-        w = state["omega"]["theta"][:, 0, :]
+        ws = state["omega_sigma"]["theta"]
+        w, sg = ws[:, 0, :], ws[:, 1, :]
         th = state["theta"]["theta"][:, :, 0]
-        sg = state["sigma"]["theta"][:, 0, :]
-        thx = np.sum(th * x, axis=1, keepdims=True)
-        eta = -m["kg"] * r + thx + w * u + sg
+        v = (th * x).sum(axis=1, keepdims=True) + w * u + sg  # omega u + theta^T x + sigma
+        eta = v - m["kg"] * r
         e = state["x_hat"] - x
         ePB = e @ m["PB"]
-        v = w * u + thx + sg
-        new_f, _ = m["filt"].step(fstate, eta)
+        Phi_f, Gam_f = m["filt_mats"]
+        drive = v @ m["BGamT"]
+        if m["has_L"]:
+            drive = drive - x @ m["LGamT"]
         new = {
-            "omega": lw.step(state["omega"], self.ts, u, ePB),
+            "omega_sigma": lws.step(
+                state["omega_sigma"], self.ts, np.concatenate((u, np.ones_like(u)), axis=1), ePB
+            ),
             "theta": lt.step(state["theta"], self.ts, x, ePB),
-            "sigma": ls.step(state["sigma"], self.ts, np.ones_like(u), ePB),
-            "x_hat": state["x_hat"] @ m["Phi"].T + (v @ m["B"].T - x @ m["L"].T) @ m["Gam"].T,
-            "filter": new_f,
+            "x_hat": state["x_hat"] @ m["Phi"].T + drive,
+            "filter": fstate @ Phi_f + eta @ Gam_f,  # exact ZOH of D(s), eta held
         }
         return (
             new,

@@ -22,6 +22,7 @@ import numpy as np
 
 from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.laws._validate import gain_matrix, positive
+from adaptflight.laws.projection import IntervalProjection
 
 __all__ = ["AdaptiveLaw", "CovarianceGain", "KalmanGain"]
 
@@ -194,7 +195,7 @@ class AdaptiveLaw:
             if e is None:
                 raise DimensionError(describe("e", "given with a dead zone", None))
             y = y * self.dead_zone.factor(np.linalg.norm(e, axis=1))[:, None, None]
-        direct = 0.0
+        direct = 0.0  # identity check below: stays this very object if nothing is added
         for i, m in enumerate(self.modifications):
             if hasattr(m, "update"):  # stateful terms enter theta' directly (K-modification)
                 direct = direct + m.term_with(theta, state["mods"][str(i)], ctx["ts"])
@@ -222,14 +223,17 @@ class AdaptiveLaw:
                 dth = np.einsum("rij,rjk->rik", G, y)
             out["gamma"] = self.gain.rate(state["gamma"], psi, e, ePB)
         elif self.projection is not None:
-            dth = self.projection.apply(
-                theta, y, self._g if isinstance(self._g, float) else self._gamma(N)
-            )
+            g = self._g
+            if not isinstance(g, float):
+                g = self._gamma(N)
+                if isinstance(self.projection, IntervalProjection):
+                    g = np.diag(g)  # element-wise projection: the diagonal is the gain
+            dth = self.projection.apply(theta, y, g)
         elif isinstance(self._g, float):
             dth = self._g * y
         else:
             dth = np.einsum("ij,rjk->rik", self._g, y)
-        out["theta"] = dth + direct
+        out["theta"] = dth if direct == 0.0 else dth + direct
         return out
 
     def step(

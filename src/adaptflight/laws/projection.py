@@ -95,8 +95,14 @@ class BallProjection:
             if c.ndim == 1:
                 c = c[:, None]
             tm = np.broadcast_to(self.theta_max, (shape[1],)).copy()
-            cache[shape] = (np.broadcast_to(c, shape).copy(), tm, tm * tm)
-        return cache[shape]
+            cb = np.broadcast_to(c, shape).copy()
+            cache[shape] = (cb, tm, tm * tm, not cb.any())
+        return cache[shape][:3]
+
+    def _offset(self, theta: np.ndarray) -> np.ndarray:
+        self._geometry(theta.shape[-2:])
+        c, _, _, zero = self.__dict__["_cache"][theta.shape[-2:]]
+        return theta if zero else theta - c
 
     def f(self, theta: np.ndarray) -> np.ndarray:
         """Convex function per column, shape ``(..., m)``."""
@@ -113,10 +119,11 @@ class BallProjection:
         """``Proj_Gamma(theta, y)`` for ``theta, y`` of shape ``(n_runs, N, m)``; ``gamma`` a float
         or an ``(N, N)`` matrix."""
         c, _, tm2 = self._geometry(theta.shape[-2:])
-        d = theta - c
-        f = ((1 + self.eps) * np.sum(d * d, axis=-2) - tm2) / (self.eps * tm2)
-        if not np.any(f > 0):  # the usual case: strictly inside the transition band
+        d = self._offset(theta)
+        n2 = np.einsum("rnm,rnm->rm", d, d)
+        if not (n2 * (1 + self.eps) > tm2).any():  # f <= 0 everywhere: y passes unchanged
             return gamma * y if np.ndim(gamma) == 0 else np.einsum("ij,rjk->rik", gamma, y)
+        f = ((1 + self.eps) * n2 - tm2) / (self.eps * tm2)
         gf = (2 * (1 + self.eps) / (self.eps * tm2)) * d
         if np.ndim(gamma) == 0:
             gy, ggf = gamma * y, gamma * gf
@@ -133,9 +140,9 @@ class BallProjection:
     def contain(self, theta: np.ndarray) -> np.ndarray:
         """Map points outside ``Omega_1`` radially onto its boundary (inside points unchanged)."""
         c, tm, tm2 = self._geometry(theta.shape[-2:])
-        d = theta - c
-        n2 = np.sum(d * d, axis=-2)
-        if not np.any(n2 > tm2):
+        d = self._offset(theta)
+        n2 = np.einsum("rnm,rnm->rm", d, d)
+        if not (n2 > tm2).any():
             return theta
         scale = np.where(n2 > tm2, tm / np.sqrt(np.maximum(n2, 1e-300)), 1.0)
         return c + d * scale[..., None, :]
@@ -208,12 +215,13 @@ class IntervalProjection:
         return c, tm, c - tm, c + tm
 
     def apply(self, theta: np.ndarray, y: np.ndarray, gamma) -> np.ndarray:
-        """Element-wise ``Proj``; ``gamma`` a float or a diagonal ``(N, N)`` matrix."""
-        g = gamma if np.ndim(gamma) == 0 else np.diag(gamma)[:, None]
+        """Element-wise ``Proj``; ``gamma`` a float, the diagonal ``(N,)`` or a diagonal matrix."""
+        nd = np.ndim(gamma)
+        g = gamma if nd == 0 else (gamma[:, None] if nd == 1 else np.diag(gamma)[:, None])
         c, tm, lo, hi = self._cm(theta.shape[-2:])
         d = theta - c
         gy = g * y
-        if np.all(np.abs(d) * np.sqrt(1 + self.eps) <= tm):  # f <= 0 everywhere: no correction
+        if (np.abs(d) * np.sqrt(1 + self.eps) <= tm).all():  # f <= 0 everywhere: no correction
             return gy
         f = ((1 + self.eps) * d * d - tm * tm) / (self.eps * tm * tm)
         active = (f > 0) & (y * d > 0)
