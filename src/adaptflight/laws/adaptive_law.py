@@ -195,16 +195,17 @@ class AdaptiveLaw:
             if e is None:
                 raise DimensionError(describe("e", "given with a dead zone", None))
             y = y * self.dead_zone.factor(np.linalg.norm(e, axis=1))[:, None, None]
-        direct = 0.0  # identity check below: stays this very object if nothing is added
+        direct = None  # terms that enter theta' without Gamma (none: skip the add)
         for i, m in enumerate(self.modifications):
             if hasattr(m, "update"):  # stateful terms enter theta' directly (K-modification)
-                direct = direct + m.term_with(theta, state["mods"][str(i)], ctx["ts"])
+                t_ = m.term_with(theta, state["mods"][str(i)], ctx["ts"])
+                direct = t_ if direct is None else direct + t_
                 continue
             term, scaled = m.term(theta, psi, ePB, ctx)
             if scaled:
                 y = y + term
             else:
-                direct = direct + term
+                direct = term if direct is None else direct + term
         out = {}
         if self.gain is not None:
             if hasattr(self.gain, "leakage"):
@@ -233,7 +234,7 @@ class AdaptiveLaw:
             dth = self._g * y
         else:
             dth = np.einsum("ij,rjk->rik", self._g, y)
-        out["theta"] = dth if direct == 0.0 else dth + direct
+        out["theta"] = dth if direct is None else dth + direct
         return out
 
     def step(
