@@ -111,3 +111,42 @@ def test_actuator_recast_7_2_5():
     assert dm == pytest.approx(2 * 3.0, rel=1e-6) and ds == pytest.approx(2 * 10.0, rel=1e-6)
     with pytest.raises(ParameterError, match="0 < omega_l < omega_u"):
         actuator_recast(control.tf([1.0], [1.0, 1.0]), 1.2, 0.8, 1.0, 1.0)
+
+
+def test_filter_check_eq_7_23():
+    from adaptflight.analysis.l1_design import filter_check
+
+    ok = filter_check(20.0, np.linspace(0.1, 2.0, 5))
+    assert ok.ok and ok.worst_pole_real == pytest.approx(-0.1 * 20.0)
+    # D without an integrator: C(0) != 1
+    bad = filter_check(20.0, [0.5, 1.0], D=control.tf([1.0], [1.0, 1.0]))
+    assert bad.stable and not bad.unit_dc_gain and not bad.ok
+
+
+def test_sliding_mode_guard_removes_r_outside_the_domain():
+    # spec Sec. 5.4: for |x| >= R the output contains no r term (perturb r: u unchanged)
+    from adaptflight.controllers import DirectMRAC, SlidingModeGuard
+    from adaptflight.laws import AdaptiveLaw, ModulationFunction
+
+    mrac = DirectMRAC(
+        A_n=[[-1.0, 0.0], [0.0, -2.0]],
+        B=[[0.0], [1.0]],
+        K_r=[[1.0]],
+        theta_law=AdaptiveLaw(gamma=1.0),
+        kr0=[[1.0]],
+    )
+    g = SlidingModeGuard(
+        controller=mrac,
+        modulation=ModulationFunction(R=2.0, delta=0.5),
+        k_smc=3.0,
+        feedforward_gain=1.0,
+    )
+    st = g.init(1)
+    far = np.array([[3.0, 0.0]])
+    _, u1, ex = g.step(st, 0.0, np.array([[1.0]]), far)
+    _, u2, _ = g.step(st, 0.0, np.array([[5.0]]), far)
+    assert ex["mu"][0, 0] == 1.0 and u1 == pytest.approx(u2)
+    near = np.array([[0.5, 0.0]])
+    _, u3, ex3 = g.step(st, 0.0, np.array([[1.0]]), near)
+    _, u4, _ = g.step(st, 0.0, np.array([[5.0]]), near)
+    assert ex3["mu"][0, 0] == 0.0 and u4[0, 0] - u3[0, 0] == pytest.approx(4.0)

@@ -337,3 +337,53 @@ def test_q_modification():
         assert out.ok.all()
     assert final[5.0] < 0.5 * final[0.0]
     check_controller(frozen, 2)
+
+
+def test_indirect_mrac_lyapunov_non_increasing():
+    # Eq. (4.40): V = e^T P e + dtheta^T dtheta Lambda / G_theta + dLambda^2 / G_Lambda, V' = -e^T Q e
+    ind = IndirectMRAC(
+        A_n=A_N,
+        B=B_N,
+        K_r=[[4.0]],
+        theta_law=AdaptiveLaw(gamma=5.0),
+        gamma_lambda=2.0,
+        psi=_psi,
+        ts=0.004,
+    )
+    res = _run(PLANT, ind, _ref, 40.0, 250, log_every=5)
+    e = res["e"][0]
+    V = (
+        np.einsum("ti,ij,tj->t", e, ind.P, e)
+        + LAM * np.sum((res["theta"][0] - THETA) ** 2, axis=1) / 5.0
+        + (res["lambda"][0, :, 0] - LAM) ** 2 / 2.0
+    )
+    # sampled laws at 250 Hz: increments of at most 5e-6 V(0) per logged 20 ms (O(ts^2) per step)
+    assert np.diff(V).max() <= 5e-6 * V[0] and V[-1] < V[0]
+
+
+def test_filtered_predictor_error_vanishes_at_the_true_parameters():
+    # spec Sec. 4.5 test (a): with theta_hat = theta and Lambda_hat = Lambda (no adaptation) and
+    # a consistent start (x(0) = 0), e_y = Lambda(u_f + theta^T psi_f) - Y = 0 up to the sampling
+    # of the filters (the identity (4.68) is exact in continuous time)
+    from adaptflight.controllers import CompositeMRAC
+
+    plant = LTIPlant(A=A_N, B=B_N, C=np.eye(2), Lambda=LAM, theta=THETA, psi=_psi)
+    comp = CompositeMRAC(
+        A_n=A_N,
+        B=B_N,
+        K_r=[[4.0]],
+        gamma_theta=1e-12,
+        gamma_kr=1e-12,
+        gamma_lambda=1e-12,
+        gamma_f=1.0,
+        lambda_f=10.0,
+        psi=_psi,
+        theta0=THETA[:, None],
+        kr0=[[4.0 / LAM]],
+        lambda0=LAM,
+        ts=0.001,
+    )
+    res = _run(plant, comp, _ref, 5.0, 1000)
+    ey = res["e_y"][0, :, 0]
+    u = res["u"][0, :, 0]
+    assert np.abs(ey).max() < 0.01 * np.abs(u).max()

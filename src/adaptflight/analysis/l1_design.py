@@ -24,8 +24,10 @@ from adaptflight.lti import (
 )
 
 __all__ = [
+    "FilterCheck",
     "PerformanceBounds",
     "actuator_recast",
+    "filter_check",
     "ReferenceSystemCheck",
     "l0_delay_margin",
     "l1_filter",
@@ -287,3 +289,33 @@ def actuator_recast(
     c = 0.5 * (omega_l + omega_u)
     n = l1_norm(control.tf(F) - c)
     return float(n * rho_u), float(n * d_u)
+
+
+@dataclass(frozen=True)
+class FilterCheck:
+    """Result of :func:`filter_check` for ``C(s) = omega K D/(1 + omega K D)`` over ``Omega``."""
+
+    strictly_proper: bool
+    stable: bool
+    unit_dc_gain: bool
+    worst_pole_real: float
+
+    @property
+    def ok(self) -> bool:
+        return self.strictly_proper and self.stable and self.unit_dc_gain
+
+
+def filter_check(K: float, omegas, D=None) -> FilterCheck:
+    """Check the requirements of Eq. (7.23): ``C(s)`` strictly proper, stable and ``C(0) = 1`` for
+    every ``omega`` in ``omegas`` (a grid of ``Omega``; ``D(s)`` needs a pole at 0 for the last)."""
+    sp = st = dc = True
+    worst = -np.inf
+    for w in np.atleast_1d(np.asarray(omegas, float)):
+        C = l1_filter(float(w), K, D)
+        num, den = as_tf_siso(C)
+        sp &= len(np.trim_zeros(num, "f")) < len(den)
+        poles = np.roots(den)
+        worst = max(worst, float(np.max(poles.real)) if poles.size else -np.inf)
+        st &= bool(np.all(poles.real < 0))
+        dc &= bool(abs(np.polyval(num, 0) / np.polyval(den, 0) - 1) < 1e-9) if st else False
+    return FilterCheck(bool(sp), bool(st), bool(dc), worst)

@@ -1,6 +1,7 @@
 """Controllers: baselines, classical MRAC and L1, and the augmentation of a black-box baseline."""
 
 from adaptflight.controllers.concurrent import ConcurrentLearningMRAC
+from adaptflight.controllers.guard import SlidingModeGuard
 from adaptflight.controllers.l1 import L1InputGain
 from adaptflight.controllers.l1_pwc import L1PiecewiseConstant
 from adaptflight.controllers.mrac import (
@@ -22,5 +23,6 @@ __all__ = [
     "L1InputGain",
     "L1PiecewiseConstant",
     "QModificationMRAC",
+    "SlidingModeGuard",
     "SplitIndirectMRAC",
 ]
