@@ -340,7 +340,8 @@ def test_q_modification():
 
 
 def test_indirect_mrac_lyapunov_non_increasing():
-    # Eq. (4.40): V = e^T P e + dtheta^T dtheta Lambda / G_theta + dLambda^2 / G_Lambda, V' = -e^T Q e
+    # Eq. (4.40): V = e^T P e + dtheta^T dtheta Lambda / G_theta + dLambda^2 / G_Lambda,
+    # V' = -e^T Q e
     ind = IndirectMRAC(
         A_n=A_N,
         B=B_N,
