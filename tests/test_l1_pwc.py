@@ -99,3 +99,44 @@ def test_validation_and_conformance():
         L1PiecewiseConstant(A_n=A_N, B_m=B_M, C=[[1.0, 1.0, 0.0]], K=20.0)
     with pytest.raises(ParameterError, match="A_n \\+ L must be Hurwitz"):
         L1PiecewiseConstant(A_n=A_N, B_m=B_M, C=[[1.0, 1.0]], K=20.0, L=np.eye(2) * 3)
+
+
+def test_mimo_unmatched_filters_and_tracking():
+    # m = 2 regulated outputs, n = 3, one unmatched channel: the built filters equal
+    # K/s [H_m(jw)^-1 H_um(jw)] at sample frequencies (independent complex linear algebra), and
+    # the modified law tracks both outputs with a small prediction error
+    A = np.array([[-1.0, 0.5, 0.0], [0.0, -2.0, 1.0], [0.3, 0.0, -3.0]])
+    Bm = np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]])
+    C = np.array([[1.0, 0.0, 0.5], [0.0, 1.0, 0.5]])
+    ctrl = L1PiecewiseConstant(A_n=A, B_m=Bm, C=C, K=15.0, ts=0.01)
+    Bum = ctrl._m["Bum"]
+    for w in (0.3, 2.0, 10.0):
+        s = 1j * w
+        R = np.linalg.inv(s * np.eye(3) - A)
+        ref = 15.0 / s * np.linalg.solve(C @ R @ Bm, C @ R @ Bum)
+        for (i, j), blk in ctrl._m["unm"].items():
+            Ad, Bd, Cd, Dd = blk.sys
+            got = (Cd @ np.linalg.solve(s * np.eye(Ad.shape[0]) - Ad, Bd) + Dd)[0, 0]
+            assert got == pytest.approx(ref[i, j], rel=1e-8)
+
+    def f(z, u, d):
+        x, t = z[:, :3], z[:, 3]
+        fm = np.stack([0.3 * np.sin(t) + 0.2 * x[:, 2], 0.5 + 0.1 * x[:, 0]], axis=1)
+        fum = 0.2 * np.cos(0.7 * t)
+        dx = x @ A.T + (0.8 * u + fm) @ Bm.T + fum[:, None] * Bum[:, 0]
+        return np.concatenate([dx, d[:, :1]], axis=1)
+
+    plant = NonlinearPlant(f=f, n_states=4, n_inputs=2, measure=np.eye(4)[:3])
+    res = simulate(
+        Loop(
+            plant=plant,
+            controller=ctrl,
+            reference=lambda t: np.stack([np.ones_like(t), -0.5 * np.ones_like(t)], 1),
+            command=CommandPath(delay_samples=0),
+            events=(DisturbanceStep(time=0.0, value=1.0),),
+        ),
+        SimConfig(t_end=15.0, controller_rate=100, plant_rate=2000),
+    )
+    y = res["y"][0, -1] @ C.T
+    np.testing.assert_allclose(y, [1.0, -0.5], atol=0.03)
+    assert np.abs(res["e"][0, res.t > 2]).max() < 1e-3

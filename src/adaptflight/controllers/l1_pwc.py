@@ -13,8 +13,8 @@ output ``y = C x``. At every controller tick ``k`` (period ``T_s``), Eq. (7.78):
 ``A_e = A_n + L`` (the text's "A_n - L" contradicts (7.78), spec erratum E32); ``Phi`` uses the full
 square ``B = [B_m, B_um]`` (E36). No adaptation gain and no projection. The unmatched path
 ``-K D(s) H_m^{-1}(s) H_um(s)`` is built as one proper transfer function (an improper one is
-rejected: ``H_m^{-1} H_um`` alone is not proper in general, E34); it is implemented for a single
-regulated output (m = 1) or with no unmatched channel (m = n).
+rejected: ``H_m^{-1} H_um`` alone is not proper in general, E34), for any number of regulated
+outputs, through polynomial adjugates (``H_m^-1 H_um = adj(N_m) N_um / det(N_m)``).
 """
 
 from __future__ import annotations
@@ -27,10 +27,57 @@ import scipy.linalg as sla
 
 from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.laws._validate import positive
-from adaptflight.lti import as_ss, as_tf_siso, spectral_abscissa
+from adaptflight.lti import as_ss, spectral_abscissa
 from adaptflight.lti.discrete import DiscreteLTI, zoh_discretize
 
 __all__ = ["L1PiecewiseConstant"]
+
+
+def _numerators(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> list:
+    """Polynomial matrix ``N(s)`` with ``C (sI - A)^-1 B = N(s)/det(sI - A)`` (Faddeev-LeVerrier):
+    ``adj(sI - A) = sum_k s^(n-1-k) M_k``, ``M_0 = I``, ``M_k = A M_(k-1) + c_k I``."""
+    n = A.shape[0]
+    c = np.poly(A)
+    M = np.eye(n)
+    terms = [C @ M @ B]
+    for k in range(1, n):
+        M = A @ M + c[k] * np.eye(n)
+        terms.append(C @ M @ B)
+    coef = np.stack(terms)  # (n, p, m), highest power first
+    return [
+        [
+            np.trim_zeros(coef[:, i, j], "f") if np.any(coef[:, i, j]) else np.zeros(1)
+            for j in range(B.shape[1])
+        ]
+        for i in range(C.shape[0])
+    ]
+
+
+def _pdet(N: list) -> np.ndarray:
+    """Determinant of a square polynomial matrix (cofactor expansion; small sizes)."""
+    m = len(N)
+    if m == 1:
+        return N[0][0]
+    out = np.zeros(1)
+    for j in range(m):
+        minor = [row[:j] + row[j + 1 :] for row in N[1:]]
+        term = np.polymul(N[0][j], _pdet(minor))
+        out = np.polyadd(out, term if j % 2 == 0 else -term)
+    return out
+
+
+def _padj(N: list) -> list:
+    """Adjugate of a square polynomial matrix."""
+    m = len(N)
+    if m == 1:
+        return [[np.ones(1)]]
+    adj = [[None] * m for _ in range(m)]
+    for i in range(m):
+        for j in range(m):
+            minor = [row[:j] + row[j + 1 :] for k, row in enumerate(N) if k != i]
+            cof = _pdet(minor)
+            adj[j][i] = cof if (i + j) % 2 == 0 else -cof
+    return adj
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -110,39 +157,7 @@ class L1PiecewiseConstant:
         # matched path: x_D' = omega0 u + sigma_m - K_g r, u = -K x_D - (unmatched filter)
         unm = None
         if Bum.shape[1]:
-            if m != 1:
-                raise DimensionError(
-                    describe(
-                        "B_m",
-                        "a single column when B_um is not empty "
-                        "(H_m^-1 H_um for m > 1 is not implemented)",
-                        Bm.shape,
-                    )
-                )
-            Hm = control.ss2tf(control.ss(A, Bm, Cy, 0))
-            hm_num, _ = as_tf_siso(Hm)
-            blocks = []
-            for j in range(Bum.shape[1]):
-                hu_num, _ = as_tf_siso(control.ss2tf(control.ss(A, Bum[:, j : j + 1], Cy, 0)))
-                # K D H_m^-1 H_um = K/s * hu_num/hm_num (same denominators cancel)
-                num = self.K * np.atleast_1d(hu_num)
-                den = np.polymul([1.0, 0.0], np.atleast_1d(hm_num))
-                if len(np.trim_zeros(num, "f")) > len(np.trim_zeros(den, "f")):
-                    raise ParameterError(
-                        describe(
-                            "K D(s) H_m^-1(s) H_um(s)",
-                            "proper (C(s) H_m^-1 must be proper)",
-                            f"column {j} of degree {len(num) - 1}/{len(den) - 1}",
-                        )
-                    )
-                tf = control.minreal(control.tf(num, den), verbose=False)
-                Ad, Bd, Cd, Dd = as_ss(tf, "unmatched filter")
-                if spectral_abscissa(Ad) > 1e-9:
-                    raise ParameterError(
-                        describe("H_m", "minimum phase (Assumption 7.3.5)", np.roots(hm_num))
-                    )
-                blocks.append(DiscreteLTI((Ad, Bd, Cd, Dd), self.ts))
-            unm = blocks
+            unm = self._unmatched_filters(A, Bm, Bum, Cy)
         object.__setattr__(
             self,
             "_m",
@@ -163,6 +178,40 @@ class L1PiecewiseConstant:
             ),
         )
 
+    def _unmatched_filters(self, A, Bm, Bum, Cy) -> dict:
+        """``-K D(s) H_m^-1(s) H_um(s)`` (``D = I/s``) as one proper SISO filter per entry
+        ``(i, j)``: ``H_m^-1 H_um = adj(N_m) N_um / det(N_m)`` (the common ``det(sI - A)``
+        cancels), so entry ``(i, j)`` is ``K [adj(N_m) N_um]_ij / (s det(N_m))``."""
+        Nm = _numerators(A, Bm, Cy)
+        Num = _numerators(A, Bum, Cy)
+        det = _pdet(Nm)
+        zeros = np.roots(det) if np.count_nonzero(det) > 1 else np.zeros(0)
+        if zeros.size and np.max(zeros.real) >= 0:
+            raise ParameterError(describe("H_m", "minimum phase (Assumption 7.3.5)", zeros))
+        adj = _padj(Nm)
+        m, q = len(Nm), Bum.shape[1]
+        den = np.polymul([1.0, 0.0], det)
+        blocks = {}
+        for i in range(m):
+            for j in range(q):
+                num = np.zeros(1)
+                for k in range(m):
+                    num = np.polyadd(num, np.polymul(adj[i][k], Num[k][j]))
+                num = np.trim_zeros(self.K * num, "f")
+                if num.size == 0:
+                    continue
+                if len(num) > len(np.trim_zeros(den, "f")):
+                    raise ParameterError(
+                        describe(
+                            "K D(s) H_m^-1(s) H_um(s)",
+                            "proper (C(s) H_m^-1 must be proper)",
+                            f"entry ({i}, {j}) of degree {len(num) - 1}/{len(den) - 1}",
+                        )
+                    )
+                tf = control.minreal(control.tf(num, den), verbose=False)
+                blocks[(i, j)] = DiscreteLTI(as_ss(tf, "unmatched filter"), self.ts)
+        return blocks
+
     @property
     def n_outputs(self) -> int:
         return self._m["m"]
@@ -181,7 +230,7 @@ class L1PiecewiseConstant:
             "started": np.zeros((n_runs, 1)),
         }
         if md["unm"]:
-            st["unm"] = {str(j): b.init(n_runs) for j, b in enumerate(md["unm"])}
+            st["unm"] = {f"{i},{j}": b.init(n_runs) for (i, j), b in md["unm"].items()}
         return st
 
     def sigma_hat(self, e: np.ndarray, h: np.ndarray) -> np.ndarray:
@@ -203,10 +252,13 @@ class L1PiecewiseConstant:
         new = {"h": h, "started": np.ones_like(state["started"])}
         if md["unm"]:
             new["unm"] = {}
-            for j, blk in enumerate(md["unm"]):
-                xs, yj = blk.step(state["unm"][str(j)], s_um[:, j : j + 1])
-                u = u - yj
-                new["unm"][str(j)] = xs
+            corr = np.zeros_like(u)
+            for (i, j), blk in md["unm"].items():
+                key = f"{i},{j}"
+                xs, yij = blk.step(state["unm"][key], s_um[:, j : j + 1])
+                corr[:, i] += yij[:, 0]
+                new["unm"][key] = xs
+            u = u - corr
         eta = self.omega0 * u + s_m - r @ md["Kg"].T
         new["x_d"] = state["x_d"] + self.ts * eta  # D = 1/s: exact for eta held
         drive = self.omega0 * u @ md["Bm"].T + sig @ md["B"].T - x @ md["L"].T
