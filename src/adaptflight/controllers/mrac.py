@@ -52,6 +52,14 @@ def _model(A_n, B, K_r, Q, ts, L=None):
     return A, Bm, Kr, P, Phi, Gam, Lm
 
 
+def _siso_model(A_n, B, K_r, Q, ts, L=None):
+    """:func:`_model` for schemes with a single input."""
+    m = _model(A_n, B, K_r, Q, ts, L)
+    if m[1].shape[1] != 1:
+        raise DimensionError(describe("B", "a single column (SISO input)", m[1].shape))
+    return m
+
+
 @dataclass(frozen=True, kw_only=True)
 class DirectMRAC:
     """Direct MRAC (Eq. (4.19)-(4.31)), ``e = x_n - x``.
@@ -321,9 +329,7 @@ class CompositeMRAC:
     ts: float = 0.01
 
     def __post_init__(self):
-        m = _model(self.A_n, self.B, self.K_r, self.Q, self.ts)
-        if m[1].shape[1] != 1:
-            raise DimensionError(describe("B", "a single column (SISO input)", m[1].shape))
+        m = _siso_model(self.A_n, self.B, self.K_r, self.Q, self.ts)
         if self.sign not in ("corrected", "thesis"):
             raise ParameterError(describe("sign", "'corrected' or 'thesis'", self.sign))
         positive("lambda_f", self.lambda_f)
@@ -419,9 +425,7 @@ class SplitIndirectMRAC:
     ts: float = 0.01
 
     def __post_init__(self):
-        m = _model(self.A_n, self.B, self.K_r, self.Q, self.ts)
-        if m[1].shape[1] != 1:
-            raise DimensionError(describe("B", "a single column (SISO input)", m[1].shape))
+        m = _siso_model(self.A_n, self.B, self.K_r, self.Q, self.ts)
         if self.solve not in ("exact", "previous_sample"):
             raise ParameterError(describe("solve", "'exact' or 'previous_sample'", self.solve))
         object.__setattr__(self, "_m", m)

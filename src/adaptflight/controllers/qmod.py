@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from adaptflight.controllers.mrac import _identity, _model
-from adaptflight.errors import DimensionError, ParameterError, describe
+from adaptflight.controllers.mrac import _identity, _siso_model
+from adaptflight.errors import ParameterError, describe
 from adaptflight.laws._validate import positive
 
 __all__ = ["QModificationMRAC"]
@@ -53,9 +53,7 @@ class QModificationMRAC:
     ts: float = 0.01
 
     def __post_init__(self):
-        m = _model(self.A_n, self.B, self.K_r, self.Q, self.ts)
-        if m[1].shape[1] != 1:
-            raise DimensionError(describe("B", "a single column (SISO input)", m[1].shape))
+        m = _siso_model(self.A_n, self.B, self.K_r, self.Q, self.ts)
         positive("gamma", self.gamma)
         positive("k", self.k, allow_zero=True)
         if not (isinstance(self.window_samples, int) and self.window_samples >= 2):

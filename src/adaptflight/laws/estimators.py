@@ -17,6 +17,20 @@ from adaptflight.laws._validate import gain_matrix, positive
 __all__ = ["GradientEstimator", "MITRule", "RecursiveLeastSquares", "batch_least_squares"]
 
 
+def _check_gain(gamma) -> None:
+    if np.ndim(gamma):
+        gain_matrix("gamma", gamma)
+    else:
+        positive("gamma", gamma)
+
+
+def _times_gain(gamma, g: np.ndarray) -> np.ndarray:
+    """``Gamma g`` for rows ``g`` ``(n_runs, N)``; ``gamma`` a scalar, a diagonal or a matrix."""
+    if not np.ndim(gamma):
+        return gamma * g
+    return g @ gain_matrix("gamma", gamma, g.shape[1]).T
+
+
 def batch_least_squares(phi, y, *, weights=None) -> np.ndarray:
     """``theta = (sum phi phi^T)^{-1} sum phi y`` (Eq. (3.13) with the outer product: E3).
 
@@ -54,10 +68,7 @@ class GradientEstimator:
     ts: float = 0.01
 
     def __post_init__(self):
-        if np.ndim(self.gamma):
-            gain_matrix("gamma", self.gamma)
-        else:
-            positive("gamma", self.gamma)
+        _check_gain(self.gamma)
         positive("ts", self.ts)
 
     def init(self, n_runs: int, theta0) -> dict:
@@ -67,10 +78,7 @@ class GradientEstimator:
     def step(self, state: dict, phi: np.ndarray, y: np.ndarray) -> dict:
         th = state["theta"]
         e = y - np.sum(th * phi, axis=1)
-        G = gain_matrix("gamma", self.gamma, th.shape[1]) if np.ndim(self.gamma) else self.gamma
-        g = phi * e[:, None]
-        dth = g @ G.T if np.ndim(G) else G * g
-        return {"theta": th + self.ts * dth}
+        return {"theta": th + self.ts * _times_gain(self.gamma, phi * e[:, None])}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -121,10 +129,7 @@ class MITRule:
     ts: float = 0.01
 
     def __post_init__(self):
-        if np.ndim(self.gamma):
-            gain_matrix("gamma", self.gamma)
-        else:
-            positive("gamma", self.gamma)
+        _check_gain(self.gamma)
         if not callable(self.sensitivity):
             raise ParameterError(describe("sensitivity", "a callable", self.sensitivity))
 
@@ -136,6 +141,4 @@ class MITRule:
     def step(self, state: dict, e: np.ndarray, signals) -> dict:
         grad = np.asarray(self.sensitivity(state, signals))
         g = grad * e[:, None]
-        th = state["theta"]
-        G = gain_matrix("gamma", self.gamma, th.shape[1]) if np.ndim(self.gamma) else self.gamma
-        return {"theta": th - self.ts * (g @ G.T if np.ndim(G) else G * g)}
+        return {"theta": state["theta"] - self.ts * _times_gain(self.gamma, g)}
