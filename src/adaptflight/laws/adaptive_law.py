@@ -142,6 +142,20 @@ class AdaptiveLaw:
                     describe("modifications", "objects with term() or update()", m)
                 )
 
+    def _projection_gain(self, N: int):
+        """The gain in the form the projection takes: a float, the diagonal (element-wise
+        projection) or the matrix; cached per regressor size."""
+        key = ("proj", N)
+        g = self._cache.get(key)
+        if g is None:
+            g = self._g
+            if not isinstance(g, float):
+                g = self._gamma(N)
+                if isinstance(self.projection, IntervalProjection):
+                    g = np.diag(g).copy()
+            self._cache[key] = g
+        return g
+
     def _gamma(self, N: int) -> np.ndarray:
         G = self._cache.get(N)
         if G is None:
@@ -224,12 +238,7 @@ class AdaptiveLaw:
                 dth = np.einsum("rij,rjk->rik", G, y)
             out["gamma"] = self.gain.rate(state["gamma"], psi, e, ePB)
         elif self.projection is not None:
-            g = self._g
-            if not isinstance(g, float):
-                g = self._gamma(N)
-                if isinstance(self.projection, IntervalProjection):
-                    g = np.diag(g)  # element-wise projection: the diagonal is the gain
-            dth = self.projection.apply(theta, y, g)
+            dth = self.projection.apply(theta, y, self._projection_gain(N))
         elif isinstance(self._g, float):
             dth = self._g * y
         else:

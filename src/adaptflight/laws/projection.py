@@ -212,23 +212,23 @@ class IntervalProjection:
         tm = 0.5 * (hi - lo)
         if self.mode == "truth_in_prior":
             tm = tm * np.sqrt(1 + self.eps)
-        return c, tm, c - tm, c + tm
+        return c, tm, c - tm, c + tm, tm / np.sqrt(1 + self.eps)
 
     def apply(self, theta: np.ndarray, y: np.ndarray, gamma) -> np.ndarray:
         """Element-wise ``Proj``; ``gamma`` a float, the diagonal ``(N,)`` or a diagonal matrix."""
         nd = np.ndim(gamma)
         g = gamma if nd == 0 else (gamma[:, None] if nd == 1 else np.diag(gamma)[:, None])
-        c, tm, lo, hi = self._cm(theta.shape[-2:])
+        c, tm, lo, hi, inner = self._cm(theta.shape[-2:])
         d = theta - c
         gy = g * y
-        if (np.abs(d) * np.sqrt(1 + self.eps) <= tm).all():  # f <= 0 everywhere: no correction
+        if (np.abs(d) <= inner).all():  # inside Omega_0 everywhere (f <= 0): no correction
             return gy
         f = ((1 + self.eps) * d * d - tm * tm) / (self.eps * tm * tm)
         active = (f > 0) & (y * d > 0)
         return np.where(active, gy * (1 - f), gy)
 
     def contain(self, theta: np.ndarray) -> np.ndarray:
-        _, _, lo, hi = self._cm(theta.shape[-2:])
+        _, _, lo, hi, _ = self._cm(theta.shape[-2:])
         return np.minimum(np.maximum(theta, lo), hi)
 
     def check_shape(self, shape: tuple[int, int]) -> None:
