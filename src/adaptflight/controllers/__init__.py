@@ -1,5 +1,6 @@
 """Controllers: baselines, classical MRAC and L1, and the augmentation of a black-box baseline."""
 
+from adaptflight.controllers.augment import Augmented, AugmentedMRAC, LinearBaseline
 from adaptflight.controllers.concurrent import ConcurrentLearningMRAC
 from adaptflight.controllers.guard import SlidingModeGuard
 from adaptflight.controllers.l1 import L1InputGain
@@ -15,6 +16,8 @@ from adaptflight.controllers.qmod import QModificationMRAC
 
 __all__ = [
     "AdaptivePosicast",
+    "Augmented",
+    "AugmentedMRAC",
     "CompositeMRAC",
     "ConcurrentLearningMRAC",
     "DirectMRAC",
@@ -22,6 +25,7 @@ __all__ = [
     "IndirectMRAC",
     "L1InputGain",
     "L1PiecewiseConstant",
+    "LinearBaseline",
     "QModificationMRAC",
     "SlidingModeGuard",
     "SplitIndirectMRAC",

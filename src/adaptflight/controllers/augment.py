@@ -1,0 +1,210 @@
+"""Augmentation of a black-box baseline controller (thesis Part III, Ch. 8-9).
+
+The adaptive part sits in parallel to an untouched baseline: it sees only the baseline's output
+``u_b`` and the measured state ``x``, never the baseline's gains or states, and adds ``u_a``::
+
+    u = u_b + u_a                                            (Ch. 8, Fig. 9.1)
+
+:class:`Augmented` is the composition; :class:`AugmentedMRAC` the adaptive part of Ch. 9 with the
+observer-like reference model; :class:`LinearBaseline` a transfer-function baseline
+``u_b = R(s) (r - C x)`` discretised exactly (e.g. the DC-8 baseline of Sec. 9.5).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from adaptflight.errors import DimensionError, ParameterError, describe
+from adaptflight.laws import AdaptiveLaw
+from adaptflight.laws._validate import positive
+from adaptflight.lti import lyapunov, spectral_abscissa
+from adaptflight.lti.discrete import DiscreteLTI, zoh_discretize
+
+__all__ = ["Augmented", "AugmentedMRAC", "LinearBaseline"]
+
+
+def _identity(x):
+    return x
+
+
+@dataclass(frozen=True, kw_only=True)
+class LinearBaseline:
+    """``u_b = R(s) (r - C x)`` with a proper SISO ``R(s)``, discretised exactly (ZOH of the error).
+
+    ``y`` is the measured state; ``C`` selects the regulated output.
+    """
+
+    R: object
+    C: object
+    ts: float = 0.001
+
+    def __post_init__(self):
+        positive("ts", self.ts)
+        object.__setattr__(self, "_f", DiscreteLTI(self.R, self.ts))
+        object.__setattr__(self, "_C", np.atleast_2d(np.asarray(self.C, float)))
+
+    n_outputs = 1
+
+    def init(self, n_runs: int):
+        return {"x": self._f.init(n_runs)}
+
+    def step(self, state, t, r, y):
+        err = r - y @ self._C.T
+        x, u = self._f.step(state["x"], err)
+        return {"x": x}, u, {}
+
+
+@dataclass(frozen=True, kw_only=True)
+class AugmentedMRAC:
+    """Augmented MRAC with an observer-like reference model (Eq. (9.5)-(9.26)).
+
+    ::
+
+        x_hat' = A x_hat + B u_b (+ L e),     e = x_hat - x             (9.5)/(9.6)
+        u_a    = -lambda_hat u_b - theta_hat^T psi(x)                   (9.10)
+        theta_hat'  = G1 Proj(theta_hat,  -(e^T P B) psi(x))            (9.45)
+        lambda_hat' = G2 Proj(lambda_hat, -(e^T P B) u_b)               (9.46)
+
+    ``lambda = 1 - 1/Lambda`` is the ideal ``lambda_hat``. ``P`` solves the Lyapunov equation of
+    ``A + L`` (the thesis's correction [C] for the closed-loop observer). The proof as written needs
+    ``Lambda > 0``; for a known negative sign pass ``lambda_sign = -1``.
+
+    Parameters
+    ----------
+    A, B : array_like
+        Nominal plant ``(n, n)``, ``(n, 1)``.
+    theta_law, lambda_law : AdaptiveLaw
+        Laws (gains, projections, any option of the library).
+    L : array_like, optional
+        Observer gain; ``A + L`` must be Hurwitz (required when ``A`` is not).
+    psi : callable, optional
+        Regressor (default ``x``).
+    theta0, lambda0 : initial estimates (default 0); they must lie in the projection sets.
+    P : array_like, optional
+        Override of the Lyapunov matrix (only to reproduce a printed design such as the P of
+        Sec. 9.5, which solves the transposed equation); default: solved from ``A + L`` and ``Q``.
+    """
+
+    A: object
+    B: object
+    theta_law: AdaptiveLaw
+    lambda_law: AdaptiveLaw
+    L: object = None
+    Q: object = None
+    psi: Callable = _identity
+    theta0: object = None
+    lambda0: float = 0.0
+    lambda_sign: float = 1.0
+    P: object = None
+    ts: float = 0.001
+
+    def __post_init__(self):
+        A = np.atleast_2d(np.asarray(self.A, float))
+        n = A.shape[0]
+        B = np.asarray(self.B, float).reshape(n, -1)
+        if B.shape[1] != 1:
+            raise DimensionError(describe("B", f"of shape ({n}, 1)", B.shape))
+        L = np.zeros((n, n)) if self.L is None else np.atleast_2d(np.asarray(self.L, float))
+        Ae = A + L
+        if not spectral_abscissa(Ae) < 0:
+            raise ParameterError(
+                describe("A + L", "Hurwitz (the observer must be stable)", Ae.tolist())
+            )
+        P = (
+            lyapunov(Ae, np.eye(n) if self.Q is None else self.Q)
+            if self.P is None
+            else np.atleast_2d(np.asarray(self.P, float))
+        )
+        positive("ts", self.ts)
+        if self.lambda_sign not in (1, -1, 1.0, -1.0):
+            raise ParameterError(describe("lambda_sign", "+1 or -1", self.lambda_sign))
+        Phi, Gam = zoh_discretize(Ae, np.eye(n), self.ts)
+        N = self.psi(np.zeros((1, n))).shape[1]
+        th0 = np.zeros((N, 1)) if self.theta0 is None else np.asarray(self.theta0, float)
+        for name, law, v in (
+            ("theta0", self.theta_law, th0.reshape(N, 1)),
+            ("lambda0", self.lambda_law, np.array([[self.lambda0]])),
+        ):
+            proj = law.projection
+            if proj is not None and not np.array_equal(proj.contain(v[None]), v[None]):
+                raise ParameterError(describe(name, "inside its projection set", v.ravel()))
+        object.__setattr__(
+            self,
+            "_m",
+            dict(
+                A=A, B=B, L=L, P=P, PB=P @ B, PhiT=Phi.T, GamT=Gam.T, BT=B.T, th0=th0.reshape(N, 1)
+            ),
+        )
+
+    @property
+    def lyapunov_matrix(self) -> np.ndarray:
+        """``P`` in use."""
+        return self._m["P"]
+
+    def init(self, n_runs: int) -> dict:
+        m = self._m
+        return {
+            "x_hat": None,
+            "theta": self.theta_law.init(n_runs, m["th0"]),
+            "lambda": self.lambda_law.init(n_runs, [[self.lambda0]]),
+        }
+
+    def step(self, state: dict, u_b: np.ndarray, x: np.ndarray):
+        """``u_a`` from the baseline output ``u_b`` ``(n_runs, 1)`` and the state ``x``."""
+        m = self._m
+        x_hat = x if state["x_hat"] is None else state["x_hat"]  # x_hat(0) = x(0)
+        e = x_hat - x
+        ePB = (e @ m["PB"]) * self.lambda_sign
+        psi = self.psi(x)
+        th = state["theta"]["theta"]
+        lam = state["lambda"]["theta"][:, 0, :]
+        u_a = -lam * u_b - np.einsum("rn,rnm->rm", psi, th)
+        new = {
+            "theta": self.theta_law.step(state["theta"], self.ts, psi, ePB, e),
+            "lambda": self.lambda_law.step(state["lambda"], self.ts, u_b, ePB, e),
+            "x_hat": x_hat @ m["PhiT"] + (u_b @ m["BT"] - x @ m["L"].T) @ m["GamT"],
+        }
+        n_runs = x.shape[0]
+        return new, u_a, {"x_hat": x_hat, "e": e, "theta": th.reshape(n_runs, -1), "lambda": lam}
+
+
+@dataclass(frozen=True, kw_only=True)
+class Augmented:
+    """``u = u_b + enabled(t) u_a``: a baseline controller and an adaptive augmentation in parallel.
+
+    Parameters
+    ----------
+    baseline : controller
+        Any controller of the engine protocol (``step(state, t, r, y)``); treated as a black box.
+    adaptive : AugmentedMRAC-like
+        ``step(state, u_b, x) -> (state, u_a, extras)``.
+    state_of : callable, optional
+        Map from the measurement ``y`` to the state the adaptive part uses (default ``y``).
+    engage : (float, float), optional
+        Augmentation active on ``[t_on, t_off)`` (default always). The adaptive part keeps running
+        while disengaged, so switching only adds or removes ``u_a``: bumpless in the baseline.
+    """
+
+    baseline: object
+    adaptive: object
+    state_of: Callable = _identity
+    engage: tuple[float, float] | None = None
+
+    @property
+    def n_outputs(self) -> int:
+        return 1
+
+    def init(self, n_runs: int) -> dict:
+        return {"baseline": self.baseline.init(n_runs), "adaptive": self.adaptive.init(n_runs)}
+
+    def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
+        sb, u_b, eb = self.baseline.step(state["baseline"], t, r, y)
+        sa, u_a, ea = self.adaptive.step(state["adaptive"], u_b, self.state_of(y))
+        on = 1.0
+        if self.engage is not None:
+            on = float(self.engage[0] - 1e-9 <= t < self.engage[1] - 1e-9)
+        u = u_b + on * u_a
+        return {"baseline": sb, "adaptive": sa}, u, {**eb, **ea, "u_b": u_b, "u_a": u_a}

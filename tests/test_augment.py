@@ -1,0 +1,154 @@
+"""Augmented MRAC with an observer-like reference model on the DC-8 short period (thesis Sec. 9.5).
+
+Signals in degrees (as the thesis). Baseline R(s) = 5/s G1^-1(s); uncertainty theta = (7.5 M_alpha,
+2.5 M_q), Lambda = 0.5; Gamma_1 = 100, Gamma_2 = 10, projection sets [-100, 0]^2 and [-2, 0],
+Q = I, open-loop observer, estimates from 0. Controller and plant at 2 kHz (the loop is stiff: the
+baseline has a pole at -119.34).
+"""
+
+import numpy as np
+import pytest
+
+from adaptflight.controllers import Augmented, AugmentedMRAC, LinearBaseline
+from adaptflight.errors import ParameterError
+from adaptflight.laws import AdaptiveLaw, IntervalProjection
+from adaptflight.plants import LTIPlant, dc8_short_period
+from adaptflight.signals import PulseWave, SumOfSines
+from adaptflight.sim import CommandPath, Loop, SimConfig, check_controller, simulate
+
+SP = dc8_short_period()
+THETA, LAM = SP.thesis_uncertainty
+RATE = 2000
+P_PRINTED = np.array([[0.2518, -0.2970], [-0.2970, 0.7010]])
+
+
+def _amrac(**kw):
+    return AugmentedMRAC(
+        A=SP.A,
+        B=SP.B,
+        ts=1 / RATE,
+        theta_law=AdaptiveLaw(gamma=100.0, projection=IntervalProjection(low=-100.0, high=0.0)),
+        lambda_law=AdaptiveLaw(gamma=10.0, projection=IntervalProjection(low=-2.0, high=0.0)),
+        **kw,
+    )
+
+
+BASE = LinearBaseline(R=SP.thesis_baseline(), C=SP.C, ts=1 / RATE)
+PLANT = LTIPlant(A=SP.A, B=SP.B, C=np.eye(2), Lambda=LAM, theta=THETA)
+
+
+def _run(controller, ref, t_end, log_every=20, plant=PLANT):
+    return simulate(
+        Loop(
+            plant=plant, controller=controller, reference=ref, command=CommandPath(delay_samples=0)
+        ),
+        SimConfig(t_end=t_end, controller_rate=RATE, plant_rate=RATE, log_every=log_every),
+    )
+
+
+@pytest.fixture(scope="module")
+def pulse():
+    return _run(Augmented(baseline=BASE, adaptive=_amrac()), PulseWave(period=10.0), 40.0)
+
+
+@pytest.fixture(scope="module")
+def sines():
+    return _run(Augmented(baseline=BASE, adaptive=_amrac()), SumOfSines(), 40.0)
+
+
+def test_baseline_alone_diverges_and_augmentation_tracks(pulse):
+    alone = _run(BASE, PulseWave(period=10.0), 5.0)
+    assert alone.status[0] != "ok"  # Sec. 9.5: two unstable closed-loop poles
+    assert pulse.ok.all()
+    # alpha follows the nominal design 5/(s+5) (the observer output): bounded transients at the
+    # pulse edges while the estimates learn (0.63, 1.67, 0.66, 0.10 deg on the first four edges of
+    # the 1-deg pulse), then tracking within 0.02 deg
+    alpha, alpha_hat = pulse["x"][0, :, 0], pulse["x_hat"][0, :, 0]
+    err = np.abs(alpha - alpha_hat)
+    assert err.max() < 2.0 and err[pulse.t > 20].max() < 0.05
+    # between the edges (u_b jumps by -125 deg at each) e decays towards 0 (Barbalat, (9.23))
+    window = np.linalg.norm(pulse["e"][0, (pulse.t > 33) & (pulse.t < 35)], axis=1)
+    assert window.max() < 5e-3 and window[-1] < 0.5 * window[0]
+
+
+def test_estimates_converge_under_pe_and_stay_in_their_sets(pulse, sines):
+    # sum of sines (PE): theta_hat -> theta = (-68.61, -11.475), lambda_hat -> 1 - 1/Lambda = -1
+    np.testing.assert_allclose(sines["theta"][0, -1], THETA, rtol=0.02)
+    assert sines["lambda"][0, -1, 0] == pytest.approx(1 - 1 / LAM, abs=0.05)
+    # pulse wave: tracking without convergence of lambda_hat (it "need not" converge)
+    assert abs(pulse["lambda"][0, -1, 0] - (1 - 1 / LAM)) > 0.5
+    for res in (pulse, sines):
+        th, lam = res["theta"][0], res["lambda"][0]
+        assert th.min() >= -100.0 and th.max() <= 0.0 and lam.min() >= -2.0 and lam.max() <= 0.0
+
+
+def test_error_bound_9_26(pulse, sines):
+    # ||e(t)|| <= sqrt(V(0)/lambda_min(P)), V(0) = Lambda (|dtheta(0)|^2/G1 + dlambda(0)^2/G2)
+    # with e(0) = 0 (x_hat(0) = x(0)) and zero initial estimates
+    P = _amrac().lyapunov_matrix
+    V0 = LAM * (np.sum(THETA**2) / 100.0 + (1 - 1 / LAM) ** 2 / 10.0)
+    bound = np.sqrt(V0 / np.linalg.eigvalsh(P).min())
+    for res in (pulse, sines):
+        assert np.linalg.norm(res["e"][0], axis=1).max() <= bound
+
+
+def test_black_box_baseline_gives_the_same_result():
+    # the augmentation only sees u_b: an opaque callable baseline (internals hidden in a closure)
+    # gives exactly the same run as the transparent LinearBaseline
+    inner = LinearBaseline(R=SP.thesis_baseline(), C=SP.C, ts=1 / RATE)
+
+    class Opaque:
+        n_outputs = 1
+
+        def __init__(self):
+            self._step, self._init = inner.step, inner.init
+
+        def init(self, n_runs):
+            return self._init(n_runs)
+
+        def step(self, state, t, r, y):
+            return self._step(state, t, r, y)
+
+    a = _run(Augmented(baseline=BASE, adaptive=_amrac()), PulseWave(period=10.0), 3.0)
+    b = _run(Augmented(baseline=Opaque(), adaptive=_amrac()), PulseWave(period=10.0), 3.0)
+    np.testing.assert_array_equal(a["u"], b["u"])
+
+
+def test_switching_on_is_bumpless():
+    # engaged at t = 0.5 s (nominal plant, where the baseline alone is fine): at the switch the
+    # command changes by the adaptive term's own value only
+    nominal = LTIPlant(A=SP.A, B=SP.B, C=np.eye(2))
+    res = _run(
+        Augmented(baseline=BASE, adaptive=_amrac(), engage=(0.5, 10.0)),
+        SumOfSines(),
+        1.0,
+        log_every=1,
+        plant=nominal,
+    )
+    k = int(round(0.5 * RATE))
+    u, ub, ua = res["u"][0, :, 0], res["u_b"][0, :, 0], res["u_a"][0, :, 0]
+    np.testing.assert_array_equal(u[:k], ub[:k])
+    np.testing.assert_allclose(u[k:], ub[k:] + ua[k:], rtol=1e-12, atol=1e-12)
+    assert abs(u[k] - u[k - 1]) <= abs(ua[k]) + abs(ub[k] - ub[k - 1]) + 1e-12
+
+
+def test_printed_P_run_is_reported_beside_the_design():
+    # Sec. 9.5 prints P of the transposed Lyapunov equation; with it the adaptation still tracks
+    # here, but e^T P B is not the gradient the proof needs (the run is labelled, not the design)
+    good = _run(Augmented(baseline=BASE, adaptive=_amrac()), SumOfSines(), 10.0)
+    printed = _run(Augmented(baseline=BASE, adaptive=_amrac(P=P_PRINTED)), SumOfSines(), 10.0)
+    assert good.ok.all() and printed.ok.all()
+    e_good = np.abs(good["e"][0, good.t > 5]).max()
+    e_printed = np.abs(printed["e"][0, printed.t > 5]).max()
+    # both bounded here (docs/reproduction.md records the two figures); they are different designs
+    assert e_good < 1.0 and e_printed < 1.0 and abs(e_good - e_printed) > 1e-3
+
+
+def test_validation_and_conformance():
+    with pytest.raises(ParameterError, match="A \\+ L must be Hurwitz"):
+        _amrac(L=np.eye(2) * 10)
+    with pytest.raises(ParameterError, match="theta0 must be inside its projection set"):
+        _amrac(theta0=[[5.0], [0.0]])
+    with pytest.raises(ParameterError, match="lambda0 must be inside"):
+        _amrac(lambda0=1.0)
+    check_controller(Augmented(baseline=BASE, adaptive=_amrac()), 2)
