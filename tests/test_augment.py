@@ -152,3 +152,62 @@ def test_validation_and_conformance():
     with pytest.raises(ParameterError, match="lambda0 must be inside"):
         _amrac(lambda0=1.0)
     check_controller(Augmented(baseline=BASE, adaptive=_amrac()), 2)
+
+
+def _l1_run(K, t_end, rate=5000):
+    from adaptflight.controllers import AugmentedL1
+
+    base = LinearBaseline(R=SP.thesis_baseline(), C=SP.C, ts=1 / rate)
+    l1 = AugmentedL1(
+        A=SP.A,
+        B=SP.B,
+        K=K,
+        gammas=(1e4, 1e2, 1e2, 1e2),
+        omega_bounds=(0.5, 1.0),
+        lambda_bounds=(-0.5, 0.0),
+        theta_bounds=(-50.0, 0.0),
+        sigma_bound=1.0,
+        ts=1 / rate,
+    )
+    cfg = SimConfig(t_end=t_end, controller_rate=rate, plant_rate=rate, log_every=10)
+    res = simulate(
+        Loop(
+            plant=PLANT,
+            controller=Augmented(baseline=base, adaptive=l1),
+            reference=PulseWave(period=10.0),
+            command=CommandPath(delay_samples=0),
+        ),
+        cfg,
+    )
+    nom = simulate(
+        Loop(
+            plant=LTIPlant(A=SP.A, B=SP.B, C=np.eye(2)),
+            controller=base,
+            reference=PulseWave(period=10.0),
+            command=CommandPath(delay_samples=0),
+        ),
+        cfg,
+    )
+    return res, np.abs(res["x"][0, :, 0] - nom["x"][0, :, 0])
+
+
+def test_augmented_l1_dc8_k300():
+    # Sec. 10.6 with the spec's [R] (mode "KD", corrected sign): K = 300 tracks the nominal
+    # response, max |alpha - alpha_n| on [0, 10) 0.427 deg and 0.082 deg on [15, 20) (spec [R]);
+    # estimates stay in Lambda in [0.5, 1], lambda in [-0.5, 0], theta in [-50, 0]^2
+    res, d = _l1_run(300.0, 20.0)
+    assert res.ok.all()
+    assert d[res.t < 10].max() == pytest.approx(0.427, rel=0.15)
+    assert d[res.t > 15].max() == pytest.approx(0.082, rel=0.25)
+    w, lam, th = res["omega"][0], res["lambda"][0], res["theta"][0]
+    assert w.min() >= 0.5 and w.max() <= 1.0 and lam.min() >= -0.5 and lam.max() <= 0.0
+    assert th.min() >= -50.0 and th.max() <= 0.0
+
+
+def test_augmented_l1_dc8_k55_is_unstable():
+    # spec [R]: K = 55 in mode "KD" (true bandwidth omega K = 27.5, below the reference-system
+    # minimum) grows as a ~0.5 s oscillation: growth over 5 s > 10x
+    res, d = _l1_run(55.0, 5.0)
+    early = d[res.t < 0.25].max()
+    late = d[(res.t >= 4.75)].max() if res.ok.all() else np.inf
+    assert late > 10 * early

@@ -1,6 +1,6 @@
 """Controllers: baselines, classical MRAC and L1, and the augmentation of a black-box baseline."""
 
-from adaptflight.controllers.augment import Augmented, AugmentedMRAC, LinearBaseline
+from adaptflight.controllers.augment import Augmented, AugmentedL1, AugmentedMRAC, LinearBaseline
 from adaptflight.controllers.concurrent import ConcurrentLearningMRAC
 from adaptflight.controllers.guard import SlidingModeGuard
 from adaptflight.controllers.l1 import L1InputGain
@@ -17,6 +17,7 @@ from adaptflight.controllers.qmod import QModificationMRAC
 __all__ = [
     "AdaptivePosicast",
     "Augmented",
+    "AugmentedL1",
     "AugmentedMRAC",
     "CompositeMRAC",
     "ConcurrentLearningMRAC",

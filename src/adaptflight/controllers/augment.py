@@ -18,12 +18,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from adaptflight.errors import DimensionError, ParameterError, describe
-from adaptflight.laws import AdaptiveLaw
+from adaptflight.laws import AdaptiveLaw, IntervalProjection
 from adaptflight.laws._validate import positive
 from adaptflight.lti import lyapunov, spectral_abscissa
 from adaptflight.lti.discrete import DiscreteLTI, zoh_discretize
 
-__all__ = ["Augmented", "AugmentedMRAC", "LinearBaseline"]
+__all__ = ["Augmented", "AugmentedL1", "AugmentedMRAC", "LinearBaseline"]
 
 
 def _identity(x):
@@ -208,3 +208,116 @@ class Augmented:
             on = float(self.engage[0] - 1e-9 <= t < self.engage[1] - 1e-9)
         u = u_b + on * u_a
         return {"baseline": sb, "adaptive": sa}, u, {**eb, **ea, "u_b": u_b, "u_a": u_a}
+
+
+@dataclass(frozen=True, kw_only=True)
+class AugmentedL1:
+    """Augmented L1 with an observer-like predictor (Eq. (10.1)-(10.12), signs of the spec's [C]).
+
+    ::
+
+        x_hat' = A x_hat + B u_b + B (omega_hat u_a + lambda_hat u_b + theta_hat^T x + sigma_hat)
+                 (+ L e)                                                             (10.6)
+        u_a'   = -K eta,   eta = omega_hat u_a + lambda_hat u_b + theta_hat^T x + sigma_hat
+                 (D(s) = 1/s, the "KD" structure; u_b itself is never filtered)     (10.7)-(10.9)
+        p_hat' = G Proj(p_hat, -(e^T P B) [u_a, u_b, x, 1])   element-wise           (10.12)
+
+    ``omega = Lambda``, ``lambda = Lambda - 1``, ``theta = Lambda theta_plant`` (Eq. (10.4)). The
+    printed ``-Gamma Proj(., -e^T P B ...)`` is positive feedback with ``e = x_hat - x`` (it
+    diverges); the form above matches Eq. (7.7)-(7.9).
+
+    Parameters
+    ----------
+    A, B : array_like
+        Nominal plant.
+    K : float
+        Filter gain; the true filter is ``C(s) = omega K/(s + omega K)``.
+    gammas : (float, float, float, float)
+        ``Gamma_1..Gamma_4`` of omega, lambda, theta (all components), sigma.
+    omega_bounds, lambda_bounds : (float, float)
+    theta_bounds : (float, float)
+        Interval of every component of ``theta``.
+    sigma_bound : float
+    L, Q, ts, eps : as in :class:`AugmentedMRAC`.
+    """
+
+    A: object
+    B: object
+    K: float
+    gammas: tuple[float, float, float, float]
+    omega_bounds: tuple[float, float]
+    lambda_bounds: tuple[float, float]
+    theta_bounds: tuple[float, float]
+    sigma_bound: float = 1.0
+    L: object = None
+    Q: object = None
+    eps: float = 0.1
+    omega0: float | None = None
+    ts: float = 0.001
+
+    def __post_init__(self):
+        A = np.atleast_2d(np.asarray(self.A, float))
+        n = A.shape[0]
+        B = np.asarray(self.B, float).reshape(n, -1)
+        L = np.zeros((n, n)) if self.L is None else np.atleast_2d(np.asarray(self.L, float))
+        if not spectral_abscissa(A + L) < 0:
+            raise ParameterError(
+                describe("A + L", "Hurwitz (the predictor must be stable)", (A + L).tolist())
+            )
+        positive("K", self.K)
+        positive("ts", self.ts)
+        wl, wu = self.omega_bounds
+        if not 0 < wl < wu:
+            raise ParameterError(describe("omega_bounds", "0 < low < high", self.omega_bounds))
+        g1, g2, g3, g4 = (float(g) for g in self.gammas)
+        lo = [wl, self.lambda_bounds[0]] + [self.theta_bounds[0]] * n + [-self.sigma_bound]
+        hi = [wu, self.lambda_bounds[1]] + [self.theta_bounds[1]] * n + [self.sigma_bound]
+        law = AdaptiveLaw(
+            gamma=np.array([g1, g2] + [g3] * n + [g4]),
+            projection=IntervalProjection(low=lo, high=hi, eps=self.eps),
+        )
+        P = lyapunov(A + L, np.eye(n) if self.Q is None else self.Q)
+        Phi, Gam = zoh_discretize(A + L, np.eye(n), self.ts)
+        w0 = 0.5 * (wl + wu) if self.omega0 is None else self.omega0
+        p0 = np.array(
+            [w0, np.clip(0.0, *self.lambda_bounds)]
+            + [float(np.clip(0.0, *self.theta_bounds))] * n
+            + [0.0]
+        )
+        object.__setattr__(
+            self, "_m", dict(n=n, B=B, L=L, P=P, PB=P @ B, PhiT=Phi.T, GamT=Gam.T, law=law, p0=p0)
+        )
+
+    n_outputs = 1
+
+    def init(self, n_runs: int) -> dict:
+        m = self._m
+        return {"x_hat": None, "p": m["law"].init(n_runs, m["p0"]), "u_a": np.zeros((n_runs, 1))}
+
+    def step(self, state: dict, u_b: np.ndarray, x: np.ndarray):
+        m = self._m
+        x_hat = x if state["x_hat"] is None else state["x_hat"]
+        e = x_hat - x
+        ePB = e @ m["PB"]
+        p = state["p"]["theta"][:, :, 0]  # [omega, lambda, theta..., sigma]
+        u_a = state["u_a"]
+        reg = np.concatenate([u_a, u_b, x, np.ones_like(u_a)], axis=1)
+        eta = np.sum(p * reg, axis=1, keepdims=True)
+        new = {
+            "p": m["law"].step(state["p"], self.ts, reg, ePB),
+            "u_a": u_a - self.ts * self.K * eta,  # D = 1/s with eta held over the period
+            "x_hat": x_hat @ m["PhiT"] + ((u_b + eta) @ m["B"].T - x @ m["L"].T) @ m["GamT"],
+        }
+        n = m["n"]
+        return (
+            new,
+            u_a,
+            {
+                "x_hat": x_hat,
+                "e": e,
+                "omega": p[:, :1],
+                "lambda": p[:, 1:2],
+                "theta": p[:, 2 : 2 + n],
+                "sigma": p[:, 2 + n :],
+            },
+        )
