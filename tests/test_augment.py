@@ -211,3 +211,23 @@ def test_augmented_l1_dc8_k55_is_unstable():
     early = d[res.t < 0.25].max()
     late = d[(res.t >= 4.75)].max() if res.ok.all() else np.inf
     assert late > 10 * early
+
+
+def test_reference_system_thresholds_fig_10_1_10_2():
+    # Theorem 10.4.2 thresholds (smallest K with a stable reference system, C = K/(s + K)).
+    # Thesis: 223 (Lambda = 0.5, theta~ = (-50, -50)), ~225.5 (Lambda = 1), ~25 (true values).
+    # From the stated lambda~ = Lambda - 1 = -0.5: 228.2 and 28.9; with the sign flipped (+0.5),
+    # 223.2 and 24.5: the thesis most likely used lambda~ = +0.5 (docs/reproduction.md).
+    from adaptflight.analysis.augmentation import l1_reference_threshold
+
+    R = SP.thesis_baseline()
+    K = np.linspace(1, 400, 400)
+
+    def k_min(lam_t, th):
+        return l1_reference_threshold(SP.A, SP.B, SP.C, R, lam_t, th, K).K_min
+
+    assert k_min(0.0, [-50, -50]) == pytest.approx(225.5, abs=0.5)  # Lambda = 1: unaffected
+    assert k_min(-0.5, [-50, -50]) == pytest.approx(228.2, abs=0.1)  # stated definition
+    assert k_min(+0.5, [-50, -50]) == pytest.approx(223.0, abs=0.5)  # flipped sign = thesis
+    assert k_min(-0.5, 0.5 * THETA) == pytest.approx(28.9, abs=0.1)  # stated definition
+    assert k_min(+0.5, 0.5 * THETA) == pytest.approx(25.0, abs=1.0)  # flipped sign ~ thesis
