@@ -231,3 +231,26 @@ def test_reference_system_thresholds_fig_10_1_10_2():
     assert k_min(+0.5, [-50, -50]) == pytest.approx(223.0, abs=0.5)  # flipped sign = thesis
     assert k_min(-0.5, 0.5 * THETA) == pytest.approx(28.9, abs=0.1)  # stated definition
     assert k_min(+0.5, 0.5 * THETA) == pytest.approx(25.0, abs=1.0)  # flipped sign ~ thesis
+
+
+def test_reference_norms_theorems_10_4_1_and_10_4_2():
+    import control
+
+    from adaptflight.analysis.augmentation import l1_reference_norms
+
+    R = SP.thesis_baseline()
+
+    def norms(K, lam_t, th):
+        return l1_reference_norms(SP.A, SP.B, SP.C, R, control.tf([K], [1.0, K]), lam_t, th)
+
+    # no uncertainty: G_d = I, so ||G_d G_1|| = ||G_1|| = ||H R|| = ||T_xr||_L1 = 7.8054 (Sec. 9.5)
+    n0 = norms(1000.0, 0.0, [0.0, 0.0])
+    assert n0.GdG1 == pytest.approx(7.8054, abs=1e-3) and n0.G1 == pytest.approx(n0.GdG1, rel=1e-6)
+    # with the Fig. 10.1 set the small-gain condition (10.15) fails even where Theorem 10.4.2
+    # certifies stability (K = 300, 1000 > 228): (10.15) is far more conservative
+    for K in (300.0, 1000.0):
+        n = norms(K, -0.5, [-50.0, -50.0])
+        assert n.small_gain > 1 and np.isfinite(n.GdG1)
+    assert norms(100.0, -0.5, [-50.0, -50.0]).GdG1 == np.inf  # below the threshold
+    # G_3 = H M shrinks as the filter widens (M -> 0)
+    assert norms(1000.0, -0.5, [-50, -50]).G3 < norms(300.0, -0.5, [-50, -50]).G3

@@ -22,7 +22,13 @@ from scipy.optimize import brentq
 from adaptflight.errors import ParameterError, describe
 from adaptflight.lti import as_ss, spectral_abscissa
 
-__all__ = ["L1ReferenceThreshold", "l1_reference_matrix", "l1_reference_threshold"]
+__all__ = [
+    "L1ReferenceNorms",
+    "L1ReferenceThreshold",
+    "l1_reference_matrix",
+    "l1_reference_norms",
+    "l1_reference_threshold",
+]
 
 
 def l1_reference_matrix(A, B, C_out, R, C_filter, lambda_t: float, theta_t) -> np.ndarray:
@@ -88,3 +94,76 @@ def l1_reference_threshold(
         i = int(np.flatnonzero(~stable)[-1])  # last unstable grid point
         K_min = float(brentq(sa, K_grid[i], K_grid[i + 1], xtol=1e-6))
     return L1ReferenceThreshold(K_min=K_min, K=K_grid, max_real=mr)
+
+
+@dataclass(frozen=True)
+class L1ReferenceNorms:
+    """Norms of Theorems 10.4.1/10.4.2 for one design point.
+
+    Attributes
+    ----------
+    G1, G2, G3 : float
+        ``||H R + H M R lambda~||_L1``, ``||H M R C||_L1``, ``||H M||_L1``.
+    small_gain : float
+        ``||G2|| L_lambda + ||G3|| L_theta`` (Eq. (10.15); < 1 is sufficient).
+    GdG1 : float
+        ``||G_d G_1||_L1``, the ``r -> x_ref`` gain of the reference system (Thm 10.4.2's bound;
+        ``inf`` when the reference system is unstable).
+    """
+
+    G1: float
+    G2: float
+    G3: float
+    small_gain: float
+    GdG1: float
+
+
+def l1_reference_norms(
+    A,
+    B,
+    C_out,
+    R,
+    C_filter,
+    lambda_t: float,
+    theta_t,
+    *,
+    L_lambda: float | None = None,
+    L_theta: float | None = None,
+) -> L1ReferenceNorms:
+    """Norms of the augmented L1 reference system (Sec. 10.4) with ``H = (sI - A + B R C)^-1 B``,
+    ``M = 1 - C(s)``; ``L_lambda``, ``L_theta`` default to ``|lambda~|``, ``||theta~||_1``."""
+    from adaptflight.lti import l1_norm
+
+    A = np.atleast_2d(np.asarray(A, float))
+    n = A.shape[0]
+    Bv = np.asarray(B, float).reshape(n, 1)
+    Co = np.asarray(C_out, float).reshape(1, n)
+    th = np.asarray(theta_t, float).reshape(n)
+    Ar, Br, Cr, Dr = as_ss(R, "R")
+    # H: input d at the plant input, output x, with u_b = R(-C x)
+    Ah = np.block([[A - Bv @ Dr @ Co, Bv @ Cr], [-Br @ Co, Ar]])
+    Bh = np.vstack([Bv, np.zeros((Ar.shape[0], 1))])
+    H = control.ss(Ah, Bh, np.hstack([np.eye(n), np.zeros((n, Ar.shape[0]))]), 0)
+    M = 1 - control.ss(C_filter)
+    MR = control.ss(control.minreal(control.tf(M) * control.tf(R), verbose=False))
+    G3 = H * M
+    G2p = H * MR
+    G1 = H * control.ss(R) + lambda_t * G2p
+    G2 = G2p * control.ss(np.zeros((0, 0)), np.zeros((0, n)), np.zeros((1, 0)), Co)
+    nG1, nG2, nG3 = l1_norm(G1), l1_norm(G2), l1_norm(G3)
+    Ll = abs(lambda_t) if L_lambda is None else L_lambda
+    Lt = float(np.abs(th).sum()) if L_theta is None else L_theta
+    Acl = l1_reference_matrix(A, Bv, Co, R, C_filter, lambda_t, th)
+    # r -> x of the reference system: u_b gets D_r r, x_R gets B_r r
+    Ac_, Bc_, _, _ = as_ss(C_filter, "C_filter")
+    lam = float(lambda_t)
+    Bcl = np.vstack([(1 + lam) * Bv @ Dr, Br, -lam * Bc_ @ Dr])
+    Ccl = np.hstack([np.eye(n), np.zeros((n, Acl.shape[0] - n))])
+    GdG1 = l1_norm((Acl, Bcl, Ccl, np.zeros((n, 1)))) if spectral_abscissa(Acl) < 0 else np.inf
+    return L1ReferenceNorms(
+        G1=float(nG1),
+        G2=float(nG2),
+        G3=float(nG3),
+        small_gain=float(nG2 * Ll + nG3 * Lt),
+        GdG1=float(GdG1),
+    )
