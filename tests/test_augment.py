@@ -254,3 +254,60 @@ def test_reference_norms_theorems_10_4_1_and_10_4_2():
     assert norms(100.0, -0.5, [-50.0, -50.0]).GdG1 == np.inf  # below the threshold
     # G_3 = H M shrinks as the filter widens (M -> 0)
     assert norms(1000.0, -0.5, [-50, -50]).G3 < norms(300.0, -0.5, [-50, -50]).G3
+
+
+def test_baseline_assumptions_theorems_8_1_1_and_8_1_3():
+    from adaptflight.analysis.augmentation import baseline_assumptions
+
+    ok = baseline_assumptions(SP.A, SP.B, SP.C, SP.thesis_baseline())
+    # Sec. 9.5: ||T_xr|| = 7.8 (abs 0.05), ||T_ur|| finite (250.64; the printed 1.2 is an erratum)
+    assert ok.satisfied and ok.closed_loop_stable
+    assert ok.T_xr == pytest.approx(7.8, abs=0.05) and ok.T_ur == pytest.approx(250.64, abs=0.01)
+    assert ok.HR == pytest.approx(ok.T_xr, rel=1e-9)  # Lemma 8.1.2: T_xr = H R
+    # the uncertain plant with the same baseline violates them (two unstable poles)
+    A_unc = SP.A + LAM * SP.B @ THETA[None, :]
+    bad = baseline_assumptions(A_unc, LAM * SP.B, SP.C, SP.thesis_baseline())
+    assert not bad.satisfied and not bad.closed_loop_stable
+
+
+def test_augmented_mrac_with_unmeasured_actuator_sec_9_4():
+    # plant x' = -x + (F(s) u + theta x + xi), F = 1/(0.05 s + 1) unmeasured, theta = 0.5,
+    # xi = 0.3 (constant); PI baseline; the observer runs on F_b = F(s) u_b. Slow adaptation
+    # (F u_a ~ u_a, Eq. (9.29)): theta_hat -> 0.5, xi_hat -> 0.3 up to that approximation
+    import control
+
+    from adaptflight.controllers import AugmentedMRACActuator
+    from adaptflight.signals import DisturbanceStep
+
+    tau, rate = 0.05, 1000
+    plant = LTIPlant(
+        A=np.array([[-0.5, 1.0], [0.0, -1 / tau]]),
+        B=np.array([[0.0], [1 / tau]]),
+        C=np.array([[1.0, 0.0]]),
+        E=np.array([[1.0], [0.0]]),
+    )
+    law = dict(A=[[-1.0]], B=[[1.0]], F=control.tf([1.0], [tau, 1.0]), ts=1 / rate)
+    aug = AugmentedMRACActuator(
+        theta_law=AdaptiveLaw(gamma=2.0, projection=IntervalProjection(low=-2.0, high=2.0)),
+        xi_law=AdaptiveLaw(gamma=2.0, projection=IntervalProjection(low=-1.0, high=1.0)),
+        **law,
+    )
+    base = LinearBaseline(R=control.tf([2.0, 2.0], [1.0, 0.0]), C=[[1.0]], ts=1 / rate)
+    res = simulate(
+        Loop(
+            plant=plant,
+            controller=Augmented(baseline=base, adaptive=aug),
+            reference=SumOfSines(),
+            command=CommandPath(delay_samples=0),
+            events=(DisturbanceStep(time=0.0, value=0.3),),
+        ),
+        SimConfig(t_end=60.0, controller_rate=rate, plant_rate=rate, log_every=10),
+    )
+    assert res.ok.all()
+    assert res["theta"][0, -1, 0] == pytest.approx(0.5, abs=0.05)
+    assert res["xi"][0, -1, 0] == pytest.approx(0.3, abs=0.05)
+    assert np.abs(res["e"][0, res.t > 55]).max() < 0.05
+    with pytest.raises(ParameterError, match="with a projection"):
+        AugmentedMRACActuator(
+            theta_law=AdaptiveLaw(gamma=1.0), xi_law=AdaptiveLaw(gamma=1.0), **law
+        )

@@ -23,8 +23,10 @@ from adaptflight.errors import ParameterError, describe
 from adaptflight.lti import as_ss, spectral_abscissa
 
 __all__ = [
+    "BaselineAssumptions",
     "L1ReferenceNorms",
     "L1ReferenceThreshold",
+    "baseline_assumptions",
     "l1_reference_matrix",
     "l1_reference_norms",
     "l1_reference_threshold",
@@ -166,4 +168,43 @@ def l1_reference_norms(
         G3=float(nG3),
         small_gain=float(nG2 * Ll + nG3 * Lt),
         GdG1=float(GdG1),
+    )
+
+
+@dataclass(frozen=True)
+class BaselineAssumptions:
+    """Assumptions of Ch. 8 for a linear baseline ``u_b = R(s)(r - C x)``.
+
+    Attributes
+    ----------
+    T_xr, T_ur, HR : float
+        ``||T_xr||_L1``, ``||T_ur||_L1`` (Theorem 8.1.1), ``||H R||_L1`` (Theorem 8.1.3).
+    closed_loop_stable : bool
+        The nominal closed loop (plant + ``R`` states) is internally stable, which is what the three
+        finite norms amount to for a linear ``R`` (spec part 3 Sec. 1.2).
+    """
+
+    T_xr: float
+    T_ur: float
+    HR: float
+    closed_loop_stable: bool
+
+    @property
+    def satisfied(self) -> bool:
+        """Assumptions 8.1.1 and 8.1.2 hold."""
+        return bool(np.isfinite(self.T_xr) and np.isfinite(self.T_ur) and np.isfinite(self.HR))
+
+
+def baseline_assumptions(A, B, C, R) -> BaselineAssumptions:
+    """Check Theorems 8.1.1 and 8.1.3 for the plant ``(A, B, C)`` and the baseline ``R(s)``."""
+    from adaptflight.analysis.closed_loop import baseline_loop
+    from adaptflight.lti import l1_norm
+
+    loop = baseline_loop(A, B, C, R)
+    stable = spectral_abscissa(np.asarray(loop.T_xr.A)) < 0
+    return BaselineAssumptions(
+        T_xr=l1_norm(loop.T_xr),
+        T_ur=l1_norm(loop.T_ur),
+        HR=l1_norm(loop.HR),
+        closed_loop_stable=bool(stable),
     )

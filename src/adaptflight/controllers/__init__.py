@@ -1,6 +1,12 @@
 """Controllers: baselines, classical MRAC and L1, and the augmentation of a black-box baseline."""
 
-from adaptflight.controllers.augment import Augmented, AugmentedL1, AugmentedMRAC, LinearBaseline
+from adaptflight.controllers.augment import (
+    Augmented,
+    AugmentedL1,
+    AugmentedMRAC,
+    AugmentedMRACActuator,
+    LinearBaseline,
+)
 from adaptflight.controllers.concurrent import ConcurrentLearningMRAC
 from adaptflight.controllers.guard import SlidingModeGuard
 from adaptflight.controllers.l1 import L1InputGain
@@ -19,6 +25,7 @@ __all__ = [
     "Augmented",
     "AugmentedL1",
     "AugmentedMRAC",
+    "AugmentedMRACActuator",
     "CompositeMRAC",
     "ConcurrentLearningMRAC",
     "DirectMRAC",

@@ -23,7 +23,13 @@ from adaptflight.laws._validate import positive
 from adaptflight.lti import lyapunov, spectral_abscissa
 from adaptflight.lti.discrete import DiscreteLTI, zoh_discretize
 
-__all__ = ["Augmented", "AugmentedL1", "AugmentedMRAC", "LinearBaseline"]
+__all__ = [
+    "Augmented",
+    "AugmentedL1",
+    "AugmentedMRAC",
+    "AugmentedMRACActuator",
+    "LinearBaseline",
+]
 
 
 def _identity(x):
@@ -321,3 +327,74 @@ class AugmentedL1:
                 "sigma": p[:, 2 + n :],
             },
         )
+
+
+@dataclass(frozen=True, kw_only=True)
+class AugmentedMRACActuator:
+    """Augmented MRAC with unmeasured actuator dynamics (Sec. 9.4, Eq. (9.27)-(9.33)).
+
+    ::
+
+        F_b    = F(s) u_b                (nominal actuator model, computed in software)
+        x_hat' = A x_hat + B F_b (+ L e)                                   (9.31)
+        u_a    = -theta_hat^T psi(x) - xi_hat                              (9.32)
+        theta_hat' = G1 Proj(theta_hat, -(e^T P B) psi),  xi_hat' = G2 Proj(xi_hat, -(e^T P B))
+
+    No ``lambda_hat``: the gain uncertainty lives in the actuator. Valid when the adaptation is
+    slow next to the actuator (``F(s) u_a ~ u_a``, Eq. (9.29)); projection is mandatory (drift).
+    """
+
+    A: object
+    B: object
+    F: object
+    theta_law: AdaptiveLaw
+    xi_law: AdaptiveLaw
+    L: object = None
+    Q: object = None
+    psi: Callable = _identity
+    ts: float = 0.001
+
+    def __post_init__(self):
+        if self.xi_law.projection is None or self.theta_law.projection is None:
+            raise ParameterError(describe("theta_law/xi_law", "with a projection (Sec. 9.4)", None))
+        base = AugmentedMRAC(
+            A=self.A,
+            B=self.B,
+            theta_law=self.theta_law,
+            lambda_law=AdaptiveLaw(gamma=1.0),
+            L=self.L,
+            Q=self.Q,
+            psi=self.psi,
+            ts=self.ts,
+        )
+        object.__setattr__(self, "_parts", (base, DiscreteLTI(self.F, self.ts)))
+
+    def init(self, n_runs: int) -> dict:
+        base, F = self._parts
+        return {
+            "base": base.init(n_runs),
+            "xi": self.xi_law.init(n_runs, [[0.0]]),
+            "F": F.init(n_runs),
+        }
+
+    def step(self, state: dict, u_b: np.ndarray, x: np.ndarray):
+        base, F = self._parts
+        m = base._m
+        f_state, F_b = F.step(state["F"], u_b)
+        x_hat = x if state["base"]["x_hat"] is None else state["base"]["x_hat"]
+        e = x_hat - x
+        ePB = e @ m["PB"]
+        psi = self.psi(x)
+        th = state["base"]["theta"]["theta"]
+        xi = state["xi"]["theta"][:, 0, :]
+        u_a = -np.einsum("rn,rnm->rm", psi, th) - xi
+        new_base = dict(state["base"])
+        new_base["theta"] = self.theta_law.step(state["base"]["theta"], self.ts, psi, ePB, e)
+        new_base["x_hat"] = x_hat @ m["PhiT"] + (F_b @ m["BT"] - x @ m["L"].T) @ m["GamT"]
+        new = {
+            "base": new_base,
+            "xi": self.xi_law.step(state["xi"], self.ts, np.ones_like(u_b), ePB),
+            "F": f_state,
+        }
+        n_runs = x.shape[0]
+        return new, u_a, {"x_hat": x_hat, "e": e, "theta": th.reshape(n_runs, -1), "xi": xi}
