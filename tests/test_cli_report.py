@@ -26,6 +26,15 @@ def test_nominal_checks_cover_the_tables_and_all_reproduce():
     assert errata == {"DC-8 ||T_ur||_L1", "DC-8 P[0,0] of A^T P + P A = -I"}
 
 
+def test_augmentation_checks_label_the_sign_slip():
+    from adaptflight.report import augmentation_checks
+
+    rows = {c.item: c for c in augmentation_checks()}
+    assert rows["L1 ref. system K threshold, Lambda = 1"].status == "match"
+    slip = rows["L1 ref. system K threshold, Lambda = 0.5"]
+    assert slip.status == "erratum" and "+0.5 (223.2)" in slip.erratum
+
+
 def test_cli_reproduce_json():
     result = CliRunner().invoke(app, ["reproduce", "--json"])
     assert result.exit_code == 0, result.output

@@ -3,6 +3,7 @@
 from adaptflight.report.reproduction import (
     Check,
     all_checks,
+    augmentation_checks,
     monte_carlo_table_checks,
     nominal_design_checks,
     robustness_checks,
@@ -11,6 +12,7 @@ from adaptflight.report.reproduction import (
 
 __all__ = [
     "Check",
+    "augmentation_checks",
     "all_checks",
     "monte_carlo_table_checks",
     "nominal_design_checks",

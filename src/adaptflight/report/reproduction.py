@@ -18,6 +18,7 @@ from adaptflight.plants.quadrotor import nominal_params, worst_case_params
 
 __all__ = [
     "Check",
+    "augmentation_checks",
     "all_checks",
     "monte_carlo_table_checks",
     "nominal_design_checks",
@@ -416,12 +417,53 @@ def monte_carlo_table_checks(mc: dict) -> list[Check]:
     return out
 
 
+def augmentation_checks() -> list[Check]:
+    """Thresholds of the augmented L1 reference system (Figs. 10.1, 10.2; Theorem 10.4.2)."""
+    from adaptflight.analysis.augmentation import l1_reference_threshold
+
+    sp = dc8_short_period()
+    theta, lam = sp.thesis_uncertainty
+    R = sp.thesis_baseline()
+    K = np.linspace(1, 400, 400)
+
+    def k_min(lam_t, th):
+        return l1_reference_threshold(sp.A, sp.B, sp.C, R, lam_t, th, K).K_min
+
+    slip = (
+        "reproduced with lambda~ = +0.5 ({:.1f}); the stated lambda~ = Lambda - 1 = -0.5 gives ours"
+    )
+    return [
+        Check(
+            "L1 ref. system K threshold, Lambda = 1",
+            "Fig. 10.1",
+            225.5,
+            k_min(0.0, [-50, -50]),
+            abs_=0.5,
+        ),
+        Check(
+            "L1 ref. system K threshold, Lambda = 0.5",
+            "Fig. 10.1",
+            223.0,
+            k_min(-0.5, [-50, -50]),
+            erratum=slip.format(k_min(0.5, [-50, -50])),
+        ),
+        Check(
+            "L1 ideal system K threshold (true values)",
+            "Fig. 10.2",
+            25.0,
+            k_min(-0.5, lam * theta),
+            erratum=slip.format(k_min(0.5, lam * theta)),
+        ),
+    ]
+
+
 def all_checks(include_tables: bool = False) -> list[Check]:
     """Every reproduction check implemented so far (``include_tables``: every Monte Carlo cell)."""
     from adaptflight.analysis.monte_carlo import monte_carlo_margins
 
     mc = {a: monte_carlo_margins(2000, seed=0, axis=a) for a in ("y", "z")}
     out = nominal_design_checks() + scenario_checks() + robustness_checks(mc)
+    out += augmentation_checks()
     if include_tables:
         out += monte_carlo_table_checks(mc)
     return out
