@@ -154,21 +154,26 @@ def test_validation_and_conformance():
     check_controller(Augmented(baseline=BASE, adaptive=_amrac()), 2)
 
 
-def _l1_run(K, t_end, rate=5000):
+def _l1(K, rate=5000, **kw):
     from adaptflight.controllers import AugmentedL1
 
-    base = LinearBaseline(R=SP.thesis_baseline(), C=SP.C, ts=1 / rate)
-    l1 = AugmentedL1(
+    return AugmentedL1(
         A=SP.A,
         B=SP.B,
         K=K,
         gammas=(1e4, 1e2, 1e2, 1e2),
         omega_bounds=(0.5, 1.0),
-        lambda_bounds=(-0.5, 0.0),
+        lambda_bounds=kw.pop("lambda_bounds", (-0.5, 0.0)),
         theta_bounds=(-50.0, 0.0),
         sigma_bound=1.0,
         ts=1 / rate,
+        **kw,
     )
+
+
+def _l1_run(K, t_end, rate=5000, **kw):
+    base = LinearBaseline(R=SP.thesis_baseline(), C=SP.C, ts=1 / rate)
+    l1 = _l1(K, rate, **kw)
     cfg = SimConfig(t_end=t_end, controller_rate=rate, plant_rate=rate, log_every=10)
     res = simulate(
         Loop(
@@ -211,6 +216,76 @@ def test_augmented_l1_dc8_k55_is_unstable():
     early = d[res.t < 0.25].max()
     late = d[(res.t >= 4.75)].max() if res.ok.all() else np.inf
     assert late > 10 * early
+
+
+@pytest.mark.parametrize("mode", ["KD", "C"])
+def test_augmented_l1_filter_structures(mode):
+    # spec Sec. 3.3 / check 22: with the estimates frozen (e = 0 each tick) the map from
+    # v = -(lambda_hat u_b)/omega_hat to u_a has DC gain 1; mode "C" is C(s) = K/(s + K) (exact
+    # ZOH), mode "KD" is u_a' = -K eta, bandwidth omega_hat K (forward Euler, error O(K ts))
+    K, ts = 50.0, 1e-4
+    l1 = _l1(K, rate=1 / ts, lambda_bounds=(-0.5, -0.1), mode=mode)
+    st = l1.init(1)
+    x, u_b = np.zeros((1, 2)), np.ones((1, 1))
+    out = []
+    for _ in range(2000):
+        st["x_hat"] = None  # x_hat = x: e = 0, the estimates stay at their initial values
+        st, u_a, ex = l1.step(st, u_b, x)
+        out.append(u_a[0, 0])
+    w, lam = ex["omega"][0, 0], ex["lambda"][0, 0]
+    assert (w, lam) == (0.75, -0.1)
+    t = ts * np.arange(2000)
+    v = -lam / w
+    pole = K if mode == "C" else w * K
+    expected = v * (1 - np.exp(-pole * t))
+    assert np.allclose(out, expected, atol=1e-12 if mode == "C" else 2e-3 * v)
+
+
+def test_augmented_l1_k1000_kd():
+    # spec [R] (mode "KD", K = 1000): max |alpha - alpha_n| 0.446 deg on [0, 10) (tolerance 15 %:
+    # LSODA vs 5 kHz ZOH); spec check 27: bounded, late error < 0.2 deg (the spec's window is
+    # [40, 50), 0.024 deg; we run 20 s and check [15, 20)); lambda_hat at the end -0.499 (+-0.02)
+    res, d = _l1_run(1000.0, 20.0)
+    assert res.ok.all()
+    assert d[res.t < 10].max() == pytest.approx(0.446, rel=0.15)
+    assert d[res.t >= 15].max() < 0.2
+    assert res["lambda"][0, -1, 0] == pytest.approx(-0.499, abs=0.02)
+
+
+def test_augmented_l1_mode_c_bounded():
+    # spec check 27: K = 300 bounded in mode "C" too; the spec's [R] late error (0.063 deg on
+    # [15, 20)) does not reproduce (ours ~0.4 deg each pulse edge; docs/reproduction.md), so only
+    # boundedness and the first-pulse error (spec 0.442 deg, factor-2 tolerance of the spec) are
+    # checked here
+    res, d = _l1_run(300.0, 20.0, mode="C")
+    assert res.ok.all() and d.max() < 1.0
+    assert 0.442 / 2 < d[res.t < 10].max() < 0.442 * 2
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="spec [R] mode C, K = 55: max alpha 1.245 (overshoot 15-35 %); ours 1.038, well damped."
+    " The prototype's mode-C structure is not given in enough detail (docs/reproduction.md)",
+)
+def test_augmented_l1_mode_c_k55_overshoot():
+    res, d = _l1_run(55.0, 10.0, mode="C")
+    assert res.ok.all()
+    assert 1.15 <= res["x"][0, :, 0].max() <= 1.35
+
+
+def test_augmented_l1_printed_sign_diverges():
+    # spec [R]: K = 300 with the printed law sign (-Gamma Proj(., -e^T P B ...)) diverges within
+    # the first 5 s (the estimates pinned to their bounds cannot hold the plant); the engine reports
+    # the failed run instead of raising
+    res, d = _l1_run(300.0, 5.0, sign="printed")
+    assert (not res.ok.all()) or d.max() > 1e3
+
+
+def test_augmented_l1_option_validation():
+    with pytest.raises(ParameterError, match="mode must be 'KD' or 'C'"):
+        _l1(300.0, mode="D")
+    with pytest.raises(ParameterError, match="sign must be 'corrected' or 'printed'"):
+        _l1(300.0, sign="minus")
 
 
 def test_reference_system_thresholds_fig_10_1_10_2():

@@ -225,12 +225,15 @@ class AugmentedL1:
         x_hat' = A x_hat + B u_b + B (omega_hat u_a + lambda_hat u_b + theta_hat^T x + sigma_hat)
                  (+ L e)                                                             (10.6)
         u_a'   = -K eta,   eta = omega_hat u_a + lambda_hat u_b + theta_hat^T x + sigma_hat
-                 (D(s) = 1/s, the "KD" structure; u_b itself is never filtered)     (10.7)-(10.9)
+                 (mode "KD": D(s) = 1/s; u_b itself is never filtered)              (10.7)-(10.9)
+        u_a    = K/(s + K) [-(lambda_hat u_b + theta_hat^T x + sigma_hat)/omega_hat]
+                 (mode "C": the filter C(s) = K/(s+K) printed in the example (10.26))
         p_hat' = G Proj(p_hat, -(e^T P B) [u_a, u_b, x, 1])   element-wise           (10.12)
 
     ``omega = Lambda``, ``lambda = Lambda - 1``, ``theta = Lambda theta_plant`` (Eq. (10.4)). The
     printed ``-Gamma Proj(., -e^T P B ...)`` is positive feedback with ``e = x_hat - x`` (it
-    diverges); the form above matches Eq. (7.7)-(7.9).
+    diverges); the form above matches Eq. (7.7)-(7.9). ``sign="printed"`` runs the printed law, to
+    show that divergence (spec [C]); it is not a design option.
 
     Parameters
     ----------
@@ -245,6 +248,12 @@ class AugmentedL1:
         Interval of every component of ``theta``.
     sigma_bound : float
     L, Q, ts, eps : as in :class:`AugmentedMRAC`.
+    mode : {"KD", "C"}
+        Filter structure: ``u_a' = -K eta`` (true bandwidth ``omega K``) or ``C(s) = K/(s + K)``
+        applied to ``-(lambda_hat u_b + theta_hat^T x + sigma_hat)/omega_hat`` (the thesis does
+        not say which it implemented; spec Sec. 3.3).
+    sign : {"corrected", "printed"}
+        Sign of the adaptive laws (10.12).
     """
 
     A: object
@@ -260,6 +269,8 @@ class AugmentedL1:
     eps: float = 0.1
     omega0: float | None = None
     ts: float = 0.001
+    mode: str = "KD"
+    sign: str = "corrected"
 
     def __post_init__(self):
         A = np.atleast_2d(np.asarray(self.A, float))
@@ -270,6 +281,10 @@ class AugmentedL1:
             raise ParameterError(
                 describe("A + L", "Hurwitz (the predictor must be stable)", (A + L).tolist())
             )
+        if self.mode not in ("KD", "C"):
+            raise ParameterError(describe("mode", "'KD' or 'C'", self.mode))
+        if self.sign not in ("corrected", "printed"):
+            raise ParameterError(describe("sign", "'corrected' or 'printed'", self.sign))
         positive("K", self.K)
         positive("ts", self.ts)
         wl, wu = self.omega_bounds
@@ -291,7 +306,20 @@ class AugmentedL1:
             + [0.0]
         )
         object.__setattr__(
-            self, "_m", dict(n=n, B=B, L=L, P=P, PB=P @ B, PhiT=Phi.T, GamT=Gam.T, law=law, p0=p0)
+            self,
+            "_m",
+            dict(
+                n=n,
+                B=B,
+                L=L,
+                P=P,
+                PB=P @ B,
+                PhiT=Phi.T,
+                GamT=Gam.T,
+                law=law,
+                p0=p0,
+                a=np.exp(-self.K * self.ts),
+            ),
         )
 
     n_outputs = 1
@@ -309,9 +337,19 @@ class AugmentedL1:
         u_a = state["u_a"]
         reg = np.concatenate([u_a, u_b, x, np.ones_like(u_a)], axis=1)
         eta = np.sum(p * reg, axis=1, keepdims=True)
+        if self.sign == "corrected":
+            p_new = m["law"].step(state["p"], self.ts, reg, ePB)
+        else:  # printed (10.12): -Gamma Proj(., -e^T P B reg), the negated corrected rate
+            rate = m["law"].rate(state["p"], reg, ePB)["theta"]
+            p_new = {"theta": m["law"].projection.contain(state["p"]["theta"] - self.ts * rate)}
+        if self.mode == "KD":
+            u_a_new = u_a - self.ts * self.K * eta  # D = 1/s with eta held over the period
+        else:  # C(s) = K/(s + K), exact for its input held over the period
+            v = -(eta - p[:, :1] * u_a) / p[:, :1]
+            u_a_new = m["a"] * u_a + (1.0 - m["a"]) * v
         new = {
-            "p": m["law"].step(state["p"], self.ts, reg, ePB),
-            "u_a": u_a - self.ts * self.K * eta,  # D = 1/s with eta held over the period
+            "p": p_new,
+            "u_a": u_a_new,
             "x_hat": x_hat @ m["PhiT"] + ((u_b + eta) @ m["B"].T - x @ m["L"].T) @ m["GamT"],
         }
         n = m["n"]
