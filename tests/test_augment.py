@@ -6,6 +6,7 @@ Q = I, open-loop observer, estimates from 0. Controller and plant at 2 kHz (the 
 baseline has a pole at -119.34).
 """
 
+import control
 import numpy as np
 import pytest
 
@@ -386,3 +387,89 @@ def test_augmented_mrac_with_unmeasured_actuator_sec_9_4():
         AugmentedMRACActuator(
             theta_law=AdaptiveLaw(gamma=1.0), xi_law=AdaptiveLaw(gamma=1.0), **law
         )
+
+
+def _l1_actuator_runs(K, tau=0.05, rate=1000, t_end=60.0):
+    from adaptflight.controllers import AugmentedL1Actuator
+    from adaptflight.signals import DisturbanceStep
+
+    def plant(a11):
+        return LTIPlant(
+            A=np.array([[a11, 1.0], [0.0, -1 / tau]]),
+            B=np.array([[0.0], [1 / tau]]),
+            C=np.array([[1.0, 0.0]]),
+            E=np.array([[1.0], [0.0]]),
+        )
+
+    aug = AugmentedL1Actuator(
+        A=[[-1.0]],
+        B=[[1.0]],
+        F=control.tf([1.0], [tau, 1.0]),
+        K=K,
+        gammas=(100.0, 100.0, 100.0),
+        omega_bounds=(0.5, 1.5),
+        theta_bounds=(-2.0, 2.0),
+        sigma_bound=2.0,
+        ts=1 / rate,
+    )
+    base = LinearBaseline(R=control.tf([2.0, 2.0], [1.0, 0.0]), C=[[1.0]], ts=1 / rate)
+    cfg = SimConfig(t_end=t_end, controller_rate=rate, plant_rate=rate, log_every=10)
+    xi = (DisturbanceStep(time=0.0, value=0.3),)
+
+    def run(p, ctrl, events):
+        loop = Loop(
+            plant=p,
+            controller=ctrl,
+            reference=SumOfSines(),
+            command=CommandPath(delay_samples=0),
+            events=events,
+        )
+        return simulate(loop, cfg)
+
+    res = run(plant(-0.5), Augmented(baseline=base, adaptive=aug), xi)
+    nominal = run(plant(-1.0), base, ())
+    alone = run(plant(-0.5), base, xi)
+    return res, nominal, alone
+
+
+def test_augmented_l1_unmodelled_actuator_sec_10_5():
+    # Sec. 10.5 on the Sec. 9.4 example (theta = 0.5, xi = 0.3, unmeasured actuator 1/(0.05 s + 1),
+    # model F(s) the same): the augmentation brings x back to the nominal closed loop. No thesis
+    # figure exists; the expected behaviour is the section's claim, checked against the baseline
+    # alone: late error (t > 50 s) under 30 % of the baseline's (measured 0.042 vs 0.217),
+    # prediction error < 0.05, estimates inside their sets (projection)
+    res, nominal, alone = _l1_actuator_runs(10.0)
+    assert res.ok.all()
+    late = res.t > 50
+    d = np.abs(res["x"][0, late, 0] - nominal["x"][0, late, 0]).max()
+    d_alone = np.abs(alone["x"][0, late, 0] - nominal["x"][0, late, 0]).max()
+    assert d < 0.3 * d_alone
+    assert np.abs(res["e"][0, late]).max() < 0.05
+    assert 0.5 <= res["omega"][0].min() and res["omega"][0].max() <= 1.5
+    assert np.abs(res["theta"][0]).max() <= 2.0 and np.abs(res["sigma"][0]).max() <= 2.0
+
+
+def test_augmented_l1_actuator_needs_strictly_proper_model():
+    from adaptflight.controllers import AugmentedL1Actuator
+
+    with pytest.raises(ParameterError, match="F must be strictly proper"):
+        AugmentedL1Actuator(
+            A=[[-1.0]],
+            B=[[1.0]],
+            F=control.tf([0.5, 1.0], [0.05, 1.0]),
+            K=10.0,
+            gammas=(1.0, 1.0, 1.0),
+            omega_bounds=(0.5, 1.5),
+            theta_bounds=(-2.0, 2.0),
+        )
+    # engine protocol on the DC-8 model (2 states)
+    dc8 = AugmentedL1Actuator(
+        A=SP.A,
+        B=SP.B,
+        F=control.tf([1.0], [0.05, 1.0]),
+        K=10.0,
+        gammas=(1.0, 1.0, 1.0),
+        omega_bounds=(0.5, 1.5),
+        theta_bounds=(-50.0, 0.0),
+    )
+    check_controller(Augmented(baseline=BASE, adaptive=dc8), 2)

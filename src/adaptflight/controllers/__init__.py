@@ -3,6 +3,7 @@
 from adaptflight.controllers.augment import (
     Augmented,
     AugmentedL1,
+    AugmentedL1Actuator,
     AugmentedMRAC,
     AugmentedMRACActuator,
     LinearBaseline,
@@ -24,6 +25,7 @@ __all__ = [
     "AdaptivePosicast",
     "Augmented",
     "AugmentedL1",
+    "AugmentedL1Actuator",
     "AugmentedMRAC",
     "AugmentedMRACActuator",
     "CompositeMRAC",

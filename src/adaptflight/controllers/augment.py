@@ -26,6 +26,7 @@ from adaptflight.lti.discrete import DiscreteLTI, zoh_discretize
 __all__ = [
     "Augmented",
     "AugmentedL1",
+    "AugmentedL1Actuator",
     "AugmentedMRAC",
     "AugmentedMRACActuator",
     "LinearBaseline",
@@ -436,3 +437,126 @@ class AugmentedMRACActuator:
         }
         n_runs = x.shape[0]
         return new, u_a, {"x_hat": x_hat, "e": e, "theta": th.reshape(n_runs, -1), "xi": xi}
+
+
+@dataclass(frozen=True, kw_only=True)
+class AugmentedL1Actuator:
+    """Augmented L1 with unmeasured actuator dynamics (Sec. 10.5, Eq. (10.17)-(10.23)).
+
+    Plant ``x' = A x + B (u + theta^T x)``, ``u = F(s) (u_a + u_b) + xi``; the actuator's effect on
+    ``u_a`` is lumped into ``omega(t) u_a`` and its modelling error and ``xi`` into ``sigma``::
+
+        F_b    = F(s) u_b                (nominal actuator model, computed in software)
+        x_hat' = A x_hat + B F_b + B (omega_hat u_a + theta_hat^T x + sigma_hat) (+ L e)   (10.20)
+        u_a'   = -K eta,   eta = omega_hat u_a + theta_hat^T x + sigma_hat                (10.21)
+        p_hat' = G Proj(p_hat, -(e^T P B) [u_a, x, 1])     element-wise                    (10.23)
+
+    (10.23) with its printed typos corrected (the projected arguments of the theta and sigma laws)
+    and the sign of Sec. 10.4 (spec [C]). ``C(s) = K M(s)/(s + K M(s))`` must be strictly proper
+    for every admissible actuator ``M``: true with ``D = 1/s`` and a strictly proper ``F``.
+
+    Parameters
+    ----------
+    A, B : array_like
+        Nominal plant ``(n, n)``, ``(n, 1)``.
+    F : LTI-like
+        Nominal actuator model (SISO, DC gain 1 expected).
+    K : float
+        Filter gain.
+    gammas : (float, float, float)
+        ``Gamma_1..Gamma_3`` of omega, theta (all components), sigma.
+    omega_bounds, theta_bounds : (float, float)
+    sigma_bound : float
+        Must cover the actuator modelling error as well as ``xi``.
+    L, Q, eps, ts : as in :class:`AugmentedL1`.
+    """
+
+    A: object
+    B: object
+    F: object
+    K: float
+    gammas: tuple[float, float, float]
+    omega_bounds: tuple[float, float]
+    theta_bounds: tuple[float, float]
+    sigma_bound: float = 1.0
+    L: object = None
+    Q: object = None
+    eps: float = 0.1
+    ts: float = 0.001
+
+    def __post_init__(self):
+        A = np.atleast_2d(np.asarray(self.A, float))
+        n = A.shape[0]
+        B = np.asarray(self.B, float).reshape(n, -1)
+        L = np.zeros((n, n)) if self.L is None else np.atleast_2d(np.asarray(self.L, float))
+        if not spectral_abscissa(A + L) < 0:
+            raise ParameterError(
+                describe("A + L", "Hurwitz (the predictor must be stable)", (A + L).tolist())
+            )
+        positive("K", self.K)
+        positive("ts", self.ts)
+        positive("sigma_bound", self.sigma_bound)
+        wl, wu = self.omega_bounds
+        if not 0 < wl < wu:
+            raise ParameterError(describe("omega_bounds", "0 < low < high", self.omega_bounds))
+        Fd = DiscreteLTI(self.F, self.ts)
+        if np.any(np.abs(Fd._mats[3]) > 0):
+            raise ParameterError(
+                describe("F", "strictly proper (C(s) must be strictly proper, Sec. 10.5)", self.F)
+            )
+        g1, g2, g3 = (float(g) for g in self.gammas)
+        law = AdaptiveLaw(
+            gamma=np.array([g1] + [g2] * n + [g3]),
+            projection=IntervalProjection(
+                low=[wl] + [self.theta_bounds[0]] * n + [-self.sigma_bound],
+                high=[wu] + [self.theta_bounds[1]] * n + [self.sigma_bound],
+                eps=self.eps,
+            ),
+        )
+        P = lyapunov(A + L, np.eye(n) if self.Q is None else self.Q)
+        Phi, Gam = zoh_discretize(A + L, np.eye(n), self.ts)
+        p0 = np.array([0.5 * (wl + wu)] + [float(np.clip(0.0, *self.theta_bounds))] * n + [0.0])
+        object.__setattr__(
+            self,
+            "_m",
+            dict(n=n, B=B, L=L, PB=P @ B, PhiT=Phi.T, GamT=Gam.T, law=law, p0=p0, F=Fd),
+        )
+
+    n_outputs = 1
+
+    def init(self, n_runs: int) -> dict:
+        m = self._m
+        return {
+            "x_hat": None,
+            "p": m["law"].init(n_runs, m["p0"]),
+            "u_a": np.zeros((n_runs, 1)),
+            "F": m["F"].init(n_runs),
+        }
+
+    def step(self, state: dict, u_b: np.ndarray, x: np.ndarray):
+        m = self._m
+        f_state, F_b = m["F"].step(state["F"], u_b)
+        x_hat = x if state["x_hat"] is None else state["x_hat"]
+        e = x_hat - x
+        p = state["p"]["theta"][:, :, 0]  # [omega, theta..., sigma]
+        u_a = state["u_a"]
+        reg = np.concatenate([u_a, x, np.ones_like(u_a)], axis=1)
+        eta = np.sum(p * reg, axis=1, keepdims=True)
+        new = {
+            "p": m["law"].step(state["p"], self.ts, reg, e @ m["PB"]),
+            "u_a": u_a - self.ts * self.K * eta,  # D = 1/s with eta held over the period
+            "x_hat": x_hat @ m["PhiT"] + ((F_b + eta) @ m["B"].T - x @ m["L"].T) @ m["GamT"],
+            "F": f_state,
+        }
+        n = m["n"]
+        return (
+            new,
+            u_a,
+            {
+                "x_hat": x_hat,
+                "e": e,
+                "omega": p[:, :1],
+                "theta": p[:, 1 : 1 + n],
+                "sigma": p[:, 1 + n :],
+            },
+        )
