@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import typer
 from rich.console import Console
 from rich.table import Table
@@ -65,6 +66,62 @@ def reproduce(
         f"{counts['match']} match, {counts['differs']} differ (see "
         f"docs/reproduction.md), {counts['erratum']} thesis errata{soft}"
     )
+
+
+@app.command()
+def dc8(
+    design: str = typer.Option("l1", help="baseline, mrac or l1 (Sec. 9.5 / 10.6)."),
+    reference: str = typer.Option("pulse", help="pulse (1 deg, 10 s) or sines."),
+    k: float = typer.Option(300.0, "--k", help="L1 filter gain K."),
+    mode: str = typer.Option("KD", help="L1 filter structure: KD or C."),
+    sign: str = typer.Option("corrected", help="L1 law sign: corrected or printed."),
+    t_end: float = typer.Option(20.0, help="Duration, s."),
+    json_out: bool = typer.Option(False, "--json", help="Machine-readable output."),
+):
+    """Fly the DC-8 short-period augmentation example and compare alpha with the nominal loop."""
+    from adaptflight.errors import DimensionError, ParameterError
+    from adaptflight.scenarios import DC8Scenario, run_dc8
+
+    try:
+        sc = DC8Scenario(design=design, reference=reference, K=k, mode=mode, sign=sign, t_end=t_end)
+    except (ParameterError, DimensionError) as exc:
+        typer.echo(f"error: {exc}", err=True)
+        raise typer.Exit(2) from None
+    out = run_dc8(sc)
+    edges = [float(t) for t in np.arange(0.0, t_end, 5.0)]
+    windows = [(t0, min(t0 + 5.0, t_end), out.window_max(t0, t0 + 5.0)) for t0 in edges]
+    est = {key: np.round(v, 4).tolist() for key, v in out.final_estimates().items()}
+    status = out.result.status[0]
+    if json_out:
+        typer.echo(
+            json.dumps(
+                {
+                    "scenario": vars(sc),
+                    "status": status,
+                    "failed_at": float(out.result.failed_at[0]),
+                    "max_abs_alpha_error_deg": [
+                        {"t0": a, "t1": b, "value": v if np.isfinite(v) else None}
+                        for a, b, v in windows
+                    ],
+                    "final_estimates": est,
+                },
+                indent=2,
+            )
+        )
+        return
+    console = Console(width=100)
+    console.print(f"DC-8 {design}, {reference}, {sc.hz} Hz, {t_end:g} s")
+    table = Table()
+    table.add_column("window, s")
+    table.add_column("max |alpha - alpha_n|, deg", justify="right")
+    for a, b, v in windows:
+        table.add_row(f"[{a:g}, {b:g})", f"{v:.4g}")
+    console.print(table)
+    console.print(
+        f"status: {status}" + (f" at t = {out.result.failed_at[0]:.3f} s" if status != "ok" else "")
+    )
+    for key, v in est.items():
+        console.print(f"{key}_hat(t_end) = {v}")
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -1,0 +1,138 @@
+"""The DC-8 short-period augmentation examples of thesis Sec. 9.5 and 10.6 as one runner.
+
+Signals in degrees (as the thesis). The uncertain plant (``theta = (7.5 M_alpha, 2.5 M_q)``,
+``Lambda = 0.5``) is flown by the baseline ``R(s) = 5/s G_1^-1(s)`` alone, or with the augmented
+MRAC of Ch. 9 (2 kHz; Gamma 100 / 10, sets [-100, 0]^2 and [-2, 0]) or the augmented L1 of Ch. 10
+(5 kHz; Gamma 1e4, 1e2, 1e2, 1e2; omega in [0.5, 1], lambda in [-0.5, 0], theta in [-50, 0]^2,
+|sigma| <= 1). The error is measured against the nominal closed loop (the baseline on the nominal
+plant, ``alpha_n = 5/(s+5) r``) simulated at the same rate.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from adaptflight.controllers import Augmented, AugmentedL1, AugmentedMRAC, LinearBaseline
+from adaptflight.errors import ParameterError, describe
+from adaptflight.laws import AdaptiveLaw, IntervalProjection
+from adaptflight.laws._validate import positive
+from adaptflight.plants import LTIPlant, dc8_short_period
+from adaptflight.signals import PulseWave, SumOfSines
+from adaptflight.sim import CommandPath, Loop, SimConfig, SimResult, simulate
+
+__all__ = ["DC8Outcome", "DC8Scenario", "run_dc8"]
+
+_RATES = {"baseline": 2000, "mrac": 2000, "l1": 5000}
+
+
+@dataclass(frozen=True, kw_only=True)
+class DC8Scenario:
+    """Parameters
+    ----------
+    design : {"baseline", "mrac", "l1"}
+    reference : {"pulse", "sines"}
+        1-deg pulse wave of period 10 s, or the sum of sines of Sec. 9.5.
+    K : float
+        L1 filter gain (``design="l1"``).
+    mode, sign : str
+        Options of :class:`~adaptflight.controllers.AugmentedL1`.
+    t_end : float
+        Duration, s.
+    rate : int or None
+        Controller and plant rate, Hz (default 2 kHz MRAC, 5 kHz L1).
+    """
+
+    design: str = "l1"
+    reference: str = "pulse"
+    K: float = 300.0
+    mode: str = "KD"
+    sign: str = "corrected"
+    t_end: float = 20.0
+    rate: int | None = None
+
+    def __post_init__(self):
+        if self.design not in _RATES:
+            raise ParameterError(describe("design", f"one of {sorted(_RATES)}", self.design))
+        if self.reference not in ("pulse", "sines"):
+            raise ParameterError(describe("reference", "'pulse' or 'sines'", self.reference))
+        positive("t_end", self.t_end)
+        positive("K", self.K)
+        if self.rate is not None:
+            positive("rate", self.rate)
+
+    @property
+    def hz(self) -> int:
+        return int(self.rate or _RATES[self.design])
+
+
+@dataclass(frozen=True)
+class DC8Outcome:
+    """``result`` of the scenario, ``nominal`` the baseline on the nominal plant, ``error`` the
+    logged ``|alpha - alpha_n|`` (deg, ``(n_log,)``)."""
+
+    scenario: DC8Scenario
+    result: SimResult
+    nominal: SimResult
+    error: np.ndarray
+
+    def window_max(self, t0: float, t1: float) -> float:
+        """``max |alpha - alpha_n|`` on ``[t0, t1)``, deg (``inf`` if the run failed)."""
+        if not self.result.ok.all():
+            return float("inf")
+        t = self.result.t
+        return float(self.error[(t >= t0) & (t < t1)].max())
+
+    def final_estimates(self) -> dict[str, np.ndarray]:
+        """Last logged estimates (``theta``, ``lambda``, and ``omega``, ``sigma`` for L1)."""
+        keys = ("omega", "lambda", "theta", "sigma")
+        return {k: self.result[k][0, -1] for k in keys if k in self.result.signals}
+
+
+def _adaptive(sc: DC8Scenario, A, B, ts):
+    if sc.design == "mrac":
+        return AugmentedMRAC(
+            A=A,
+            B=B,
+            ts=ts,
+            theta_law=AdaptiveLaw(gamma=100.0, projection=IntervalProjection(low=-100.0, high=0.0)),
+            lambda_law=AdaptiveLaw(gamma=10.0, projection=IntervalProjection(low=-2.0, high=0.0)),
+        )
+    return AugmentedL1(
+        A=A,
+        B=B,
+        K=sc.K,
+        gammas=(1e4, 1e2, 1e2, 1e2),
+        omega_bounds=(0.5, 1.0),
+        lambda_bounds=(-0.5, 0.0),
+        theta_bounds=(-50.0, 0.0),
+        sigma_bound=1.0,
+        mode=sc.mode,
+        sign=sc.sign,
+        ts=ts,
+    )
+
+
+def run_dc8(sc: DC8Scenario, log_every: int = 10) -> DC8Outcome:
+    """Run a DC-8 scenario and its nominal response (same rate, same reference)."""
+    sp = dc8_short_period()
+    theta, lam = sp.thesis_uncertainty
+    ts = 1.0 / sc.hz
+    base = LinearBaseline(R=sp.thesis_baseline(), C=sp.C, ts=ts)
+    ctrl = (
+        base
+        if sc.design == "baseline"
+        else Augmented(baseline=base, adaptive=_adaptive(sc, sp.A, sp.B, ts))
+    )
+    ref = PulseWave(period=10.0) if sc.reference == "pulse" else SumOfSines()
+    cfg = SimConfig(t_end=sc.t_end, controller_rate=sc.hz, plant_rate=sc.hz, log_every=log_every)
+
+    def run(plant, c):
+        loop = Loop(plant=plant, controller=c, reference=ref, command=CommandPath(delay_samples=0))
+        return simulate(loop, cfg)
+
+    res = run(LTIPlant(A=sp.A, B=sp.B, C=np.eye(2), Lambda=lam, theta=theta), ctrl)
+    nom = run(LTIPlant(A=sp.A, B=sp.B, C=np.eye(2)), base)
+    err = np.abs(res["x"][0, :, 0] - nom["x"][0, :, 0])
+    return DC8Outcome(scenario=sc, result=res, nominal=nom, error=err)
