@@ -124,5 +124,16 @@ def dc8(
         console.print(f"{key}_hat(t_end) = {v}")
 
 
+@app.command()
+def figures(
+    out: str = typer.Option("figures", help="Directory for the figure files (created)."),
+):
+    """Write the report figures (so far: ||G_d G_1||_L1 vs K, Figs. 10.1/10.2) as PNG files."""
+    from adaptflight.report.figures import plot_reference_norms
+
+    path = plot_reference_norms(f"{out}/l1_reference_norm_vs_K.png")
+    typer.echo(f"wrote {path}")
+
+
 if __name__ == "__main__":  # pragma: no cover
     app()

@@ -1,0 +1,32 @@
+"""Report figures: the augmented L1 reference-system gain against K (thesis Figs. 10.1, 10.2)."""
+
+import numpy as np
+from typer.testing import CliRunner
+
+from adaptflight.cli import app
+from adaptflight.report.figures import plot_reference_norms, reference_norm_curves
+
+
+def test_curves_start_at_the_thresholds():
+    # Theorem 10.4.2 thresholds on the DC-8 (tests/test_augment.py, docs/reproduction.md): 228.2
+    # (stated lambda~ = -0.5), 223.2 (+0.5; thesis 223), 225.7 (Lambda = 1; thesis 225.5), 28.9 and
+    # 24.5 (Fig. 10.2; thesis ~25). Each curve is inf just below and finite just above.
+    K = np.array([222.5, 224.0, 225.0, 226.5, 228.0, 228.5, 24.0, 25.0, 28.5, 29.5])
+    c = reference_norm_curves(K)
+    f = {k: np.isfinite(v) for k, v in c.items()}
+    assert list(f["Fig. 10.1, Lambda = 0.5, lambda~ = -0.5 (stated)"][4:6]) == [False, True]
+    assert list(f["Fig. 10.1, Lambda = 0.5, lambda~ = +0.5 (thesis numbers)"][:2]) == [False, True]
+    assert list(f["Fig. 10.1, Lambda = 1"][2:4]) == [False, True]
+    assert list(f["Fig. 10.2, true values, lambda~ = -0.5 (stated)"][8:10]) == [False, True]
+    assert list(f["Fig. 10.2, true values, lambda~ = +0.5"][6:8]) == [False, True]
+    # above the threshold the gain falls with K (Thm 10.4.2: a larger bandwidth, a tighter bound)
+    g = reference_norm_curves(np.array([300.0, 1000.0]))
+    assert all(v[1] < v[0] < 100 for v in g.values())
+
+
+def test_figure_file_and_cli(tmp_path):
+    p = plot_reference_norms(tmp_path / "a" / "fig.png", K=np.array([200.0, 300.0, 1000.0]))
+    assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    res = CliRunner().invoke(app, ["figures", "--out", str(tmp_path / "b")])
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "b" / "l1_reference_norm_vs_K.png").stat().st_size > 10_000
