@@ -473,3 +473,51 @@ def test_augmented_l1_actuator_needs_strictly_proper_model():
         theta_bounds=(-50.0, 0.0),
     )
     check_controller(Augmented(baseline=BASE, adaptive=dc8), 2)
+
+
+def test_augmented_l1_piecewise_constant_gains_sec_13_5():
+    # spec part 4 Sec. 10.4 [D]: Y axis K_n A_n = 28.57 * (-0.046), K_n = 28.57, t_s = 0.01,
+    # L = -50: zeta_hat = -2.6785 e + 4.4745 h; L = -14: -3.2388, 3.7748 (tolerance 1e-3: the
+    # spec rounds K_n A_n)
+    from adaptflight.controllers import AugmentedL1PiecewiseConstant
+
+    for L, ge, gh in ((-50.0, -2.6785, 4.4745), (-14.0, -3.2388, 3.7748)):
+        c = AugmentedL1PiecewiseConstant(A=[[28.57 * -0.046]], B=[[28.57]], K=9.0, L=[[L]], ts=0.01)
+        Ge, Gh = c.gains
+        assert Ge[0, 0] == pytest.approx(ge, abs=1e-3) and Gh[0, 0] == pytest.approx(gh, abs=1e-3)
+
+
+def test_augmented_l1_piecewise_constant_rejects_a_matched_load():
+    # Sec. 13.5 scheme on a rate axis w' = K_n A_n w + K_n (u + d) with a P baseline (which leaves a
+    # steady error under the load d): with the augmentation zeta_hat -> d and w returns to the
+    # nominal response (compared with the simulated nominal loop; tolerance 1 % of the load's
+    # effect on the baseline alone, and zeta_hat within 1 % of d)
+    from adaptflight.controllers import AugmentedL1PiecewiseConstant
+    from adaptflight.signals import DisturbanceStep, Step
+
+    a, b, d = 28.57 * -0.046, 28.57, 0.05
+    plant = LTIPlant(A=[[a]], B=[[b]], C=[[1.0]], E=[[b]])
+    base = LinearBaseline(R=control.tf([0.3], [1.0]), C=[[1.0]], ts=0.01)
+    aug = AugmentedL1PiecewiseConstant(A=[[a]], B=[[b]], K=9.0, L=[[-50.0]], ts=0.01)
+    cfg = SimConfig(t_end=10.0, controller_rate=100, plant_rate=1000, log_every=1)
+
+    def run(ctrl, events):
+        loop = Loop(
+            plant=plant,
+            controller=ctrl,
+            reference=Step(amplitude=1.0),
+            command=CommandPath(delay_samples=0),
+            events=events,
+        )
+        return simulate(loop, cfg)
+
+    load = (DisturbanceStep(time=3.0, value=d),)
+    res = run(Augmented(baseline=base, adaptive=aug), load)
+    nominal = run(base, ())
+    alone = run(base, load)
+    late = res.t > 8
+    shift = np.abs(alone["x"][0, late, 0] - nominal["x"][0, late, 0]).max()
+    err = np.abs(res["x"][0, late, 0] - nominal["x"][0, late, 0]).max()
+    assert res.ok.all() and shift > 0.1
+    assert err < 0.01 * shift
+    assert res["zeta"][0, -1, 0] == pytest.approx(d, rel=0.01)
