@@ -635,7 +635,7 @@ class AugmentedL1PiecewiseConstant:
 
     @property
     def gains(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(G_e, G_h)`` with ``zeta_hat = G_e e + G_h h``: ``-Phi^-1 e^{A_e ts}`` and ``Phi^-1``."""
+        """``(G_e, G_h)``, ``zeta_hat = G_e e + G_h h``: ``-Phi^-1 e^{A_e ts}``, ``Phi^-1``."""
         return self._m["Ge"], self._m["Gh"]
 
     def init(self, n_runs: int) -> dict:
