@@ -49,3 +49,17 @@ def test_cli_dc8_bad_input_names_the_parameter():
         DC8Scenario(reference="step")
     with pytest.raises(ParameterError, match="t_end"):
         DC8Scenario(t_end=-1.0)
+
+
+def test_registered_dc8_scenarios():
+    # the DC-8 examples by name (Sec. 9.5, 10.6); the CLI runs one and rejects a pitch one
+    from adaptflight.scenarios import get_scenario
+
+    assert (
+        get_scenario("DC8-L1-K55").K == 55.0 and get_scenario("DC8-MRAC-sines").reference == "sines"
+    )
+    res = CliRunner().invoke(app, ["dc8", "--scenario", "DC8-baseline", "--json"])
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.output)["status"] == "diverged"
+    res = CliRunner().invoke(app, ["dc8", "--scenario", "S1"])
+    assert res.exit_code == 2 and "scenario must be a DC-8 scenario" in res.output

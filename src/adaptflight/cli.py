@@ -76,14 +76,25 @@ def dc8(
     mode: str = typer.Option("KD", help="L1 filter structure: KD or C."),
     sign: str = typer.Option("corrected", help="L1 law sign: corrected or printed."),
     t_end: float = typer.Option(20.0, help="Duration, s."),
+    scenario: str = typer.Option(
+        None, help="A registered DC-8 scenario (e.g. DC8-L1-K300); overrides the options above."
+    ),
     json_out: bool = typer.Option(False, "--json", help="Machine-readable output."),
 ):
     """Fly the DC-8 short-period augmentation example and compare alpha with the nominal loop."""
-    from adaptflight.errors import DimensionError, ParameterError
-    from adaptflight.scenarios import DC8Scenario, run_dc8
+    from adaptflight.errors import DimensionError, ParameterError, describe
+    from adaptflight.scenarios import DC8Scenario, get_scenario, run_dc8
 
     try:
-        sc = DC8Scenario(design=design, reference=reference, K=k, mode=mode, sign=sign, t_end=t_end)
+        if scenario is not None:
+            sc = get_scenario(scenario)
+            if not isinstance(sc, DC8Scenario):
+                raise ParameterError(describe("scenario", "a DC-8 scenario (DC8-...)", scenario))
+            design, reference, t_end = sc.design, sc.reference, sc.t_end
+        else:
+            sc = DC8Scenario(
+                design=design, reference=reference, K=k, mode=mode, sign=sign, t_end=t_end
+            )
     except (ParameterError, DimensionError) as exc:
         typer.echo(f"error: {exc}", err=True)
         raise typer.Exit(2) from None
