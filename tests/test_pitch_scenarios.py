@@ -27,7 +27,18 @@ from adaptflight.sim.metrics import (
 
 
 def test_registry():
-    assert list_scenarios() == ["S1", "S2", "S3", "S4"]
+    # the pitch scenarios S1-S4 of Sec. 12.4 and the DC-8 examples of Sec. 9.5/10.6
+    names = list_scenarios()
+    assert [n for n in names if n.startswith("S")] == ["S1", "S2", "S3", "S4"]
+    assert [n for n in names if n.startswith("DC8-")] == [
+        "DC8-L1-K1000",
+        "DC8-L1-K300",
+        "DC8-L1-K55",
+        "DC8-MRAC-pulse",
+        "DC8-MRAC-sines",
+        "DC8-baseline",
+    ]
+    assert len(names) == 10
     with pytest.raises(ParameterError, match="scenario must be one of"):
         get_scenario("S9")
 
