@@ -5,6 +5,7 @@ L = 0, plant RK4 at T_s/20."""
 
 import numpy as np
 import pytest
+import scipy.linalg as sla
 
 from adaptflight.controllers import L1PiecewiseConstant
 from adaptflight.errors import DimensionError, ParameterError
@@ -61,13 +62,15 @@ def test_error_orders_basic_and_modified():
 
 
 def test_tracking_and_the_proportional_integral_form():
-    ctrl, res = _run("modified", 0.01, 20.0)
+    _, res = _run("modified", 0.01, 20.0)
     y = res["y"][0] @ np.array([1.0, 1.0])
     assert y[-1] == pytest.approx(1.0, abs=0.02)  # spec (c): [R] 1.011
-    # spec (d): sigma_k = -Phi^-1 (e^{A_e T_s} e_k + sum_{j<=k} e_j), to 1e-12
+    # spec (d): sigma_k = -Phi^-1 (e^{A_e T_s} e_k + sum_{j<=k} e_j), to 1e-12, with
+    # A_e = A_n (L = 0) and Phi = A_e^-1 (e^{A_e T_s} - I) [B_m, B_um] computed here
     e = res["e"][0]
-    md = ctrl._m
-    pi = -(e @ md["eA"].T + np.cumsum(e, axis=0)) @ md["Phi_inv"].T
+    eA = sla.expm(A_N * 0.01)
+    Phi_inv = np.linalg.inv(np.linalg.solve(A_N, (eA - np.eye(2)) @ np.hstack([B_M, B_UM])))
+    pi = -(e @ eA.T + np.cumsum(e, axis=0)) @ Phi_inv.T
     np.testing.assert_allclose(res["sigma"][0], pi, rtol=1e-12, atol=1e-12)
 
 

@@ -16,12 +16,12 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 
+from adaptflight.controllers.l1_pwc import pwc_gains
 from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.laws import AdaptiveLaw, IntervalProjection
 from adaptflight.laws._validate import positive
-from adaptflight.lti import lyapunov, spectral_abscissa
+from adaptflight.lti import as_ss, lyapunov, spectral_abscissa
 from adaptflight.lti.discrete import DiscreteLTI, zoh_discretize
 
 __all__ = [
@@ -37,6 +37,41 @@ __all__ = [
 
 def _identity(x):
     return x
+
+
+def _predictor(A, B, L, Q, ts: float) -> dict:
+    """Validated predictor of the augmented L1 designs: ``A + L`` Hurwitz, ``P`` of
+    ``(A + L)^T P + P (A + L) = -Q``, and its exact ZOH at ``ts`` (input ``I``)."""
+    A = np.atleast_2d(np.asarray(A, float))
+    n = A.shape[0]
+    B = np.asarray(B, float).reshape(n, -1)
+    L = np.zeros((n, n)) if L is None else np.atleast_2d(np.asarray(L, float))
+    if not spectral_abscissa(A + L) < 0:
+        raise ParameterError(
+            describe("A + L", "Hurwitz (the predictor must be stable)", (A + L).tolist())
+        )
+    positive("ts", ts)
+    P = lyapunov(A + L, np.eye(n) if Q is None else Q)
+    Phi, Gam = zoh_discretize(A + L, np.eye(n), ts)
+    return dict(n=n, B=B, L=L, P=P, PB=P @ B, PhiT=Phi.T, GamT=Gam.T)
+
+
+def _interval_law(blocks, eps: float) -> AdaptiveLaw:
+    """One element-wise projected law over stacked parameters; ``blocks`` are
+    ``(gamma, low, high, count)`` per parameter group."""
+    gam, lo, hi = [], [], []
+    for g, low, high, count in blocks:
+        gam += [float(g)] * count
+        lo += [low] * count
+        hi += [high] * count
+    return AdaptiveLaw(gamma=np.array(gam), projection=IntervalProjection(low=lo, high=hi, eps=eps))
+
+
+def _omega_bounds(bounds) -> tuple[float, float]:
+    wl, wu = bounds
+    if not 0 < wl < wu:
+        raise ParameterError(describe("omega_bounds", "0 < low < high", bounds))
+    return wl, wu
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -276,32 +311,24 @@ class AugmentedL1:
     sign: str = "corrected"
 
     def __post_init__(self):
-        A = np.atleast_2d(np.asarray(self.A, float))
-        n = A.shape[0]
-        B = np.asarray(self.B, float).reshape(n, -1)
-        L = np.zeros((n, n)) if self.L is None else np.atleast_2d(np.asarray(self.L, float))
-        if not spectral_abscissa(A + L) < 0:
-            raise ParameterError(
-                describe("A + L", "Hurwitz (the predictor must be stable)", (A + L).tolist())
-            )
+        pred = _predictor(self.A, self.B, self.L, self.Q, self.ts)
+        n = pred["n"]
         if self.mode not in ("KD", "C"):
             raise ParameterError(describe("mode", "'KD' or 'C'", self.mode))
         if self.sign not in ("corrected", "printed"):
             raise ParameterError(describe("sign", "'corrected' or 'printed'", self.sign))
         positive("K", self.K)
-        positive("ts", self.ts)
-        wl, wu = self.omega_bounds
-        if not 0 < wl < wu:
-            raise ParameterError(describe("omega_bounds", "0 < low < high", self.omega_bounds))
-        g1, g2, g3, g4 = (float(g) for g in self.gammas)
-        lo = [wl, self.lambda_bounds[0]] + [self.theta_bounds[0]] * n + [-self.sigma_bound]
-        hi = [wu, self.lambda_bounds[1]] + [self.theta_bounds[1]] * n + [self.sigma_bound]
-        law = AdaptiveLaw(
-            gamma=np.array([g1, g2] + [g3] * n + [g4]),
-            projection=IntervalProjection(low=lo, high=hi, eps=self.eps),
+        wl, wu = _omega_bounds(self.omega_bounds)
+        g1, g2, g3, g4 = self.gammas
+        law = _interval_law(
+            [
+                (g1, wl, wu, 1),
+                (g2, *self.lambda_bounds, 1),
+                (g3, *self.theta_bounds, n),
+                (g4, -self.sigma_bound, self.sigma_bound, 1),
+            ],
+            self.eps,
         )
-        P = lyapunov(A + L, np.eye(n) if self.Q is None else self.Q)
-        Phi, Gam = zoh_discretize(A + L, np.eye(n), self.ts)
         w0 = 0.5 * (wl + wu) if self.omega0 is None else self.omega0
         p0 = np.array(
             [w0, np.clip(0.0, *self.lambda_bounds)]
@@ -311,18 +338,7 @@ class AugmentedL1:
         object.__setattr__(
             self,
             "_m",
-            dict(
-                n=n,
-                B=B,
-                L=L,
-                P=P,
-                PB=P @ B,
-                PhiT=Phi.T,
-                GamT=Gam.T,
-                law=law,
-                p0=p0,
-                a=np.exp(-self.K * self.ts),
-            ),
+            dict(pred, law=law, p0=p0, a=np.exp(-self.K * self.ts)),
         )
 
     n_outputs = 1
@@ -487,41 +503,29 @@ class AugmentedL1Actuator:
     ts: float = 0.001
 
     def __post_init__(self):
-        A = np.atleast_2d(np.asarray(self.A, float))
-        n = A.shape[0]
-        B = np.asarray(self.B, float).reshape(n, -1)
-        L = np.zeros((n, n)) if self.L is None else np.atleast_2d(np.asarray(self.L, float))
-        if not spectral_abscissa(A + L) < 0:
-            raise ParameterError(
-                describe("A + L", "Hurwitz (the predictor must be stable)", (A + L).tolist())
-            )
+        pred = _predictor(self.A, self.B, self.L, self.Q, self.ts)
+        n = pred["n"]
         positive("K", self.K)
-        positive("ts", self.ts)
         positive("sigma_bound", self.sigma_bound)
-        wl, wu = self.omega_bounds
-        if not 0 < wl < wu:
-            raise ParameterError(describe("omega_bounds", "0 < low < high", self.omega_bounds))
-        Fd = DiscreteLTI(self.F, self.ts)
-        if np.any(np.abs(Fd._mats[3]) > 0):
+        wl, wu = _omega_bounds(self.omega_bounds)
+        if np.any(as_ss(self.F, "F")[3] != 0):
             raise ParameterError(
                 describe("F", "strictly proper (C(s) must be strictly proper, Sec. 10.5)", self.F)
             )
-        g1, g2, g3 = (float(g) for g in self.gammas)
-        law = AdaptiveLaw(
-            gamma=np.array([g1] + [g2] * n + [g3]),
-            projection=IntervalProjection(
-                low=[wl] + [self.theta_bounds[0]] * n + [-self.sigma_bound],
-                high=[wu] + [self.theta_bounds[1]] * n + [self.sigma_bound],
-                eps=self.eps,
-            ),
+        g1, g2, g3 = self.gammas
+        law = _interval_law(
+            [
+                (g1, wl, wu, 1),
+                (g2, *self.theta_bounds, n),
+                (g3, -self.sigma_bound, self.sigma_bound, 1),
+            ],
+            self.eps,
         )
-        P = lyapunov(A + L, np.eye(n) if self.Q is None else self.Q)
-        Phi, Gam = zoh_discretize(A + L, np.eye(n), self.ts)
         p0 = np.array([0.5 * (wl + wu)] + [float(np.clip(0.0, *self.theta_bounds))] * n + [0.0])
         object.__setattr__(
             self,
             "_m",
-            dict(n=n, B=B, L=L, PB=P @ B, PhiT=Phi.T, GamT=Gam.T, law=law, p0=p0, F=Fd),
+            dict(pred, law=law, p0=p0, F=DiscreteLTI(self.F, self.ts)),
         )
 
     n_outputs = 1
@@ -613,8 +617,7 @@ class AugmentedL1PiecewiseConstant:
             raise ParameterError(describe("A + L", "Hurwitz", Ae.tolist()))
         positive("K", self.K)
         positive("ts", self.ts)
-        eA = sla.expm(Ae * self.ts)
-        Phi_inv = np.linalg.inv(np.linalg.solve(Ae, (eA - np.eye(n)) @ B))
+        Ge, Gh = pwc_gains(Ae, B, self.ts)
         Pp, Gp = zoh_discretize(Ae, np.eye(n), self.ts)
         object.__setattr__(
             self,
@@ -623,8 +626,8 @@ class AugmentedL1PiecewiseConstant:
                 n=n,
                 B=B,
                 L=L,
-                Ge=-Phi_inv @ eA,
-                Gh=Phi_inv,
+                Ge=Ge,
+                Gh=Gh,
                 PhiT=Pp.T,
                 GamT=Gp.T,
                 a=np.exp(-self.K * self.ts),

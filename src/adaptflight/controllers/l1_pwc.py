@@ -30,7 +30,17 @@ from adaptflight.laws._validate import positive
 from adaptflight.lti import as_ss, spectral_abscissa
 from adaptflight.lti.discrete import DiscreteLTI, zoh_discretize
 
-__all__ = ["L1PiecewiseConstant"]
+__all__ = ["L1PiecewiseConstant", "pwc_gains"]
+
+
+def pwc_gains(Ae: np.ndarray, B: np.ndarray, ts: float) -> tuple[np.ndarray, np.ndarray]:
+    """Gains of the piecewise-constant law, ``sigma_hat = G_e e + G_h h`` (Eq. (7.78), (13.70)):
+    ``G_e = -Phi^-1 e^{A_e ts}``, ``G_h = Phi^-1``, ``Phi = A_e^-1 (e^{A_e ts} - I) B`` (``B``
+    square, ``(n, n)``)."""
+    n = Ae.shape[0]
+    eA = sla.expm(Ae * ts)
+    Phi_inv = np.linalg.inv(np.linalg.solve(Ae, (eA - np.eye(n)) @ B))
+    return -Phi_inv @ eA, Phi_inv
 
 
 def _numerators(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> list:
@@ -144,9 +154,7 @@ class L1PiecewiseConstant:
         if not spectral_abscissa(Ae) < 0:
             raise ParameterError(describe("A_n + L", "Hurwitz", Ae.tolist()))
         Bfull = np.hstack([Bm, Bum])
-        eA = sla.expm(Ae * self.ts)
-        Phi = np.linalg.solve(Ae, (eA - np.eye(n)) @ Bfull)
-        Phi_inv = np.linalg.inv(Phi)
+        Ge, Gh = pwc_gains(Ae, Bfull, self.ts)
         Kg = (
             -np.linalg.inv(Cy @ np.linalg.solve(A, Bm))
             if self.K_g is None
@@ -169,8 +177,8 @@ class L1PiecewiseConstant:
                 Bum=Bum,
                 B=Bfull,
                 L=Lm,
-                eA=eA,
-                Phi_inv=Phi_inv,
+                Ge=Ge,
+                Gh=Gh,
                 Kg=Kg,
                 PhiP=PhiP,
                 GamP=GamP,
@@ -236,7 +244,7 @@ class L1PiecewiseConstant:
     def sigma_hat(self, e: np.ndarray, h: np.ndarray) -> np.ndarray:
         """Eq. (7.78): ``-Phi^-1 e^{A_e T_s} e + Phi^-1 h`` (rows: runs)."""
         md = self._m
-        return (-e @ md["eA"].T + h) @ md["Phi_inv"].T
+        return e @ md["Ge"].T + h @ md["Gh"].T
 
     def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
         md = self._m
