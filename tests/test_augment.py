@@ -521,3 +521,44 @@ def test_augmented_l1_piecewise_constant_rejects_a_matched_load():
     assert res.ok.all() and shift > 0.1
     assert err < 0.01 * shift
     assert res["zeta"][0, -1, 0] == pytest.approx(d, rel=0.01)
+
+
+def test_augmented_l1_user_filter_D():
+    # Eq. (10.8)-(10.9): any strictly proper D(s) with a pole at 0 (C(0) = 1) and C(s) stable over
+    # the omega set. D = 1/s given explicitly is the default (exact); adding a pole at 2e4 rad/s,
+    # 60x above the bandwidth omega K <= 300, changes alpha by < 2 % of its 1-deg step (continuity
+    # of the loop in the filter, first 3 s)
+    s = control.tf("s")
+    res0, _ = _l1_run(300.0, 3.0)
+    res1, _ = _l1_run(300.0, 3.0, D=1 / s)
+    res2, _ = _l1_run(300.0, 3.0, D=2e4 / (s * (s + 2e4)))
+    a0 = res0["x"][0, :, 0]
+    assert np.array_equal(a0, res1["x"][0, :, 0])
+    assert res2.ok.all() and np.abs(res2["x"][0, :, 0] - a0).max() < 0.02
+
+
+def test_augmented_l1_rejects_bad_filters():
+    # Eq. (10.8)-(10.9): C(0) = 1 needs a pole of D at 0; C stable for every omega; strictly proper
+    s = control.tf("s")
+    with pytest.raises(ParameterError, match="pole at s = 0 so that C\\(0\\) = 1"):
+        _l1(300.0, D=1 / (s + 1))
+    with pytest.raises(ParameterError, match="C\\(s\\) is stable for omega = 0.5"):
+        _l1(300.0, D=1 / s**2)
+    with pytest.raises(ParameterError, match="D must be strictly proper"):
+        _l1(300.0, D=(s + 1) / s)
+
+
+def test_augmented_l1_approaches_mrac_as_K_grows():
+    # Sec. 10.6: "the L1 response approaches the MRAC response as K grows". Measured on the pulse
+    # wave (both at 5 kHz, 20 s): max |alpha_L1 - alpha_MRAC| 0.422 deg at K = 300, 0.369 deg at
+    # K = 1000 (0.354 at K = 3000, 20 kHz: the limit is set by the different adaptation gains,
+    # docs/reproduction.md). Checked: strictly decreasing, by at least 10 %.
+    from adaptflight.scenarios import DC8Scenario, run_dc8
+
+    ref = run_dc8(DC8Scenario(design="mrac", t_end=20.0, rate=5000)).result["x"][0, :, 0]
+    dist = [
+        np.abs(run_dc8(DC8Scenario(design="l1", K=K, t_end=20.0)).result["x"][0, :, 0] - ref).max()
+        for K in (300.0, 1000.0)
+    ]
+    assert dist[1] < 0.9 * dist[0]
+    assert dist[0] == pytest.approx(0.422, rel=0.1)

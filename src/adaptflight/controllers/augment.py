@@ -15,6 +15,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import control
 import numpy as np
 
 from adaptflight.controllers.l1_pwc import pwc_gains
@@ -37,6 +38,9 @@ __all__ = [
 
 def _identity(x):
     return x
+
+
+_S = control.tf("s")
 
 
 def _predictor(A, B, L, Q, ts: float) -> dict:
@@ -72,6 +76,32 @@ def _omega_bounds(bounds) -> tuple[float, float]:
     if not 0 < wl < wu:
         raise ParameterError(describe("omega_bounds", "0 < low < high", bounds))
     return wl, wu
+
+
+def _d_filter(D, K: float, omega_bounds, ts: float):
+    """Validated ``D(s)`` of the augmented L1 filter and its ZOH ``(Phi, Gamma, C)``.
+
+    ``C(s) = w K D/(1 + w K D)`` must be strictly proper, stable and have ``C(0) = 1`` for every
+    ``w`` of the set (Eq. (10.8)-(10.9)); the set is sampled at 17 points, ends included.
+    """
+    A, B, C, Dd = as_ss(1.0 / _S if D is None else D, "D")
+    if B.shape[1] != 1 or C.shape[0] != 1:
+        raise DimensionError(describe("D", "SISO", (C.shape[0], B.shape[1])))
+    if np.any(Dd != 0) or A.shape[0] == 0:
+        raise ParameterError(describe("D", "strictly proper (C(s) must be strictly proper)", D))
+    for w in np.linspace(*omega_bounds, 17):
+        Acl = A - w * K * B @ C
+        if not spectral_abscissa(Acl) < 0:
+            raise ParameterError(
+                describe("D", f"such that C(s) is stable for omega = {w:g} (K = {K:g})", D)
+            )
+        c0 = float((-w * K * C @ np.linalg.solve(Acl, B))[0, 0])
+        if abs(c0 - 1.0) > 1e-9:
+            raise ParameterError(
+                describe("D", f"with a pole at s = 0 so that C(0) = 1 (C(0) = {c0:.6g})", D)
+            )
+    Phi, Gam = zoh_discretize(A, B, ts)
+    return Phi, Gam, C
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -286,6 +316,10 @@ class AugmentedL1:
         Interval of every component of ``theta``.
     sigma_bound : float
     L, Q, ts, eps : as in :class:`AugmentedMRAC`.
+    D : LTI-like, optional
+        ``D(s)`` of mode "KD" (default ``1/s``); strictly proper, with a pole at 0 so that
+        ``C(0) = 1``, and ``C(s) = omega K D/(1 + omega K D)`` stable for every ``omega`` of the
+        set (checked on 17 points of ``omega_bounds``, ends included) (Eq. (10.8)-(10.9)).
     mode : {"KD", "C"}
         Filter structure: ``u_a' = -K eta`` (true bandwidth ``omega K``) or ``C(s) = K/(s + K)``
         applied to ``-(lambda_hat u_b + theta_hat^T x + sigma_hat)/omega_hat`` (the thesis does
@@ -309,6 +343,7 @@ class AugmentedL1:
     ts: float = 0.001
     mode: str = "KD"
     sign: str = "corrected"
+    D: object = None
 
     def __post_init__(self):
         pred = _predictor(self.A, self.B, self.L, self.Q, self.ts)
@@ -335,17 +370,24 @@ class AugmentedL1:
             + [float(np.clip(0.0, *self.theta_bounds))] * n
             + [0.0]
         )
+        Dphi, Dgam, Dc = _d_filter(self.D, self.K, (wl, wu), self.ts)
         object.__setattr__(
             self,
             "_m",
-            dict(pred, law=law, p0=p0, a=np.exp(-self.K * self.ts)),
+            dict(pred, law=law, p0=p0, a=np.exp(-self.K * self.ts), DphiT=Dphi.T, DgamT=Dgam.T,
+                 DcT=Dc.T),
         )
 
     n_outputs = 1
 
     def init(self, n_runs: int) -> dict:
         m = self._m
-        return {"x_hat": None, "p": m["law"].init(n_runs, m["p0"]), "u_a": np.zeros((n_runs, 1))}
+        return {
+            "x_hat": None,
+            "p": m["law"].init(n_runs, m["p0"]),
+            "u_a": np.zeros((n_runs, 1)),
+            "x_D": np.zeros((n_runs, m["DphiT"].shape[0])),
+        }
 
     def step(self, state: dict, u_b: np.ndarray, x: np.ndarray):
         m = self._m
@@ -361,14 +403,17 @@ class AugmentedL1:
         else:  # printed (10.12): -Gamma Proj(., -e^T P B reg), the negated corrected rate
             rate = m["law"].rate(state["p"], reg, ePB)["theta"]
             p_new = {"theta": m["law"].projection.contain(state["p"]["theta"] - self.ts * rate)}
-        if self.mode == "KD":
-            u_a_new = u_a - self.ts * self.K * eta  # D = 1/s with eta held over the period
+        x_D = state["x_D"]
+        if self.mode == "KD":  # u_a = D(s)(-K eta), D exact for eta held over the period
+            x_D = x_D @ m["DphiT"] - self.K * eta @ m["DgamT"]
+            u_a_new = x_D @ m["DcT"]
         else:  # C(s) = K/(s + K), exact for its input held over the period
             v = -(eta - p[:, :1] * u_a) / p[:, :1]
             u_a_new = m["a"] * u_a + (1.0 - m["a"]) * v
         new = {
             "p": p_new,
             "u_a": u_a_new,
+            "x_D": x_D,
             "x_hat": x_hat @ m["PhiT"] + ((u_b + eta) @ m["B"].T - x @ m["L"].T) @ m["GamT"],
         }
         n = m["n"]
