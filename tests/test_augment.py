@@ -546,6 +546,8 @@ def test_augmented_l1_rejects_bad_filters():
         _l1(300.0, D=1 / s**2)
     with pytest.raises(ParameterError, match="D must be strictly proper"):
         _l1(300.0, D=(s + 1) / s)
+    with pytest.raises(ParameterError, match="omega0 must be inside omega_bounds"):
+        _l1(300.0, omega0=2.0)
 
 
 def test_augmented_l1_approaches_mrac_as_K_grows():

@@ -365,6 +365,8 @@ class AugmentedL1:
             self.eps,
         )
         w0 = 0.5 * (wl + wu) if self.omega0 is None else self.omega0
+        if not wl <= w0 <= wu:
+            raise ParameterError(describe("omega0", f"inside omega_bounds [{wl}, {wu}]", w0))
         p0 = np.array(
             [w0, np.clip(0.0, *self.lambda_bounds)]
             + [float(np.clip(0.0, *self.theta_bounds))] * n
