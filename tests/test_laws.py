@@ -235,3 +235,37 @@ def test_stateful_and_delay_laws_conform():
         np.ones((3, 1)),
     )
     check_law(AdaptiveLaw(gamma=np.eye(3), gain=KalmanGain(sigma=0.5, q_k=0.1)), np.zeros(3))
+
+
+def test_run_gamma_batch_equals_separate_gains():
+    # a gain sweep as one batch: run i with run_gamma[i] must equal a law with gamma * run_gamma[i]
+    # (exact: element-wise projection is Gamma times the unit-gain projection, Eq. (6.21)-(6.26));
+    # the push drives the estimates into the projection boundary layer
+    from adaptflight.laws import AdaptiveLaw, IntervalProjection
+
+    proj = IntervalProjection(low=[-1.0, -0.5], high=[1.0, 0.5], eps=0.9)
+    scales = np.array([[1.0, 1.0], [2.0, 0.5], [5.0, 3.0]])
+    batch = AdaptiveLaw(gamma=[1.0, 4.0], projection=proj, run_gamma=scales)
+    st = batch.init(3, [0.0, 0.0])
+    singles = [AdaptiveLaw(gamma=[1.0 * a, 4.0 * b], projection=proj) for a, b in scales]
+    sts = [law.init(1, [0.0, 0.0]) for law in singles]
+    psi = np.array([[1.0, -0.7]])
+    for k in range(400):
+        ePB = np.array([[-np.sin(0.01 * k) - 0.3]])
+        st = batch.step(st, 0.01, np.repeat(psi, 3, 0), np.repeat(ePB, 3, 0))
+        sts = [law.step(s, 0.01, psi, ePB) for law, s in zip(singles, sts)]
+    expected = np.concatenate([s["theta"] for s in sts])
+    assert np.allclose(st["theta"], expected, rtol=0, atol=1e-14)
+    assert np.abs(expected).max() > 0.5  # the boundary layer was reached
+
+
+def test_run_gamma_validation():
+    from adaptflight.errors import DimensionError, ParameterError
+    from adaptflight.laws import AdaptiveLaw, BallProjection
+
+    with pytest.raises(ParameterError, match="run_gamma must be finite numbers > 0"):
+        AdaptiveLaw(gamma=1.0, run_gamma=[1.0, -2.0])
+    with pytest.raises(ParameterError, match="IntervalProjection or none"):
+        AdaptiveLaw(gamma=1.0, projection=BallProjection(radius=1.0), run_gamma=[1.0, 2.0])
+    with pytest.raises(DimensionError, match="run_gamma must be of shape \\(3,\\)"):
+        AdaptiveLaw(gamma=1.0, run_gamma=[1.0, 2.0]).init(3, [0.0])

@@ -111,6 +111,11 @@ class AdaptiveLaw:
         Terms with ``term(theta, psi, ePB, ctx) -> (y, scaled)``.
     gain : CovarianceGain, optional
         Time-varying gain law.
+    run_gamma : array_like (n_runs,) or (n_runs, N), optional
+        Per-run positive multiplier of a scalar or diagonal ``gamma`` (a gain sweep run as one
+        batch): run ``i`` adapts with ``diag(run_gamma[i]) gamma``. Exact for element-wise
+        (interval) projection or none, where ``Proj_Gamma`` is ``Gamma`` times the unit-gain
+        projection component by component.
     """
 
     gamma: object
@@ -118,6 +123,7 @@ class AdaptiveLaw:
     dead_zone: object = None
     modifications: tuple = ()
     gain: object = None
+    run_gamma: object = None
 
     def __post_init__(self):
         g = gain_matrix("gamma", self.gamma) if np.ndim(self.gamma) else None
@@ -136,6 +142,29 @@ class AdaptiveLaw:
             raise ParameterError(
                 describe("gamma", "diagonal with an IntervalProjection", self.gamma)
             )
+        if self.run_gamma is not None:
+            rg = np.asarray(self.run_gamma, float)
+            if rg.ndim not in (1, 2) or not np.all(np.isfinite(rg) & (rg > 0)):
+                raise ParameterError(
+                    describe(
+                        "run_gamma",
+                        "finite numbers > 0 of shape (n_runs,) or (n_runs, N)",
+                        self.run_gamma,
+                    )
+                )
+            if (
+                self.gain is not None
+                or not (self.projection is None or isinstance(self.projection, IntervalProjection))
+                or (g is not None and not np.allclose(g, np.diag(np.diag(g))))
+            ):
+                raise ParameterError(
+                    describe(
+                        "run_gamma",
+                        "used with a constant diagonal gamma and an IntervalProjection or none",
+                        self.run_gamma,
+                    )
+                )
+            object.__setattr__(self, "_rg", rg.reshape(rg.shape[0], -1, 1))
         for m in self.modifications:
             if not (hasattr(m, "term") or hasattr(m, "update")):
                 raise ParameterError(
@@ -177,6 +206,16 @@ class AdaptiveLaw:
             )
         N = t0.shape[1]
         G = self._gamma(N)
+        if self.run_gamma is not None and (
+            self._rg.shape[0] != n_runs or self._rg.shape[1] not in (1, N)
+        ):
+            raise DimensionError(
+                describe(
+                    "run_gamma",
+                    f"of shape ({n_runs},) or ({n_runs}, {N})",
+                    np.shape(self.run_gamma),
+                )
+            )
         if self.projection is not None:
             self.projection.check_shape(t0.shape[1:])
         st = {"theta": t0.copy()}
@@ -243,6 +282,8 @@ class AdaptiveLaw:
             dth = self._g * y
         else:
             dth = np.einsum("ij,rjk->rik", self._g, y)
+        if self.run_gamma is not None:
+            dth = dth * self._rg
         out["theta"] = dth if direct is None else dth + direct
         return out
 
