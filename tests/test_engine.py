@@ -233,3 +233,33 @@ def test_matched_uncertainty_plant_linear_and_nonlinear_paths_agree():
         for p in (lin, nonlin)
     )
     np.testing.assert_allclose(ra["x"], rb["x"], atol=1e-10)
+
+
+def test_held_controller_is_the_same_sampled_data_loop():
+    # a 100 Hz loop simulated at 200 Hz with the controller held over its period (and the
+    # computation delay doubled in ticks) is the same loop: identical samples (round-off only)
+    import math
+
+    from adaptflight.controllers.baseline import CascadeAxisController
+    from adaptflight.plants.quadrotor import worst_case_params
+    from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
+    from adaptflight.signals import Step
+    from adaptflight.sim import CommandPath, HeldController, Loop, SimConfig, simulate
+
+    c = CascadeAxisController(u_sat=None)
+    loop = Loop(
+        plant=PitchAxisPlant(params=worst_case_params()),
+        controller=c,
+        reference=Step(amplitude=math.radians(10)),
+    )
+    a = simulate(loop, SimConfig(t_end=2.0))
+    b = simulate(
+        Loop(
+            plant=loop.plant,
+            controller=HeldController(c, 2),
+            reference=loop.reference,
+            command=CommandPath(delay_samples=2),
+        ),
+        SimConfig(t_end=2.0, controller_rate=200),
+    )
+    assert np.abs(a["y"][0] - b["y"][0, ::2]).max() < 1e-12

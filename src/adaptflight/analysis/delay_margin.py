@@ -14,7 +14,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from adaptflight.errors import ParameterError, describe
-from adaptflight.sim import Loop, SimConfig, simulate
+from adaptflight.sim import HeldController, Loop, SimConfig, simulate
 
 __all__ = ["DelayMarginResult", "simulated_delay_margin"]
 
@@ -49,6 +49,7 @@ def simulated_delay_margin(
     band: float = 0.05,
     window: float = 5.0,
     target: float | None = None,
+    subdivide: int = 1,
 ) -> DelayMarginResult:
     """Find the time-delay margin of ``loop`` by simulating every candidate delay in one batch.
 
@@ -68,14 +69,36 @@ def simulated_delay_margin(
         Final window judged, s.
     target : float, optional
         Final value; default the reference at the last tick.
+    subdivide : int
+        Candidate spacing ``ts / subdivide``: the loop is simulated ``subdivide`` times faster
+        with the controller held over its own period (:class:`~adaptflight.sim.HeldController`,
+        the same sampled-data loop) and the command and measurement delays scaled, so the extra
+        delay can be a fraction of the controller period (``subdivide=2``: 5 ms at 100 Hz).
+        Candidates are ``0 .. max_extra_samples`` fine ticks.
     """
     if not (isinstance(max_extra_samples, int) and max_extra_samples >= 1):
         raise ParameterError(describe("max_extra_samples", "an integer >= 1", max_extra_samples))
     if not 0 < window < config.t_end:
         raise ParameterError(describe("window", f"in (0, t_end = {config.t_end})", window))
+    if not (isinstance(subdivide, int) and subdivide >= 1):
+        raise ParameterError(describe("subdivide", "an integer >= 1", subdivide))
     extra = np.arange(max_extra_samples + 1)
-    batch = replace(loop, command=replace(loop.command, extra_delay_samples=extra))
+    cmd = replace(
+        loop.command,
+        delay_samples=loop.command.delay_samples * subdivide,
+        extra_delay_samples=extra,
+    )
+    batch = replace(loop, command=cmd)
     cfg = replace(config, log=("y",), log_every=1)
+    if subdivide > 1:
+        batch = replace(
+            batch,
+            controller=HeldController(loop.controller, subdivide),
+            measurement=replace(
+                loop.measurement, delay_samples=loop.measurement.delay_samples * subdivide
+            ),
+        )
+        cfg = replace(cfg, controller_rate=config.controller_rate * subdivide)
     res = simulate(batch, cfg, n_runs=extra.size)
     if target is None:
         target = float(np.ravel(loop.reference(np.array([res.t[-1]])))[0])
@@ -84,7 +107,7 @@ def simulated_delay_margin(
     err = np.where(res.ok, err, np.inf)
     stable = err <= band * max(abs(target), 1e-12)
     first_bad = int(np.argmin(stable)) if not stable.all() else extra.size
-    margin = (first_bad - 1) * config.ts if first_bad > 0 else 0.0
+    margin = (first_bad - 1) * cfg.ts if first_bad > 0 else 0.0
     return DelayMarginResult(
-        margin=float(max(margin, 0.0)), delays=extra * config.ts, stable=stable, tail_error=err
+        margin=float(max(margin, 0.0)), delays=extra * cfg.ts, stable=stable, tail_error=err
     )

@@ -1,6 +1,7 @@
 """Controllers: baselines, classical MRAC and L1, and the augmentation of a black-box baseline."""
 
 from adaptflight.controllers.augment import (
+    ActuatorModel,
     Augmented,
     AugmentedL1,
     AugmentedL1Actuator,
@@ -23,6 +24,7 @@ from adaptflight.controllers.posicast import AdaptivePosicast, FiniteSpectrumAss
 from adaptflight.controllers.qmod import QModificationMRAC
 
 __all__ = [
+    "ActuatorModel",
     "AdaptivePosicast",
     "Augmented",
     "AugmentedL1",

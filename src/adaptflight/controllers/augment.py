@@ -20,12 +20,13 @@ import numpy as np
 
 from adaptflight.controllers.l1_pwc import pwc_gains
 from adaptflight.errors import DimensionError, ParameterError, describe
-from adaptflight.laws import AdaptiveLaw, IntervalProjection
+from adaptflight.laws import AdaptiveLaw, interval_law
 from adaptflight.laws._validate import positive
 from adaptflight.lti import as_ss, lyapunov, spectral_abscissa
-from adaptflight.lti.discrete import DiscreteLTI, zoh_discretize
+from adaptflight.lti.discrete import DelayLine, DiscreteLTI, zoh_discretize
 
 __all__ = [
+    "ActuatorModel",
     "Augmented",
     "AugmentedL1",
     "AugmentedL1Actuator",
@@ -60,17 +61,6 @@ def _predictor(A, B, L, Q, ts: float) -> dict:
     return dict(n=n, B=B, L=L, P=P, PB=P @ B, PhiT=Phi.T, GamT=Gam.T)
 
 
-def _interval_law(blocks, eps: float) -> AdaptiveLaw:
-    """One element-wise projected law over stacked parameters; ``blocks`` are
-    ``(gamma, low, high, count)`` per parameter group."""
-    gam, lo, hi = [], [], []
-    for g, low, high, count in blocks:
-        gam += [float(g)] * count
-        lo += [low] * count
-        hi += [high] * count
-    return AdaptiveLaw(gamma=np.array(gam), projection=IntervalProjection(low=lo, high=hi, eps=eps))
-
-
 def _omega_bounds(bounds) -> tuple[float, float]:
     wl, wu = bounds
     if not 0 < wl < wu:
@@ -102,6 +92,36 @@ def _d_filter(D, K: float, omega_bounds, ts: float):
             )
     Phi, Gam = zoh_discretize(A, B, ts)
     return Phi, Gam, C
+
+
+@dataclass(frozen=True, kw_only=True)
+class ActuatorModel:
+    """Software copy of the nominal actuator: ``g_b = e^{-n ts s}/(tau s + 1) u_b`` (Eq. (12.64),
+    (13.6)), the signal the quadrotor observers and laws use in place of ``u_b``.
+
+    Exact ZOH of the lag driven by ``u_b`` delayed ``n`` ticks, as the command path applies it.
+    The output at tick ``k`` is the model's state at ``k``. Parameters: ``tau`` (s),
+    ``delay_samples`` ``n`` (int >= 0), ``ts`` (s); ``width`` the number of channels.
+    """
+
+    tau: float
+    delay_samples: int = 1
+    ts: float = 0.01
+    width: int = 1
+
+    def __post_init__(self):
+        positive("tau", self.tau)
+        positive("ts", self.ts)
+        object.__setattr__(self, "_line", DelayLine(self.delay_samples, self.width))
+        object.__setattr__(self, "_a", float(np.exp(-self.ts / self.tau)))
+
+    def init(self, n_runs: int) -> dict:
+        return {"line": self._line.init(n_runs), "m": np.zeros((n_runs, self.width))}
+
+    def step(self, state: dict, u: np.ndarray) -> tuple[dict, np.ndarray]:
+        line, ud = self._line.step(state["line"], u)
+        m = state["m"]
+        return {"line": line, "m": self._a * m + (1.0 - self._a) * ud}, m
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -260,28 +280,40 @@ class Augmented:
     engage : (float, float), optional
         Augmentation active on ``[t_on, t_off)`` (default always). The adaptive part keeps running
         while disengaged, so switching only adds or removes ``u_a``: bumpless in the baseline.
+    input_model : block, optional
+        ``init(n_runs)``/``step(state, u_b) -> (state, g_b)``, e.g. :class:`ActuatorModel`: the
+        adaptive part then receives ``g_b`` in place of ``u_b`` (the quadrotor designs of Ch. 13
+        use the nominal actuator's output, Eq. (13.6)).
     """
 
     baseline: object
     adaptive: object
     state_of: Callable = _identity
     engage: tuple[float, float] | None = None
+    input_model: object = None
 
     @property
     def n_outputs(self) -> int:
         return 1
 
     def init(self, n_runs: int) -> dict:
-        return {"baseline": self.baseline.init(n_runs), "adaptive": self.adaptive.init(n_runs)}
+        st = {"baseline": self.baseline.init(n_runs), "adaptive": self.adaptive.init(n_runs)}
+        if self.input_model is not None:
+            st["input"] = self.input_model.init(n_runs)
+        return st
 
     def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
         sb, u_b, eb = self.baseline.step(state["baseline"], t, r, y)
-        sa, u_a, ea = self.adaptive.step(state["adaptive"], u_b, self.state_of(y))
+        new = {"baseline": sb}
+        g_b = u_b
+        if self.input_model is not None:
+            new["input"], g_b = self.input_model.step(state["input"], u_b)
+        new["adaptive"], u_a, ea = self.adaptive.step(state["adaptive"], g_b, self.state_of(y))
         on = 1.0
         if self.engage is not None:
             on = float(self.engage[0] - 1e-9 <= t < self.engage[1] - 1e-9)
         u = u_b + on * u_a
-        return {"baseline": sb, "adaptive": sa}, u, {**eb, **ea, "u_b": u_b, "u_a": u_a}
+        return new, u, {**eb, **ea, "u_b": u_b, "u_a": u_a}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -355,7 +387,7 @@ class AugmentedL1:
         positive("K", self.K)
         wl, wu = _omega_bounds(self.omega_bounds)
         g1, g2, g3, g4 = self.gammas
-        law = _interval_law(
+        law = interval_law(
             [
                 (g1, wl, wu, 1),
                 (g2, *self.lambda_bounds, 1),
@@ -376,8 +408,15 @@ class AugmentedL1:
         object.__setattr__(
             self,
             "_m",
-            dict(pred, law=law, p0=p0, a=np.exp(-self.K * self.ts), DphiT=Dphi.T, DgamT=Dgam.T,
-                 DcT=Dc.T),
+            dict(
+                pred,
+                law=law,
+                p0=p0,
+                a=np.exp(-self.K * self.ts),
+                DphiT=Dphi.T,
+                DgamT=Dgam.T,
+                DcT=Dc.T,
+            ),
         )
 
     n_outputs = 1
@@ -560,7 +599,7 @@ class AugmentedL1Actuator:
                 describe("F", "strictly proper (C(s) must be strictly proper, Sec. 10.5)", self.F)
             )
         g1, g2, g3 = self.gammas
-        law = _interval_law(
+        law = interval_law(
             [
                 (g1, wl, wu, 1),
                 (g2, *self.theta_bounds, n),

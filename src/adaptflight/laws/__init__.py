@@ -1,7 +1,7 @@
 """The adaptive-control library: projection, the base adaptive law and its options, modifications,
 adaptive gains, estimators, feature maps, observers."""
 
-from adaptflight.laws.adaptive_law import AdaptiveLaw, CovarianceGain, KalmanGain
+from adaptflight.laws.adaptive_law import AdaptiveLaw, CovarianceGain, KalmanGain, interval_law
 from adaptflight.laws.derivative_free import DerivativeFreeLaw, pseudo_control_hedge
 from adaptflight.laws.estimators import (
     GradientEstimator,
@@ -22,6 +22,7 @@ from adaptflight.laws.observers import DerivativeEstimator, LuenbergerObserver, 
 from adaptflight.laws.projection import BallProjection, IntervalProjection
 
 __all__ = [
+    "interval_law",
     "AdaptiveLaw",
     "AdaptiveLoopRecovery",
     "BallProjection",

@@ -24,7 +24,7 @@ from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.laws._validate import gain_matrix, positive
 from adaptflight.laws.projection import IntervalProjection
 
-__all__ = ["AdaptiveLaw", "CovarianceGain", "KalmanGain"]
+__all__ = ["AdaptiveLaw", "CovarianceGain", "KalmanGain", "interval_law"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -311,3 +311,29 @@ class AdaptiveLaw:
         if "gamma" in new:
             new["gamma"] = 0.5 * (new["gamma"] + np.swapaxes(new["gamma"], 1, 2))
         return new
+
+
+def interval_law(blocks, eps: float = 0.1) -> AdaptiveLaw:
+    """One element-wise projected law over stacked parameter groups.
+
+    Parameters
+    ----------
+    blocks : iterable of (gamma, low, high, count)
+        Per group: its gain (a float, or an array ``(n_runs,)`` giving each run its own gain, a
+        gain sweep in one batch), its interval and its number of components.
+    eps : float
+        Projection tolerance.
+    """
+    lo, hi, cols = [], [], []
+    for g, low, high, count in blocks:
+        if not low <= high:
+            raise ParameterError(describe("bounds", "an interval with low <= high", (low, high)))
+        lo += [low] * count
+        hi += [high] * count
+        cols += [np.asarray(g, float)] * count
+    n_runs = max((c.size for c in cols if c.ndim == 1), default=0)
+    proj = IntervalProjection(low=lo, high=hi, eps=eps)
+    if n_runs == 0:
+        return AdaptiveLaw(gamma=np.array([float(c) for c in cols]), projection=proj)
+    run = np.column_stack([np.broadcast_to(c, (n_runs,)) for c in cols])
+    return AdaptiveLaw(gamma=np.ones(len(cols)), projection=proj, run_gamma=run)

@@ -88,6 +88,12 @@ class PitchScenario:
         Moment saturation of the inner PID, N m.
     delay_samples : int
         Computation delay ``n`` (nominal 1).
+    desired : {"self", "nominal"}
+        The *desired response* of the disturbance metrics (undefined in the thesis, spec part 4
+        Sec. 9): the same controller without the disturbance (``self``: the error is the
+        disturbance's effect alone) or the nominal cascade without it (``nominal``: the error also
+        holds the difference of the two controllers' undisturbed responses). Identical for the
+        nominal controller. docs/reproduction.md gives the adaptive rows under both.
     """
 
     name: str
@@ -104,9 +110,12 @@ class PitchScenario:
     pulse_duty: float = 0.5
     u_sat: float | None = None
     delay_samples: int = 1
+    desired: str = "self"
 
     def __post_init__(self):
         vehicle(self.vehicle)
+        if self.desired not in ("self", "nominal"):
+            raise ParameterError(describe("desired", "'self' or 'nominal'", self.desired))
         if self.reference not in ("step", "pulse"):
             raise ParameterError(describe("reference", "'step' or 'pulse'", self.reference))
         if self.disturbance not in (None, "load", "loss"):
@@ -139,17 +148,25 @@ def _reference(sc: PitchScenario):
 
 
 def run_pitch(
-    sc: PitchScenario, controller=None, *, extra_delay_samples: int = 0
+    sc: PitchScenario, controller=None, *, extra_delay_samples: int = 0, desired=None
 ) -> ScenarioOutcome:
     """Simulate a scenario with ``controller`` (default: the nominal cascade).
 
-    For a disturbance scenario the batch holds two runs: run 0 with the disturbance, run 1
-    the desired response (nominal cascade, no disturbance). Metrics are in degrees and seconds.
+    For a disturbance scenario the batch holds two runs: run 0 with the disturbance, run 1 the
+    same controller without it. The *desired response* is run 1 (``sc.desired = "self"``) or
+    the nominal cascade, or the ``desired`` controller (e.g. an untouched backstepping baseline),
+    without the disturbance (``sc.desired = "nominal"``).
+    Metrics are in degrees and seconds; ``observer_error_max`` is ``sup |e|`` of an augmented
+    controller's observer/predictor over the whole run (rad/s, run 0).
     """
     params = vehicle(sc.vehicle)
     nominal_ctrl = CascadeAxisController(
         u_sat=sc.u_sat, prefilter_bandwidth=2 * math.pi if sc.prefilter else None
     )
+    if desired is not None:
+        nominal_ctrl = desired
+    if sc.desired == "self" and desired is not None:
+        raise ParameterError(describe("desired", "None when scenario.desired = 'self'", desired))
     ctrl = nominal_ctrl if controller is None else controller
     cfg = SimConfig(t_end=sc.t_end)
     cmd = CommandPath(delay_samples=sc.delay_samples, extra_delay_samples=extra_delay_samples)
@@ -175,13 +192,15 @@ def run_pitch(
     res = simulate(
         Loop(plant=plant, controller=ctrl, reference=ref, command=cmd, events=(ev,)), cfg, n_runs=2
     )
-    if controller is not None:
-        # the desired response always uses the nominal controller
+    if sc.desired == "nominal" and (controller is not None or desired is not None):
         des = simulate(Loop(plant=plant, controller=nominal_ctrl, reference=ref, command=cmd), cfg)
-        desired = des["y"][0, :, 0]
-    else:
-        desired = res["y"][1, :, 0]
+        y_des = des["y"][0, :, 0]
+    else:  # "self", or the nominal controller itself: run 1 of the batch
+        y_des = res["y"][1, :, 0]
     met = disturbance_metrics(
-        res.t, res["y"][:1, :, 0], desired[None], sc.t_dist, scale=180 / math.pi
+        res.t, res["y"][:1, :, 0], y_des[None], sc.t_dist, scale=180 / math.pi
     )
-    return ScenarioOutcome(sc, res, {k: float(v[0]) for k, v in met.items()})
+    out = {k: float(v[0]) for k, v in met.items()}
+    if "e" in res.signals:
+        out["observer_error_max"] = float(np.nanmax(np.abs(res["e"][0])))
+    return ScenarioOutcome(sc, res, out)

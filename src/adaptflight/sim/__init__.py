@@ -3,6 +3,7 @@
 from adaptflight.sim.checks import ConformanceError, check_controller, check_law, check_plant
 from adaptflight.sim.config import CommandPath, Measurement, SimConfig
 from adaptflight.sim.engine import Loop, simulate
+from adaptflight.sim.multirate import HeldController
 from adaptflight.sim.result import STATUS_DIVERGED, STATUS_NONFINITE, STATUS_OK, SimResult
 
 __all__ = [
@@ -11,6 +12,7 @@ __all__ = [
     "STATUS_OK",
     "CommandPath",
     "ConformanceError",
+    "HeldController",
     "Loop",
     "Measurement",
     "SimConfig",

@@ -1,0 +1,209 @@
+"""The adaptive augmentations of the quadrotor's pitch-axis baseline (thesis Ch. 13).
+
+Every scheme is a composition ``Augmented(baseline, adaptive)`` that sees only the baseline's
+output ``u_b`` (through the software copy of the nominal actuator, ``g_b,n``, Eq. (13.6)) and
+the measured pitch rate ``q``; the baseline is never changed. Design model: the nominal vehicle
+(Table 12.1), ``K_n = 1/I_yy = 28.57``, ``K_n A_n = -1.314`` (spec part 4 Sec. 10).
+
+==================  ====================================================  ==================
+scheme              adaptive part                                          thesis
+==================  ====================================================  ==================
+``mrac``            observer ``L = -14``, alpha1, alpha2, sigma; Gamma     Eq. (13.10)-(13.29)
+                    (1, 1, 1, 5); bounds (13.27) with the errata
+``l1``              predictor ``L = -50``, ``u_a' = -K eta``, ``K = 9``,   Eq. (13.30)-(13.57)
+                    lambda in [0.1, 2]
+``l1pwc``           piecewise-constant ``zeta_hat``, ``C = K/(s + K)``      Eq. (13.64)-(13.72)
+``backstepping``    the backstepping baseline alone                       Eq. (13.77)-(13.85)
+``backstepping-     L1 PWC on the backstepping baseline (no actuator       Eq. (13.86)-(13.94)
+l1pwc``             model in the predictor)
+==================  ====================================================  ==================
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from adaptflight.controllers import (
+    ActuatorModel,
+    Augmented,
+    AugmentedL1,
+    AugmentedL1PiecewiseConstant,
+    AugmentedMRAC,
+)
+from adaptflight.controllers.baseline import (
+    BacksteppingAttitude,
+    CascadeAxisController,
+    SingleAxis,
+)
+from adaptflight.errors import ParameterError, describe
+from adaptflight.laws import interval_law
+from adaptflight.plants.quadrotor import QuadrotorParams, nominal_params
+
+__all__ = [
+    "ALPHA1_BOUNDS",
+    "ALPHA2_BOUNDS",
+    "L1_GAMMAS",
+    "MRAC_GAMMAS",
+    "PitchDesign",
+    "SCHEMES",
+    "SIGMA_BOUND_FACTOR",
+    "pitch_controller",
+]
+
+SCHEMES = ("baseline", "mrac", "l1", "l1pwc", "backstepping", "backstepping-l1pwc")
+
+#: Y-axis projection bounds of Eq. (13.27) with the errata of spec part 4 Sec. 14 item 6.
+ALPHA1_BOUNDS = (-0.0188, 0.0216)
+ALPHA2_BOUNDS = (-0.2068, 0.1463)
+#: ``||sigma||_inf <= 1.022 u_sat`` (Eq. (13.28)).
+SIGMA_BOUND_FACTOR = 1.022
+#: MRAC gains (Gamma_1..Gamma_4 of alpha1, alpha2, alpha3, sigma), Eq. (13.29).
+MRAC_GAMMAS = (1.0, 1.0, 1.0, 5.0)
+#: L1 gains (alpha1, alpha2, alpha3, lambda, sigma): not given by the thesis [A]; calibrated
+#: against Table 13.4 (docs/reproduction.md).
+L1_GAMMAS = (1.0, 1.0, 1.0, 1.0, 500.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class PitchDesign:
+    """Configuration of one pitch-axis scheme (spec part 4 Sec. 10).
+
+    Parameters
+    ----------
+    scheme : str
+        One of :data:`SCHEMES`.
+    L : float, optional
+        Observer / predictor gain (default -14 for MRAC, -50 otherwise).
+    gammas : tuple, optional
+        MRAC: ``(G1, G2, G3, G4)`` of alpha1, alpha2, alpha3, sigma (Eq. (13.29)); L1:
+        ``(G1, G2, G3, G4, G5)`` of alpha1, alpha2, alpha3, lambda, sigma (Eq. (13.52)-(13.56)).
+        Each may be an array ``(n_runs,)`` (a gain grid in one batch). ``G3`` multiplies
+        ``f(omega) = 0`` on a single axis and has no effect there.
+    K : float
+        L1 filter gain, rad/s (Eq. (13.50), (13.72): 9).
+    eps : float
+        Projection tolerance (spec [A]: 0.9, the experiment's value).
+    u_sat : float
+        Moment saturation used for the sigma bound, N m [A: 1].
+    lambda_bounds : (float, float)
+        L1 input-gain estimate set (Sec. 13.3: [0.1, 2]), ``lambda_hat(0) = 1``.
+    params : QuadrotorParams
+        Design model (nominal vehicle).
+    ts : float
+        Controller period, s.
+    """
+
+    scheme: str = "mrac"
+    L: float | None = None
+    gammas: tuple | None = None
+    K: float = 9.0
+    eps: float = 0.9
+    u_sat: float = 1.0
+    lambda_bounds: tuple[float, float] = (0.1, 2.0)
+    params: QuadrotorParams = nominal_params()
+    ts: float = 0.01
+
+    def __post_init__(self):
+        if self.scheme not in SCHEMES:
+            raise ParameterError(describe("scheme", f"one of {SCHEMES}", self.scheme))
+        want = {"mrac": 4, "l1": 5}.get(self.scheme)
+        if self.gammas is not None and (want is None or len(self.gammas) != want):
+            raise ParameterError(
+                describe("gammas", f"{want} gains for scheme {self.scheme!r}", self.gammas)
+            )
+        if not (math.isfinite(self.u_sat) and self.u_sat > 0):
+            raise ParameterError(describe("u_sat", "a finite number > 0 (N m)", self.u_sat))
+
+    def with_(self, **changes) -> PitchDesign:
+        return replace(self, **changes)
+
+    @property
+    def observer_gain(self) -> float:
+        return (-14.0 if self.scheme == "mrac" else -50.0) if self.L is None else float(self.L)
+
+    @property
+    def model(self) -> tuple[float, float]:
+        """``(K_n A_n, K_n)`` of the pitch axis, 1/s and 1/(kg m^2)."""
+        kn = 1.0 / self.params.inertia[1]
+        return kn * self.params.damping[1], kn
+
+
+def _rate(y):
+    return y[:, 1:2]
+
+
+def _mrac(d: PitchDesign) -> AugmentedMRAC:
+    a, b = d.model
+    g1, g2, _g3, g4 = MRAC_GAMMAS if d.gammas is None else d.gammas
+    s = SIGMA_BOUND_FACTOR * d.u_sat
+    # psi = [q, 1]: theta = [alpha1, sigma]; lambda_hat is alpha2 (it multiplies g_b,n)
+    theta_law = interval_law([(g1, *ALPHA1_BOUNDS, 1), (g4, -s, s, 1)], d.eps)
+    lam_law = interval_law([(g2, *ALPHA2_BOUNDS, 1)], d.eps)
+    return AugmentedMRAC(
+        A=[[a]],
+        B=[[b]],
+        L=[[d.observer_gain]],
+        theta_law=theta_law,
+        lambda_law=lam_law,
+        psi=lambda x: np.concatenate([x, np.ones_like(x)], axis=1),
+        ts=d.ts,
+    )
+
+
+def _l1(d: PitchDesign) -> AugmentedL1:
+    a, b = d.model
+    g1, g2, _g3, g4, g5 = L1_GAMMAS if d.gammas is None else d.gammas
+    return AugmentedL1(
+        A=[[a]],
+        B=[[b]],
+        L=[[d.observer_gain]],
+        K=d.K,
+        gammas=(g4, g2, g1, g5),  # order of AugmentedL1: omega (= lambda), lambda (= alpha2), ...
+        omega_bounds=d.lambda_bounds,
+        omega0=1.0,
+        lambda_bounds=ALPHA2_BOUNDS,
+        theta_bounds=ALPHA1_BOUNDS,
+        sigma_bound=SIGMA_BOUND_FACTOR * d.u_sat,
+        eps=d.eps,
+        ts=d.ts,
+    )
+
+
+def _pwc(d: PitchDesign) -> AugmentedL1PiecewiseConstant:
+    a, b = d.model
+    return AugmentedL1PiecewiseConstant(A=[[a]], B=[[b]], K=d.K, L=[[d.observer_gain]], ts=d.ts)
+
+
+def pitch_controller(
+    design: PitchDesign, *, prefilter: bool = True, u_sat: float | None = None
+) -> object:
+    """The controller of ``design`` for the pitch plant (``y = [Theta, q]``, ``u`` in N m).
+
+    ``prefilter`` and ``u_sat`` configure the baseline as the scenario does (reference prefilter
+    ``2 pi/(s + 2 pi)``, inner-loop saturation). The backstepping baseline is always saturated
+    (``u_sat`` or ``design.u_sat``): its numerical derivative of ``omega_r`` spikes to about 12 N m
+    at a 30-deg reference edge, far beyond what the motors give (spec Sec. 10.6; the cascade
+    stays below 0.6 N m in S3/S4, so its rows do not depend on the limit).
+    """
+    bw = 2 * math.pi if prefilter else None
+    if design.scheme.startswith("backstepping"):
+        base = SingleAxis(
+            controller=BacksteppingAttitude(
+                params=design.params,
+                ts=design.ts,
+                prefilter_bandwidth=bw,
+                u_sat=design.u_sat if u_sat is None else u_sat,
+            )
+        )
+    else:
+        base = CascadeAxisController(u_sat=u_sat, prefilter_bandwidth=bw, ts=design.ts)
+    if design.scheme in ("baseline", "backstepping"):
+        return base
+    if design.scheme == "backstepping-l1pwc":  # Eq. (13.92): the predictor sees u_b itself
+        return Augmented(baseline=base, adaptive=_pwc(design), state_of=_rate)
+    adaptive = {"mrac": _mrac, "l1": _l1, "l1pwc": _pwc}[design.scheme](design)
+    actuator = ActuatorModel(tau=design.params.tau_motor, delay_samples=1, ts=design.ts)
+    return Augmented(baseline=base, adaptive=adaptive, state_of=_rate, input_model=actuator)
