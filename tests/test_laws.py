@@ -253,7 +253,7 @@ def test_run_gamma_batch_equals_separate_gains():
     for k in range(400):
         ePB = np.array([[-np.sin(0.01 * k) - 0.3]])
         st = batch.step(st, 0.01, np.repeat(psi, 3, 0), np.repeat(ePB, 3, 0))
-        sts = [law.step(s, 0.01, psi, ePB) for law, s in zip(singles, sts)]
+        sts = [law.step(s, 0.01, psi, ePB) for law, s in zip(singles, sts, strict=True)]
     expected = np.concatenate([s["theta"] for s in sts])
     assert np.allclose(st["theta"], expected, rtol=0, atol=1e-14)
     assert np.abs(expected).max() > 0.5  # the boundary layer was reached
