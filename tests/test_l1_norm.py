@@ -153,3 +153,40 @@ def test_bad_input_messages():
         l1_norm_bound(tf([1, 2], [1, 1]))
     with pytest.raises(ParameterError, match=r"a must be in \(0, alpha\)"):
         l1_norm_bound(tf([1], [1, 1]), a=2.0)
+
+
+def test_high_order_transfer_function_with_large_coefficients():
+    # regression: a 10th-order tf whose companion form holds entries ~1.6e15 (G_d G_1 of Sec.
+    # 13.3.1 at K = 9) was reported 0 (the marginal-pole margin scaled with the entries, and the
+    # Krylov reduction then dropped every state). Reference: brute-force integral of |g(t)| from
+    # scipy's impulse response on a fine grid over 30 s (tolerance 1e-3 relative: grid error)
+    from scipy import signal
+
+    num = [
+        -1828.82857,
+        -412748.286,
+        8673141.71,
+        4137958150.0,
+        85536715400.0,
+        921868343000.0,
+        3453851430000.0,
+        3126857140000.0,
+    ]
+    den = [
+        0.0025,
+        1.85471429,
+        549.488571,
+        81310.7714,
+        6403339.14,
+        304810719.0,
+        10525494100.0,
+        159827915000.0,
+        1388051200000.0,
+        3926994290000.0,
+        3126857140000.0,
+    ]
+    t = np.linspace(0, 30, 600001)
+    _, g = signal.impulse(signal.lti(num, den), T=t)
+    ref = np.trapezoid(np.abs(g), t)
+    assert l1_norm(control.tf(num, den)) == pytest.approx(ref, rel=1e-3)
+    assert ref > 1.9

@@ -202,3 +202,18 @@ def test_design_validation():
         PitchDesign(scheme="mrac", gammas=(1.0, 1.0))
     with pytest.raises(ParameterError, match="A \\+ L must be Hurwitz"):
         pitch_controller(PitchDesign(scheme="mrac", L=5.0))
+
+
+def test_l1_filter_design_fig_13_6():
+    # spec item 26 (F = actuator * ZOH * Pade(0.02) of Eq. (13.45), alpha1 = -0.02, alpha2 =
+    # 0.21): G_d G_1 stable at K = 9 with ||G_d G_1||_L1 ~ 2.0 (rel 5 %); stability lost at
+    # K* = 61 (thesis, abs 4; spec [R] 63.4); C(s) itself unstable above ~44.2 (spec [R], abs 0.5)
+    from adaptflight.scenarios.pitch_designs import l1_filter_design
+
+    r = l1_filter_design(np.array([0.5, 5.4, 9.0, 30.0, 50.0, 60.0, 62.0, 64.0, 70.0]))
+    assert r.norm[2] == pytest.approx(2.0, rel=0.05)
+    assert r.K_unstable == pytest.approx(61.0, abs=4.0)
+    assert r.K_filter_unstable == pytest.approx(44.2, abs=0.5)
+    assert np.isfinite(r.norm[:7]).all() and np.isinf(r.norm[7:]).all()
+    # the thesis's optimum K ~ 5.4 does not reproduce: the norm rises monotonically (spec [R])
+    assert np.all(np.diff(r.norm[:7]) > 0)

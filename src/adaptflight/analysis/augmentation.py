@@ -20,16 +20,18 @@ import numpy as np
 from scipy.optimize import brentq
 
 from adaptflight.errors import ParameterError, describe
-from adaptflight.lti import as_ss, spectral_abscissa
+from adaptflight.lti import as_ss, as_tf_siso, l1_norm, spectral_abscissa
 
 __all__ = [
     "BaselineAssumptions",
+    "ObserverL1FilterSweep",
     "L1ReferenceNorms",
     "L1ReferenceThreshold",
     "baseline_assumptions",
     "l1_reference_matrix",
     "l1_reference_norms",
     "l1_reference_threshold",
+    "observer_l1_filter_sweep",
 ]
 
 
@@ -207,4 +209,99 @@ def baseline_assumptions(A, B, C, R) -> BaselineAssumptions:
         T_ur=l1_norm(loop.T_ur),
         HR=l1_norm(loop.HR),
         closed_loop_stable=bool(stable),
+    )
+
+
+@dataclass(frozen=True)
+class ObserverL1FilterSweep:
+    """Result of :func:`observer_l1_filter_sweep` (the curve of Fig. 13.6).
+
+    Attributes
+    ----------
+    K : ndarray (n,)
+        Filter gains.
+    norm : ndarray (n,)
+        ``||G_d G_1||_L1`` (``inf`` where ``G_d G_1`` is not BIBO stable).
+    filter_stable : ndarray of bool (n,)
+        ``C(s) = K F D/(1 + K F D)`` itself stable (the ``G_d`` test does not see it).
+    K_unstable : float
+        Smallest grid ``K`` (refined by bisection) where ``G_d G_1`` loses stability; ``nan`` if
+        stable on the whole grid.
+    K_filter_unstable : float
+        Same for ``C(s)``.
+    """
+
+    K: np.ndarray
+    norm: np.ndarray
+    filter_stable: np.ndarray
+    K_unstable: float
+    K_filter_unstable: float
+
+
+def observer_l1_filter_sweep(
+    kn: float, knan: float, R, F, alpha1: float, alpha2: float, K_grid, D=None
+) -> ObserverL1FilterSweep:
+    """``||G_d G_1||_L1`` against the filter gain ``K`` for the augmented L1 of Sec. 13.3.1.
+
+    With ``R(s)`` the baseline seen by the rate loop (actuator, ZOH and delay included),
+    ``H = (s - K_n A_n + K_n R)^-1 K_n``, ``C = K F D/(1 + K F D)``, ``M = 1 - C`` (Eq. (13.40)):
+    ``G_1 = H R + H M R alpha2``, ``G_2 = H M R``, ``G_3 = H M``, ``G_d = (1 + G_2 alpha2 -
+    G_3 alpha1)^-1`` (Eq. (13.41)-(13.44)). Exact polynomial form::
+
+        G_d G_1 = K_n n_R (d_M + alpha2 n_M) / (d_H d_M + K_n n_M (alpha2 n_R - alpha1 d_R))
+
+    Parameters
+    ----------
+    kn, knan : float
+        ``K_n`` (1/(kg m^2)) and ``K_n A_n`` (1/s).
+    R, F : LTI-like (SISO)
+        Baseline with its actuator/ZOH/delay model (Eq. (13.45)), and the actuator model ``F``.
+    alpha1, alpha2 : float
+        Uncertainty point (Sec. 13.3.1 worst case: -0.02, 0.21).
+    K_grid : array_like
+        Increasing gains, rad/s.
+    D : LTI-like, optional
+        Default ``1/s`` (so ``C(0) = 1``).
+    """
+    nR, dR = as_tf_siso(R, "R")
+    nF, dF = as_tf_siso(F, "F")
+    nD, dD = (np.array([1.0]), np.array([1.0, 0.0])) if D is None else as_tf_siso(D, "D")
+    pm, pa = np.polymul, np.polyadd
+    dH = pa(pm([1.0, -knan], dR), kn * nR)
+    base_n, base_d = pm(nF, nD), pm(dF, dD)  # F D
+
+    def parts(K):
+        nM = base_d
+        dM = pa(base_d, K * base_n)
+        num = kn * pm(nR, pa(dM, alpha2 * nM))
+        den = pa(pm(dH, dM), kn * pm(nM, pa(alpha2 * nR, -alpha1 * dR)))
+        return num, den, dM
+
+    def stable(p):
+        return bool(np.all(np.roots(p).real < 0))
+
+    Ks = np.asarray(K_grid, float)
+    norm, fst = np.empty(Ks.size), np.empty(Ks.size, bool)
+    for i, K in enumerate(Ks):
+        num, den, dM = parts(K)
+        fst[i] = stable(dM)
+        norm[i] = l1_norm(control.tf(num, den)) if stable(den) else np.inf
+    ok = np.isfinite(norm)
+
+    def first_loss(flags, test):
+        bad = np.flatnonzero(~flags)
+        if bad.size == 0 or bad[0] == 0:
+            return float("nan") if bad.size == 0 else float(Ks[0])
+        lo, hi = Ks[bad[0] - 1], Ks[bad[0]]
+        for _ in range(50):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if test(mid) else (lo, mid)
+        return float(hi)
+
+    return ObserverL1FilterSweep(
+        K=Ks,
+        norm=norm,
+        filter_stable=fst,
+        K_unstable=first_loss(ok, lambda K: stable(parts(K)[1])),
+        K_filter_unstable=first_loss(fst, lambda K: stable(parts(K)[2])),
     )

@@ -108,6 +108,10 @@ def _refine_zeros(expa, c, cA, x_start, h, tau, lo, hi):
     return tau, expa(x_start, tau)
 
 
+class IllConditionedRealisation(ArithmeticError):
+    """The state-space realisation is too ill-conditioned for a certified L1 norm."""
+
+
 def impulse_l1(A: np.ndarray, b: np.ndarray, c: np.ndarray, rtol: float):
     """L1 norm of ``g(t) = c e^{At} b`` for Hurwitz ``A``.
 
@@ -143,6 +147,13 @@ def impulse_l1(A: np.ndarray, b: np.ndarray, c: np.ndarray, rtol: float):
     a = 0.5 * alpha
     Qa = sla.solve_continuous_lyapunov((A + a * np.eye(n)).T, -np.outer(c, c))
     Qa = 0.5 * (Qa + Qa.T)
+    ev = np.linalg.eigvalsh(Qa) if np.all(np.isfinite(Qa)) else np.array([-np.inf])
+    if ev[0] < -1e-8 * max(abs(ev[-1]), 1e-300):
+        # the shifted observability Gramian must be PSD; it is not when the realisation is too
+        # ill-conditioned (e.g. a companion form with coefficients over 1e20): never guess
+        raise IllConditionedRealisation(
+            f"the tail bound's Gramian is indefinite (min eigenvalue {ev[0]:.3g}, max {ev[-1]:.3g})"
+        )
 
     def tail(x):
         return float(np.sqrt(max(x @ Qa @ x, 0.0) / (2 * a)))

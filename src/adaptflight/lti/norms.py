@@ -14,13 +14,15 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+import control
 import numpy as np
 import scipy.linalg as sla
+from scipy import signal
 from scipy.optimize import minimize_scalar
 
 from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.lti._convert import as_ss, is_hurwitz, minimal_siso, spectral_abscissa
-from adaptflight.lti._l1 import impulse_l1
+from adaptflight.lti._l1 import IllConditionedRealisation, impulse_l1
 
 __all__ = [
     "L1Norm",
@@ -86,7 +88,33 @@ def l1_norm_info(sys: Any, *, rtol: float = 1e-6) -> L1Norm:
     A channel whose minimal realisation has a pole with ``Re >= 0`` has an infinite norm.
     """
     _check_rtol(rtol)
-    A, B, C, D = as_ss(sys)
+    try:
+        return _l1_info(as_ss(sys), rtol)
+    except IllConditionedRealisation as exc:
+        if not (isinstance(sys, control.TransferFunction) and sys.ninputs == sys.noutputs == 1):
+            raise ParameterError(
+                describe("sys", "a well-conditioned realisation (balance it first)", str(exc))
+            ) from None
+    # a high-order transfer function: its companion realisation is hopeless, a cascade of
+    # second-order sections (same poles and zeros) is well conditioned
+    return _l1_info(_sos_realisation(sys), rtol)
+
+
+def _sos_realisation(sys) -> tuple:
+    """Series of second-order sections of a SISO transfer function, as ``(A, B, C, D)``."""
+    num = np.asarray(sys.num[0][0], float)
+    den = np.asarray(sys.den[0][0], float)
+    z, p, k = signal.tf2zpk(num, den)
+    sos = signal.zpk2sos(z, p, k, analog=True)
+    out = None
+    for row in sos:
+        sec = control.tf2ss(control.tf(np.trim_zeros(row[:3], "f"), np.trim_zeros(row[3:], "f")))
+        out = sec if out is None else control.series(out, sec)
+    return out.A, out.B, out.C, out.D
+
+
+def _l1_info(abcd, rtol: float) -> L1Norm:
+    A, B, C, D = abcd
     ell, m = D.shape
     entries = np.abs(D).astype(float)
     err = np.zeros_like(entries)
@@ -94,14 +122,21 @@ def l1_norm_info(sys: Any, *, rtol: float = 1e-6) -> L1Norm:
     zeros = 0
     # a pole within round-off of the imaginary axis (e.g. an integrator left by a cancellation)
     # counts as marginal: the impulse response is not integrable in practice
-    margin = 1e-9 * max(1.0, float(np.abs(A).max(initial=0.0)))
-    stable = spectral_abscissa(A) < -margin
+    # (relative to the spectral radius, not the entries: a companion form can hold 1e15 for
+    # poles of order 100)
+    eig = np.linalg.eigvals(A) if A.shape[0] else np.zeros(0)
+    margin = 1e-9 * max(1.0, float(np.abs(eig).max(initial=0.0)))
+    stable = bool(eig.size == 0 or eig.real.max() < -margin)
     for i in range(ell):
         for j in range(m):
             Ai, b, c = A, B[:, j], C[i]
             if not stable:
                 # hidden unstable modes do not count
                 Ai, b, c = minimal_siso(A, b, c)
+                if Ai.shape[0] == 0 and abs(C[i] @ B[:, j]) > 0:
+                    raise IllConditionedRealisation(
+                        "the minimal realisation lost a channel with a nonzero Markov parameter"
+                    )
                 if Ai.shape[0] and spectral_abscissa(Ai) >= -margin:
                     entries[i, j] = math.inf
                     continue

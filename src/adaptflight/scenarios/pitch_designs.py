@@ -24,8 +24,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
+import control
 import numpy as np
 
+from adaptflight.analysis.augmentation import ObserverL1FilterSweep, observer_l1_filter_sweep
 from adaptflight.controllers import (
     ActuatorModel,
     Augmented,
@@ -50,7 +52,9 @@ __all__ = [
     "PitchDesign",
     "SCHEMES",
     "SIGMA_BOUND_FACTOR",
+    "l1_filter_design",
     "pitch_controller",
+    "rate_loop_models",
 ]
 
 SCHEMES = ("baseline", "mrac", "l1", "l1pwc", "backstepping", "backstepping-l1pwc")
@@ -207,3 +211,30 @@ def pitch_controller(
     adaptive = {"mrac": _mrac, "l1": _l1, "l1pwc": _pwc}[design.scheme](design)
     actuator = ActuatorModel(tau=design.params.tau_motor, delay_samples=1, ts=design.ts)
     return Augmented(baseline=base, adaptive=adaptive, state_of=_rate, input_model=actuator)
+
+
+def rate_loop_models() -> tuple[control.TransferFunction, control.TransferFunction]:
+    """``(R, F)`` of Eq. (13.45): the worst-case rate-loop baseline seen by the L1 design.
+
+    ``F = 1/(0.05 s + 1) * 200 (100 - s)/((s + 200)(s + 100))`` (actuator, first-order ZOH and
+    Pade of a 0.02 s delay; F is not stated, spec part 4 Sec. 10.2 [R]) and ``R = F R_PID`` with
+    the printed ``R_PID = (5.29 s^2 + 30.1 s + 30.4)/(s^2 + 100 s)``.
+    """
+    s = control.tf("s")
+    F = 1 / (0.05 * s + 1) * 200 * (100 - s) / ((s + 200) * (s + 100))
+    return F * (5.29 * s**2 + 30.1 * s + 30.4) / (s**2 + 100 * s), F
+
+
+def l1_filter_design(
+    K_grid=None, *, alpha1: float = -0.02, alpha2: float = 0.21, params: QuadrotorParams = None
+) -> ObserverL1FilterSweep:
+    """``||G_d G_1||_L1`` against ``K`` for the pitch L1 design (Fig. 13.6, Sec. 13.3.1).
+
+    Worst-case point ``alpha1 = -0.02``, ``alpha2 = 0.21``; design model ``K_n``, ``K_n A_n`` of
+    ``params`` (nominal). Default grid: 0.1 to 80 rad/s.
+    """
+    p = nominal_params() if params is None else params
+    kn = 1.0 / p.inertia[1]
+    R, F = rate_loop_models()
+    K = np.linspace(0.1, 80.0, 800) if K_grid is None else K_grid
+    return observer_l1_filter_sweep(kn, kn * p.damping[1], R, F, alpha1, alpha2, K)
