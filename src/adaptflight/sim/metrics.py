@@ -123,6 +123,7 @@ class OnlinePeak:
     channel: int = 0
     t_from: float = 0.0
     t_to: float = np.inf
+    offset: float = 0.0
 
     def init(self, n_runs: int) -> dict:
         return {"peak": np.zeros(n_runs), "t_peak": np.full(n_runs, np.nan)}
@@ -130,7 +131,7 @@ class OnlinePeak:
     def update(self, state: dict, k: int, t: float, sig: dict) -> dict:
         if not _in_window(t, self.t_from, self.t_to):
             return state
-        v = np.abs(sig[self.signal][:, self.channel])
+        v = np.abs(sig[self.signal][:, self.channel] - self.offset)
         better = v > state["peak"]
         return {
             "peak": np.where(better, v, state["peak"]),

@@ -1,0 +1,137 @@
+"""Batched evaluators of the pitch-axis adaptive designs for :func:`~adaptflight.analysis.grid_search`.
+
+Each evaluator maps a batch of gain points to metrics with one simulation batch (per-run gains
+through ``AdaptiveLaw.run_gamma``):
+
+* :func:`disturbance_evaluator`: S3/S4 on the worst-case vehicle; ``e_inf`` = sup |e| of the
+  observer (rad/s; the thesis's criterion, Sec. 13.2.4), ``max_error_deg`` = peak
+  ``|Theta - Theta_des|`` after the onset with the nominal cascade's undisturbed response as
+  ``Theta_des`` (``PitchScenario.desired = "nominal"``).
+* :func:`delay_margin_evaluator`: the simulated time-delay margin of every point (points x
+  candidate delays in one batch), ``tdm_s``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from adaptflight.errors import ParameterError, describe
+from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
+from adaptflight.scenarios.pitch import (
+    CALIBRATED_LOAD,
+    _reference,
+    literal_load,
+    run_pitch,
+    vehicle,
+)
+from adaptflight.scenarios.pitch_designs import PitchDesign, pitch_controller
+from adaptflight.scenarios.registry import get_scenario
+from adaptflight.signals import DisturbanceStep, MotorLoss, Step
+from adaptflight.sim import CommandPath, HeldController, Loop, SimConfig, simulate
+from adaptflight.sim.metrics import OnlinePeak
+
+__all__ = ["GAIN_AXES", "delay_margin_evaluator", "disturbance_evaluator", "thesis_gain_axes"]
+
+#: Gain names of each scheme, in :class:`PitchDesign` order.
+GAIN_AXES = {"mrac": ("g1", "g2", "g3", "g4"), "l1": ("g1", "g2", "g3", "g4", "g5")}
+
+
+def thesis_gain_axes(scheme: str = "mrac", n: int = 10) -> dict[str, np.ndarray]:
+    """``np.logspace(-4, 1, n)`` for every gain of ``scheme`` (Sec. 13.2.4)."""
+    if scheme not in GAIN_AXES:
+        raise ParameterError(describe("scheme", f"one of {sorted(GAIN_AXES)}", scheme))
+    return {k: np.logspace(-4, 1, n) for k in GAIN_AXES[scheme]}
+
+
+def _design(scheme: str, points: dict, base: PitchDesign | None) -> tuple[PitchDesign, int]:
+    names = GAIN_AXES[scheme]
+    missing = [k for k in names if k not in points]
+    if missing:
+        raise ParameterError(describe("points", f"values for {names}", sorted(points)))
+    n = int(np.size(points[names[0]]))
+    d = (base or PitchDesign(scheme=scheme)).with_(
+        scheme=scheme, gammas=tuple(np.asarray(points[k], float) for k in names)
+    )
+    return d, n
+
+
+def disturbance_evaluator(scenario: str = "S4", scheme: str = "mrac", base=None):
+    """Evaluator of ``scheme`` in the registered pitch ``scenario`` (S3 or S4)."""
+    sc = get_scenario(scenario)
+    if getattr(sc, "disturbance", None) not in ("load", "loss"):
+        raise ParameterError(
+            describe("scenario", "a pitch disturbance scenario (S3, S4)", scenario)
+        )
+    params = vehicle(sc.vehicle)
+    desired = run_pitch(sc.with_(disturbance=None))  # nominal cascade, undisturbed
+    y_des = desired.result["y"][0, :, 0]
+    cfg = SimConfig(t_end=sc.t_end, log=("y",))
+    after = desired.result.t >= sc.t_dist - 1e-9
+
+    def evaluate(points: dict) -> dict[str, np.ndarray]:
+        d, n = _design(scheme, points, base)
+        if sc.disturbance == "load":
+            m = CALIBRATED_LOAD if sc.load_moment_mode == "calibrated" else literal_load(params)
+            ev = DisturbanceStep(time=sc.t_dist, value=np.full(n, m))
+        else:
+            ev = MotorLoss(time=sc.t_dist, motor=1, fraction=np.full(n, sc.loss_fraction))
+        loop = Loop(
+            plant=PitchAxisPlant(params=params),
+            controller=pitch_controller(d, prefilter=sc.prefilter, u_sat=sc.u_sat),
+            reference=_reference(sc),
+            command=CommandPath(delay_samples=sc.delay_samples),
+            events=(ev,),
+        )
+        res = simulate(loop, cfg, n_runs=n, metrics=[OnlinePeak("e_inf", "e")])
+        err = np.abs(res["y"][:, after, 0] - y_des[after]).max(axis=1)
+        ok = res.ok
+        return {
+            "e_inf": np.where(ok, res.metrics["e_inf"][:, 0], np.inf),
+            "max_error_deg": np.where(ok, np.degrees(err), np.inf),
+        }
+
+    return evaluate
+
+
+def delay_margin_evaluator(
+    scheme: str = "mrac",
+    case: str = "worst",
+    *,
+    max_extra: int = 20,
+    subdivide: int = 2,
+    t_end: float = 40.0,
+    band: float = 0.05,
+    window: float = 5.0,
+    base=None,
+):
+    """Evaluator of the simulated time-delay margin ``tdm_s`` of each gain point.
+
+    Same test as :func:`~adaptflight.analysis.delay_margin.simulated_delay_margin` (10-deg step,
+    final value within ``band`` over the last ``window`` s), candidates ``0 .. max_extra`` fine
+    ticks of ``ts / subdivide``; all points x candidates run as one batch.
+    """
+    amp = math.radians(10.0)
+    extra = np.arange(max_extra + 1)
+    cfg = SimConfig(t_end=t_end, controller_rate=100 * subdivide, log=())
+
+    def evaluate(points: dict) -> dict[str, np.ndarray]:
+        d, n = _design(scheme, points, base)
+        rep = {k: np.repeat(np.asarray(points[k], float), extra.size) for k in GAIN_AXES[scheme]}
+        d = d.with_(gammas=tuple(rep[k] for k in GAIN_AXES[scheme]))
+        ctrl = pitch_controller(d, prefilter=False)
+        loop = Loop(
+            plant=PitchAxisPlant(params=vehicle(case)),
+            controller=HeldController(ctrl, subdivide),
+            reference=Step(amplitude=amp),
+            command=CommandPath(delay_samples=subdivide, extra_delay_samples=np.tile(extra, n)),
+        )
+        peak = OnlinePeak("tail", "y", t_from=t_end - window, offset=amp)
+        res = simulate(loop, cfg, n_runs=n * extra.size, metrics=[peak])
+        tail = np.where(res.ok, res.metrics["tail"][:, 0], np.inf).reshape(n, extra.size)
+        stable = tail <= band * amp
+        first_bad = np.where(stable.all(axis=1), extra.size, np.argmin(stable, axis=1))
+        return {"tdm_s": np.maximum(first_bad - 1, 0) * cfg.ts}
+
+    return evaluate
