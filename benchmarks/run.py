@@ -10,6 +10,12 @@ Targets of issue 4 (adaptive library):
 * one adaptive-law step for 10,000 runs with N = 10 regressors under 1 ms;
 * one controller step for a single run under 50 us for MRAC and L1 (plain Python objects).
 
+Targets of issue 6 (quadrotor adaptive augmentation):
+* the time-delay margin of one scheme in both cases (delays 0 to 0.1 s in 5 ms steps, 40 s
+  runs) under 10 s; baseline: the candidates simulated one at a time;
+* the full MRAC gain grid (10 values per gain, 10^4 points, worst case, 20 s) under 10 min with
+  a progress bar; baseline: the same points as single runs (extrapolated from 20).
+
 Targets of issue 2:
 * ``l1_norm`` of a 10-state SISO system to rtol 1e-6 in under 20 ms;
 * a 500-point parameter sweep of ``l1_norm`` (Fig. 10.1 / 13.6 kind) in under 10 s;
@@ -362,8 +368,74 @@ def bench_laws():
         print(f"{name} controller step, single run: {dt * 1e6:.1f} us (target < 50 us)")
 
 
+def bench_quadrotor_adaptive():
+    import math
+
+    from adaptflight.analysis.delay_margin import simulated_delay_margin
+    from adaptflight.analysis.tuning import grid_search
+    from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
+    from adaptflight.scenarios import vehicle
+    from adaptflight.scenarios.pitch_designs import PitchDesign, pitch_controller
+    from adaptflight.scenarios.pitch_tuning import disturbance_evaluator, thesis_gain_axes
+    from adaptflight.signals import Step
+    from adaptflight.sim import Loop, SimConfig
+
+    ctrl = pitch_controller(PitchDesign(scheme="mrac"), prefilter=False)
+
+    def loop(case):
+        return Loop(
+            plant=PitchAxisPlant(params=vehicle(case)),
+            controller=ctrl,
+            reference=Step(amplitude=math.radians(10)),
+        )
+
+    cfg = SimConfig(t_end=40.0)
+
+    def both():
+        return [
+            simulated_delay_margin(loop(c), cfg, max_extra_samples=20, subdivide=2).margin
+            for c in ("nominal", "worst")
+        ]
+
+    t_tdm, margins = best_of(both, repeat=3)
+
+    def one_at_a_time():  # 21 candidates x 2 cases, each its own simulation
+        from dataclasses import replace
+
+        from adaptflight.sim import CommandPath, HeldController, simulate
+
+        for c in ("nominal", "worst"):
+            for n in range(21):
+                lp = replace(
+                    loop(c),
+                    controller=HeldController(ctrl, 2),
+                    command=CommandPath(delay_samples=2, extra_delay_samples=n),
+                )
+                simulate(lp, replace(cfg, controller_rate=200, log=("y",)))
+
+    t_seq, _ = best_of(one_at_a_time, repeat=1)
+    print(
+        f"MRAC time-delay margin, nominal + worst, 21 delays (5 ms) x 40 s: {t_tdm:.2f} s "
+        f"(target < 10 s), margins {margins}; one simulation per delay: {t_seq:.2f} s, ratio "
+        f"{t_seq / t_tdm:.1f}x"
+    )
+    ev = disturbance_evaluator("S4")
+    t0 = time.perf_counter()
+    res = grid_search(ev, thesis_gain_axes("mrac"), "e_inf", progress=True)
+    t_grid = time.perf_counter() - t0
+    pts = {k: np.full(1, 1.0) for k in ("g1", "g2", "g3", "g4")}
+    t_single, _ = best_of(lambda: [ev(pts) for _ in range(20)], repeat=1)
+    est = t_single / 20 * res.points["g1"].size
+    print(
+        f"MRAC gain grid, 10^4 points, S4 worst case, 20 s: {t_grid:.1f} s (target < 600 s), "
+        f"best {res.best} sup|e| {res.best_value:.4f} rad/s; single runs: {est:.0f} s "
+        f"(extrapolated from 20), ratio {est / t_grid:.1f}x"
+    )
+
+
 def main():
     print("adaptflight benchmarks (best of 5, wall clock, this machine)")
+    bench_quadrotor_adaptive()
     bench_laws()
     bench_engine()
     sys = ten_state_system()
