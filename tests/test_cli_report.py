@@ -47,5 +47,5 @@ def test_cli_reproduce_table_with_monte_carlo_cells():
     result = CliRunner().invoke(app, ["reproduce", "--tables"])
     assert result.exit_code == 0, result.output
     assert "Table 12.4" in result.output and "erratum" in result.output
-    assert "Table 12.13" in result.output and "soft (Monte Carlo cells)" in result.output
+    assert "Table 12.13" in result.output and "soft (not judged" in result.output
     assert Check("a", "s", 1.0, 5.0, soft=True).status == "soft"

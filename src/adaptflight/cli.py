@@ -61,7 +61,11 @@ def reproduce(
         if c.erratum:
             console.print(f"[magenta]erratum[/] {c.item}: {c.erratum}")
     counts = {s: sum(c.status == s for c in checks) for s in style}
-    soft = f", {counts['soft']} soft (Monte Carlo cells)" if counts["soft"] else ""
+    soft = (
+        f", {counts['soft']} soft (not judged: image-only or unstated sampling)"
+        if counts["soft"]
+        else ""
+    )
     console.print(
         f"{counts['match']} match, {counts['differs']} differ (see "
         f"docs/reproduction.md), {counts['erratum']} thesis errata{soft}"

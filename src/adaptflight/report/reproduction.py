@@ -22,6 +22,7 @@ __all__ = [
     "all_checks",
     "monte_carlo_table_checks",
     "nominal_design_checks",
+    "quadrotor_adaptive_checks",
     "robustness_checks",
     "scenario_checks",
 ]
@@ -53,6 +54,7 @@ class Check:
     abs_: float = 0.0
     erratum: str = ""
     soft: bool = False
+    soft_reason: str = "sampling unstated"
 
     @property
     def ratio(self) -> float:
@@ -75,7 +77,7 @@ class Check:
     def tolerance(self) -> str:
         """Human-readable tolerance."""
         if self.soft:
-            return "soft (sampling unstated)"
+            return f"soft ({self.soft_reason})"
         parts = [f"rel {self.rel:g}"] if self.rel else []
         parts += [f"abs {self.abs_:g}"] if self.abs_ else []
         return " + ".join(parts) or "-"
@@ -457,6 +459,143 @@ def augmentation_checks() -> list[Check]:
     ]
 
 
+# Tables 13.1-13.8 (reaction s, max deg, average deg) and the tolerances of spec part 4 Sec. 17
+_CH13 = {
+    ("S3", "mrac"): ("Table 13.1", (0.32, 0.91, 0.25), (0.1, 0.6, 0.7)),
+    ("S4", "mrac"): ("Table 13.2", (0.31, 2.71, 1.04), (0.1, 0.6, 0.4)),
+    ("S3", "l1"): ("Table 13.4", (0.35, 0.93, 0.37), (0.1, 0.6, 0.6)),
+    ("S4", "l1"): ("Table 13.5", (0.36, 2.78, 1.10), (0.1, 0.6, 0.6)),
+    ("S3", "l1pwc"): ("Table 13.7", (0.48, 0.91, 0.40), (0.2, 0.5, 0.3)),
+    ("S4", "l1pwc"): ("Table 13.8", (0.47, 2.71, 1.20), (0.2, 0.3, 0.15)),
+}
+# sup_t |e| (rad/s), Sec. 13.2.5, 13.3.3, 13.5.3
+_SUP_E = {
+    ("S3", "mrac"): 0.12,
+    ("S4", "mrac"): 3.5,
+    ("S3", "l1"): 0.04,
+    ("S4", "l1"): 0.11,
+    ("S3", "l1pwc"): 0.19,
+    ("S4", "l1pwc"): 0.2,
+}
+# Table 13.12 (nominal, minimum phi_m case), s
+_TDM = {"mrac": (0.03, 0.01), "l1": (0.03, 0.02), "l1pwc": (0.03, 0.03)}
+_NAMES = {"mrac": "MRAC", "l1": "L1", "l1pwc": "L1 PWC", "baseline": "nominal"}
+
+
+def quadrotor_adaptive_checks() -> list[Check]:
+    """Ch. 13: Tables 13.1-13.12, the improvements of Fig. 13.25 and the L1 filter design of
+    Fig. 13.6 (desired response: the same controller without the disturbance)."""
+    import math as _m
+
+    from adaptflight.analysis.delay_margin import simulated_delay_margin
+    from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
+    from adaptflight.scenarios import get_scenario, run_pitch, vehicle
+    from adaptflight.scenarios.pitch_designs import PitchDesign, l1_filter_design, pitch_controller
+    from adaptflight.signals import Step
+    from adaptflight.sim import Loop, SimConfig
+    from adaptflight.sim.metrics import improvement
+
+    out = []
+    met = {}
+    for sc_name in ("S3", "S4"):
+        sc = get_scenario(sc_name)
+        for scheme in ("baseline", *_TDM):
+            ctrl = pitch_controller(PitchDesign(scheme=scheme), prefilter=sc.prefilter)
+            met[sc_name, scheme] = run_pitch(sc, ctrl).metrics
+    cols = ("reaction_time", "max_error", "average_error")
+    for (sc_name, scheme), (table, th, tol) in _CH13.items():
+        m = met[sc_name, scheme]
+        kind = "load" if sc_name == "S3" else "loss"
+        for col, t_, tl, unit, absolute in zip(
+            cols, th, tol, ("s", "deg", "deg"), (True, False, False), strict=True
+        ):
+            label = f"{_NAMES[scheme]} {kind}: {col.replace('_', ' ')} ({unit})"
+            out.append(
+                Check(
+                    label,
+                    table,
+                    t_,
+                    m[col],
+                    abs_=tl if absolute else 0.0,
+                    rel=0.0 if absolute else tl,
+                )
+            )
+        sup = _SUP_E[sc_name, scheme]
+        out.append(
+            Check(
+                f"{_NAMES[scheme]} {kind}: sup |e| (rad/s)",
+                "Sec. 13.2.5" if scheme == "mrac" else "Sec. 13.3.3/13.5.3",
+                sup,
+                m["observer_error_max"],
+                rel=0.5,
+                erratum="printed 3.5 rad/s, implausible beside 0.11-0.2 of the other schemes: "
+                "0.35 (spec part 4 Sec. 14 item 9)"
+                if sup == 3.5
+                else "",
+            )
+        )
+    # Fig. 13.25: improvement over the nominal controller, %, from the thesis tables (nominal max
+    # 4.61) vs ours; image-only figure, so soft
+    nominal = {"S3": (1.07, 4.61, 2.80), "S4": (1.11, 14.03, 8.53)}
+    for (sc_name, scheme), (_table, th, _tol) in _CH13.items():
+        kind = "load" if sc_name == "S3" else "loss"
+        base = met[sc_name, "baseline"]
+        for col, t_, n_ in zip(cols, th, nominal[sc_name], strict=True):
+            ours = float(improvement(base[col], met[sc_name, scheme][col])["percent"])
+            out.append(
+                Check(
+                    f"Fig. 13.25 {_NAMES[scheme]} {kind}: {col.replace('_', ' ')} improvement (%)",
+                    "Fig. 13.25 (from the tables)",
+                    float(improvement(n_, t_)["percent"]),
+                    ours,
+                    soft=True,
+                    soft_reason="image-only figure",
+                )
+            )
+
+    def tdm(scheme, case):
+        loop = Loop(
+            plant=PitchAxisPlant(params=vehicle(case)),
+            controller=pitch_controller(PitchDesign(scheme=scheme), prefilter=False),
+            reference=Step(amplitude=_m.radians(10)),
+        )
+        return simulated_delay_margin(loop, SimConfig(t_end=40.0), max_extra_samples=12).margin
+
+    for scheme, (tn, tw) in _TDM.items():
+        for case, t_ in (("nominal", tn), ("worst", tw)):
+            label = "nominal" if case == "nominal" else "min phi_m case"
+            out.append(
+                Check(
+                    f"TDM {_NAMES[scheme]}, {label} (s)",
+                    "Table 13.12",
+                    t_,
+                    tdm(scheme, case),
+                    abs_=0.01,
+                )
+            )
+    sweep = l1_filter_design()
+    out.append(
+        Check(
+            "L1 filter: K where G_d G_1 loses stability",
+            "Fig. 13.6",
+            61.0,
+            sweep.K_unstable,
+            abs_=4.0,
+        )
+    )
+    finite = np.isfinite(sweep.norm)
+    out.append(
+        Check(
+            "L1 filter: K minimising ||G_d G_1||_L1",
+            "Fig. 13.6",
+            5.4,
+            float(sweep.K[finite][np.argmin(sweep.norm[finite])]),
+            rel=0.2,
+        )
+    )
+    return out
+
+
 def all_checks(include_tables: bool = False) -> list[Check]:
     """Every reproduction check implemented so far (``include_tables``: every Monte Carlo cell)."""
     from adaptflight.analysis.monte_carlo import monte_carlo_margins
@@ -464,6 +603,7 @@ def all_checks(include_tables: bool = False) -> list[Check]:
     mc = {a: monte_carlo_margins(2000, seed=0, axis=a) for a in ("y", "z")}
     out = nominal_design_checks() + scenario_checks() + robustness_checks(mc)
     out += augmentation_checks()
+    out += quadrotor_adaptive_checks()
     if include_tables:
         out += monte_carlo_table_checks(mc)
     return out

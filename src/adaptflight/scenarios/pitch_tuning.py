@@ -1,4 +1,4 @@
-"""Batched evaluators of the pitch-axis adaptive designs for :func:`~adaptflight.analysis.grid_search`.
+"""Batched evaluators of the pitch-axis adaptive designs for grid searches (analysis.tuning).
 
 Each evaluator maps a batch of gain points to metrics with one simulation batch (per-run gains
 through ``AdaptiveLaw.run_gamma``):
