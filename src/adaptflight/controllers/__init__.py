@@ -8,6 +8,7 @@ from adaptflight.controllers.augment import (
     AugmentedL1PiecewiseConstant,
     AugmentedMRAC,
     AugmentedMRACActuator,
+    AxisWise,
     LinearBaseline,
 )
 from adaptflight.controllers.concurrent import ConcurrentLearningMRAC
@@ -32,6 +33,7 @@ __all__ = [
     "AugmentedL1PiecewiseConstant",
     "AugmentedMRAC",
     "AugmentedMRACActuator",
+    "AxisWise",
     "CompositeMRAC",
     "ConcurrentLearningMRAC",
     "DirectMRAC",

@@ -29,6 +29,7 @@ __all__ = [
     "ActuatorModel",
     "Augmented",
     "AugmentedL1",
+    "AxisWise",
     "AugmentedL1Actuator",
     "AugmentedL1PiecewiseConstant",
     "AugmentedMRAC",
@@ -284,6 +285,9 @@ class Augmented:
         ``init(n_runs)``/``step(state, u_b) -> (state, g_b)``, e.g. :class:`ActuatorModel`: the
         adaptive part then receives ``g_b`` in place of ``u_b`` (the quadrotor designs of Ch. 13
         use the nominal actuator's output, Eq. (13.6)).
+    channels : tuple of int, optional
+        Baseline outputs the adaptive part sees and augments (default all), e.g. ``(1, 2, 3)``:
+        the three moments of ``[T, L, M, N]`` (the thrust is not adapted, Sec. 13.4).
     """
 
     baseline: object
@@ -291,10 +295,11 @@ class Augmented:
     state_of: Callable = _identity
     engage: tuple[float, float] | None = None
     input_model: object = None
+    channels: tuple[int, ...] | None = None
 
     @property
     def n_outputs(self) -> int:
-        return 1
+        return getattr(self.baseline, "n_outputs", 1)
 
     def init(self, n_runs: int) -> dict:
         st = {"baseline": self.baseline.init(n_runs), "adaptive": self.adaptive.init(n_runs)}
@@ -305,15 +310,52 @@ class Augmented:
     def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
         sb, u_b, eb = self.baseline.step(state["baseline"], t, r, y)
         new = {"baseline": sb}
-        g_b = u_b
+        ch = None if self.channels is None else list(self.channels)
+        g_b = u_b if ch is None else u_b[:, ch]
         if self.input_model is not None:
-            new["input"], g_b = self.input_model.step(state["input"], u_b)
+            new["input"], g_b = self.input_model.step(state["input"], g_b)
         new["adaptive"], u_a, ea = self.adaptive.step(state["adaptive"], g_b, self.state_of(y))
         on = 1.0
         if self.engage is not None:
             on = float(self.engage[0] - 1e-9 <= t < self.engage[1] - 1e-9)
-        u = u_b + on * u_a
+        if ch is None:
+            u = u_b + on * u_a
+        else:
+            u = u_b.copy()
+            u[:, ch] += on * u_a
         return new, u, {**eb, **ea, "u_b": u_b, "u_a": u_a}
+
+
+@dataclass(frozen=True)
+class AxisWise:
+    """Independent single-input adaptive parts, one per channel (Sec. 13.4: one decoupled L1 per
+    axis). Part ``i`` gets column ``i`` of ``u_b`` and of the state; extras are stacked by
+    column in axis order.
+    """
+
+    parts: tuple
+
+    def __post_init__(self):
+        if len(self.parts) == 0:
+            raise ParameterError(describe("parts", "at least one adaptive part", self.parts))
+
+    def init(self, n_runs: int) -> dict:
+        return {str(i): p.init(n_runs) for i, p in enumerate(self.parts)}
+
+    def step(self, state: dict, u_b: np.ndarray, x: np.ndarray):
+        k = len(self.parts)
+        if u_b.shape[1] != k or x.shape[1] != k:
+            raise DimensionError(
+                describe("u_b, x", f"with {k} columns (one per part)", (u_b.shape, x.shape))
+            )
+        new, ua, extras = {}, [], {}
+        for i, p in enumerate(self.parts):
+            new[str(i)], u_i, ex = p.step(state[str(i)], u_b[:, i : i + 1], x[:, i : i + 1])
+            ua.append(u_i)
+            for name, v in ex.items():
+                extras.setdefault(name, []).append(v)
+        stacked = {name: np.concatenate(v, axis=1) for name, v in extras.items()}
+        return new, np.concatenate(ua, axis=1), stacked
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -46,12 +46,15 @@ from adaptflight.plants.quadrotor import QuadrotorParams, nominal_params
 
 __all__ = [
     "ALPHA1_BOUNDS",
+    "ALPHA1_Z",
     "ALPHA2_BOUNDS",
+    "ALPHA2_Z",
     "L1_GAMMAS",
     "MRAC_GAMMAS",
     "PitchDesign",
     "SCHEMES",
     "SIGMA_BOUND_FACTOR",
+    "adaptive_part",
     "l1_filter_design",
     "pitch_controller",
     "rate_loop_models",
@@ -62,6 +65,10 @@ SCHEMES = ("baseline", "mrac", "l1", "l1pwc", "backstepping", "backstepping-l1pw
 #: Y-axis projection bounds of Eq. (13.27) with the errata of spec part 4 Sec. 14 item 6.
 ALPHA1_BOUNDS = (-0.0188, 0.0216)
 ALPHA2_BOUNDS = (-0.2068, 0.1463)
+#: Yaw-axis bounds of Eq. (13.27) (the printed "-0.071" read as -0.0072).
+ALPHA1_Z = (-0.0072, 0.0078)
+ALPHA2_Z = (-0.1494, 0.1150)
+_AXES = ("x", "y", "z")
 #: ``||sigma||_inf <= 1.022 u_sat`` (Eq. (13.28)).
 SIGMA_BOUND_FACTOR = 1.022
 #: MRAC gains (Gamma_1..Gamma_4 of alpha1, alpha2, alpha3, sigma), Eq. (13.29).
@@ -109,8 +116,11 @@ class PitchDesign:
     lambda_bounds: tuple[float, float] = (0.1, 2.0)
     params: QuadrotorParams = nominal_params()
     ts: float = 0.01
+    axis: str = "y"
 
     def __post_init__(self):
+        if self.axis not in _AXES:
+            raise ParameterError(describe("axis", "one of 'x', 'y', 'z'", self.axis))
         if self.scheme not in SCHEMES:
             raise ParameterError(describe("scheme", f"one of {SCHEMES}", self.scheme))
         want = {"mrac": 4, "l1": 5}.get(self.scheme)
@@ -130,9 +140,15 @@ class PitchDesign:
 
     @property
     def model(self) -> tuple[float, float]:
-        """``(K_n A_n, K_n)`` of the pitch axis, 1/s and 1/(kg m^2)."""
-        kn = 1.0 / self.params.inertia[1]
-        return kn * self.params.damping[1], kn
+        """``(K_n A_n, K_n)`` of the axis, 1/s and 1/(kg m^2)."""
+        k = _AXES.index(self.axis)
+        kn = 1.0 / self.params.inertia[k]
+        return kn * self.params.damping[k], kn
+
+    @property
+    def bounds(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """``(alpha1, alpha2)`` projection sets of the axis (Eq. (13.27) with the errata)."""
+        return (ALPHA1_BOUNDS, ALPHA2_BOUNDS) if self.axis != "z" else (ALPHA1_Z, ALPHA2_Z)
 
 
 def _rate(y):
@@ -144,8 +160,9 @@ def _mrac(d: PitchDesign) -> AugmentedMRAC:
     g1, g2, _g3, g4 = MRAC_GAMMAS if d.gammas is None else d.gammas
     s = SIGMA_BOUND_FACTOR * d.u_sat
     # psi = [q, 1]: theta = [alpha1, sigma]; lambda_hat is alpha2 (it multiplies g_b,n)
-    theta_law = interval_law([(g1, *ALPHA1_BOUNDS, 1), (g4, -s, s, 1)], d.eps)
-    lam_law = interval_law([(g2, *ALPHA2_BOUNDS, 1)], d.eps)
+    a1, a2 = d.bounds
+    theta_law = interval_law([(g1, *a1, 1), (g4, -s, s, 1)], d.eps)
+    lam_law = interval_law([(g2, *a2, 1)], d.eps)
     return AugmentedMRAC(
         A=[[a]],
         B=[[b]],
@@ -155,6 +172,15 @@ def _mrac(d: PitchDesign) -> AugmentedMRAC:
         psi=lambda x: np.concatenate([x, np.ones_like(x)], axis=1),
         ts=d.ts,
     )
+
+
+def adaptive_part(design: PitchDesign):
+    """The adaptive block alone of an augmented scheme (``mrac``, ``l1``, ``l1pwc``), for use in
+    other compositions (e.g. one per axis of the full vehicle)."""
+    parts = {"mrac": _mrac, "l1": _l1, "l1pwc": _pwc}
+    if design.scheme not in parts:
+        raise ParameterError(describe("scheme", f"one of {sorted(parts)}", design.scheme))
+    return parts[design.scheme](design)
 
 
 def _l1(d: PitchDesign) -> AugmentedL1:
@@ -168,8 +194,8 @@ def _l1(d: PitchDesign) -> AugmentedL1:
         gammas=(g4, g2, g1, g5),  # order of AugmentedL1: omega (= lambda), lambda (= alpha2), ...
         omega_bounds=d.lambda_bounds,
         omega0=1.0,
-        lambda_bounds=ALPHA2_BOUNDS,
-        theta_bounds=ALPHA1_BOUNDS,
+        lambda_bounds=d.bounds[1],
+        theta_bounds=d.bounds[0],
         sigma_bound=SIGMA_BOUND_FACTOR * d.u_sat,
         eps=d.eps,
         ts=d.ts,
@@ -208,7 +234,7 @@ def pitch_controller(
         return base
     if design.scheme == "backstepping-l1pwc":  # Eq. (13.92): the predictor sees u_b itself
         return Augmented(baseline=base, adaptive=_pwc(design), state_of=_rate)
-    adaptive = {"mrac": _mrac, "l1": _l1, "l1pwc": _pwc}[design.scheme](design)
+    adaptive = adaptive_part(design)
     actuator = ActuatorModel(tau=design.params.tau_motor, delay_samples=1, ts=design.ts)
     return Augmented(baseline=base, adaptive=adaptive, state_of=_rate, input_model=actuator)
 

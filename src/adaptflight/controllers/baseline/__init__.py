@@ -10,6 +10,7 @@ from adaptflight.controllers.baseline.gains import (
     PIDGains,
 )
 from adaptflight.controllers.baseline.pid import DiscretePID
+from adaptflight.controllers.baseline.position import PositionController
 from adaptflight.controllers.baseline.rate import RateController
 
 __all__ = [
@@ -21,6 +22,7 @@ __all__ = [
     "DiscretePID",
     "HoverController",
     "PIDGains",
+    "PositionController",
     "RateController",
     "SingleAxis",
 ]

@@ -1,0 +1,96 @@
+"""Position and velocity loops around the attitude cascade, for the full 6-DOF vehicle (Sec. 13.4).
+
+The thesis's full simulator (its ref. [24]) has position and velocity PID loops whose gains are
+not given [A]. This design keeps the usual bandwidth separation below the attitude loop (outer
+crossover 1.51 rad/s, Table 12.5)::
+
+    v_ref  = k_pos (p_ref - p)                           earth frame (NED), per axis
+    a_cmd  = PI_v (v_ref - v)                            m/s^2
+    theta_ref = -(a_N cos psi + a_E sin psi) / g,  phi_ref = (-a_N sin psi + a_E cos psi) / g
+    T      = m (g - a_D) / (cos phi cos theta)           collective thrust, N
+
+Horizontal: ``k_pos = 0.3`` 1/s, velocity PI ``0.6 + 0.05/s`` (crossover ~0.6 rad/s, a decade
+below the attitude loop's 3 dB bandwidth); vertical: ``k_pos = 2.0``, PI ``4.0 + 1.0/s`` (thrust acts
+directly, only the motor lag in the way: a 1 m climb overshoots 0.2 %); tilt commands limited to
+0.35 rad. Reference ``r = [N, E, D (m), psi (rad)]``; output ``[T, L, M, N]``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from adaptflight.controllers.baseline.attitude3 import AttitudeCascade3
+from adaptflight.controllers.baseline.gains import PIDGains
+from adaptflight.controllers.baseline.pid import DiscretePID
+from adaptflight.errors import ParameterError, describe
+from adaptflight.plants.quadrotor.frames import dcm_body_from_earth
+
+__all__ = ["PositionController"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class PositionController:
+    """Position -> velocity -> attitude cascade -> ``[T, L, M, N]`` for ``Quadrotor6DOF``.
+
+    Parameters
+    ----------
+    mass, g : float
+        Nominal mass (kg) and gravity (m/s^2) of the thrust law.
+    k_pos : (float, float, float)
+        Position gains N, E, D, 1/s.
+    velocity : (PIDGains, PIDGains, PIDGains)
+        Velocity PI per axis (acceleration per m/s).
+    tilt_max : float
+        Limit of the roll and pitch commands, rad.
+    attitude : AttitudeCascade3
+        The thesis's attitude cascade (angles at 6:9, rates at 9:12 of the 6-DOF output).
+    ts : float
+        Period, s.
+    """
+
+    mass: float = 1.5
+    g: float = 9.81
+    k_pos: tuple[float, float, float] = (0.3, 0.3, 2.0)
+    velocity: tuple[PIDGains, PIDGains, PIDGains] = (
+        PIDGains(k_p=0.6, k_i=0.05),
+        PIDGains(k_p=0.6, k_i=0.05),
+        PIDGains(k_p=4.0, k_i=1.0),
+    )
+    tilt_max: float = 0.35
+    attitude: AttitudeCascade3 = AttitudeCascade3(angle_index=(6, 7, 8), rate_index=(9, 10, 11))
+    ts: float = 0.01
+
+    n_outputs = 4
+
+    def __post_init__(self):
+        for name in ("mass", "g", "tilt_max", "ts"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise ParameterError(describe(name, "a finite number > 0", v))
+        if len(self.k_pos) != 3 or min(self.k_pos) < 0:
+            raise ParameterError(describe("k_pos", "three gains >= 0", self.k_pos))
+        object.__setattr__(self, "_vel", DiscretePID(gains=tuple(self.velocity), ts=self.ts))
+
+    def init(self, n_runs: int) -> dict:
+        return {"vel": self._vel.init(n_runs), "attitude": self.attitude.init(n_runs)}
+
+    def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
+        ang = y[:, 6:9]
+        T = dcm_body_from_earth(ang[:, 0], ang[:, 1], ang[:, 2])
+        v_e = np.einsum("rji,rj->ri", T, y[:, 3:6])  # T_BE^T V_b
+        v_ref = np.asarray(self.k_pos) * (r[:, :3] - y[:, :3])
+        vel, a, _ = self._vel.step(state["vel"], v_ref - v_e)
+        psi = r[:, 3]
+        c, s = np.cos(psi), np.sin(psi)
+        lim = self.tilt_max
+        theta_ref = np.clip(-(a[:, 0] * c + a[:, 1] * s) / self.g, -lim, lim)
+        phi_ref = np.clip((-a[:, 0] * s + a[:, 1] * c) / self.g, -lim, lim)
+        tilt = np.maximum(np.cos(ang[:, 0]) * np.cos(ang[:, 1]), 0.2)
+        thrust = self.mass * (self.g - a[:, 2]) / tilt
+        att_ref = np.stack([phi_ref, theta_ref, psi], axis=1)
+        att, moments, extras = self.attitude.step(state["attitude"], t, att_ref, y)
+        u = np.concatenate([thrust[:, None], moments], axis=1)
+        return {"vel": vel, "attitude": att}, u, {**extras, "attitude_ref": att_ref}

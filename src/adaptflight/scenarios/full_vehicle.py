@@ -1,0 +1,138 @@
+"""The full 6-DOF vehicle with L1 augmentation on the three attitude axes (thesis Sec. 13.4).
+
+Scenario FS1: climb to 1 m from t = 0; at ``t_loss`` (7 s) motor ``motor`` (1 [A]: the text says
+the second, the captions the first) loses ``loss`` (50 %) of its thrust; 15 s. Baseline: the
+position/velocity loops of :class:`~adaptflight.controllers.baseline.PositionController` (their
+gains are not given by the thesis [A]) around the thesis's attitude cascade, untouched. With
+``adaptive=True`` one L1 block per axis (Sec. 13.3 design, ``f(omega)`` neglected so the axes are
+decoupled; X/Y with the X/Y bounds of Eq. (13.27), Z with the Z ones) augments the three moments
+only; the thrust is not adapted. Sensor noise [A] (levels not given): 0.01 m, 0.02 m/s,
+0.2 deg, 0.01 rad/s, white at 100 Hz.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from adaptflight.controllers import ActuatorModel, Augmented, AxisWise
+from adaptflight.controllers.baseline import PositionController
+from adaptflight.errors import ParameterError, describe
+from adaptflight.laws._validate import positive
+from adaptflight.plants.quadrotor import Quadrotor6DOF, nominal_params
+from adaptflight.scenarios.pitch_designs import PitchDesign, adaptive_part
+from adaptflight.signals import MotorLoss
+from adaptflight.sim import CommandPath, Loop, Measurement, SimConfig, SimResult, simulate
+
+__all__ = ["FullVehicleOutcome", "FullVehicleScenario", "NOISE_STD", "run_full_vehicle"]
+
+#: Measurement noise (1 sigma) of the 12 outputs [A].
+NOISE_STD = np.array([0.01] * 3 + [0.02] * 3 + [math.radians(0.2)] * 3 + [0.01] * 3)
+
+
+@dataclass(frozen=True, kw_only=True)
+class FullVehicleScenario:
+    """FS1 of Sec. 13.4.
+
+    Parameters
+    ----------
+    adaptive : bool
+        L1 augmentation on the three axes.
+    noise : bool
+        Sensor noise :data:`NOISE_STD` (seeded by ``seed``).
+    motor : int
+        Failing motor, 1-4.
+    loss : float
+        Thrust fraction lost, in [0, 1).
+    t_loss, t_end : float
+        Fault time and duration, s.
+    altitude : float
+        Commanded altitude, m.
+    scheme : str
+        Adaptive scheme per axis (``l1`` as the thesis; ``mrac`` or ``l1pwc`` also work).
+    seed : int
+        Noise seed.
+    """
+
+    adaptive: bool = True
+    noise: bool = False
+    motor: int = 1
+    loss: float = 0.5
+    t_loss: float = 7.0
+    t_end: float = 15.0
+    altitude: float = 1.0
+    scheme: str = "l1"
+    seed: int = 0
+
+    def __post_init__(self):
+        if self.motor not in (1, 2, 3, 4):
+            raise ParameterError(describe("motor", "1, 2, 3 or 4", self.motor))
+        if not 0 <= self.loss < 1:
+            raise ParameterError(describe("loss", "in [0, 1)", self.loss))
+        positive("t_end", self.t_end)
+        if not 0 <= self.t_loss < self.t_end:
+            raise ParameterError(describe("t_loss", f"in [0, t_end = {self.t_end})", self.t_loss))
+
+
+@dataclass(frozen=True)
+class FullVehicleOutcome:
+    """``result`` and the metrics of Figs. 13.17-13.20.
+
+    ``metrics``: ``position_error_max_m`` (sup ``||p_ref - p||_2`` over the run, Eq. (13.58)-
+    (13.60)), ``altitude_drop_m`` (largest fall below the commanded altitude after the fault),
+    ``horizontal_drift_m`` (largest North/East excursion after the fault), and with adaptation
+    ``observer_error_max_rad_s`` (per axis p, q, r).
+    """
+
+    scenario: FullVehicleScenario
+    result: SimResult
+    metrics: dict
+
+
+def _controller(sc: FullVehicleScenario):
+    base = PositionController()
+    if not sc.adaptive:
+        return base
+    p = nominal_params()
+    parts = tuple(adaptive_part(PitchDesign(scheme=sc.scheme, axis=a)) for a in ("x", "y", "z"))
+    return Augmented(
+        baseline=base,
+        adaptive=AxisWise(parts),
+        state_of=lambda y: y[:, 9:12],
+        input_model=ActuatorModel(tau=p.tau_motor, delay_samples=1, ts=0.01, width=3),
+        channels=(1, 2, 3),
+    )
+
+
+def run_full_vehicle(sc: FullVehicleScenario, log_every: int = 1) -> FullVehicleOutcome:
+    """Simulate FS1 (RK4 at 1 kHz, controller at 100 Hz) and compute its metrics."""
+    ref_d = -sc.altitude
+
+    def reference(t):
+        t = np.atleast_1d(t)
+        return np.stack([0 * t, 0 * t, np.full(t.shape, ref_d), 0 * t], axis=1)
+
+    loop = Loop(
+        plant=Quadrotor6DOF(params=nominal_params()),
+        controller=_controller(sc),
+        reference=reference,
+        command=CommandPath(delay_samples=1),
+        measurement=Measurement(noise_std=tuple(NOISE_STD) if sc.noise else 0.0),
+        events=(MotorLoss(time=sc.t_loss, motor=sc.motor, fraction=sc.loss),),
+    )
+    cfg = SimConfig(t_end=sc.t_end, plant_rate=1000, log_every=log_every)
+    res = simulate(loop, cfg, seed=sc.seed if sc.noise else None)
+    pos = res["y"][0, :, :3]
+    err = np.array([0.0, 0.0, ref_d]) - pos
+    after = res.t >= sc.t_loss - 1e-9
+    met = {
+        "position_error_max_m": float(np.linalg.norm(err, axis=1).max()),
+        "altitude_drop_m": float(np.max(pos[after, 2] - ref_d)),
+        "horizontal_drift_m": float(np.abs(pos[after, :2]).max()),
+        "status": str(res.status[0]),
+    }
+    if sc.adaptive:
+        met["observer_error_max_rad_s"] = np.abs(res["e"][0]).max(axis=0).tolist()
+    return FullVehicleOutcome(sc, res, met)
