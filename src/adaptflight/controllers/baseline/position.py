@@ -9,10 +9,10 @@ crossover 1.51 rad/s, Table 12.5)::
     theta_ref = -(a_N cos psi + a_E sin psi) / g,  phi_ref = (-a_N sin psi + a_E cos psi) / g
     T      = m (g - a_D) / (cos phi cos theta)           collective thrust, N
 
-Horizontal: ``k_pos = 0.3`` 1/s, velocity PI ``0.6 + 0.05/s`` (crossover ~0.6 rad/s, a decade
-below the attitude loop's 3 dB bandwidth); vertical: ``k_pos = 2.0``, PI ``4.0 + 1.0/s`` (thrust acts
-directly, only the motor lag in the way: a 1 m climb overshoots 0.2 %); tilt commands limited to
-0.35 rad. Reference ``r = [N, E, D (m), psi (rad)]``; output ``[T, L, M, N]``.
+Horizontal: ``k_pos = 0.3`` 1/s, velocity PI ``0.6 + 0.05/s`` (crossover ~0.6 rad/s, 2.5x
+below the attitude loop's 1.51 rad/s); vertical: ``k_pos = 2.0``, PI ``4.0 + 1.0/s`` (thrust acts
+directly, only the motor lag in the way: a 1 m climb overshoots 0.2 %); tilt commands limited
+to 0.35 rad. Reference ``r = [N, E, D (m), psi (rad)]``; output ``[T, L, M, N]``.
 """
 
 from __future__ import annotations
