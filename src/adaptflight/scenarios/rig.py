@@ -7,8 +7,9 @@ are inferred from ``Omega_0 = 387.84`` rad/s, ``T_h = 50.96 %`` and the printed 
 -> 34 % thrust loss (spec part 4 Sec. 11).
 
 On the pitch axis the offset on motor ``i`` (lever ``x_i = +-b/sqrt 2``) is a moment step
-``-(1 - gamma^2) x_i m g / 4`` plus, from the slope of thrust in throttle (``prop. Omega``), a moment-
-gain factor ``1 - (1 - gamma)/4`` while it is on. Experiments [T, durations and period A]:
+``-(1 - gamma^2) x_i m g / 4`` plus, from the slope of thrust in throttle (proportional to
+``Omega``), a moment-gain factor ``1 - (1 - gamma)/4`` while it is on. Experiments [T; the
+durations and the period A]:
 
 * ``steady`` (E1): ``Theta_ref = 0``; ``d = -12 %`` on motor 2 from 10 s to 30 s; 40 s.
 * ``pulse`` (E2): 28 deg pulse wave (period 10 s, 50 %, prefiltered); ``d`` from 24 s on; 48 s.
@@ -129,8 +130,8 @@ class RigScenario:
 
 @dataclass(frozen=True)
 class RigOutcome:
-    """``metrics``: ``mse_deg2`` (``mean(Theta^2)`` for E1, ``mean((Theta - Theta_ref)^2)`` for E2,
-    over the whole run), ``control_l2`` (``sqrt(int M^2 dt)`` of the commanded moment, N m s^0.5)."""
+    """``metrics``: ``mse_deg2`` (``mean(Theta^2)`` for E1, ``mean((Theta - Theta_ref)^2)`` for
+    E2, over the whole run), ``control_l2`` (``sqrt(int M^2 dt)`` of the commanded moment)."""
 
     scenario: RigScenario
     result: SimResult
