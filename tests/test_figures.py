@@ -30,3 +30,5 @@ def test_figure_file_and_cli(tmp_path):
     res = CliRunner().invoke(app, ["figures", "--out", str(tmp_path / "b")])
     assert res.exit_code == 0, res.output
     assert (tmp_path / "b" / "l1_reference_norm_vs_K.png").stat().st_size > 10_000
+    for name in ("pitch_l1_filter_design", "pitch_S3_schemes", "pitch_S4_schemes"):
+        assert (tmp_path / "b" / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

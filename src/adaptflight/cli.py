@@ -143,11 +143,18 @@ def dc8(
 def figures(
     out: str = typer.Option("figures", help="Directory for the figure files (created)."),
 ):
-    """Write the report figures (so far: ||G_d G_1||_L1 vs K, Figs. 10.1/10.2) as PNG files."""
-    from adaptflight.report.figures import plot_reference_norms
+    """Write the report figures as PNG files: ||G_d G_1||_L1 vs K (Figs. 10.1/10.2, 13.6) and
+    the S3/S4 pitch errors of every scheme."""
+    from adaptflight.report import figures as fg
 
-    path = plot_reference_norms(f"{out}/l1_reference_norm_vs_K.png")
-    typer.echo(f"wrote {path}")
+    paths = [
+        fg.plot_reference_norms(f"{out}/l1_reference_norm_vs_K.png"),
+        fg.plot_l1_filter_design(f"{out}/pitch_l1_filter_design.png"),
+        fg.plot_pitch_comparison(f"{out}/pitch_S3_schemes.png", "S3"),
+        fg.plot_pitch_comparison(f"{out}/pitch_S4_schemes.png", "S4"),
+    ]
+    for path in paths:
+        typer.echo(f"wrote {path}")
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -4,6 +4,10 @@
 ``||G_d G_1||_L1`` (``r -> x_ref``, Theorem 10.4.2) against the filter gain ``K`` of
 ``C(s) = K/(s + K)`` for the DC-8 cases of Figs. 10.1 and 10.2; ``inf`` where the reference system
 is unstable, so each curve starts at its threshold (thesis: 223, 225.5, ~25).
+
+``plot_l1_filter_design``: Fig. 13.6, ``||G_d G_1||_L1`` of the pitch L1 design against ``K``.
+``plot_pitch_comparison``: S3/S4 pitch error of every scheme against the desired response, with
+the fault onset marked (Figs. 13.2-13.5, 13.7-13.10, 13.21-13.24).
 """
 
 from __future__ import annotations
@@ -16,7 +20,12 @@ import numpy as np
 from adaptflight.analysis.augmentation import l1_reference_norms
 from adaptflight.plants import dc8_short_period
 
-__all__ = ["reference_norm_curves", "plot_reference_norms"]
+__all__ = [
+    "plot_l1_filter_design",
+    "plot_pitch_comparison",
+    "plot_reference_norms",
+    "reference_norm_curves",
+]
 
 
 def _cases() -> dict[str, tuple[float, np.ndarray]]:
@@ -70,3 +79,73 @@ def plot_reference_norms(path: str | Path, K: np.ndarray | None = None) -> Path:
     fig.savefig(path, dpi=120, bbox_inches="tight")
     plt.close(fig)
     return path
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    fig.clf()
+    return path
+
+
+def plot_l1_filter_design(path: str | Path) -> Path:
+    """Fig. 13.6: ``||G_d G_1||_L1`` against ``K`` (inf where the reference system is unstable),
+    with the chosen K = 9 and the stability limits of ``G_d G_1`` and of ``C(s)`` marked."""
+    from adaptflight.scenarios.pitch_designs import l1_filter_design
+
+    plt = _pyplot()
+    sw = l1_filter_design(np.linspace(0.1, 70.0, 700))
+    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    ax.semilogy(sw.K, np.where(np.isfinite(sw.norm), sw.norm, np.nan), label="||G_d G_1||_L1")
+    ax.axvline(9.0, color="k", ls="--", lw=0.8, label="chosen K = 9")
+    ax.axvline(sw.K_unstable, color="r", ls=":", label=f"G_d G_1 unstable, K = {sw.K_unstable:.1f}")
+    ax.axvline(
+        sw.K_filter_unstable,
+        color="m",
+        ls=":",
+        label=f"C(s) unstable, K = {sw.K_filter_unstable:.1f}",
+    )
+    ax.set_xlabel("filter gain K")
+    ax.set_ylabel("||G_d G_1||_L1")
+    ax.set_title("Pitch L1 filter design (Fig. 13.6; alpha1 = -0.02, alpha2 = 0.21)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    out = _save(fig, path)
+    plt.close(fig)
+    return out
+
+
+def plot_pitch_comparison(path: str | Path, scenario: str = "S4") -> Path:
+    """Pitch error ``Theta_des - Theta`` (deg) of the baseline and each adaptive scheme in S3/S4,
+    with the fault onset marked."""
+    from adaptflight.scenarios import get_scenario, run_pitch
+    from adaptflight.scenarios.pitch_designs import PitchDesign, pitch_controller
+
+    plt = _pyplot()
+    sc = get_scenario(scenario)
+    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    for scheme in ("baseline", "mrac", "l1", "l1pwc"):
+        res = run_pitch(sc, pitch_controller(PitchDesign(scheme=scheme))).result
+        err = np.degrees(res["y"][1, :, 0] - res["y"][0, :, 0])
+        ax.plot(res.t, err, label=scheme)
+    ax.axvline(sc.t_dist, color="k", ls="--", lw=0.8, label="fault onset")
+    ax.set_xlim(sc.t_dist - 1.0, sc.t_dist + 5.0)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("Theta_des - Theta (deg)")
+    kind = "0.077 N m load" if sc.disturbance == "load" else "30 % thrust loss of motor 1"
+    ax.set_title(f"{scenario}: {kind}, worst-case vehicle")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    out = _save(fig, path)
+    plt.close(fig)
+    return out

@@ -534,6 +534,16 @@ def quadrotor_adaptive_checks() -> list[Check]:
                 else "",
             )
         )
+    out.append(
+        Check(
+            "Nominal load: max error (deg), comparison table",
+            "Table 13.10",
+            4.10,
+            met["S3", "baseline"]["max_error"],
+            rel=0.05,
+            erratum="4.10 contradicts 4.61 of Tables 13.1, 13.4 and 13.7 (spec part 4 Sec. 14 item 8)",
+        )
+    )
     # Fig. 13.25: improvement over the nominal controller, %, from the thesis tables (nominal max
     # 4.61) vs ours; image-only figure, so soft
     nominal = {"S3": (1.07, 4.61, 2.80), "S4": (1.11, 14.03, 8.53)}
