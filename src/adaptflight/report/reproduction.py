@@ -541,7 +541,7 @@ def quadrotor_adaptive_checks() -> list[Check]:
             4.10,
             met["S3", "baseline"]["max_error"],
             rel=0.05,
-            erratum="4.10 contradicts 4.61 of Tables 13.1, 13.4 and 13.7 (spec part 4 Sec. 14 item 8)",
+            erratum="4.10 contradicts 4.61 of Tables 13.1, 13.4 and 13.7 (spec part 4 Sec. 14, 8)",
         )
     )
     # Fig. 13.25: improvement over the nominal controller, %, from the thesis tables (nominal max
