@@ -72,6 +72,101 @@ def reproduce(
     )
 
 
+@app.command("list")
+def list_cmd(
+    json_out: bool = typer.Option(False, "--json", help="Machine-readable output."),
+):
+    """List the registered scenarios with a one-line description each."""
+    from adaptflight.scenarios.cases import list_cases
+
+    rows = list_cases()
+    if json_out:
+        typer.echo(json.dumps([{"id": i, "description": d} for i, d in rows], indent=2))
+        return
+    table = Table(title="adaptflight scenarios")
+    table.add_column("id", no_wrap=True)
+    table.add_column("description")
+    for i, d in rows:
+        table.add_row(i, d)
+    Console(width=130).print(table)
+
+
+def _versions() -> dict:
+    import platform
+
+    import control
+    import scipy
+
+    return {
+        "adaptflight": __version__,
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+        "control": control.__version__,
+        "python": platform.python_version(),
+    }
+
+
+@app.command()
+def run(
+    scenario: str = typer.Argument(..., help="A scenario id (see 'list') or a TOML case file."),
+    set_: list[str] = typer.Option(
+        None, "--set", help="Change a field: scenario.FIELD=VALUE or design.FIELD=VALUE (TOML)."
+    ),
+    json_out: bool = typer.Option(False, "--json", help="Print the result as JSON."),
+    plot: str = typer.Option(None, "--plot", help="Write a time-response plot to this file."),
+    out: str = typer.Option(None, "--out", help="Directory for result.json (and the plot)."),
+):
+    """Run one scenario and print its metrics beside the thesis's values."""
+    from pathlib import Path
+
+    from adaptflight.errors import DimensionError, ParameterError
+    from adaptflight.scenarios.cases import (
+        get_case,
+        load_case_file,
+        parse_set,
+        run_case,
+        with_overrides,
+    )
+
+    try:
+        is_file = scenario.endswith(".toml")
+        case = load_case_file(scenario) if is_file else get_case(scenario)
+        if set_:
+            case = with_overrides(case, parse_set(set_))
+    except (ParameterError, DimensionError) as exc:
+        typer.echo(f"error: {exc}", err=True)
+        raise typer.Exit(2) from None
+    res = run_case(case)
+    doc = res.as_dict(_versions())
+    if out is not None:
+        Path(out).mkdir(parents=True, exist_ok=True)
+        (Path(out) / "result.json").write_text(json.dumps(doc, indent=2))
+        if plot is None:
+            plot = str(Path(out) / f"{case.id}.png")
+    if plot is not None:
+        from adaptflight.report.figures import plot_case
+
+        plot_case(res, plot)
+    if json_out:
+        typer.echo(json.dumps(doc, indent=2))
+        return
+    console = Console(width=110)
+    console.print(f"[bold]{case.id}[/]: {case.description}")
+    table = Table()
+    for col in ("metric", "ours", "thesis", "ratio"):
+        table.add_column(col, justify="left" if col == "metric" else "right")
+    for k, v in doc["metrics"].items():
+        th = doc["thesis"].get(k)
+        num = isinstance(v, int | float)
+        ratio = f"{v / th:.3f}" if th and num else "-"
+        ours = f"{v:.4g}" if num else str(v)
+        table.add_row(k, ours, "-" if th is None else f"{th:g}", ratio)
+    console.print(table)
+    if case.source:
+        console.print(f"thesis: {case.source}")
+    console.print(f"status: {res.status}")
+
+
 @app.command()
 def dc8(
     design: str = typer.Option("l1", help="baseline, mrac or l1 (Sec. 9.5 / 10.6)."),

@@ -21,6 +21,7 @@ from adaptflight.analysis.augmentation import l1_reference_norms
 from adaptflight.plants import dc8_short_period
 
 __all__ = [
+    "plot_case",
     "plot_l1_filter_design",
     "plot_pitch_comparison",
     "plot_reference_norms",
@@ -146,6 +147,45 @@ def plot_pitch_comparison(path: str | Path, scenario: str = "S4") -> Path:
     ax.set_title(f"{scenario}: {kind}, worst-case vehicle")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
+    out = _save(fig, path)
+    plt.close(fig)
+    return out
+
+
+def plot_case(res, path: str | Path) -> Path:
+    """Time response of a case (:class:`~adaptflight.scenarios.cases.CaseResult`): the regulated
+    output with its reference, the command, and the estimates when there are any; the fault
+    onset marked."""
+    plt = _pyplot()
+    r, sc = res.result, res.case.scenario
+    keys = [k for k in ("theta", "lambda", "omega", "sigma", "zeta") if k in r.signals]
+    fig, axes = plt.subplots(3 if keys else 2, 1, figsize=(8, 7 if keys else 5), sharex=True)
+    y = r["y"][0]
+    if y.shape[1] >= 12:  # 6-DOF: position (m) and attitude (deg)
+        axes[0].plot(r.t, -y[:, 2], label="altitude (m)")
+        axes[0].plot(r.t, y[:, 0], label="North (m)")
+        axes[0].plot(r.t, y[:, 1], label="East (m)")
+    else:
+        scale = 1.0 if type(sc).__name__ == "DC8Scenario" else 180 / np.pi
+        axes[0].plot(r.t, scale * r["y"][0, :, 0], label="output (deg)")
+        axes[0].plot(r.t, scale * r["r"][0, :, 0], "--", label="reference (deg)")
+    axes[1].plot(r.t, r["u"][0], lw=0.8)
+    axes[1].set_ylabel("command u")
+    if keys:
+        for k in keys:
+            v = r[k][0]
+            for j in range(v.shape[1]):
+                axes[2].plot(r.t, v[:, j], lw=0.8, label=f"{k}_hat[{j}]")
+        axes[2].set_ylabel("estimates")
+        axes[2].legend(fontsize=7, ncol=3)
+    onset = getattr(sc, "t_dist", None) or getattr(sc, "t_loss", None)
+    for ax in axes:
+        if onset is not None and getattr(sc, "disturbance", "x") is not None:
+            ax.axvline(onset, color="k", ls=":", lw=0.8)
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=8)
+    axes[0].set_title(f"{res.case.id} ({res.status})")
+    axes[-1].set_xlabel("t (s)")
     out = _save(fig, path)
     plt.close(fig)
     return out

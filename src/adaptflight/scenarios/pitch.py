@@ -116,6 +116,12 @@ class PitchScenario:
         vehicle(self.vehicle)
         if self.desired not in ("self", "nominal"):
             raise ParameterError(describe("desired", "'self' or 'nominal'", self.desired))
+        for name in ("t_end", "t_dist"):  # controller ticks are 0.01 s (Sec. 12.2.4)
+            v = getattr(self, name)
+            if not (v >= 0 and abs(v * 100 - round(v * 100)) < 1e-6):
+                raise ParameterError(describe(name, "a multiple of the 0.01 s period, >= 0", v))
+        if self.disturbance is not None and not self.t_dist < self.t_end:
+            raise ParameterError(describe("t_dist", f"before t_end = {self.t_end}", self.t_dist))
         if self.reference not in ("step", "pulse"):
             raise ParameterError(describe("reference", "'step' or 'pulse'", self.reference))
         if self.disturbance not in (None, "load", "loss"):

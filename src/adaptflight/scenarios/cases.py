@@ -1,0 +1,421 @@
+"""Named cases: a scenario, a design and the thesis's values, run by one function.
+
+Ids follow ``<vehicle>-<scenario>-<scheme>``: ``pitch-load-mrac``, ``pitch-loss-l1pwc``,
+``pitch-step-nominal``, ``aircraft-l1-k300``, ``quad-thrustloss-l1``, ``rig-steady-l1``, ...
+(:func:`list_cases`). Every metric key carries its unit (``reaction_time_s``,
+``max_error_deg``, ...). :func:`with_overrides` changes any field of the scenario or the design
+by a dotted path (``scenario.t_end``, ``design.K``), validated against the field's type (pydantic)
+and then by the dataclass itself; :func:`load_case_file` reads the same from a TOML file.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+import typing
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pydantic
+
+from adaptflight.errors import ParameterError, describe
+from adaptflight.scenarios.dc8 import DC8Scenario, run_dc8
+from adaptflight.scenarios.full_vehicle import FullVehicleScenario, run_full_vehicle
+from adaptflight.scenarios.pitch import PitchScenario, run_pitch
+from adaptflight.scenarios.pitch_designs import PitchDesign, pitch_controller
+from adaptflight.scenarios.rig import RigScenario, run_rig
+
+__all__ = [
+    "CASES",
+    "Case",
+    "CaseResult",
+    "ConfigError",
+    "get_case",
+    "list_cases",
+    "load_case_file",
+    "run_case",
+    "with_overrides",
+]
+
+
+class ConfigError(ParameterError):
+    """An invalid case configuration (names the file, the field, the value and the rule)."""
+
+
+@dataclass(frozen=True)
+class Case:
+    """A runnable case.
+
+    Attributes
+    ----------
+    id : str
+    description : str
+        One line.
+    scenario : PitchScenario, DC8Scenario, FullVehicleScenario or RigScenario
+    design : PitchDesign, optional
+        Pitch cases only.
+    thesis : mapping of str -> float
+        Thesis values by metric key (same keys and units as the metrics).
+    source : str
+        Where the thesis values are printed.
+    """
+
+    id: str
+    description: str
+    scenario: object
+    design: PitchDesign | None = None
+    thesis: Mapping[str, float] = field(default_factory=dict)
+    source: str = ""
+
+
+@dataclass(frozen=True)
+class CaseResult:
+    """``status`` (``ok``, ``diverged``, ``nonfinite``), ``metrics`` (unit in each key) and the
+    simulation ``result``."""
+
+    case: Case
+    status: str
+    metrics: dict
+    result: object
+
+    def as_dict(self, versions: dict | None = None) -> dict:
+        """``{"scenario", "status", "metrics", "thesis", "config", "versions"}`` (JSON-ready)."""
+        return {
+            "scenario": self.case.id,
+            "status": self.status,
+            "metrics": _jsonable(self.metrics),
+            "thesis": {k: float(v) for k, v in self.case.thesis.items()},
+            "thesis_source": self.case.source,
+            "config": config_dict(self.case),
+            "versions": versions or {},
+        }
+
+
+def _jsonable(v):
+    if isinstance(v, dict):
+        return {k: _jsonable(x) for k, x in v.items()}
+    if isinstance(v, list | tuple | np.ndarray):
+        return [_jsonable(x) for x in v]
+    if isinstance(v, np.generic):
+        return v.item()
+    if isinstance(v, float) and not math.isfinite(v):
+        return None if math.isnan(v) else ("inf" if v > 0 else "-inf")
+    if dataclasses.is_dataclass(v) and not isinstance(v, type):
+        return {f.name: _jsonable(getattr(v, f.name)) for f in dataclasses.fields(v)}
+    return v
+
+
+def config_dict(case: Case) -> dict:
+    """The scenario's and design's fields (JSON-ready)."""
+    out = {"scenario": {"type": type(case.scenario).__name__, **_jsonable(case.scenario)}}
+    if case.design is not None:
+        d = _jsonable(case.design)
+        d.pop("params", None)
+        out["design"] = d
+    return out
+
+
+# -- the registry ------------------------------------------------------------------------------
+
+_S3 = PitchScenario(
+    name="S3",
+    vehicle="worst",
+    reference="pulse",
+    amplitude_deg=30.0,
+    prefilter=True,
+    disturbance="load",
+    t_end=20.0,
+)
+_S4 = dataclasses.replace(_S3, name="S4", disturbance="loss")
+_TABLES = {  # (reaction s, max deg, average deg, sup e rad/s or None), source
+    ("load", "baseline"): ((1.07, 4.61, 2.80, None), "Table 13.1"),
+    ("loss", "baseline"): ((1.11, 14.03, 8.53, None), "Table 13.2"),
+    ("load", "mrac"): ((0.32, 0.91, 0.25, 0.12), "Table 13.1, Sec. 13.2.5"),
+    ("loss", "mrac"): ((0.31, 2.71, 1.04, None), "Table 13.2 (sup e printed 3.5: erratum)"),
+    ("load", "l1"): ((0.35, 0.93, 0.37, 0.04), "Table 13.4"),
+    ("loss", "l1"): ((0.36, 2.78, 1.10, 0.11), "Table 13.5"),
+    ("load", "l1pwc"): ((0.48, 0.91, 0.40, 0.19), "Table 13.7"),
+    ("loss", "l1pwc"): ((0.47, 2.71, 1.20, 0.2), "Table 13.8"),
+}
+_SCHEME_TEXT = {
+    "baseline": "the cascaded PID baseline alone",
+    "mrac": "MRAC with the observer-like reference model (Sec. 13.2)",
+    "l1": "L1 with the observer-like predictor (Sec. 13.3)",
+    "l1pwc": "L1 piecewise constant (Sec. 13.5)",
+    "backstepping": "the backstepping baseline alone (Sec. 13.7.1)",
+    "backstepping-l1pwc": "backstepping + L1 piecewise constant (Sec. 13.7.3)",
+}
+
+
+def _pitch_cases() -> dict[str, Case]:
+    out = {
+        "pitch-step-nominal": Case(
+            "pitch-step-nominal",
+            "S1: 10-deg pitch step, nominal vehicle, baseline (Fig. 12.6)",
+            PitchScenario(name="S1", vehicle="nominal"),
+            PitchDesign(scheme="baseline"),
+            {"settling_time_s": 1.8},
+            "Fig. 12.6 (about 1.8 s)",
+        ),
+        "pitch-step-worst": Case(
+            "pitch-step-worst",
+            "S2: 10-deg pitch step, worst-case vehicle (Table 12.8), baseline",
+            PitchScenario(name="S2", vehicle="worst"),
+            PitchDesign(scheme="baseline"),
+        ),
+    }
+    for kind, sc in (("load", _S3), ("loss", _S4)):
+        what = "0.077 N m load" if kind == "load" else "30 % thrust loss of motor 1"
+        for scheme, text in _SCHEME_TEXT.items():
+            cid = f"pitch-{kind}-{scheme}"
+            vals, src = _TABLES.get((kind, scheme), ((None,) * 4, ""))
+            keys = (
+                "reaction_time_s",
+                "max_error_deg",
+                "mean_error_deg",
+                "observer_error_max_rad_s",
+            )
+            thesis = {k: v for k, v in zip(keys, vals, strict=True) if v is not None}
+            out[cid] = Case(
+                cid, f"{sc.name}: {what} at 7 s, worst case, {text}", sc,
+                PitchDesign(scheme=scheme), thesis, src,
+            )  # fmt: skip
+    return out
+
+
+def _other_cases() -> dict[str, Case]:
+    return {
+        "aircraft-baseline": Case(
+            "aircraft-baseline",
+            "DC-8 short period, uncertain plant, baseline alone (diverges, Sec. 9.5)",
+            DC8Scenario(design="baseline", t_end=5.0),
+        ),
+        "aircraft-mrac-pulse": Case(
+            "aircraft-mrac-pulse",
+            "DC-8: augmented MRAC, 1-deg pulse wave (Sec. 9.5)",
+            DC8Scenario(design="mrac", reference="pulse", t_end=40.0),
+        ),
+        "aircraft-mrac-sines": Case(
+            "aircraft-mrac-sines",
+            "DC-8: augmented MRAC, sum of sines (PE; estimates converge, Sec. 9.5)",
+            DC8Scenario(design="mrac", reference="sines", t_end=40.0),
+        ),
+        **{
+            f"aircraft-l1-k{int(k)}": Case(
+                f"aircraft-l1-k{int(k)}",
+                f"DC-8: augmented L1, C(s) = K/(s+K), K = {int(k)} (Sec. 10.6)",
+                DC8Scenario(design="l1", K=k, t_end=5.0 if k == 55 else 20.0),
+            )
+            for k in (55.0, 300.0, 1000.0)
+        },
+        "quad-thrustloss-l1": Case(
+            "quad-thrustloss-l1",
+            "6-DOF: climb to 1 m, 50 % thrust loss of motor 1 at 7 s, L1 on 3 axes (Sec. 13.4)",
+            FullVehicleScenario(adaptive=True),
+            thesis={"altitude_drop_m": 0.8, "observer_error_max_rad_s": 0.12},
+            source="Sec. 13.4, Figs. 13.17-13.20",
+        ),
+        "quad-thrustloss-baseline": Case(
+            "quad-thrustloss-baseline",
+            "6-DOF: the same fault, baseline alone",
+            FullVehicleScenario(adaptive=False),
+        ),
+        **{
+            f"rig-{exp}-{s}": Case(
+                f"rig-{exp}-{s}",
+                f"Pitch rig (Ch. 14), {'steady state' if exp == 'steady' else '28-deg pulse'},"
+                f" -12 % throttle on motor 2, {'L1 (Sec. 14.2)' if s == 'l1' else 'baseline'}",
+                RigScenario(experiment=exp, adaptive=s == "l1"),
+            )
+            for exp in ("steady", "pulse")
+            for s in ("l1", "baseline")
+        },
+    }
+
+
+CASES: dict[str, Case] = {**_pitch_cases(), **_other_cases()}
+
+
+def get_case(case_id: str) -> Case:
+    """The registered case ``case_id``."""
+    try:
+        return CASES[case_id]
+    except KeyError:
+        raise ConfigError(describe("scenario", f"one of {sorted(CASES)}", case_id)) from None
+
+
+def list_cases() -> list[tuple[str, str]]:
+    """``(id, description)`` of every registered case, sorted."""
+    return [(k, CASES[k].description) for k in sorted(CASES)]
+
+
+# -- running ---------------------------------------------------------------------------------
+
+_PITCH_KEYS = {
+    "reaction_time": "reaction_time_s",
+    "max_error": "max_error_deg",
+    "average_error": "mean_error_deg",
+    "observer_error_max": "observer_error_max_rad_s",
+    "settling_time": "settling_time_s",
+    "overshoot": "overshoot_pct",
+}
+
+
+def run_case(case: Case) -> CaseResult:
+    """Run ``case`` and return its metrics (units in the keys)."""
+    sc = case.scenario
+    if isinstance(sc, PitchScenario):
+        d = case.design or PitchDesign(scheme="baseline")
+        desired = None
+        if d.scheme.startswith("backstepping") and sc.desired == "nominal":
+            desired = pitch_controller(d.with_(scheme="backstepping"), prefilter=sc.prefilter)
+        out = run_pitch(
+            sc, pitch_controller(d, prefilter=sc.prefilter, u_sat=sc.u_sat), desired=desired
+        )
+        met = {}
+        for k, v in out.metrics.items():
+            v = float(np.ravel(v)[0])
+            met[_PITCH_KEYS.get(k, k)] = v
+        res = out.result
+    elif isinstance(sc, DC8Scenario):
+        out = run_dc8(sc)
+        res = out.result
+        met = {"max_error_deg": out.window_max(0.0, sc.t_end)}
+        for k, v in out.final_estimates().items():
+            met[f"final_{k}"] = np.ravel(v).tolist()
+    elif isinstance(sc, FullVehicleScenario):
+        out = run_full_vehicle(sc)
+        res = out.result
+        met = {k: v for k, v in out.metrics.items() if k != "status"}
+    elif isinstance(sc, RigScenario):
+        out = run_rig(sc)
+        res = out.result
+        met = {"mse_deg2": out.metrics["mse_deg2"], "control_l2": out.metrics["control_l2"]}
+    else:  # pragma: no cover - the registry holds only the types above
+        raise ConfigError(describe("scenario", "a known scenario type", type(sc).__name__))
+    return CaseResult(case, str(res.status[0]), met, res)
+
+
+# -- overrides and files -----------------------------------------------------------------------
+
+
+def _field_types(obj) -> dict:
+    hints = typing.get_type_hints(type(obj))
+    return {f.name: hints[f.name] for f in dataclasses.fields(obj) if f.init}
+
+
+def _set_fields(obj, changes: Mapping[str, object], where: str, origin: str):
+    types = _field_types(obj)
+    new = {}
+    for name, value in changes.items():
+        if name not in types or name in ("params", "name"):
+            allowed = sorted(k for k in types if k not in ("params", "name"))
+            raise ConfigError(
+                f"{origin}{where}.{name}: unknown field (value {value!r}); fields: {allowed}"
+            )
+        if isinstance(value, list):  # TOML arrays are lists; the dataclasses hold tuples
+            value = tuple(value)
+        try:
+            new[name] = pydantic.TypeAdapter(types[name]).validate_python(value, strict=True)
+        except pydantic.ValidationError as exc:
+            rule = exc.errors()[0]["msg"]
+            raise ConfigError(
+                f"{origin}{where}.{name}: value {value!r} is invalid ({rule}; type {types[name]})"
+            ) from None
+        if isinstance(new[name], list):
+            new[name] = tuple(new[name])
+    try:
+        return dataclasses.replace(obj, **new)
+    except ParameterError as exc:
+        raise ConfigError(f"{origin}{where}: {exc}") from None
+
+
+def with_overrides(case: Case, overrides: Mapping[str, object], origin: str = "") -> Case:
+    """``case`` with fields changed by dotted paths (``scenario.t_end``, ``design.K``).
+
+    Every change is validated (type of the field, then the dataclass's own rules, e.g. a
+    Hurwitz ``A + L``) before anything runs; errors name the field, the value and the rule.
+    """
+    groups: dict[str, dict] = {"scenario": {}, "design": {}}
+    for path, value in overrides.items():
+        head, _, name = path.partition(".")
+        if head not in groups or not name or "." in name:
+            raise ConfigError(
+                f"{origin}{path}: unknown setting (value {value!r}); use scenario.FIELD or "
+                "design.FIELD"
+            )
+        groups[head][name] = value
+    sc = _set_fields(case.scenario, groups["scenario"], "scenario", origin)
+    design = case.design
+    if groups["design"]:
+        if design is None:
+            raise ConfigError(f"{origin}design: case {case.id!r} has no design to change")
+        design = _set_fields(design, groups["design"], "design", origin)
+    if design is not None and design is not case.design:
+        try:
+            pitch_controller(design, prefilter=getattr(sc, "prefilter", True))
+        except ParameterError as exc:
+            raise ConfigError(f"{origin}design: {exc}") from None
+    return dataclasses.replace(case, scenario=sc, design=design)
+
+
+def parse_set(items: list[str]) -> dict[str, object]:
+    """``["scenario.t_end=30", "design.K=5"]`` -> typed values (TOML syntax; bare words are
+    strings)."""
+    out = {}
+    for item in items:
+        path, eq, raw = item.partition("=")
+        if not eq or not path.strip():
+            raise ConfigError(f"--set {item!r}: expected PATH=VALUE")
+        try:
+            value = tomllib.loads(f"v = {raw.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = raw.strip()
+        out[path.strip()] = value
+    return out
+
+
+def load_case_file(path: str | Path) -> Case:
+    """A case from a TOML file::
+
+        case = "pitch-loss-mrac"      # a registered case to start from (required)
+        [scenario]
+        t_end = 25.0
+        [design]
+        K = 5.0
+
+    Unknown keys, wrong types and invalid values are reported with the file and field; nothing
+    runs until the whole file is valid.
+    """
+    p = Path(path)
+    origin = f"{p}: "
+    try:
+        data = tomllib.loads(p.read_text())
+    except FileNotFoundError:
+        raise ConfigError(f"{p}: no such file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{origin}not valid TOML ({exc})") from None
+    unknown = sorted(set(data) - {"case", "scenario", "design", "description"})
+    if unknown:
+        raise ConfigError(
+            f"{origin}{unknown[0]}: unknown key; allowed: case, description, scenario, design"
+        )
+    if "case" not in data or not isinstance(data["case"], str):
+        raise ConfigError(f"{origin}case: required, the id of a registered case (a string)")
+    try:
+        base = get_case(data["case"])
+    except ConfigError as exc:
+        raise ConfigError(f"{origin}{exc}") from None
+    flat = {}
+    for head in ("scenario", "design"):
+        table = data.get(head, {})
+        if not isinstance(table, dict):
+            raise ConfigError(f"{origin}{head}: must be a table, got {table!r}")
+        flat.update({f"{head}.{k}": v for k, v in table.items()})
+    case = with_overrides(base, flat, origin)
+    if "description" in data:
+        case = dataclasses.replace(case, description=str(data["description"]))
+    return case
