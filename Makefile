@@ -13,7 +13,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/adaptflight reproduce
+	$(BIN)/adaptflight reproduce --quick --out report
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

@@ -33,11 +33,42 @@ def version() -> None:
 def reproduce(
     json_out: bool = typer.Option(False, "--json", help="Machine-readable output."),
     tables: bool = typer.Option(False, "--tables", help="Also every cell of Tables 12.6-12.13."),
+    quick: bool = typer.Option(
+        False, "--quick", help="The judged checks only (no Monte Carlo cells): under 2 minutes."
+    ),
+    out: str = typer.Option(
+        None, "--out", help="Write DIR/report.html, DIR/reproduction.json and DIR/figures/."
+    ),
 ):
-    """Reproduce the thesis's results so far and print them beside the thesis values."""
+    """Reproduce the thesis's results and print them beside the thesis values."""
     from adaptflight.report import all_checks
 
-    checks = all_checks(include_tables=tables)
+    checks = all_checks(include_tables=tables or not quick)
+    if out is not None:
+        from adaptflight.report import figures as fg
+        from adaptflight.report.html import write_report
+
+        fdir = f"{out}/figures"
+        figs = {
+            "Figs. 10.1/10.2: DC-8 reference-system gain against K": fg.plot_reference_norms(
+                f"{fdir}/l1_reference_norm_vs_K.png", svg=True
+            ),
+            "Fig. 13.6: pitch L1 filter design": fg.plot_l1_filter_design(
+                f"{fdir}/pitch_l1_filter_design.png", svg=True
+            ),
+            "S3 (load): pitch error of every scheme": fg.plot_pitch_comparison(
+                f"{fdir}/pitch_S3_schemes.png", "S3", svg=True
+            ),
+            "S4 (thrust loss): pitch error of every scheme": fg.plot_pitch_comparison(
+                f"{fdir}/pitch_S4_schemes.png", "S4", svg=True
+            ),
+        }
+        meta = {
+            "command": f"adaptflight reproduce{' --quick' if quick else ''}",
+            "versions": _versions(),
+        }
+        h, j = write_report(checks, out, figs, meta)
+        typer.echo(f"wrote {h} and {j}", err=json_out)
     if json_out:
         typer.echo(json.dumps([c.as_dict() for c in checks], indent=2))
         return

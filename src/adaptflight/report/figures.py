@@ -58,13 +58,9 @@ def reference_norm_curves(K: np.ndarray) -> dict[str, np.ndarray]:
     return out
 
 
-def plot_reference_norms(path: str | Path, K: np.ndarray | None = None) -> Path:
+def plot_reference_norms(path: str | Path, K: np.ndarray | None = None, svg: bool = False) -> Path:
     """Write the ``||G_d G_1||_L1``-vs-``K`` figure to ``path`` (any matplotlib format)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = _pyplot()
     K = np.geomspace(10.0, 1000.0, 120) if K is None else np.asarray(K, float)
     curves = reference_norm_curves(K)
     fig, ax = plt.subplots(figsize=(7.5, 4.5))
@@ -75,11 +71,9 @@ def plot_reference_norms(path: str | Path, K: np.ndarray | None = None) -> Path:
     ax.set_title("Augmented L1 reference system, DC-8 (Thm 10.4.2; Figs. 10.1, 10.2)")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120, bbox_inches="tight")
+    out = _save(fig, path, svg)
     plt.close(fig)
-    return path
+    return out
 
 
 def _pyplot():
@@ -91,15 +85,18 @@ def _pyplot():
     return plt
 
 
-def _save(fig, path) -> Path:
+def _save(fig, path, svg: bool = False) -> Path:
+    """Write ``path`` (and the same figure as ``.svg`` beside it when ``svg``)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120, bbox_inches="tight")
+    if svg:
+        fig.savefig(path.with_suffix(".svg"), bbox_inches="tight")
     fig.clf()
     return path
 
 
-def plot_l1_filter_design(path: str | Path) -> Path:
+def plot_l1_filter_design(path: str | Path, svg: bool = False) -> Path:
     """Fig. 13.6: ``||G_d G_1||_L1`` against ``K`` (inf where the reference system is unstable),
     with the chosen K = 9 and the stability limits of ``G_d G_1`` and of ``C(s)`` marked."""
     from adaptflight.scenarios.pitch_designs import l1_filter_design
@@ -121,12 +118,12 @@ def plot_l1_filter_design(path: str | Path) -> Path:
     ax.set_title("Pitch L1 filter design (Fig. 13.6; alpha1 = -0.02, alpha2 = 0.21)")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
-    out = _save(fig, path)
+    out = _save(fig, path, svg)
     plt.close(fig)
     return out
 
 
-def plot_pitch_comparison(path: str | Path, scenario: str = "S4") -> Path:
+def plot_pitch_comparison(path: str | Path, scenario: str = "S4", svg: bool = False) -> Path:
     """Pitch error ``Theta_des - Theta`` (deg) of the baseline and each adaptive scheme in S3/S4,
     with the fault onset marked."""
     from adaptflight.scenarios import get_scenario, run_pitch
@@ -147,12 +144,12 @@ def plot_pitch_comparison(path: str | Path, scenario: str = "S4") -> Path:
     ax.set_title(f"{scenario}: {kind}, worst-case vehicle")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    out = _save(fig, path)
+    out = _save(fig, path, svg)
     plt.close(fig)
     return out
 
 
-def plot_case(res, path: str | Path) -> Path:
+def plot_case(res, path: str | Path, svg: bool = False) -> Path:
     """Time response of a case (:class:`~adaptflight.scenarios.cases.CaseResult`): the regulated
     output with its reference, the command, and the estimates when there are any; the fault
     onset marked."""
@@ -186,6 +183,6 @@ def plot_case(res, path: str | Path) -> Path:
     axes[0].legend(fontsize=8)
     axes[0].set_title(f"{res.case.id} ({res.status})")
     axes[-1].set_xlabel("t (s)")
-    out = _save(fig, path)
+    out = _save(fig, path, svg)
     plt.close(fig)
     return out

@@ -22,6 +22,7 @@ __all__ = [
     "all_checks",
     "monte_carlo_table_checks",
     "nominal_design_checks",
+    "experiment_checks",
     "quadrotor_adaptive_checks",
     "robustness_checks",
     "scenario_checks",
@@ -606,6 +607,41 @@ def quadrotor_adaptive_checks() -> list[Check]:
     return out
 
 
+def experiment_checks() -> list[Check]:
+    """Sec. 13.4 (full vehicle, FS1 with L1) and Ch. 14 (the pitch rig replays)."""
+    from adaptflight.scenarios.full_vehicle import FullVehicleScenario, run_full_vehicle
+    from adaptflight.scenarios.rig import RigScenario, ThrottleModel, run_rig
+
+    fs1 = run_full_vehicle(FullVehicleScenario()).metrics
+    tm = ThrottleModel()
+    rig = {
+        (e, a): run_rig(RigScenario(experiment=e, adaptive=a)).metrics
+        for e in ("steady", "pulse")
+        for a in (True, False)
+    }
+
+    def ratio(e, key):
+        return rig[e, True][key] / rig[e, False][key]
+
+    return [
+        Check("FS1 with L1: altitude drop (m)", "Sec. 13.4, Fig. 13.17", 0.8,
+              fs1["altitude_drop_m"], abs_=0.3),
+        Check("FS1 with L1: max observer error p (rad/s)", "Sec. 13.4, Fig. 13.20", 0.12,
+              fs1["observer_error_max_rad_s"][0], rel=0.5),
+        Check("rig: hover throttle T_h (%)", "Eq. (14.3)", 50.96, tm.hover_throttle, abs_=0.01),
+        Check("rig: thrust fraction gamma^2 at d = -12 %", "Sec. 14.1 (about 34 % loss)", 0.66,
+              tm.gamma(-12.0) ** 2, abs_=0.002),
+        Check("rig E1: MSE adaptive / nominal", "Sec. 14.3 (40/50.2; printed 0.72)", 40 / 50.2,
+              ratio("steady", "mse_deg2"), soft=True, soft_reason="qualitative: ratio < 1"),
+        Check("rig E1: control L2 adaptive / nominal", "Sec. 14.3 (3.42/3.49)", 3.42 / 3.49,
+              ratio("steady", "control_l2"), rel=0.1),
+        Check("rig E2: MSE adaptive / nominal", "Sec. 14.3 (19.43/23.77)", 19.43 / 23.77,
+              ratio("pulse", "mse_deg2"), soft=True, soft_reason="qualitative: ratio < 1"),
+        Check("rig E2: control L2 adaptive / nominal", "Sec. 14.3 (4.08/3.90)", 4.08 / 3.90,
+              ratio("pulse", "control_l2"), rel=0.1),
+    ]  # fmt: skip
+
+
 def all_checks(include_tables: bool = False) -> list[Check]:
     """Every reproduction check implemented so far (``include_tables``: every Monte Carlo cell)."""
     from adaptflight.analysis.monte_carlo import monte_carlo_margins
@@ -614,6 +650,7 @@ def all_checks(include_tables: bool = False) -> list[Check]:
     out = nominal_design_checks() + scenario_checks() + robustness_checks(mc)
     out += augmentation_checks()
     out += quadrotor_adaptive_checks()
+    out += experiment_checks()
     if include_tables:
         out += monte_carlo_table_checks(mc)
     return out
