@@ -199,6 +199,48 @@ def run(
 
 
 @app.command()
+def campaign(
+    file: str = typer.Argument(..., help="Campaign file (TOML): case, kind, runs, seed, ..."),
+    out: str = typer.Option(None, "--out", help="Output directory (default: the campaign name)."),
+    scheduler: str = typer.Option(
+        None, "--scheduler", help="Dask scheduler address (tcp://host:port); default in-process."
+    ),
+    resume: bool = typer.Option(False, "--resume", help="Continue an interrupted campaign."),
+    max_shards: int = typer.Option(None, "--max-shards", help="Stop after this many shards."),
+):
+    """Run a Monte Carlo or sweep campaign into Parquet shards plus a manifest (resumable)."""
+    from adaptflight.campaigns import load_campaign, run_campaign
+    from adaptflight.errors import DimensionError, ParameterError
+
+    try:
+        cfg = load_campaign(file)
+        res = run_campaign(
+            cfg, out or cfg.name, resume=resume, scheduler=scheduler, progress=True,
+            max_shards=max_shards,
+        )  # fmt: skip
+    except (ParameterError, DimensionError) as exc:
+        typer.echo(f"error: {exc}", err=True)
+        raise typer.Exit(2) from None
+    man = res.manifest
+    done = [s for s in man["shards"] if s["state"] == "done"]
+    rows = sum(s["rows"] for s in done)
+    failed = sum(s["failed"] for s in done)
+    state = "complete" if res.complete else f"{len(done)}/{len(man['shards'])} shards"
+    typer.echo(f"{cfg.name}: {rows} runs ({failed} failed), {state}, in {res.out}")
+    if done:
+        import pyarrow.compute as pc
+
+        tab = res.table()
+        for col in tab.column_names:
+            if (
+                col.endswith(("_s", "_deg", "_rad_s", "_m"))
+                and tab.schema.field(col).type != "string"
+            ):
+                c = tab.column(col)
+                typer.echo(f"  {col}: mean {pc.mean(c).as_py():.4g}, max {pc.max(c).as_py():.4g}")
+
+
+@app.command()
 def dc8(
     design: str = typer.Option("l1", help="baseline, mrac or l1 (Sec. 9.5 / 10.6)."),
     reference: str = typer.Option("pulse", help="pulse (1 deg, 10 s) or sines."),

@@ -7,6 +7,7 @@ from adaptflight.scenarios.pitch import (
     ScenarioOutcome,
     literal_load,
     run_pitch,
+    run_pitch_batch,
     vehicle,
 )
 from adaptflight.scenarios.registry import SCENARIOS, get_scenario, list_scenarios
@@ -23,5 +24,6 @@ __all__ = [
     "literal_load",
     "run_dc8",
     "run_pitch",
+    "run_pitch_batch",
     "vehicle",
 ]

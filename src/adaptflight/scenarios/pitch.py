@@ -35,6 +35,7 @@ __all__ = [
     "ScenarioOutcome",
     "literal_load",
     "run_pitch",
+    "run_pitch_batch",
     "vehicle",
 ]
 
@@ -210,3 +211,86 @@ def run_pitch(
     if "e" in res.signals:
         out["observer_error_max"] = float(np.nanmax(np.abs(res["e"][0])))
     return ScenarioOutcome(sc, res, out)
+
+
+_VEHICLE_FIELDS = ("inertia", "damping", "tau_motor", "effectiveness")
+
+
+def run_pitch_batch(
+    sc: PitchScenario, controller=None, vehicles: dict | None = None, *, desired=None
+) -> dict[str, np.ndarray]:
+    """Metrics of a disturbance scenario for ``n`` vehicles at once (Monte Carlo, campaigns).
+
+    Parameters
+    ----------
+    sc : PitchScenario
+        With ``disturbance`` "load" or "loss".
+    controller : controller, optional
+        Default the nominal cascade; its per-run parameters (if any) must have length ``n``.
+    vehicles : dict of str -> ndarray (n,), optional
+        Per-run pitch-axis ``inertia``, ``damping``, ``tau_motor``, ``effectiveness`` (missing
+        ones from ``sc.vehicle``); default one vehicle.
+    desired : controller, optional
+        As in :func:`run_pitch` (with ``sc.desired = "nominal"``).
+
+    Returns
+    -------
+    dict of str -> ndarray (n,)
+        ``reaction_time``, ``max_error``, ``average_error`` (s, deg), ``observer_error_max``
+        (rad/s, nan without an observer) and ``status`` (a run fails if its disturbed or its
+        desired run fails; the batch never raises for one run).
+    """
+    if sc.disturbance not in ("load", "loss"):
+        raise ParameterError(
+            describe("disturbance", "'load' or 'loss' for a batch", sc.disturbance)
+        )
+    vehicles = dict(vehicles or {})
+    unknown = sorted(set(vehicles) - set(_VEHICLE_FIELDS))
+    if unknown:
+        raise ParameterError(describe("vehicles", f"keys among {_VEHICLE_FIELDS}", unknown))
+    n = max((np.size(v) for v in vehicles.values()), default=1)
+    params = vehicle(sc.vehicle)
+    nominal_ctrl = CascadeAxisController(
+        u_sat=sc.u_sat, prefilter_bandwidth=2 * math.pi if sc.prefilter else None
+    )
+    ctrl = nominal_ctrl if controller is None else controller
+    if desired is not None:
+        nominal_ctrl = desired
+    # run i disturbed, run n + i its undisturbed twin (same vehicle)
+    plant = PitchAxisPlant(
+        params=params, **{k: np.tile(np.broadcast_to(v, (n,)), 2) for k, v in vehicles.items()}
+    )
+    on = np.r_[np.ones(n), np.zeros(n)]
+    if sc.disturbance == "load":
+        m = CALIBRATED_LOAD if sc.load_moment_mode == "calibrated" else literal_load(params)
+        ev = DisturbanceStep(time=sc.t_dist, value=m * on)
+    else:
+        ev = MotorLoss(time=sc.t_dist, motor=1, fraction=sc.loss_fraction * on)
+    cfg = SimConfig(t_end=sc.t_end, log=("y", "e"))
+    cmd = CommandPath(delay_samples=sc.delay_samples)
+    ref = _reference(sc)
+    res = simulate(
+        Loop(plant=plant, controller=ctrl, reference=ref, command=cmd, events=(ev,)),
+        cfg,
+        n_runs=2 * n,
+    )
+    y = res["y"][:, :, 0]
+    ok = res.ok[:n] & res.ok[n:]
+    if sc.desired == "nominal" and (controller is not None or desired is not None):
+        twin = replace(plant, **{k: np.broadcast_to(v, (n,)) for k, v in vehicles.items()})
+        des = simulate(Loop(plant=twin, controller=nominal_ctrl, reference=ref, command=cmd),
+                       replace(cfg, log=("y",)), n_runs=n)  # fmt: skip
+        y_des, ok = des["y"][:, :, 0], ok & des.ok
+    else:
+        y_des = y[n:]
+    met = disturbance_metrics(res.t, y[:n], y_des, sc.t_dist, scale=180 / math.pi)
+    out = {k: np.where(ok, v, np.nan) for k, v in met.items()}
+    e = res.signals.get("e")
+    out["observer_error_max"] = (
+        np.where(ok, np.nanmax(np.abs(e[:n]), axis=(1, 2)), np.nan)
+        if e is not None
+        else np.full(n, np.nan)
+    )
+    status = np.where(res.status[:n] != "ok", res.status[:n], res.status[n:])
+    out["status"] = status.astype(str)
+    return out
