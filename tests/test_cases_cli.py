@@ -129,3 +129,32 @@ def test_overrides_validate_before_running():
     assert case.design.gammas == (1, 1, 1, 2)
     with pytest.raises(ConfigError, match="gammas must be 4 gains"):
         with_overrides(get_case("pitch-load-mrac"), parse_set(["design.gammas=[1.0]"]))
+
+
+def test_tdm_command():
+    # Table 13.12 procedure through the CLI: the nominal cascade 0.075 / 0.045 s at 5 ms
+    # (docs/reproduction.md; thesis 0.07 / 0.03 at 10 ms, abs 0.01)
+    res = RUNNER.invoke(app, ["tdm", "pitch-load-baseline", "--json"])
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.output)
+    assert doc["margins_s"]["nominal"] == pytest.approx(0.07, abs=0.01)
+    assert doc["margins_s"]["worst"] == pytest.approx(0.03, abs=0.015)
+    assert len(doc["delays_s"]["nominal"]) == 21
+    bad = RUNNER.invoke(app, ["tdm", "aircraft-l1-k300"])
+    assert bad.exit_code == 2 and "a pitch case" in bad.output
+    bad = RUNNER.invoke(app, ["tdm", "pitch-load-l1", "--resolution", "0.003"])
+    assert bad.exit_code == 2 and "resolution: value 0.003 is invalid" in bad.output
+
+
+def test_design_l1_filter_command():
+    # Fig. 13.6 (thesis ~61, spec [R] 63.4) and Thm 10.4.2 (Fig. 10.1: 223 with the flipped sign)
+    res = RUNNER.invoke(app, ["design", "l1-filter", "pitch-load-l1", "--json"])
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.output)
+    assert doc["K_GdG1_unstable"] == pytest.approx(61.0, abs=4.0)
+    assert doc["norm_GdG1_at_K"] == pytest.approx(2.0, rel=0.05)
+    res = RUNNER.invoke(app, ["design", "l1-filter", "aircraft-l1-k300", "--json"])
+    doc = json.loads(res.output)
+    assert doc["K_min_Lambda_0.5_flipped_sign"] == pytest.approx(223.0, abs=0.5)
+    bad = RUNNER.invoke(app, ["design", "l1-filter", "pitch-load-mrac"])
+    assert bad.exit_code == 2 and "an L1 case" in bad.output

@@ -41,7 +41,12 @@ def test_report_files(report):
     doc = json.loads((report / "reproduction.json").read_text())
     assert doc["meta"]["versions"]["adaptflight"] and len(doc["checks"]) > 50
     assert {c["status"] for c in doc["checks"]} <= {"match", "differs", "erratum", "soft"}
-    for name in ("pitch_l1_filter_design", "pitch_S4_schemes", "l1_reference_norm_vs_K"):
+    names = (
+        "pitch_l1_filter_design", "pitch_S4_schemes", "l1_reference_norm_vs_K", "bode_inner_y",
+        "delay_margin_curves", "improvements_fig_13_25", "monte_carlo_S4_max_error",
+        "fs1_trajectory_3d",
+    )  # fmt: skip
+    for name in names:
         assert (report / "figures" / f"{name}.png").stat().st_size > 10_000
         assert (report / "figures" / f"{name}.svg").read_text().lstrip().startswith("<?xml")
     page = (report / "report.html").read_text()
@@ -55,7 +60,8 @@ def test_report_in_headless_chromium(report):
     assert dom.returncode == 0, dom.stderr[-2000:]
     body = re.search(r"<body[^>]*>", dom.stdout).group(0)
     assert 'data-loaded="yes"' in body  # the load handler ran: no script error before it
-    assert 'data-images-ok="4"' in body  # all four embedded figures decoded
+    n_img = dom.stdout.count("<img")
+    assert n_img >= 9 and f'data-images-ok="{n_img}"' in body  # every embedded figure decoded
     assert "Uncaught" not in dom.stderr
     assert dom.stdout.count("<table") >= 5 and dom.stdout.count("<tr>") > 80
     shot = report / "screenshot.png"

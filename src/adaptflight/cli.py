@@ -48,21 +48,7 @@ def reproduce(
         from adaptflight.report import figures as fg
         from adaptflight.report.html import write_report
 
-        fdir = f"{out}/figures"
-        figs = {
-            "Figs. 10.1/10.2: DC-8 reference-system gain against K": fg.plot_reference_norms(
-                f"{fdir}/l1_reference_norm_vs_K.png", svg=True
-            ),
-            "Fig. 13.6: pitch L1 filter design": fg.plot_l1_filter_design(
-                f"{fdir}/pitch_l1_filter_design.png", svg=True
-            ),
-            "S3 (load): pitch error of every scheme": fg.plot_pitch_comparison(
-                f"{fdir}/pitch_S3_schemes.png", "S3", svg=True
-            ),
-            "S4 (thrust loss): pitch error of every scheme": fg.plot_pitch_comparison(
-                f"{fdir}/pitch_S4_schemes.png", "S4", svg=True
-            ),
-        }
+        figs = fg.all_figures(f"{out}/figures")
         meta = {
             "command": f"adaptflight reproduce{' --quick' if quick else ''}",
             "versions": _versions(),
@@ -196,6 +182,77 @@ def run(
     if case.source:
         console.print(f"thesis: {case.source}")
     console.print(f"status: {res.status}")
+
+
+@app.command()
+def tdm(
+    scenario: str = typer.Argument(..., help="A pitch scenario id, e.g. pitch-load-mrac."),
+    resolution: float = typer.Option(0.005, help="Candidate spacing, s: 0.01 or 0.005."),
+    max_delay: float = typer.Option(0.1, help="Largest extra delay tried, s."),
+    plot: str = typer.Option(None, "--plot", help="Write the delay-margin curves to this file."),
+    json_out: bool = typer.Option(False, "--json", help="Machine-readable output."),
+):
+    """Time-delay margin of a scenario's controller by simulation (Table 13.12), nominal and
+    minimum-phase-margin vehicles, every candidate delay in one batch."""
+    from adaptflight.errors import DimensionError, ParameterError
+    from adaptflight.scenarios.case_analysis import case_delay_margin
+    from adaptflight.scenarios.cases import get_case
+
+    try:
+        res = case_delay_margin(get_case(scenario), resolution=resolution, max_delay=max_delay)
+    except (ParameterError, DimensionError) as exc:
+        typer.echo(f"error: {exc}", err=True)
+        raise typer.Exit(2) from None
+    if plot is not None:
+        from adaptflight.report.figures import plot_delay_margin
+
+        plot_delay_margin({f"{scenario}, {k}": v for k, v in res.items()}, plot)
+    doc = {
+        "scenario": scenario,
+        "resolution_s": resolution,
+        "margins_s": {k: v.margin for k, v in res.items()},
+        "delays_s": {k: v.delays.tolist() for k, v in res.items()},
+        "stable": {k: v.stable.tolist() for k, v in res.items()},
+    }
+    if json_out:
+        typer.echo(json.dumps(doc, indent=2))
+        return
+    for k, v in res.items():
+        typer.echo(f"{scenario}, {k} vehicle: time-delay margin {v.margin:.3f} s")
+
+
+design_app = typer.Typer(help="Design analyses of a scenario's controller.", no_args_is_help=True)
+app.add_typer(design_app, name="design")
+
+
+@design_app.command("l1-filter")
+def design_l1_filter(
+    scenario: str = typer.Argument(..., help="An L1 scenario: pitch-*-l1 or aircraft-l1-*."),
+    plot: str = typer.Option(None, "--plot", help="Write the ||G_d G_1||_L1-vs-K curve (pitch)."),
+    json_out: bool = typer.Option(False, "--json", help="Machine-readable output."),
+):
+    """The L1 filter design behind a scenario: ||G_d G_1||_L1 against K and the stability limits
+    (Fig. 13.6), or the reference-system thresholds of Thm 10.4.2 (Figs. 10.1-10.2)."""
+    from adaptflight.errors import DimensionError, ParameterError
+    from adaptflight.scenarios.case_analysis import case_filter_design
+    from adaptflight.scenarios.cases import get_case
+
+    try:
+        doc = case_filter_design(get_case(scenario))
+    except (ParameterError, DimensionError) as exc:
+        typer.echo(f"error: {exc}", err=True)
+        raise typer.Exit(2) from None
+    if plot is not None and "curve" in doc:
+        from adaptflight.report.figures import plot_l1_filter_design
+
+        plot_l1_filter_design(plot)
+    if json_out:
+        typer.echo(json.dumps(doc, indent=2))
+        return
+    typer.echo(f"{scenario}: {doc['kind']}")
+    for k, v in doc.items():
+        if k not in ("kind", "curve"):
+            typer.echo(f"  {k}: {v:.4g}" if isinstance(v, float) else f"  {k}: {v}")
 
 
 @app.command()

@@ -21,7 +21,13 @@ from adaptflight.analysis.augmentation import l1_reference_norms
 from adaptflight.plants import dc8_short_period
 
 __all__ = [
+    "all_figures",
+    "plot_bode_margins",
     "plot_case",
+    "plot_delay_margin",
+    "plot_histograms",
+    "plot_improvements",
+    "plot_trajectory_3d",
     "plot_l1_filter_design",
     "plot_pitch_comparison",
     "plot_reference_norms",
@@ -186,3 +192,183 @@ def plot_case(res, path: str | Path, svg: bool = False) -> Path:
     out = _save(fig, path, svg)
     plt.close(fig)
     return out
+
+
+def plot_bode_margins(path: str | Path, axis: str = "y", svg: bool = False) -> Path:
+    """Bode plot of the inner (rate) loop of the nominal cascade, with the exact delay of the
+    computation and the ZOH, gain and phase crossovers and margins marked (Table 12.4)."""
+    from adaptflight.analysis import axis_loops
+    from adaptflight.lti import loop_margins
+    from adaptflight.plants.quadrotor import nominal_params
+
+    plt = _pyplot()
+    loops = axis_loops(nominal_params(), axis)
+    L, T = loops.inner_rational, loops.loop_delay
+    m = loop_margins(L, delay=T)
+    w = np.logspace(-1, 3, 800)
+    resp = np.array([complex(L(1j * x)) for x in w]) * np.exp(-1j * w * T)
+    mag = 20 * np.log10(np.abs(resp))
+    ph = np.degrees(np.unwrap(np.angle(resp)))
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7.5, 6), sharex=True)
+    a1.semilogx(w, mag)
+    a1.axhline(0, color="k", lw=0.6)
+    a1.axvline(m.w_gc, color="g", ls=":", label=f"w_gc {m.w_gc:.3g} rad/s")
+    a1.set_ylabel("|L| (dB)")
+    a1.set_title(
+        f"Inner loop {axis.upper()}: GM {m.gain_margin:.3g}, PM {m.phase_margin_deg:.3g} deg, "
+        f"DM {m.delay_margin:.3g} s (Table 12.4)"
+    )
+    a1.legend(fontsize=8)
+    a2.semilogx(w, ph)
+    a2.axhline(-180, color="k", lw=0.6)
+    a2.axvline(m.w_pc, color="r", ls=":", label=f"w_pc {m.w_pc:.3g} rad/s")
+    a2.set_ylabel("phase (deg)")
+    a2.set_xlabel("w (rad/s)")
+    a2.legend(fontsize=8)
+    for a in (a1, a2):
+        a.grid(True, which="both", alpha=0.3)
+    out = _save(fig, path, svg)
+    plt.close(fig)
+    return out
+
+
+def plot_delay_margin(results: dict, path: str | Path, svg: bool = False) -> Path:
+    """Delay-margin curves: final tracking error against the extra delay, per loop (label ->
+    :class:`~adaptflight.analysis.delay_margin.DelayMarginResult`), margins marked."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    for label, r in results.items():
+        err = np.where(np.isfinite(r.tail_error), np.degrees(r.tail_error), np.nan)
+        (line,) = ax.semilogy(1e3 * r.delays, err, "o-", ms=3, label=f"{label}: {r.margin:.3g} s")
+        ax.axvline(1e3 * r.margin, color=line.get_color(), ls=":", lw=0.8)
+    ax.set_xlabel("extra delay (ms)")
+    ax.set_ylabel("max |Theta - target| over the last 5 s (deg)")
+    ax.set_title("Time-delay margin by simulation (Table 13.12)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    out = _save(fig, path, svg)
+    plt.close(fig)
+    return out
+
+
+def plot_histograms(columns: dict, path: str | Path, svg: bool = False) -> Path:
+    """Monte Carlo histograms, one panel per metric (label -> 1-D array, NaN ignored)."""
+    plt = _pyplot()
+    k = len(columns)
+    fig, axes = plt.subplots(1, k, figsize=(3.2 * k, 3.2), squeeze=False)
+    for ax, (label, v) in zip(axes[0], columns.items(), strict=True):
+        v = np.asarray(v, float)
+        ax.hist(v[np.isfinite(v)], bins=40)
+        ax.set_xlabel(label)
+        ax.grid(True, alpha=0.3)
+    axes[0][0].set_ylabel("runs")
+    out = _save(fig, path, svg)
+    plt.close(fig)
+    return out
+
+
+def plot_improvements(percent: dict, path: str | Path, svg: bool = False) -> Path:
+    """Improvement bars like Fig. 13.25: scheme -> (reaction, max, average) percentages."""
+    plt = _pyplot()
+    names = list(percent)
+    x = np.arange(3)
+    wd = 0.8 / max(len(names), 1)
+    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    for i, n in enumerate(names):
+        ax.bar(x + i * wd, percent[n], wd, label=n)
+    ax.set_xticks(x + wd * (len(names) - 1) / 2, ["reaction time", "max error", "average error"])
+    ax.set_ylabel("improvement over the nominal controller (%)")
+    ax.set_ylim(0, 100)
+    ax.grid(True, axis="y", alpha=0.3)
+    ax.legend(fontsize=8)
+    out = _save(fig, path, svg)
+    plt.close(fig)
+    return out
+
+
+def plot_trajectory_3d(res, path: str | Path, svg: bool = False) -> Path:
+    """3-D trajectory (North, East, altitude) of a 6-DOF run (its first run)."""
+    plt = _pyplot()
+    y = res["y"][0]
+    fig = plt.figure(figsize=(6.5, 5.5))
+    ax = fig.add_subplot(projection="3d")
+    ax.plot(y[:, 0], y[:, 1], -y[:, 2])
+    ax.scatter([y[0, 0]], [y[0, 1]], [-y[0, 2]], color="g", label="start")
+    ax.scatter([y[-1, 0]], [y[-1, 1]], [-y[-1, 2]], color="r", label="end")
+    ax.set_xlabel("North (m)")
+    ax.set_ylabel("East (m)")
+    ax.set_zlabel("altitude (m)")
+    ax.legend(fontsize=8)
+    out = _save(fig, path, svg)
+    plt.close(fig)
+    return out
+
+
+def all_figures(out_dir: str | Path, svg: bool = True) -> dict[str, Path]:
+    """Every figure of the reproduction report, written to ``out_dir`` (caption -> PNG path)."""
+    from adaptflight.plants.uncertainty import UncertaintyModel
+    from adaptflight.scenarios import get_scenario, run_pitch, run_pitch_batch
+    from adaptflight.scenarios.case_analysis import case_delay_margin
+    from adaptflight.scenarios.cases import get_case
+    from adaptflight.scenarios.full_vehicle import FullVehicleScenario, run_full_vehicle
+    from adaptflight.scenarios.pitch_designs import PitchDesign, pitch_controller
+    from adaptflight.sim.metrics import improvement
+
+    d = Path(out_dir)
+    figs = {
+        "Table 12.4: Bode plot of the pitch rate loop with its margins": plot_bode_margins(
+            d / "bode_inner_y.png", "y", svg
+        ),
+        "Figs. 10.1/10.2: DC-8 reference-system gain against K": plot_reference_norms(
+            d / "l1_reference_norm_vs_K.png", svg=svg
+        ),
+        "Fig. 13.6: pitch L1 filter design": plot_l1_filter_design(
+            d / "pitch_l1_filter_design.png", svg
+        ),
+        "S3 (load): pitch error of every scheme": plot_pitch_comparison(
+            d / "pitch_S3_schemes.png", "S3", svg
+        ),
+        "S4 (thrust loss): pitch error of every scheme": plot_pitch_comparison(
+            d / "pitch_S4_schemes.png", "S4", svg
+        ),
+    }
+    pct = {}
+    for sc_name in ("S3", "S4"):
+        sc = get_scenario(sc_name)
+        base = run_pitch(sc, pitch_controller(PitchDesign(scheme="baseline"))).metrics
+        for scheme in ("mrac", "l1", "l1pwc"):
+            m = run_pitch(sc, pitch_controller(PitchDesign(scheme=scheme))).metrics
+            keys = ("reaction_time", "max_error", "average_error")
+            pct[f"{scheme.upper()} {sc_name}"] = [
+                float(improvement(base[k], m[k])["percent"]) for k in keys
+            ]
+    figs["Fig. 13.25: improvement over the nominal controller"] = plot_improvements(
+        pct, d / "improvements_fig_13_25.png", svg
+    )
+    tdm = {}
+    for scheme in ("baseline", "mrac", "l1", "l1pwc"):
+        r = case_delay_margin(get_case(f"pitch-load-{scheme}"), ("worst",))
+        tdm[f"{scheme}, worst"] = r["worst"]
+    figs["Table 13.12: delay-margin curves (minimum phi_m vehicle, 5 ms)"] = plot_delay_margin(
+        tdm, d / "delay_margin_curves.png", svg
+    )
+    draw = UncertaintyModel().sample(np.random.default_rng(0), 500)
+    veh = {
+        "inertia": draw["inertia"][:, 1],
+        "damping": draw["damping"][:, 1],
+        "tau_motor": draw["tau_motor"],
+        "effectiveness": draw["k_thrust_ratio"],
+    }
+    s4 = get_scenario("S4")
+    cols = {}
+    for scheme in ("baseline", "mrac"):
+        met = run_pitch_batch(s4, pitch_controller(PitchDesign(scheme=scheme)), veh)
+        cols[f"S4 max error, {scheme} (deg)"] = met["max_error"]
+    figs["Monte Carlo (500 vehicles of Table 12.1): S4 peak error"] = plot_histograms(
+        cols, d / "monte_carlo_S4_max_error.png", svg
+    )
+    fs1 = run_full_vehicle(FullVehicleScenario()).result
+    figs["Sec. 13.4: 6-DOF trajectory, 50 % thrust loss at 7 s, L1 on"] = plot_trajectory_3d(
+        fs1, d / "fs1_trajectory_3d.png", svg
+    )
+    return figs
