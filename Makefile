@@ -3,8 +3,9 @@ PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+API_MODULES := $(addprefix adaptflight.,lti signals plants laws controllers sim analysis scenarios campaigns report)
 
-.PHONY: demo test bench lint clean
+.PHONY: demo test bench lint docs clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -24,6 +25,9 @@ bench: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks examples
 	$(BIN)/ruff format --check src tests benchmarks examples
+
+docs: $(STAMP)
+	$(BIN)/pdoc $(API_MODULES) -o docs/api --docformat numpy
 
 clean:
 	rm -rf $(VENV) build src/*.egg-info .pytest_cache
