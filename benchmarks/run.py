@@ -16,6 +16,10 @@ Targets of issue 6 (quadrotor adaptive augmentation):
 * the full MRAC gain grid (10 values per gain, 10^4 points, worst case, 20 s) under 10 min with
   a progress bar; baseline: the same points as single runs (extrapolated from 20).
 
+Target of issue 7 (campaigns):
+* a 100,000-run Monte Carlo campaign on a 2-worker local Dask cluster reaches at least 80 % of
+  the in-process batched throughput (same campaign, same machine, measured in the same run).
+
 Targets of issue 2:
 * ``l1_norm`` of a 10-state SISO system to rtol 1e-6 in under 20 ms;
 * a 500-point parameter sweep of ``l1_norm`` (Fig. 10.1 / 13.6 kind) in under 10 s;
@@ -433,8 +437,39 @@ def bench_quadrotor_adaptive():
     )
 
 
+def bench_campaign(n_runs=100_000, shard=2500):
+    import tempfile
+
+    from distributed import LocalCluster
+
+    from adaptflight.campaigns import CampaignConfig, run_campaign
+
+    cfg = CampaignConfig(
+        name="bench", case="pitch-loss-mrac", runs=n_runs, shard_size=shard, seed=1
+    )
+    with tempfile.TemporaryDirectory() as d:
+        t0 = time.perf_counter()
+        local = run_campaign(cfg, f"{d}/local")
+        t_local = time.perf_counter() - t0
+        with LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+            dashboard_address=None, silence_logs=50,
+        ) as cluster:  # fmt: skip
+            t0 = time.perf_counter()
+            dask = run_campaign(cfg, f"{d}/dask", scheduler=cluster.scheduler_address)
+            t_dask = time.perf_counter() - t0
+        same = local.table().equals(dask.table())
+    print(
+        f"campaign, {n_runs} MRAC runs of 20 s (S4, Monte Carlo vehicles): in-process "
+        f"{n_runs / t_local:.0f} runs/s ({t_local:.1f} s); 2-worker local Dask "
+        f"{n_runs / t_dask:.0f} runs/s ({t_dask:.1f} s): {100 * t_local / t_dask:.0f} % of the "
+        f"in-process throughput (target >= 80 %); identical tables: {same}"
+    )
+
+
 def main():
     print("adaptflight benchmarks (best of 5, wall clock, this machine)")
+    bench_campaign()
     bench_quadrotor_adaptive()
     bench_laws()
     bench_engine()
