@@ -96,6 +96,21 @@ def test_bad_settings_name_field_value_and_rule(setting, message, tmp_path):
     assert not (tmp_path / "o").exists()  # nothing ran, nothing written
 
 
+@pytest.mark.parametrize(
+    "case, setting, message",
+    [
+        ("aircraft-l1-k300", "scenario.rate=0", "rate must be a positive integer (Hz)"),
+        ("aircraft-l1-k300", "scenario.t_end=20.00001", "t_end must be a multiple of the period"),
+        ("quad-thrustloss-l1", "scenario.t_loss=7.0005", "t_loss must be a multiple of the 0.01"),
+        ("rig-steady-l1", "scenario.experiment=hover", "experiment must be 'steady' or 'pulse'"),
+    ],
+)
+def test_bad_settings_of_other_vehicles(case, setting, message):
+    # rates that do not fit the horizon, events off the tick grid, values out of range
+    res = RUNNER.invoke(app, ["run", case, "--set", setting])
+    assert res.exit_code == 2 and message in res.output
+
+
 def test_case_file(tmp_path):
     p = tmp_path / "case.toml"
     p.write_text('case = "pitch-load-mrac"\n[scenario]\nt_end = 15.0\n[design]\nL = -20.0\n')

@@ -59,8 +59,15 @@ class DC8Scenario:
             raise ParameterError(describe("reference", "'pulse' or 'sines'", self.reference))
         positive("t_end", self.t_end)
         positive("K", self.K)
-        if self.rate is not None:
-            positive("rate", self.rate)
+        if self.rate is not None and not (
+            isinstance(self.rate, int) and not isinstance(self.rate, bool) and self.rate > 0
+        ):
+            raise ParameterError(describe("rate", "a positive integer (Hz)", self.rate))
+        ticks = self.t_end * self.hz
+        if abs(ticks - round(ticks)) > 1e-6:
+            raise ParameterError(
+                describe("t_end", f"a multiple of the period 1/{self.hz} s", self.t_end)
+            )
 
     @property
     def hz(self) -> int:

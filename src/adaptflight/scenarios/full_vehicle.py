@@ -74,6 +74,10 @@ class FullVehicleScenario:
         positive("t_end", self.t_end)
         if not 0 <= self.t_loss < self.t_end:
             raise ParameterError(describe("t_loss", f"in [0, t_end = {self.t_end})", self.t_loss))
+        for name in ("t_loss", "t_end"):  # the 100 Hz tick grid
+            v = getattr(self, name)
+            if abs(v * 100 - round(v * 100)) > 1e-6:
+                raise ParameterError(describe(name, "a multiple of the 0.01 s period", v))
 
 
 @dataclass(frozen=True)
