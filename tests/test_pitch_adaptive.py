@@ -217,3 +217,20 @@ def test_l1_filter_design_fig_13_6():
     assert np.isfinite(r.norm[:7]).all() and np.isinf(r.norm[7:]).all()
     # the thesis's optimum K ~ 5.4 does not reproduce: the norm rises monotonically (spec [R])
     assert np.all(np.diff(r.norm[:7]) > 0)
+
+
+def test_backstepping_filter_design_fig_13_29():
+    # Eq. (13.89)-(13.91), Fig. 13.29 (image only; K = 9 chosen "by minimising" ||G_d||_L1).
+    # With F = 1 the norm only falls with K (no minimum: the thesis must have had actuator
+    # dynamics in F); with the F of Eq. (13.45) it has an interior minimum (ours at K = 12.4,
+    # 4.17) and the chosen K = 9 is within 10 % of it
+    import control
+
+    from adaptflight.scenarios.pitch_designs import backstepping_filter_design
+
+    K, n = backstepping_filter_design(np.linspace(1.0, 40.0, 391))
+    i = int(np.argmin(n))
+    assert 5.0 < K[i] < 20.0
+    assert n[np.argmin(np.abs(K - 9.0))] <= 1.1 * n[i]
+    _, n1 = backstepping_filter_design(np.array([1.0, 9.0, 50.0, 100.0]), F=1 + 0 * control.tf("s"))
+    assert np.all(np.diff(n1) < 0)

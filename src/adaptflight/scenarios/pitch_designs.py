@@ -55,6 +55,7 @@ __all__ = [
     "SCHEMES",
     "SIGMA_BOUND_FACTOR",
     "adaptive_part",
+    "backstepping_filter_design",
     "l1_filter_design",
     "pitch_controller",
     "rate_loop_models",
@@ -264,3 +265,27 @@ def l1_filter_design(
     R, F = rate_loop_models()
     K = np.linspace(0.1, 80.0, 800) if K_grid is None else K_grid
     return observer_l1_filter_sweep(kn, kn * p.damping[1], R, F, alpha1, alpha2, K)
+
+
+def backstepping_filter_design(K_grid, *, F=None, a_m2: float = -5.0, params=None):
+    """``||G_d||_L1`` against ``K`` for the L1 PWC backstepping design (Eq. (13.89)-(13.91),
+    Fig. 13.29, image only): ``G_d = (s - A_m2)^-1 K_n (1 - C)``, ``C = K F D/(1 + K F D)``,
+    ``D = 1/s``; ``F`` defaults to the ``F`` of Eq. (13.45) (the thesis does not state it).
+
+    Returns ``(K, norm)`` arrays (``inf`` where ``C`` is unstable).
+    """
+    from adaptflight.lti import as_tf_siso, l1_norm
+
+    p = nominal_params() if params is None else params
+    kn = 1.0 / p.inertia[1]
+    nF, dF = as_tf_siso(rate_loop_models()[1] if F is None else F, "F")
+    K = np.asarray(K_grid, float)
+    norm = np.empty(K.size)
+    for i, k in enumerate(K):
+        den_c = np.polyadd(np.polymul(dF, [1.0, 0.0]), k * nF)  # s d_F + K n_F
+        if not np.all(np.roots(den_c).real < 0):
+            norm[i] = np.inf
+            continue
+        num = kn * np.polymul(dF, [1.0, 0.0])
+        norm[i] = l1_norm(control.tf(num, np.polymul([1.0, -a_m2], den_c)))
+    return K, norm
