@@ -234,3 +234,19 @@ def test_backstepping_filter_design_fig_13_29():
     assert n[np.argmin(np.abs(K - 9.0))] <= 1.1 * n[i]
     _, n1 = backstepping_filter_design(np.array([1.0, 9.0, 50.0, 100.0]), F=1 + 0 * control.tf("s"))
     assert np.all(np.diff(n1) < 0)
+
+
+@pytest.mark.parametrize(
+    "nominal, adaptive, expected",
+    [
+        ((1.07, 4.61, 2.80), (0.32, 0.91, 0.25), (70.1, 80.3, 91.1)),  # MRAC load
+        ((1.11, 14.03, 8.53), (0.31, 2.71, 1.04), (72.1, 80.7, 87.8)),  # MRAC loss
+        ((1.07, 4.61, 2.80), (0.48, 0.91, 0.40), (55.1, 80.3, 85.7)),  # PWC load
+    ],
+)
+def test_fig_13_25_percentages_from_the_thesis_tables(nominal, adaptive, expected):
+    # spec item 31: Fig. 13.25 recomputed from Tables 13.10/13.11 (nominal max 4.61), abs 0.1
+    from adaptflight.sim.metrics import improvement
+
+    pct = improvement(np.array(nominal), np.array(adaptive))["percent"]
+    assert np.allclose(pct, expected, atol=0.1)
