@@ -60,13 +60,17 @@ def outcomes():
 @pytest.mark.parametrize("sc_name", ["S3", "S4"])
 @pytest.mark.parametrize("scheme", ADAPTIVE)
 def test_hard_checks(outcomes, sc_name, scheme):
-    # issue 6: reaction <= 0.4 x baseline, peak <= 0.35 x baseline, both runs ok
+    # issue 6: reaction <= 0.4 x baseline, peak <= 0.35 x baseline, both runs ok, observer error
+    # bounded
     base = outcomes[sc_name, "baseline"].metrics
     out = outcomes[sc_name, scheme]
     m = out.metrics
     assert out.result.ok.all()
     assert m["reaction_time"] <= 0.4 * base["reaction_time"]
     assert m["max_error"] <= 0.35 * base["max_error"]
+    # the observer error stays bounded: within 0.6 rad/s, the largest bound the thesis states
+    # for any scheme (Sec. 13.7.3)
+    assert np.isfinite(m["observer_error_max"]) and m["observer_error_max"] <= 0.6
 
 
 @pytest.mark.parametrize("sc_name", ["S3", "S4"])
