@@ -170,8 +170,10 @@ def plot_case(res, path: str | Path, svg: bool = False) -> Path:
         axes[0].plot(r.t, y[:, 1], label="East (m)")
     else:
         scale = 1.0 if type(sc).__name__ == "DC8Scenario" else 180 / np.pi
-        axes[0].plot(r.t, scale * r["y"][0, :, 0], label="output (deg)")
+        axes[0].plot(r.t, scale * r["y"][0, :, 0], label="angle (deg)")
         axes[0].plot(r.t, scale * r["r"][0, :, 0], "--", label="reference (deg)")
+        if y.shape[1] >= 2:
+            axes[0].plot(r.t, scale * y[:, 1], lw=0.8, label="rate (deg/s)")
     axes[1].plot(r.t, r["u"][0], lw=0.8)
     axes[1].set_ylabel("command u")
     if keys:
@@ -182,6 +184,8 @@ def plot_case(res, path: str | Path, svg: bool = False) -> Path:
         axes[2].set_ylabel("estimates")
         axes[2].legend(fontsize=7, ncol=3)
     onset = getattr(sc, "t_dist", None) or getattr(sc, "t_loss", None)
+    if onset is None and hasattr(sc, "times"):  # the pitch rig: the throttle offset
+        onset = sc.times[0]
     for ax in axes:
         if onset is not None and getattr(sc, "disturbance", "x") is not None:
             ax.axvline(onset, color="k", ls=":", lw=0.8)
