@@ -66,3 +66,18 @@ def test_rig_validation():
         RigScenario(experiment="hover")
     with pytest.raises(ParameterError, match="0 <= t_on < t_off <= t_end"):
         run_rig(RigScenario(t_on=35.0))
+
+
+def test_rig_gains_exceed_the_sampled_law_stability(rig):
+    # analytic: per-tick loop gain of the sigma law ts * Gamma * P B * K_n (1 - e^{A_e ts})/|A_e|
+    # = 0.01 * 1e5 * 0.1131 * 0.0162 = 18 > 2, so the estimate cannot settle: it switches between
+    # its projection bounds (+-0.4) tick after tick while the offset is on (docs/reproduction.md)
+    import math
+
+    gain = 0.01 * 1e5 * 0.1131 * 28.57 * (1 - math.exp(-126.31 * 0.01)) / 126.31
+    assert gain == pytest.approx(18.3, abs=0.1)
+    r = rig["steady", True].result
+    w = (r.t > 12) & (r.t < 28)
+    sig = r["sigma"][0, w, 0]
+    assert sig.max() > 0.39 and sig.min() < -0.39
+    assert (abs(sig.mean()) < 0.2) and (abs(sig.std()) > 0.2)
