@@ -45,8 +45,8 @@ def _identity(x):
 _S = control.tf("s")
 
 
-def _predictor(A, B, L, Q, ts: float) -> dict:
-    """Validated predictor of the augmented L1 designs: ``A + L`` Hurwitz, ``P`` of
+def _predictor(A, B, L, Q, ts: float, what: str = "predictor") -> dict:
+    """Validated observer/predictor of the augmented designs: ``A + L`` Hurwitz, ``P`` of
     ``(A + L)^T P + P (A + L) = -Q``, and its exact ZOH at ``ts`` (input ``I``)."""
     A = np.atleast_2d(np.asarray(A, float))
     n = A.shape[0]
@@ -54,7 +54,7 @@ def _predictor(A, B, L, Q, ts: float) -> dict:
     L = np.zeros((n, n)) if L is None else np.atleast_2d(np.asarray(L, float))
     if not spectral_abscissa(A + L) < 0:
         raise ParameterError(
-            describe("A + L", "Hurwitz (the predictor must be stable)", (A + L).tolist())
+            describe("A + L", f"Hurwitz (the {what} must be stable)", (A + L).tolist())
         )
     positive("ts", ts)
     P = lyapunov(A + L, np.eye(n) if Q is None else Q)
@@ -197,26 +197,15 @@ class AugmentedMRAC:
     ts: float = 0.001
 
     def __post_init__(self):
-        A = np.atleast_2d(np.asarray(self.A, float))
-        n = A.shape[0]
-        B = np.asarray(self.B, float).reshape(n, -1)
+        m = _predictor(self.A, self.B, self.L, self.Q, self.ts, "observer")
+        n, B = m["n"], m["B"]
         if B.shape[1] != 1:
             raise DimensionError(describe("B", f"of shape ({n}, 1)", B.shape))
-        L = np.zeros((n, n)) if self.L is None else np.atleast_2d(np.asarray(self.L, float))
-        Ae = A + L
-        if not spectral_abscissa(Ae) < 0:
-            raise ParameterError(
-                describe("A + L", "Hurwitz (the observer must be stable)", Ae.tolist())
-            )
-        P = (
-            lyapunov(Ae, np.eye(n) if self.Q is None else self.Q)
-            if self.P is None
-            else np.atleast_2d(np.asarray(self.P, float))
-        )
-        positive("ts", self.ts)
+        if self.P is not None:
+            m["P"] = np.atleast_2d(np.asarray(self.P, float))
+            m["PB"] = m["P"] @ B
         if self.lambda_sign not in (1, -1, 1.0, -1.0):
             raise ParameterError(describe("lambda_sign", "+1 or -1", self.lambda_sign))
-        Phi, Gam = zoh_discretize(Ae, np.eye(n), self.ts)
         N = self.psi(np.zeros((1, n))).shape[1]
         th0 = np.zeros((N, 1)) if self.theta0 is None else np.asarray(self.theta0, float)
         for name, law, v in (
@@ -226,13 +215,7 @@ class AugmentedMRAC:
             proj = law.projection
             if proj is not None and not np.array_equal(proj.contain(v[None]), v[None]):
                 raise ParameterError(describe(name, "inside its projection set", v.ravel()))
-        object.__setattr__(
-            self,
-            "_m",
-            dict(
-                A=A, B=B, L=L, P=P, PB=P @ B, PhiT=Phi.T, GamT=Gam.T, BT=B.T, th0=th0.reshape(N, 1)
-            ),
-        )
+        object.__setattr__(self, "_m", dict(m, BT=B.T, th0=th0.reshape(N, 1)))
 
     @property
     def lyapunov_matrix(self) -> np.ndarray:
