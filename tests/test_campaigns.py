@@ -135,3 +135,27 @@ def test_dask_local_cluster_gives_the_same_table(tmp_path):
         res = run_campaign(cfg, tmp_path / "dask", scheduler=cluster.scheduler_address)
     assert res.complete and res.table().equals(ref)
     assert pq.read_table(tmp_path / "dask" / "shard-00002.parquet").num_rows == 20
+
+
+def test_an_exception_in_one_shard_is_recorded_not_fatal(tmp_path, monkeypatch):
+    # a numerical exception escaping the engine (here injected for run 20-39) becomes rows with
+    # an "error: ..." status; the other shards complete and the campaign is complete
+    import numpy as np
+
+    import adaptflight.campaigns.runner as runner
+
+    real = runner.run_pitch_batch
+    calls = {"n": 0}
+
+    def flaky(sc, ctrl, veh):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise np.linalg.LinAlgError("singular matrix (injected)")
+        return real(sc, ctrl, veh)
+
+    monkeypatch.setattr(runner, "run_pitch_batch", flaky)
+    res = run_campaign(load_campaign(_file(tmp_path, MC)), tmp_path / "e")
+    st = res.table().column("status").to_pylist()
+    assert res.complete and st[:20] == ["ok"] * 20 and st[40:] == ["ok"] * 20
+    assert all(s.startswith("error: LinAlgError: singular matrix") for s in st[20:40])
+    assert res.manifest["shards"][1]["failed"] == 20

@@ -40,6 +40,11 @@ _METRICS = {
 }
 
 
+# numerical failures a run may raise outside the engine's per-run status (e.g. a singular
+# matrix); programming errors (TypeError, KeyError, ...) still stop the campaign loudly
+_RUN_ERRORS = (ArithmeticError, ValueError, np.linalg.LinAlgError)
+
+
 def _shard_rng(cfg: CampaignConfig, shard: int) -> np.random.Generator:
     # child `shard` of SeedSequence(seed): independent of how many shards run, or where
     return np.random.default_rng(np.random.SeedSequence(cfg.seed, spawn_key=(shard,)))
@@ -68,7 +73,11 @@ def run_shard(cfg: CampaignConfig, shard: int) -> pa.Table:
         }
         ctrl = pitch_controller(case.design, prefilter=case.scenario.prefilter,
                                 u_sat=case.scenario.u_sat)  # fmt: skip
-        met = run_pitch_batch(case.scenario, ctrl, veh)
+        try:
+            met = run_pitch_batch(case.scenario, ctrl, veh)
+        except _RUN_ERRORS as exc:  # the shard's rows record the failure; the campaign goes on
+            met = {k: np.full(n, np.nan) for k in _METRICS}
+            met["status"] = np.full(n, f"error: {type(exc).__name__}: {exc}"[:200])
         cols.update({f"vehicle_{k}": v for k, v in veh.items()})
         cols.update({_METRICS[k]: met[k] for k in _METRICS})
         cols["status"] = met["status"]
@@ -76,8 +85,11 @@ def run_shard(cfg: CampaignConfig, shard: int) -> pa.Table:
         points = cfg.points()[start:stop]
         rows = []
         for p in points:
-            res = run_case(with_overrides(case, p))
-            rows.append((p, res.metrics, res.status))
+            try:
+                res = run_case(with_overrides(case, p))
+                rows.append((p, res.metrics, res.status))
+            except _RUN_ERRORS as exc:  # one failed point is a row, not a lost campaign
+                rows.append((p, {}, f"error: {type(exc).__name__}: {exc}"[:200]))
         for key in cfg.sweep:
             cols[key] = [p[key] for p, _, _ in rows]
         names = sorted({k for _, m, _ in rows for k, v in m.items() if np.isscalar(v)})
