@@ -15,8 +15,9 @@ import numpy as np
 
 from adaptflight.errors import ParameterError, describe
 from adaptflight.sim import HeldController, Loop, SimConfig, simulate
+from adaptflight.sim.metrics import OnlinePeak
 
-__all__ = ["DelayMarginResult", "simulated_delay_margin"]
+__all__ = ["DelayMarginResult", "simulated_delay_margin", "simulated_delay_margins"]
 
 
 @dataclass(frozen=True)
@@ -76,20 +77,67 @@ def simulated_delay_margin(
         delay can be a fraction of the controller period (``subdivide=2``: 5 ms at 100 Hz).
         Candidates are ``0 .. max_extra_samples`` fine ticks.
     """
+    margin, delays, stable, err = simulated_delay_margins(
+        loop,
+        config,
+        1,
+        max_extra_samples=max_extra_samples,
+        channel=channel,
+        band=band,
+        window=window,
+        target=target,
+        subdivide=subdivide,
+    )
+    return DelayMarginResult(
+        margin=float(margin[0]), delays=delays, stable=stable[0], tail_error=err[0]
+    )
+
+
+def simulated_delay_margins(
+    loop: Loop,
+    config: SimConfig,
+    n_groups: int,
+    *,
+    max_extra_samples: int = 30,
+    channel: int = 0,
+    band: float = 0.05,
+    window: float = 5.0,
+    target: float | None = None,
+    subdivide: int = 1,
+):
+    """The margins of ``n_groups`` loops at once (e.g. the points of a gain grid).
+
+    ``loop`` holds ``n_groups * (max_extra_samples + 1)`` runs, group-major: run ``g * m + j``
+    is group ``g`` with ``j`` extra delay samples (its per-run parameters repeated accordingly).
+    Same test and arguments as :func:`simulated_delay_margin`; the final error is an online
+    peak, so memory stays bounded for large grids.
+
+    Returns
+    -------
+    margin : ndarray (n_groups,)
+        s.
+    delays : ndarray (m,)
+        Candidate extra delays, s.
+    stable : ndarray of bool (n_groups, m)
+    tail_error : ndarray (n_groups, m)
+        Max ``|y - target|`` over the final window (``inf`` for failed runs).
+    """
     if not (isinstance(max_extra_samples, int) and max_extra_samples >= 1):
         raise ParameterError(describe("max_extra_samples", "an integer >= 1", max_extra_samples))
     if not 0 < window < config.t_end:
         raise ParameterError(describe("window", f"in (0, t_end = {config.t_end})", window))
     if not (isinstance(subdivide, int) and subdivide >= 1):
         raise ParameterError(describe("subdivide", "an integer >= 1", subdivide))
+    if not (isinstance(n_groups, int) and n_groups >= 1):
+        raise ParameterError(describe("n_groups", "an integer >= 1", n_groups))
     extra = np.arange(max_extra_samples + 1)
     cmd = replace(
         loop.command,
         delay_samples=loop.command.delay_samples * subdivide,
-        extra_delay_samples=extra,
+        extra_delay_samples=np.tile(extra, n_groups),
     )
     batch = replace(loop, command=cmd)
-    cfg = replace(config, log=("y",), log_every=1)
+    cfg = replace(config, log=(), log_every=1)
     if subdivide > 1:
         batch = replace(
             batch,
@@ -99,15 +147,12 @@ def simulated_delay_margin(
             ),
         )
         cfg = replace(cfg, controller_rate=config.controller_rate * subdivide)
-    res = simulate(batch, cfg, n_runs=extra.size)
     if target is None:
-        target = float(np.ravel(loop.reference(np.array([res.t[-1]])))[0])
-    tail = res.t >= res.t[-1] - window + 1e-9
-    err = np.abs(res["y"][:, tail, channel] - target).max(axis=1)
-    err = np.where(res.ok, err, np.inf)
+        target = float(np.ravel(loop.reference(np.array([config.t_end - config.ts])))[0])
+    peak = OnlinePeak("tail", "y", channel=channel, t_from=config.t_end - window, offset=target)
+    res = simulate(batch, cfg, n_runs=n_groups * extra.size, metrics=[peak])
+    err = np.where(res.ok, res.metrics["tail"][:, 0], np.inf).reshape(n_groups, extra.size)
     stable = err <= band * max(abs(target), 1e-12)
-    first_bad = int(np.argmin(stable)) if not stable.all() else extra.size
-    margin = (first_bad - 1) * cfg.ts if first_bad > 0 else 0.0
-    return DelayMarginResult(
-        margin=float(max(margin, 0.0)), delays=extra * cfg.ts, stable=stable, tail_error=err
-    )
+    first_bad = np.where(stable.all(axis=1), extra.size, np.argmin(stable, axis=1))
+    margin = np.maximum(first_bad - 1, 0) * cfg.ts
+    return margin, extra * cfg.ts, stable, err

@@ -17,6 +17,7 @@ import math
 
 import numpy as np
 
+from adaptflight.analysis.delay_margin import simulated_delay_margins
 from adaptflight.errors import ParameterError, describe
 from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
 from adaptflight.scenarios.pitch import (
@@ -29,7 +30,7 @@ from adaptflight.scenarios.pitch import (
 from adaptflight.scenarios.pitch_designs import PitchDesign, pitch_controller
 from adaptflight.scenarios.registry import get_scenario
 from adaptflight.signals import DisturbanceStep, MotorLoss, Step
-from adaptflight.sim import CommandPath, HeldController, Loop, SimConfig, simulate
+from adaptflight.sim import CommandPath, Loop, SimConfig, simulate
 from adaptflight.sim.metrics import OnlinePeak
 
 __all__ = ["GAIN_AXES", "delay_margin_evaluator", "disturbance_evaluator", "thesis_gain_axes"]
@@ -108,30 +109,25 @@ def delay_margin_evaluator(
 ):
     """Evaluator of the simulated time-delay margin ``tdm_s`` of each gain point.
 
-    Same test as :func:`~adaptflight.analysis.delay_margin.simulated_delay_margin` (10-deg step,
-    final value within ``band`` over the last ``window`` s), candidates ``0 .. max_extra`` fine
+    :func:`~adaptflight.analysis.delay_margin.simulated_delay_margins` of a 10-deg step
+    (final value within ``band`` over the last ``window`` s), candidates ``0 .. max_extra`` fine
     ticks of ``ts / subdivide``; all points x candidates run as one batch.
     """
-    amp = math.radians(10.0)
-    extra = np.arange(max_extra + 1)
-    cfg = SimConfig(t_end=t_end, controller_rate=100 * subdivide, log=())
+    m = max_extra + 1
 
     def evaluate(points: dict) -> dict[str, np.ndarray]:
         d, n = _design(scheme, points, base)
-        rep = {k: np.repeat(np.asarray(points[k], float), extra.size) for k in GAIN_AXES[scheme]}
+        rep = {k: np.repeat(np.asarray(points[k], float), m) for k in GAIN_AXES[scheme]}
         d = d.with_(gammas=tuple(rep[k] for k in GAIN_AXES[scheme]))
-        ctrl = pitch_controller(d, prefilter=False)
         loop = Loop(
             plant=PitchAxisPlant(params=vehicle(case)),
-            controller=HeldController(ctrl, subdivide),
-            reference=Step(amplitude=amp),
-            command=CommandPath(delay_samples=subdivide, extra_delay_samples=np.tile(extra, n)),
+            controller=pitch_controller(d, prefilter=False),
+            reference=Step(amplitude=math.radians(10.0)),
         )
-        peak = OnlinePeak("tail", "y", t_from=t_end - window, offset=amp)
-        res = simulate(loop, cfg, n_runs=n * extra.size, metrics=[peak])
-        tail = np.where(res.ok, res.metrics["tail"][:, 0], np.inf).reshape(n, extra.size)
-        stable = tail <= band * amp
-        first_bad = np.where(stable.all(axis=1), extra.size, np.argmin(stable, axis=1))
-        return {"tdm_s": np.maximum(first_bad - 1, 0) * cfg.ts}
+        margin, *_ = simulated_delay_margins(
+            loop, SimConfig(t_end=t_end), n, max_extra_samples=max_extra, band=band,
+            window=window, subdivide=subdivide,
+        )  # fmt: skip
+        return {"tdm_s": margin}
 
     return evaluate
