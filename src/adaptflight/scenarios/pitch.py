@@ -22,7 +22,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from adaptflight.controllers.baseline import CascadeAxisController
-from adaptflight.errors import ParameterError, describe
+from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.plants.quadrotor import QuadrotorParams, nominal_params, worst_case_params
 from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
 from adaptflight.signals import DisturbanceStep, MotorLoss, PulseWave, Step
@@ -34,6 +34,7 @@ __all__ = [
     "PitchScenario",
     "ScenarioOutcome",
     "literal_load",
+    "disturbance_event",
     "run_pitch",
     "run_pitch_batch",
     "vehicle",
@@ -154,6 +155,15 @@ def _reference(sc: PitchScenario):
     return PulseWave(period=sc.pulse_period, duty=sc.pulse_duty, amplitude=amp)
 
 
+def disturbance_event(sc: PitchScenario, params: QuadrotorParams, on: np.ndarray):
+    """The fault of a disturbance scenario, applied to the runs where ``on`` is 1 (``(n_runs,)``
+    of 0/1): the load moment (calibrated or Eq. (12.66)) or the thrust loss of motor 1."""
+    if sc.disturbance == "load":
+        m = CALIBRATED_LOAD if sc.load_moment_mode == "calibrated" else literal_load(params)
+        return DisturbanceStep(time=sc.t_dist, value=m * on)
+    return MotorLoss(time=sc.t_dist, motor=1, fraction=sc.loss_fraction * on)
+
+
 def run_pitch(
     sc: PitchScenario, controller=None, *, extra_delay_samples: int = 0, desired=None
 ) -> ScenarioOutcome:
@@ -191,11 +201,7 @@ def run_pitch(
                 "overshoot": overshoot(th, final=amp),
             },
         )
-    if sc.disturbance == "load":
-        m = CALIBRATED_LOAD if sc.load_moment_mode == "calibrated" else literal_load(params)
-        ev = DisturbanceStep(time=sc.t_dist, value=np.array([m, 0.0]))
-    else:
-        ev = MotorLoss(time=sc.t_dist, motor=1, fraction=np.array([sc.loss_fraction, 0.0]))
+    ev = disturbance_event(sc, params, np.array([1.0, 0.0]))
     res = simulate(
         Loop(plant=plant, controller=ctrl, reference=ref, command=cmd, events=(ev,)), cfg, n_runs=2
     )
@@ -217,9 +223,14 @@ _VEHICLE_FIELDS = ("inertia", "damping", "tau_motor", "effectiveness")
 
 
 def run_pitch_batch(
-    sc: PitchScenario, controller=None, vehicles: dict | None = None, *, desired=None
+    sc: PitchScenario,
+    controller=None,
+    vehicles: dict | None = None,
+    *,
+    desired=None,
+    n_runs: int | None = None,
 ) -> dict[str, np.ndarray]:
-    """Metrics of a disturbance scenario for ``n`` vehicles at once (Monte Carlo, campaigns).
+    """Metrics of a disturbance scenario for ``n`` runs at once (Monte Carlo, campaigns, grids).
 
     Parameters
     ----------
@@ -229,16 +240,19 @@ def run_pitch_batch(
         Default the nominal cascade; its per-run parameters (if any) must have length ``n``.
     vehicles : dict of str -> ndarray (n,), optional
         Per-run pitch-axis ``inertia``, ``damping``, ``tau_motor``, ``effectiveness`` (missing
-        ones from ``sc.vehicle``); default one vehicle.
+        ones from ``sc.vehicle``); default one vehicle for all runs.
     desired : controller, optional
         As in :func:`run_pitch` (with ``sc.desired = "nominal"``).
+    n_runs : int, optional
+        ``n`` when no per-run vehicle sets it (e.g. a gain grid); default the vehicles' length,
+        else 1.
 
     Returns
     -------
     dict of str -> ndarray (n,)
         ``reaction_time``, ``max_error``, ``average_error`` (s, deg), ``observer_error_max``
-        (rad/s, nan without an observer) and ``status`` (a run fails if its disturbed or its
-        desired run fails; the batch never raises for one run).
+        (rad/s, nan without an observer), all nan for a failed run, and ``status`` (a run fails
+        if its disturbed or its desired run fails; the batch never raises for one run).
     """
     if sc.disturbance not in ("load", "loss"):
         raise ParameterError(
@@ -248,7 +262,10 @@ def run_pitch_batch(
     unknown = sorted(set(vehicles) - set(_VEHICLE_FIELDS))
     if unknown:
         raise ParameterError(describe("vehicles", f"keys among {_VEHICLE_FIELDS}", unknown))
-    n = max((np.size(v) for v in vehicles.values()), default=1)
+    n = max((np.size(v) for v in vehicles.values()), default=n_runs or 1)
+    if n_runs is not None and n_runs != n:
+        raise DimensionError(describe("n_runs", f"the vehicles' length {n}", n_runs))
+    veh = {k: np.broadcast_to(v, (n,)) for k, v in vehicles.items()}
     params = vehicle(sc.vehicle)
     nominal_ctrl = CascadeAxisController(
         u_sat=sc.u_sat, prefilter_bandwidth=2 * math.pi if sc.prefilter else None
@@ -256,34 +273,31 @@ def run_pitch_batch(
     ctrl = nominal_ctrl if controller is None else controller
     if desired is not None:
         nominal_ctrl = desired
-    # run i disturbed, run n + i its undisturbed twin (same vehicle)
-    plant = PitchAxisPlant(
-        params=params, **{k: np.tile(np.broadcast_to(v, (n,)), 2) for k, v in vehicles.items()}
-    )
-    on = np.r_[np.ones(n), np.zeros(n)]
-    if sc.disturbance == "load":
-        m = CALIBRATED_LOAD if sc.load_moment_mode == "calibrated" else literal_load(params)
-        ev = DisturbanceStep(time=sc.t_dist, value=m * on)
-    else:
-        ev = MotorLoss(time=sc.t_dist, motor=1, fraction=sc.loss_fraction * on)
+    # "self": run i disturbed, run n + i its undisturbed twin (same vehicle); "nominal": the
+    # disturbed runs only, the desired response from the nominal controller
+    twins = not (sc.desired == "nominal" and (controller is not None or desired is not None))
+    reps = 2 if twins else 1
+    plant = PitchAxisPlant(params=params, **{k: np.tile(v, reps) for k, v in veh.items()})
+    on = np.r_[np.ones(n), np.zeros(n)] if twins else np.ones(n)
     cfg = SimConfig(t_end=sc.t_end, log=("y", "e"))
     cmd = CommandPath(delay_samples=sc.delay_samples)
     ref = _reference(sc)
-    res = simulate(
-        Loop(plant=plant, controller=ctrl, reference=ref, command=cmd, events=(ev,)),
-        cfg,
-        n_runs=2 * n,
-    )
-    y = res["y"][:, :, 0]
-    ok = res.ok[:n] & res.ok[n:]
-    if sc.desired == "nominal" and (controller is not None or desired is not None):
-        twin = replace(plant, **{k: np.broadcast_to(v, (n,)) for k, v in vehicles.items()})
-        des = simulate(Loop(plant=twin, controller=nominal_ctrl, reference=ref, command=cmd),
-                       replace(cfg, log=("y",)), n_runs=n)  # fmt: skip
-        y_des, ok = des["y"][:, :, 0], ok & des.ok
-    else:
-        y_des = y[n:]
-    met = disturbance_metrics(res.t, y[:n], y_des, sc.t_dist, scale=180 / math.pi)
+    loop = Loop(plant=plant, controller=ctrl, reference=ref, command=cmd)
+    res = simulate(replace(loop, events=(disturbance_event(sc, params, on),)), cfg, n_runs=reps * n)
+    y = res["y"][:n, :, 0]
+    status = res.status[:n]
+    if twins:
+        y_des, ok_des, st_des = res["y"][n:, :, 0], res.ok[n:], res.status[n:]
+    else:  # one desired run serves all when the vehicle is common
+        n_des = n if veh else 1
+        des = simulate(
+            replace(loop, controller=nominal_ctrl), replace(cfg, log=("y",)), n_runs=n_des
+        )
+        y_des = np.broadcast_to(des["y"][:, :, 0], y.shape)
+        ok_des = np.broadcast_to(des.ok, (n,))
+        st_des = np.broadcast_to(des.status, (n,))
+    ok = res.ok[:n] & ok_des
+    met = disturbance_metrics(res.t, y, y_des, sc.t_dist, scale=180 / math.pi)
     out = {k: np.where(ok, v, np.nan) for k, v in met.items()}
     e = res.signals.get("e")
     out["observer_error_max"] = (
@@ -291,6 +305,5 @@ def run_pitch_batch(
         if e is not None
         else np.full(n, np.nan)
     )
-    status = np.where(res.status[:n] != "ok", res.status[:n], res.status[n:])
-    out["status"] = status.astype(str)
+    out["status"] = np.where(status != "ok", status, st_des).astype(str)
     return out

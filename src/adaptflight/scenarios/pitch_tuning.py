@@ -20,18 +20,11 @@ import numpy as np
 from adaptflight.analysis.delay_margin import simulated_delay_margins
 from adaptflight.errors import ParameterError, describe
 from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
-from adaptflight.scenarios.pitch import (
-    CALIBRATED_LOAD,
-    _reference,
-    literal_load,
-    run_pitch,
-    vehicle,
-)
+from adaptflight.scenarios.pitch import run_pitch_batch, vehicle
 from adaptflight.scenarios.pitch_designs import PitchDesign, pitch_controller
 from adaptflight.scenarios.registry import get_scenario
-from adaptflight.signals import DisturbanceStep, MotorLoss, Step
-from adaptflight.sim import CommandPath, Loop, SimConfig, simulate
-from adaptflight.sim.metrics import OnlinePeak
+from adaptflight.signals import Step
+from adaptflight.sim import Loop, SimConfig
 
 __all__ = ["GAIN_AXES", "delay_margin_evaluator", "disturbance_evaluator", "thesis_gain_axes"]
 
@@ -65,32 +58,16 @@ def disturbance_evaluator(scenario: str = "S4", scheme: str = "mrac", base=None)
         raise ParameterError(
             describe("scenario", "a pitch disturbance scenario (S3, S4)", scenario)
         )
-    params = vehicle(sc.vehicle)
-    desired = run_pitch(sc.with_(disturbance=None))  # nominal cascade, undisturbed
-    y_des = desired.result["y"][0, :, 0]
-    cfg = SimConfig(t_end=sc.t_end, log=("y",))
-    after = desired.result.t >= sc.t_dist - 1e-9
+    sc = sc.with_(desired="nominal")  # one desired response (the nominal cascade) for all points
 
     def evaluate(points: dict) -> dict[str, np.ndarray]:
         d, n = _design(scheme, points, base)
-        if sc.disturbance == "load":
-            m = CALIBRATED_LOAD if sc.load_moment_mode == "calibrated" else literal_load(params)
-            ev = DisturbanceStep(time=sc.t_dist, value=np.full(n, m))
-        else:
-            ev = MotorLoss(time=sc.t_dist, motor=1, fraction=np.full(n, sc.loss_fraction))
-        loop = Loop(
-            plant=PitchAxisPlant(params=params),
-            controller=pitch_controller(d, prefilter=sc.prefilter, u_sat=sc.u_sat),
-            reference=_reference(sc),
-            command=CommandPath(delay_samples=sc.delay_samples),
-            events=(ev,),
-        )
-        res = simulate(loop, cfg, n_runs=n, metrics=[OnlinePeak("e_inf", "e")])
-        err = np.abs(res["y"][:, after, 0] - y_des[after]).max(axis=1)
-        ok = res.ok
+        ctrl = pitch_controller(d, prefilter=sc.prefilter, u_sat=sc.u_sat)
+        met = run_pitch_batch(sc, ctrl, n_runs=n)
+        ok = met["status"] == "ok"
         return {
-            "e_inf": np.where(ok, res.metrics["e_inf"][:, 0], np.inf),
-            "max_error_deg": np.where(ok, np.degrees(err), np.inf),
+            "e_inf": np.where(ok, met["observer_error_max"], np.inf),
+            "max_error_deg": np.where(ok, met["max_error"], np.inf),
         }
 
     return evaluate
