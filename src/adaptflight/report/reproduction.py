@@ -486,14 +486,10 @@ _NAMES = {"mrac": "MRAC", "l1": "L1", "l1pwc": "L1 PWC", "baseline": "nominal"}
 def quadrotor_adaptive_checks() -> list[Check]:
     """Ch. 13: Tables 13.1-13.12, the improvements of Fig. 13.25 and the L1 filter design of
     Fig. 13.6 (desired response: the same controller without the disturbance)."""
-    import math as _m
-
-    from adaptflight.analysis.delay_margin import simulated_delay_margin
-    from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
-    from adaptflight.scenarios import get_scenario, run_pitch, vehicle
+    from adaptflight.scenarios import get_scenario, run_pitch
+    from adaptflight.scenarios.case_analysis import case_delay_margin
+    from adaptflight.scenarios.cases import get_case
     from adaptflight.scenarios.pitch_designs import PitchDesign, l1_filter_design, pitch_controller
-    from adaptflight.signals import Step
-    from adaptflight.sim import Loop, SimConfig
     from adaptflight.sim.metrics import improvement
 
     out = []
@@ -564,15 +560,9 @@ def quadrotor_adaptive_checks() -> list[Check]:
                 )
             )
 
-    def tdm(scheme, case):
-        loop = Loop(
-            plant=PitchAxisPlant(params=vehicle(case)),
-            controller=pitch_controller(PitchDesign(scheme=scheme), prefilter=False),
-            reference=Step(amplitude=_m.radians(10)),
-        )
-        return simulated_delay_margin(loop, SimConfig(t_end=40.0), max_extra_samples=12).margin
-
     for scheme, (tn, tw) in _TDM.items():
+        # Table 13.12 procedure at the thesis's 10 ms resolution
+        tdm = case_delay_margin(get_case(f"pitch-load-{scheme}"), resolution=0.01, max_delay=0.12)
         for case, t_ in (("nominal", tn), ("worst", tw)):
             label = "nominal" if case == "nominal" else "min phi_m case"
             out.append(
@@ -580,7 +570,7 @@ def quadrotor_adaptive_checks() -> list[Check]:
                     f"TDM {_NAMES[scheme]}, {label} (s)",
                     "Table 13.12",
                     t_,
-                    tdm(scheme, case),
+                    tdm[case].margin,
                     abs_=0.01,
                 )
             )
