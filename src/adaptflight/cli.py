@@ -10,6 +10,7 @@ from rich.console import Console
 from rich.table import Table
 
 from adaptflight import __version__
+from adaptflight._versions import package_versions
 
 app = typer.Typer(
     add_completion=False,
@@ -51,7 +52,7 @@ def reproduce(
         figs = fg.all_figures(f"{out}/figures")
         meta = {
             "command": f"adaptflight reproduce{' --quick' if quick else ''}",
-            "versions": _versions(),
+            "versions": package_versions(),
         }
         h, j = write_report(checks, out, figs, meta)
         typer.echo(f"wrote {h} and {j}", err=json_out)
@@ -108,21 +109,6 @@ def list_cmd(
     Console(width=130).print(table)
 
 
-def _versions() -> dict:
-    import platform
-
-    import control
-    import scipy
-
-    return {
-        "adaptflight": __version__,
-        "numpy": np.__version__,
-        "scipy": scipy.__version__,
-        "control": control.__version__,
-        "python": platform.python_version(),
-    }
-
-
 @app.command()
 def run(
     scenario: str = typer.Argument(..., help="A scenario id (see 'list') or a TOML case file."),
@@ -154,7 +140,7 @@ def run(
         typer.echo(f"error: {exc}", err=True)
         raise typer.Exit(2) from None
     res = run_case(case)
-    doc = res.as_dict(_versions())
+    doc = res.as_dict(package_versions())
     if out is not None:
         Path(out).mkdir(parents=True, exist_ok=True)
         (Path(out) / "result.json").write_text(json.dumps(doc, indent=2))

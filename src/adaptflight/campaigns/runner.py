@@ -17,13 +17,13 @@ from __future__ import annotations
 
 import json
 import os
-from importlib.metadata import version
 from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from adaptflight._versions import package_versions
 from adaptflight.campaigns.config import CampaignConfig
 from adaptflight.plants.uncertainty import UncertaintyModel
 from adaptflight.scenarios.cases import ConfigError, run_case, with_overrides
@@ -124,17 +124,6 @@ def load_results(out: str | Path) -> pa.Table:
     return pa.concat_tables(parts).sort_by("run_id")
 
 
-def _versions() -> dict:
-    names = ("adaptflight", "numpy", "scipy", "control", "pyarrow")
-    out = {}
-    for n in names:
-        try:
-            out[n] = version(n)
-        except Exception:  # noqa: BLE001 - a missing distribution is recorded, not fatal
-            out[n] = None
-    return out
-
-
 def _write_manifest(out: Path, man: dict) -> None:
     tmp = out / "manifest.json.tmp"
     tmp.write_text(json.dumps(man, indent=2))
@@ -200,7 +189,7 @@ def run_campaign(
             "config_sha256": cfg.digest,
             "seed": cfg.seed,
             "seeding": "shard i uses numpy SeedSequence(seed, spawn_key=(i,))",
-            "versions": _versions(),
+            "versions": package_versions(),
             "n_runs": cfg.n_runs,
             "shards": [
                 {"index": i, "file": f"shard-{i:05d}.parquet", "state": "pending"}

@@ -1,0 +1,22 @@
+"""Versions of the packages that produced a result (report, JSON records, campaign manifests)."""
+
+from __future__ import annotations
+
+import platform
+from importlib.metadata import PackageNotFoundError, version
+
+__all__ = ["package_versions"]
+
+_PACKAGES = ("adaptflight", "numpy", "scipy", "control", "pyarrow")
+
+
+def package_versions() -> dict[str, str | None]:
+    """``{name: version}`` of adaptflight and its numerical dependencies, and of Python."""
+    out: dict[str, str | None] = {}
+    for name in _PACKAGES:
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:  # recorded as missing, not fatal
+            out[name] = None
+    out["python"] = platform.python_version()
+    return out
