@@ -77,9 +77,7 @@ def plot_reference_norms(path: str | Path, K: np.ndarray | None = None, svg: boo
     ax.set_title("Augmented L1 reference system, DC-8 (Thm 10.4.2; Figs. 10.1, 10.2)")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)
-    out = _save(fig, path, svg)
-    plt.close(fig)
-    return out
+    return _save(fig, path, svg)
 
 
 def _pyplot():
@@ -92,13 +90,15 @@ def _pyplot():
 
 
 def _save(fig, path, svg: bool = False) -> Path:
-    """Write ``path`` (and the same figure as ``.svg`` beside it when ``svg``)."""
+    """Write ``path`` (and the same figure as ``.svg`` beside it when ``svg``), then close it."""
+    import matplotlib.pyplot as plt
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120, bbox_inches="tight")
     if svg:
         fig.savefig(path.with_suffix(".svg"), bbox_inches="tight")
-    fig.clf()
+    plt.close(fig)
     return path
 
 
@@ -124,9 +124,7 @@ def plot_l1_filter_design(path: str | Path, svg: bool = False) -> Path:
     ax.set_title("Pitch L1 filter design (Fig. 13.6; alpha1 = -0.02, alpha2 = 0.21)")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
-    out = _save(fig, path, svg)
-    plt.close(fig)
-    return out
+    return _save(fig, path, svg)
 
 
 def plot_pitch_comparison(path: str | Path, scenario: str = "S4", svg: bool = False) -> Path:
@@ -150,9 +148,7 @@ def plot_pitch_comparison(path: str | Path, scenario: str = "S4", svg: bool = Fa
     ax.set_title(f"{scenario}: {kind}, worst-case vehicle")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    out = _save(fig, path, svg)
-    plt.close(fig)
-    return out
+    return _save(fig, path, svg)
 
 
 def plot_case(res, path: str | Path, svg: bool = False) -> Path:
@@ -193,9 +189,7 @@ def plot_case(res, path: str | Path, svg: bool = False) -> Path:
     axes[0].legend(fontsize=8)
     axes[0].set_title(f"{res.case.id} ({res.status})")
     axes[-1].set_xlabel("t (s)")
-    out = _save(fig, path, svg)
-    plt.close(fig)
-    return out
+    return _save(fig, path, svg)
 
 
 def plot_bode_margins(path: str | Path, axis: str = "y", svg: bool = False) -> Path:
@@ -231,9 +225,7 @@ def plot_bode_margins(path: str | Path, axis: str = "y", svg: bool = False) -> P
     a2.legend(fontsize=8)
     for a in (a1, a2):
         a.grid(True, which="both", alpha=0.3)
-    out = _save(fig, path, svg)
-    plt.close(fig)
-    return out
+    return _save(fig, path, svg)
 
 
 def plot_delay_margin(results: dict, path: str | Path, svg: bool = False) -> Path:
@@ -250,9 +242,7 @@ def plot_delay_margin(results: dict, path: str | Path, svg: bool = False) -> Pat
     ax.set_title("Time-delay margin by simulation (Table 13.12)")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
-    out = _save(fig, path, svg)
-    plt.close(fig)
-    return out
+    return _save(fig, path, svg)
 
 
 def plot_histograms(columns: dict, path: str | Path, svg: bool = False) -> Path:
@@ -266,9 +256,7 @@ def plot_histograms(columns: dict, path: str | Path, svg: bool = False) -> Path:
         ax.set_xlabel(label)
         ax.grid(True, alpha=0.3)
     axes[0][0].set_ylabel("runs")
-    out = _save(fig, path, svg)
-    plt.close(fig)
-    return out
+    return _save(fig, path, svg)
 
 
 def plot_improvements(percent: dict, path: str | Path, svg: bool = False) -> Path:
@@ -285,9 +273,7 @@ def plot_improvements(percent: dict, path: str | Path, svg: bool = False) -> Pat
     ax.set_ylim(0, 100)
     ax.grid(True, axis="y", alpha=0.3)
     ax.legend(fontsize=8)
-    out = _save(fig, path, svg)
-    plt.close(fig)
-    return out
+    return _save(fig, path, svg)
 
 
 def plot_trajectory_3d(res, path: str | Path, svg: bool = False) -> Path:
@@ -303,9 +289,7 @@ def plot_trajectory_3d(res, path: str | Path, svg: bool = False) -> Path:
     ax.set_ylabel("East (m)")
     ax.set_zlabel("altitude (m)")
     ax.legend(fontsize=8)
-    out = _save(fig, path, svg)
-    plt.close(fig)
-    return out
+    return _save(fig, path, svg)
 
 
 def all_figures(out_dir: str | Path, svg: bool = True) -> dict[str, Path]:
