@@ -102,10 +102,16 @@ class PitchDesign:
         Moment saturation used for the sigma bound, N m [A: 1].
     lambda_bounds : (float, float)
         L1 input-gain estimate set (Sec. 13.3: [0.1, 2]), ``lambda_hat(0) = 1``.
+    alpha1_bounds, alpha2_bounds : (float, float), optional
+        Projection sets of alpha1 and alpha2 (default: Eq. (13.27) with the errata, by axis).
+    sigma_bound : float, optional
+        ``|sigma_hat|`` bound (default ``1.022 u_sat``, Eq. (13.28)).
     params : QuadrotorParams
         Design model (nominal vehicle).
     ts : float
         Controller period, s.
+    axis : {"x", "y", "z"}
+        Axis of the design model and of the default bounds.
     """
 
     scheme: str = "mrac"
@@ -118,6 +124,9 @@ class PitchDesign:
     params: QuadrotorParams = nominal_params()
     ts: float = 0.01
     axis: str = "y"
+    alpha1_bounds: tuple[float, float] | None = None
+    alpha2_bounds: tuple[float, float] | None = None
+    sigma_bound: float | None = None
 
     def __post_init__(self):
         if self.axis not in _AXES:
@@ -148,8 +157,14 @@ class PitchDesign:
 
     @property
     def bounds(self) -> tuple[tuple[float, float], tuple[float, float]]:
-        """``(alpha1, alpha2)`` projection sets of the axis (Eq. (13.27) with the errata)."""
-        return (ALPHA1_BOUNDS, ALPHA2_BOUNDS) if self.axis != "z" else (ALPHA1_Z, ALPHA2_Z)
+        """``(alpha1, alpha2)`` projection sets (Eq. (13.27) with the errata, unless given)."""
+        a1, a2 = (ALPHA1_BOUNDS, ALPHA2_BOUNDS) if self.axis != "z" else (ALPHA1_Z, ALPHA2_Z)
+        return self.alpha1_bounds or a1, self.alpha2_bounds or a2
+
+    @property
+    def sigma_limit(self) -> float:
+        """``|sigma_hat|`` bound: ``sigma_bound`` or ``1.022 u_sat`` (Eq. (13.28))."""
+        return SIGMA_BOUND_FACTOR * self.u_sat if self.sigma_bound is None else self.sigma_bound
 
 
 def _rate(y):
@@ -159,7 +174,7 @@ def _rate(y):
 def _mrac(d: PitchDesign) -> AugmentedMRAC:
     a, b = d.model
     g1, g2, _g3, g4 = MRAC_GAMMAS if d.gammas is None else d.gammas
-    s = SIGMA_BOUND_FACTOR * d.u_sat
+    s = d.sigma_limit
     # psi = [q, 1]: theta = [alpha1, sigma]; lambda_hat is alpha2 (it multiplies g_b,n)
     a1, a2 = d.bounds
     theta_law = interval_law([(g1, *a1, 1), (g4, -s, s, 1)], d.eps)
@@ -197,7 +212,7 @@ def _l1(d: PitchDesign) -> AugmentedL1:
         omega0=1.0,
         lambda_bounds=d.bounds[1],
         theta_bounds=d.bounds[0],
-        sigma_bound=SIGMA_BOUND_FACTOR * d.u_sat,
+        sigma_bound=d.sigma_limit,
         eps=d.eps,
         ts=d.ts,
     )

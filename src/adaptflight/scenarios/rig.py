@@ -26,16 +26,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from adaptflight.controllers import ActuatorModel, Augmented, AugmentedL1
-from adaptflight.controllers.baseline import CascadeAxisController
+from adaptflight.controllers import AugmentedL1
 from adaptflight.errors import ParameterError, describe
 from adaptflight.laws._validate import positive
 from adaptflight.plants.quadrotor import nominal_params
 from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
+from adaptflight.scenarios.pitch_designs import PitchDesign, adaptive_part, pitch_controller
 from adaptflight.signals import DisturbanceStep, ParameterChange, PulseWave, Step
 from adaptflight.sim import CommandPath, Loop, SimConfig, SimResult, simulate
 
-__all__ = ["RigOutcome", "RigScenario", "ThrottleModel", "rig_l1", "run_rig"]
+__all__ = ["RIG_L1", "RigOutcome", "RigScenario", "ThrottleModel", "rig_l1", "run_rig"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -63,24 +63,22 @@ class ThrottleModel:
         return om / self.omega0
 
 
+#: The L1 settings of Sec. 14.2 (Eq. (14.7)-(14.11)) on the nominal design model.
+RIG_L1 = PitchDesign(
+    scheme="l1",
+    K=0.7,
+    L=-125.0,
+    gammas=(1e5,) * 5,
+    lambda_bounds=(0.8, 1.2),
+    alpha1_bounds=(-0.2, 0.2),
+    alpha2_bounds=(-0.2, 0.2),
+    sigma_bound=0.4,
+)
+
+
 def rig_l1() -> AugmentedL1:
-    """The L1 augmentation of Sec. 14.2 on the pitch rate (nominal design model)."""
-    p = nominal_params()
-    kn = 1.0 / p.inertia[1]
-    return AugmentedL1(
-        A=[[kn * p.damping[1]]],
-        B=[[kn]],
-        L=[[-125.0]],
-        K=0.7,
-        gammas=(1e5, 1e5, 1e5, 1e5),
-        omega_bounds=(0.8, 1.2),
-        omega0=1.0,
-        lambda_bounds=(-0.2, 0.2),
-        theta_bounds=(-0.2, 0.2),
-        sigma_bound=0.4,
-        eps=0.9,
-        ts=0.01,
-    )
+    """The adaptive part of :data:`RIG_L1` alone."""
+    return adaptive_part(RIG_L1)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -156,17 +154,8 @@ def run_rig(sc: RigScenario) -> RigOutcome:
             ParameterChange(time=t_off, name="effectiveness", factor=1.0 / gain),
         ]
     pulse = sc.experiment == "pulse"
-    base = CascadeAxisController(u_sat=None, prefilter_bandwidth=2 * math.pi if pulse else None)
-    ctrl = (
-        Augmented(
-            baseline=base,
-            adaptive=rig_l1(),
-            state_of=lambda y: y[:, 1:2],
-            input_model=ActuatorModel(tau=p.tau_motor, delay_samples=1, ts=0.01),
-        )
-        if sc.adaptive
-        else base
-    )
+    design = RIG_L1 if sc.adaptive else PitchDesign(scheme="baseline")
+    ctrl = pitch_controller(design, prefilter=pulse)
     amp = math.radians(sc.amplitude_deg)
     ref = PulseWave(period=10.0, duty=0.5, amplitude=amp) if pulse else Step(amplitude=0.0)
     loop = Loop(
