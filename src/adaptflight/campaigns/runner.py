@@ -26,17 +26,16 @@ import pyarrow.parquet as pq
 from adaptflight._versions import package_versions
 from adaptflight.campaigns.config import CampaignConfig
 from adaptflight.plants.uncertainty import UncertaintyModel
-from adaptflight.scenarios.cases import ConfigError, run_case, with_overrides
+from adaptflight.scenarios.cases import PITCH_METRIC_KEYS, ConfigError, run_case, with_overrides
 from adaptflight.scenarios.pitch import run_pitch_batch, vehicle
 from adaptflight.scenarios.pitch_designs import pitch_controller
 
 __all__ = ["CampaignResult", "load_results", "run_campaign", "run_shard"]
 
+# the disturbance metrics of run_pitch_batch, under their unit-keyed names
 _METRICS = {
-    "reaction_time": "reaction_time_s",
-    "max_error": "max_error_deg",
-    "average_error": "mean_error_deg",
-    "observer_error_max": "observer_error_max_rad_s",
+    k: PITCH_METRIC_KEYS[k]
+    for k in ("reaction_time", "max_error", "average_error", "observer_error_max")
 }
 
 

@@ -32,6 +32,7 @@ __all__ = [
     "CASES",
     "Case",
     "CaseResult",
+    "PITCH_METRIC_KEYS",
     "ConfigError",
     "get_case",
     "list_cases",
@@ -254,7 +255,8 @@ def list_cases() -> list[tuple[str, str]]:
 
 # -- running ---------------------------------------------------------------------------------
 
-_PITCH_KEYS = {
+#: Unit-keyed names of the pitch metrics (run_pitch / run_pitch_batch keys -> record keys).
+PITCH_METRIC_KEYS = {
     "reaction_time": "reaction_time_s",
     "max_error": "max_error_deg",
     "average_error": "mean_error_deg",
@@ -278,7 +280,7 @@ def run_case(case: Case) -> CaseResult:
         met = {}
         for k, v in out.metrics.items():
             v = float(np.ravel(v)[0])
-            met[_PITCH_KEYS.get(k, k)] = v
+            met[PITCH_METRIC_KEYS.get(k, k)] = v
         res = out.result
     elif isinstance(sc, DC8Scenario):
         out = run_dc8(sc)
