@@ -25,9 +25,8 @@ import pyarrow.parquet as pq
 
 from adaptflight._versions import package_versions
 from adaptflight.campaigns.config import CampaignConfig
-from adaptflight.plants.uncertainty import UncertaintyModel
 from adaptflight.scenarios.cases import PITCH_METRIC_KEYS, ConfigError, run_case, with_overrides
-from adaptflight.scenarios.pitch import run_pitch_batch, vehicle
+from adaptflight.scenarios.pitch import run_pitch_batch, sample_vehicles
 from adaptflight.scenarios.pitch_designs import pitch_controller
 
 __all__ = ["CampaignResult", "load_results", "run_campaign", "run_shard"]
@@ -62,14 +61,7 @@ def run_shard(cfg: CampaignConfig, shard: int) -> pa.Table:
     }
     if cfg.kind == "monte_carlo":
         n = stop - start
-        draw = UncertaintyModel().sample(_shard_rng(cfg, shard), n)
-        base = vehicle(case.scenario.vehicle)
-        veh = {
-            "inertia": draw["inertia"][:, 1],
-            "damping": draw["damping"][:, 1],
-            "tau_motor": draw["tau_motor"],
-            "effectiveness": draw["k_thrust_ratio"] * base.effectiveness,
-        }
+        veh = sample_vehicles(_shard_rng(cfg, shard), n, case.scenario.vehicle)
         ctrl = pitch_controller(case.design, prefilter=case.scenario.prefilter,
                                 u_sat=case.scenario.u_sat)  # fmt: skip
         try:

@@ -294,8 +294,7 @@ def plot_trajectory_3d(res, path: str | Path, svg: bool = False) -> Path:
 
 def all_figures(out_dir: str | Path, svg: bool = True) -> dict[str, Path]:
     """Every figure of the reproduction report, written to ``out_dir`` (caption -> PNG path)."""
-    from adaptflight.plants.uncertainty import UncertaintyModel
-    from adaptflight.scenarios import get_scenario, run_pitch, run_pitch_batch
+    from adaptflight.scenarios import get_scenario, run_pitch, run_pitch_batch, sample_vehicles
     from adaptflight.scenarios.case_analysis import case_delay_margin
     from adaptflight.scenarios.cases import get_case
     from adaptflight.scenarios.full_vehicle import FullVehicleScenario, run_full_vehicle
@@ -340,14 +339,8 @@ def all_figures(out_dir: str | Path, svg: bool = True) -> dict[str, Path]:
     figs["Table 13.12: delay-margin curves (minimum phi_m vehicle, 5 ms)"] = plot_delay_margin(
         tdm, d / "delay_margin_curves.png", svg
     )
-    draw = UncertaintyModel().sample(np.random.default_rng(0), 500)
-    veh = {
-        "inertia": draw["inertia"][:, 1],
-        "damping": draw["damping"][:, 1],
-        "tau_motor": draw["tau_motor"],
-        "effectiveness": draw["k_thrust_ratio"],
-    }
     s4 = get_scenario("S4")
+    veh = sample_vehicles(np.random.default_rng(0), 500, s4.vehicle)
     cols = {}
     for scheme in ("baseline", "mrac"):
         met = run_pitch_batch(s4, pitch_controller(PitchDesign(scheme=scheme)), veh)

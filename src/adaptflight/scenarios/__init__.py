@@ -8,6 +8,7 @@ from adaptflight.scenarios.pitch import (
     literal_load,
     run_pitch,
     run_pitch_batch,
+    sample_vehicles,
     vehicle,
 )
 from adaptflight.scenarios.registry import SCENARIOS, get_scenario, list_scenarios
@@ -25,5 +26,6 @@ __all__ = [
     "run_dc8",
     "run_pitch",
     "run_pitch_batch",
+    "sample_vehicles",
     "vehicle",
 ]

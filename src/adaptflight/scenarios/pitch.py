@@ -37,6 +37,7 @@ __all__ = [
     "disturbance_event",
     "run_pitch",
     "run_pitch_batch",
+    "sample_vehicles",
     "vehicle",
 ]
 
@@ -220,6 +221,22 @@ def run_pitch(
 
 
 _VEHICLE_FIELDS = ("inertia", "damping", "tau_motor", "effectiveness")
+
+
+def sample_vehicles(rng: np.random.Generator, n: int, case: str = "nominal") -> dict:
+    """``n`` uncertain pitch axes for :func:`run_pitch_batch`, drawn from the thesis's model
+    (Table 12.1, Sec. 12.3.3: 5-sigma truncated normals, uniform motor lag): per-run
+    ``inertia``, ``damping``, ``tau_motor`` and ``effectiveness`` (the K_T ratio times the
+    effectiveness of vehicle ``case``)."""
+    from adaptflight.plants.uncertainty import UncertaintyModel
+
+    draw = UncertaintyModel().sample(rng, n)
+    return {
+        "inertia": draw["inertia"][:, 1],
+        "damping": draw["damping"][:, 1],
+        "tau_motor": draw["tau_motor"],
+        "effectiveness": draw["k_thrust_ratio"] * vehicle(case).effectiveness,
+    }
 
 
 def run_pitch_batch(
