@@ -108,7 +108,7 @@ shard_size = 2
         ("colour = 1\n" + MC, "colour: unknown key"),
         (MC + "colour = 1\n", "set: colour: unknown setting"),
         (MC.replace("runs = 60", 'runs = "many"'), "runs: value 'many' is invalid"),
-        (MC.replace("runs = 60", "runs = 0"), "runs: value 0 is invalid (an integer >= 1)"),
+        (MC.replace("runs = 60", "runs = 0"), "runs: value 0 is invalid (an integer in [1, 1"),
         (MC.replace("pitch-loss-mrac", "aircraft-l1-k300"), "a pitch disturbance case"),
         (MC.replace('"scenario.t_end" = 10.0', '"design.L" = 3.0'), "A + L must be Hurwitz"),
         (MC.replace('kind = "monte_carlo"', "") + '[sweep]\n"design.K" = [1.0]\n', "sweep: value"),

@@ -1,6 +1,7 @@
 """The DC-8 runner and its CLI (thesis Sec. 9.5, 10.6; reference values: spec part 3 [R])."""
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -26,7 +27,7 @@ def test_runner_reports_a_diverged_baseline_without_raising():
     # Sec. 9.5: the baseline alone on the uncertain plant has two unstable poles
     out = run_dc8(DC8Scenario(design="baseline", t_end=2.0))
     assert out.result.status[0] == "diverged"
-    assert out.window_max(0.0, 2.0) == float("inf")
+    assert math.isnan(out.window_max(0.0, 2.0))  # a failed run has no metric (issue 14)
 
 
 def test_cli_dc8_json_and_table():

@@ -1,27 +1,65 @@
-"""Command line: ``adaptflight reproduce`` (more commands as the project grows)."""
+"""Command line: ``adaptflight list|run|tdm|design|dc8|campaign|reproduce|figures|version``.
+
+Every command takes the same scenario namespace (the ids of ``list``, their thesis aliases S1-S4,
+DC8-..., or a TOML case file, with ``--set``), validates all input and checks its output paths
+before any work, and exits with 0 (success), 1 (a simulated run failed: diverged or non-finite,
+its metrics null) or 2 (invalid input or output path; nothing run or written). Heavy imports
+(python-control, matplotlib, the scenarios) happen inside the commands that need them.
+"""
 
 from __future__ import annotations
 
-import json
-
-import numpy as np
 import typer
-from rich.console import Console
-from rich.table import Table
 
 from adaptflight import __version__
-from adaptflight._versions import package_versions
+from adaptflight._cli_util import (
+    EXIT_RUN_FAILED,
+    Progress,
+    check_out_dir,
+    check_plot_file,
+    dumps,
+    user_errors,
+)
 
 app = typer.Typer(
     add_completion=False,
     no_args_is_help=True,
-    help="Adaptive augmentation of flight controllers (MRAC, L1) and analysis.",
+    help="Adaptive augmentation of flight controllers (MRAC, L1) and analysis. "
+    "Exit codes: 0 success, 1 a simulated run failed (diverged/non-finite), 2 invalid input.",
 )
 
 
+def _show_version(value: bool) -> None:
+    if value:
+        typer.echo(__version__)
+        raise typer.Exit()
+
+
 @app.callback()
-def _main() -> None:
+def _main(
+    version: bool = typer.Option(
+        False, "--version", callback=_show_version, is_eager=True, help="Print the version."
+    ),
+) -> None:
     """adaptflight command line."""
+
+
+def _console(width: int = 110):
+    from rich.console import Console
+
+    return Console(width=width)
+
+
+def _table(**kw):
+    from rich.table import Table
+
+    return Table(**kw)
+
+
+def _versions() -> dict:
+    from adaptflight._versions import package_versions
+
+    return package_versions()
 
 
 @app.command()
@@ -31,6 +69,7 @@ def version() -> None:
 
 
 @app.command()
+@user_errors
 def reproduce(
     json_out: bool = typer.Option(False, "--json", help="Machine-readable output."),
     tables: bool = typer.Option(False, "--tables", help="Also every cell of Tables 12.6-12.13."),
@@ -42,24 +81,26 @@ def reproduce(
     ),
 ):
     """Reproduce the thesis's results and print them beside the thesis values."""
+    check_out_dir(out)  # before minutes of work
     from adaptflight.report import all_checks
 
-    checks = all_checks(include_tables=tables or not quick)
-    if out is not None:
-        from adaptflight.report import figures as fg
-        from adaptflight.report.html import write_report
+    with Progress("reproduce") as bar:
+        checks = all_checks(include_tables=tables or not quick, progress=bar.update)
+        if out is not None:
+            from adaptflight.report import figures as fg
+            from adaptflight.report.html import write_report
 
-        figs = fg.all_figures(f"{out}/figures")
-        meta = {
-            "command": f"adaptflight reproduce{' --quick' if quick else ''}",
-            "versions": package_versions(),
-        }
-        h, j = write_report(checks, out, figs, meta)
-        typer.echo(f"wrote {h} and {j}", err=json_out)
+            figs = fg.all_figures(f"{out}/figures", progress=bar.update)
+            meta = {
+                "command": f"adaptflight reproduce{' --quick' if quick else ''}",
+                "versions": _versions(),
+            }
+            h, j = write_report(checks, out, figs, meta)
+            typer.echo(f"wrote {h} and {j}", err=json_out)
     if json_out:
-        typer.echo(json.dumps([c.as_dict() for c in checks], indent=2))
+        typer.echo(dumps([c.as_dict() for c in checks]))
         return
-    table = Table(title="adaptflight: thesis values beside ours")
+    table = _table(title="adaptflight: thesis values beside ours")
     for col in ("item", "source", "thesis", "ours", "ratio", "tolerance", "status"):
         table.add_column(col, justify="right" if col in ("thesis", "ours", "ratio") else "left")
     style = {"match": "green", "differs": "yellow", "erratum": "magenta", "soft": "cyan"}
@@ -73,7 +114,7 @@ def reproduce(
             c.tolerance,
             f"[{style[c.status]}]{c.status}[/]",
         )
-    console = Console(width=130)
+    console = _console(130)
     console.print(table)
     for c in checks:
         if c.erratum:
@@ -91,6 +132,7 @@ def reproduce(
 
 
 @app.command("list")
+@user_errors
 def list_cmd(
     json_out: bool = typer.Option(False, "--json", help="Machine-readable output."),
 ):
@@ -99,112 +141,122 @@ def list_cmd(
 
     rows = list_cases()
     if json_out:
-        typer.echo(json.dumps([{"id": i, "description": d} for i, d in rows], indent=2))
+        typer.echo(dumps([{"id": i, "description": d} for i, d in rows]))
         return
-    table = Table(title="adaptflight scenarios")
+    table = _table(title="adaptflight scenarios")
     table.add_column("id", no_wrap=True)
     table.add_column("description")
     for i, d in rows:
         table.add_row(i, d)
-    Console(width=130).print(table)
+    _console(130).print(table)
+
+
+_SET_HELP = "Change a field: scenario.FIELD=VALUE or design.FIELD=VALUE (TOML syntax)."
+_SCENARIO_HELP = "A scenario id (see 'list'), an alias (S1-S4, DC8-...) or a TOML case file."
 
 
 @app.command()
+@user_errors
 def run(
-    scenario: str = typer.Argument(..., help="A scenario id (see 'list') or a TOML case file."),
-    set_: list[str] = typer.Option(
-        None, "--set", help="Change a field: scenario.FIELD=VALUE or design.FIELD=VALUE (TOML)."
-    ),
+    scenario: str = typer.Argument(..., help=_SCENARIO_HELP),
+    set_: list[str] = typer.Option(None, "--set", help=_SET_HELP),
     json_out: bool = typer.Option(False, "--json", help="Print the result as JSON."),
-    plot: str = typer.Option(None, "--plot", help="Write a time-response plot to this file."),
+    plot: str = typer.Option(None, "--plot", help="Write a time-response plot (.png/.svg/.pdf)."),
     out: str = typer.Option(None, "--out", help="Directory for result.json (and the plot)."),
 ):
-    """Run one scenario and print its metrics beside the thesis's values."""
-    from pathlib import Path
+    """Run one scenario and print its metrics beside the thesis's values.
 
-    from adaptflight.errors import DimensionError, ParameterError
-    from adaptflight.scenarios.cases import (
-        get_case,
-        load_case_file,
-        parse_set,
-        run_case,
-        with_overrides,
-    )
+    Exits 1 when the run is not ok (diverged or non-finite; its metrics are then null)."""
 
-    try:
-        is_file = scenario.endswith(".toml")
-        case = load_case_file(scenario) if is_file else get_case(scenario)
-        if set_:
-            case = with_overrides(case, parse_set(set_))
-    except (ParameterError, DimensionError) as exc:
-        typer.echo(f"error: {exc}", err=True)
-        raise typer.Exit(2) from None
+    from adaptflight.scenarios.cases import load_case, run_case
+
+    case = load_case(scenario, set_)
+    out_dir = check_out_dir(out)
+    check_plot_file(plot)
     res = run_case(case)
-    doc = res.as_dict(package_versions())
-    if out is not None:
-        Path(out).mkdir(parents=True, exist_ok=True)
-        (Path(out) / "result.json").write_text(json.dumps(doc, indent=2))
+    doc = res.as_dict(_versions())
+    if out_dir is not None:
+        (out_dir / "result.json").write_text(dumps(doc))
         if plot is None:
-            plot = str(Path(out) / f"{case.id}.png")
+            plot = str(out_dir / f"{case.id}.png")
     if plot is not None:
         from adaptflight.report.figures import plot_case
 
         plot_case(res, plot)
     if json_out:
-        typer.echo(json.dumps(doc, indent=2))
-        return
-    console = Console(width=110)
+        typer.echo(dumps(doc))
+    else:
+        _print_run(case, doc, res.status)
+    if res.status != "ok":
+        typer.echo(
+            f"error: the run failed ({res.status}); its metrics are undefined (null)", err=True
+        )
+        raise typer.Exit(EXIT_RUN_FAILED)
+
+
+def _print_run(case, doc: dict, status: str) -> None:
+    console = _console()
     console.print(f"[bold]{case.id}[/]: {case.description}")
-    table = Table()
+    table = _table()
     for col in ("metric", "ours", "thesis", "ratio"):
         table.add_column(col, justify="left" if col == "metric" else "right")
     for k, v in doc["metrics"].items():
         th = doc["thesis"].get(k)
         num = isinstance(v, int | float)
         ratio = f"{v / th:.3f}" if th and num else "-"
-        ours = f"{v:.4g}" if num else str(v)
+        ours = f"{v:.4g}" if num else ("n/a (run failed)" if v is None else str(v))
         table.add_row(k, ours, "-" if th is None else f"{th:g}", ratio)
     console.print(table)
     if case.source:
         console.print(f"thesis: {case.source}")
-    console.print(f"status: {res.status}")
+    console.print(f"status: {status}")
 
 
 @app.command()
+@user_errors
 def tdm(
-    scenario: str = typer.Argument(..., help="A pitch scenario id, e.g. pitch-load-mrac."),
+    scenario: str = typer.Argument(..., help="A pitch scenario: id, alias or TOML case file."),
+    set_: list[str] = typer.Option(None, "--set", help=_SET_HELP),
     resolution: float = typer.Option(0.005, help="Candidate spacing, s: 0.01 or 0.005."),
-    max_delay: float = typer.Option(0.1, help="Largest extra delay tried, s."),
+    max_delay: float = typer.Option(0.1, help="Largest extra delay tried, s (in (0, 1])."),
     plot: str = typer.Option(None, "--plot", help="Write the delay-margin curves to this file."),
     json_out: bool = typer.Option(False, "--json", help="Machine-readable output."),
 ):
     """Time-delay margin of a scenario's controller by simulation (Table 13.12), nominal and
-    minimum-phase-margin vehicles, every candidate delay in one batch."""
-    from adaptflight.errors import DimensionError, ParameterError
-    from adaptflight.scenarios.case_analysis import case_delay_margin
-    from adaptflight.scenarios.cases import get_case
+    minimum-phase-margin vehicles, every candidate delay in one batch.
 
-    try:
-        res = case_delay_margin(get_case(scenario), resolution=resolution, max_delay=max_delay)
-    except (ParameterError, DimensionError) as exc:
-        typer.echo(f"error: {exc}", err=True)
-        raise typer.Exit(2) from None
+    A loop still stable at the largest candidate is reported as "> max_delay (search limit)",
+    one unstable without added delay as such (never as a margin)."""
+    from adaptflight.scenarios.case_analysis import case_delay_margin
+    from adaptflight.scenarios.cases import load_case
+
+    case = load_case(scenario, set_)
+    check_plot_file(plot)
+    with Progress("tdm") as bar:
+        bar.update("simulating the candidate delays", 0, 1)
+        res = case_delay_margin(case, resolution=resolution, max_delay=max_delay)
     if plot is not None:
         from adaptflight.report.figures import plot_delay_margin
 
-        plot_delay_margin({f"{scenario}, {k}": v for k, v in res.items()}, plot)
+        plot_delay_margin({f"{case.id}, {k}": v for k, v in res.items()}, plot)
     doc = {
-        "scenario": scenario,
+        "scenario": case.id,
         "resolution_s": resolution,
-        "margins_s": {k: v.margin for k, v in res.items()},
+        "margins_s": {
+            k: (v.margin if v.stable_without_delay and not v.at_search_limit else None)
+            for k, v in res.items()
+        },
+        "margin_text": {k: v.describe() for k, v in res.items()},
+        "at_search_limit": {k: v.at_search_limit for k, v in res.items()},
+        "stable_without_delay": {k: v.stable_without_delay for k, v in res.items()},
         "delays_s": {k: v.delays.tolist() for k, v in res.items()},
         "stable": {k: v.stable.tolist() for k, v in res.items()},
     }
     if json_out:
-        typer.echo(json.dumps(doc, indent=2))
+        typer.echo(dumps(doc))
         return
     for k, v in res.items():
-        typer.echo(f"{scenario}, {k} vehicle: time-delay margin {v.margin:.3f} s")
+        typer.echo(f"{case.id}, {k} vehicle: time-delay margin {v.describe()}")
 
 
 design_app = typer.Typer(help="Design analyses of a scenario's controller.", no_args_is_help=True)
@@ -212,36 +264,40 @@ app.add_typer(design_app, name="design")
 
 
 @design_app.command("l1-filter")
+@user_errors
 def design_l1_filter(
-    scenario: str = typer.Argument(..., help="An L1 scenario: pitch-*-l1 or aircraft-l1-*."),
+    scenario: str = typer.Argument(
+        ..., help="An L1 scenario: pitch-*-l1 or aircraft-l1-*, an alias or a TOML case file."
+    ),  # fmt: skip
+    set_: list[str] = typer.Option(None, "--set", help=_SET_HELP),
     plot: str = typer.Option(None, "--plot", help="Write the ||G_d G_1||_L1-vs-K curve (pitch)."),
     json_out: bool = typer.Option(False, "--json", help="Machine-readable output."),
 ):
     """The L1 filter design behind a scenario: ||G_d G_1||_L1 against K and the stability limits
     (Fig. 13.6), or the reference-system thresholds of Thm 10.4.2 (Figs. 10.1-10.2)."""
-    from adaptflight.errors import DimensionError, ParameterError
     from adaptflight.scenarios.case_analysis import case_filter_design
-    from adaptflight.scenarios.cases import get_case
+    from adaptflight.scenarios.cases import load_case
 
-    try:
-        doc = case_filter_design(get_case(scenario))
-    except (ParameterError, DimensionError) as exc:
-        typer.echo(f"error: {exc}", err=True)
-        raise typer.Exit(2) from None
+    case = load_case(scenario, set_)
+    check_plot_file(plot)
+    with Progress("design") as bar:
+        bar.update("sweeping the filter gain", 0, 1)
+        doc = case_filter_design(case)
     if plot is not None and "curve" in doc:
         from adaptflight.report.figures import plot_l1_filter_design
 
         plot_l1_filter_design(plot)
     if json_out:
-        typer.echo(json.dumps(doc, indent=2))
+        typer.echo(dumps(doc))
         return
-    typer.echo(f"{scenario}: {doc['kind']}")
+    typer.echo(f"{case.id}: {doc['kind']}")
     for k, v in doc.items():
         if k not in ("kind", "curve"):
             typer.echo(f"  {k}: {v:.4g}" if isinstance(v, float) else f"  {k}: {v}")
 
 
 @app.command()
+@user_errors
 def campaign(
     file: str = typer.Argument(..., help="Campaign file (TOML): case, kind, runs, seed, ..."),
     out: str = typer.Option(None, "--out", help="Output directory (default: the campaign name)."),
@@ -249,41 +305,46 @@ def campaign(
         None, "--scheduler", help="Dask scheduler address (tcp://host:port); default in-process."
     ),
     resume: bool = typer.Option(False, "--resume", help="Continue an interrupted campaign."),
-    max_shards: int = typer.Option(None, "--max-shards", help="Stop after this many shards."),
+    max_shards: int = typer.Option(
+        None, "--max-shards", min=1, help="Stop after this many shards (>= 1)."
+    ),
+    json_out: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
 ):
-    """Run a Monte Carlo or sweep campaign into Parquet shards plus a manifest (resumable)."""
-    from adaptflight.campaigns import load_campaign, run_campaign
-    from adaptflight.errors import DimensionError, ParameterError
+    """Run a Monte Carlo or sweep campaign into Parquet shards plus a manifest (resumable).
 
-    try:
-        cfg = load_campaign(file)
-        res = run_campaign(
-            cfg, out or cfg.name, resume=resume, scheduler=scheduler, progress=True,
-            max_shards=max_shards,
-        )  # fmt: skip
-    except (ParameterError, DimensionError) as exc:
-        typer.echo(f"error: {exc}", err=True)
-        raise typer.Exit(2) from None
+    The summary's means and maxima are over the runs whose status is ok; failed runs are
+    counted, never averaged."""
+    from adaptflight.campaigns import load_campaign, run_campaign
+    from adaptflight.campaigns.runner import check_scheduler_address
+
+    cfg = load_campaign(file)
+    if scheduler is not None:
+        check_scheduler_address(scheduler)
+    res = run_campaign(
+        cfg, out or cfg.name, resume=resume, scheduler=scheduler, progress=not json_out,
+        max_shards=max_shards,
+    )  # fmt: skip
     man = res.manifest
     done = [s for s in man["shards"] if s["state"] == "done"]
-    rows = sum(s["rows"] for s in done)
-    failed = sum(s["failed"] for s in done)
     state = "complete" if res.complete else f"{len(done)}/{len(man['shards'])} shards"
-    typer.echo(f"{cfg.name}: {rows} runs ({failed} failed), {state}, in {res.out}")
-    if done:
-        import pyarrow.compute as pc
-
-        tab = res.table()
-        for col in tab.column_names:
-            if (
-                col.endswith(("_s", "_deg", "_rad_s", "_m"))
-                and tab.schema.field(col).type != "string"
-            ):
-                c = tab.column(col)
-                typer.echo(f"  {col}: mean {pc.mean(c).as_py():.4g}, max {pc.max(c).as_py():.4g}")
+    summary = res.summary() if done else {"runs": 0, "ok": 0, "failed": 0, "metrics": {}}
+    for note in getattr(res, "repaired", []):
+        typer.echo(f"repaired: {note}", err=True)
+    if json_out:
+        typer.echo(dumps({"name": cfg.name, "out": str(res.out), "state": state, **summary}))
+        return
+    typer.echo(
+        f"{cfg.name}: {summary['runs']} runs ({summary['failed']} failed), {state}, in {res.out}"
+    )
+    for col, m in summary["metrics"].items():
+        if m["n"]:
+            typer.echo(f"  {col}: mean {m['mean']:.4g}, max {m['max']:.4g} (over {m['n']} ok runs)")
+        else:
+            typer.echo(f"  {col}: no ok run")
 
 
 @app.command()
+@user_errors
 def dc8(
     design: str = typer.Option("l1", help="baseline, mrac or l1 (Sec. 9.5 / 10.6)."),
     reference: str = typer.Option("pulse", help="pulse (1 deg, 10 s) or sines."),
@@ -292,80 +353,85 @@ def dc8(
     sign: str = typer.Option("corrected", help="L1 law sign: corrected or printed."),
     t_end: float = typer.Option(20.0, help="Duration, s."),
     scenario: str = typer.Option(
-        None, help="A registered DC-8 scenario (e.g. DC8-L1-K300); overrides the options above."
-    ),
+        None,
+        help="A registered DC-8 scenario (aircraft-..., or an alias DC8-...); overrides "
+        "the options above.",
+    ),  # fmt: skip
     json_out: bool = typer.Option(False, "--json", help="Machine-readable output."),
 ):
-    """Fly the DC-8 short-period augmentation example and compare alpha with the nominal loop."""
-    from adaptflight.errors import DimensionError, ParameterError, describe
-    from adaptflight.scenarios import DC8Scenario, get_scenario, run_dc8
+    """Fly the DC-8 short-period augmentation example and compare alpha with the nominal loop.
 
-    try:
-        if scenario is not None:
-            sc = get_scenario(scenario)
-            if not isinstance(sc, DC8Scenario):
-                raise ParameterError(describe("scenario", "a DC-8 scenario (DC8-...)", scenario))
-            design, reference, t_end = sc.design, sc.reference, sc.t_end
-        else:
-            sc = DC8Scenario(
-                design=design, reference=reference, K=k, mode=mode, sign=sign, t_end=t_end
-            )
-    except (ParameterError, DimensionError) as exc:
-        typer.echo(f"error: {exc}", err=True)
-        raise typer.Exit(2) from None
+    Exits 1 when the run is not ok (its windows are then null)."""
+    import numpy as np
+
+    from adaptflight.errors import ParameterError, describe
+    from adaptflight.scenarios import DC8Scenario, run_dc8
+    from adaptflight.scenarios.cases import load_case
+
+    if scenario is not None:
+        sc = load_case(scenario).scenario
+        if not isinstance(sc, DC8Scenario):
+            raise ParameterError(describe("--scenario", "a DC-8 scenario (aircraft-...)", scenario))
+        design, reference, t_end = sc.design, sc.reference, sc.t_end
+    else:
+        sc = DC8Scenario(design=design, reference=reference, K=k, mode=mode, sign=sign, t_end=t_end)
     out = run_dc8(sc)
     edges = [float(t) for t in np.arange(0.0, t_end, 5.0)]
     windows = [(t0, min(t0 + 5.0, t_end), out.window_max(t0, t0 + 5.0)) for t0 in edges]
     est = {key: np.round(v, 4).tolist() for key, v in out.final_estimates().items()}
-    status = out.result.status[0]
+    status = str(out.result.status[0])
     if json_out:
         typer.echo(
-            json.dumps(
+            dumps(
                 {
                     "scenario": vars(sc),
                     "status": status,
                     "failed_at": float(out.result.failed_at[0]),
                     "max_abs_alpha_error_deg": [
-                        {"t0": a, "t1": b, "value": v if np.isfinite(v) else None}
-                        for a, b, v in windows
+                        {"t0": a, "t1": b, "value": v} for a, b, v in windows
                     ],
                     "final_estimates": est,
-                },
-                indent=2,
+                }
             )
         )
-        return
-    console = Console(width=100)
-    console.print(f"DC-8 {design}, {reference}, {sc.hz} Hz, {t_end:g} s")
-    table = Table()
-    table.add_column("window, s")
-    table.add_column("max |alpha - alpha_n|, deg", justify="right")
-    for a, b, v in windows:
-        table.add_row(f"[{a:g}, {b:g})", f"{v:.4g}")
-    console.print(table)
-    console.print(
-        f"status: {status}" + (f" at t = {out.result.failed_at[0]:.3f} s" if status != "ok" else "")
-    )
-    for key, v in est.items():
-        console.print(f"{key}_hat(t_end) = {v}")
+    else:
+        console = _console(100)
+        console.print(f"DC-8 {design}, {reference}, {sc.hz} Hz, {t_end:g} s")
+        table = _table()
+        table.add_column("window, s")
+        table.add_column("max |alpha - alpha_n|, deg", justify="right")
+        for a, b, v in windows:
+            table.add_row(f"[{a:g}, {b:g})", "n/a (run failed)" if v != v else f"{v:.4g}")
+        console.print(table)
+        console.print(
+            f"status: {status}"
+            + (f" at t = {out.result.failed_at[0]:.3f} s" if status != "ok" else "")
+        )
+        for key, v in est.items():
+            console.print(f"{key}_hat(t_end) = {v}")
+    if status != "ok":
+        raise typer.Exit(EXIT_RUN_FAILED)
 
 
 @app.command()
+@user_errors
 def figures(
     out: str = typer.Option("figures", help="Directory for the figure files (created)."),
+    json_out: bool = typer.Option(False, "--json", help="Print caption -> file as JSON."),
 ):
-    """Write the report figures as PNG files: ||G_d G_1||_L1 vs K (Figs. 10.1/10.2, 13.6) and
-    the S3/S4 pitch errors of every scheme."""
+    """Write every figure of the report, PNG and SVG: Bode margins, ||G_d G_1||_L1 vs K
+    (Figs. 10.1/10.2, 13.6), the S3/S4 schemes, Fig. 13.25, delay-margin curves, Monte Carlo
+    histograms and the 6-DOF trajectory."""
+    check_out_dir(out)
     from adaptflight.report import figures as fg
 
-    paths = [
-        fg.plot_reference_norms(f"{out}/l1_reference_norm_vs_K.png"),
-        fg.plot_l1_filter_design(f"{out}/pitch_l1_filter_design.png"),
-        fg.plot_pitch_comparison(f"{out}/pitch_S3_schemes.png", "S3"),
-        fg.plot_pitch_comparison(f"{out}/pitch_S4_schemes.png", "S4"),
-    ]
-    for path in paths:
-        typer.echo(f"wrote {path}")
+    with Progress("figures") as bar:
+        figs = fg.all_figures(out, svg=True, progress=bar.update)
+    if json_out:
+        typer.echo(dumps({k: str(v) for k, v in figs.items()}))
+        return
+    for caption, path in figs.items():
+        typer.echo(f"wrote {path} (and .svg): {caption}")
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -4,11 +4,15 @@ They subclass builtins so that ``except ValueError`` keeps working for callers
 who do not know adaptflight (the python-control convention).
 """
 
-__all__ = ["DimensionError", "ParameterError", "describe"]
+__all__ = ["DimensionError", "ParameterError", "ResourceLimitError", "describe"]
 
 
 class ParameterError(ValueError):
     """A parameter has a value outside its rule (``"{name} must be {rule}; got {value!r}"``)."""
+
+
+class ResourceLimitError(ParameterError):
+    """A configuration whose estimated memory exceeds the limit (refused before it runs)."""
 
 
 class DimensionError(ValueError):

@@ -40,6 +40,26 @@ class DelayMarginResult:
     stable: np.ndarray
     tail_error: np.ndarray
 
+    @property
+    def stable_without_delay(self) -> bool:
+        """False when the loop fails the test with no added delay (the margin is then no
+        margin: the loop is unstable, or not settled, as it is)."""
+        return bool(self.stable[0])
+
+    @property
+    def at_search_limit(self) -> bool:
+        """True when every candidate was stable: the margin is at least the largest candidate,
+        not equal to it."""
+        return bool(self.stable.all())
+
+    def describe(self) -> str:
+        """The margin in words, honest at both ends of the search."""
+        if not self.stable_without_delay:
+            return "unstable with no added delay (no margin)"
+        if self.at_search_limit:
+            return f"> {self.delays[-1]:.3f} s (stable at the search limit; raise max_delay)"
+        return f"{self.margin:.3f} s"
+
 
 def simulated_delay_margin(
     loop: Loop,

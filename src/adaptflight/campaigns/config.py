@@ -25,15 +25,26 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
-import tomllib
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from adaptflight.scenarios.cases import Case, ConfigError, get_case, with_overrides
+from adaptflight.errors import ResourceLimitError
+from adaptflight.scenarios.cases import (
+    Case,
+    ConfigError,
+    case_memory_bytes,
+    get_case,
+    with_overrides,
+)
 from adaptflight.scenarios.pitch import PitchScenario
+from adaptflight.sim.engine import check_memory
+from adaptflight.validate import read_toml_file
 
 __all__ = ["CampaignConfig", "load_campaign"]
 
+_NAME = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}")
+_MAX_RUNS = 10_000_000
 _KEYS = {"name", "case", "kind", "runs", "shard_size", "seed", "set", "sweep"}
 
 
@@ -44,7 +55,7 @@ class CampaignConfig:
     name: str
     case: str
     kind: str = "monte_carlo"
-    runs: int = 1000
+    runs: int | None = None
     shard_size: int = 1000
     seed: int = 0
     set: dict = field(default_factory=dict)
@@ -54,14 +65,23 @@ class CampaignConfig:
         def bad(key, rule, value):
             raise ConfigError(f"{key}: value {value!r} is invalid ({rule})")
 
-        if not isinstance(self.name, str) or not self.name:
-            bad("name", "a non-empty string", self.name)
+        if not (isinstance(self.name, str) and _NAME.fullmatch(self.name)):
+            bad("name", "1-64 letters, digits, '.', '_' or '-', not starting with '.' "
+                "(it names the output directory: no path separators)", self.name)  # fmt: skip
+        if not isinstance(self.case, str):
+            bad("case", "the id of a registered case (a string)", self.case)
         if self.kind not in ("monte_carlo", "sweep"):
             bad("kind", "'monte_carlo' or 'sweep'", self.kind)
+        if self.kind == "sweep" and self.runs is not None:
+            bad("runs", "absent for kind = 'sweep' (its size is the grid's)", self.runs)
         for key in ("runs", "shard_size"):
             v = getattr(self, key)
-            if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
-                bad(key, "an integer >= 1", v)
+            if v is None and key == "runs":
+                continue
+            if not (isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= _MAX_RUNS):
+                bad(key, f"an integer in [1, {_MAX_RUNS}]", v)
+        if not isinstance(self.set, dict) or not isinstance(self.sweep, dict):
+            bad("set" if not isinstance(self.set, dict) else "sweep", "a table", self.set)
         if not (isinstance(self.seed, int) and not isinstance(self.seed, bool) and self.seed >= 0):
             bad("seed", "an integer >= 0", self.seed)
         base = self.base_case()  # the case exists and the overrides are valid
@@ -78,8 +98,25 @@ class CampaignConfig:
             for path, values in self.sweep.items():
                 if not isinstance(values, list) or not values:
                     bad(f"sweep.{path}", "a non-empty list of values", values)
+            if len(self.points()) > _MAX_RUNS:
+                bad("sweep", f"a grid of at most {_MAX_RUNS} points", len(self.points()))
             for point in self.points():  # every grid point must be a valid case
                 with_overrides(base, point)
+        self._check_memory(base)
+
+    def _check_memory(self, base: Case) -> None:
+        # one shard is one batch (Monte Carlo: disturbed runs and their twins, y and e logged);
+        # a sweep point is one full-log run of its case
+        sc = base.scenario
+        ticks = round(float(getattr(sc, "t_end", None) or 60.0) * 100)
+        if self.kind == "monte_carlo":
+            est = 2 * min(self.shard_size, self.n_runs) * ticks * 3 * 8
+        else:
+            est = max(case_memory_bytes(with_overrides(base, p)) for p in self.points())
+        try:
+            check_memory(est, "one shard")
+        except ResourceLimitError as exc:
+            raise ConfigError(f"shard_size: {exc}") from None
 
     def base_case(self) -> Case:
         return with_overrides(get_case(self.case), self.set, origin="set: ")
@@ -93,7 +130,9 @@ class CampaignConfig:
 
     @property
     def n_runs(self) -> int:
-        return self.runs if self.kind == "monte_carlo" else len(self.points())
+        if self.kind == "monte_carlo":
+            return 1000 if self.runs is None else self.runs
+        return len(self.points())
 
     @property
     def n_shards(self) -> int:
@@ -101,7 +140,8 @@ class CampaignConfig:
 
     def as_dict(self) -> dict:
         return {
-            "name": self.name, "case": self.case, "kind": self.kind, "runs": self.runs,
+            "name": self.name, "case": self.case, "kind": self.kind,
+            **({"runs": self.n_runs} if self.kind == "monte_carlo" else {}),
             "shard_size": self.shard_size, "seed": self.seed, "set": self.set,
             "sweep": self.sweep,
         }  # fmt: skip
@@ -116,12 +156,7 @@ class CampaignConfig:
 def load_campaign(path: str | Path) -> CampaignConfig:
     """Read and validate a campaign file; errors name the file, the key, the value and the rule."""
     p = Path(path)
-    try:
-        data = tomllib.loads(p.read_text())
-    except FileNotFoundError:
-        raise ConfigError(f"{p}: no such file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{p}: not valid TOML ({exc})") from None
+    data = read_toml_file(p, ConfigError)
     unknown = sorted(set(data) - _KEYS)
     if unknown:
         raise ConfigError(f"{p}: {unknown[0]}: unknown key; allowed: {sorted(_KEYS)}")

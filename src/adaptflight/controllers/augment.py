@@ -21,9 +21,10 @@ import numpy as np
 from adaptflight.controllers.l1_pwc import pwc_gains
 from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.laws import AdaptiveLaw, interval_law
-from adaptflight.laws._validate import positive
+from adaptflight.laws._validate import gain_matrix, positive
 from adaptflight.lti import as_ss, lyapunov, spectral_abscissa
 from adaptflight.lti.discrete import DelayLine, DiscreteLTI, zoh_discretize
+from adaptflight.validate import as_matrix, number
 
 __all__ = [
     "ActuatorModel",
@@ -48,10 +49,14 @@ _S = control.tf("s")
 def _predictor(A, B, L, Q, ts: float, what: str = "predictor") -> dict:
     """Validated observer/predictor of the augmented designs: ``A + L`` Hurwitz, ``P`` of
     ``(A + L)^T P + P (A + L) = -Q``, and its exact ZOH at ``ts`` (input ``I``)."""
-    A = np.atleast_2d(np.asarray(A, float))
+    A = as_matrix("A", A)
     n = A.shape[0]
-    B = np.asarray(B, float).reshape(n, -1)
-    L = np.zeros((n, n)) if L is None else np.atleast_2d(np.asarray(L, float))
+    if A.shape != (n, n):
+        raise DimensionError(describe("A", "square", A.shape))
+    B = as_matrix("B", B, rows=n)
+    # L must be n x n: a scalar would be broadcast to every entry, not put on the diagonal
+    L = np.zeros((n, n)) if L is None else as_matrix("L", L, rows=n, cols=n)
+    Q = None if Q is None else gain_matrix("Q", as_matrix("Q", Q, rows=n, cols=n))
     if not spectral_abscissa(A + L) < 0:
         raise ParameterError(
             describe("A + L", f"Hurwitz (the {what} must be stable)", (A + L).tolist())
@@ -279,6 +284,39 @@ class Augmented:
     engage: tuple[float, float] | None = None
     input_model: object = None
     channels: tuple[int, ...] | None = None
+
+    def __post_init__(self):
+        for name in ("baseline", "adaptive"):
+            part = getattr(self, name)
+            if not (
+                callable(getattr(part, "init", None)) and callable(getattr(part, "step", None))
+            ):
+                raise ParameterError(
+                    describe(name, "a controller with init(n_runs) and step(...)", part)
+                )
+        if self.engage is not None:
+            if not (isinstance(self.engage, tuple | list) and len(self.engage) == 2):
+                raise ParameterError(describe("engage", "a pair (t_on, t_off) in s", self.engage))
+            t_on = number("engage[0] (t_on)", self.engage[0], lo=0.0, unit="s")
+            t_off = self.engage[1]
+            if not (isinstance(t_off, int | float) and t_off > t_on and t_off == t_off):
+                raise ParameterError(
+                    describe(
+                        "engage",
+                        "(t_on, t_off) with 0 <= t_on < t_off (inf: never off)",
+                        self.engage,
+                    )  # fmt: skip
+                )
+        if self.channels is not None and not (
+            isinstance(self.channels, tuple | list)
+            and self.channels
+            and all(
+                isinstance(c, int) and not isinstance(c, bool) and c >= 0 for c in self.channels
+            )  # fmt: skip
+        ):
+            raise ParameterError(
+                describe("channels", "a non-empty tuple of input indices >= 0", self.channels)
+            )
 
     @property
     def n_outputs(self) -> int:

@@ -15,9 +15,10 @@ import numpy as np
 
 from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.laws import AdaptiveLaw, IntervalProjection
-from adaptflight.laws._validate import positive
+from adaptflight.laws._validate import gain_matrix, positive
 from adaptflight.lti import lyapunov, spectral_abscissa
 from adaptflight.lti.discrete import zoh_discretize
+from adaptflight.validate import as_matrix
 
 __all__ = ["CompositeMRAC", "DirectMRAC", "IndirectMRAC", "SplitIndirectMRAC"]
 
@@ -27,7 +28,7 @@ def _identity(x: np.ndarray) -> np.ndarray:
 
 
 def _model(A_n, B, K_r, Q, ts, L=None):
-    A = np.atleast_2d(np.asarray(A_n, float))
+    A = as_matrix("A_n", A_n)
     n = A.shape[0]
     if A.shape != (n, n):
         raise DimensionError(describe("A_n", "square", A.shape))
@@ -35,14 +36,12 @@ def _model(A_n, B, K_r, Q, ts, L=None):
         raise ParameterError(
             describe("A_n", "Hurwitz (the reference model must be stable)", A.tolist())
         )
-    Bm = np.asarray(B, float).reshape(n, -1)
-    Kr = np.atleast_2d(np.asarray(K_r, float))
+    Bm = as_matrix("B", B, rows=n)
+    Kr = as_matrix("K_r", K_r)
     if Kr.shape[0] != Bm.shape[1]:
         raise DimensionError(describe("K_r", f"with {Bm.shape[1]} rows (one per input)", Kr.shape))
-    Qm = np.eye(n) if Q is None else np.atleast_2d(np.asarray(Q, float))
-    Lm = np.zeros((n, n)) if L is None else np.atleast_2d(np.asarray(L, float))
-    if Lm.shape != (n, n):
-        raise DimensionError(describe("L", f"of shape ({n}, {n})", Lm.shape))
+    Qm = np.eye(n) if Q is None else gain_matrix("Q", as_matrix("Q", Q, rows=n, cols=n))
+    Lm = np.zeros((n, n)) if L is None else as_matrix("L", L, rows=n, cols=n)
     Ae = A + Lm
     if not spectral_abscissa(Ae) < 0:
         raise ParameterError(describe("A_n + L", "Hurwitz", Ae.tolist()))

@@ -5,23 +5,17 @@ from __future__ import annotations
 import numpy as np
 
 from adaptflight.errors import DimensionError, ParameterError, describe
+from adaptflight.validate import positive
 
 __all__ = ["gain_matrix", "positive"]
 
 
-def positive(name: str, v, *, allow_zero: bool = False) -> float:
-    ok = isinstance(v, int | float | np.floating) and np.isfinite(v)
-    ok = ok and (v >= 0 if allow_zero else v > 0)
-    if not ok:
-        raise ParameterError(
-            describe(name, "a finite number " + (">= 0" if allow_zero else "> 0"), v)
-        )
-    return float(v)
-
-
 def gain_matrix(name: str, gamma, N: int | None = None) -> np.ndarray:
     """A symmetric positive definite gain ``(N, N)`` from a scalar, a diagonal or a matrix."""
-    g = np.asarray(gamma, dtype=float)
+    try:
+        g = np.asarray(gamma, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(describe(name, "numeric", gamma)) from None
     if g.ndim == 0:
         g = np.eye(1 if N is None else N) * float(g)
     elif g.ndim == 1:

@@ -212,7 +212,10 @@ class IntervalProjection:
         tm = 0.5 * (hi - lo)
         if self.mode == "truth_in_prior":
             tm = tm * np.sqrt(1 + self.eps)
-        return c, tm, c - tm, c + tm, tm / np.sqrt(1 + self.eps)
+            return c, tm, c - tm, c + tm, tm / np.sqrt(1 + self.eps)
+        # the set's own end points, not c -+ tm: rounding would move them by an ulp and refuse
+        # a valid estimate that sits on a bound (e.g. 1.31 in [1.31, 9.54])
+        return c, tm, lo, hi, tm / np.sqrt(1 + self.eps)
 
     def apply(self, theta: np.ndarray, y: np.ndarray, gamma) -> np.ndarray:
         """Element-wise ``Proj``; ``gamma`` a float, the diagonal ``(N,)`` or a diagonal matrix."""

@@ -9,7 +9,13 @@ from adaptflight.lti.delay import delay_response, pade, zoh_lag, zoh_response
 from adaptflight.lti.discrete import DelayLine, DiscreteLTI, saturate, zoh_discretize
 from adaptflight.lti.excitation import excitation, excitation_profile
 from adaptflight.lti.lyapunov import lyapunov
-from adaptflight.lti.margins import Margins, MarginsBatch, loop_margins, loop_margins_batch
+from adaptflight.lti.margins import (
+    Margins,
+    MarginsBatch,
+    OpenLoopUnstableWarning,
+    loop_margins,
+    loop_margins_batch,
+)
 from adaptflight.lti.norms import (
     L1Norm,
     h2_norm,
@@ -27,6 +33,7 @@ __all__ = [
     "zoh_discretize",
     "L1Norm",
     "Margins",
+    "OpenLoopUnstableWarning",
     "MarginsBatch",
     "as_ss",
     "as_tf_siso",

@@ -15,6 +15,7 @@ gain crossovers, so it is a true bound when there are several.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -24,7 +25,13 @@ import numpy as np
 from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.lti._convert import as_tf_siso
 
-__all__ = ["Margins", "MarginsBatch", "loop_margins", "loop_margins_batch"]
+__all__ = [
+    "OpenLoopUnstableWarning",
+    "Margins",
+    "MarginsBatch",
+    "loop_margins",
+    "loop_margins_batch",
+]
 
 _PER_DECADE = 200
 _MAX_LINEAR = 200_000
@@ -303,6 +310,7 @@ def loop_margins(
         loops = _CallableLoop(L, float(_check_delay(delay, 1)[0]), _check_range(omega_range))
     else:
         num, den = as_tf_siso(L, "L")
+        _warn_if_open_loop_unstable(den)
         loops = _PolyLoops(num[None, :], den[None, :], _check_delay(delay, 1))
     w_range = _check_range(omega_range) if omega_range is not None else None
     grid = _grid(loops, 1, w_range)
@@ -319,6 +327,29 @@ def loop_margins(
         tuple(pc),
         tuple(gms),
     )
+
+
+class OpenLoopUnstableWarning(UserWarning):
+    """The loop has open-loop poles in the right half plane: its classical margins do not
+    imply closed-loop stability (Nyquist needs encirclements, not crossings)."""
+
+
+def _warn_if_open_loop_unstable(den: np.ndarray) -> None:
+    d = np.trim_zeros(np.asarray(den, float), "f")
+    if d.size <= 1:
+        return
+    poles = np.roots(d)
+    tol = 1e-9 * max(1.0, float(np.abs(poles).max()))
+    n_rhp = int(np.sum(poles.real > tol))
+    if n_rhp:
+        warnings.warn(
+            OpenLoopUnstableWarning(
+                f"L has {n_rhp} open-loop pole(s) in the right half plane: the gain, phase and "
+                "delay margins do not imply closed-loop stability; check the closed loop's "
+                "poles (or the Nyquist encirclements) too"
+            ),
+            stacklevel=3,
+        )
 
 
 def _check_range(r) -> tuple[float, float]:

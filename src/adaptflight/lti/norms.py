@@ -113,6 +113,27 @@ def _sos_realisation(sys) -> tuple:
     return out.A, out.B, out.C, out.D
 
 
+def _marginal_margin(A: np.ndarray) -> float:
+    """How far left of the imaginary axis a computed pole must be to count as stable.
+
+    The round-off of each eigenvalue is bounded by its condition number times the backward
+    error of the (balanced) eigensolver, ``kappa_i * 100 eps ||A_bal||``; a pole closer to the
+    axis than that is indistinguishable from a marginal one. Unlike a margin relative to the
+    spectral radius, this does not misfire on widely separated poles (``s^2 + 1e5 s + 1``: poles
+    -1e-5 and -1e5, both exact to ~1e-11) nor on companion forms with huge entries.
+    """
+    if A.shape[0] == 0:
+        return 0.0
+    Ab, _ = sla.matrix_balance(A)
+    w, vl, vr = sla.eig(Ab, left=True, right=True)
+    with np.errstate(divide="ignore"):
+        kappa = 1.0 / np.abs(np.sum(vl.conj() * vr, axis=0))
+    tol = 100 * np.finfo(float).eps * max(np.linalg.norm(Ab, 2), np.finfo(float).tiny)
+    near = kappa * tol  # per eigenvalue; only the right-most matters
+    i = int(np.argmax(w.real))
+    return float(min(near[i], 1e-6 * max(1.0, float(np.abs(w).max()))))
+
+
 def _l1_info(abcd, rtol: float) -> L1Norm:
     A, B, C, D = abcd
     ell, m = D.shape
@@ -122,10 +143,8 @@ def _l1_info(abcd, rtol: float) -> L1Norm:
     zeros = 0
     # a pole within round-off of the imaginary axis (e.g. an integrator left by a cancellation)
     # counts as marginal: the impulse response is not integrable in practice
-    # (relative to the spectral radius, not the entries: a companion form can hold 1e15 for
-    # poles of order 100)
+    margin = _marginal_margin(A)
     eig = np.linalg.eigvals(A) if A.shape[0] else np.zeros(0)
-    margin = 1e-9 * max(1.0, float(np.abs(eig).max(initial=0.0)))
     stable = bool(eig.size == 0 or eig.real.max() < -margin)
     for i in range(ell):
         for j in range(m):

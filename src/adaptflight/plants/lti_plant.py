@@ -84,8 +84,10 @@ class LTIPlant:
     def _continuous(self, n_runs: int, lam: np.ndarray, theta: np.ndarray):
         A, B, _, E = self._mats
         n = A.shape[0]
-        lin = np.zeros((n_runs, n)) if self.psi is not None else theta  # psi(x) = x folds into A
-        Ac = A[None] + lam[:, None, None] * (B[None] @ lin[:, None, :])
+        if B.shape[1] == 1 and self.psi is None:  # psi(x) = x folds theta into A
+            Ac = A[None] + lam[:, None, None] * (B[None] @ theta[:, None, :])
+        else:  # psi given (added in advance), or multi-input (no matched theta: checked)
+            Ac = np.broadcast_to(A, (n_runs, n, n)).copy()
         Bc = np.concatenate(
             [lam[:, None, None] * B[None], np.broadcast_to(E, (n_runs, *E.shape))], axis=2
         )

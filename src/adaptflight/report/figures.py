@@ -292,8 +292,18 @@ def plot_trajectory_3d(res, path: str | Path, svg: bool = False) -> Path:
     return _save(fig, path, svg)
 
 
-def all_figures(out_dir: str | Path, svg: bool = True) -> dict[str, Path]:
-    """Every figure of the reproduction report, written to ``out_dir`` (caption -> PNG path)."""
+def all_figures(out_dir: str | Path, svg: bool = True, progress=None) -> dict[str, Path]:
+    """Every figure of the reproduction report, written to ``out_dir`` (caption -> PNG path,
+    with an SVG beside each PNG when ``svg``).
+
+    ``progress(stage, done, total)``, if given, is called before each stage.
+    """
+    step = iter(range(100))
+
+    def tick(label: str) -> None:
+        if progress is not None:
+            progress(label, next(step), 5)
+
     from adaptflight.scenarios import get_scenario, run_pitch, run_pitch_batch, sample_vehicles
     from adaptflight.scenarios.case_analysis import case_delay_margin
     from adaptflight.scenarios.cases import get_case
@@ -302,6 +312,7 @@ def all_figures(out_dir: str | Path, svg: bool = True) -> dict[str, Path]:
     from adaptflight.sim.metrics import improvement
 
     d = Path(out_dir)
+    tick("figures: Bode, L1 norms, S3/S4 schemes")
     figs = {
         "Table 12.4: Bode plot of the pitch rate loop with its margins": plot_bode_margins(
             d / "bode_inner_y.png", "y", svg
@@ -319,6 +330,7 @@ def all_figures(out_dir: str | Path, svg: bool = True) -> dict[str, Path]:
             d / "pitch_S4_schemes.png", "S4", svg
         ),
     }
+    tick("figures: Fig. 13.25 improvements")
     pct = {}
     for sc_name in ("S3", "S4"):
         sc = get_scenario(sc_name)
@@ -332,6 +344,7 @@ def all_figures(out_dir: str | Path, svg: bool = True) -> dict[str, Path]:
     figs["Fig. 13.25: improvement over the nominal controller"] = plot_improvements(
         pct, d / "improvements_fig_13_25.png", svg
     )
+    tick("figures: delay-margin curves")
     tdm = {}
     for scheme in ("baseline", "mrac", "l1", "l1pwc"):
         r = case_delay_margin(get_case(f"pitch-load-{scheme}"), ("worst",))
@@ -339,6 +352,7 @@ def all_figures(out_dir: str | Path, svg: bool = True) -> dict[str, Path]:
     figs["Table 13.12: delay-margin curves (minimum phi_m vehicle, 5 ms)"] = plot_delay_margin(
         tdm, d / "delay_margin_curves.png", svg
     )
+    tick("figures: Monte Carlo histograms")
     s4 = get_scenario("S4")
     veh = sample_vehicles(np.random.default_rng(0), 500, s4.vehicle)
     cols = {}
@@ -348,6 +362,7 @@ def all_figures(out_dir: str | Path, svg: bool = True) -> dict[str, Path]:
     figs["Monte Carlo (500 vehicles of Table 12.1): S4 peak error"] = plot_histograms(
         cols, d / "monte_carlo_S4_max_error.png", svg
     )
+    tick("figures: 6-DOF trajectory")
     fs1 = run_full_vehicle(FullVehicleScenario()).result
     figs["Sec. 13.4: 6-DOF trajectory, 50 % thrust loss at 7 s, L1 on"] = plot_trajectory_3d(
         fs1, d / "fs1_trajectory_3d.png", svg

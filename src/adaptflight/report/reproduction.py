@@ -632,15 +632,37 @@ def experiment_checks() -> list[Check]:
     ]  # fmt: skip
 
 
-def all_checks(include_tables: bool = False) -> list[Check]:
-    """Every reproduction check implemented so far (``include_tables``: every Monte Carlo cell)."""
+def all_checks(include_tables: bool = False, progress=None) -> list[Check]:
+    """Every reproduction check implemented so far (``include_tables``: every Monte Carlo cell).
+
+    ``progress(stage, done, total)``, if given, is called before each stage (for a progress bar).
+    """
     from adaptflight.analysis.monte_carlo import monte_carlo_margins
 
-    mc = {a: monte_carlo_margins(2000, seed=0, axis=a) for a in ("y", "z")}
-    out = nominal_design_checks() + scenario_checks() + robustness_checks(mc)
-    out += augmentation_checks()
-    out += quadrotor_adaptive_checks()
-    out += experiment_checks()
+    stages = [
+        ("Ch. 12 Monte Carlo margins (2 x 2000 vehicles)", None),
+        ("Ch. 9/12 nominal design", nominal_design_checks),
+        ("Ch. 12 scenarios S1-S4", scenario_checks),
+        ("Ch. 12 robustness", None),
+        ("Ch. 9/10 augmentation (DC-8)", augmentation_checks),
+        ("Ch. 13 adaptive quadrotor", quadrotor_adaptive_checks),
+        ("Ch. 14 rig experiments", experiment_checks),
+    ]
     if include_tables:
-        out += monte_carlo_table_checks(mc)
+        stages.append(("Tables 12.6-12.13", None))
+    out: list[Check] = []
+    mc = None
+    for i, (label, fn) in enumerate(stages):
+        if progress is not None:
+            progress(label, i, len(stages))
+        if i == 0:
+            mc = {a: monte_carlo_margins(2000, seed=0, axis=a) for a in ("y", "z")}
+        elif label == "Ch. 12 robustness":
+            out += robustness_checks(mc)
+        elif label.startswith("Tables"):
+            out += monte_carlo_table_checks(mc)
+        else:
+            out += fn()
+    if progress is not None:
+        progress("done", len(stages), len(stages))
     return out

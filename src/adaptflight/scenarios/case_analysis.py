@@ -39,11 +39,13 @@ def case_delay_margin(
     """
     if not isinstance(case.scenario, PitchScenario):
         raise ConfigError(describe_case(case, "a pitch case (pitch-*) for the delay margin"))
-    sub = round(0.01 / resolution)
-    if sub not in (1, 2) or abs(sub * resolution - 0.01) > 1e-12:
+    if not (isinstance(resolution, int | float) and resolution in (0.01, 0.005)):
         raise ConfigError(f"resolution: value {resolution!r} is invalid (0.01 or 0.005 s)")
-    if not 0 < max_delay <= 1.0:
+    sub = round(0.01 / resolution)
+    if not (isinstance(max_delay, int | float) and 0 < max_delay <= 1.0):
         raise ConfigError(f"max_delay: value {max_delay!r} is invalid (in (0, 1] s)")
+    if not (isinstance(t_end, int | float) and 10.0 <= t_end <= 600.0):
+        raise ConfigError(f"t_end: value {t_end!r} is invalid (in [10, 600] s)")
     n = round(max_delay / resolution)
     ctrl = pitch_controller(case.design or PitchDesign(scheme="baseline"), prefilter=False)
     out = {}
@@ -76,12 +78,21 @@ def case_filter_design(case: Case) -> dict:
         K = np.unique(np.r_[np.linspace(0.1, 80.0, 800), case.design.K])
         sw = l1_filter_design(K)
         i = int(np.flatnonzero(K == case.design.K)[0])
+        finite = np.isfinite(sw.norm)
+        j = int(np.nanargmin(np.where(finite, sw.norm, np.nan)))
+        edge = j == 0 or j == int(np.flatnonzero(finite)[-1])
         return {
             "kind": "pitch L1 (Sec. 13.3.1, Fig. 13.6)",
             "K": float(case.design.K),
             "norm_GdG1_at_K": float(sw.norm[i]),
             "K_GdG1_unstable": sw.K_unstable,
             "K_filter_unstable": sw.K_filter_unstable,
+            "K_min_norm_on_grid": float(K[j]),
+            "min_norm_on_grid": float(sw.norm[j]),
+            # a minimum on the grid's edge is where the search stopped, not an optimum
+            "minimum": "at the grid edge (no interior optimum on the grid)"
+            if edge
+            else "interior optimum",
             "curve": {"K": sw.K.tolist(), "norm": [float(x) for x in sw.norm]},
         }
     if isinstance(sc, DC8Scenario) and sc.design == "l1":

@@ -11,6 +11,7 @@ and then by the dataclass itself; :func:`load_case_file` reads the same from a T
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 import tomllib
 import typing
@@ -27,6 +28,8 @@ from adaptflight.scenarios.full_vehicle import FullVehicleScenario, run_full_veh
 from adaptflight.scenarios.pitch import PitchScenario, run_pitch
 from adaptflight.scenarios.pitch_designs import PitchDesign, pitch_controller
 from adaptflight.scenarios.rig import RigScenario, run_rig
+from adaptflight.sim.engine import check_memory
+from adaptflight.validate import read_toml_file
 
 __all__ = [
     "CASES",
@@ -34,7 +37,10 @@ __all__ = [
     "CaseResult",
     "PITCH_METRIC_KEYS",
     "ConfigError",
+    "ALIASES",
+    "case_memory_bytes",
     "get_case",
+    "load_case",
     "list_cases",
     "load_case_file",
     "run_case",
@@ -207,7 +213,8 @@ def _other_cases() -> dict[str, Case]:
         **{
             f"aircraft-l1-k{int(k)}": Case(
                 f"aircraft-l1-k{int(k)}",
-                f"DC-8: augmented L1, C(s) = K/(s+K), K = {int(k)} (Sec. 10.6)",
+                f"DC-8: augmented L1, D(s) = 1/s (C(s) = omega K/(s + omega K)), "
+                f"K = {int(k)} (Sec. 10.6)",
                 DC8Scenario(design="l1", K=k, t_end=5.0 if k == 55 else 20.0),
             )
             for k in (55.0, 300.0, 1000.0)
@@ -240,12 +247,42 @@ def _other_cases() -> dict[str, Case]:
 CASES: dict[str, Case] = {**_pitch_cases(), **_other_cases()}
 
 
+#: The thesis-section names, kept as aliases of the registered cases.
+ALIASES = {
+    "S1": "pitch-step-nominal",
+    "S2": "pitch-step-worst",
+    "S3": "pitch-load-baseline",
+    "S4": "pitch-loss-baseline",
+    "DC8-baseline": "aircraft-baseline",
+    "DC8-MRAC-pulse": "aircraft-mrac-pulse",
+    "DC8-MRAC-sines": "aircraft-mrac-sines",
+    "DC8-L1-K55": "aircraft-l1-k55",
+    "DC8-L1-K300": "aircraft-l1-k300",
+    "DC8-L1-K1000": "aircraft-l1-k1000",
+}
+
+
 def get_case(case_id: str) -> Case:
-    """The registered case ``case_id``."""
+    """The registered case ``case_id`` (an id of :func:`list_cases` or an alias, e.g. ``S4``)."""
+    if not isinstance(case_id, str):
+        raise ConfigError(describe("scenario", "a case id (a string)", case_id))
     try:
-        return CASES[case_id]
+        return CASES[ALIASES.get(case_id, case_id)]
     except KeyError:
-        raise ConfigError(describe("scenario", f"one of {sorted(CASES)}", case_id)) from None
+        close = difflib.get_close_matches(case_id, [*CASES, *ALIASES], n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise ConfigError(
+            describe("scenario", f"a registered id (see 'adaptflight list'){hint}", case_id)
+        ) from None
+
+
+def load_case(ref: str, overrides: list[str] | Mapping | None = None) -> Case:
+    """A case from a registered id, an alias or a TOML case file, then ``--set`` overrides."""
+    case = load_case_file(ref) if str(ref).endswith(".toml") else get_case(ref)
+    if overrides:
+        items = parse_set(list(overrides)) if not isinstance(overrides, Mapping) else overrides
+        case = with_overrides(case, items)
+    return case
 
 
 def list_cases() -> list[tuple[str, str]]:
@@ -266,9 +303,31 @@ PITCH_METRIC_KEYS = {
 }
 
 
-def run_case(case: Case) -> CaseResult:
-    """Run ``case`` and return its metrics (units in the keys)."""
+#: Logged channels per run of each scenario type, an upper bound for the memory estimate.
+_LOG_CHANNELS = {PitchScenario: 24, DC8Scenario: 24, FullVehicleScenario: 96, RigScenario: 24}
+
+
+def case_memory_bytes(case: Case) -> float:
+    """An upper estimate of the memory :func:`run_case` allocates for its logs, bytes."""
     sc = case.scenario
+    if isinstance(sc, DC8Scenario):  # two loops, logged every 10th tick
+        ticks = 2 * sc.t_end * sc.hz / 10
+    elif isinstance(sc, RigScenario):
+        ticks = sc.times[2] * 100
+    else:  # pitch: the disturbed run and its twin
+        ticks = 2 * sc.t_end * 100
+    return ticks * _LOG_CHANNELS[type(sc)] * 8
+
+
+def run_case(case: Case) -> CaseResult:
+    """Run ``case`` and return its metrics (units in the keys).
+
+    A run that is not ``ok`` (it, its undisturbed twin or its nominal loop diverged or went
+    non-finite) has NaN metrics and that status. A case whose estimated memory exceeds the
+    limit is refused before it runs (ResourceLimitError).
+    """
+    sc = case.scenario
+    check_memory(case_memory_bytes(case), f"case {case.id!r}")
     if isinstance(sc, PitchScenario):
         d = case.design or PitchDesign(scheme="baseline")
         desired = None
@@ -298,7 +357,17 @@ def run_case(case: Case) -> CaseResult:
         met = {"mse_deg2": out.metrics["mse_deg2"], "control_l2": out.metrics["control_l2"]}
     else:  # pragma: no cover - the registry holds only the types above
         raise ConfigError(describe("scenario", "a known scenario type", type(sc).__name__))
-    return CaseResult(case, str(res.status[0]), met, res)
+    runs = [res.status, getattr(out, "nominal", res).status]  # with the twins / nominal loop
+    status = next((str(s) for st in runs for s in st if s != "ok"), "ok")
+    if status != "ok":  # a failed run has no metrics: it must never look good
+        met = {k: _nan_like(v) for k, v in met.items()}
+    return CaseResult(case, status, met, res)
+
+
+def _nan_like(v):
+    if isinstance(v, list | tuple):
+        return [_nan_like(x) for x in v]
+    return float("nan") if isinstance(v, int | float) and not isinstance(v, bool) else v
 
 
 # -- overrides and files -----------------------------------------------------------------------
@@ -355,7 +424,19 @@ def with_overrides(case: Case, overrides: Mapping[str, object], origin: str = ""
     if groups["design"]:
         if design is None:
             raise ConfigError(f"{origin}design: case {case.id!r} has no design to change")
+        if design.scheme in ("baseline", "backstepping") and "scheme" not in groups["design"]:
+            names = sorted(groups["design"])
+            raise ConfigError(
+                f"{origin}design.{names[0]}: case {case.id!r} runs the {design.scheme} alone, "
+                "which has no adaptive design to change (set design.scheme too, or pick an "
+                "augmented case)"
+            )
         design = _set_fields(design, groups["design"], "design", origin)
+    if design is not None and isinstance(sc, PitchScenario) and abs(design.ts - 0.01) > 1e-12:
+        raise ConfigError(
+            f"{origin}design.ts: value {design.ts!r} is invalid (the pitch loop's controller "
+            "runs at 100 Hz: ts must be 0.01 s)"
+        )
     if design is not None and design is not case.design:
         try:
             pitch_controller(design, prefilter=getattr(sc, "prefilter", True))
@@ -394,12 +475,7 @@ def load_case_file(path: str | Path) -> Case:
     """
     p = Path(path)
     origin = f"{p}: "
-    try:
-        data = tomllib.loads(p.read_text())
-    except FileNotFoundError:
-        raise ConfigError(f"{p}: no such file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{origin}not valid TOML ({exc})") from None
+    data = read_toml_file(p, ConfigError)
     unknown = sorted(set(data) - {"case", "scenario", "design", "description"})
     if unknown:
         raise ConfigError(

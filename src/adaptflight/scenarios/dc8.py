@@ -17,10 +17,10 @@ import numpy as np
 from adaptflight.controllers import Augmented, AugmentedL1, AugmentedMRAC, LinearBaseline
 from adaptflight.errors import ParameterError, describe
 from adaptflight.laws import AdaptiveLaw, IntervalProjection
-from adaptflight.laws._validate import positive
 from adaptflight.plants import LTIPlant, dc8_short_period
 from adaptflight.signals import PulseWave, SumOfSines
 from adaptflight.sim import CommandPath, Loop, SimConfig, SimResult, simulate
+from adaptflight.validate import integer, number, one_of
 
 __all__ = ["DC8Outcome", "DC8Scenario", "run_dc8"]
 
@@ -53,16 +53,14 @@ class DC8Scenario:
     rate: int | None = None
 
     def __post_init__(self):
-        if self.design not in _RATES:
-            raise ParameterError(describe("design", f"one of {sorted(_RATES)}", self.design))
-        if self.reference not in ("pulse", "sines"):
-            raise ParameterError(describe("reference", "'pulse' or 'sines'", self.reference))
-        positive("t_end", self.t_end)
-        positive("K", self.K)
-        if self.rate is not None and not (
-            isinstance(self.rate, int) and not isinstance(self.rate, bool) and self.rate > 0
-        ):
-            raise ParameterError(describe("rate", "a positive integer (Hz)", self.rate))
+        one_of("design", self.design, tuple(sorted(_RATES)))
+        one_of("reference", self.reference, ("pulse", "sines"))
+        one_of("mode", self.mode, ("KD", "C"))
+        one_of("sign", self.sign, ("corrected", "printed"))
+        number("t_end", self.t_end, lo=0.0, lo_open=True, unit="s")
+        number("K", self.K, lo=0.0, lo_open=True, unit="rad/s")
+        if self.rate is not None:
+            integer("rate", self.rate, lo=1, hi=1_000_000)
         ticks = self.t_end * self.hz
         if abs(ticks - round(ticks)) > 1e-6:
             raise ParameterError(
@@ -85,9 +83,10 @@ class DC8Outcome:
     error: np.ndarray
 
     def window_max(self, t0: float, t1: float) -> float:
-        """``max |alpha - alpha_n|`` on ``[t0, t1)``, deg (``inf`` if the run failed)."""
+        """``max |alpha - alpha_n|`` on ``[t0, t1)``, deg (NaN if the run failed: a failed run
+        has no metric)."""
         if not self.result.ok.all():
-            return float("inf")
+            return float("nan")
         t = self.result.t
         return float(self.error[(t >= t0) & (t < t1)].max())
 

@@ -19,12 +19,11 @@ import numpy as np
 
 from adaptflight.controllers import ActuatorModel, Augmented, AxisWise
 from adaptflight.controllers.baseline import PositionController
-from adaptflight.errors import ParameterError, describe
-from adaptflight.laws._validate import positive
 from adaptflight.plants.quadrotor import Quadrotor6DOF, nominal_params
 from adaptflight.scenarios.pitch_designs import PitchDesign, adaptive_part
 from adaptflight.signals import MotorLoss
 from adaptflight.sim import CommandPath, Loop, Measurement, SimConfig, SimResult, simulate
+from adaptflight.validate import integer, number, on_grid, one_of
 
 __all__ = ["FullVehicleOutcome", "FullVehicleScenario", "NOISE_STD", "run_full_vehicle"]
 
@@ -67,17 +66,17 @@ class FullVehicleScenario:
     seed: int = 0
 
     def __post_init__(self):
-        if self.motor not in (1, 2, 3, 4):
-            raise ParameterError(describe("motor", "1, 2, 3 or 4", self.motor))
-        if not 0 <= self.loss < 1:
-            raise ParameterError(describe("loss", "in [0, 1)", self.loss))
-        positive("t_end", self.t_end)
-        if not 0 <= self.t_loss < self.t_end:
-            raise ParameterError(describe("t_loss", f"in [0, t_end = {self.t_end})", self.t_loss))
+        one_of("adaptive", self.adaptive, (True, False))
+        one_of("noise", self.noise, (True, False))
+        one_of("scheme", self.scheme, ("l1", "mrac", "l1pwc"))
+        one_of("motor", self.motor, (1, 2, 3, 4))
+        number("loss", self.loss, lo=0.0, hi=1.0, hi_open=True)
+        number("t_end", self.t_end, lo=0.0, lo_open=True, unit="s")
+        number("t_loss", self.t_loss, lo=0.0, hi=self.t_end, hi_open=True, unit="s")
+        number("altitude", self.altitude, lo=0.0, lo_open=True, hi=1000.0, unit="m")
+        integer("seed", self.seed, lo=0)
         for name in ("t_loss", "t_end"):  # the 100 Hz tick grid
-            v = getattr(self, name)
-            if abs(v * 100 - round(v * 100)) > 1e-6:
-                raise ParameterError(describe(name, "a multiple of the 0.01 s period", v))
+            on_grid(name, getattr(self, name), 0.01)
 
 
 @dataclass(frozen=True)

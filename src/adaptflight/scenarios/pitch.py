@@ -28,6 +28,7 @@ from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
 from adaptflight.signals import DisturbanceStep, MotorLoss, PulseWave, Step
 from adaptflight.sim import CommandPath, Loop, SimConfig, SimResult, simulate
 from adaptflight.sim.metrics import disturbance_metrics, overshoot, settling_time
+from adaptflight.validate import integer, number, on_grid, one_of
 
 __all__ = [
     "CALIBRATED_LOAD",
@@ -117,24 +118,26 @@ class PitchScenario:
 
     def __post_init__(self):
         vehicle(self.vehicle)
-        if self.desired not in ("self", "nominal"):
-            raise ParameterError(describe("desired", "'self' or 'nominal'", self.desired))
+        one_of("desired", self.desired, ("self", "nominal"))
+        one_of("reference", self.reference, ("step", "pulse"))
+        one_of("disturbance", self.disturbance, (None, "load", "loss"))
+        one_of("load_moment_mode", self.load_moment_mode, ("calibrated", "literal"))
+        one_of("prefilter", self.prefilter, (True, False))
+        # the pitch model is linear about hover: beyond +-90 deg it means nothing
+        number("amplitude_deg", self.amplitude_deg, lo=-90.0, hi=90.0, unit="deg")
+        number("loss_fraction", self.loss_fraction, lo=0.0, hi=1.0, hi_open=True)
+        number("t_end", self.t_end, lo=0.0, lo_open=True, unit="s")
+        number("t_dist", self.t_dist, lo=0.0, unit="s")
         for name in ("t_end", "t_dist"):  # controller ticks are 0.01 s (Sec. 12.2.4)
-            v = getattr(self, name)
-            if not (v >= 0 and abs(v * 100 - round(v * 100)) < 1e-6):
-                raise ParameterError(describe(name, "a multiple of the 0.01 s period, >= 0", v))
+            on_grid(name, getattr(self, name), 0.01)
         if self.disturbance is not None and not self.t_dist < self.t_end:
             raise ParameterError(describe("t_dist", f"before t_end = {self.t_end}", self.t_dist))
-        if self.reference not in ("step", "pulse"):
-            raise ParameterError(describe("reference", "'step' or 'pulse'", self.reference))
-        if self.disturbance not in (None, "load", "loss"):
-            raise ParameterError(
-                describe("disturbance", "None, 'load' or 'loss'", self.disturbance)
-            )
-        if self.load_moment_mode not in ("calibrated", "literal"):
-            raise ParameterError(
-                describe("load_moment_mode", "'calibrated' or 'literal'", self.load_moment_mode)
-            )
+        number("pulse_period", self.pulse_period, lo=0.0, lo_open=True, unit="s")
+        on_grid("pulse_period", self.pulse_period, 0.01)
+        number("pulse_duty", self.pulse_duty, lo=0.0, hi=1.0, lo_open=True, hi_open=True)
+        if self.u_sat is not None:
+            number("u_sat", self.u_sat, lo=0.0, lo_open=True, unit="N m")
+        integer("delay_samples", self.delay_samples, lo=0, hi=100)
 
     def with_(self, **changes) -> PitchScenario:
         return replace(self, **changes)
@@ -194,14 +197,11 @@ def run_pitch(
         res = simulate(Loop(plant=plant, controller=ctrl, reference=ref, command=cmd), cfg)
         th = np.degrees(res["y"][:, :, 0])
         amp = sc.amplitude_deg
-        return ScenarioOutcome(
-            sc,
-            res,
-            {
-                "settling_time": settling_time(res.t, th, final=amp),
-                "overshoot": overshoot(th, final=amp),
-            },
-        )
+        met = {
+            "settling_time": settling_time(res.t, th, final=amp),
+            "overshoot": overshoot(th, final=amp),
+        }
+        return ScenarioOutcome(sc, res, _failed_nan(met, res.ok[0]))
     ev = disturbance_event(sc, params, np.array([1.0, 0.0]))
     res = simulate(
         Loop(plant=plant, controller=ctrl, reference=ref, command=cmd, events=(ev,)), cfg, n_runs=2
@@ -217,7 +217,13 @@ def run_pitch(
     out = {k: float(v[0]) for k, v in met.items()}
     if "e" in res.signals:
         out["observer_error_max"] = float(np.nanmax(np.abs(res["e"][0])))
-    return ScenarioOutcome(sc, res, out)
+    # a failed desired response makes the error meaningless too (it may diverge identically)
+    return ScenarioOutcome(sc, res, _failed_nan(out, bool(res.ok.all())))
+
+
+def _failed_nan(metrics: dict, ok: bool) -> dict:
+    """Metrics of a run that is not ok are NaN: a diverged run must never look good."""
+    return metrics if ok else {k: float("nan") for k in metrics}
 
 
 _VEHICLE_FIELDS = ("inertia", "damping", "tau_motor", "effectiveness")

@@ -43,6 +43,7 @@ from adaptflight.controllers.baseline import (
 from adaptflight.errors import ParameterError, describe
 from adaptflight.laws import interval_law
 from adaptflight.plants.quadrotor import QuadrotorParams, nominal_params
+from adaptflight.validate import finite_array, number
 
 __all__ = [
     "ALPHA1_BOUNDS",
@@ -138,8 +139,34 @@ class PitchDesign:
             raise ParameterError(
                 describe("gammas", f"{want} gains for scheme {self.scheme!r}", self.gammas)
             )
-        if not (math.isfinite(self.u_sat) and self.u_sat > 0):
-            raise ParameterError(describe("u_sat", "a finite number > 0 (N m)", self.u_sat))
+        number("u_sat", self.u_sat, lo=0.0, lo_open=True, unit="N m")
+        if self.gammas is not None:
+            for i, g in enumerate(self.gammas):  # scalars or (n_runs,) arrays of a gain grid
+                a = finite_array(f"gammas[{i}]", g)
+                if a.ndim > 1 or not np.all(a > 0):
+                    raise ParameterError(
+                        describe(f"gammas[{i}]", "a gain > 0 or one per run (n_runs,)", g)
+                    )
+        if self.L is not None:
+            number("L", self.L, unit="rad/s")
+        number("K", self.K, lo=0.0, lo_open=True, unit="rad/s")
+        number("eps", self.eps, lo=0.0, hi=1.0, lo_open=True)
+        number("ts", self.ts, lo=0.0, hi=1.0, lo_open=True, unit="s")
+        for name in ("lambda_bounds", "alpha1_bounds", "alpha2_bounds"):
+            b = getattr(self, name)
+            if b is None and name != "lambda_bounds":
+                continue
+            if not (isinstance(b, tuple | list) and len(b) == 2):
+                raise ParameterError(describe(name, "a pair (lower, upper)", b))
+            lo = number(f"{name}[0]", b[0])
+            if not number(f"{name}[1]", b[1]) > lo:
+                raise ParameterError(describe(name, "an interval with lower < upper", b))
+        if self.lambda_bounds[0] <= 0:
+            raise ParameterError(
+                describe("lambda_bounds", "inside (0, inf): lambda_hat divides", self.lambda_bounds)
+            )
+        if self.sigma_bound is not None:
+            number("sigma_bound", self.sigma_bound, lo=0.0, lo_open=True, unit="N m")
 
     def with_(self, **changes) -> PitchDesign:
         return replace(self, **changes)

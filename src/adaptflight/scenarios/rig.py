@@ -28,12 +28,12 @@ import numpy as np
 
 from adaptflight.controllers import AugmentedL1
 from adaptflight.errors import ParameterError, describe
-from adaptflight.laws._validate import positive
 from adaptflight.plants.quadrotor import nominal_params
 from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
 from adaptflight.scenarios.pitch_designs import PitchDesign, adaptive_part, pitch_controller
 from adaptflight.signals import DisturbanceStep, ParameterChange, PulseWave, Step
 from adaptflight.sim import CommandPath, Loop, SimConfig, SimResult, simulate
+from adaptflight.validate import number, on_grid, one_of, positive
 
 __all__ = ["RIG_L1", "RigOutcome", "RigScenario", "ThrottleModel", "rig_l1", "run_rig"]
 
@@ -108,10 +108,17 @@ class RigScenario:
     amplitude_deg: float = 28.0
 
     def __post_init__(self):
-        if self.experiment not in ("steady", "pulse"):
-            raise ParameterError(describe("experiment", "'steady' or 'pulse'", self.experiment))
-        if self.motor not in (1, 2, 3, 4):
-            raise ParameterError(describe("motor", "1, 2, 3 or 4", self.motor))
+        one_of("experiment", self.experiment, ("steady", "pulse"))
+        one_of("adaptive", self.adaptive, (True, False))
+        one_of("motor", self.motor, (1, 2, 3, 4))
+        number("d", self.d, lo=-100.0, hi=100.0, unit="% throttle")
+        number("amplitude_deg", self.amplitude_deg, lo=-90.0, hi=90.0, unit="deg")
+        for name in ("t_on", "t_off", "t_end"):
+            v = getattr(self, name)
+            if v is not None:
+                on_grid(name, number(name, v, lo=0.0, unit="s"), 0.01)
+        self.times  # noqa: B018 - the ordering rule of the three times, checked now
+        ThrottleModel().gamma(self.d)  # the offset must leave the rotor speed >= 0
 
     @property
     def times(self) -> tuple[float, float | None, float]:

@@ -21,13 +21,14 @@ from importlib.metadata import version
 
 import numpy as np
 
-from adaptflight.errors import DimensionError, ParameterError, describe
+from adaptflight.errors import DimensionError, ParameterError, ResourceLimitError, describe
 from adaptflight.lti.discrete import DelayLine, saturate
 from adaptflight.signals.events import DisturbanceStep, event_ticks
 from adaptflight.sim.config import CommandPath, Measurement, SimConfig
 from adaptflight.sim.result import STATUS_DIVERGED, STATUS_NONFINITE, STATUS_OK, SimResult
+from adaptflight.validate import MEMORY_LIMIT_ENV, memory_limit_bytes
 
-__all__ = ["Loop", "simulate"]
+__all__ = ["Loop", "check_memory", "simulate"]
 
 _NOISE_BLOCK = 512
 
@@ -94,6 +95,21 @@ def _mask(new, old, keep: np.ndarray, n_runs: int):
     return new
 
 
+def check_memory(n_bytes: float, what: str) -> None:
+    """Refuse an allocation over :func:`~adaptflight.validate.memory_limit_bytes`.
+
+    Raises ResourceLimitError naming the estimate, the limit and how to change it, so an absurd
+    horizon or batch fails at once instead of exhausting the machine's memory.
+    """
+    limit = memory_limit_bytes()
+    if n_bytes > limit:
+        raise ResourceLimitError(
+            f"estimated memory of {what} is {n_bytes / 2**30:.3g} GiB, over the limit of "
+            f"{limit / 2**30:.3g} GiB ({MEMORY_LIMIT_ENV}); shorten t_end, log fewer signals "
+            "(SimConfig.log, log_every) or split the batch"
+        )
+
+
 def _streams(seed, run_ids) -> list[np.random.Generator]:
     """Per-run generators: stream ``i`` is child ``i`` of ``SeedSequence(seed)``."""
     root = np.random.SeedSequence(seed)
@@ -141,6 +157,8 @@ def simulate(
         raise DimensionError(describe("run_ids", f"of length n_runs = {n_runs}", len(run_ids)))
     plant, ctrl = loop.plant, loop.controller
     ts, n_ticks = config.ts, config.n_ticks
+    # refuse before allocating: the tick grid and one reference channel per run at least
+    check_memory(n_runs * n_ticks * 8 + n_ticks * 16, "the horizon and batch")
     t = np.arange(n_ticks) * ts
     r_all = _reference(loop, t, n_runs)
     events = event_ticks(loop.events, config.controller_rate, n_ticks)
@@ -215,6 +233,8 @@ def simulate(
             row = k // config.log_every
             if not logs:
                 names = [n for n in sig if log_names is None or n in log_names]
+                width = sum(sig[n].shape[1] for n in names)
+                check_memory(n_runs * n_log * width * 8, f"the logs ({width} channels)")
                 logs = {n: np.full((n_runs, n_log, sig[n].shape[1]), np.nan) for n in names}
             for name, arr in logs.items():
                 arr[:, row] = sig[name]
