@@ -84,7 +84,10 @@ def test_run_with_set_and_out(tmp_path):
         ("scenario.t_dist=7.005", "t_dist must be a multiple of the 0.01 s period"),  # ticks
         ("design.L=5", "A + L must be Hurwitz"),  # unstable observer
         ("design.K=-9", "K must be"),  # unstable filter
-        ("design.lambda_bounds=[2.0, 0.1]", "omega_bounds must be 0 < low < high"),  # empty set
+        (
+            "design.lambda_bounds=[2.0, 0.1]",
+            "lambda_bounds must be an interval with lower < upper",
+        ),  # empty set
         ("solver.dt=1", "unknown setting"),
     ],
 )
@@ -99,10 +102,14 @@ def test_bad_settings_name_field_value_and_rule(setting, message, tmp_path):
 @pytest.mark.parametrize(
     "case, setting, message",
     [
-        ("aircraft-l1-k300", "scenario.rate=0", "rate must be a positive integer (Hz)"),
+        ("aircraft-l1-k300", "scenario.rate=0", "rate must be an integer >= 1"),
         ("aircraft-l1-k300", "scenario.t_end=20.00001", "t_end must be a multiple of the period"),
         ("quad-thrustloss-l1", "scenario.t_loss=7.0005", "t_loss must be a multiple of the 0.01"),
-        ("rig-steady-l1", "scenario.experiment=hover", "experiment must be 'steady' or 'pulse'"),
+        (
+            "rig-steady-l1",
+            "scenario.experiment=hover",
+            "experiment must be one of 'steady', 'pulse'",
+        ),
     ],
 )
 def test_bad_settings_of_other_vehicles(case, setting, message):
@@ -126,7 +133,7 @@ def test_case_file(tmp_path):
         ('case = "pitch-load-mrac"\nsolver = 1\n', "solver: unknown key"),
         ('case = "pitch-load-mrac"\n[scenario]\nt_end = "long"\n', "scenario.t_end: value 'long'"),
         ('case = "pitch-load-mrac"\n[design]\nfoo = 1\n', "design.foo: unknown field"),
-        ('case = "nope"\n', "scenario must be one of"),
+        ('case = "nope"\n', "scenario must be a registered id"),
         ("[scenario]\nt_end = 1.0\n", "case: required"),
         ("case = \n", "not valid TOML"),
     ],

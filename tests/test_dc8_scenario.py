@@ -33,7 +33,7 @@ def test_runner_reports_a_diverged_baseline_without_raising():
 def test_cli_dc8_json_and_table():
     runner = CliRunner()
     res = runner.invoke(app, ["dc8", "--design", "baseline", "--t-end", "2", "--json"])
-    assert res.exit_code == 0, res.output
+    assert res.exit_code == 1, res.output  # the baseline alone diverges: a failed run exits 1
     doc = json.loads(res.output)
     assert doc["status"] == "diverged" and doc["max_abs_alpha_error_deg"][0]["value"] is None
     assert 0.0 < doc["failed_at"] < 2.0
@@ -45,8 +45,8 @@ def test_cli_dc8_json_and_table():
 def test_cli_dc8_bad_input_names_the_parameter():
     res = CliRunner().invoke(app, ["dc8", "--design", "pid"])
     assert res.exit_code == 2
-    assert "design must be one of ['baseline', 'l1', 'mrac']; got 'pid'" in res.output
-    with pytest.raises(ParameterError, match="reference must be 'pulse' or 'sines'"):
+    assert "design must be one of 'baseline', 'l1', 'mrac'; got 'pid'" in res.output
+    with pytest.raises(ParameterError, match="reference must be one of 'pulse', 'sines'"):
         DC8Scenario(reference="step")
     with pytest.raises(ParameterError, match="t_end"):
         DC8Scenario(t_end=-1.0)
@@ -60,7 +60,7 @@ def test_registered_dc8_scenarios():
         get_scenario("DC8-L1-K55").K == 55.0 and get_scenario("DC8-MRAC-sines").reference == "sines"
     )
     res = CliRunner().invoke(app, ["dc8", "--scenario", "DC8-baseline", "--json"])
-    assert res.exit_code == 0, res.output
+    assert res.exit_code == 1, res.output  # diverges (Sec. 9.5): exit 1
     assert json.loads(res.output)["status"] == "diverged"
     res = CliRunner().invoke(app, ["dc8", "--scenario", "S1"])
-    assert res.exit_code == 2 and "scenario must be a DC-8 scenario" in res.output
+    assert res.exit_code == 2 and "--scenario must be a DC-8 scenario" in res.output

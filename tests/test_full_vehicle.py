@@ -65,7 +65,7 @@ def test_position_figures_13_17(runs):
 
 
 def test_validation():
-    with pytest.raises(ParameterError, match="motor must be 1, 2, 3 or 4"):
+    with pytest.raises(ParameterError, match="motor must be one of 1, 2, 3, 4"):
         FullVehicleScenario(motor=5)
-    with pytest.raises(ParameterError, match="loss must be in \\[0, 1\\)"):
+    with pytest.raises(ParameterError, match="loss must be a finite number >= 0 and < 1"):
         FullVehicleScenario(loss=1.0)

@@ -206,10 +206,10 @@ def test_design_validation():
         PitchDesign(scheme="mrac", gammas=(1.0, 1.0))
     with pytest.raises(ParameterError, match="A \\+ L must be Hurwitz"):
         pitch_controller(PitchDesign(scheme="mrac", L=5.0))
-    with pytest.raises(ParameterError, match="bounds must be an interval with low <= high"):
-        pitch_controller(PitchDesign(scheme="l1", alpha1_bounds=(0.1, -0.1)))
-    with pytest.raises(ParameterError, match="bounds must be an interval with low <= high"):
-        pitch_controller(PitchDesign(scheme="mrac", sigma_bound=-0.4))
+    with pytest.raises(ParameterError, match="alpha1_bounds must be an interval with lower < up"):
+        PitchDesign(scheme="l1", alpha1_bounds=(0.1, -0.1))
+    with pytest.raises(ParameterError, match="sigma_bound must be a finite number > 0"):
+        PitchDesign(scheme="mrac", sigma_bound=-0.4)
 
 
 def test_l1_filter_design_fig_13_6():

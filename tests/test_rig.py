@@ -62,10 +62,10 @@ def test_rig_estimates_stay_in_the_sec_14_2_bounds(rig):
 
 
 def test_rig_validation():
-    with pytest.raises(ParameterError, match="experiment must be 'steady' or 'pulse'"):
+    with pytest.raises(ParameterError, match="experiment must be one of 'steady', 'pulse'"):
         RigScenario(experiment="hover")
     with pytest.raises(ParameterError, match="0 <= t_on < t_off <= t_end"):
-        run_rig(RigScenario(t_on=35.0))
+        RigScenario(t_on=35.0)  # refused at construction, before anything runs
 
 
 def test_rig_gains_exceed_the_sampled_law_stability(rig):

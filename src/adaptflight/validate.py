@@ -151,6 +151,8 @@ def read_toml_file(path, error=ParameterError) -> dict:
         raise error(f"{p}: cannot be read (permission denied)") from None
     except OSError as exc:
         raise error(f"{p}: cannot be read ({exc.strerror or exc})") from None
+    if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
+        raise error(f"{p}: UTF-16 text; TOML files are UTF-8 (save it as UTF-8)")
     if b"\x00" in raw:
         raise error(f"{p}: a binary file (NUL bytes), not TOML text")
     try:
