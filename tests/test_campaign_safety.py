@@ -67,8 +67,8 @@ def test_two_campaigns_started_together_never_mix(reference, tmp_path):
     other.write_text(MC.replace("seed = 11", "seed = 12"))
     out = tmp_path / "shared"
     cmd = [sys.executable, "-m", "adaptflight.cli", "campaign", "--out", str(out)]
-    procs = [subprocess.Popen([*cmd[:4], str(f), *cmd[4:]], stdout=subprocess.PIPE,
-                              stderr=subprocess.PIPE, text=True) for f in (path, other)]  # fmt: skip
+    pipes = dict(stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    procs = [subprocess.Popen([*cmd[:4], str(f), *cmd[4:]], **pipes) for f in (path, other)]
     results = []
     for p in procs:
         _, err = p.communicate(timeout=300)

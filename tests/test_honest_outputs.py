@@ -27,7 +27,7 @@ def _strict_json(text: str):
     return json.loads(text, parse_constant=bad)
 
 
-# -- 1. a failed run must never look good ---------------------------------------------------------
+# -- 1. a failed run must never look good ---------
 
 
 def test_diverged_run_has_null_metrics_and_exit_1():
@@ -83,7 +83,7 @@ def test_sweep_summary_skips_and_counts_failed_rows(tmp_path):
     assert cli.exit_code == 0 and "(1 failed)" in cli.output and "over 1 ok runs" in cli.output
 
 
-# -- 5. honest analysis outputs ---------------------------------------------------------------------
+# -- 5. honest analysis outputs ---------
 
 
 def test_tdm_at_the_search_limit_is_not_a_margin():
@@ -139,7 +139,7 @@ def test_loop_margins_warns_for_an_open_loop_unstable_loop():
         loop_margins(control.tf([2], [1, 1]))  # a stable loop stays silent
 
 
-# -- 6. library edges -------------------------------------------------------------------------------
+# -- 6. library edges ---------
 
 
 def test_interval_contain_keeps_the_end_points_exactly():
