@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/adaptflight reproduce --quick --out report
+	ADAPTFLIGHT_PROGRESS=1 $(BIN)/adaptflight reproduce --quick --out report
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

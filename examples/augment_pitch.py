@@ -9,6 +9,5 @@ print(f"{'scheme':10s} {'reaction s':>10s} {'max deg':>8s} {'avg deg':>8s}")
 for scheme in ("baseline", "mrac", "l1", "l1pwc"):
     ctrl = pitch_controller(PitchDesign(scheme=scheme))  # Augmented(cascade, adaptive part)
     m = run_pitch(sc, ctrl).metrics
-    print(
-        f"{scheme:10s} {m['reaction_time']:10.2f} {m['max_error']:8.2f} {m['average_error']:8.2f}"
-    )
+    rt, mx, av = m["reaction_time_s"], m["max_error_deg"], m["mean_error_deg"]
+    print(f"{scheme:10s} {rt:10.2f} {mx:8.2f} {av:8.2f}")

@@ -66,11 +66,11 @@ def test_hard_checks(outcomes, sc_name, scheme):
     out = outcomes[sc_name, scheme]
     m = out.metrics
     assert out.result.ok.all()
-    assert m["reaction_time"] <= 0.4 * base["reaction_time"]
-    assert m["max_error"] <= 0.35 * base["max_error"]
+    assert m["reaction_time_s"] <= 0.4 * base["reaction_time_s"]
+    assert m["max_error_deg"] <= 0.35 * base["max_error_deg"]
     # the observer error stays bounded: within 0.6 rad/s, the largest bound the thesis states
     # for any scheme (Sec. 13.7.3)
-    assert np.isfinite(m["observer_error_max"]) and m["observer_error_max"] <= 0.6
+    assert np.isfinite(m["observer_error_max_rad_s"]) and m["observer_error_max_rad_s"] <= 0.6
 
 
 @pytest.mark.parametrize("sc_name", ["S3", "S4"])
@@ -97,9 +97,9 @@ def test_thesis_tables(outcomes, key):
     m = outcomes[key].metrics
     rt, mx, av = THESIS[key]
     t_rt, t_mx, t_av = TOL[key]
-    assert m["reaction_time"] == pytest.approx(rt, abs=t_rt)
-    assert m["max_error"] == pytest.approx(mx, rel=t_mx)
-    assert m["average_error"] == pytest.approx(av, rel=t_av)
+    assert m["reaction_time_s"] == pytest.approx(rt, abs=t_rt)
+    assert m["max_error_deg"] == pytest.approx(mx, rel=t_mx)
+    assert m["mean_error_deg"] == pytest.approx(av, rel=t_av)
 
 
 @pytest.mark.parametrize(
@@ -113,7 +113,7 @@ def test_thesis_tables(outcomes, key):
 )
 def test_observer_error_sup(outcomes, key, thesis):
     # Sec. 13.2.5 / 13.3: sup_t |omega_hat - omega|, rad/s; tolerance 50 % (spec Sec. 17 item 32)
-    assert outcomes[key].metrics["observer_error_max"] == pytest.approx(thesis, rel=0.5)
+    assert outcomes[key].metrics["observer_error_max_rad_s"] == pytest.approx(thesis, rel=0.5)
 
 
 @pytest.mark.xfail(
@@ -123,7 +123,7 @@ def test_observer_error_sup(outcomes, key, thesis):
 )
 @pytest.mark.parametrize("sc_name, thesis", [("S3", 0.19), ("S4", 0.2)])
 def test_observer_error_sup_pwc(outcomes, sc_name, thesis):
-    assert outcomes[sc_name, "l1pwc"].metrics["observer_error_max"] == pytest.approx(
+    assert outcomes[sc_name, "l1pwc"].metrics["observer_error_max_rad_s"] == pytest.approx(
         thesis, rel=0.5
     )
 
@@ -147,9 +147,9 @@ def test_backstepping_l1pwc_observer_error(outcomes):
     for sc_name in ("S3", "S4"):
         m = outcomes[sc_name, "backstepping-l1pwc"].metrics
         base = outcomes[sc_name, "backstepping"].metrics
-        assert m["observer_error_max"] <= 0.6
-        assert m["max_error"] <= 0.35 * base["max_error"]
-        assert m["average_error"] <= 0.35 * base["average_error"]
+        assert m["observer_error_max_rad_s"] <= 0.6
+        assert m["max_error_deg"] <= 0.35 * base["max_error_deg"]
+        assert m["mean_error_deg"] <= 0.35 * base["mean_error_deg"]
 
 
 def _tdm(scheme, case, subdivide=1):

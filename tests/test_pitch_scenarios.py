@@ -47,8 +47,8 @@ def test_s1_step_nominal():
     # Fig. 12.6: settles in about 1.8 s with no overshoot; item 15: 5 % settling 1.5-1.9 s,
     # overshoot < 1 % (unsaturated: the derivative kick of the first tick, 1.96 N m, is not clipped)
     o = run_pitch(get_scenario("S1"))
-    assert 1.5 <= float(o.metrics["settling_time"][0]) <= 1.9
-    assert float(o.metrics["overshoot"][0]) < 1.0
+    assert 1.5 <= float(o.metrics["settling_time_s"][0]) <= 1.9
+    assert float(o.metrics["overshoot_pct"][0]) < 1.0
     assert np.abs(o.result["u"]).max() == pytest.approx(1.96, abs=0.01)
 
 
@@ -56,22 +56,22 @@ def test_s1_with_a_1_Nm_saturation_overshoots():
     # with u_sat = 1 N m (spec [A]) the weak anti-windup (k_aw = T_f) lets the step overshoot:
     # documented in docs/reproduction.md, not a thesis value
     o = run_pitch(get_scenario("S1").with_(u_sat=1.0))
-    assert float(o.metrics["overshoot"][0]) > 1.0
+    assert float(o.metrics["overshoot_pct"][0]) > 1.0
 
 
 def test_s3_load_nominal_row_of_table_13_1():
     # Table 13.1 "Adaptive disabled": 1.07 s (abs 0.12), 4.61 deg (rel 5 %), 2.80 deg (rel 6 %)
     m = run_pitch(get_scenario("S3")).metrics
-    assert m["reaction_time"] == pytest.approx(1.07, abs=0.12)
-    assert m["max_error"] == pytest.approx(4.61, rel=0.05)
-    assert m["average_error"] == pytest.approx(2.80, rel=0.06)
+    assert m["reaction_time_s"] == pytest.approx(1.07, abs=0.12)
+    assert m["max_error_deg"] == pytest.approx(4.61, rel=0.05)
+    assert m["mean_error_deg"] == pytest.approx(2.80, rel=0.06)
 
 
 def test_s3_literal_load_does_not_reproduce():
     # Eq. (12.66) printed: 0.5 kg at a tip -> 0.971 N m; it gives ~58 deg, not 4.61 (spec Sec. 8)
     assert literal_load(vehicle("worst")) == pytest.approx(-0.5 * 9.81 * 0.28 / math.sqrt(2))
     m = run_pitch(get_scenario("S3").with_(load_moment_mode="literal")).metrics
-    assert m["max_error"] > 10 * 4.61
+    assert m["max_error_deg"] > 10 * 4.61
     # the calibrated load is 0.077/0.971 = 7.9 % of the literal one
     assert abs(CALIBRATED_LOAD / literal_load(vehicle("worst"))) == pytest.approx(0.079, abs=0.001)
 
@@ -80,14 +80,14 @@ def test_s4_loss_nominal_row_of_table_13_2():
     # Table 13.2 "Adaptive disabled": 1.11 s (abs 0.15), 14.03 deg (rel 5 %), 8.53 deg (rel 5 %);
     # no calibration: 30 % of motor 1 in motor space
     m = run_pitch(get_scenario("S4")).metrics
-    assert m["reaction_time"] == pytest.approx(1.11, abs=0.15)
-    assert m["max_error"] == pytest.approx(14.03, rel=0.05)
-    assert m["average_error"] == pytest.approx(8.53, rel=0.05)
+    assert m["reaction_time_s"] == pytest.approx(1.11, abs=0.15)
+    assert m["max_error_deg"] == pytest.approx(14.03, rel=0.05)
+    assert m["mean_error_deg"] == pytest.approx(8.53, rel=0.05)
 
 
 def test_s2_worst_case_step_settles():
     o = run_pitch(get_scenario("S2"))
-    assert 1.3 <= float(o.metrics["settling_time"][0]) <= 2.0
+    assert 1.3 <= float(o.metrics["settling_time_s"][0]) <= 2.0
 
 
 def test_metric_definitions_on_analytic_signals():

@@ -59,8 +59,8 @@ def test_disturbance_evaluator_equals_single_runs():
     for i in range(2):
         g = tuple(float(pts[k][i]) for k in ("g1", "g2", "g3", "g4"))
         m = run_pitch(sc, pitch_controller(PitchDesign(scheme="mrac", gammas=g))).metrics
-        assert out["e_inf"][i] == pytest.approx(m["observer_error_max"], rel=1e-9)
-        assert out["max_error_deg"][i] == pytest.approx(m["max_error"], rel=1e-9)
+        assert out["e_inf"][i] == pytest.approx(m["observer_error_max_rad_s"], rel=1e-9)
+        assert out["max_error_deg"][i] == pytest.approx(m["max_error_deg"], rel=1e-9)
 
 
 def test_delay_margin_evaluator_equals_the_single_search():

@@ -49,11 +49,7 @@ __all__ = [
     "run_shard",
 ]
 
-# the disturbance metrics of run_pitch_batch, under their unit-keyed names
-_METRICS = {
-    k: PITCH_METRIC_KEYS[k]
-    for k in ("reaction_time", "max_error", "average_error", "observer_error_max")
-}
+_METRICS = PITCH_METRIC_KEYS[:4]  # the disturbance metrics of run_pitch_batch
 
 
 # numerical failures a run may raise outside the engine's per-run status (e.g. a singular
@@ -90,7 +86,7 @@ def run_shard(cfg: CampaignConfig, shard: int) -> pa.Table:
             met = {k: np.full(n, np.nan) for k in _METRICS}
             met["status"] = np.full(n, f"error: {type(exc).__name__}: {exc}"[:200])
         cols.update({f"vehicle_{k}": v for k, v in veh.items()})
-        cols.update({_METRICS[k]: met[k] for k in _METRICS})
+        cols.update({k: met[k] for k in _METRICS})
         cols["status"] = met["status"]
     else:
         points = cfg.points()[start:stop]

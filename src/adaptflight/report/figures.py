@@ -337,7 +337,7 @@ def all_figures(out_dir: str | Path, svg: bool = True, progress=None) -> dict[st
         base = run_pitch(sc, pitch_controller(PitchDesign(scheme="baseline"))).metrics
         for scheme in ("mrac", "l1", "l1pwc"):
             m = run_pitch(sc, pitch_controller(PitchDesign(scheme=scheme))).metrics
-            keys = ("reaction_time", "max_error", "average_error")
+            keys = ("reaction_time_s", "max_error_deg", "mean_error_deg")
             pct[f"{scheme.upper()} {sc_name}"] = [
                 float(improvement(base[k], m[k])["percent"]) for k in keys
             ]
@@ -358,7 +358,7 @@ def all_figures(out_dir: str | Path, svg: bool = True, progress=None) -> dict[st
     cols = {}
     for scheme in ("baseline", "mrac"):
         met = run_pitch_batch(s4, pitch_controller(PitchDesign(scheme=scheme)), veh)
-        cols[f"S4 max error, {scheme} (deg)"] = met["max_error"]
+        cols[f"S4 max error, {scheme} (deg)"] = met["max_error_deg"]
     figs["Monte Carlo (500 vehicles of Table 12.1): S4 peak error"] = plot_histograms(
         cols, d / "monte_carlo_S4_max_error.png", svg
     )

@@ -224,15 +224,15 @@ def scenario_checks() -> list[Check]:
             "S1 settling time (s)",
             "Fig. 12.6 (about 1.8 s)",
             1.8,
-            float(s1["settling_time"][0]),
+            float(s1["settling_time_s"][0]),
             abs_=0.3,
         ),
-        Check("S3 load: reaction time (s)", "Table 13.1", 1.07, s3["reaction_time"], abs_=0.12),
-        Check("S3 load: max error (deg)", "Table 13.1", 4.61, s3["max_error"], rel=0.05),
-        Check("S3 load: average error (deg)", "Table 13.1", 2.80, s3["average_error"], rel=0.06),
-        Check("S4 loss: reaction time (s)", "Table 13.2", 1.11, s4["reaction_time"], abs_=0.15),
-        Check("S4 loss: max error (deg)", "Table 13.2", 14.03, s4["max_error"], rel=0.05),
-        Check("S4 loss: average error (deg)", "Table 13.2", 8.53, s4["average_error"], rel=0.05),
+        Check("S3 load: reaction time (s)", "Table 13.1", 1.07, s3["reaction_time_s"], abs_=0.12),
+        Check("S3 load: max error (deg)", "Table 13.1", 4.61, s3["max_error_deg"], rel=0.05),
+        Check("S3 load: average error (deg)", "Table 13.1", 2.80, s3["mean_error_deg"], rel=0.06),
+        Check("S4 loss: reaction time (s)", "Table 13.2", 1.11, s4["reaction_time_s"], abs_=0.15),
+        Check("S4 loss: max error (deg)", "Table 13.2", 14.03, s4["max_error_deg"], rel=0.05),
+        Check("S4 loss: average error (deg)", "Table 13.2", 8.53, s4["mean_error_deg"], rel=0.05),
     ]
 
 
@@ -499,7 +499,7 @@ def quadrotor_adaptive_checks() -> list[Check]:
         for scheme in ("baseline", *_TDM):
             ctrl = pitch_controller(PitchDesign(scheme=scheme), prefilter=sc.prefilter)
             met[sc_name, scheme] = run_pitch(sc, ctrl).metrics
-    cols = ("reaction_time", "max_error", "average_error")
+    cols = ("reaction_time_s", "max_error_deg", "mean_error_deg")
     for (sc_name, scheme), (table, th, tol) in _CH13.items():
         m = met[sc_name, scheme]
         kind = "load" if sc_name == "S3" else "loss"
@@ -523,7 +523,7 @@ def quadrotor_adaptive_checks() -> list[Check]:
                 f"{_NAMES[scheme]} {kind}: sup |e| (rad/s)",
                 "Sec. 13.2.5" if scheme == "mrac" else "Sec. 13.3.3/13.5.3",
                 sup,
-                m["observer_error_max"],
+                m["observer_error_max_rad_s"],
                 rel=0.5,
                 erratum="printed 3.5 rad/s, implausible beside 0.11-0.2 of the other schemes: "
                 "0.35 (spec part 4 Sec. 14 item 9)"
@@ -536,7 +536,7 @@ def quadrotor_adaptive_checks() -> list[Check]:
             "Nominal load: max error (deg), comparison table",
             "Table 13.10",
             4.10,
-            met["S3", "baseline"]["max_error"],
+            met["S3", "baseline"]["max_error_deg"],
             rel=0.05,
             erratum="4.10 contradicts 4.61 of Tables 13.1, 13.4 and 13.7 (spec part 4 Sec. 14, 8)",
         )

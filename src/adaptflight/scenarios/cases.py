@@ -292,15 +292,15 @@ def list_cases() -> list[tuple[str, str]]:
 
 # -- running ---------------------------------------------------------------------------------
 
-#: Unit-keyed names of the pitch metrics (run_pitch / run_pitch_batch keys -> record keys).
-PITCH_METRIC_KEYS = {
-    "reaction_time": "reaction_time_s",
-    "max_error": "max_error_deg",
-    "average_error": "mean_error_deg",
-    "observer_error_max": "observer_error_max_rad_s",
-    "settling_time": "settling_time_s",
-    "overshoot": "overshoot_pct",
-}
+#: The unit-keyed names of the pitch metrics (run_pitch / run_pitch_batch use them too).
+PITCH_METRIC_KEYS = (
+    "reaction_time_s",
+    "max_error_deg",
+    "mean_error_deg",
+    "observer_error_max_rad_s",
+    "settling_time_s",
+    "overshoot_pct",
+)
 
 
 #: Logged channels per run of each scenario type, an upper bound for the memory estimate.
@@ -336,10 +336,7 @@ def run_case(case: Case) -> CaseResult:
         out = run_pitch(
             sc, pitch_controller(d, prefilter=sc.prefilter, u_sat=sc.u_sat), desired=desired
         )
-        met = {}
-        for k, v in out.metrics.items():
-            v = float(np.ravel(v)[0])
-            met[PITCH_METRIC_KEYS.get(k, k)] = v
+        met = {k: float(np.ravel(v)[0]) for k, v in out.metrics.items()}
         res = out.result
     elif isinstance(sc, DC8Scenario):
         out = run_dc8(sc)

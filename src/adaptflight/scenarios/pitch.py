@@ -159,6 +159,14 @@ def _reference(sc: PitchScenario):
     return PulseWave(period=sc.pulse_period, duty=sc.pulse_duty, amplitude=amp)
 
 
+#: disturbance_metrics' keys -> the unit-keyed names every layer uses (API, CLI, campaigns)
+_DIST_KEYS = {
+    "reaction_time": "reaction_time_s",
+    "max_error": "max_error_deg",
+    "average_error": "mean_error_deg",
+}
+
+
 def disturbance_event(sc: PitchScenario, params: QuadrotorParams, on: np.ndarray):
     """The fault of a disturbance scenario, applied to the runs where ``on`` is 1 (``(n_runs,)``
     of 0/1): the load moment (calibrated or Eq. (12.66)) or the thrust loss of motor 1."""
@@ -177,7 +185,9 @@ def run_pitch(
     same controller without it. The *desired response* is run 1 (``sc.desired = "self"``) or
     the nominal cascade, or the ``desired`` controller (e.g. an untouched backstepping baseline),
     without the disturbance (``sc.desired = "nominal"``).
-    Metrics are in degrees and seconds; ``observer_error_max`` is ``sup |e|`` of an augmented
+    Metrics carry their unit in the key, as everywhere (``reaction_time_s``, ``max_error_deg``,
+    ``mean_error_deg``; ``settling_time_s``, ``overshoot_pct`` without a disturbance); they are
+    NaN if a run failed. ``observer_error_max_rad_s`` is ``sup |e|`` of an augmented
     controller's observer/predictor over the whole run (rad/s, run 0).
     """
     params = vehicle(sc.vehicle)
@@ -198,8 +208,8 @@ def run_pitch(
         th = np.degrees(res["y"][:, :, 0])
         amp = sc.amplitude_deg
         met = {
-            "settling_time": settling_time(res.t, th, final=amp),
-            "overshoot": overshoot(th, final=amp),
+            "settling_time_s": settling_time(res.t, th, final=amp),
+            "overshoot_pct": overshoot(th, final=amp),
         }
         return ScenarioOutcome(sc, res, _failed_nan(met, res.ok[0]))
     ev = disturbance_event(sc, params, np.array([1.0, 0.0]))
@@ -214,9 +224,9 @@ def run_pitch(
     met = disturbance_metrics(
         res.t, res["y"][:1, :, 0], y_des[None], sc.t_dist, scale=180 / math.pi
     )
-    out = {k: float(v[0]) for k, v in met.items()}
+    out = {_DIST_KEYS[k]: float(v[0]) for k, v in met.items()}
     if "e" in res.signals:
-        out["observer_error_max"] = float(np.nanmax(np.abs(res["e"][0])))
+        out["observer_error_max_rad_s"] = float(np.nanmax(np.abs(res["e"][0])))
     # a failed desired response makes the error meaningless too (it may diverge identically)
     return ScenarioOutcome(sc, res, _failed_nan(out, bool(res.ok.all())))
 
@@ -273,7 +283,7 @@ def run_pitch_batch(
     Returns
     -------
     dict of str -> ndarray (n,)
-        ``reaction_time``, ``max_error``, ``average_error`` (s, deg), ``observer_error_max``
+        ``reaction_time_s``, ``max_error_deg``, ``mean_error_deg``, ``observer_error_max_rad_s``
         (rad/s, nan without an observer), all nan for a failed run, and ``status`` (a run fails
         if its disturbed or its desired run fails; the batch never raises for one run).
     """
@@ -321,9 +331,9 @@ def run_pitch_batch(
         st_des = np.broadcast_to(des.status, (n,))
     ok = res.ok[:n] & ok_des
     met = disturbance_metrics(res.t, y, y_des, sc.t_dist, scale=180 / math.pi)
-    out = {k: np.where(ok, v, np.nan) for k, v in met.items()}
+    out = {_DIST_KEYS[k]: np.where(ok, v, np.nan) for k, v in met.items()}
     e = res.signals.get("e")
-    out["observer_error_max"] = (
+    out["observer_error_max_rad_s"] = (
         np.where(ok, np.nanmax(np.abs(e[:n]), axis=(1, 2)), np.nan)
         if e is not None
         else np.full(n, np.nan)

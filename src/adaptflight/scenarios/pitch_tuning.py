@@ -66,8 +66,8 @@ def disturbance_evaluator(scenario: str = "S4", scheme: str = "mrac", base=None)
         met = run_pitch_batch(sc, ctrl, n_runs=n)
         ok = met["status"] == "ok"
         return {
-            "e_inf": np.where(ok, met["observer_error_max"], np.inf),
-            "max_error_deg": np.where(ok, met["max_error"], np.inf),
+            "e_inf": np.where(ok, met["observer_error_max_rad_s"], np.inf),
+            "max_error_deg": np.where(ok, met["max_error_deg"], np.inf),
         }
 
     return evaluate
