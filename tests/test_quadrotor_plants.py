@@ -180,8 +180,8 @@ CONTROLLERS = [
     (AttitudeCascade3(), 6, 3),
     (AttitudeCascade3(prefilter_bandwidth=2 * math.pi), 6, 3),
     (HoverController(), 12, 4),
-    (BacksteppingAttitude(), 6, 3),
-    (SingleAxis(controller=BacksteppingAttitude()), 2, 1),
+    (BacksteppingAttitude(model=nominal_params().attitude_model), 6, 3),
+    (SingleAxis(controller=BacksteppingAttitude(model=nominal_params().attitude_model)), 2, 1),
 ]
 
 

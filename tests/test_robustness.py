@@ -14,7 +14,7 @@ from adaptflight.analysis.delay_margin import simulated_delay_margin
 from adaptflight.analysis.monte_carlo import monte_carlo_margins
 from adaptflight.controllers.baseline import BacksteppingAttitude, CascadeAxisController, SingleAxis
 from adaptflight.errors import ParameterError
-from adaptflight.plants.quadrotor import PitchAxisPlant
+from adaptflight.plants.quadrotor import PitchAxisPlant, nominal_params
 from adaptflight.scenarios import get_scenario, run_pitch, vehicle
 from adaptflight.signals import Step
 from adaptflight.sim import Loop, SimConfig
@@ -94,7 +94,7 @@ def test_nominal_cascade_tdm():
 def test_backstepping_tdm_and_no_integral_action():
     # item 33: nominal TDM ~ 0.14 s (abs 0.02), twice the cascade's; a constant load leaves a
     # steady-state error (no integral action, Sec. 13.7.1)
-    bs = SingleAxis(controller=BacksteppingAttitude())
+    bs = SingleAxis(controller=BacksteppingAttitude(model=nominal_params().attitude_model))
     tdm = simulated_delay_margin(_step_loop(bs), SimConfig(t_end=40.0), max_extra_samples=25)
     assert tdm.margin == pytest.approx(0.14, abs=0.02 + 1e-9)
     out = run_pitch(get_scenario("S3").with_(vehicle="nominal"), controller=bs)
@@ -103,7 +103,9 @@ def test_backstepping_tdm_and_no_integral_action():
     t = out.result.t
     late = (t > 9.0) & (t < 10.0)  # load on since 7 s, reference settled at 30 deg
     assert np.abs(np.degrees(ref[late] - th[late])).min() > 0.5
-    assert BacksteppingAttitude().satisfies_design_rule  # Eq. (13.84) with Eq. (13.85)
+    assert BacksteppingAttitude(
+        model=nominal_params().attitude_model
+    ).satisfies_design_rule  # Eq. (13.84) with Eq. (13.85)
 
 
 def test_delay_margin_validation():

@@ -72,6 +72,9 @@ def plot_reference_norms(path: str | Path, K: np.ndarray | None = None, svg: boo
     fig, ax = plt.subplots(figsize=(7.5, 4.5))
     for label, g in curves.items():
         ax.loglog(K, np.where(np.isfinite(g), g, np.nan), label=label)
+    # the thesis's thresholds, same quantity (Fig. 10.1: K ~ 223; Fig. 10.2: K ~ 25)
+    for k_th, text in ((223.0, "thesis Fig. 10.1: K = 223"), (25.0, "thesis Fig. 10.2: K ~ 25")):
+        ax.axvline(k_th, color="0.35", ls="--", lw=0.9, label=text)
     ax.set_xlabel("filter gain K of C(s) = K/(s+K)")
     ax.set_ylabel("||G_d G_1||_L1  (r -> x_ref)")
     ax.set_title("Augmented L1 reference system, DC-8 (Thm 10.4.2; Figs. 10.1, 10.2)")
@@ -119,6 +122,9 @@ def plot_l1_filter_design(path: str | Path, svg: bool = False) -> Path:
         ls=":",
         label=f"C(s) unstable, K = {sw.K_filter_unstable:.1f}",
     )
+    # the thesis's values of the same quantities (Fig. 13.6: unstable near K = 61, optimum 5.4)
+    ax.axvline(61.0, color="0.35", ls="--", lw=0.9, label="thesis: G_d G_1 unstable, K ~ 61")
+    ax.axvline(5.4, color="0.35", ls="-.", lw=0.9, label="thesis: optimum K ~ 5.4")
     ax.set_xlabel("filter gain K")
     ax.set_ylabel("||G_d G_1||_L1")
     ax.set_title("Pitch L1 filter design (Fig. 13.6; alpha1 = -0.02, alpha2 = 0.21)")
@@ -228,15 +234,21 @@ def plot_bode_margins(path: str | Path, axis: str = "y", svg: bool = False) -> P
     return _save(fig, path, svg)
 
 
-def plot_delay_margin(results: dict, path: str | Path, svg: bool = False) -> Path:
+def plot_delay_margin(
+    results: dict, path: str | Path, svg: bool = False, thesis: dict | None = None
+) -> Path:
     """Delay-margin curves: final tracking error against the extra delay, per loop (label ->
-    :class:`~adaptflight.analysis.delay_margin.DelayMarginResult`), margins marked."""
+    :class:`~adaptflight.analysis.delay_margin.DelayMarginResult`), margins marked; ``thesis``
+    (label -> margin, s) overlays the thesis's margins of the same loops (Table 13.12)."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 4.5))
     for label, r in results.items():
         err = np.where(np.isfinite(r.tail_error), np.degrees(r.tail_error), np.nan)
-        (line,) = ax.semilogy(1e3 * r.delays, err, "o-", ms=3, label=f"{label}: {r.margin:.3g} s")
+        (line,) = ax.semilogy(1e3 * r.delays, err, "o-", ms=3, label=f"{label}: {r.describe()}")
         ax.axvline(1e3 * r.margin, color=line.get_color(), ls=":", lw=0.8)
+        if thesis and label in thesis:
+            ax.axvline(1e3 * thesis[label], color=line.get_color(), ls="--", lw=1.2,
+                       label=f"thesis {label}: {thesis[label]:.2f} s")  # fmt: skip
     ax.set_xlabel("extra delay (ms)")
     ax.set_ylabel("max |Theta - target| over the last 5 s (deg)")
     ax.set_title("Time-delay margin by simulation (Table 13.12)")
@@ -259,8 +271,11 @@ def plot_histograms(columns: dict, path: str | Path, svg: bool = False) -> Path:
     return _save(fig, path, svg)
 
 
-def plot_improvements(percent: dict, path: str | Path, svg: bool = False) -> Path:
-    """Improvement bars like Fig. 13.25: scheme -> (reaction, max, average) percentages."""
+def plot_improvements(
+    percent: dict, path: str | Path, svg: bool = False, thesis: dict | None = None
+) -> Path:
+    """Improvement bars like Fig. 13.25: scheme -> (reaction, max, average) percentages;
+    ``thesis`` (same keys) overlays the thesis's percentages as black markers."""
     plt = _pyplot()
     names = list(percent)
     x = np.arange(3)
@@ -268,6 +283,9 @@ def plot_improvements(percent: dict, path: str | Path, svg: bool = False) -> Pat
     fig, ax = plt.subplots(figsize=(7.5, 4.2))
     for i, n in enumerate(names):
         ax.bar(x + i * wd, percent[n], wd, label=n)
+        if thesis and n in thesis:
+            ax.plot(x + i * wd, thesis[n], "k_", ms=10, mew=2,
+                    label="thesis (from its tables)" if i == 0 else None)  # fmt: skip
     ax.set_xticks(x + wd * (len(names) - 1) / 2, ["reaction time", "max error", "average error"])
     ax.set_ylabel("improvement over the nominal controller (%)")
     ax.set_ylim(0, 100)
@@ -323,15 +341,15 @@ def all_figures(out_dir: str | Path, svg: bool = True, progress=None) -> dict[st
         "Fig. 13.6: pitch L1 filter design": plot_l1_filter_design(
             d / "pitch_l1_filter_design.png", svg
         ),
-        "S3 (load): pitch error of every scheme": plot_pitch_comparison(
+        "Tables 13.1/13.4/13.7, S3 (load): pitch error of every scheme": plot_pitch_comparison(
             d / "pitch_S3_schemes.png", "S3", svg
         ),
-        "S4 (thrust loss): pitch error of every scheme": plot_pitch_comparison(
+        "Tables 13.2/13.5/13.8, S4 (loss): pitch error of every scheme": plot_pitch_comparison(
             d / "pitch_S4_schemes.png", "S4", svg
         ),
     }
     tick("figures: Fig. 13.25 improvements")
-    pct = {}
+    pct, pct_thesis = {}, {}
     for sc_name in ("S3", "S4"):
         sc = get_scenario(sc_name)
         base = run_pitch(sc, pitch_controller(PitchDesign(scheme="baseline"))).metrics
@@ -341,16 +359,23 @@ def all_figures(out_dir: str | Path, svg: bool = True, progress=None) -> dict[st
             pct[f"{scheme.upper()} {sc_name}"] = [
                 float(improvement(base[k], m[k])["percent"]) for k in keys
             ]
+            case = get_case(f"pitch-{'load' if sc_name == 'S3' else 'loss'}-{scheme}")
+            nominal = get_case(f"pitch-{'load' if sc_name == 'S3' else 'loss'}-baseline")
+            pct_thesis[f"{scheme.upper()} {sc_name}"] = [
+                float(improvement(nominal.thesis[k], case.thesis[k])["percent"]) for k in keys
+            ]
     figs["Fig. 13.25: improvement over the nominal controller"] = plot_improvements(
-        pct, d / "improvements_fig_13_25.png", svg
+        pct, d / "improvements_fig_13_25.png", svg, thesis=pct_thesis
     )
     tick("figures: delay-margin curves")
     tdm = {}
     for scheme in ("baseline", "mrac", "l1", "l1pwc"):
         r = case_delay_margin(get_case(f"pitch-load-{scheme}"), ("worst",))
         tdm[f"{scheme}, worst"] = r["worst"]
+    tdm_thesis = {"baseline, worst": 0.03, "mrac, worst": 0.01, "l1, worst": 0.02,
+                  "l1pwc, worst": 0.03}  # Table 13.12, min phi_m case  # fmt: skip
     figs["Table 13.12: delay-margin curves (minimum phi_m vehicle, 5 ms)"] = plot_delay_margin(
-        tdm, d / "delay_margin_curves.png", svg
+        tdm, d / "delay_margin_curves.png", svg, thesis=tdm_thesis
     )
     tick("figures: Monte Carlo histograms")
     s4 = get_scenario("S4")
@@ -359,7 +384,7 @@ def all_figures(out_dir: str | Path, svg: bool = True, progress=None) -> dict[st
     for scheme in ("baseline", "mrac"):
         met = run_pitch_batch(s4, pitch_controller(PitchDesign(scheme=scheme)), veh)
         cols[f"S4 max error, {scheme} (deg)"] = met["max_error_deg"]
-    figs["Monte Carlo (500 vehicles of Table 12.1): S4 peak error"] = plot_histograms(
+    figs["Sec. 13.2, Monte Carlo (500 vehicles of Table 12.1): S4 peak error"] = plot_histograms(
         cols, d / "monte_carlo_S4_max_error.png", svg
     )
     tick("figures: 6-DOF trajectory")

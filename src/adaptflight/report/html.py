@@ -32,6 +32,7 @@ th,td{border:1px solid #ddd;padding:3px 6px;text-align:left}
 th{background:#f3f3f3}td.num{text-align:right;font-variant-numeric:tabular-nums}
 .match{color:#17702e}.differs{color:#a15c00;font-weight:600}.erratum{color:#8a2b8a}
 .soft{color:#2b6a8a}figure{margin:1em 0}img{max-width:100%}
+.loose{background:#fff3cd;color:#7a5b00;padding:0 4px;border-radius:3px;font-size:.85em}
 pre{background:#f7f7f7;padding:.6em;overflow-x:auto;font-size:.85em}
 """
 
@@ -48,7 +49,7 @@ window.addEventListener('load', function () {
 
 def chapter_of(source: str) -> int | None:
     """Thesis chapter of a check's source (``"Table 13.4"`` -> 13), or None."""
-    m = re.search(r"(?:Table|Fig\.|Sec\.|Eq\.|Thm|Theorem)\s*\(?(\d+)\.\d+", source)
+    m = re.search(r"(?:Tables?|Figs?\.|Sec\.|Eq\.|Thm|Theorem)\s*\(?(\d+)\.\d+", source)
     return int(m.group(1)) if m else None
 
 
@@ -61,13 +62,21 @@ def _fmt(v) -> str:
 def _row(c) -> str:
     dev = c.ours - c.thesis
     rel = f"{100 * dev / c.thesis:+.1f} %" if c.thesis else "-"
-    note = c.erratum or ""
+    if c.erratum:
+        note = c.erratum
+    elif c.status == "differs":
+        note = c.reason or "reason not recorded (see docs/reproduction.md)"
+    else:
+        note = ""
+    tol = html.escape(c.tolerance)
+    if c.loose:  # a tolerance of 30 % or more: the match is weak evidence
+        tol += ' <span class="loose" title="tolerance of 30 % or more">loose</span>'
     return (
         f"<tr><td>{html.escape(c.item)}</td><td>{html.escape(c.source)}</td>"
         f'<td class="num">{_fmt(c.thesis)}</td><td class="num">{_fmt(c.ours)}</td>'
         f'<td class="num">{_fmt(dev)}</td><td class="num">{rel}</td>'
-        f"<td>{html.escape(c.tolerance)}</td>"
-        f'<td class="{c.status}">{c.status}</td><td>{html.escape(note)}</td></tr>'
+        f"<td>{tol}</td>"
+        f'<td class="{c.status}">{c.status}</td><td class="note">{html.escape(note)}</td></tr>'
     )
 
 
@@ -116,14 +125,17 @@ def write_report(
         "<tr><th>item</th><th>source</th><th>thesis</th><th>ours</th><th>ours - thesis</th>"
         "<th>rel.</th><th>tolerance</th><th>status</th><th>note</th></tr>"
     )
-    for ch in sorted(groups, key=lambda k: (k is None, k or 0)):
-        title = _CHAPTERS.get(ch, f"Ch. {ch}") if ch is not None else "Other checks"
-        parts.append(f"<h2>{html.escape(title)}</h2><table class='checks'>{head}")
-        parts += [_row(c) for c in groups[ch]]
-        parts.append("</table>")
-    if figures:
-        parts.append("<h2>Figures</h2>")
-        for caption, path in figures.items():
+    figs: dict[int | None, list] = {}
+    for caption, path in (figures or {}).items():
+        figs.setdefault(chapter_of(caption), []).append((caption, path))
+    for ch in sorted(set(groups) | set(figs), key=lambda k: (k is None, k or 0)):
+        title = _CHAPTERS.get(ch, f"Ch. {ch}") if ch is not None else "Other checks and figures"
+        parts.append(f"<h2 id='ch{ch or 0}'>{html.escape(title)}</h2>")
+        if ch in groups:
+            parts.append(f"<table class='checks'>{head}")
+            parts += [_row(c) for c in groups[ch]]
+            parts.append("</table>")
+        for caption, path in figs.get(ch, []):  # each figure in its chapter's section
             data = base64.b64encode(Path(path).read_bytes()).decode("ascii")
             parts.append(
                 f"<figure><img alt='{html.escape(caption)}' src='data:image/png;base64,{data}'>"

@@ -45,6 +45,9 @@ class Check:
         Tolerance (either may be 0): a match is ``|ours - thesis| <= abs_ + rel |thesis|``.
     erratum : str
         Non-empty when the printed value is known to be wrong; then the status is ``erratum``.
+    reason : str
+        One line: why ours differs, when it does (the full account is in docs/reproduction.md).
+        Every check whose status is ``differs`` must carry one.
     """
 
     item: str
@@ -56,6 +59,15 @@ class Check:
     erratum: str = ""
     soft: bool = False
     soft_reason: str = "sampling unstated"
+    reason: str = ""
+
+    @property
+    def loose(self) -> bool:
+        """True when the tolerance is 30 % of the thesis value or more (a weak check)."""
+        if self.soft:
+            return False
+        th = abs(self.thesis)
+        return self.rel >= 0.3 or (th > 0 and self.abs_ / th >= 0.3)
 
     @property
     def ratio(self) -> float:
@@ -85,7 +97,7 @@ class Check:
 
     def as_dict(self) -> dict:
         d = asdict(self)
-        d.update(ratio=self.ratio, status=self.status)
+        d.update(ratio=self.ratio, status=self.status, loose=self.loose)
         return d
 
 
@@ -302,7 +314,7 @@ def robustness_checks(mc: dict | None = None) -> list[Check]:
             "TDM backstepping, nominal (s)",
             "Sec. 13.7.1",
             0.14,
-            tdm(SingleAxis(controller=BacksteppingAttitude())),
+            tdm(SingleAxis(controller=BacksteppingAttitude(model=nominal_params().attitude_model))),
             abs_=0.02,
         )
     )
@@ -529,6 +541,10 @@ def quadrotor_adaptive_checks() -> list[Check]:
                 "0.35 (spec part 4 Sec. 14 item 9)"
                 if sup == 3.5
                 else "",
+                reason="our PWC law drives e to about 0 every tick; the thesis's implementation "
+                "detail is not given"
+                if scheme == "l1pwc"
+                else "",
             )
         )
     out.append(
@@ -572,6 +588,8 @@ def quadrotor_adaptive_checks() -> list[Check]:
                     t_,
                     tdm[case].margin,
                     abs_=0.01,
+                    reason="under delay alpha2_hat falls and alpha1_hat rises to its bound, so "
+                    "adaptation widens the margin (the spec's own reproduction: 0.08/0.07)",
                 )
             )
     sweep = l1_filter_design()
@@ -592,6 +610,8 @@ def quadrotor_adaptive_checks() -> list[Check]:
             5.4,
             float(sweep.K[finite][np.argmin(sweep.norm[finite])]),
             rel=0.2,
+            reason="our norm rises monotonically in K: its smallest value is the grid's first "
+            "point (an edge, not an optimum)",
         )
     )
     return out
@@ -615,7 +635,9 @@ def experiment_checks() -> list[Check]:
 
     return [
         Check("FS1 with L1: altitude drop (m)", "Sec. 13.4, Fig. 13.17", 0.8,
-              fs1["altitude_drop_m"], abs_=0.3),
+              fs1["altitude_drop_m"], abs_=0.3,
+              reason="the thesis's position loops are not given: the drop is set by our "
+              "vertical gains"),
         Check("FS1 with L1: max observer error p (rad/s)", "Sec. 13.4, Fig. 13.20", 0.12,
               fs1["observer_error_max_rad_s"][0], rel=0.5),
         Check("rig: hover throttle T_h (%)", "Eq. (14.3)", 50.96, tm.hover_throttle, abs_=0.01),

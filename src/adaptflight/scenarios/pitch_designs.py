@@ -265,7 +265,7 @@ def pitch_controller(
     if design.scheme.startswith("backstepping"):
         base = SingleAxis(
             controller=BacksteppingAttitude(
-                params=design.params,
+                model=design.params.attitude_model,
                 ts=design.ts,
                 prefilter_bandwidth=bw,
                 u_sat=design.u_sat if u_sat is None else u_sat,

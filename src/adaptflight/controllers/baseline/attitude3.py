@@ -16,7 +16,7 @@ from adaptflight.controllers.baseline.gains import THESIS_INNER_GAINS, THESIS_OU
 from adaptflight.controllers.baseline.pid import DiscretePID
 from adaptflight.errors import ParameterError, describe
 from adaptflight.lti.discrete import DiscreteLTI
-from adaptflight.plants.quadrotor.frames import dcm_body_from_earth
+from adaptflight.rigid_body import dcm_body_from_earth
 from adaptflight.signals.references import prefilter
 
 __all__ = ["AttitudeCascade3", "HoverController"]

@@ -21,12 +21,12 @@ import numpy as np
 
 from adaptflight.errors import ParameterError, describe
 from adaptflight.lti.discrete import saturate
-from adaptflight.plants.quadrotor.frames import (
+from adaptflight.rigid_body import (
+    AttitudeModel,
     euler_rate_matrix,
     euler_rate_matrix_inv,
     gyro_coupling,
 )
-from adaptflight.plants.quadrotor.params import QuadrotorParams, nominal_params
 
 __all__ = ["BacksteppingAttitude"]
 
@@ -37,8 +37,9 @@ class BacksteppingAttitude:
 
     Parameters
     ----------
-    params : QuadrotorParams
-        Nominal model: ``K_n = 1/I``, ``A_n``, ``H_n`` (Eq. (12.51)-(12.53)).
+    model : AttitudeModel
+        Nominal model: ``K_n = 1/I``, ``A_n``, ``H_n`` (Eq. (12.51)-(12.53)); e.g.
+        ``QuadrotorParams.attitude_model`` of the vehicle's design model.
     a_m1, a_m2 : float
         Diagonal design matrices ``A_m1 = a_m1 I``, ``A_m2 = a_m2 I`` (Eq. (13.85): -2.5, -5).
         Rule (13.84): ``|a_m1| < |a_m2| < min 1/tau = 10``.
@@ -52,7 +53,7 @@ class BacksteppingAttitude:
         Positions of the angles and rates in the measurement.
     """
 
-    params: QuadrotorParams = nominal_params()
+    model: AttitudeModel
     a_m1: float = -2.5
     a_m2: float = -5.0
     ts: float = 0.01
@@ -64,6 +65,8 @@ class BacksteppingAttitude:
     n_outputs = 3
 
     def __post_init__(self):
+        if not isinstance(self.model, AttitudeModel):
+            raise ParameterError(describe("model", "an AttitudeModel", self.model))
         if not (self.a_m1 < 0 and self.a_m2 < 0):
             raise ParameterError(
                 describe("a_m1, a_m2", "negative (Hurwitz A_m1, A_m2)", (self.a_m1, self.a_m2))
@@ -86,10 +89,8 @@ class BacksteppingAttitude:
         }
 
     def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
-        p = self.params
-        kn = 1.0 / np.asarray(p.inertia)
-        an = np.asarray(p.damping)
-        hn = p.gyro
+        m = self.model
+        kn, an, hn = m.k_n, m.a_n, m.gyro
         ang = y[:, list(self.angle_index)]
         w = y[:, list(self.rate_index)]
         if self.prefilter_bandwidth is None:

@@ -26,7 +26,7 @@ from adaptflight.controllers.baseline.attitude3 import AttitudeCascade3
 from adaptflight.controllers.baseline.gains import PIDGains
 from adaptflight.controllers.baseline.pid import DiscretePID
 from adaptflight.errors import ParameterError, describe
-from adaptflight.plants.quadrotor.frames import dcm_body_from_earth
+from adaptflight.rigid_body import dcm_body_from_earth
 
 __all__ = ["PositionController"]
 

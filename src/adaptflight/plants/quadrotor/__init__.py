@@ -1,12 +1,6 @@
 """Quadrotor plant: parameters, frames, mixer, 6-DOF body with motors, attitude and pitch models."""
 
 from adaptflight.plants.quadrotor.attitude3 import AttitudePlant3
-from adaptflight.plants.quadrotor.frames import (
-    dcm_body_from_earth,
-    euler_rate_matrix,
-    euler_rate_matrix_inv,
-    gyro_coupling,
-)
 from adaptflight.plants.quadrotor.mixer import (
     mixer_inverse,
     mixer_inverse_printed,
@@ -20,6 +14,12 @@ from adaptflight.plants.quadrotor.params import (
 )
 from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
 from adaptflight.plants.quadrotor.six_dof import Quadrotor6DOF
+from adaptflight.rigid_body import (
+    dcm_body_from_earth,
+    euler_rate_matrix,
+    euler_rate_matrix_inv,
+    gyro_coupling,
+)
 
 __all__ = [
     "AttitudePlant3",

@@ -20,8 +20,8 @@ import numpy as np
 from adaptflight.errors import ParameterError, describe
 from adaptflight.plants._integrate import rk4_step
 from adaptflight.plants._linear import per_run
-from adaptflight.plants.quadrotor.frames import euler_rate_matrix_inv, gyro_coupling
 from adaptflight.plants.quadrotor.params import QuadrotorParams
+from adaptflight.rigid_body import euler_rate_matrix_inv, gyro_coupling
 from adaptflight.signals.events import ParameterChange
 
 __all__ = ["AttitudePlant3"]

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from adaptflight.errors import ParameterError, describe
+from adaptflight.rigid_body import AttitudeModel
 
 __all__ = ["QuadrotorParams", "nominal_params", "worst_case_params"]
 
@@ -111,10 +112,14 @@ class QuadrotorParams:
         return self.input_gain * np.asarray(self.damping)
 
     @property
+    def attitude_model(self) -> AttitudeModel:
+        """The nominal :class:`~adaptflight.rigid_body.AttitudeModel` of this vehicle."""
+        return AttitudeModel(inertia=tuple(self.inertia), damping=tuple(self.damping))
+
+    @property
     def gyro(self) -> np.ndarray:
         """``H = -K H_0``: ``((Iyy-Izz)/Ixx, (Izz-Ixx)/Iyy, (Ixx-Iyy)/Izz)``, Eq. (12.16)."""
-        ixx, iyy, izz = self.inertia
-        return np.array([(iyy - izz) / ixx, (izz - ixx) / iyy, (ixx - iyy) / izz])
+        return self.attitude_model.gyro
 
     @property
     def hover_speed(self) -> float:

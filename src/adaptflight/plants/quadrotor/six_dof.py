@@ -25,9 +25,9 @@ import numpy as np
 from adaptflight.errors import ParameterError, describe
 from adaptflight.plants._integrate import rk4_step
 from adaptflight.plants._linear import per_run
-from adaptflight.plants.quadrotor.frames import dcm_body_from_earth, euler_rate_matrix_inv
 from adaptflight.plants.quadrotor.mixer import mixer_inverse
 from adaptflight.plants.quadrotor.params import QuadrotorParams
+from adaptflight.rigid_body import dcm_body_from_earth, euler_rate_matrix_inv
 from adaptflight.signals.events import MotorLoss, ParameterChange
 
 __all__ = ["Quadrotor6DOF"]
