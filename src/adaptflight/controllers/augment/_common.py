@@ -1,0 +1,76 @@
+"""Shared parts of the augmented schemes: the validated observer/predictor, the omega set and
+the D(s) filter."""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+
+from adaptflight.errors import DimensionError, ParameterError, describe
+from adaptflight.laws._validate import gain_matrix, positive
+from adaptflight.lti import as_ss, lyapunov, spectral_abscissa
+from adaptflight.lti.discrete import zoh_discretize
+from adaptflight.validate import as_matrix
+
+__all__ = []
+
+
+def _identity(x):
+    return x
+
+
+_S = control.tf("s")
+
+
+def _predictor(A, B, L, Q, ts: float, what: str = "predictor") -> dict:
+    """Validated observer/predictor of the augmented designs: ``A + L`` Hurwitz, ``P`` of
+    ``(A + L)^T P + P (A + L) = -Q``, and its exact ZOH at ``ts`` (input ``I``)."""
+    A = as_matrix("A", A)
+    n = A.shape[0]
+    if A.shape != (n, n):
+        raise DimensionError(describe("A", "square", A.shape))
+    B = as_matrix("B", B, rows=n)
+    # L must be n x n: a scalar would be broadcast to every entry, not put on the diagonal
+    L = np.zeros((n, n)) if L is None else as_matrix("L", L, rows=n, cols=n)
+    Q = None if Q is None else gain_matrix("Q", as_matrix("Q", Q, rows=n, cols=n))
+    if not spectral_abscissa(A + L) < 0:
+        raise ParameterError(
+            describe("A + L", f"Hurwitz (the {what} must be stable)", (A + L).tolist())
+        )
+    positive("ts", ts)
+    P = lyapunov(A + L, np.eye(n) if Q is None else Q)
+    Phi, Gam = zoh_discretize(A + L, np.eye(n), ts)
+    return dict(n=n, B=B, L=L, P=P, PB=P @ B, PhiT=Phi.T, GamT=Gam.T)
+
+
+def _omega_bounds(bounds) -> tuple[float, float]:
+    wl, wu = bounds
+    if not 0 < wl < wu:
+        raise ParameterError(describe("omega_bounds", "0 < low < high", bounds))
+    return wl, wu
+
+
+def _d_filter(D, K: float, omega_bounds, ts: float):
+    """Validated ``D(s)`` of the augmented L1 filter and its ZOH ``(Phi, Gamma, C)``.
+
+    ``C(s) = w K D/(1 + w K D)`` must be strictly proper, stable and have ``C(0) = 1`` for every
+    ``w`` of the set (Eq. (10.8)-(10.9)); the set is sampled at 17 points, ends included.
+    """
+    A, B, C, Dd = as_ss(1.0 / _S if D is None else D, "D")
+    if B.shape[1] != 1 or C.shape[0] != 1:
+        raise DimensionError(describe("D", "SISO", (C.shape[0], B.shape[1])))
+    if np.any(Dd != 0) or A.shape[0] == 0:
+        raise ParameterError(describe("D", "strictly proper (C(s) must be strictly proper)", D))
+    for w in np.linspace(*omega_bounds, 17):
+        Acl = A - w * K * B @ C
+        if not spectral_abscissa(Acl) < 0:
+            raise ParameterError(
+                describe("D", f"such that C(s) is stable for omega = {w:g} (K = {K:g})", D)
+            )
+        c0 = float((-w * K * C @ np.linalg.solve(Acl, B))[0, 0])
+        if abs(c0 - 1.0) > 1e-9:
+            raise ParameterError(
+                describe("D", f"with a pole at s = 0 so that C(0) = 1 (C(0) = {c0:.6g})", D)
+            )
+    Phi, Gam = zoh_discretize(A, B, ts)
+    return Phi, Gam, C

@@ -1,0 +1,200 @@
+"""Composition of a black-box baseline and an adaptive augmentation: ``u = u_b + u_a``
+(Ch. 8, Fig. 9.1), per axis (:class:`AxisWise`), with the software actuator model and a linear
+baseline ``u_b = R(s) (r - C x)``."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from adaptflight.controllers.augment._common import _identity
+from adaptflight.errors import DimensionError, ParameterError, describe
+from adaptflight.laws._validate import positive
+from adaptflight.lti.discrete import DelayLine, DiscreteLTI
+from adaptflight.validate import number
+
+__all__ = ["ActuatorModel", "Augmented", "AxisWise", "LinearBaseline"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class ActuatorModel:
+    """Software copy of the nominal actuator: ``g_b = e^{-n ts s}/(tau s + 1) u_b`` (Eq. (12.64),
+    (13.6)), the signal the quadrotor observers and laws use in place of ``u_b``.
+
+    Exact ZOH of the lag driven by ``u_b`` delayed ``n`` ticks, as the command path applies it.
+    The output at tick ``k`` is the model's state at ``k``. Parameters: ``tau`` (s),
+    ``delay_samples`` ``n`` (int >= 0), ``ts`` (s); ``width`` the number of channels.
+    """
+
+    tau: float
+    delay_samples: int = 1
+    ts: float = 0.01
+    width: int = 1
+
+    def __post_init__(self):
+        positive("tau", self.tau)
+        positive("ts", self.ts)
+        object.__setattr__(self, "_line", DelayLine(self.delay_samples, self.width))
+        object.__setattr__(self, "_a", float(np.exp(-self.ts / self.tau)))
+
+    def init(self, n_runs: int) -> dict:
+        return {"line": self._line.init(n_runs), "m": np.zeros((n_runs, self.width))}
+
+    def step(self, state: dict, u: np.ndarray) -> tuple[dict, np.ndarray]:
+        line, ud = self._line.step(state["line"], u)
+        m = state["m"]
+        return {"line": line, "m": self._a * m + (1.0 - self._a) * ud}, m
+
+
+@dataclass(frozen=True, kw_only=True)
+class LinearBaseline:
+    """``u_b = R(s) (r - C x)`` with a proper SISO ``R(s)``, discretised exactly (ZOH of the error).
+
+    ``y`` is the measured state; ``C`` selects the regulated output.
+    """
+
+    R: object
+    C: object
+    ts: float = 0.001
+
+    def __post_init__(self):
+        positive("ts", self.ts)
+        object.__setattr__(self, "_f", DiscreteLTI(self.R, self.ts))
+        object.__setattr__(self, "_C", np.atleast_2d(np.asarray(self.C, float)))
+
+    n_outputs = 1
+
+    def init(self, n_runs: int):
+        return {"x": self._f.init(n_runs)}
+
+    def step(self, state, t, r, y):
+        err = r - y @ self._C.T
+        x, u = self._f.step(state["x"], err)
+        return {"x": x}, u, {}
+
+
+@dataclass(frozen=True, kw_only=True)
+class Augmented:
+    """``u = u_b + enabled(t) u_a``: a baseline controller and an adaptive augmentation in parallel.
+
+    Parameters
+    ----------
+    baseline : controller
+        Any controller of the engine protocol (``step(state, t, r, y)``); treated as a black box.
+    adaptive : AugmentedMRAC-like
+        ``step(state, u_b, x) -> (state, u_a, extras)``.
+    state_of : callable, optional
+        Map from the measurement ``y`` to the state the adaptive part uses (default ``y``).
+    engage : (float, float), optional
+        Augmentation active on ``[t_on, t_off)`` (default always). The adaptive part keeps running
+        while disengaged, so switching only adds or removes ``u_a``: bumpless in the baseline.
+    input_model : block, optional
+        ``init(n_runs)``/``step(state, u_b) -> (state, g_b)``, e.g. :class:`ActuatorModel`: the
+        adaptive part then receives ``g_b`` in place of ``u_b`` (the quadrotor designs of Ch. 13
+        use the nominal actuator's output, Eq. (13.6)).
+    channels : tuple of int, optional
+        Baseline outputs the adaptive part sees and augments (default all), e.g. ``(1, 2, 3)``:
+        the three moments of ``[T, L, M, N]`` (the thrust is not adapted, Sec. 13.4).
+    """
+
+    baseline: object
+    adaptive: object
+    state_of: Callable = _identity
+    engage: tuple[float, float] | None = None
+    input_model: object = None
+    channels: tuple[int, ...] | None = None
+
+    def __post_init__(self):
+        for name in ("baseline", "adaptive"):
+            part = getattr(self, name)
+            if not (
+                callable(getattr(part, "init", None)) and callable(getattr(part, "step", None))
+            ):
+                raise ParameterError(
+                    describe(name, "a controller with init(n_runs) and step(...)", part)
+                )
+        if self.engage is not None:
+            if not (isinstance(self.engage, tuple | list) and len(self.engage) == 2):
+                raise ParameterError(describe("engage", "a pair (t_on, t_off) in s", self.engage))
+            t_on = number("engage[0] (t_on)", self.engage[0], lo=0.0, unit="s")
+            t_off = self.engage[1]
+            if not (isinstance(t_off, int | float) and t_off > t_on and t_off == t_off):
+                raise ParameterError(
+                    describe(
+                        "engage",
+                        "(t_on, t_off) with 0 <= t_on < t_off (inf: never off)",
+                        self.engage,
+                    )  # fmt: skip
+                )
+        if self.channels is not None and not (
+            isinstance(self.channels, tuple | list)
+            and self.channels
+            and all(
+                isinstance(c, int) and not isinstance(c, bool) and c >= 0 for c in self.channels
+            )  # fmt: skip
+        ):
+            raise ParameterError(
+                describe("channels", "a non-empty tuple of input indices >= 0", self.channels)
+            )
+
+    @property
+    def n_outputs(self) -> int:
+        return getattr(self.baseline, "n_outputs", 1)
+
+    def init(self, n_runs: int) -> dict:
+        st = {"baseline": self.baseline.init(n_runs), "adaptive": self.adaptive.init(n_runs)}
+        if self.input_model is not None:
+            st["input"] = self.input_model.init(n_runs)
+        return st
+
+    def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
+        sb, u_b, eb = self.baseline.step(state["baseline"], t, r, y)
+        new = {"baseline": sb}
+        ch = None if self.channels is None else list(self.channels)
+        g_b = u_b if ch is None else u_b[:, ch]
+        if self.input_model is not None:
+            new["input"], g_b = self.input_model.step(state["input"], g_b)
+        new["adaptive"], u_a, ea = self.adaptive.step(state["adaptive"], g_b, self.state_of(y))
+        on = 1.0
+        if self.engage is not None:
+            on = float(self.engage[0] - 1e-9 <= t < self.engage[1] - 1e-9)
+        if ch is None:
+            u = u_b + on * u_a
+        else:
+            u = u_b.copy()
+            u[:, ch] += on * u_a
+        return new, u, {**eb, **ea, "u_b": u_b, "u_a": u_a}
+
+
+@dataclass(frozen=True)
+class AxisWise:
+    """Independent single-input adaptive parts, one per channel (Sec. 13.4: one decoupled L1 per
+    axis). Part ``i`` gets column ``i`` of ``u_b`` and of the state; extras are stacked by
+    column in axis order.
+    """
+
+    parts: tuple
+
+    def __post_init__(self):
+        if len(self.parts) == 0:
+            raise ParameterError(describe("parts", "at least one adaptive part", self.parts))
+
+    def init(self, n_runs: int) -> dict:
+        return {str(i): p.init(n_runs) for i, p in enumerate(self.parts)}
+
+    def step(self, state: dict, u_b: np.ndarray, x: np.ndarray):
+        k = len(self.parts)
+        if u_b.shape[1] != k or x.shape[1] != k:
+            raise DimensionError(
+                describe("u_b, x", f"with {k} columns (one per part)", (u_b.shape, x.shape))
+            )
+        new, ua, extras = {}, [], {}
+        for i, p in enumerate(self.parts):
+            new[str(i)], u_i, ex = p.step(state[str(i)], u_b[:, i : i + 1], x[:, i : i + 1])
+            ua.append(u_i)
+            for name, v in ex.items():
+                extras.setdefault(name, []).append(v)
+        stacked = {name: np.concatenate(v, axis=1) for name, v in extras.items()}
+        return new, np.concatenate(ua, axis=1), stacked

@@ -1,0 +1,283 @@
+"""Augmented L1 with the observer-like predictor (thesis Ch. 10, Sec. 10.5)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from adaptflight.controllers.augment._common import _d_filter, _omega_bounds, _predictor
+from adaptflight.errors import ParameterError, describe
+from adaptflight.laws import interval_law
+from adaptflight.laws._validate import positive
+from adaptflight.lti import as_ss
+from adaptflight.lti.discrete import DiscreteLTI
+
+__all__ = ["AugmentedL1", "AugmentedL1Actuator"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class AugmentedL1:
+    """Augmented L1 with an observer-like predictor (Eq. (10.1)-(10.12), signs of the spec's [C]).
+
+    ::
+
+        x_hat' = A x_hat + B u_b + B (omega_hat u_a + lambda_hat u_b + theta_hat^T x + sigma_hat)
+                 (+ L e)                                                             (10.6)
+        u_a'   = -K eta,   eta = omega_hat u_a + lambda_hat u_b + theta_hat^T x + sigma_hat
+                 (mode "KD": D(s) = 1/s; u_b itself is never filtered)              (10.7)-(10.9)
+        u_a    = K/(s + K) [-(lambda_hat u_b + theta_hat^T x + sigma_hat)/omega_hat]
+                 (mode "C": the filter C(s) = K/(s+K) printed in the example (10.26))
+        p_hat' = G Proj(p_hat, -(e^T P B) [u_a, u_b, x, 1])   element-wise           (10.12)
+
+    ``omega = Lambda``, ``lambda = Lambda - 1``, ``theta = Lambda theta_plant`` (Eq. (10.4)). The
+    printed ``-Gamma Proj(., -e^T P B ...)`` is positive feedback with ``e = x_hat - x`` (it
+    diverges); the form above matches Eq. (7.7)-(7.9). ``sign="printed"`` runs the printed law, to
+    show that divergence (spec [C]); it is not a design option.
+
+    Parameters
+    ----------
+    A, B : array_like
+        Nominal plant.
+    K : float
+        Filter gain; the true filter is ``C(s) = omega K/(s + omega K)``.
+    gammas : (float, float, float, float)
+        ``Gamma_1..Gamma_4`` of omega, lambda, theta (all components), sigma.
+    omega_bounds, lambda_bounds : (float, float)
+    theta_bounds : (float, float)
+        Interval of every component of ``theta``.
+    sigma_bound : float
+    L, Q, ts, eps : as in :class:`AugmentedMRAC`.
+    D : LTI-like, optional
+        ``D(s)`` of mode "KD" (default ``1/s``); strictly proper, with a pole at 0 so that
+        ``C(0) = 1``, and ``C(s) = omega K D/(1 + omega K D)`` stable for every ``omega`` of the
+        set (checked on 17 points of ``omega_bounds``, ends included) (Eq. (10.8)-(10.9)).
+    mode : {"KD", "C"}
+        Filter structure: ``u_a' = -K eta`` (true bandwidth ``omega K``) or ``C(s) = K/(s + K)``
+        applied to ``-(lambda_hat u_b + theta_hat^T x + sigma_hat)/omega_hat`` (the thesis does
+        not say which it implemented; spec Sec. 3.3).
+    sign : {"corrected", "printed"}
+        Sign of the adaptive laws (10.12).
+    """
+
+    A: object
+    B: object
+    K: float
+    gammas: tuple[float, float, float, float]
+    omega_bounds: tuple[float, float]
+    lambda_bounds: tuple[float, float]
+    theta_bounds: tuple[float, float]
+    sigma_bound: float = 1.0
+    L: object = None
+    Q: object = None
+    eps: float = 0.1
+    omega0: float | None = None
+    ts: float = 0.001
+    mode: str = "KD"
+    sign: str = "corrected"
+    D: object = None
+
+    def __post_init__(self):
+        pred = _predictor(self.A, self.B, self.L, self.Q, self.ts)
+        n = pred["n"]
+        if self.mode not in ("KD", "C"):
+            raise ParameterError(describe("mode", "'KD' or 'C'", self.mode))
+        if self.sign not in ("corrected", "printed"):
+            raise ParameterError(describe("sign", "'corrected' or 'printed'", self.sign))
+        positive("K", self.K)
+        wl, wu = _omega_bounds(self.omega_bounds)
+        g1, g2, g3, g4 = self.gammas
+        law = interval_law(
+            [
+                (g1, wl, wu, 1),
+                (g2, *self.lambda_bounds, 1),
+                (g3, *self.theta_bounds, n),
+                (g4, -self.sigma_bound, self.sigma_bound, 1),
+            ],
+            self.eps,
+        )
+        w0 = 0.5 * (wl + wu) if self.omega0 is None else self.omega0
+        if not wl <= w0 <= wu:
+            raise ParameterError(describe("omega0", f"inside omega_bounds [{wl}, {wu}]", w0))
+        p0 = np.array(
+            [w0, np.clip(0.0, *self.lambda_bounds)]
+            + [float(np.clip(0.0, *self.theta_bounds))] * n
+            + [0.0]
+        )
+        Dphi, Dgam, Dc = _d_filter(self.D, self.K, (wl, wu), self.ts)
+        object.__setattr__(
+            self,
+            "_m",
+            dict(
+                pred,
+                law=law,
+                p0=p0,
+                a=np.exp(-self.K * self.ts),
+                DphiT=Dphi.T,
+                DgamT=Dgam.T,
+                DcT=Dc.T,
+            ),
+        )
+
+    n_outputs = 1
+
+    def init(self, n_runs: int) -> dict:
+        m = self._m
+        return {
+            "x_hat": None,
+            "p": m["law"].init(n_runs, m["p0"]),
+            "u_a": np.zeros((n_runs, 1)),
+            "x_D": np.zeros((n_runs, m["DphiT"].shape[0])),
+        }
+
+    def step(self, state: dict, u_b: np.ndarray, x: np.ndarray):
+        m = self._m
+        x_hat = x if state["x_hat"] is None else state["x_hat"]
+        e = x_hat - x
+        ePB = e @ m["PB"]
+        p = state["p"]["theta"][:, :, 0]  # [omega, lambda, theta..., sigma]
+        u_a = state["u_a"]
+        reg = np.concatenate([u_a, u_b, x, np.ones_like(u_a)], axis=1)
+        eta = np.sum(p * reg, axis=1, keepdims=True)
+        if self.sign == "corrected":
+            p_new = m["law"].step(state["p"], self.ts, reg, ePB)
+        else:  # printed (10.12): -Gamma Proj(., -e^T P B reg), the negated corrected rate
+            rate = m["law"].rate(state["p"], reg, ePB)["theta"]
+            p_new = {"theta": m["law"].projection.contain(state["p"]["theta"] - self.ts * rate)}
+        x_D = state["x_D"]
+        if self.mode == "KD":  # u_a = D(s)(-K eta), D exact for eta held over the period
+            x_D = x_D @ m["DphiT"] - self.K * eta @ m["DgamT"]
+            u_a_new = x_D @ m["DcT"]
+        else:  # C(s) = K/(s + K), exact for its input held over the period
+            v = -(eta - p[:, :1] * u_a) / p[:, :1]
+            u_a_new = m["a"] * u_a + (1.0 - m["a"]) * v
+        new = {
+            "p": p_new,
+            "u_a": u_a_new,
+            "x_D": x_D,
+            "x_hat": x_hat @ m["PhiT"] + ((u_b + eta) @ m["B"].T - x @ m["L"].T) @ m["GamT"],
+        }
+        n = m["n"]
+        return (
+            new,
+            u_a,
+            {
+                "x_hat": x_hat,
+                "e": e,
+                "omega": p[:, :1],
+                "lambda": p[:, 1:2],
+                "theta": p[:, 2 : 2 + n],
+                "sigma": p[:, 2 + n :],
+            },
+        )
+
+
+@dataclass(frozen=True, kw_only=True)
+class AugmentedL1Actuator:
+    """Augmented L1 with unmeasured actuator dynamics (Sec. 10.5, Eq. (10.17)-(10.23)).
+
+    Plant ``x' = A x + B (u + theta^T x)``, ``u = F(s) (u_a + u_b) + xi``; the actuator's effect on
+    ``u_a`` is lumped into ``omega(t) u_a`` and its modelling error and ``xi`` into ``sigma``::
+
+        F_b    = F(s) u_b                (nominal actuator model, computed in software)
+        x_hat' = A x_hat + B F_b + B (omega_hat u_a + theta_hat^T x + sigma_hat) (+ L e)   (10.20)
+        u_a'   = -K eta,   eta = omega_hat u_a + theta_hat^T x + sigma_hat                (10.21)
+        p_hat' = G Proj(p_hat, -(e^T P B) [u_a, x, 1])     element-wise                    (10.23)
+
+    (10.23) with its printed typos corrected (the projected arguments of the theta and sigma laws)
+    and the sign of Sec. 10.4 (spec [C]). ``C(s) = K M(s)/(s + K M(s))`` must be strictly proper
+    for every admissible actuator ``M``: true with ``D = 1/s`` and a strictly proper ``F``.
+
+    Parameters
+    ----------
+    A, B : array_like
+        Nominal plant ``(n, n)``, ``(n, 1)``.
+    F : LTI-like
+        Nominal actuator model (SISO, DC gain 1 expected).
+    K : float
+        Filter gain.
+    gammas : (float, float, float)
+        ``Gamma_1..Gamma_3`` of omega, theta (all components), sigma.
+    omega_bounds, theta_bounds : (float, float)
+    sigma_bound : float
+        Must cover the actuator modelling error as well as ``xi``.
+    L, Q, eps, ts : as in :class:`AugmentedL1`.
+    """
+
+    A: object
+    B: object
+    F: object
+    K: float
+    gammas: tuple[float, float, float]
+    omega_bounds: tuple[float, float]
+    theta_bounds: tuple[float, float]
+    sigma_bound: float = 1.0
+    L: object = None
+    Q: object = None
+    eps: float = 0.1
+    ts: float = 0.001
+
+    def __post_init__(self):
+        pred = _predictor(self.A, self.B, self.L, self.Q, self.ts)
+        n = pred["n"]
+        positive("K", self.K)
+        positive("sigma_bound", self.sigma_bound)
+        wl, wu = _omega_bounds(self.omega_bounds)
+        if np.any(as_ss(self.F, "F")[3] != 0):
+            raise ParameterError(
+                describe("F", "strictly proper (C(s) must be strictly proper, Sec. 10.5)", self.F)
+            )
+        g1, g2, g3 = self.gammas
+        law = interval_law(
+            [
+                (g1, wl, wu, 1),
+                (g2, *self.theta_bounds, n),
+                (g3, -self.sigma_bound, self.sigma_bound, 1),
+            ],
+            self.eps,
+        )
+        p0 = np.array([0.5 * (wl + wu)] + [float(np.clip(0.0, *self.theta_bounds))] * n + [0.0])
+        object.__setattr__(
+            self,
+            "_m",
+            dict(pred, law=law, p0=p0, F=DiscreteLTI(self.F, self.ts)),
+        )
+
+    n_outputs = 1
+
+    def init(self, n_runs: int) -> dict:
+        m = self._m
+        return {
+            "x_hat": None,
+            "p": m["law"].init(n_runs, m["p0"]),
+            "u_a": np.zeros((n_runs, 1)),
+            "F": m["F"].init(n_runs),
+        }
+
+    def step(self, state: dict, u_b: np.ndarray, x: np.ndarray):
+        m = self._m
+        f_state, F_b = m["F"].step(state["F"], u_b)
+        x_hat = x if state["x_hat"] is None else state["x_hat"]
+        e = x_hat - x
+        p = state["p"]["theta"][:, :, 0]  # [omega, theta..., sigma]
+        u_a = state["u_a"]
+        reg = np.concatenate([u_a, x, np.ones_like(u_a)], axis=1)
+        eta = np.sum(p * reg, axis=1, keepdims=True)
+        new = {
+            "p": m["law"].step(state["p"], self.ts, reg, e @ m["PB"]),
+            "u_a": u_a - self.ts * self.K * eta,  # D = 1/s with eta held over the period
+            "x_hat": x_hat @ m["PhiT"] + ((F_b + eta) @ m["B"].T - x @ m["L"].T) @ m["GamT"],
+            "F": f_state,
+        }
+        n = m["n"]
+        return (
+            new,
+            u_a,
+            {
+                "x_hat": x_hat,
+                "e": e,
+                "omega": p[:, :1],
+                "theta": p[:, 1 : 1 + n],
+                "sigma": p[:, 1 + n :],
+            },
+        )
