@@ -1,4 +1,5 @@
-"""User-facing reports: thesis reproduction tables (plots and HTML as they land)."""
+"""User-facing reports: the thesis reproduction checks (``reproduction``), the figures
+(``figures``, PNG and SVG) and the self-contained HTML page (``html``)."""
 
 from adaptflight.report.reproduction import (
     Check,
