@@ -162,3 +162,26 @@ def test_lock_is_released_after_an_error(reference, tmp_path):
     t0 = time.monotonic()
     run_campaign(cfg, out, resume=True)  # not blocked by a stale lock
     assert time.monotonic() - t0 < 120
+
+
+def test_dask_missing_is_a_clear_error(reference, tmp_path, monkeypatch):
+    # Dask is an extra (pip install 'adaptflight[dask]'): without it --scheduler says so
+    import sys
+
+    cfg, _, _ = reference
+    monkeypatch.setitem(sys.modules, "distributed", None)  # makes the import fail
+    with pytest.raises(CampaignError, match=r"adaptflight\[dask\]"):
+        run_campaign(cfg, tmp_path / "o", scheduler="tcp://127.0.0.1:8786")
+    assert not (tmp_path / "o" / "manifest.json").exists()
+
+
+def test_a_full_disk_while_writing_a_run_result_exits_2(tmp_path, monkeypatch):
+    import pathlib
+
+    def no_space(self, *a, **k):
+        raise OSError(errno.ENOSPC, "No space left on device", str(self))
+
+    monkeypatch.setattr(pathlib.Path, "write_text", no_space)
+    res = CliRunner().invoke(app, ["run", "pitch-step-nominal", "--out", str(tmp_path / "r")])
+    assert res.exit_code == 2 and "No space left on device" in res.output
+    assert "Traceback" not in res.output

@@ -46,6 +46,9 @@ def user_errors(fn):
             return fn(*args, **kwargs)
         except (ParameterError, DimensionError) as exc:
             fail(str(exc))
+        except OSError as exc:  # the machine, not the code: a full disk, a vanished directory
+            where = f" {exc.filename}" if getattr(exc, "filename", None) else ""
+            fail(f"cannot write{where} ({exc.strerror or exc}); nothing after it was written")
 
     return wrapper
 

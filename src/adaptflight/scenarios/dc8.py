@@ -60,7 +60,7 @@ class DC8Scenario:
         number("t_end", self.t_end, lo=0.0, lo_open=True, unit="s")
         number("K", self.K, lo=0.0, lo_open=True, unit="rad/s")
         if self.rate is not None:
-            integer("rate", self.rate, lo=1, hi=1_000_000)
+            integer("rate", self.rate, lo=1, hi=100_000)
         ticks = self.t_end * self.hz
         if abs(ticks - round(ticks)) > 1e-6:
             raise ParameterError(
