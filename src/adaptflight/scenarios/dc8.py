@@ -22,7 +22,7 @@ from adaptflight.signals import PulseWave, SumOfSines
 from adaptflight.sim import CommandPath, Loop, SimConfig, SimResult, simulate
 from adaptflight.validate import integer, number, one_of
 
-__all__ = ["DC8Outcome", "DC8Scenario", "run_dc8"]
+__all__ = ["DC8Outcome", "DC8Scenario", "dc8_controller", "run_dc8"]
 
 _RATES = {"baseline": 2000, "mrac": 2000, "l1": 5000}
 
@@ -120,17 +120,23 @@ def _adaptive(sc: DC8Scenario, A, B, ts):
     )
 
 
-def run_dc8(sc: DC8Scenario, log_every: int = 10) -> DC8Outcome:
-    """Run a DC-8 scenario and its nominal response (same rate, same reference)."""
+def dc8_controller(sc: DC8Scenario):
+    """The controller of a DC-8 scenario: the baseline of Sec. 9.5 alone, or augmented."""
     sp = dc8_short_period()
-    theta, lam = sp.thesis_uncertainty
     ts = 1.0 / sc.hz
     base = LinearBaseline(R=sp.thesis_baseline(), C=sp.C, ts=ts)
-    ctrl = (
-        base
-        if sc.design == "baseline"
-        else Augmented(baseline=base, adaptive=_adaptive(sc, sp.A, sp.B, ts))
-    )
+    if sc.design == "baseline":
+        return base
+    return Augmented(baseline=base, adaptive=_adaptive(sc, sp.A, sp.B, ts))
+
+
+def run_dc8(sc: DC8Scenario, log_every: int = 10, controller=None) -> DC8Outcome:
+    """Run a DC-8 scenario and its nominal response (same rate, same reference); ``controller``
+    replaces the scenario's own (e.g. the same design compiled to C)."""
+    sp = dc8_short_period()
+    theta, lam = sp.thesis_uncertainty
+    ctrl = dc8_controller(sc) if controller is None else controller
+    base = LinearBaseline(R=sp.thesis_baseline(), C=sp.C, ts=1.0 / sc.hz)
     ref = PulseWave(period=10.0) if sc.reference == "pulse" else SumOfSines()
     cfg = SimConfig(t_end=sc.t_end, controller_rate=sc.hz, plant_rate=sc.hz, log_every=log_every)
 

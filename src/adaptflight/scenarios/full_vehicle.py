@@ -25,7 +25,13 @@ from adaptflight.signals import MotorLoss
 from adaptflight.sim import CommandPath, Loop, Measurement, SimConfig, SimResult, simulate
 from adaptflight.validate import integer, number, on_grid, one_of
 
-__all__ = ["FullVehicleOutcome", "FullVehicleScenario", "NOISE_STD", "run_full_vehicle"]
+__all__ = [
+    "FullVehicleOutcome",
+    "FullVehicleScenario",
+    "NOISE_STD",
+    "full_vehicle_controller",
+    "run_full_vehicle",
+]
 
 #: Measurement noise (1 sigma) of the 12 outputs [A].
 NOISE_STD = np.array([0.01] * 3 + [0.02] * 3 + [math.radians(0.2)] * 3 + [0.01] * 3)
@@ -94,7 +100,8 @@ class FullVehicleOutcome:
     metrics: dict
 
 
-def _controller(sc: FullVehicleScenario):
+def full_vehicle_controller(sc: FullVehicleScenario):
+    """The controller of FS1: the position/attitude cascade, with the three-axis L1 if adaptive."""
     base = PositionController()
     if not sc.adaptive:
         return base
@@ -109,8 +116,11 @@ def _controller(sc: FullVehicleScenario):
     )
 
 
-def run_full_vehicle(sc: FullVehicleScenario, log_every: int = 1) -> FullVehicleOutcome:
-    """Simulate FS1 (RK4 at 1 kHz, controller at 100 Hz) and compute its metrics."""
+def run_full_vehicle(
+    sc: FullVehicleScenario, log_every: int = 1, controller=None
+) -> FullVehicleOutcome:
+    """Simulate FS1 (RK4 at 1 kHz, controller at 100 Hz) and compute its metrics; ``controller``
+    replaces the scenario's own (e.g. the same design compiled to C)."""
     ref_d = -sc.altitude
 
     def reference(t):
@@ -119,7 +129,7 @@ def run_full_vehicle(sc: FullVehicleScenario, log_every: int = 1) -> FullVehicle
 
     loop = Loop(
         plant=Quadrotor6DOF(params=nominal_params()),
-        controller=_controller(sc),
+        controller=full_vehicle_controller(sc) if controller is None else controller,
         reference=reference,
         command=CommandPath(delay_samples=1),
         measurement=Measurement(noise_std=tuple(NOISE_STD) if sc.noise else 0.0),

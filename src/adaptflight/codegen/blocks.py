@@ -1,0 +1,454 @@
+"""Block descriptions of the exportable controllers: the explicit parameter and state layout of
+each component, and the C statements of its step.
+
+A :class:`Block` holds named parameter arrays (the design's numbers, read from the validated
+controller), named state arrays with their initial values, and the C code of one step written
+against those names. The code is a statement-by-statement transcription of the Python ``step``
+of the same component (same operations, same order where the order matters), so the double build
+reproduces the Python controller to round-off. Anything without a transcription raises
+:class:`ExportError` naming the component.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from adaptflight.errors import ParameterError
+
+__all__ = ["Block", "ExportError", "Field", "block_of"]
+
+
+class ExportError(ParameterError):
+    """A controller (or one of its parts) that cannot be exported to C, with the reason."""
+
+
+@dataclass
+class Field:
+    """One named array of a block: its values (parameters) or initial values (state)."""
+
+    name: str
+    values: np.ndarray
+    doc: str = ""
+    integer: bool = False
+
+    @property
+    def size(self) -> int:
+        return int(np.asarray(self.values).size)
+
+
+@dataclass
+class Block:
+    """A component in C: parameters, state, and its step.
+
+    ``code`` is C that reads ``P->{prefix}{name}`` (parameters), ``S->{prefix}{name}`` (current
+    state, updated in place on a working copy), the input arrays ``ub`` (``n_in``) and ``x``
+    (``n_x``), and writes ``ua`` (``n_out``), ``est`` (``n_est`` estimates), ``onb`` (``n_est``
+    flags: the estimate sits on its projection bound), ``err`` and ``xh`` (``n_x``: prediction
+    error and predicted state). Helper functions of the runtime (``af_*``) may be used.
+    """
+
+    kind: str
+    prefix: str
+    n_in: int
+    n_x: int
+    n_out: int
+    n_est: int
+    params: list[Field] = field(default_factory=list)
+    state: list[Field] = field(default_factory=list)
+    code: str = ""
+    equations: str = ""
+    est_names: list[str] = field(default_factory=list)
+    helpers: list[str] = field(default_factory=list)
+
+
+def _affine(fn, n: int, what: str) -> tuple[np.ndarray, np.ndarray]:
+    """``fn(x) = M x + c`` identified by probing (``x`` of shape ``(1, n)``); ExportError if the
+    map is not affine (then it has no C transcription)."""
+    try:
+        c = np.asarray(fn(np.zeros((1, n))), float)[0]
+        M = np.stack([np.asarray(fn(np.eye(n)[j : j + 1]), float)[0] - c for j in range(n)], 1)
+        rng = np.random.default_rng(0)
+        for _ in range(3):
+            x = rng.normal(size=(1, n)) * 3.0
+            y = np.asarray(fn(x), float)[0]
+            if not np.allclose(y, M @ x[0] + c, rtol=1e-12, atol=1e-12):
+                raise ExportError(
+                    f"{what}: not affine in its argument (M x + c); only affine maps are exported"
+                )
+    except ExportError:
+        raise
+    except Exception as exc:  # a user callable that fails on probe inputs
+        raise ExportError(f"{what}: could not be evaluated for export ({exc})") from None
+    return M, c
+
+
+# -- the adaptive law ------------------------------------------------------------------------
+
+
+def _law(law, N: int, pfx: str, theta: str, psi: str, ePB: str, e: str, n_e: int, tag: str):
+    """Parameters and C of ``AdaptiveLaw.step`` for a single-column estimate ``theta`` (N,).
+
+    Covered: a constant gain (scalar, diagonal or matrix), interval or ball projection, a dead
+    zone, sigma- and e-modification. Returns (params, code, bound-flag code).
+    """
+    from adaptflight.laws import (
+        BallProjection,
+        DeadZone,
+        EModification,
+        IntervalProjection,
+        SigmaModification,
+    )
+
+    name = f"{tag} law"
+    if law.gain is not None:
+        raise ExportError(f"{name}: a time-varying gain ({type(law.gain).__name__}) is not covered")
+    if law.run_gamma is not None:
+        raise ExportError(
+            f"{name}: run_gamma (a gain grid, one gain per run) cannot be exported; build the "
+            "design with the gains of the one run to fly"
+        )
+    for m in law.modifications:
+        if not isinstance(m, SigmaModification | EModification):
+            raise ExportError(f"{name}: modification {type(m).__name__} is not covered")
+    if law.dead_zone is not None and not isinstance(law.dead_zone, DeadZone):
+        raise ExportError(f"{name}: dead zone {type(law.dead_zone).__name__} is not covered")
+    proj = law.projection
+    if proj is not None and not isinstance(proj, IntervalProjection | BallProjection):
+        raise ExportError(f"{name}: projection {type(proj).__name__} is not covered")
+    if proj is not None and getattr(proj, "mode", "") != "estimate_in_prior":
+        raise ExportError(f"{name}: projection mode {proj.mode!r} is not covered")
+    P = []
+    g = law._g
+    scalar_gain = isinstance(g, float)
+    if isinstance(proj, IntervalProjection):
+        gd = np.full(N, g) if scalar_gain else np.diag(law._gamma(N)).copy()
+        P.append(Field(f"{pfx}g", gd, "adaptation gain (diagonal)"))
+    elif scalar_gain:
+        P.append(Field(f"{pfx}g", np.array([g]), "adaptation gain (scalar)"))
+    else:
+        P.append(Field(f"{pfx}G", law._gamma(N), "adaptation gain matrix (row-major)"))
+    lines = [f"{{ real y[{N}], dth[{N}]; int i;"]
+    lines.append(f"  for (i = 0; i < {N}; ++i) y[i] = -({psi})[i] * ({ePB});")
+    if law.dead_zone is not None:
+        dz = law.dead_zone
+        P += [
+            Field(f"{pfx}dz_e0", np.array([dz.e0]), "dead-zone size"),
+            Field(f"{pfx}dz_delta", np.array([dz.delta]), "dead-zone smoothing"),
+        ]
+        lines.append(
+            f"  {{ real en = af_norm({n_e}, {e}); real mu;"
+            f" if (P->{pfx}dz_delta[0] >= R_(1.0)) mu = (en > P->{pfx}dz_e0[0]) ? R_(1.0) : R_(0.0);"
+            f" else mu = AF_FMIN(AF_FMAX((en - P->{pfx}dz_delta[0] * P->{pfx}dz_e0[0]) /"
+            f" ((R_(1.0) - P->{pfx}dz_delta[0]) * P->{pfx}dz_e0[0]), R_(0.0)), R_(1.0));"
+            f" for (i = 0; i < {N}; ++i) y[i] = y[i] * mu; }}"
+        )
+    for k, m in enumerate(law.modifications):
+        P.append(Field(f"{pfx}sig{k}", np.array([m.sigma]), type(m).__name__))
+        if isinstance(m, SigmaModification):
+            lines.append(
+                f"  for (i = 0; i < {N}; ++i) y[i] = y[i] + (-P->{pfx}sig{k}[0] * ({theta})[i]);"
+            )
+        else:  # e-modification: -sigma |e^T P B| theta
+            lines.append(
+                f"  {{ real a = AF_FABS({ePB}); for (i = 0; i < {N}; ++i)"
+                f" y[i] = y[i] + (-P->{pfx}sig{k}[0] * a * ({theta})[i]); }}"
+            )
+
+    def gain_times(src: str, dst: str) -> str:
+        if isinstance(proj, IntervalProjection) or scalar_gain:
+            gi = f"P->{pfx}g[i]" if isinstance(proj, IntervalProjection) else f"P->{pfx}g[0]"
+            return f"  for (i = 0; i < {N}; ++i) {dst}[i] = {gi} * {src}[i];"
+        return f"  af_mv({N}, {N}, P->{pfx}G, {src}, {dst});"
+
+    bound = ""
+    if proj is None:
+        lines.append(gain_times("y", "dth"))
+        contain = ""
+    elif isinstance(proj, IntervalProjection):
+        c, tm, lo, hi, inner = (np.broadcast_to(a, (N, 1))[:, 0].copy() for a in proj._cm((N, 1)))
+        P += [
+            Field(f"{pfx}c", c, "projection centre"),
+            Field(f"{pfx}tm", tm, "projection half-width theta_max"),
+            Field(f"{pfx}lo", lo, "lower bound"),
+            Field(f"{pfx}hi", hi, "upper bound"),
+            Field(f"{pfx}inner", inner, "half-width of Omega_0"),
+            Field(f"{pfx}eps", np.array([proj.eps]), "projection tolerance"),
+        ]
+        lines.append(gain_times("y", "dth"))
+        lines.append(
+            f"  for (i = 0; i < {N}; ++i) {{ real d = ({theta})[i] - P->{pfx}c[i];"
+            f" if (AF_FABS(d) > P->{pfx}inner[i]) {{"
+            f" real tm2 = P->{pfx}tm[i] * P->{pfx}tm[i];"
+            f" real f = ((R_(1.0) + P->{pfx}eps[0]) * d * d - tm2) / (P->{pfx}eps[0] * tm2);"
+            f" if (f > R_(0.0) && y[i] * d > R_(0.0)) dth[i] = dth[i] * (R_(1.0) - f); }} }}"
+        )
+        contain = (
+            f"  for (i = 0; i < {N}; ++i) ({theta})[i] ="
+            f" AF_FMIN(AF_FMAX(({theta})[i], P->{pfx}lo[i]), P->{pfx}hi[i]);"
+        )
+        bound = (
+            f"for (i = 0; i < {N}; ++i) onb[{{off}} + i] = (unsigned char)"
+            f"(({theta})[i] <= P->{pfx}lo[i] || ({theta})[i] >= P->{pfx}hi[i]);"
+        )
+    else:  # ball, one column
+        cb, tm, tm2 = proj._geometry((N, 1))
+        P += [
+            Field(f"{pfx}c", cb[:, 0].copy(), "ball centre"),
+            Field(f"{pfx}tm", tm.copy(), "ball radius theta_max"),
+            Field(f"{pfx}tm2", tm2.copy(), "theta_max^2"),
+            Field(f"{pfx}eps", np.array([proj.eps]), "projection tolerance"),
+        ]
+        gf = "gf"
+        lines.append(gain_times("y", "dth"))
+        lines.append(
+            f"  {{ real d[{N}], n2 = R_(0.0); for (i = 0; i < {N}; ++i) {{"
+            f" d[i] = ({theta})[i] - P->{pfx}c[i]; n2 = n2 + d[i] * d[i]; }}"
+            f" if (n2 * (R_(1.0) + P->{pfx}eps[0]) > P->{pfx}tm2[0]) {{"
+            f" real {gf}[{N}], ggf[{N}], push = R_(0.0), den = R_(0.0), corr = R_(0.0);"
+            f" real f = ((R_(1.0) + P->{pfx}eps[0]) * n2 - P->{pfx}tm2[0]) /"
+            f" (P->{pfx}eps[0] * P->{pfx}tm2[0]);"
+            f" for (i = 0; i < {N}; ++i) {gf}[i] = ((R_(2.0) * (R_(1.0) + P->{pfx}eps[0])) /"
+            f" (P->{pfx}eps[0] * P->{pfx}tm2[0])) * d[i];"
+            + gain_times(gf, "ggf")
+            + f" for (i = 0; i < {N}; ++i) {{ push = push + y[i] * ggf[i];"
+            f" den = den + {gf}[i] * ggf[i]; }}"
+            f" if (f > R_(0.0) && push > R_(0.0)) corr = push * f / (den > R_(0.0) ? den : R_(1.0));"
+            f" for (i = 0; i < {N}; ++i) dth[i] = dth[i] - ggf[i] * corr; }} }}"
+        )
+        contain = (
+            f"  {{ real d[{N}], n2 = R_(0.0); for (i = 0; i < {N}; ++i) {{"
+            f" d[i] = ({theta})[i] - P->{pfx}c[i]; n2 = n2 + d[i] * d[i]; }}"
+            f" if (n2 > P->{pfx}tm2[0]) {{ real sc = P->{pfx}tm[0] / AF_SQRT(n2);"
+            f" for (i = 0; i < {N}; ++i) ({theta})[i] = P->{pfx}c[i] + d[i] * sc; }} }}"
+        )
+        bound = (
+            f"{{ real n2 = R_(0.0); for (i = 0; i < {N}; ++i) {{ real d = ({theta})[i] -"
+            f" P->{pfx}c[i]; n2 = n2 + d * d; }} for (i = 0; i < {N}; ++i)"
+            f" onb[{{off}} + i] = (unsigned char)(n2 >= P->{pfx}tm2[0] * (R_(1.0) - R_(1e-12))); }}"
+        )
+    lines.append(f"  for (i = 0; i < {N}; ++i) ({theta})[i] = ({theta})[i] + P->ts[0] * dth[i];")
+    if contain:
+        lines.append(contain)
+    lines.append("}")
+    return P, "\n".join(lines), bound
+
+
+# -- components -------------------------------------------------------------------------------
+
+
+def _mrac(ctrl, pfx: str) -> Block:
+    from adaptflight.controllers import AugmentedMRAC  # noqa: F401  (documentation)
+
+    m = ctrl._m
+    n = m["n"]
+    M, c = _affine(ctrl.psi, n, "AugmentedMRAC.psi")
+    N = M.shape[0]
+    b = Block("AugmentedMRAC", pfx, n_in=1, n_x=n, n_out=1, n_est=N + 1)
+    b.equations = "Eq. (9.5)-(9.10), laws (9.45)/(9.46)"
+    b.est_names = [f"theta[{i}]" for i in range(N)] + ["lambda"]
+    b.params = [
+        Field(f"{pfx}Phi", m["PhiT"].T.copy(), "exp((A + L) ts)"),
+        Field(f"{pfx}Gam", m["GamT"].T.copy(), "ZOH input matrix of the observer"),
+        Field(f"{pfx}B", m["B"][:, 0].copy(), "B"),
+        Field(f"{pfx}L", m["L"].copy(), "observer gain L"),
+        Field(f"{pfx}PB", m["PB"][:, 0].copy(), "P B"),
+        Field(f"{pfx}M", M, "regressor psi(x) = M x + c"),
+        Field(f"{pfx}c", c, "regressor offset"),
+        Field(f"{pfx}sgn", np.array([float(ctrl.lambda_sign)]), "lambda_sign"),
+    ]
+    b.state = [
+        Field(f"{pfx}started", np.array([0]), "x_hat initialised from x", integer=True),
+        Field(f"{pfx}xh", np.zeros(n), "observer state x_hat"),
+        Field(f"{pfx}th", m["th0"][:, 0].copy(), "theta_hat"),
+        Field(f"{pfx}lam", np.array([ctrl.lambda0]), "lambda_hat"),
+    ]
+    pt, bt, ct = _law(ctrl.theta_law, N, f"{pfx}tl_", f"S->{pfx}th", "psi", "ePB", "e", n, "theta")
+    pl, bl, cl = _law(ctrl.lambda_law, 1, f"{pfx}ll_", f"S->{pfx}lam", "ubv", "ePB", "e", n,
+                      "lambda")  # fmt: skip
+    b.params += pt + pl
+    b_theta = ct.replace("{off}", "0") or f"for (i = 0; i < {N}; ++i) onb[i] = 0;"
+    b_lam = cl.replace("{off}", str(N)) or f"onb[{N}] = 0;"
+    b.code = f"""
+  real e[{n}], xh0[{n}], psi[{N}], ubv[1], drive[{n}], t1[{n}], t2[{n}], ePB, ua0;
+  int i;
+  for (i = 0; i < {n}; ++i) xh0[i] = S->{pfx}started[0] ? S->{pfx}xh[i] : x[i];
+  for (i = 0; i < {n}; ++i) e[i] = xh0[i] - x[i];
+  ePB = af_dot({n}, e, P->{pfx}PB) * P->{pfx}sgn[0];
+  af_mv({N}, {n}, P->{pfx}M, x, psi);
+  for (i = 0; i < {N}; ++i) psi[i] = psi[i] + P->{pfx}c[i];
+  ua0 = -S->{pfx}lam[0] * ub[0] - af_dot({N}, psi, S->{pfx}th);
+  ubv[0] = ub[0];
+  for (i = 0; i < {N}; ++i) est[i] = S->{pfx}th[i];
+  est[{N}] = S->{pfx}lam[0];
+  {b_theta}
+  {b_lam}
+{bt}
+{bl}
+  af_mv({n}, {n}, P->{pfx}L, x, t1);
+  for (i = 0; i < {n}; ++i) drive[i] = ub[0] * P->{pfx}B[i] - t1[i];
+  af_mv({n}, {n}, P->{pfx}Phi, xh0, t1);
+  af_mv({n}, {n}, P->{pfx}Gam, drive, t2);
+  for (i = 0; i < {n}; ++i) S->{pfx}xh[i] = t1[i] + t2[i];
+  S->{pfx}started[0] = 1;
+  ua[0] = ua0;
+  for (i = 0; i < {n}; ++i) {{ err[i] = e[i]; xh[i] = xh0[i]; }}
+"""
+    return b
+
+
+def _l1(ctrl, pfx: str) -> Block:
+    if ctrl.sign != "corrected":
+        raise ExportError(
+            "AugmentedL1.sign = 'printed' is the thesis's sign slip (positive feedback, it "
+            "diverges); it is not a design and is not exported"
+        )
+    m = ctrl._m
+    n = m["n"]
+    N = n + 3
+    law = m["law"]
+    b = Block("AugmentedL1", pfx, n_in=1, n_x=n, n_out=1, n_est=N)
+    b.equations = "Eq. (10.6)-(10.12) (predictor, filter, element-wise projected laws)"
+    b.est_names = ["omega", "lambda"] + [f"theta[{i}]" for i in range(n)] + ["sigma"]
+    nd = m["DphiT"].shape[0]
+    b.params = [
+        Field(f"{pfx}Phi", m["PhiT"].T.copy(), "exp((A + L) ts)"),
+        Field(f"{pfx}Gam", m["GamT"].T.copy(), "ZOH input matrix of the predictor"),
+        Field(f"{pfx}B", m["B"][:, 0].copy(), "B"),
+        Field(f"{pfx}L", m["L"].copy(), "predictor gain L"),
+        Field(f"{pfx}PB", m["PB"][:, 0].copy(), "P B"),
+        Field(f"{pfx}K", np.array([ctrl.K]), "filter gain K"),
+        Field(f"{pfx}a", np.array([m["a"]]), "exp(-K ts) (mode C)"),
+        Field(f"{pfx}Dphi", m["DphiT"].T.copy(), "ZOH of D(s): state matrix"),
+        Field(f"{pfx}Dgam", m["DgamT"].T[:, 0].copy(), "ZOH of D(s): input"),
+        Field(f"{pfx}Dc", m["DcT"].T[0].copy(), "output of D(s)"),
+    ]
+    b.state = [
+        Field(f"{pfx}started", np.array([0]), "x_hat initialised from x", integer=True),
+        Field(f"{pfx}xh", np.zeros(n), "predictor state x_hat"),
+        Field(f"{pfx}p", m["p0"].copy(), "[omega, lambda, theta..., sigma]_hat"),
+        Field(f"{pfx}ua", np.zeros(1), "u_a (filter output)"),
+        Field(f"{pfx}xd", np.zeros(nd), "state of D(s)"),
+    ]
+    pl, code_law, bound = _law(law, N, f"{pfx}pl_", f"S->{pfx}p", "reg", "ePB", "e", n, "p")
+    b.params += pl
+    b_p = bound.replace("{off}", "0") or f"for (i = 0; i < {N}; ++i) onb[i] = 0;"
+    if ctrl.mode == "KD":
+        filt = f"""
+  {{ real t3[{nd}];
+    af_mv({nd}, {nd}, P->{pfx}Dphi, S->{pfx}xd, t3);
+    for (i = 0; i < {nd}; ++i) S->{pfx}xd[i] = t3[i] - P->{pfx}K[0] * eta * P->{pfx}Dgam[i];
+    S->{pfx}ua[0] = af_dot({nd}, P->{pfx}Dc, S->{pfx}xd); }}"""
+    else:
+        filt = f"""
+  {{ real v = -(eta - p0[0] * ua0) / p0[0];
+    S->{pfx}ua[0] = P->{pfx}a[0] * ua0 + (R_(1.0) - P->{pfx}a[0]) * v; }}"""
+    b.code = f"""
+  real e[{n}], xh0[{n}], reg[{N}], p0[{N}], drive[{n}], t1[{n}], t2[{n}], ePB, eta, ua0;
+  int i;
+  for (i = 0; i < {n}; ++i) xh0[i] = S->{pfx}started[0] ? S->{pfx}xh[i] : x[i];
+  for (i = 0; i < {n}; ++i) e[i] = xh0[i] - x[i];
+  ePB = af_dot({n}, e, P->{pfx}PB);
+  ua0 = S->{pfx}ua[0];
+  reg[0] = ua0; reg[1] = ub[0];
+  for (i = 0; i < {n}; ++i) reg[2 + i] = x[i];
+  reg[{N - 1}] = R_(1.0);
+  for (i = 0; i < {N}; ++i) p0[i] = S->{pfx}p[i];
+  eta = af_dot({N}, p0, reg);
+  for (i = 0; i < {N}; ++i) est[i] = p0[i];
+  {b_p}
+{code_law}
+{filt}
+  af_mv({n}, {n}, P->{pfx}L, x, t1);
+  for (i = 0; i < {n}; ++i) drive[i] = (ub[0] + eta) * P->{pfx}B[i] - t1[i];
+  af_mv({n}, {n}, P->{pfx}Phi, xh0, t1);
+  af_mv({n}, {n}, P->{pfx}Gam, drive, t2);
+  for (i = 0; i < {n}; ++i) S->{pfx}xh[i] = t1[i] + t2[i];
+  S->{pfx}started[0] = 1;
+  ua[0] = ua0;
+  for (i = 0; i < {n}; ++i) {{ err[i] = e[i]; xh[i] = xh0[i]; }}
+"""
+    return b
+
+
+def _pwc(ctrl, pfx: str) -> Block:
+    m = ctrl._m
+    n = m["n"]
+    Mg, cg = _affine(ctrl.g, n, "AugmentedL1PiecewiseConstant.g")
+    if not (np.allclose(Mg, np.eye(n), rtol=0, atol=0) and not cg.any()):
+        raise ExportError("AugmentedL1PiecewiseConstant.g: only the identity g_n(u_b) = u_b is "
+                          "covered")  # fmt: skip
+    b = Block("AugmentedL1PiecewiseConstant", pfx, n_in=n, n_x=n, n_out=n, n_est=n)
+    b.equations = "Eq. (13.65)-(13.72) (piecewise-constant law, C(s) = K/(s + K))"
+    b.est_names = [f"zeta[{i}]" for i in range(n)]
+    b.params = [
+        Field(f"{pfx}Phi", m["PhiT"].T.copy(), "exp((A + L) ts)"),
+        Field(f"{pfx}Gam", m["GamT"].T.copy(), "ZOH input matrix of the predictor"),
+        Field(f"{pfx}B", m["B"].copy(), "B (square)"),
+        Field(f"{pfx}L", m["L"].copy(), "predictor gain L"),
+        Field(f"{pfx}Ge", m["Ge"].copy(), "G_e = -Phi^-1 e^(A_e ts)"),
+        Field(f"{pfx}Gh", m["Gh"].copy(), "G_h = Phi^-1"),
+        Field(f"{pfx}a", np.array([m["a"]]), "exp(-K ts)"),
+    ]
+    b.state = [
+        Field(f"{pfx}started", np.array([0]), "x_hat initialised from x", integer=True),
+        Field(f"{pfx}xh", np.zeros(n), "predictor state x_hat"),
+        Field(f"{pfx}h", np.zeros(n), "h_k"),
+        Field(f"{pfx}ua", np.zeros(n), "u_a (filter output)"),
+    ]
+    b.code = f"""
+  real e[{n}], xh0[{n}], zeta[{n}], ua0[{n}], s1[{n}], drive[{n}], t1[{n}], t2[{n}];
+  int i;
+  for (i = 0; i < {n}; ++i) xh0[i] = S->{pfx}started[0] ? S->{pfx}xh[i] : x[i];
+  for (i = 0; i < {n}; ++i) e[i] = xh0[i] - x[i];
+  for (i = 0; i < {n}; ++i) S->{pfx}h[i] = S->{pfx}h[i] - e[i];
+  af_mv({n}, {n}, P->{pfx}Ge, e, t1);
+  af_mv({n}, {n}, P->{pfx}Gh, S->{pfx}h, t2);
+  for (i = 0; i < {n}; ++i) zeta[i] = t1[i] + t2[i];
+  for (i = 0; i < {n}; ++i) {{ ua0[i] = S->{pfx}ua[i]; s1[i] = ub[i] + ua0[i] + zeta[i]; }}
+  af_mv({n}, {n}, P->{pfx}B, s1, t1);
+  af_mv({n}, {n}, P->{pfx}L, x, t2);
+  for (i = 0; i < {n}; ++i) drive[i] = t1[i] - t2[i];
+  af_mv({n}, {n}, P->{pfx}Phi, xh0, t1);
+  af_mv({n}, {n}, P->{pfx}Gam, drive, t2);
+  for (i = 0; i < {n}; ++i) S->{pfx}xh[i] = t1[i] + t2[i];
+  for (i = 0; i < {n}; ++i)
+    S->{pfx}ua[i] = P->{pfx}a[0] * ua0[i] - (R_(1.0) - P->{pfx}a[0]) * zeta[i];
+  S->{pfx}started[0] = 1;
+  for (i = 0; i < {n}; ++i) {{ ua[i] = ua0[i]; est[i] = zeta[i]; err[i] = e[i]; xh[i] = xh0[i];
+    onb[i] = 0; }}
+"""
+    return b
+
+
+def _axiswise(ctrl, pfx: str) -> list[Block]:
+    blocks = []
+    for i, part in enumerate(ctrl.parts):
+        b = block_of(part, f"{pfx}a{i}_")
+        if (b.n_in, b.n_x, b.n_out) != (1, 1, 1):
+            raise ExportError(f"AxisWise part {i} ({b.kind}): only single-input, single-state "
+                              "parts are covered")  # fmt: skip
+        blocks.append(b)
+    return blocks
+
+
+def block_of(ctrl, pfx: str = "") -> Block:
+    """The :class:`Block` of an adaptive part (ExportError for an uncovered component)."""
+    from adaptflight.controllers import (
+        AugmentedL1,
+        AugmentedL1PiecewiseConstant,
+        AugmentedMRAC,
+    )
+
+    if isinstance(ctrl, AugmentedMRAC):
+        return _mrac(ctrl, pfx)
+    if isinstance(ctrl, AugmentedL1):
+        return _l1(ctrl, pfx)
+    if isinstance(ctrl, AugmentedL1PiecewiseConstant):
+        return _pwc(ctrl, pfx)
+    raise ExportError(
+        f"{type(ctrl).__name__}: not covered by the C export (covered: AugmentedMRAC, "
+        "AugmentedL1, AugmentedL1PiecewiseConstant, AxisWise of those, with ActuatorModel and "
+        "Augmented(engage=..., channels=...))"
+    )

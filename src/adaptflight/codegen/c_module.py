@@ -1,0 +1,474 @@
+"""C99 module of a built augmentation: ``<name>.h`` / ``<name>.c``.
+
+The exported unit is everything of an :class:`~adaptflight.controllers.Augmented` except its
+baseline: the channel selection, the software actuator model (:class:`ActuatorModel`), the
+adaptive part(s) (one block, or one per axis for :class:`AxisWise`) and the engage switch. Its
+inputs are what the Python controller's augmentation sees (the baseline's command ``u_b``, the
+state ``x`` the adaptive part uses, the time step and the engage flag); its outputs the command
+``u = u_b + u_a`` (engaged channels), ``u_a`` and the diagnostics.
+
+Embedded rules: no heap, no recursion, no global mutable state (all of it is in the state struct,
+so several instances may run), only ``sqrt`` and ``fabs``/``fmin``/``fmax`` from libm;
+non-finite inputs give ``u_a = 0``, the baseline command passed through and a fault flag, and
+leave the state untouched. ``ADAPTFLIGHT_FLOAT`` selects the ``float`` build.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+
+import numpy as np
+
+from adaptflight import __version__
+from adaptflight.codegen.blocks import Block, ExportError, block_of
+
+__all__ = ["Augmentation", "augmentation_of", "render"]
+
+FAULT_INPUT, FAULT_RATE, FAULT_STATE = 1, 2, 4
+
+
+@dataclass
+class Augmentation:
+    """The exportable unit: blocks in channel order, the actuator model, the channel map."""
+
+    blocks: list[Block]
+    actuator: object | None
+    channels: tuple[int, ...]
+    n_ub: int
+    ts: float
+    source: object
+
+    @property
+    def n_ua(self) -> int:
+        return sum(b.n_out for b in self.blocks)
+
+    @property
+    def n_x(self) -> int:
+        return sum(b.n_x for b in self.blocks)
+
+    @property
+    def n_est(self) -> int:
+        return sum(b.n_est for b in self.blocks)
+
+    @property
+    def est_names(self) -> list[str]:
+        if len(self.blocks) == 1:
+            return list(self.blocks[0].est_names)
+        return [f"axis{i}.{n}" for i, b in enumerate(self.blocks) for n in b.est_names]
+
+    def digest(self) -> str:
+        """SHA-256 of the design: component kinds, channels, rate and every parameter value."""
+        h = hashlib.sha256()
+        h.update(repr((self.channels, self.n_ub, float(self.ts))).encode())
+        for f in self._params():
+            h.update(f.name.encode())
+            h.update(np.ascontiguousarray(np.asarray(f.values, float)).tobytes())
+        for b in self.blocks:
+            h.update(b.kind.encode())
+        return h.hexdigest()
+
+    def _params(self):
+        from adaptflight.codegen.blocks import Field
+
+        out = [
+            Field("ts", np.array([self.ts]), "controller period, s"),
+            Field("dt_tol", np.array([0.05]), "accepted relative deviation of dt from ts"),
+        ]
+        if self.actuator is not None:
+            out += [Field("act_a", np.array([self.actuator._a]), "exp(-ts/tau) of the lag")]
+        for b in self.blocks:
+            out += b.params
+        return out  # fmt: skip
+
+    def _state(self):
+        from adaptflight.codegen.blocks import Field
+
+        out = []
+        if self.actuator is not None:
+            d = int(self.actuator.delay_samples)
+            w = self.n_ua
+            out += [
+                Field("act_buf", np.zeros((d + 1) * w), "delay line of the actuator model"),
+                Field("act_idx", np.array([0]), "ring index", integer=True),
+                Field("act_m", np.zeros(w), "lag state of the actuator model"),
+            ]
+        for b in self.blocks:
+            out += b.state
+        return out
+
+
+def augmentation_of(ctrl) -> Augmentation:
+    """The exportable unit of ``ctrl``: an ``Augmented`` (its baseline is not exported), an
+    ``AxisWise`` or a single adaptive part. ExportError names anything not covered."""
+    from adaptflight.controllers import ActuatorModel, Augmented, AxisWise
+
+    actuator, channels, n_ub, adaptive = None, None, None, ctrl
+    if isinstance(ctrl, Augmented):
+        adaptive = ctrl.adaptive
+        if ctrl.input_model is not None:
+            if not isinstance(ctrl.input_model, ActuatorModel):
+                raise ExportError(
+                    f"Augmented.input_model: {type(ctrl.input_model).__name__} is not covered "
+                    "(ActuatorModel is)"
+                )
+            actuator = ctrl.input_model
+        channels = ctrl.channels
+        n_ub = int(ctrl.n_outputs)
+    if isinstance(adaptive, AxisWise):
+        blocks = []
+        for i, part in enumerate(adaptive.parts):
+            b = block_of(part, f"a{i}_")
+            if (b.n_in, b.n_x, b.n_out) != (1, 1, 1):
+                raise ExportError(
+                    f"AxisWise part {i} ({b.kind}): only single-input, single-state parts are "
+                    "covered"
+                )
+            blocks.append(b)
+        parts = list(adaptive.parts)
+    else:
+        blocks = [block_of(adaptive, "")]
+        parts = [adaptive]
+    n_ua = sum(b.n_out for b in blocks)
+    if channels is None:
+        channels = tuple(range(n_ua))
+        n_ub = n_ua if n_ub is None else n_ub
+    channels = tuple(int(c) for c in channels)
+    if len(channels) != n_ua or max(channels) >= n_ub:
+        raise ExportError(
+            f"channels: {channels} must select {n_ua} of the baseline's {n_ub} outputs"
+        )
+    ts = {float(p.ts) for p in parts}
+    if actuator is not None:
+        ts.add(float(actuator.ts))
+        if actuator.width != n_ua:
+            raise ExportError(f"ActuatorModel.width: {actuator.width} must be {n_ua}")
+    if len(ts) != 1:
+        raise ExportError(f"ts: the parts run at different periods {sorted(ts)}")
+    return Augmentation(blocks, actuator, channels, n_ub, ts.pop(), ctrl)
+
+
+# -- rendering ----------------------------------------------------------------------------------
+
+
+def _lit(v: float) -> str:
+    s = repr(float(v))
+    if "inf" in s or "nan" in s:
+        raise ExportError(f"parameter value {s} is not finite")
+    if "e" not in s and "." not in s:
+        s += ".0"
+    return f"R_({s})"
+
+
+def _array(values, integer: bool) -> str:
+    flat = np.asarray(values, float).ravel()
+    if integer:
+        return "{" + ", ".join(str(int(v)) for v in flat) + "}"
+    items = [_lit(v) for v in flat]
+    lines, cur = [], []
+    for it in items:
+        cur.append(it)
+        if len(cur) == 4:
+            lines.append(", ".join(cur))
+            cur = []
+    if cur:
+        lines.append(", ".join(cur))
+    return "{" + ",\n      ".join(lines) + "}"
+
+
+_RUNTIME = r"""
+#ifdef ADAPTFLIGHT_FLOAT
+#define R_(x) x##f
+#define AF_SQRT sqrtf
+#define AF_FABS fabsf
+#define AF_FMIN fminf
+#define AF_FMAX fmaxf
+#else
+#define R_(x) x
+#define AF_SQRT sqrt
+#define AF_FABS fabs
+#define AF_FMIN fmin
+#define AF_FMAX fmax
+#endif
+
+/* finite without isfinite(): NaN and inf give NaN for v - v */
+static int af_finite(real v) { return (v - v) == R_(0.0); }
+
+static int af_all_finite(int n, const real *v)
+{
+  int i;
+  for (i = 0; i < n; ++i)
+    if (!af_finite(v[i])) return 0;
+  return 1;
+}
+
+"""
+
+_HELPERS = {
+    "af_mv": r"""
+/* out = M v, M row-major (r x c) */
+static void af_mv(int r, int c, const real *M, const real *v, real *out)
+{
+  int i, j;
+  for (i = 0; i < r; ++i) {
+    real acc = R_(0.0);
+    for (j = 0; j < c; ++j) acc = acc + M[i * c + j] * v[j];
+    out[i] = acc;
+  }
+}
+""",
+    "af_dot": r"""
+static real af_dot(int n, const real *a, const real *b)
+{
+  int i;
+  real acc = R_(0.0);
+  for (i = 0; i < n; ++i) acc = acc + a[i] * b[i];
+  return acc;
+}
+""",
+    "af_norm": r"""
+static real af_norm(int n, const real *a) { return AF_SQRT(af_dot(n, a, a)); }
+""",
+}
+
+
+def render(aug: Augmentation, name: str, real: str = "double") -> tuple[str, str]:
+    """``(header, source)`` of the C module ``name``."""
+    if real not in ("double", "float"):
+        raise ExportError(f"real: {real!r} must be 'double' or 'float'")
+    N = name
+    U = name.upper()
+    params, state = aug._params(), aug._state()
+    digest = aug.digest()
+    eqs = "; ".join(sorted({b.equations for b in aug.blocks}))
+    kinds = ", ".join(b.kind for b in aug.blocks)
+    est_doc = ", ".join(aug.est_names)
+    head = f"""/* {N}: adaptive augmentation exported by adaptflight {__version__}.
+ *
+ * Design content hash (SHA-256): {digest}
+ * Components: {kinds}{", ActuatorModel" if aug.actuator is not None else ""}
+ * Thesis equations: {eqs}
+ * Rate: {1.0 / aug.ts:.10g} Hz (ts = {aug.ts!r} s); call {N}_step once per period.
+ * Inputs: u_b[{aug.n_ub}] baseline command, x[{aug.n_x}] state seen by the adaptive part,
+ *         dt (s), engage (0/1).  Outputs: u[{aug.n_ub}] = u_b + engage * u_a on channels
+ *         {list(aug.channels)}, u_a[{aug.n_ua}], estimates[{aug.n_est}] ({est_doc}),
+ *         e / x_hat[{aug.n_x}], on_bound[{aug.n_est}], fault (bit 1 input not finite, 2 dt off
+ *         the design rate, 4 state not finite: then u = u_b, u_a = 0, state unchanged).
+ * Generated file: do not edit; regenerate with `adaptflight export`.
+ */"""
+    float_default = (
+        "/* exported as float: -DADAPTFLIGHT_DOUBLE builds the double variant */\n"
+        "#ifndef ADAPTFLIGHT_DOUBLE\n#ifndef ADAPTFLIGHT_FLOAT\n#define ADAPTFLIGHT_FLOAT 1\n"
+        "#endif\n#endif\n\n"
+        if real == "float"
+        else ""
+    )
+    pfields = "\n".join(
+        f"  {'int' if f.integer else f'{N}_real'} {f.name}[{max(f.size, 1)}]; /* {f.doc} */"
+        for f in params
+    )
+    sfields = "\n".join(
+        f"  {'int' if f.integer else f'{N}_real'} {f.name}[{max(f.size, 1)}]; /* {f.doc} */"
+        for f in state
+    )
+    header = f"""{head}
+#ifndef {U}_H
+#define {U}_H
+
+#include <stddef.h>
+
+{float_default}#ifdef ADAPTFLIGHT_FLOAT
+typedef float {N}_real;
+#else
+typedef double {N}_real;
+#endif
+
+#define {U}_N_UB {aug.n_ub}
+#define {U}_N_UA {aug.n_ua}
+#define {U}_N_X {aug.n_x}
+#define {U}_N_EST {aug.n_est}
+#define {U}_FAULT_INPUT {FAULT_INPUT}
+#define {U}_FAULT_RATE {FAULT_RATE}
+#define {U}_FAULT_STATE {FAULT_STATE}
+
+/* the design's numbers (const: nothing of it changes in flight) */
+typedef struct {{
+{pfields}
+}} {N}_params;
+
+/* everything that changes: one struct per instance */
+typedef struct {{
+{sfields}
+}} {N}_state;
+
+typedef struct {{
+  {N}_real u_b[{aug.n_ub}];
+  {N}_real x[{aug.n_x}];
+  {N}_real dt;
+  int engage;
+}} {N}_inputs;
+
+typedef struct {{
+  {N}_real u[{aug.n_ub}];
+  {N}_real u_a[{aug.n_ua}];
+  {N}_real estimates[{aug.n_est}];
+  {N}_real e[{aug.n_x}];
+  {N}_real x_hat[{aug.n_x}];
+  unsigned char on_bound[{aug.n_est}];
+  int fault;
+}} {N}_outputs;
+
+extern const {N}_params {N}_PARAMS;
+
+void {N}_init({N}_state *state);
+void {N}_reset({N}_state *state);
+int {N}_step({N}_state *state, const {N}_inputs *in, {N}_outputs *out);
+
+#ifdef ADAPTFLIGHT_FLAT_API
+size_t {N}_state_size(void);
+int {N}_step_flat(void *state, const {N}_real *u_b, const {N}_real *x, {N}_real dt, int engage,
+                  {N}_real *u, {N}_real *u_a, {N}_real *est, {N}_real *e, {N}_real *x_hat,
+                  unsigned char *on_bound);
+#endif
+
+#endif /* {U}_H */
+"""
+    pinit = ",\n".join(f"  /* {f.name} */ {_array(f.values, f.integer)}" for f in params)
+    sinit = ",\n".join(f"  /* {f.name} */ {_array(f.values, f.integer)}" for f in state)
+    real_state = [f for f in state if not f.integer]
+    finite_checks = (
+        " &&\n      ".join(f"af_all_finite({max(f.size, 1)}, w.{f.name})" for f in real_state)
+        or "1"
+    )
+    # the step: channel selection, actuator model, blocks
+    parts = []
+    off_in = off_x = off_est = 0
+    for b in aug.blocks:
+        parts.append(
+            f"""  {{ /* {b.kind} */
+    const real *ub = gb + {off_in};
+    const real *x = in->x + {off_x};
+    real *ua = uall + {off_in};
+    real *est = out->estimates + {off_est};
+    unsigned char *onb = out->on_bound + {off_est};
+    real *err = out->e + {off_x};
+    real *xh = out->x_hat + {off_x};{b.code}  }}"""
+        )
+        off_in += b.n_out
+        off_x += b.n_x
+        off_est += b.n_est
+    parts_code = "\n".join(parts)
+    ch = ", ".join(str(c) for c in aug.channels)
+    body = "".join(b.code for b in aug.blocks)
+    used = [k for k in ("af_mv", "af_dot", "af_norm") if f"{k}(" in body]
+    if "af_norm" in used and "af_dot" not in used:
+        used.insert(1, "af_dot")
+    helpers = "".join(_HELPERS[k] for k in ("af_mv", "af_dot", "af_norm") if k in used)
+    actuator = ""
+    if aug.actuator is not None:
+        d = int(aug.actuator.delay_samples)
+        w = aug.n_ua
+        size = d + 1
+        actuator = f"""  {{ /* ActuatorModel: delay {d} samples, then the lag (Eq. (13.6)) */
+    real ud[{w}], m0;
+    int i, k = S->act_idx[0];
+    for (i = 0; i < {w}; ++i) S->act_buf[k * {w} + i] = gb[i];
+    for (i = 0; i < {w}; ++i) ud[i] = S->act_buf[((k + {size - d}) % {size}) * {w} + i];
+    S->act_idx[0] = (k + 1) % {size};
+    for (i = 0; i < {w}; ++i) {{
+      m0 = S->act_m[i];
+      S->act_m[i] = P->act_a[0] * m0 + (R_(1.0) - P->act_a[0]) * ud[i];
+      gb[i] = m0;
+    }}
+  }}
+"""
+        if d == 0:
+            actuator = actuator.replace(
+                f"for (i = 0; i < {w}; ++i) ud[i] = S->act_buf[((k + {size - d}) % {size}) * "
+                f"{w} + i];",
+                f"for (i = 0; i < {w}; ++i) ud[i] = gb[i];",
+            )
+    source = f"""{head}
+#include <math.h>
+#include <string.h>
+
+#include "{N}.h"
+
+typedef {N}_real real;
+{_RUNTIME}{helpers}
+const {N}_params {N}_PARAMS = {{
+{pinit}
+}};
+
+static const {N}_state {U}_STATE0 = {{
+{sinit}
+}};
+
+static const int {U}_CHANNELS[{aug.n_ua}] = {{{ch}}};
+
+void {N}_init({N}_state *state) {{ *state = {U}_STATE0; }}
+
+void {N}_reset({N}_state *state) {{ *state = {U}_STATE0; }}
+
+int {N}_step({N}_state *state, const {N}_inputs *in, {N}_outputs *out)
+{{
+  const {N}_params *P = &{N}_PARAMS;
+  {N}_state w = *state; /* the step works on a copy: committed only if it stays finite */
+  {N}_state *S = &w;
+  real gb[{aug.n_ua}], uall[{aug.n_ua}];
+  int i, fault = 0;
+  memset(out, 0, sizeof(*out));
+  for (i = 0; i < {aug.n_ub}; ++i) out->u[i] = in->u_b[i];
+  if (!af_all_finite({aug.n_ub}, in->u_b) || !af_all_finite({aug.n_x}, in->x) ||
+      !af_finite(in->dt)) {{
+    for (i = 0; i < {aug.n_ub}; ++i) out->u[i] = af_finite(in->u_b[i]) ? in->u_b[i] : R_(0.0);
+    out->fault = {U}_FAULT_INPUT;
+    return out->fault;
+  }}
+  if (AF_FABS(in->dt - P->ts[0]) > P->dt_tol[0] * P->ts[0]) {{
+    out->fault = {U}_FAULT_RATE;
+    return out->fault;
+  }}
+  for (i = 0; i < {aug.n_ua}; ++i) gb[i] = in->u_b[{U}_CHANNELS[i]];
+{actuator}{parts_code}
+  if (!({finite_checks}) || !af_all_finite({aug.n_ua}, uall)) {{
+    memset(out, 0, sizeof(*out));
+    for (i = 0; i < {aug.n_ub}; ++i) out->u[i] = in->u_b[i];
+    fault = {U}_FAULT_STATE;
+    out->fault = fault;
+    return fault;
+  }}
+  *state = w;
+  for (i = 0; i < {aug.n_ua}; ++i) {{
+    out->u_a[i] = uall[i];
+    if (in->engage) out->u[{U}_CHANNELS[i]] = in->u_b[{U}_CHANNELS[i]] + uall[i];
+  }}
+  out->fault = 0;
+  return 0;
+}}
+
+#ifdef ADAPTFLIGHT_FLAT_API
+size_t {N}_state_size(void) {{ return sizeof({N}_state); }}
+
+int {N}_step_flat(void *state, const real *u_b, const real *x, real dt, int engage, real *u,
+                  real *u_a, real *est, real *e, real *x_hat, unsigned char *on_bound)
+{{
+  {N}_inputs in;
+  {N}_outputs out;
+  int r;
+  memcpy(in.u_b, u_b, sizeof(in.u_b));
+  memcpy(in.x, x, sizeof(in.x));
+  in.dt = dt;
+  in.engage = engage;
+  r = {N}_step(({N}_state *)state, &in, &out);
+  memcpy(u, out.u, sizeof(out.u));
+  memcpy(u_a, out.u_a, sizeof(out.u_a));
+  memcpy(est, out.estimates, sizeof(out.estimates));
+  memcpy(e, out.e, sizeof(out.e));
+  memcpy(x_hat, out.x_hat, sizeof(out.x_hat));
+  memcpy(on_bound, out.on_bound, sizeof(out.on_bound));
+  return r;
+}}
+#endif
+"""
+    return header, source

@@ -1,0 +1,266 @@
+"""``export_c``: write the C module of a built augmentation, its test vectors, the replay program
+``check_<name>.c``, the integrator's README and the PX4 / ArduPilot templates."""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from adaptflight import __version__
+from adaptflight.codegen.blocks import ExportError
+from adaptflight.codegen.c_module import Augmentation, augmentation_of, render
+from adaptflight.codegen.templates import ardupilot_backend, px4_module, readme
+
+__all__ = ["ExportResult", "export_c", "python_replay"]
+
+_NAME = re.compile(r"[a-z_][a-z0-9_]{0,39}")
+#: Tolerances of the replay check: |c - python| <= tol (1 + |python|), per value.
+REPLAY_TOL = {"double": 1e-9, "float": 2e-3}
+
+
+@dataclass
+class ExportResult:
+    """What :func:`export_c` wrote."""
+
+    files: list[Path]
+    name: str
+    digest: str
+    augmentation: Augmentation
+    real: str
+
+
+def _signals(aug: Augmentation, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Deterministic replay inputs: sums of sines per channel (u_b) and per state (x), with a
+    step of the baseline command half-way so the laws and projections are exercised."""
+    t = np.arange(n) * aug.ts
+    span = n * aug.ts
+    w = 2 * np.pi / span
+    ub = np.stack([0.2 * np.sin((3 + j) * w * t + j) + 0.05 * (t > span / 2)
+                   for j in range(aug.n_ub)], 1)  # fmt: skip
+    x = np.stack([0.3 * np.sin((5 + 2 * j) * w * t + 0.5 * j) + 0.1 * np.cos(11 * w * t)
+                  for j in range(aug.n_x)], 1)  # fmt: skip
+    return ub, x
+
+
+class _Replay:
+    """A 'baseline' that returns a recorded command (replays u_b by tick)."""
+
+    def __init__(self, ub: np.ndarray, ts: float):
+        self.ub, self.ts, self.n_outputs = ub, ts, ub.shape[1]
+
+    def init(self, n_runs):
+        return {}
+
+    def step(self, state, t, r, y):
+        k = int(round(t / self.ts))
+        return state, self.ub[k][None, :].copy(), {}
+
+
+def python_replay(aug: Augmentation, ub: np.ndarray, x: np.ndarray, engage: np.ndarray) -> dict:
+    """The Python controller driven by recorded inputs: ``u``, ``u_a`` and the estimates per tick
+    (the reference the C module is checked against)."""
+    from adaptflight.controllers import Augmented
+
+    src = aug.source
+    adaptive = src.adaptive if isinstance(src, Augmented) else src
+    input_model = src.input_model if isinstance(src, Augmented) else None
+    n = ub.shape[0]
+    on = np.flatnonzero(engage)
+    window = (0.0, (on[-1] + 1) * aug.ts) if on.size else (0.0, 1e-9)
+    rep = Augmented(
+        baseline=_Replay(ub, aug.ts),
+        adaptive=adaptive,
+        input_model=input_model,
+        channels=aug.channels,
+        engage=window,
+    )
+    st = rep.init(1)
+    out = {"u": [], "u_a": [], "estimates": []}
+    for k in range(n):
+        st, u, ex = rep.step(st, k * aug.ts, None, x[k][None, :])
+        out["u"].append(u[0])
+        out["u_a"].append(ex["u_a"][0])
+        out["estimates"].append(_estimates(aug, ex))
+    return {k: np.asarray(v) for k, v in out.items()}
+
+
+def _estimates(aug: Augmentation, ex: dict) -> np.ndarray:
+    """The C module's estimate vector from the Python extras (same order per block)."""
+    kinds = {b.kind for b in aug.blocks}
+    if kinds == {"AugmentedMRAC"}:
+        keys = ("theta", "lambda")
+    elif kinds == {"AugmentedL1"}:
+        keys = ("omega", "lambda", "theta", "sigma")
+    else:
+        keys = ("zeta",)
+    if len(aug.blocks) == 1:
+        return np.concatenate([np.ravel(ex[k][0]) for k in keys])
+    # AxisWise: extras are stacked by column in axis order; the C vector is axis-major
+    per = [np.asarray(ex[k][0]).reshape(len(aug.blocks), -1) for k in keys]
+    return np.concatenate([np.concatenate([p[i] for p in per]) for i in range(len(aug.blocks))])
+
+
+def _c_rows(name: str, a: np.ndarray, ctype: str, macro: str | None) -> str:
+    rows = []
+    for r in np.atleast_2d(a):
+        vals = ", ".join(f"{macro}({float(v)!r})" if macro else repr(float(v)) for v in r)
+        rows.append("{" + vals + "}")
+    return (
+        f"static const {ctype} {name}[{a.shape[0]}][{np.atleast_2d(a).shape[1]}] = {{\n  "
+        + (",\n  ".join(rows))
+        + "\n};\n"
+    )
+
+
+def _vectors_header(aug: Augmentation, name: str, n: int, real: str) -> tuple[str, int]:
+    ub, x = _signals(aug, n)
+    engage = (np.arange(n) < (3 * n) // 4).astype(int)
+    ref = python_replay(aug, ub, x, engage)
+    for k, v in ref.items():
+        if not np.all(np.isfinite(v)):
+            raise ExportError(f"the Python controller gave non-finite {k} on the replay inputs")
+    U = name.upper()
+    text = f"""/* Test vectors of {name}: the Python controller (adaptflight {__version__}) driven by
+ * recorded inputs; the expected values are double. Generated file. */
+#ifndef {U}_VECTORS_H
+#define {U}_VECTORS_H
+
+#ifdef ADAPTFLIGHT_FLOAT
+#define V_(x) x##f
+#else
+#define V_(x) x
+#endif
+
+#define {U}_N_VEC {n}
+#define {U}_VEC_DT V_({aug.ts!r})
+static const int {U}_VEC_ENGAGE[{n}] = {{{", ".join(str(int(v)) for v in engage)}}};
+{_c_rows(f"{U}_VEC_UB", ub, f"{name}_real", "V_")}{_c_rows(f"{U}_VEC_X", x, f"{name}_real", "V_")}\
+{_c_rows(f"{U}_VEC_U", ref["u"], "double", None)}{_c_rows(f"{U}_VEC_UA", ref["u_a"], "double", None)}\
+{_c_rows(f"{U}_VEC_EST", ref["estimates"], "double", None)}
+#endif
+"""
+    return text, n
+
+
+def _check_program(aug: Augmentation, name: str) -> str:
+    U = name.upper()
+    return f"""/* check_{name}: replays the test vectors recorded from the Python controller and exits
+ * non-zero on a mismatch. Build: cc -std=c99 -O2 check_{name}.c {name}.c -lm [-DADAPTFLIGHT_FLOAT]
+ * Tolerance per value: |c - python| <= tol (1 + |python|), tol {REPLAY_TOL["double"]:g} (double),
+ * {REPLAY_TOL["float"]:g} (float). Generated file. */
+#include <math.h>
+#include <stdio.h>
+
+#include "{name}.h"
+#include "{name}_vectors.h"
+
+#ifdef ADAPTFLIGHT_FLOAT
+#define TOL {REPLAY_TOL["float"]!r}
+#else
+#define TOL {REPLAY_TOL["double"]!r}
+#endif
+
+static double worst = 0.0;
+static long bad = 0;
+
+static void cmp(const char *what, int k, int i, double c, double py)
+{{
+  double d = fabs(c - py) / (1.0 + fabs(py));
+  if (d > worst) worst = d;
+  if (!(d <= TOL)) {{
+    if (bad < 10) printf("mismatch %s[%d][%d]: c %.17g python %.17g\\n", what, k, i, c, py);
+    ++bad;
+  }}
+}}
+
+int main(void)
+{{
+  {name}_state s;
+  {name}_inputs in;
+  {name}_outputs out;
+  int k, i;
+  {name}_init(&s);
+  for (k = 0; k < {U}_N_VEC; ++k) {{
+    for (i = 0; i < {U}_N_UB; ++i) in.u_b[i] = {U}_VEC_UB[k][i];
+    for (i = 0; i < {U}_N_X; ++i) in.x[i] = {U}_VEC_X[k][i];
+    in.dt = {U}_VEC_DT;
+    in.engage = {U}_VEC_ENGAGE[k];
+    if ({name}_step(&s, &in, &out) != 0) {{
+      printf("fault %d at tick %d\\n", out.fault, k);
+      return 1;
+    }}
+    for (i = 0; i < {U}_N_UB; ++i) cmp("u", k, i, (double)out.u[i], {U}_VEC_U[k][i]);
+    for (i = 0; i < {U}_N_UA; ++i) cmp("u_a", k, i, (double)out.u_a[i], {U}_VEC_UA[k][i]);
+    for (i = 0; i < {U}_N_EST; ++i)
+      cmp("estimates", k, i, (double)out.estimates[i], {U}_VEC_EST[k][i]);
+  }}
+  printf("{name}: %d ticks, worst relative deviation %.3g (tolerance %.3g): %s\\n",
+         {U}_N_VEC, worst, (double)TOL, bad ? "MISMATCH" : "ok");
+  return bad ? 1 : 0;
+}}
+"""
+
+
+def export_c(
+    controller,
+    out_dir: str | Path,
+    *,
+    name: str = "adaptflight_aug",
+    real: str = "double",
+    n_vectors: int = 400,
+    templates: bool = True,
+) -> ExportResult:
+    """Write the C module of ``controller``'s augmentation into ``out_dir``.
+
+    Parameters
+    ----------
+    controller : Augmented, AxisWise or an adaptive part
+        A built controller (not a scenario); an ``Augmented``'s baseline is not exported.
+    out_dir : path
+        Created if missing.
+    name : str
+        C identifier prefix of everything generated (lower case, ``[a-z_][a-z0-9_]*``).
+    real : {"double", "float"}
+        Default build of the module (the other is one ``-D`` away).
+    n_vectors : int
+        Ticks of recorded test vectors.
+    templates : bool
+        Also write ``px4/`` and ``ardupilot/`` integration templates.
+
+    Returns
+    -------
+    ExportResult
+    """
+    if not (isinstance(name, str) and _NAME.fullmatch(name)):
+        raise ExportError(
+            f"name: {name!r} must be a C identifier in lower case ([a-z_][a-z0-9_]*, <= 40)"
+        )
+    if real not in ("double", "float"):
+        raise ExportError(f"real: {real!r} must be 'double' or 'float'")
+    if not (isinstance(n_vectors, int) and 1 <= n_vectors <= 100_000):
+        raise ExportError(f"n_vectors: {n_vectors!r} must be an integer in [1, 100000]")
+    aug = augmentation_of(controller)
+    header, source = render(aug, name, real)
+    vectors, _ = _vectors_header(aug, name, n_vectors, real)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    files = {
+        f"{name}.h": header,
+        f"{name}.c": source,
+        f"{name}_vectors.h": vectors,
+        f"check_{name}.c": _check_program(aug, name),
+        "README.md": readme(aug, name, real),
+    }
+    if templates:
+        files.update(px4_module(aug, name))
+        files.update(ardupilot_backend(aug, name))
+    written = []
+    for rel, text in files.items():
+        p = out / rel
+        p.parent.mkdir(parents=True, exist_ok=True)
+        p.write_text(text)
+        written.append(p)
+    return ExportResult(written, name, aug.digest(), aug, real)
