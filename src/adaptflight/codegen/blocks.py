@@ -64,24 +64,17 @@ class Block:
 
 
 def _affine(fn, n: int, what: str) -> tuple[np.ndarray, np.ndarray]:
-    """``fn(x) = M x + c`` identified by probing (``x`` of shape ``(1, n)``); ExportError if the
-    map is not affine (then it has no C transcription)."""
+    """``fn(x) = M x + c`` (ExportError if the map is not affine: it has no C transcription)."""
+    from adaptflight.controllers.augment._common import affine_coefficients
+
     try:
-        c = np.asarray(fn(np.zeros((1, n))), float)[0]
-        M = np.stack([np.asarray(fn(np.eye(n)[j : j + 1]), float)[0] - c for j in range(n)], 1)
-        rng = np.random.default_rng(0)
-        for _ in range(3):
-            x = rng.normal(size=(1, n)) * 3.0
-            y = np.asarray(fn(x), float)[0]
-            if not np.allclose(y, M @ x[0] + c, rtol=1e-12, atol=1e-12):
-                raise ExportError(
-                    f"{what}: not affine in its argument (M x + c); only affine maps are exported"
-                )
-    except ExportError:
-        raise
+        mc = affine_coefficients(fn, n)
     except Exception as exc:  # a user callable that fails on probe inputs
         raise ExportError(f"{what}: could not be evaluated for export ({exc})") from None
-    return M, c
+    if mc is None:
+        raise ExportError(f"{what}: not affine in its argument (M x + c); only affine maps are "
+                          "exported")  # fmt: skip
+    return mc
 
 
 # -- the adaptive law ------------------------------------------------------------------------

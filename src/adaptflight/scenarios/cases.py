@@ -23,11 +23,15 @@ import numpy as np
 import pydantic
 
 from adaptflight.errors import ParameterError, describe
-from adaptflight.scenarios.dc8 import DC8Scenario, run_dc8
-from adaptflight.scenarios.full_vehicle import FullVehicleScenario, run_full_vehicle
+from adaptflight.scenarios.dc8 import DC8Scenario, dc8_controller, run_dc8
+from adaptflight.scenarios.full_vehicle import (
+    FullVehicleScenario,
+    full_vehicle_controller,
+    run_full_vehicle,
+)
 from adaptflight.scenarios.pitch import PitchScenario, run_pitch
 from adaptflight.scenarios.pitch_designs import PitchDesign, pitch_controller
-from adaptflight.scenarios.rig import RigScenario, run_rig
+from adaptflight.scenarios.rig import RIG_L1, RigScenario, run_rig
 from adaptflight.sim.engine import check_memory
 from adaptflight.validate import read_toml_file
 
@@ -38,6 +42,7 @@ __all__ = [
     "PITCH_METRIC_KEYS",
     "ConfigError",
     "ALIASES",
+    "case_controller",
     "case_memory_bytes",
     "get_case",
     "load_case",
@@ -317,6 +322,23 @@ def case_memory_bytes(case: Case) -> float:
     else:  # pitch: the disturbed run and its twin
         ticks = 2 * sc.t_end * 100
     return ticks * _LOG_CHANNELS[type(sc)] * 8
+
+
+def case_controller(case: Case):
+    """The controller :func:`run_case` flies for ``case`` (an ``Augmented`` for the adaptive
+    cases, the baseline alone otherwise)."""
+    sc = case.scenario
+    if isinstance(sc, PitchScenario):
+        d = case.design or PitchDesign(scheme="baseline")
+        return pitch_controller(d, prefilter=sc.prefilter, u_sat=sc.u_sat)
+    if isinstance(sc, DC8Scenario):
+        return dc8_controller(sc)
+    if isinstance(sc, FullVehicleScenario):
+        return full_vehicle_controller(sc)
+    if isinstance(sc, RigScenario):
+        design = RIG_L1 if sc.adaptive else PitchDesign(scheme="baseline")
+        return pitch_controller(design, prefilter=sc.experiment == "pulse")
+    raise ConfigError(describe("scenario", "a known scenario type", type(sc).__name__))
 
 
 def run_case(case: Case) -> CaseResult:

@@ -74,3 +74,16 @@ def _d_filter(D, K: float, omega_bounds, ts: float):
             )
     Phi, Gam = zoh_discretize(A, B, ts)
     return Phi, Gam, C
+
+
+def affine_coefficients(fn, n: int):
+    """``(M, c)`` with ``fn(x) = M x + c`` for ``x`` of shape ``(1, n)``, identified by probing
+    (the basis vectors, then checked at three random points); None if ``fn`` is not affine."""
+    c = np.asarray(fn(np.zeros((1, n))), float)[0]
+    M = np.stack([np.asarray(fn(np.eye(n)[j : j + 1]), float)[0] - c for j in range(n)], 1)
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        x = rng.normal(size=(1, n)) * 3.0
+        if not np.allclose(np.asarray(fn(x), float)[0], M @ x[0] + c, rtol=1e-12, atol=1e-12):
+            return None
+    return M, c

@@ -1,0 +1,167 @@
+"""Stability of an adaptive law *as sampled* at its controller period (first part of issue 13).
+
+The laws are integrated by forward Euler at ``ts``; a gain that is fine in continuous time can
+make the sampled law unstable (the estimate then jumps between its projection bounds every
+tick). For the channel of an estimate whose regressor is a constant (the ``sigma`` of the L1 and
+MRAC designs), the linearisation about a fixed operating point is exact: with the state frozen,
+the prediction error and the estimate error obey one linear recursion per tick::
+
+    e_{k+1}     = Phi e_k + Gamma_d B d_k           (the predictor/observer, exact ZOH)
+    d_{k+1}     = d_k - ts gamma c^2 (P B)^T e_k    (the forward-Euler law, regressor c)
+
+whose spectral radius decides the sampled law's stability; :func:`check_design` reports it, the
+largest stable gain and the rate a given gain needs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["DesignCheck", "LawCheck", "check_design", "tick_spectral_radius"]
+
+
+def tick_spectral_radius(Phi, GamB, PB, ts: float, gain: float) -> float:
+    """Spectral radius of the per-tick recursion above (``gain = gamma c^2``)."""
+    n = Phi.shape[0]
+    M = np.zeros((n + 1, n + 1))
+    M[:n, :n] = Phi
+    M[:n, n] = GamB
+    M[n, :n] = -ts * gain * PB
+    M[n, n] = 1.0
+    return float(np.max(np.abs(np.linalg.eigvals(M))))
+
+
+def _largest_stable(Phi, GamB, PB, ts: float) -> float:
+    lo, hi = 0.0, 1.0
+    while tick_spectral_radius(Phi, GamB, PB, ts, hi) < 1.0 and hi < 1e15:
+        lo, hi = hi, hi * 4.0
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        if tick_spectral_radius(Phi, GamB, PB, ts, mid) < 1.0:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+@dataclass(frozen=True)
+class LawCheck:
+    """One constant-regressor channel: its gain, the spectral radius per tick, the largest gain
+    that is stable at this ``ts`` and the rate the present gain needs (Hz, ``inf`` if none)."""
+
+    part: str
+    channel: str
+    gain: float
+    spectral_radius: float
+    max_stable_gain: float
+    ts: float
+    rate_needed_hz: float
+
+    @property
+    def stable(self) -> bool:
+        return self.spectral_radius < 1.0
+
+
+@dataclass(frozen=True)
+class DesignCheck:
+    """Result of :func:`check_design`: ``passed`` and the checks of every channel."""
+
+    laws: tuple[LawCheck, ...] = field(default_factory=tuple)
+
+    @property
+    def passed(self) -> bool:
+        return all(c.stable for c in self.laws)
+
+    def describe(self) -> str:
+        lines = []
+        for c in self.laws:
+            state = "stable" if c.stable else "UNSTABLE"
+            lines.append(
+                f"{c.part} {c.channel}: gain {c.gain:.4g}, spectral radius per tick "
+                f"{c.spectral_radius:.3f} ({state} at {1 / c.ts:g} Hz; largest stable gain "
+                f"{c.max_stable_gain:.4g}; the gain needs >= {c.rate_needed_hz:.4g} Hz)"
+            )
+        return "\n".join(lines) or "no constant-regressor law channel to check"
+
+
+def _rate_needed(pred_of_ts, gain: float, ts0: float) -> float:
+    """Smallest rate (Hz, on a doubling then bisection grid) at which ``gain`` is stable."""
+    ts = ts0
+    for _ in range(40):
+        if tick_spectral_radius(*pred_of_ts(ts), ts, gain) < 1.0:
+            break
+        ts /= 2.0
+    else:
+        return float("inf")
+    lo, hi = ts, ts * 2.0  # stable at lo, maybe not at hi
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        if tick_spectral_radius(*pred_of_ts(mid), mid, gain) < 1.0:
+            lo = mid
+        else:
+            hi = mid
+    return 1.0 / lo
+
+
+def _channels(part, name: str):
+    """(channel, gain, predictor(ts) -> (Phi, GamB, PB)) of the constant-regressor channels."""
+    from adaptflight.controllers import AugmentedL1, AugmentedMRAC
+    from adaptflight.controllers.augment._common import _predictor, affine_coefficients
+
+    if isinstance(part, AugmentedL1):
+        law = part._m["law"]
+        N = part._m["n"] + 3
+        g = law._g if isinstance(law._g, float) else float(np.diag(law._gamma(N))[N - 1])
+        yield "sigma", g, lambda ts, p=part: _pred(_predictor(p.A, p.B, p.L, p.Q, ts))
+    elif isinstance(part, AugmentedMRAC):
+        n = part._m["n"]
+        mc = affine_coefficients(part.psi, n)
+        if mc is None:  # a nonlinear regressor: no exact constant channel to check
+            return
+        M, c = mc
+        law = part.theta_law
+        N = M.shape[0]
+        G = np.full(N, law._g) if isinstance(law._g, float) else np.diag(law._gamma(N))
+        for i in range(N):
+            if not M[i].any() and c[i] != 0:
+                yield (
+                    f"theta[{i}] (constant regressor {c[i]:g})",
+                    float(G[i] * c[i] ** 2),
+                    lambda ts, p=part: _pred(_predictor(p.A, p.B, p.L, p.Q, ts, "observer")),
+                )
+
+
+def _pred(m: dict):
+    Phi = m["PhiT"].T
+    GamB = (m["GamT"].T @ m["B"])[:, 0]
+    return Phi, GamB, m["PB"][:, 0]
+
+
+def check_design(controller) -> DesignCheck:
+    """Sampled-law stability of every constant-regressor channel of ``controller`` (an
+    ``Augmented``, an ``AxisWise`` or an adaptive part) at its own ``ts``."""
+    from adaptflight.controllers import Augmented, AxisWise
+
+    part = controller.adaptive if isinstance(controller, Augmented) else controller
+    parts = list(part.parts) if isinstance(part, AxisWise) else [part]
+    out = []
+    for i, p in enumerate(parts):
+        label = f"{type(p).__name__}" + (f"[axis {i}]" if len(parts) > 1 else "")
+        for channel, gain, pred in _channels(p, label):
+            ts = float(p.ts)
+            Phi, GamB, PB = pred(ts)
+            rho = tick_spectral_radius(Phi, GamB, PB, ts, gain)
+            out.append(
+                LawCheck(
+                    label,
+                    channel,
+                    gain,
+                    rho,
+                    _largest_stable(Phi, GamB, PB, ts),
+                    ts,
+                    _rate_needed(pred, gain, ts),
+                )  # fmt: skip
+            )
+    return DesignCheck(tuple(out))
