@@ -283,7 +283,12 @@ def _bounds(aug):
 
 
 def _uncovered():
-    from adaptflight.controllers import AugmentedMRAC, DirectMRAC
+    from adaptflight.controllers import (
+        AugmentedMRAC,
+        DirectMRAC,
+        IndirectMRAC,
+        L1PiecewiseConstant,
+    )
     from adaptflight.laws import AdaptiveLaw, CovarianceGain, KModification
     from adaptflight.scenarios.cases import case_controller, get_case
     from adaptflight.scenarios.pitch_designs import PitchDesign, pitch_controller
@@ -291,7 +296,17 @@ def _uncovered():
     A, B = [[0.0, 1.0], [-4.0, -2.8]], [[0.0], [1.0]]
     law = AdaptiveLaw(gamma=1.0)
     return [
-        (lambda: DirectMRAC(A_n=A, B=B, K_r=[[4.0]], theta_law=law, ts=0.01), "DirectMRAC"),
+        (
+            lambda: DirectMRAC(
+                A_n=A, B=B, K_r=[[4.0]], theta_law=law, ts=0.01, hedge=lambda u: np.clip(u, -1, 1)
+            ),
+            "hedging",
+        ),  # fmt: skip
+        (
+            lambda: IndirectMRAC(A_n=A, B=B, K_r=[[4.0]], theta_law=law, ts=0.01),
+            "IndirectMRAC: not covered",
+        ),  # fmt: skip
+        (lambda: L1PiecewiseConstant(A_n=A, B_m=B, C=[[1.0, 1.0]], K=20.0), "unmatched"),
         (
             lambda: AugmentedMRAC(
                 A=A, B=B, theta_law=law, lambda_law=law, ts=0.01, psi=lambda x: x**2
@@ -340,7 +355,7 @@ def _uncovered():
     ]
 
 
-@pytest.mark.parametrize("i", range(6))
+@pytest.mark.parametrize("i", range(8))
 def test_uncovered_components_are_named(tmp_path, i):
     build, needle = _uncovered()[i]
     with pytest.raises(ExportError, match=needle):
@@ -389,3 +404,98 @@ def test_memory_of_the_pitch_pwc_module(exported):
     comp = load_export(exported["l1pwc"])
     params = sum(f.size for f in exported["l1pwc"].augmentation._params()) * 8
     assert comp.state_size + params < 1024
+
+
+# -- every law option, the actuator extension and the standalone controllers -----------------------
+
+
+def _more_designs():
+    import control
+
+    from adaptflight.controllers import (
+        AugmentedMRAC,
+        AugmentedMRACActuator,
+        DirectMRAC,
+        L1PiecewiseConstant,
+    )
+    from adaptflight.laws import (
+        AdaptiveLaw,
+        BallProjection,
+        DeadZone,
+        EModification,
+        IntervalProjection,
+        SigmaModification,
+    )
+
+    A, B = [[0.0, 1.0], [-4.0, -2.8]], [[0.0], [1.0]]
+    return {
+        # ball projection + sigma-modification; a K_r law
+        "dmrac": lambda: DirectMRAC(
+            A_n=A, B=B, K_r=[[4.0]], ts=0.01, kr_law=AdaptiveLaw(gamma=5.0),
+            theta_law=AdaptiveLaw(gamma=5.0, projection=BallProjection(radius=3.0, eps=0.1),
+                                  modifications=(SigmaModification(sigma=0.1),))),
+        # matrix gain, ramp dead zone, e-modification; interval projection, hard dead zone
+        "amrac_opts": lambda: AugmentedMRAC(
+            A=A, B=B, L=[[-5.0, 0.0], [0.0, -5.0]], ts=0.01,
+            theta_law=AdaptiveLaw(gamma=[[2.0, 0.5], [0.5, 1.0]],
+                                  dead_zone=DeadZone(e0=0.01, delta=0.5),
+                                  modifications=(EModification(sigma=0.2),)),
+            lambda_law=AdaptiveLaw(gamma=1.0, projection=IntervalProjection(low=-0.5, high=0.5),
+                                   dead_zone=DeadZone(e0=0.005))),
+        # Sec. 9.4: observer on F(s) u_b, xi_hat
+        "amrac_act": lambda: AugmentedMRACActuator(
+            A=A, B=B, F=control.tf([1.0], [0.05, 1.0]), ts=0.01,
+            theta_law=AdaptiveLaw(gamma=2.0, projection=BallProjection(radius=2.0)),
+            xi_law=AdaptiveLaw(gamma=1.0, projection=IntervalProjection(low=-1.0, high=1.0))),
+        # fully actuated piecewise-constant L1 (Sec. 7.3), both laws
+        "pwc_modified": lambda: L1PiecewiseConstant(
+            A_n=A, B_m=[[0.0, 1.0], [1.0, 0.0]], C=np.eye(2), K=20.0, ts=0.01),
+        "pwc_basic": lambda: L1PiecewiseConstant(
+            A_n=A, B_m=[[0.0, 1.0], [1.0, 0.0]], C=np.eye(2), K=20.0, ts=0.01, law="basic"),
+    }  # fmt: skip
+
+
+@pytest.mark.parametrize("key", list(_more_designs()))
+@pytest.mark.parametrize("real", ["DOUBLE", "FLOAT"])
+def test_every_option_replays(tmp_path, key, real):
+    res = export_c(_more_designs()[key](), tmp_path, name=key)
+    exe = tmp_path / "chk"
+    subprocess.run([find_cc(), *WARNING_FLAGS, f"-DADAPTFLIGHT_{real}",
+                    str(tmp_path / f"check_{key}.c"), str(tmp_path / f"{key}.c"), "-lm", "-o",
+                    str(exe)], check=True, capture_output=True)  # fmt: skip
+    run = subprocess.run([str(exe)], capture_output=True, text=True)
+    assert run.returncode == 0 and ": ok" in run.stdout, run.stdout
+    assert res.augmentation.blocks[0].kind in {
+        "DirectMRAC", "AugmentedMRAC", "AugmentedMRACActuator", "L1PiecewiseConstant"
+    }  # fmt: skip
+
+
+@pytest.mark.parametrize("key", ["dmrac", "pwc_modified"])
+def test_standalone_closed_loop_equivalence(tmp_path, key):
+    # the standalone controllers in place of the Python object on an uncertain plant
+    from adaptflight.plants import LTIPlant
+    from adaptflight.sim import CommandPath, Loop, SimConfig, simulate
+
+    ctrl = _more_designs()[key]()
+    res = export_c(ctrl, tmp_path, name=key)
+    if key == "dmrac":  # Lambda 0.7 and theta = [-1, 0.5] (matched), unit step
+        plant = LTIPlant(A=[[0.0, 1.0], [-4.0, -2.8]], B=[[0.0], [1.0]], C=np.eye(2),
+                         Lambda=0.7, theta=[-1.0, 0.5])  # fmt: skip
+
+        def ref(t):
+            return np.ones_like(t)
+    else:  # a 30 % input-gain loss, two references
+        plant = LTIPlant(A=[[0.0, 1.0], [-4.0, -2.8]], B=[[0.0, 1.0], [1.0, 0.0]], C=np.eye(2),
+                         Lambda=0.7)  # fmt: skip
+
+        def ref(t):
+            return np.stack([np.ones_like(t), 0.5 * np.sin(t)], axis=1)
+
+    cfg = SimConfig(t_end=10.0)
+    cmd = CommandPath(delay_samples=0)
+    py = simulate(Loop(plant=plant, controller=ctrl, reference=ref, command=cmd), cfg)
+    c = simulate(Loop(plant=plant, controller=compiled_controller(res), reference=ref,
+                      command=cmd), cfg)  # fmt: skip
+    assert py.status[0] == "ok" and c.status[0] == "ok"
+    for k in ("x", "u"):
+        assert _rel(c[k], py[k]) <= 1e-9, k

@@ -44,7 +44,8 @@ class Block:
 
     ``code`` is C that reads ``P->{prefix}{name}`` (parameters), ``S->{prefix}{name}`` (current
     state, updated in place on a working copy), the input arrays ``ub`` (``n_in``) and ``x``
-    (``n_x``), and writes ``ua`` (``n_out``), ``est`` (``n_est`` estimates), ``onb`` (``n_est``
+    (``n_x``), the reference ``r`` (``n_r``, standalone controllers), and writes ``ua``
+    (``n_out``: ``u_a``, or ``u`` of a standalone controller), ``est`` (``n_est`` estimates), ``onb`` (``n_est``
     flags: the estimate sits on its projection bound), ``err`` and ``xh`` (``n_x``: prediction
     error and predicted state). Helper functions of the runtime (``af_*``) may be used.
     """
@@ -61,6 +62,8 @@ class Block:
     equations: str = ""
     est_names: list[str] = field(default_factory=list)
     helpers: list[str] = field(default_factory=list)
+    n_r: int = 0
+    standalone: bool = False
 
 
 def _affine(fn, n: int, what: str) -> tuple[np.ndarray, np.ndarray]:
@@ -128,7 +131,8 @@ def _law(law, N: int, pfx: str, theta: str, psi: str, ePB: str, e: str, n_e: int
         dz = law.dead_zone
         P += [
             Field(f"{pfx}dz_e0", np.array([dz.e0]), "dead-zone size"),
-            Field(f"{pfx}dz_delta", np.array([dz.delta]), "dead-zone smoothing"),
+            Field(f"{pfx}dz_delta", np.array([1.0 if dz.delta is None else dz.delta]),
+                  "dead-zone ramp delta (1: the hard zone of Eq. (6.3))"),
         ]
         lines.append(
             f"  {{ real en = af_norm({n_e}, {e}); real mu;"
@@ -415,6 +419,218 @@ def _pwc(ctrl, pfx: str) -> Block:
     return b
 
 
+def _lti_fields(pfx: str, dlti, doc: str):
+    """Parameters of a :class:`~adaptflight.lti.discrete.DiscreteLTI` (``x' = Phi x + Gam u``,
+    ``y = C x + D u``), SISO, and the C of one step from ``uin`` to ``yout``."""
+    Phi, Gam, C, D = dlti._mats
+    if Gam.shape[1] != 1 or C.shape[0] != 1:
+        raise ExportError(f"{doc}: only SISO filters are covered")
+    nf = Phi.shape[0]
+    params = [
+        Field(f"{pfx}Phi", Phi.copy() if nf else np.zeros(1), f"{doc}: ZOH state matrix"),
+        Field(f"{pfx}Gam", Gam[:, 0].copy() if nf else np.zeros(1), f"{doc}: ZOH input"),
+        Field(f"{pfx}C", C[0].copy() if nf else np.zeros(1), f"{doc}: output row"),
+        Field(f"{pfx}D", np.array([float(D[0, 0])]), f"{doc}: feedthrough"),
+    ]
+    state = [Field(f"{pfx}x", np.zeros(max(nf, 1)), f"{doc}: state")]
+    if nf == 0:
+        code = f"yout = P->{pfx}D[0] * uin;"
+    else:
+        code = (
+            f"{{ real tf[{nf}]; int jf; yout = af_dot({nf}, P->{pfx}C, S->{pfx}x) + P->{pfx}D[0] * uin;"
+            f" af_mv({nf}, {nf}, P->{pfx}Phi, S->{pfx}x, tf);"
+            f" for (jf = 0; jf < {nf}; ++jf) S->{pfx}x[jf] = tf[jf] + P->{pfx}Gam[jf] * uin; }}"
+        )
+    return params, state, code
+
+
+def _mrac_actuator(ctrl, pfx: str) -> Block:
+    base, F = ctrl._parts
+    m = base._m
+    n = m["n"]
+    M, c = _affine(ctrl.psi, n, "AugmentedMRACActuator.psi")
+    N = M.shape[0]
+    b = Block("AugmentedMRACActuator", pfx, n_in=1, n_x=n, n_out=1, n_est=N + 1)
+    b.equations = "Eq. (9.27)-(9.33) (observer on F(s) u_b, xi_hat)"
+    b.est_names = [f"theta[{i}]" for i in range(N)] + ["xi"]
+    fp, fs, fcode = _lti_fields(f"{pfx}F_", F, "nominal actuator F(s)")
+    b.params = [
+        Field(f"{pfx}Phi", m["PhiT"].T.copy(), "exp((A + L) ts)"),
+        Field(f"{pfx}Gam", m["GamT"].T.copy(), "ZOH input matrix of the observer"),
+        Field(f"{pfx}B", m["B"][:, 0].copy(), "B"),
+        Field(f"{pfx}L", m["L"].copy(), "observer gain L"),
+        Field(f"{pfx}PB", m["PB"][:, 0].copy(), "P B"),
+        Field(f"{pfx}M", M, "regressor psi(x) = M x + c"),
+        Field(f"{pfx}c", c, "regressor offset"),
+        *fp,
+    ]
+    b.state = [
+        Field(f"{pfx}started", np.array([0]), "x_hat initialised from x", integer=True),
+        Field(f"{pfx}xh", np.zeros(n), "observer state x_hat"),
+        Field(f"{pfx}th", m["th0"][:, 0].copy(), "theta_hat"),
+        Field(f"{pfx}xi", np.zeros(1), "xi_hat"),
+        *fs,
+    ]
+    pt, bt, ct = _law(ctrl.theta_law, N, f"{pfx}tl_", f"S->{pfx}th", "psi", "ePB", "e", n, "theta")
+    px, bx, cx = _law(ctrl.xi_law, 1, f"{pfx}xl_", f"S->{pfx}xi", "one", "ePB", "e", n, "xi")
+    b.params += pt + px
+    b_theta = ct.replace("{off}", "0")
+    b_xi = cx.replace("{off}", str(N))
+    b.code = f"""
+  real e[{n}], xh0[{n}], psi[{N}], one[1], drive[{n}], t1[{n}], t2[{n}], ePB, ua0, Fb, uin, yout;
+  int i;
+  uin = ub[0];
+  {fcode}
+  Fb = yout;
+  for (i = 0; i < {n}; ++i) xh0[i] = S->{pfx}started[0] ? S->{pfx}xh[i] : x[i];
+  for (i = 0; i < {n}; ++i) e[i] = xh0[i] - x[i];
+  ePB = af_dot({n}, e, P->{pfx}PB);
+  af_mv({N}, {n}, P->{pfx}M, x, psi);
+  for (i = 0; i < {N}; ++i) psi[i] = psi[i] + P->{pfx}c[i];
+  ua0 = -af_dot({N}, psi, S->{pfx}th) - S->{pfx}xi[0];
+  one[0] = R_(1.0);
+  for (i = 0; i < {N}; ++i) est[i] = S->{pfx}th[i];
+  est[{N}] = S->{pfx}xi[0];
+  {b_theta}
+  {b_xi}
+{bt}
+{bx}
+  af_mv({n}, {n}, P->{pfx}L, x, t1);
+  for (i = 0; i < {n}; ++i) drive[i] = Fb * P->{pfx}B[i] - t1[i];
+  af_mv({n}, {n}, P->{pfx}Phi, xh0, t1);
+  af_mv({n}, {n}, P->{pfx}Gam, drive, t2);
+  for (i = 0; i < {n}; ++i) S->{pfx}xh[i] = t1[i] + t2[i];
+  S->{pfx}started[0] = 1;
+  ua[0] = ua0;
+  for (i = 0; i < {n}; ++i) {{ err[i] = e[i]; xh[i] = xh0[i]; }}
+"""
+    return b
+
+
+def _direct_mrac(ctrl, pfx: str) -> Block:
+    A, B, Kr, P, Phi, Gam, Lm = ctrl._m
+    n, mm = B.shape
+    if mm != 1:
+        raise ExportError("DirectMRAC: only a single input (B of one column) is covered")
+    if ctrl.hedge is not None:
+        raise ExportError("DirectMRAC.hedge: hedging is not covered")
+    M, c = _affine(ctrl.psi, n, "DirectMRAC.psi")
+    N = M.shape[0]
+    nr = Kr.shape[1]
+    th0 = np.zeros(N) if ctrl.theta0 is None else np.asarray(ctrl.theta0, float).reshape(N)
+    kr0 = np.zeros(nr) if ctrl.kr0 is None else np.asarray(ctrl.kr0, float).reshape(nr)
+    b = Block("DirectMRAC", pfx, n_in=0, n_x=n, n_out=1, n_est=N + nr, n_r=nr, standalone=True)
+    b.equations = "Eq. (4.19)-(4.31) (reference model, u = -theta^T psi + K_r^T r, laws)"
+    b.est_names = [f"theta[{i}]" for i in range(N)] + [f"k_r[{i}]" for i in range(nr)]
+    b.params = [
+        Field(f"{pfx}Phi", Phi.copy(), "exp((A_n + L) ts)"),
+        Field(f"{pfx}Gam", Gam.copy(), "ZOH input matrix of the reference model"),
+        Field(f"{pfx}BKr", (B @ Kr).copy(), "B K_r (reference input of the model)"),
+        Field(f"{pfx}L", Lm.copy(), "model error feedback L"),
+        Field(f"{pfx}PB", (P @ B)[:, 0].copy(), "P B"),
+        Field(f"{pfx}M", M, "regressor psi(x) = M x + c"),
+        Field(f"{pfx}c", c, "regressor offset"),
+    ]
+    b.state = [
+        Field(f"{pfx}xn", np.zeros(n), "reference model state x_n"),
+        Field(f"{pfx}th", th0, "theta_hat"),
+        Field(f"{pfx}kr", kr0, "K_r_hat"),
+    ]
+    pt, bt, ct = _law(ctrl.theta_law, N, f"{pfx}tl_", f"S->{pfx}th", "psi", "ePB", "e", n, "theta")
+    b.params += pt
+    b_theta = ct.replace("{off}", "0") or f"for (i = 0; i < {N}; ++i) onb[i] = 0;"
+    if ctrl.kr_law is not None:
+        pk, bk, ck = _law(ctrl.kr_law, nr, f"{pfx}kl_", f"S->{pfx}kr", "mr", "ePB", "e", n, "k_r")
+        b.params += pk
+        b_kr = ck.replace("{off}", str(N)) or f"for (i = 0; i < {nr}; ++i) onb[{N} + i] = 0;"
+    else:
+        bk, b_kr = "", f"for (i = 0; i < {nr}; ++i) onb[{N} + i] = 0;"
+    b.code = f"""
+  real e[{n}], psi[{N}], mr[{nr}], drive[{n}], t1[{n}], t2[{n}], ePB, u0;
+  int i;
+  for (i = 0; i < {n}; ++i) e[i] = S->{pfx}xn[i] - x[i];
+  ePB = af_dot({n}, e, P->{pfx}PB);
+  af_mv({N}, {n}, P->{pfx}M, x, psi);
+  for (i = 0; i < {N}; ++i) psi[i] = psi[i] + P->{pfx}c[i];
+  u0 = -af_dot({N}, psi, S->{pfx}th) + af_dot({nr}, r, S->{pfx}kr);
+  for (i = 0; i < {nr}; ++i) mr[i] = -r[i];
+  for (i = 0; i < {N}; ++i) est[i] = S->{pfx}th[i];
+  for (i = 0; i < {nr}; ++i) est[{N} + i] = S->{pfx}kr[i];
+  {b_theta}
+  {b_kr}
+  for (i = 0; i < {n}; ++i) xh[i] = S->{pfx}xn[i];
+{bt}
+{bk}
+  af_mv({n}, {nr}, P->{pfx}BKr, r, t1);
+  af_mv({n}, {n}, P->{pfx}L, x, t2);
+  for (i = 0; i < {n}; ++i) drive[i] = t1[i] - t2[i];
+  af_mv({n}, {n}, P->{pfx}Gam, drive, t1);
+  af_mv({n}, {n}, P->{pfx}Phi, S->{pfx}xn, t2);
+  for (i = 0; i < {n}; ++i) S->{pfx}xn[i] = t2[i] + t1[i];
+  ua[0] = u0;
+  for (i = 0; i < {n}; ++i) err[i] = e[i];
+"""
+    return b
+
+
+def _l1pwc_standalone(ctrl, pfx: str) -> Block:
+    md = ctrl._m
+    n, m = md["n"], md["m"]
+    if md["unm"]:
+        raise ExportError(
+            "L1PiecewiseConstant: the unmatched-uncertainty filters (n > m) are not covered; "
+            "export a fully actuated design (B_m square)"
+        )
+    b = Block("L1PiecewiseConstant", pfx, n_in=0, n_x=n, n_out=m, n_est=n, n_r=m, standalone=True)
+    b.equations = "Eq. (7.58)-(7.78) (piecewise-constant law, D(s) = 1/s)"
+    b.est_names = [f"sigma[{i}]" for i in range(n)]
+    b.params = [
+        Field(f"{pfx}Phi", md["PhiP"].copy(), "exp((A_n + L) ts)"),
+        Field(f"{pfx}Gam", md["GamP"].copy(), "ZOH input matrix of the predictor"),
+        Field(f"{pfx}Bm", md["Bm"].copy(), "B_m"),
+        Field(f"{pfx}B", md["B"].copy(), "[B_m, B_um]"),
+        Field(f"{pfx}L", md["L"].copy(), "predictor gain L"),
+        Field(f"{pfx}Ge", md["Ge"].copy(), "G_e"),
+        Field(f"{pfx}Gh", md["Gh"].copy(), "G_h"),
+        Field(f"{pfx}Kg", md["Kg"].copy(), "prefilter K_g"),
+        Field(f"{pfx}K", np.array([ctrl.K]), "filter gain K"),
+        Field(f"{pfx}w0", np.array([ctrl.omega0]), "omega_0"),
+    ]
+    b.state = [
+        Field(f"{pfx}started", np.array([0]), "x_hat initialised from x", integer=True),
+        Field(f"{pfx}xh", np.zeros(n), "predictor state x_hat"),
+        Field(f"{pfx}h", np.zeros(n), "h_k"),
+        Field(f"{pfx}xd", np.zeros(m), "filter state x_D"),
+    ]
+    h_update = f"S->{pfx}h[i] = S->{pfx}h[i] - e[i];" if ctrl.law == "modified" else ""
+    b.code = f"""
+  real e[{n}], xh0[{n}], sig[{n}], u0[{m}], w[{n}], drive[{n}], t1[{n}], t2[{n}], kr[{m}];
+  int i;
+  for (i = 0; i < {n}; ++i) xh0[i] = S->{pfx}started[0] ? S->{pfx}xh[i] : x[i];
+  for (i = 0; i < {n}; ++i) {{ e[i] = xh0[i] - x[i]; {h_update} }}
+  af_mv({n}, {n}, P->{pfx}Ge, e, t1);
+  af_mv({n}, {n}, P->{pfx}Gh, S->{pfx}h, t2);
+  for (i = 0; i < {n}; ++i) sig[i] = t1[i] + t2[i];
+  for (i = 0; i < {m}; ++i) u0[i] = -P->{pfx}K[0] * S->{pfx}xd[i];
+  af_mv({m}, {m}, P->{pfx}Kg, r, kr);
+  for (i = 0; i < {m}; ++i)
+    S->{pfx}xd[i] = S->{pfx}xd[i] + P->ts[0] * (P->{pfx}w0[0] * u0[i] + sig[i] - kr[i]);
+  for (i = 0; i < {m}; ++i) w[i] = P->{pfx}w0[0] * u0[i];
+  af_mv({n}, {m}, P->{pfx}Bm, w, t1);
+  af_mv({n}, {n}, P->{pfx}B, sig, t2);
+  for (i = 0; i < {n}; ++i) drive[i] = t1[i] + t2[i];
+  af_mv({n}, {n}, P->{pfx}L, x, t1);
+  for (i = 0; i < {n}; ++i) drive[i] = drive[i] - t1[i];
+  af_mv({n}, {n}, P->{pfx}Phi, xh0, t1);
+  af_mv({n}, {n}, P->{pfx}Gam, drive, t2);
+  for (i = 0; i < {n}; ++i) S->{pfx}xh[i] = t1[i] + t2[i];
+  S->{pfx}started[0] = 1;
+  for (i = 0; i < {m}; ++i) ua[i] = u0[i];
+  for (i = 0; i < {n}; ++i) {{ est[i] = sig[i]; err[i] = e[i]; xh[i] = xh0[i]; onb[i] = 0; }}
+"""
+    return b
+
+
 def _axiswise(ctrl, pfx: str) -> list[Block]:
     blocks = []
     for i, part in enumerate(ctrl.parts):
@@ -432,8 +648,17 @@ def block_of(ctrl, pfx: str = "") -> Block:
         AugmentedL1,
         AugmentedL1PiecewiseConstant,
         AugmentedMRAC,
+        AugmentedMRACActuator,
+        DirectMRAC,
+        L1PiecewiseConstant,
     )
 
+    if isinstance(ctrl, AugmentedMRACActuator):
+        return _mrac_actuator(ctrl, pfx)
+    if isinstance(ctrl, DirectMRAC):
+        return _direct_mrac(ctrl, pfx)
+    if isinstance(ctrl, L1PiecewiseConstant):
+        return _l1pwc_standalone(ctrl, pfx)
     if isinstance(ctrl, AugmentedMRAC):
         return _mrac(ctrl, pfx)
     if isinstance(ctrl, AugmentedL1):
@@ -442,6 +667,7 @@ def block_of(ctrl, pfx: str = "") -> Block:
         return _pwc(ctrl, pfx)
     raise ExportError(
         f"{type(ctrl).__name__}: not covered by the C export (covered: AugmentedMRAC, "
-        "AugmentedL1, AugmentedL1PiecewiseConstant, AxisWise of those, with ActuatorModel and "
-        "Augmented(engage=..., channels=...))"
+        "AugmentedMRACActuator, AugmentedL1, AugmentedL1PiecewiseConstant, AxisWise of those, "
+        "with ActuatorModel and Augmented(engage=..., channels=...); DirectMRAC and "
+        "L1PiecewiseConstant standalone)"
     )

@@ -44,6 +44,15 @@ class Augmentation:
         return sum(b.n_out for b in self.blocks)
 
     @property
+    def standalone(self) -> bool:
+        """A controller of its own (DirectMRAC, L1PiecewiseConstant): inputs r and x, output u."""
+        return self.blocks[0].standalone
+
+    @property
+    def n_r(self) -> int:
+        return sum(b.n_r for b in self.blocks)
+
+    @property
     def n_x(self) -> int:
         return sum(b.n_x for b in self.blocks)
 
@@ -115,6 +124,10 @@ def augmentation_of(ctrl) -> Augmentation:
             actuator = ctrl.input_model
         channels = ctrl.channels
         n_ub = int(ctrl.n_outputs)
+    if not isinstance(ctrl, Augmented) and not isinstance(ctrl, AxisWise):
+        b = block_of(ctrl, "")
+        if b.standalone:
+            return Augmentation([b], None, tuple(range(b.n_out)), 0, float(ctrl.ts), ctrl)
     if isinstance(adaptive, AxisWise):
         blocks = []
         for i, part in enumerate(adaptive.parts):
@@ -129,6 +142,11 @@ def augmentation_of(ctrl) -> Augmentation:
     else:
         blocks = [block_of(adaptive, "")]
         parts = [adaptive]
+        if blocks[0].standalone:
+            raise ExportError(
+                f"{blocks[0].kind}: a standalone controller, not an augmentation; export it "
+                "on its own"
+            )
     n_ua = sum(b.n_out for b in blocks)
     if channels is None:
         channels = tuple(range(n_ua))
@@ -236,6 +254,8 @@ def render(aug: Augmentation, name: str, real: str = "double") -> tuple[str, str
     """``(header, source)`` of the C module ``name``."""
     if real not in ("double", "float"):
         raise ExportError(f"real: {real!r} must be 'double' or 'float'")
+    if aug.standalone:
+        return _render_standalone(aug, name, real)
     N = name
     U = name.upper()
     params, state = aug._params(), aug._state()
@@ -468,6 +488,177 @@ int {N}_step_flat(void *state, const real *u_b, const real *x, real dt, int enga
   memcpy(x_hat, out.x_hat, sizeof(out.x_hat));
   memcpy(on_bound, out.on_bound, sizeof(out.on_bound));
   return r;
+}}
+#endif
+"""
+    return header, source
+
+
+def _render_standalone(aug: Augmentation, name: str, real: str) -> tuple[str, str]:
+    """A standalone controller (DirectMRAC, L1PiecewiseConstant): inputs ``r``, ``x``, ``dt``;
+    output ``u`` and the diagnostics. Same rules as the augmentation modules."""
+    N, U = name, name.upper()
+    b = aug.blocks[0]
+    params, state = aug._params(), aug._state()
+    nu, nr, nx, ne = b.n_out, b.n_r, b.n_x, b.n_est
+    head = f"""/* {N}: adaptive controller exported by adaptflight {__version__}.
+ *
+ * Design content hash (SHA-256): {aug.digest()}
+ * Component: {b.kind}; thesis equations: {b.equations}
+ * Rate: {1.0 / aug.ts:.10g} Hz (ts = {aug.ts!r} s); call {N}_step once per period.
+ * Inputs: r[{nr}] reference, x[{nx}] measured state, dt (s). Outputs: u[{nu}] command,
+ *         estimates[{ne}] ({", ".join(b.est_names)}), e / x_hat[{nx}], on_bound[{ne}], fault
+ *         (1 input not finite, 2 dt off the design rate, 4 state not finite: then u = 0 and
+ *         the state is unchanged). Generated file: do not edit.
+ */"""
+    float_default = (
+        "#ifndef ADAPTFLIGHT_DOUBLE\n#ifndef ADAPTFLIGHT_FLOAT\n#define ADAPTFLIGHT_FLOAT 1\n"
+        "#endif\n#endif\n\n"
+        if real == "float"
+        else ""
+    )
+
+    def fields(fs):
+        return "\n".join(
+            f"  {'int' if f.integer else f'{N}_real'} {f.name}[{max(f.size, 1)}]; /* {f.doc} */"
+            for f in fs
+        )
+
+    header = f"""{head}
+#ifndef {U}_H
+#define {U}_H
+
+#include <stddef.h>
+
+{float_default}#ifdef ADAPTFLIGHT_FLOAT
+typedef float {N}_real;
+#else
+typedef double {N}_real;
+#endif
+
+#define {U}_N_R {nr}
+#define {U}_N_U {nu}
+#define {U}_N_X {nx}
+#define {U}_N_EST {ne}
+
+typedef struct {{
+{fields(params)}
+}} {N}_params;
+
+typedef struct {{
+{fields(state)}
+}} {N}_state;
+
+typedef struct {{
+  {N}_real r[{nr}];
+  {N}_real x[{nx}];
+  {N}_real dt;
+}} {N}_inputs;
+
+typedef struct {{
+  {N}_real u[{nu}];
+  {N}_real estimates[{ne}];
+  {N}_real e[{nx}];
+  {N}_real x_hat[{nx}];
+  unsigned char on_bound[{ne}];
+  int fault;
+}} {N}_outputs;
+
+extern const {N}_params {N}_PARAMS;
+
+void {N}_init({N}_state *state);
+void {N}_reset({N}_state *state);
+int {N}_step({N}_state *state, const {N}_inputs *in, {N}_outputs *out);
+
+#ifdef ADAPTFLIGHT_FLAT_API
+size_t {N}_state_size(void);
+int {N}_step_flat(void *state, const {N}_real *r, const {N}_real *x, {N}_real dt, {N}_real *u,
+                  {N}_real *est, {N}_real *e, {N}_real *x_hat, unsigned char *on_bound);
+#endif
+
+#endif /* {U}_H */
+"""
+    pinit = ",\n".join(f"  /* {f.name} */ {_array(f.values, f.integer)}" for f in params)
+    sinit = ",\n".join(f"  /* {f.name} */ {_array(f.values, f.integer)}" for f in state)
+    finite = " &&\n      ".join(
+        f"af_all_finite({max(f.size, 1)}, w.{f.name})" for f in state if not f.integer
+    )
+    used = [k for k in ("af_mv", "af_dot", "af_norm") if f"{k}(" in b.code]
+    if "af_norm" in used and "af_dot" not in used:
+        used.append("af_dot")
+    helpers = "".join(_HELPERS[k] for k in ("af_mv", "af_dot", "af_norm") if k in used)
+    source = f"""{head}
+#include <math.h>
+#include <string.h>
+
+#include "{N}.h"
+
+typedef {N}_real real;
+{_RUNTIME}{helpers}
+const {N}_params {N}_PARAMS = {{
+{pinit}
+}};
+
+static const {N}_state {U}_STATE0 = {{
+{sinit}
+}};
+
+void {N}_init({N}_state *state) {{ *state = {U}_STATE0; }}
+
+void {N}_reset({N}_state *state) {{ *state = {U}_STATE0; }}
+
+int {N}_step({N}_state *state, const {N}_inputs *in, {N}_outputs *out)
+{{
+  const {N}_params *P = &{N}_PARAMS;
+  {N}_state w = *state;
+  {N}_state *S = &w;
+  real uall[{nu}];
+  memset(out, 0, sizeof(*out));
+  if (!af_all_finite({nr}, in->r) || !af_all_finite({nx}, in->x) || !af_finite(in->dt)) {{
+    out->fault = {FAULT_INPUT};
+    return out->fault;
+  }}
+  if (AF_FABS(in->dt - P->ts[0]) > P->dt_tol[0] * P->ts[0]) {{
+    out->fault = {FAULT_RATE};
+    return out->fault;
+  }}
+  {{ /* {b.kind} */
+    const real *r = in->r;
+    const real *x = in->x;
+    real *ua = uall;
+    real *est = out->estimates;
+    unsigned char *onb = out->on_bound;
+    real *err = out->e;
+    real *xh = out->x_hat;{b.code}  }}
+  if (!({finite}) || !af_all_finite({nu}, uall)) {{
+    memset(out, 0, sizeof(*out));
+    out->fault = {FAULT_STATE};
+    return out->fault;
+  }}
+  *state = w;
+  memcpy(out->u, uall, sizeof(uall));
+  return 0;
+}}
+
+#ifdef ADAPTFLIGHT_FLAT_API
+size_t {N}_state_size(void) {{ return sizeof({N}_state); }}
+
+int {N}_step_flat(void *state, const real *r, const real *x, real dt, real *u, real *est,
+                  real *e, real *x_hat, unsigned char *on_bound)
+{{
+  {N}_inputs in;
+  {N}_outputs out;
+  int res;
+  memcpy(in.r, r, sizeof(in.r));
+  memcpy(in.x, x, sizeof(in.x));
+  in.dt = dt;
+  res = {N}_step(({N}_state *)state, &in, &out);
+  memcpy(u, out.u, sizeof(out.u));
+  memcpy(est, out.estimates, sizeof(out.estimates));
+  memcpy(e, out.e, sizeof(out.e));
+  memcpy(x_hat, out.x_hat, sizeof(out.x_hat));
+  memcpy(on_bound, out.on_bound, sizeof(out.on_bound));
+  return res;
 }}
 #endif
 """

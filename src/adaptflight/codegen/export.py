@@ -17,6 +17,15 @@ from adaptflight.codegen.templates import ardupilot_backend, px4_module, readme
 __all__ = ["ExportResult", "export_c", "python_replay"]
 
 _NAME = re.compile(r"[a-z_][a-z0-9_]{0,39}")
+#: The Python extras that make up each block's estimate vector, in the C module's order.
+ESTIMATE_KEYS = {
+    "AugmentedMRAC": ("theta", "lambda"),
+    "AugmentedMRACActuator": ("theta", "xi"),
+    "AugmentedL1": ("omega", "lambda", "theta", "sigma"),
+    "AugmentedL1PiecewiseConstant": ("zeta",),
+    "DirectMRAC": ("theta", "k_r"),
+    "L1PiecewiseConstant": ("sigma",),
+}
 #: Tolerances of the replay check: |c - python| <= tol (1 + |python|), per value.
 REPLAY_TOL = {"double": 1e-9, "float": 2e-3}
 
@@ -38,8 +47,9 @@ def _signals(aug: Augmentation, n: int) -> tuple[np.ndarray, np.ndarray]:
     t = np.arange(n) * aug.ts
     span = n * aug.ts
     w = 2 * np.pi / span
+    n_in = aug.n_r if aug.standalone else aug.n_ub
     ub = np.stack([0.2 * np.sin((3 + j) * w * t + j) + 0.05 * (t > span / 2)
-                   for j in range(aug.n_ub)], 1)  # fmt: skip
+                   for j in range(n_in)], 1)  # fmt: skip
     x = np.stack([0.3 * np.sin((5 + 2 * j) * w * t + 0.5 * j) + 0.1 * np.cos(11 * w * t)
                   for j in range(aug.n_x)], 1)  # fmt: skip
     return ub, x
@@ -65,6 +75,14 @@ def python_replay(aug: Augmentation, ub: np.ndarray, x: np.ndarray, engage: np.n
     from adaptflight.controllers import Augmented
 
     src = aug.source
+    if aug.standalone:  # r and x in, u out: the controller's own step
+        st = src.init(1)
+        out = {"u": [], "estimates": []}
+        for k in range(ub.shape[0]):
+            st, u, ex = src.step(st, k * aug.ts, ub[k][None, :], x[k][None, :])
+            out["u"].append(u[0])
+            out["estimates"].append(_estimates(aug, ex))
+        return {k: np.asarray(v) for k, v in out.items()}
     adaptive = src.adaptive if isinstance(src, Augmented) else src
     input_model = src.input_model if isinstance(src, Augmented) else None
     n = ub.shape[0]
@@ -89,13 +107,7 @@ def python_replay(aug: Augmentation, ub: np.ndarray, x: np.ndarray, engage: np.n
 
 def _estimates(aug: Augmentation, ex: dict) -> np.ndarray:
     """The C module's estimate vector from the Python extras (same order per block)."""
-    kinds = {b.kind for b in aug.blocks}
-    if kinds == {"AugmentedMRAC"}:
-        keys = ("theta", "lambda")
-    elif kinds == {"AugmentedL1"}:
-        keys = ("omega", "lambda", "theta", "sigma")
-    else:
-        keys = ("zeta",)
+    keys = ESTIMATE_KEYS[aug.blocks[0].kind]
     if len(aug.blocks) == 1:
         return np.concatenate([np.ravel(ex[k][0]) for k in keys])
     # AxisWise: extras are stacked by column in axis order; the C vector is axis-major
@@ -123,6 +135,7 @@ def _vectors_header(aug: Augmentation, name: str, n: int, real: str) -> tuple[st
         if not np.all(np.isfinite(v)):
             raise ExportError(f"the Python controller gave non-finite {k} on the replay inputs")
     U = name.upper()
+    ua_rows = "" if aug.standalone else _c_rows(f"{U}_VEC_UA", ref["u_a"], "double", None)
     text = f"""/* Test vectors of {name}: the Python controller (adaptflight {__version__}) driven by
  * recorded inputs; the expected values are double. Generated file. */
 #ifndef {U}_VECTORS_H
@@ -138,7 +151,7 @@ def _vectors_header(aug: Augmentation, name: str, n: int, real: str) -> tuple[st
 #define {U}_VEC_DT V_({aug.ts!r})
 static const int {U}_VEC_ENGAGE[{n}] = {{{", ".join(str(int(v)) for v in engage)}}};
 {_c_rows(f"{U}_VEC_UB", ub, f"{name}_real", "V_")}{_c_rows(f"{U}_VEC_X", x, f"{name}_real", "V_")}\
-{_c_rows(f"{U}_VEC_U", ref["u"], "double", None)}{_c_rows(f"{U}_VEC_UA", ref["u_a"], "double", None)}\
+{_c_rows(f"{U}_VEC_U", ref["u"], "double", None)}{ua_rows}\
 {_c_rows(f"{U}_VEC_EST", ref["estimates"], "double", None)}
 #endif
 """
@@ -147,6 +160,23 @@ static const int {U}_VEC_ENGAGE[{n}] = {{{", ".join(str(int(v)) for v in engage)
 
 def _check_program(aug: Augmentation, name: str) -> str:
     U = name.upper()
+    if aug.standalone:
+        loop_in = (
+            f"    for (i = 0; i < {U}_N_R; ++i) in.r[i] = {U}_VEC_UB[k][i];\n"
+            f"    for (i = 0; i < {U}_N_X; ++i) in.x[i] = {U}_VEC_X[k][i];\n"
+            f"    (void){U}_VEC_ENGAGE;"
+        )
+        loop_out = f"    for (i = 0; i < {U}_N_U; ++i) cmp(\"u\", k, i, (double)out.u[i], {U}_VEC_U[k][i]);"
+    else:
+        loop_in = (
+            f"    for (i = 0; i < {U}_N_UB; ++i) in.u_b[i] = {U}_VEC_UB[k][i];\n"
+            f"    for (i = 0; i < {U}_N_X; ++i) in.x[i] = {U}_VEC_X[k][i];\n"
+            f"    in.engage = {U}_VEC_ENGAGE[k];"
+        )
+        loop_out = (
+            f"    for (i = 0; i < {U}_N_UB; ++i) cmp(\"u\", k, i, (double)out.u[i], {U}_VEC_U[k][i]);\n"
+            f"    for (i = 0; i < {U}_N_UA; ++i) cmp(\"u_a\", k, i, (double)out.u_a[i], {U}_VEC_UA[k][i]);"
+        )
     return f"""/* check_{name}: replays the test vectors recorded from the Python controller and exits
  * non-zero on a mismatch. Build: cc -std=c99 -O2 check_{name}.c {name}.c -lm [-DADAPTFLIGHT_FLOAT]
  * Tolerance per value: |c - python| <= tol (1 + |python|), tol {REPLAY_TOL["double"]:g} (double),
@@ -184,16 +214,13 @@ int main(void)
   int k, i;
   {name}_init(&s);
   for (k = 0; k < {U}_N_VEC; ++k) {{
-    for (i = 0; i < {U}_N_UB; ++i) in.u_b[i] = {U}_VEC_UB[k][i];
-    for (i = 0; i < {U}_N_X; ++i) in.x[i] = {U}_VEC_X[k][i];
+{loop_in}
     in.dt = {U}_VEC_DT;
-    in.engage = {U}_VEC_ENGAGE[k];
     if ({name}_step(&s, &in, &out) != 0) {{
       printf("fault %d at tick %d\\n", out.fault, k);
       return 1;
     }}
-    for (i = 0; i < {U}_N_UB; ++i) cmp("u", k, i, (double)out.u[i], {U}_VEC_U[k][i]);
-    for (i = 0; i < {U}_N_UA; ++i) cmp("u_a", k, i, (double)out.u_a[i], {U}_VEC_UA[k][i]);
+{loop_out}
     for (i = 0; i < {U}_N_EST; ++i)
       cmp("estimates", k, i, (double)out.estimates[i], {U}_VEC_EST[k][i]);
   }}
@@ -254,7 +281,7 @@ def export_c(
         f"check_{name}.c": _check_program(aug, name),
         "README.md": readme(aug, name, real),
     }
-    if templates:
+    if templates and not aug.standalone:  # the templates augment an autopilot's controller
         files.update(px4_module(aug, name))
         files.update(ardupilot_backend(aug, name))
     written = []

@@ -21,6 +21,7 @@ __all__ = [
     "WARNING_FLAGS",
     "CompiledAugmentation",
     "CompiledController",
+    "CompiledStandalone",
     "build",
     "compiled_controller",
     "find_cc",
@@ -71,6 +72,8 @@ class CompiledAugmentation:
     n_x: int
     n_est: int
     real: str = "double"
+    standalone: bool = False
+    n_r: int = 0
 
     def __post_init__(self):
         self._lib = ctypes.CDLL(str(self.lib_path))
@@ -84,7 +87,10 @@ class CompiledAugmentation:
         self._step = getattr(self._lib, f"{self.name}_step_flat")
         self._step.restype = ctypes.c_int
         p = ctypes.c_void_p
-        self._step.argtypes = [p, p, p, ct_real, ctypes.c_int, p, p, p, p, p, p]
+        if self.standalone:
+            self._step.argtypes = [p, p, p, ct_real, p, p, p, p, p]
+        else:
+            self._step.argtypes = [p, p, p, ct_real, ctypes.c_int, p, p, p, p, p, p]
 
     def init_states(self, n_runs: int) -> np.ndarray:
         st = np.zeros((n_runs, self.state_size), np.uint8)
@@ -109,6 +115,15 @@ class CompiledAugmentation:
         }
         eng = np.broadcast_to(np.asarray(engage, int), (n,))
         ptr = lambda a: a.ctypes.data_as(ctypes.c_void_p)  # noqa: E731
+        if self.standalone:  # u_b is the reference r here; u is the controller's command
+            for i in range(n):
+                out["fault"][i] = self._step(
+                    ptr(states[i]), ptr(u_b[i]), ptr(x[i]), self._ct_real(dt),
+                    ptr(out["u_a"][i]), ptr(out["estimates"][i]), ptr(out["e"][i]),
+                    ptr(out["x_hat"][i]), ptr(out["on_bound"][i]),
+                )  # fmt: skip
+            out["u"] = out["u_a"]
+            return out
         for i in range(n):
             out["fault"][i] = self._step(
                 ptr(states[i]), ptr(u_b[i]), ptr(x[i]), self._ct_real(dt), int(eng[i]),
@@ -171,7 +186,8 @@ def load_export(result, real: str | None = None, workdir: str | Path | None = No
     if not lib.exists():
         build(src, lib, real=real)
     aug = result.augmentation
-    return CompiledAugmentation(lib, result.name, aug.n_ub, aug.n_ua, aug.n_x, aug.n_est, real)
+    return CompiledAugmentation(lib, result.name, aug.n_ub, aug.n_ua, aug.n_x, aug.n_est, real,
+                                aug.standalone, aug.n_r)  # fmt: skip
 
 
 def compiled_controller(result, real: str | None = None) -> CompiledController:
@@ -179,7 +195,35 @@ def compiled_controller(result, real: str | None = None) -> CompiledController:
     from adaptflight.controllers import Augmented
 
     src = result.augmentation.source
+    if result.augmentation.standalone:
+        return CompiledStandalone(load_export(result, real), result.augmentation.ts)
     if not isinstance(src, Augmented):
         raise ExportError("compiled_controller: the export must come from an Augmented controller")
     comp = load_export(result, real)
     return CompiledController(src.baseline, comp, src.state_of, result.augmentation.ts, src.engage)
+
+
+@dataclass
+class CompiledStandalone:
+    """Engine-protocol controller for an exported standalone controller (``r``, ``x`` -> ``u``;
+    ``x`` is the measurement itself, as in :class:`~adaptflight.controllers.DirectMRAC`)."""
+
+    compiled: CompiledAugmentation
+    ts: float
+
+    @property
+    def n_outputs(self) -> int:
+        return self.compiled.n_ua
+
+    def init(self, n_runs: int) -> dict:
+        return {"c": self.compiled.init_states(n_runs)}
+
+    def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
+        cst = state["c"].copy()
+        out = self.compiled.step(cst, r, y, self.ts, 1)
+        extras = {
+            "estimates": out["estimates"].astype(float),
+            "e": out["e"].astype(float),
+            "fault": out["fault"][:, None].astype(float),
+        }
+        return {"c": cst}, out["u"].astype(float), extras
