@@ -32,6 +32,7 @@ the same accuracy).
 from __future__ import annotations
 
 from benchmarks.bench_campaign import bench_campaign
+from benchmarks.bench_codegen import bench_codegen
 from benchmarks.bench_engine import bench_engine
 from benchmarks.bench_laws import bench_laws
 from benchmarks.bench_lti import bench_lti
@@ -45,6 +46,7 @@ def main():
     bench_laws()
     bench_engine()
     bench_lti()
+    bench_codegen()
 
 
 if __name__ == "__main__":
