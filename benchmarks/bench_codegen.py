@@ -38,7 +38,8 @@ int main(void)
     acc += (double)out.u_a[0];
   }
   clock_gettime(CLOCK_MONOTONIC, &t1);
-  printf("%.3f %g\n", ((double)(t1.tv_sec - t0.tv_sec) * 1e9 + (double)(t1.tv_nsec - t0.tv_nsec)) / (double)n, acc);
+  printf("%.3f %g\n", ((double)(t1.tv_sec - t0.tv_sec) * 1e9
+                       + (double)(t1.tv_nsec - t0.tv_nsec)) / (double)n, acc);
   return 0;
 }
 """

@@ -131,8 +131,11 @@ def _law(law, N: int, pfx: str, theta: str, psi: str, ePB: str, e: str, n_e: int
         dz = law.dead_zone
         P += [
             Field(f"{pfx}dz_e0", np.array([dz.e0]), "dead-zone size"),
-            Field(f"{pfx}dz_delta", np.array([1.0 if dz.delta is None else dz.delta]),
-                  "dead-zone ramp delta (1: the hard zone of Eq. (6.3))"),
+            Field(
+                f"{pfx}dz_delta",
+                np.array([1.0 if dz.delta is None else dz.delta]),
+                "dead-zone ramp delta (1: the hard zone of Eq. (6.3))",
+            ),
         ]
         lines.append(
             f"  {{ real en = af_norm({n_e}, {e}); real mu;"

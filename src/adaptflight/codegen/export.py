@@ -166,7 +166,9 @@ def _check_program(aug: Augmentation, name: str) -> str:
             f"    for (i = 0; i < {U}_N_X; ++i) in.x[i] = {U}_VEC_X[k][i];\n"
             f"    (void){U}_VEC_ENGAGE;"
         )
-        loop_out = f"    for (i = 0; i < {U}_N_U; ++i) cmp(\"u\", k, i, (double)out.u[i], {U}_VEC_U[k][i]);"
+        loop_out = (
+            f'    for (i = 0; i < {U}_N_U; ++i) cmp("u", k, i, (double)out.u[i], {U}_VEC_U[k][i]);'
+        )
     else:
         loop_in = (
             f"    for (i = 0; i < {U}_N_UB; ++i) in.u_b[i] = {U}_VEC_UB[k][i];\n"
@@ -174,8 +176,8 @@ def _check_program(aug: Augmentation, name: str) -> str:
             f"    in.engage = {U}_VEC_ENGAGE[k];"
         )
         loop_out = (
-            f"    for (i = 0; i < {U}_N_UB; ++i) cmp(\"u\", k, i, (double)out.u[i], {U}_VEC_U[k][i]);\n"
-            f"    for (i = 0; i < {U}_N_UA; ++i) cmp(\"u_a\", k, i, (double)out.u_a[i], {U}_VEC_UA[k][i]);"
+            f'    for (i = 0; i < {U}_N_UB; ++i) cmp("u", k, i, (double)out.u[i], {U}_VEC_U[k][i]);\n'
+            f'    for (i = 0; i < {U}_N_UA; ++i) cmp("u_a", k, i, (double)out.u_a[i], {U}_VEC_UA[k][i]);'
         )
     return f"""/* check_{name}: replays the test vectors recorded from the Python controller and exits
  * non-zero on a mismatch. Build: cc -std=c99 -O2 check_{name}.c {name}.c -lm [-DADAPTFLIGHT_FLOAT]
