@@ -6,8 +6,9 @@ import sys
 
 
 def test_api_reference_builds(tmp_path):
-    mods = [f"adaptflight.{m}" for m in ("lti", "laws", "controllers", "sim", "scenarios",
-                                          "campaigns", "analysis", "codegen", "report")]  # fmt: skip
+    layers = ("lti", "laws", "controllers", "sim", "scenarios", "campaigns", "analysis", "codegen",
+              "report")  # fmt: skip
+    mods = [f"adaptflight.{m}" for m in layers]
     pdoc = shutil.which("pdoc") or f"{sys.prefix}/bin/pdoc"
     res = subprocess.run([pdoc, *mods, "-o", str(tmp_path), "--docformat", "numpy"],
                          capture_output=True, text=True, timeout=300)  # fmt: skip
