@@ -188,3 +188,26 @@ def test_aircraft_l1_descriptions_say_what_runs():
         c = get_case(f"aircraft-l1-k{k}")
         assert c.scenario.mode == "KD" and "D(s) = 1/s" in c.description
         assert "C(s) = K/(s+K)" not in c.description
+
+
+def test_sampled_law_check_flags_the_rig_and_passes_the_pitch_designs():
+    # issue 13 (1): the Ch. 14 rig gains (Gamma_sigma = 1e5 at 100 Hz) make the sampled law
+    # unstable (docs/reproduction.md: per-tick loop gain about 18); the Ch. 13 designs are stable
+    from adaptflight.analysis.sampled import check_design, tick_spectral_radius
+    from adaptflight.scenarios.cases import case_controller
+
+    rig = check_design(case_controller(get_case("rig-steady-l1")))
+    assert not rig.passed and rig.laws[0].spectral_radius > 1
+    # the largest stable gain is below the design's 1e5, and above it the recursion is unstable
+    c = rig.laws[0]
+    assert c.max_stable_gain < 1e5 and c.rate_needed_hz > 100
+    for cid in ("pitch-loss-mrac", "pitch-loss-l1", "quad-thrustloss-l1"):
+        assert check_design(case_controller(get_case(cid))).passed, cid
+    # scalar analytic case: Phi = a, GamB = g, PB = p -> eigenvalues of [[a, g], [-ts k p, 1]]
+    a, g, p, ts, k = 0.9, 0.01, 2.0, 0.01, 50.0
+    lam = np.linalg.eigvals([[a, g], [-ts * k * p, 1.0]])
+    assert tick_spectral_radius(np.array([[a]]), np.array([g]), np.array([p]), ts, k) == (
+        pytest.approx(float(np.abs(lam).max()), rel=1e-12)
+    )
+    res = RUNNER.invoke(app, ["run", "rig-steady-l1", "--json"])
+    assert "a sampled adaptive law is unstable" in res.stderr

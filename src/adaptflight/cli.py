@@ -56,6 +56,26 @@ def _table(**kw):
     return Table(**kw)
 
 
+def _warn_sampled(case) -> None:
+    """Warn on stderr when a sampled adaptive law of the case is unstable at its rate."""
+    from adaptflight.analysis.sampled import check_design
+    from adaptflight.scenarios.cases import case_controller
+
+    chk = check_design(case_controller(case))
+    if not chk.passed:
+        bad = [c for c in chk.laws if not c.stable]
+        typer.echo(
+            f"warning: {case.id}: a sampled adaptive law is unstable at its rate (the estimate "
+            "cannot settle; results are those of a switching law):\n  "
+            + "\n  ".join(
+                f"{c.part} {c.channel}: spectral radius per tick {c.spectral_radius:.3g}, "
+                f"largest stable gain {c.max_stable_gain:.4g}"
+                for c in bad
+            ),
+            err=True,
+        )
+
+
 def _versions() -> dict:
     from adaptflight._versions import package_versions
 
@@ -173,6 +193,7 @@ def run(
     case = load_case(scenario, set_)
     out_dir = check_out_dir(out)
     check_plot_file(plot)
+    _warn_sampled(case)
     res = run_case(case)
     doc = res.as_dict(_versions())
     if out_dir is not None:
@@ -232,6 +253,7 @@ def tdm(
 
     case = load_case(scenario, set_)
     check_plot_file(plot)
+    _warn_sampled(case)
     with Progress("tdm") as bar:
         bar.update("simulating the candidate delays", 0, 1)
         res = case_delay_margin(case, resolution=resolution, max_delay=max_delay)
@@ -320,6 +342,7 @@ def campaign(
     cfg = load_campaign(file)
     if scheduler is not None:
         check_scheduler_address(scheduler)
+    _warn_sampled(cfg.base_case())
     res = run_campaign(
         cfg, out or cfg.name, resume=resume, scheduler=scheduler, progress=not json_out,
         max_shards=max_shards,
