@@ -15,10 +15,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import control
 import numpy as np
-from scipy.optimize import brentq
 
+from adaptflight._lazy import control
 from adaptflight.errors import ParameterError, describe
 from adaptflight.lti import as_ss, as_tf_siso, l1_norm, spectral_abscissa
 
@@ -96,7 +95,7 @@ def l1_reference_threshold(
     K_min = np.nan
     if stable[-1] and not stable.all():
         i = int(np.flatnonzero(~stable)[-1])  # last unstable grid point
-        K_min = float(brentq(sa, K_grid[i], K_grid[i + 1], xtol=1e-6))
+        K_min = float(_brentq(sa, K_grid[i], K_grid[i + 1], xtol=1e-6))
     return L1ReferenceThreshold(K_min=K_min, K=K_grid, max_real=mr)
 
 
@@ -305,3 +304,9 @@ def observer_l1_filter_sweep(
         K_unstable=first_loss(ok, lambda K: stable(parts(K)[1])),
         K_filter_unstable=first_loss(fst, lambda K: stable(parts(K)[2])),
     )
+
+
+def _brentq(*args, **kwargs):
+    from scipy.optimize import brentq  # imported on first use (start-up time)
+
+    return brentq(*args, **kwargs)

@@ -7,9 +7,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import control
 import numpy as np
 
+from adaptflight._lazy import control
 from adaptflight.lti import as_ss, as_tf_siso
 
 __all__ = ["BaselineLoop", "baseline_loop"]

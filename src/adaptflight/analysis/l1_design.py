@@ -10,9 +10,9 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-import control
 import numpy as np
 
+from adaptflight._lazy import control
 from adaptflight.errors import ParameterError, describe
 from adaptflight.lti import (
     as_ss,

@@ -21,9 +21,9 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-import control
 import numpy as np
 
+from adaptflight._lazy import control
 from adaptflight.controllers.baseline.gains import (
     THESIS_INNER_GAINS,
     THESIS_OUTER_GAINS,

@@ -19,9 +19,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import control
 import numpy as np
 
+from adaptflight._lazy import control
 from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.laws import AdaptiveLaw, BallProjection, IntervalProjection
 from adaptflight.laws._validate import positive

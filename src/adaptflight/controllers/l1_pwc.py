@@ -21,10 +21,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import control
 import numpy as np
-import scipy.linalg as sla
 
+from adaptflight._lazy import control
+from adaptflight._lazy import scipy_linalg as sla
 from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.laws._validate import positive
 from adaptflight.lti import as_ss, spectral_abscissa

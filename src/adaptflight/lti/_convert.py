@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from typing import Any
 
-import control
 import numpy as np
 
+from adaptflight._lazy import control
 from adaptflight.errors import DimensionError, ParameterError, describe
 
 __all__ = ["as_ss", "as_tf_siso", "is_hurwitz", "minimal_siso", "spectral_abscissa"]

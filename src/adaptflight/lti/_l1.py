@@ -19,7 +19,8 @@ heuristic "integrate to 50 time constants".
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg as sla
+
+from adaptflight._lazy import scipy_linalg as sla
 
 __all__ = ["impulse_l1"]
 

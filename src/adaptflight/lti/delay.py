@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-import control
 import numpy as np
 
+from adaptflight._lazy import control
 from adaptflight.errors import ParameterError, describe
 
 __all__ = ["delay_response", "pade", "zoh_lag", "zoh_response"]

@@ -10,8 +10,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 
+from adaptflight._lazy import scipy_linalg as sla
 from adaptflight.errors import ParameterError, describe
 from adaptflight.lti._convert import as_ss
 

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg as sla
 
+from adaptflight._lazy import scipy_linalg as sla
 from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.lti._convert import spectral_abscissa
 

@@ -14,12 +14,11 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-import control
 import numpy as np
-import scipy.linalg as sla
-from scipy import signal
-from scipy.optimize import minimize_scalar
 
+from adaptflight._lazy import control
+from adaptflight._lazy import scipy_linalg as sla
+from adaptflight._lazy import scipy_signal as signal
 from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.lti._convert import as_ss, is_hurwitz, minimal_siso, spectral_abscissa
 from adaptflight.lti._l1 import IllConditionedRealisation, impulse_l1
@@ -313,10 +312,16 @@ def l1_norm_bound(sys: Any, a: float | None = None) -> float:
         if not (isinstance(a, int | float) and 0 < a < alpha):
             raise ParameterError(describe("a", f"in (0, alpha) = (0, {alpha:.6g})", a))
         return bound(float(a))
-    res = minimize_scalar(
+    res = _minimize_scalar(
         bound,
         bounds=(1e-9 * alpha, alpha * (1 - 1e-9)),
         method="bounded",
         options={"xatol": 1e-10 * alpha},
     )
     return float(res.fun)
+
+
+def _minimize_scalar(*args, **kwargs):
+    from scipy.optimize import minimize_scalar  # imported on first use (start-up time)
+
+    return minimize_scalar(*args, **kwargs)

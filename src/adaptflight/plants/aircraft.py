@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import control
 import numpy as np
+
+from adaptflight._lazy import control
 
 __all__ = ["ShortPeriod", "dc8_short_period"]
 

@@ -10,7 +10,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import truncnorm
 
 from adaptflight.errors import ParameterError, describe
 
@@ -139,7 +138,7 @@ class UncertaintyModel:
         c = self.n_sigma
 
         def tn(mean, std, size):
-            z = truncnorm.rvs(-c, c, size=size, random_state=rng)
+            z = _truncnorm().rvs(-c, c, size=size, random_state=rng)
             return np.asarray(mean) + np.asarray(std) * z
 
         return {
@@ -214,3 +213,9 @@ def eta_bounds(effectiveness_max: float = 1.022, eps: float = 0.2) -> EtaBounds:
         low_bandwidth=(lam - 1.0) + eps,
         nominal_model=lam + eps,
     )
+
+
+def _truncnorm():
+    from scipy.stats import truncnorm  # imported on first use (scipy.stats is slow to load)
+
+    return truncnorm

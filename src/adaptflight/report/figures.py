@@ -14,9 +14,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import control
 import numpy as np
 
+from adaptflight._lazy import control
 from adaptflight.analysis.augmentation import l1_reference_norms
 from adaptflight.plants import dc8_short_period
 

@@ -24,9 +24,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-import control
 import numpy as np
 
+from adaptflight._lazy import control
 from adaptflight.analysis.augmentation import ObserverL1FilterSweep, observer_l1_filter_sweep
 from adaptflight.controllers import (
     ActuatorModel,

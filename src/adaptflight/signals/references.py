@@ -9,9 +9,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import control
 import numpy as np
 
+from adaptflight._lazy import control
 from adaptflight.errors import DimensionError, ParameterError, describe
 
 __all__ = ["PulseWave", "Step", "SumOfSines", "prefilter"]

@@ -3,9 +3,9 @@ the D(s) filter."""
 
 from __future__ import annotations
 
-import control
 import numpy as np
 
+from adaptflight._lazy import control
 from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.laws._validate import gain_matrix, positive
 from adaptflight.lti import as_ss, lyapunov, spectral_abscissa
@@ -19,7 +19,6 @@ def _identity(x):
     return x
 
 
-_S = control.tf("s")
 
 
 def _predictor(A, B, L, Q, ts: float, what: str = "predictor") -> dict:
@@ -56,7 +55,7 @@ def _d_filter(D, K: float, omega_bounds, ts: float):
     ``C(s) = w K D/(1 + w K D)`` must be strictly proper, stable and have ``C(0) = 1`` for every
     ``w`` of the set (Eq. (10.8)-(10.9)); the set is sampled at 17 points, ends included.
     """
-    A, B, C, Dd = as_ss(1.0 / _S if D is None else D, "D")
+    A, B, C, Dd = as_ss(1.0 / control.tf("s") if D is None else D, "D")
     if B.shape[1] != 1 or C.shape[0] != 1:
         raise DimensionError(describe("D", "SISO", (C.shape[0], B.shape[1])))
     if np.any(Dd != 0) or A.shape[0] == 0:

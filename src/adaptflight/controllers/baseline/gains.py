@@ -5,8 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import control
-
+from adaptflight._lazy import control
 from adaptflight.errors import ParameterError, describe
 
 __all__ = ["PIDGains", "THESIS_INNER_GAINS", "THESIS_OUTER_GAINS"]

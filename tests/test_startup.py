@@ -1,0 +1,32 @@
+"""Start-up stays light (issue 15, item 4): the CLI's help and ``list`` do not import
+python-control, matplotlib or scipy.signal (they are imported where used). Checked by what a
+fresh interpreter has imported, not by timing (timings are benchmarks, not tests)."""
+
+import subprocess
+import sys
+
+HEAVY = ("control", "matplotlib", "scipy.signal", "scipy.stats", "scipy.optimize", "pyarrow",
+         "distributed")  # fmt: skip
+
+
+def _imported_after(code: str) -> set[str]:
+    probe = f"{code}\nimport sys\nprint(' '.join(sorted(sys.modules)))"
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                         check=True)  # fmt: skip
+    return set(out.stdout.split())
+
+
+def test_list_imports_nothing_heavy():
+    mods = _imported_after(
+        "from typer.testing import CliRunner\nfrom adaptflight.cli import app\n"
+        "assert CliRunner().invoke(app, ['list']).exit_code == 0"
+    )
+    assert not (set(HEAVY) & mods), sorted(set(HEAVY) & mods)
+
+
+def test_help_imports_nothing_heavy():
+    mods = _imported_after(
+        "from typer.testing import CliRunner\nfrom adaptflight.cli import app\n"
+        "assert CliRunner().invoke(app, ['--help']).exit_code == 0"
+    )
+    assert not (set(HEAVY) & mods) and "adaptflight.scenarios" not in mods
