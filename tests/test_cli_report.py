@@ -35,7 +35,7 @@ def test_augmentation_checks_label_the_sign_slip():
     assert slip.status == "erratum" and "+0.5 (223.2)" in slip.erratum
 
 
-def test_cli_reproduce_json():
+def test_cli_reproduce_json(use_cached_reproduction):
     result = CliRunner().invoke(app, ["reproduce", "--json"])
     assert result.exit_code == 0, result.output
     rows = json.loads(result.output)
@@ -43,7 +43,34 @@ def test_cli_reproduce_json():
     assert any(r["source"] == "Table 12.4" for r in rows)
 
 
-def test_cli_reproduce_table_with_monte_carlo_cells():
+def test_every_differing_row_has_a_reason_and_loose_rows_are_marked(reproduction):
+    # issue 14: every "differs" row carries its one-line reason; a tolerance of 30 % of the
+    # thesis value or more is "loose" (rel >= 0.3, or abs >= 0.3 |thesis|)
+    _, full = reproduction
+    assert [c.item for c in full if c.status == "differs" and not c.reason] == []
+    assert Check("a", "s", 1.0, 1.0, rel=0.3).loose and not Check("a", "s", 1.0, 1.0, rel=0.2).loose
+    assert Check("a", "s", 0.1, 0.1, abs_=0.03).loose and not Check("a", "s", 1, 1, abs_=0.1).loose
+    assert any(c.loose for c in full) and not all(c.loose for c in full)
+
+
+def test_report_html_marks_reasons_loose_rows_and_chapters(reproduction, tmp_path):
+    from adaptflight.report.html import write_report
+
+    quick, _ = reproduction
+    fig = tmp_path / "f.png"
+    fig.write_bytes(b"\x89PNG\r\n\x1a\n")  # a stand-in image: only its placement is checked
+    html_path, _ = write_report(quick, tmp_path, {"Fig. 13.6: a figure": fig})
+    page = html_path.read_text()
+    for c in quick:
+        if c.status == "differs":
+            assert c.reason[:40].replace("'", "&#x27;") in page
+    assert 'class="loose"' in page
+    # the Ch. 13 figure sits inside the Ch. 13 section, before the next chapter's heading
+    ch13, ch14 = page.index("id='ch13'"), page.index("id='ch14'")
+    assert ch13 < page.index("Fig. 13.6: a figure") < ch14
+
+
+def test_cli_reproduce_table_with_monte_carlo_cells(use_cached_reproduction):
     result = CliRunner().invoke(app, ["reproduce", "--tables"])
     assert result.exit_code == 0, result.output
     assert "Table 12.4" in result.output and "erratum" in result.output

@@ -30,9 +30,18 @@ def _chromium(*args, timeout=60):
 
 
 @pytest.fixture(scope="module")
-def report(tmp_path_factory):
+def report(tmp_path_factory, reproduction):
+    # the session's one reproduction result, formatted by the real command (figures included)
+    import adaptflight.report as rep
+
+    quick, _ = reproduction
     out = tmp_path_factory.mktemp("report")
-    res = CliRunner().invoke(app, ["reproduce", "--quick", "--out", str(out)])
+    mp = pytest.MonkeyPatch()
+    mp.setattr(rep, "all_checks", lambda include_tables=False, progress=None: list(quick))
+    try:
+        res = CliRunner().invoke(app, ["reproduce", "--quick", "--out", str(out)])
+    finally:
+        mp.undo()
     assert res.exit_code == 0, res.output
     return out
 
