@@ -42,6 +42,12 @@ def _main(
     ),
 ) -> None:
     """adaptflight command line."""
+    from adaptflight._threads import blas_threads
+
+    if blas_threads():  # one process, many small matrices: BLAS threads only add contention
+        from threadpoolctl import threadpool_limits
+
+        threadpool_limits(limits=blas_threads(), user_api="blas")
 
 
 def _console(width: int = 110):

@@ -19,6 +19,7 @@ import numpy as np
 from adaptflight._lazy import control
 from adaptflight._lazy import scipy_linalg as sla
 from adaptflight._lazy import scipy_signal as signal
+from adaptflight._threads import with_limited_blas
 from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.lti._convert import as_ss, is_hurwitz, minimal_siso, spectral_abscissa
 from adaptflight.lti._l1 import IllConditionedRealisation, impulse_l1
@@ -64,6 +65,7 @@ def _check_rtol(rtol: float) -> None:
         raise ParameterError(describe("rtol", "a number in [1e-12, 0.1]", rtol))
 
 
+@with_limited_blas
 def l1_norm_info(sys: Any, *, rtol: float = 1e-6) -> L1Norm:
     """L1 norm of an LTI system with its accuracy (thesis Definition 17.1.5).
 

@@ -21,6 +21,7 @@ from importlib.metadata import version
 
 import numpy as np
 
+from adaptflight._threads import with_limited_blas
 from adaptflight.errors import DimensionError, ParameterError, ResourceLimitError, describe
 from adaptflight.lti.discrete import DelayLine, saturate
 from adaptflight.signals.events import DisturbanceStep, event_ticks
@@ -119,6 +120,7 @@ def _streams(seed, run_ids) -> list[np.random.Generator]:
     ]
 
 
+@with_limited_blas
 def simulate(
     loop: Loop,
     config: SimConfig,
