@@ -11,7 +11,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from adaptflight._lazy import scipy_linalg as sla
 from adaptflight.errors import ParameterError, describe
 from adaptflight.lti._convert import as_ss
 
@@ -52,6 +51,7 @@ def zoh_discretize(A: np.ndarray, B: np.ndarray, T: float) -> tuple[np.ndarray, 
     E = expm_batched(M * T)
     return E[..., :n, :n], E[..., :n, n:]
 
+
 # Pade(13) coefficients and the scaling threshold theta_13 (Higham 2005, SIAM J. Matrix Anal.
 # Appl. 26(4), Table 2.3 / Algorithm 2.3)
 _B13 = (
@@ -77,7 +77,7 @@ def expm_batched(A: np.ndarray) -> np.ndarray:
     with np.errstate(divide="ignore"):
         s = np.maximum(0, np.ceil(np.log2(np.where(norm1 > 0, norm1, 1.0) / _THETA13)))
     s = s.astype(int)
-    X = X / (2.0 ** s)[:, None, None]
+    X = X / (2.0**s)[:, None, None]
     b = _B13
     eye = np.broadcast_to(np.eye(n), X.shape)
     X2 = X @ X

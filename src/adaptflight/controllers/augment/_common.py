@@ -19,8 +19,6 @@ def _identity(x):
     return x
 
 
-
-
 def _predictor(A, B, L, Q, ts: float, what: str = "predictor") -> dict:
     """Validated observer/predictor of the augmented designs: ``A + L`` Hurwitz, ``P`` of
     ``(A + L)^T P + P (A + L) = -Q``, and its exact ZOH at ``ts`` (input ``I``)."""
