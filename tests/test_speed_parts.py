@@ -58,3 +58,37 @@ def test_blas_is_limited_inside_the_engine(monkeypatch):
     before = [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
     with limited_blas():  # 0: BLAS left alone
         assert [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"] == before
+
+
+@pytest.mark.parametrize("scheme", ["baseline", "mrac", "l1", "l1pwc"])
+@pytest.mark.parametrize("desired", ["self", "nominal"])
+def test_online_batch_metrics_equal_the_offline_ones(scheme, desired):
+    # issue 15, item 5: run_pitch_batch computes its metrics online (nothing logged); they equal
+    # the offline metrics of run_pitch on the same case to round-off (bound 1e-12 relative)
+    from adaptflight.scenarios import get_scenario, run_pitch, run_pitch_batch
+    from adaptflight.scenarios.pitch_designs import PitchDesign, pitch_controller
+
+    sc = get_scenario("S4").with_(desired=desired, t_end=12.0)
+    ctrl = pitch_controller(PitchDesign(scheme=scheme))
+    single = run_pitch(sc, ctrl).metrics
+    batch = run_pitch_batch(sc, ctrl, n_runs=1)
+    for k, v in single.items():
+        assert float(batch[k][0]) == pytest.approx(v, rel=1e-12, abs=1e-14), k
+
+
+def test_batch_logs_nothing(monkeypatch):
+    # the 10k-run campaign shape keeps O(n) memory: the engine is asked for no signal
+    import adaptflight.scenarios.pitch as pitch
+    from adaptflight.scenarios import get_scenario, run_pitch_batch, sample_vehicles
+
+    seen = []
+    real = pitch.simulate
+
+    def spy(loop, cfg, **kw):
+        seen.append(cfg.log)
+        return real(loop, cfg, **kw)
+
+    monkeypatch.setattr(pitch, "simulate", spy)
+    sc = get_scenario("S4").with_(t_end=8.0)
+    run_pitch_batch(sc, vehicles=sample_vehicles(np.random.default_rng(0), 50))
+    assert seen == [()]

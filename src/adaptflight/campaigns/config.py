@@ -105,12 +105,12 @@ class CampaignConfig:
         self._check_memory(base)
 
     def _check_memory(self, base: Case) -> None:
-        # one shard is one batch (Monte Carlo: disturbed runs and their twins, y and e logged);
-        # a sweep point is one full-log run of its case
+        # one shard is one batch (Monte Carlo: disturbed runs and their twins, metrics online,
+        # the engine's per-run tick arrays); a sweep point is one full-log run of its case
         sc = base.scenario
         ticks = round(float(getattr(sc, "t_end", None) or 60.0) * 100)
         if self.kind == "monte_carlo":
-            est = 2 * min(self.shard_size, self.n_runs) * ticks * 3 * 8
+            est = 2 * min(self.shard_size, self.n_runs) * ticks * 8
         else:
             est = max(case_memory_bytes(with_overrides(base, p)) for p in self.points())
         try:

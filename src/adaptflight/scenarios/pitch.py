@@ -27,7 +27,13 @@ from adaptflight.plants.quadrotor import QuadrotorParams, nominal_params, worst_
 from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
 from adaptflight.signals import DisturbanceStep, MotorLoss, PulseWave, Step
 from adaptflight.sim import CommandPath, Loop, SimConfig, SimResult, simulate
-from adaptflight.sim.metrics import disturbance_metrics, overshoot, settling_time
+from adaptflight.sim.metrics import (
+    OnlineAbsMax,
+    OnlineDisturbanceMetrics,
+    disturbance_metrics,
+    overshoot,
+    settling_time,
+)
 from adaptflight.validate import integer, number, on_grid, one_of
 
 __all__ = [
@@ -312,31 +318,37 @@ def run_pitch_batch(
     reps = 2 if twins else 1
     plant = PitchAxisPlant(params=params, **{k: np.tile(v, reps) for k, v in veh.items()})
     on = np.r_[np.ones(n), np.zeros(n)] if twins else np.ones(n)
-    cfg = SimConfig(t_end=sc.t_end, log=("y", "e"))
+    # metrics online: nothing is logged for the batch (memory O(n), not O(n * n_ticks))
+    cfg = SimConfig(t_end=sc.t_end, log=())
     cmd = CommandPath(delay_samples=sc.delay_samples)
     ref = _reference(sc)
     loop = Loop(plant=plant, controller=ctrl, reference=ref, command=cmd)
-    res = simulate(replace(loop, events=(disturbance_event(sc, params, on),)), cfg, n_runs=reps * n)
-    y = res["y"][:n, :, 0]
-    status = res.status[:n]
-    if twins:
-        y_des, ok_des, st_des = res["y"][n:, :, 0], res.ok[n:], res.status[n:]
-    else:  # one desired run serves all when the vehicle is common
+    y_des = None
+    if not twins:  # one desired run serves all when the vehicle is common
         n_des = n if veh else 1
         des = simulate(
             replace(loop, controller=nominal_ctrl), replace(cfg, log=("y",)), n_runs=n_des
         )
-        y_des = np.broadcast_to(des["y"][:, :, 0], y.shape)
+        y_des = des["y"][:, :, 0]
         ok_des = np.broadcast_to(des.ok, (n,))
         st_des = np.broadcast_to(des.status, (n,))
-    ok = res.ok[:n] & ok_des
-    met = disturbance_metrics(res.t, y, y_des, sc.t_dist, scale=180 / math.pi)
-    out = {_DIST_KEYS[k]: np.where(ok, v, np.nan) for k, v in met.items()}
-    e = res.signals.get("e")
-    out["observer_error_max_rad_s"] = (
-        np.where(ok, np.nanmax(np.abs(e[:n]), axis=(1, 2)), np.nan)
-        if e is not None
-        else np.full(n, np.nan)
+    online = (
+        OnlineDisturbanceMetrics("dist", n=n, t0=sc.t_dist, scale=180 / math.pi, desired=y_des),
+        OnlineAbsMax("obs", signal="e", n=n),
     )
+    res = simulate(
+        replace(loop, events=(disturbance_event(sc, params, on),)), cfg, n_runs=reps * n,
+        metrics=online,
+    )  # fmt: skip
+    status = res.status[:n]
+    if twins:
+        ok_des, st_des = res.ok[n:], res.status[n:]
+    ok = res.ok[:n] & ok_des
+    dist = res.metrics["dist"]
+    out = {
+        key: np.where(ok, dist[:, j], np.nan)
+        for j, key in enumerate(("reaction_time_s", "max_error_deg", "mean_error_deg"))
+    }
+    out["observer_error_max_rad_s"] = np.where(ok, res.metrics["obs"], np.nan)
     out["status"] = np.where(status != "ok", status, st_des).astype(str)
     return out

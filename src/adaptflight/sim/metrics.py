@@ -14,6 +14,8 @@ import numpy as np
 from adaptflight.errors import DimensionError, ParameterError, describe
 
 __all__ = [
+    "OnlineAbsMax",
+    "OnlineDisturbanceMetrics",
     "OnlineMeanAbs",
     "OnlinePeak",
     "average_error",
@@ -165,3 +167,80 @@ class OnlineMeanAbs:
 
     def result(self, state: dict) -> np.ndarray:
         return state["sum"] / max(state["n"], 1)
+
+
+@dataclass(frozen=True)
+class OnlineDisturbanceMetrics:
+    """:func:`disturbance_metrics` computed tick by tick, so a batch logs nothing.
+
+    Run ``i`` (``i < n``) is compared with its desired response: run ``n + i`` of the same batch
+    (``desired=None``, the undisturbed twins) or row ``i`` (or 0) of a precomputed array
+    ``desired`` ``(n_des, n_ticks)``. ``error = scale (y_desired - y)`` of ``signal[:, channel]``.
+    Result ``(n, 3)``: reaction time (s), max and average ``|error|`` (as the offline functions:
+    the first peak after ``t0``, the mean over ``[t0, t0 + window)``).
+    """
+
+    name: str
+    n: int
+    t0: float
+    window: float = 3.0
+    scale: float = 1.0
+    signal: str = "y"
+    channel: int = 0
+    desired: object = None
+
+    def init(self, n_runs: int) -> dict:
+        n = self.n
+        return {"peak": np.full(n, -1.0), "t_peak": np.full(n, np.nan), "sum": np.zeros(n),
+                "count": 0}  # fmt: skip
+
+    def update(self, state: dict, k: int, t: float, sig: dict) -> dict:
+        if not t >= self.t0 - 1e-9:
+            return state
+        y = sig[self.signal][:, self.channel]
+        n = self.n
+        if self.desired is None:
+            y_des = y[n : 2 * n]
+        else:
+            d = np.asarray(self.desired)
+            y_des = d[:, k] if d.shape[0] == n else np.broadcast_to(d[0, k], (n,))
+        v = np.abs(self.scale * (y_des - y[:n]))
+        better = v > state["peak"]
+        new = {
+            "peak": np.where(better, v, state["peak"]),
+            "t_peak": np.where(better, t, state["t_peak"]),
+            "sum": state["sum"],
+            "count": state["count"],
+        }
+        if t < self.t0 + self.window - 1e-9:
+            new["sum"] = state["sum"] + v
+            new["count"] = state["count"] + 1
+        return new
+
+    def result(self, state: dict) -> np.ndarray:
+        mean = state["sum"] / max(state["count"], 1)
+        return np.stack([state["t_peak"] - self.t0, state["peak"], mean], axis=1)
+
+
+@dataclass(frozen=True)
+class OnlineAbsMax:
+    """Running ``max |signal|`` over every channel and tick of runs ``[0, n)`` (NaN ignored)."""
+
+    name: str
+    signal: str
+    n: int
+
+    def init(self, n_runs: int) -> dict:
+        return {"peak": np.full(self.n, np.nan)}
+
+    def update(self, state: dict, k: int, t: float, sig: dict) -> dict:
+        if self.signal not in sig:
+            return state
+        v = np.abs(np.asarray(sig[self.signal])[: self.n]).reshape(self.n, -1)
+        with np.errstate(invalid="ignore"):
+            m = np.nanmax(np.where(np.isnan(v), -np.inf, v), axis=1)
+        m = np.where(np.isneginf(m), np.nan, m)
+        return {"peak": np.fmax(state["peak"], m)}
+
+    def result(self, state: dict) -> np.ndarray:
+        return state["peak"]
