@@ -499,3 +499,39 @@ def test_standalone_closed_loop_equivalence(tmp_path, key):
     assert py.status[0] == "ok" and c.status[0] == "ok"
     for k in ("x", "u"):
         assert _rel(c[k], py[k]) <= 1e-9, k
+
+
+def test_mrac_actuator_closed_loop_equivalence(tmp_path):
+    # Sec. 9.4 example (test_augment: tau = 0.05 unmeasured actuator, theta 0.5, xi 0.3; PI
+    # baseline, 1 kHz): the exported AugmentedMRACActuator in the loop equals the Python one
+    import control
+
+    from adaptflight.controllers import Augmented, AugmentedMRACActuator, LinearBaseline
+    from adaptflight.laws import AdaptiveLaw, IntervalProjection
+    from adaptflight.plants import LTIPlant
+    from adaptflight.signals import DisturbanceStep, SumOfSines
+    from adaptflight.sim import CommandPath, Loop, SimConfig, simulate
+
+    tau, rate = 0.05, 1000
+    plant = LTIPlant(A=np.array([[-0.5, 1.0], [0.0, -1 / tau]]), B=np.array([[0.0], [1 / tau]]),
+                     C=np.array([[1.0, 0.0]]), E=np.array([[1.0], [0.0]]))  # fmt: skip
+    aug = AugmentedMRACActuator(
+        A=[[-1.0]], B=[[1.0]], F=control.tf([1.0], [tau, 1.0]), ts=1 / rate,
+        theta_law=AdaptiveLaw(gamma=2.0, projection=IntervalProjection(low=-2.0, high=2.0)),
+        xi_law=AdaptiveLaw(gamma=2.0, projection=IntervalProjection(low=-1.0, high=1.0)),
+    )  # fmt: skip
+    base = LinearBaseline(R=control.tf([2.0, 2.0], [1.0, 0.0]), C=[[1.0]], ts=1 / rate)
+    ctrl = Augmented(baseline=base, adaptive=aug)
+    res = export_c(ctrl, tmp_path, name="mrac_act")
+
+    def fly(c):
+        loop = Loop(plant=plant, controller=c, reference=SumOfSines(),
+                    command=CommandPath(delay_samples=0),
+                    events=(DisturbanceStep(time=0.0, value=0.3),))  # fmt: skip
+        return simulate(loop, SimConfig(t_end=20.0, controller_rate=rate, plant_rate=rate))
+
+    py, c = fly(ctrl), fly(compiled_controller(res))
+    for k in ("x", "u", "u_a", "e"):
+        assert _rel(c[k], py[k]) <= 1e-9, k
+    est = np.concatenate([py["theta"], py["xi"]], axis=2)
+    assert _rel(c["estimates"], est) <= 1e-9
