@@ -235,6 +235,39 @@ def _law(law, N: int, pfx: str, theta: str, psi: str, ePB: str, e: str, n_e: int
     return P, "\n".join(lines), bound
 
 
+def _predictor_params(m: dict, pfx: str, what: str) -> list[Field]:
+    """The observer/predictor of the augmented schemes (``_predictor`` of the controllers)."""
+    return [
+        Field(f"{pfx}Phi", m["PhiT"].T.copy(), "exp((A + L) ts)"),
+        Field(f"{pfx}Gam", m["GamT"].T.copy(), f"ZOH input matrix of the {what}"),
+        Field(f"{pfx}B", m["B"][:, 0].copy(), "B"),
+        Field(f"{pfx}L", m["L"].copy(), f"{what} gain L"),
+        Field(f"{pfx}PB", m["PB"][:, 0].copy(), "P B"),
+    ]
+
+
+def _predictor_pre(pfx: str, n: int, scale: str = "") -> str:
+    """x_hat(0) = x(0), ``e = x_hat - x``, ``ePB = e^T P B`` (times ``scale``)."""
+    return f"""
+  for (i = 0; i < {n}; ++i) xh0[i] = S->{pfx}started[0] ? S->{pfx}xh[i] : x[i];
+  for (i = 0; i < {n}; ++i) e[i] = xh0[i] - x[i];
+  ePB = af_dot({n}, e, P->{pfx}PB){scale};"""
+
+
+def _predictor_post(pfx: str, n: int, drive: str) -> str:
+    """``x_hat+ = Phi x_hat + Gam (B drive - L x)`` (exact ZOH), then the outputs."""
+    return f"""
+  af_mv({n}, {n}, P->{pfx}L, x, t1);
+  for (i = 0; i < {n}; ++i) drive[i] = ({drive}) * P->{pfx}B[i] - t1[i];
+  af_mv({n}, {n}, P->{pfx}Phi, xh0, t1);
+  af_mv({n}, {n}, P->{pfx}Gam, drive, t2);
+  for (i = 0; i < {n}; ++i) S->{pfx}xh[i] = t1[i] + t2[i];
+  S->{pfx}started[0] = 1;
+  ua[0] = ua0;
+  for (i = 0; i < {n}; ++i) {{ err[i] = e[i]; xh[i] = xh0[i]; }}
+"""
+
+
 # -- components -------------------------------------------------------------------------------
 
 
@@ -248,12 +281,7 @@ def _mrac(ctrl, pfx: str) -> Block:
     b = Block("AugmentedMRAC", pfx, n_in=1, n_x=n, n_out=1, n_est=N + 1)
     b.equations = "Eq. (9.5)-(9.10), laws (9.45)/(9.46)"
     b.est_names = [f"theta[{i}]" for i in range(N)] + ["lambda"]
-    b.params = [
-        Field(f"{pfx}Phi", m["PhiT"].T.copy(), "exp((A + L) ts)"),
-        Field(f"{pfx}Gam", m["GamT"].T.copy(), "ZOH input matrix of the observer"),
-        Field(f"{pfx}B", m["B"][:, 0].copy(), "B"),
-        Field(f"{pfx}L", m["L"].copy(), "observer gain L"),
-        Field(f"{pfx}PB", m["PB"][:, 0].copy(), "P B"),
+    b.params = _predictor_params(m, pfx, "observer") + [
         Field(f"{pfx}M", M, "regressor psi(x) = M x + c"),
         Field(f"{pfx}c", c, "regressor offset"),
         Field(f"{pfx}sgn", np.array([float(ctrl.lambda_sign)]), "lambda_sign"),
@@ -272,10 +300,7 @@ def _mrac(ctrl, pfx: str) -> Block:
     b_lam = cl.replace("{off}", str(N)) or f"onb[{N}] = 0;"
     b.code = f"""
   real e[{n}], xh0[{n}], psi[{N}], ubv[1], drive[{n}], t1[{n}], t2[{n}], ePB, ua0;
-  int i;
-  for (i = 0; i < {n}; ++i) xh0[i] = S->{pfx}started[0] ? S->{pfx}xh[i] : x[i];
-  for (i = 0; i < {n}; ++i) e[i] = xh0[i] - x[i];
-  ePB = af_dot({n}, e, P->{pfx}PB) * P->{pfx}sgn[0];
+  int i;{_predictor_pre(pfx, n, f" * P->{pfx}sgn[0]")}
   af_mv({N}, {n}, P->{pfx}M, x, psi);
   for (i = 0; i < {N}; ++i) psi[i] = psi[i] + P->{pfx}c[i];
   ua0 = -S->{pfx}lam[0] * ub[0] - af_dot({N}, psi, S->{pfx}th);
@@ -285,16 +310,7 @@ def _mrac(ctrl, pfx: str) -> Block:
   {b_theta}
   {b_lam}
 {bt}
-{bl}
-  af_mv({n}, {n}, P->{pfx}L, x, t1);
-  for (i = 0; i < {n}; ++i) drive[i] = ub[0] * P->{pfx}B[i] - t1[i];
-  af_mv({n}, {n}, P->{pfx}Phi, xh0, t1);
-  af_mv({n}, {n}, P->{pfx}Gam, drive, t2);
-  for (i = 0; i < {n}; ++i) S->{pfx}xh[i] = t1[i] + t2[i];
-  S->{pfx}started[0] = 1;
-  ua[0] = ua0;
-  for (i = 0; i < {n}; ++i) {{ err[i] = e[i]; xh[i] = xh0[i]; }}
-"""
+{bl}{_predictor_post(pfx, n, "ub[0]")}"""
     return b
 
 
@@ -312,12 +328,7 @@ def _l1(ctrl, pfx: str) -> Block:
     b.equations = "Eq. (10.6)-(10.12) (predictor, filter, element-wise projected laws)"
     b.est_names = ["omega", "lambda"] + [f"theta[{i}]" for i in range(n)] + ["sigma"]
     nd = m["DphiT"].shape[0]
-    b.params = [
-        Field(f"{pfx}Phi", m["PhiT"].T.copy(), "exp((A + L) ts)"),
-        Field(f"{pfx}Gam", m["GamT"].T.copy(), "ZOH input matrix of the predictor"),
-        Field(f"{pfx}B", m["B"][:, 0].copy(), "B"),
-        Field(f"{pfx}L", m["L"].copy(), "predictor gain L"),
-        Field(f"{pfx}PB", m["PB"][:, 0].copy(), "P B"),
+    b.params = _predictor_params(m, pfx, "predictor") + [
         Field(f"{pfx}K", np.array([ctrl.K]), "filter gain K"),
         Field(f"{pfx}a", np.array([m["a"]]), "exp(-K ts) (mode C)"),
         Field(f"{pfx}Dphi", m["DphiT"].T.copy(), "ZOH of D(s): state matrix"),
@@ -346,10 +357,7 @@ def _l1(ctrl, pfx: str) -> Block:
     S->{pfx}ua[0] = P->{pfx}a[0] * ua0 + (R_(1.0) - P->{pfx}a[0]) * v; }}"""
     b.code = f"""
   real e[{n}], xh0[{n}], reg[{N}], p0[{N}], drive[{n}], t1[{n}], t2[{n}], ePB, eta, ua0;
-  int i;
-  for (i = 0; i < {n}; ++i) xh0[i] = S->{pfx}started[0] ? S->{pfx}xh[i] : x[i];
-  for (i = 0; i < {n}; ++i) e[i] = xh0[i] - x[i];
-  ePB = af_dot({n}, e, P->{pfx}PB);
+  int i;{_predictor_pre(pfx, n)}
   ua0 = S->{pfx}ua[0];
   reg[0] = ua0; reg[1] = ub[0];
   for (i = 0; i < {n}; ++i) reg[2 + i] = x[i];
@@ -359,16 +367,7 @@ def _l1(ctrl, pfx: str) -> Block:
   for (i = 0; i < {N}; ++i) est[i] = p0[i];
   {b_p}
 {code_law}
-{filt}
-  af_mv({n}, {n}, P->{pfx}L, x, t1);
-  for (i = 0; i < {n}; ++i) drive[i] = (ub[0] + eta) * P->{pfx}B[i] - t1[i];
-  af_mv({n}, {n}, P->{pfx}Phi, xh0, t1);
-  af_mv({n}, {n}, P->{pfx}Gam, drive, t2);
-  for (i = 0; i < {n}; ++i) S->{pfx}xh[i] = t1[i] + t2[i];
-  S->{pfx}started[0] = 1;
-  ua[0] = ua0;
-  for (i = 0; i < {n}; ++i) {{ err[i] = e[i]; xh[i] = xh0[i]; }}
-"""
+{filt}{_predictor_post(pfx, n, "ub[0] + eta")}"""
     return b
 
 
@@ -457,12 +456,7 @@ def _mrac_actuator(ctrl, pfx: str) -> Block:
     b.equations = "Eq. (9.27)-(9.33) (observer on F(s) u_b, xi_hat)"
     b.est_names = [f"theta[{i}]" for i in range(N)] + ["xi"]
     fp, fs, fcode = _lti_fields(f"{pfx}F_", F, "nominal actuator F(s)")
-    b.params = [
-        Field(f"{pfx}Phi", m["PhiT"].T.copy(), "exp((A + L) ts)"),
-        Field(f"{pfx}Gam", m["GamT"].T.copy(), "ZOH input matrix of the observer"),
-        Field(f"{pfx}B", m["B"][:, 0].copy(), "B"),
-        Field(f"{pfx}L", m["L"].copy(), "observer gain L"),
-        Field(f"{pfx}PB", m["PB"][:, 0].copy(), "P B"),
+    b.params = _predictor_params(m, pfx, "observer") + [
         Field(f"{pfx}M", M, "regressor psi(x) = M x + c"),
         Field(f"{pfx}c", c, "regressor offset"),
         *fp,
@@ -484,10 +478,7 @@ def _mrac_actuator(ctrl, pfx: str) -> Block:
   int i;
   uin = ub[0];
   {fcode}
-  Fb = yout;
-  for (i = 0; i < {n}; ++i) xh0[i] = S->{pfx}started[0] ? S->{pfx}xh[i] : x[i];
-  for (i = 0; i < {n}; ++i) e[i] = xh0[i] - x[i];
-  ePB = af_dot({n}, e, P->{pfx}PB);
+  Fb = yout;{_predictor_pre(pfx, n)}
   af_mv({N}, {n}, P->{pfx}M, x, psi);
   for (i = 0; i < {N}; ++i) psi[i] = psi[i] + P->{pfx}c[i];
   ua0 = -af_dot({N}, psi, S->{pfx}th) - S->{pfx}xi[0];
@@ -497,16 +488,7 @@ def _mrac_actuator(ctrl, pfx: str) -> Block:
   {b_theta}
   {b_xi}
 {bt}
-{bx}
-  af_mv({n}, {n}, P->{pfx}L, x, t1);
-  for (i = 0; i < {n}; ++i) drive[i] = Fb * P->{pfx}B[i] - t1[i];
-  af_mv({n}, {n}, P->{pfx}Phi, xh0, t1);
-  af_mv({n}, {n}, P->{pfx}Gam, drive, t2);
-  for (i = 0; i < {n}; ++i) S->{pfx}xh[i] = t1[i] + t2[i];
-  S->{pfx}started[0] = 1;
-  ua[0] = ua0;
-  for (i = 0; i < {n}; ++i) {{ err[i] = e[i]; xh[i] = xh0[i]; }}
-"""
+{bx}{_predictor_post(pfx, n, "Fb")}"""
     return b
 
 

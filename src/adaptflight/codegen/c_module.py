@@ -250,6 +250,46 @@ static real af_norm(int n, const real *a) { return AF_SQRT(af_dot(n, a, a)); }
 }
 
 
+def _fields(fs, N: str) -> str:
+    """Members of a parameter or state struct."""
+    return "\n".join(
+        f"  {'int' if f.integer else f'{N}_real'} {f.name}[{max(f.size, 1)}]; /* {f.doc} */"
+        for f in fs
+    )
+
+
+def _prologue(N: str, real: str) -> str:
+    """The include guard and the real type (float by default when exported so)."""
+    float_default = (
+        "/* exported as float: -DADAPTFLIGHT_DOUBLE builds the double variant */\n"
+        "#ifndef ADAPTFLIGHT_DOUBLE\n#ifndef ADAPTFLIGHT_FLOAT\n#define ADAPTFLIGHT_FLOAT 1\n"
+        "#endif\n#endif\n\n"
+        if real == "float"
+        else ""
+    )
+    U = N.upper()
+    return (
+        f"#ifndef {U}_H\n#define {U}_H\n\n#include <stddef.h>\n\n{float_default}"
+        f"#ifdef ADAPTFLIGHT_FLOAT\ntypedef float {N}_real;\n#else\ntypedef double {N}_real;\n"
+        "#endif\n"
+    )
+
+
+def _tables(params, state) -> tuple[str, str]:
+    """Initialisers of the parameter struct and of the initial state."""
+    pinit = ",\n".join(f"  /* {f.name} */ {_array(f.values, f.integer)}" for f in params)
+    sinit = ",\n".join(f"  /* {f.name} */ {_array(f.values, f.integer)}" for f in state)
+    return pinit, sinit
+
+
+def _used_helpers(code: str) -> str:
+    """The runtime helpers ``code`` calls (an unused static function is a warning)."""
+    used = {k for k in ("af_mv", "af_dot", "af_norm") if f"{k}(" in code}
+    if "af_norm" in used:
+        used.add("af_dot")
+    return "".join(_HELPERS[k] for k in ("af_mv", "af_dot", "af_norm") if k in used)
+
+
 def render(aug: Augmentation, name: str, real: str = "double") -> tuple[str, str]:
     """``(header, source)`` of the C module ``name``."""
     if real not in ("double", "float"):
@@ -276,33 +316,8 @@ def render(aug: Augmentation, name: str, real: str = "double") -> tuple[str, str
  *         the design rate, 4 state not finite: then u = u_b, u_a = 0, state unchanged).
  * Generated file: do not edit; regenerate with `adaptflight export`.
  */"""
-    float_default = (
-        "/* exported as float: -DADAPTFLIGHT_DOUBLE builds the double variant */\n"
-        "#ifndef ADAPTFLIGHT_DOUBLE\n#ifndef ADAPTFLIGHT_FLOAT\n#define ADAPTFLIGHT_FLOAT 1\n"
-        "#endif\n#endif\n\n"
-        if real == "float"
-        else ""
-    )
-    pfields = "\n".join(
-        f"  {'int' if f.integer else f'{N}_real'} {f.name}[{max(f.size, 1)}]; /* {f.doc} */"
-        for f in params
-    )
-    sfields = "\n".join(
-        f"  {'int' if f.integer else f'{N}_real'} {f.name}[{max(f.size, 1)}]; /* {f.doc} */"
-        for f in state
-    )
     header = f"""{head}
-#ifndef {U}_H
-#define {U}_H
-
-#include <stddef.h>
-
-{float_default}#ifdef ADAPTFLIGHT_FLOAT
-typedef float {N}_real;
-#else
-typedef double {N}_real;
-#endif
-
+{_prologue(N, real)}
 #define {U}_N_UB {aug.n_ub}
 #define {U}_N_UA {aug.n_ua}
 #define {U}_N_X {aug.n_x}
@@ -313,12 +328,12 @@ typedef double {N}_real;
 
 /* the design's numbers (const: nothing of it changes in flight) */
 typedef struct {{
-{pfields}
+{_fields(params, N)}
 }} {N}_params;
 
 /* everything that changes: one struct per instance */
 typedef struct {{
-{sfields}
+{_fields(state, N)}
 }} {N}_state;
 
 typedef struct {{
@@ -353,8 +368,7 @@ int {N}_step_flat(void *state, const {N}_real *u_b, const {N}_real *x, {N}_real 
 
 #endif /* {U}_H */
 """
-    pinit = ",\n".join(f"  /* {f.name} */ {_array(f.values, f.integer)}" for f in params)
-    sinit = ",\n".join(f"  /* {f.name} */ {_array(f.values, f.integer)}" for f in state)
+    pinit, sinit = _tables(params, state)
     real_state = [f for f in state if not f.integer]
     finite_checks = (
         " &&\n      ".join(f"af_all_finite({max(f.size, 1)}, w.{f.name})" for f in real_state)
@@ -379,11 +393,7 @@ int {N}_step_flat(void *state, const {N}_real *u_b, const {N}_real *x, {N}_real 
         off_est += b.n_est
     parts_code = "\n".join(parts)
     ch = ", ".join(str(c) for c in aug.channels)
-    body = "".join(b.code for b in aug.blocks)
-    used = [k for k in ("af_mv", "af_dot", "af_norm") if f"{k}(" in body]
-    if "af_norm" in used and "af_dot" not in used:
-        used.insert(1, "af_dot")
-    helpers = "".join(_HELPERS[k] for k in ("af_mv", "af_dot", "af_norm") if k in used)
+    helpers = _used_helpers("".join(b.code for b in aug.blocks))
     actuator = ""
     if aug.actuator is not None:
         d = int(aug.actuator.delay_samples)
@@ -511,42 +521,19 @@ def _render_standalone(aug: Augmentation, name: str, real: str) -> tuple[str, st
  *         (1 input not finite, 2 dt off the design rate, 4 state not finite: then u = 0 and
  *         the state is unchanged). Generated file: do not edit.
  */"""
-    float_default = (
-        "#ifndef ADAPTFLIGHT_DOUBLE\n#ifndef ADAPTFLIGHT_FLOAT\n#define ADAPTFLIGHT_FLOAT 1\n"
-        "#endif\n#endif\n\n"
-        if real == "float"
-        else ""
-    )
-
-    def fields(fs):
-        return "\n".join(
-            f"  {'int' if f.integer else f'{N}_real'} {f.name}[{max(f.size, 1)}]; /* {f.doc} */"
-            for f in fs
-        )
-
     header = f"""{head}
-#ifndef {U}_H
-#define {U}_H
-
-#include <stddef.h>
-
-{float_default}#ifdef ADAPTFLIGHT_FLOAT
-typedef float {N}_real;
-#else
-typedef double {N}_real;
-#endif
-
+{_prologue(N, real)}
 #define {U}_N_R {nr}
 #define {U}_N_U {nu}
 #define {U}_N_X {nx}
 #define {U}_N_EST {ne}
 
 typedef struct {{
-{fields(params)}
+{_fields(params, N)}
 }} {N}_params;
 
 typedef struct {{
-{fields(state)}
+{_fields(state, N)}
 }} {N}_state;
 
 typedef struct {{
@@ -578,15 +565,11 @@ int {N}_step_flat(void *state, const {N}_real *r, const {N}_real *x, {N}_real dt
 
 #endif /* {U}_H */
 """
-    pinit = ",\n".join(f"  /* {f.name} */ {_array(f.values, f.integer)}" for f in params)
-    sinit = ",\n".join(f"  /* {f.name} */ {_array(f.values, f.integer)}" for f in state)
+    pinit, sinit = _tables(params, state)
     finite = " &&\n      ".join(
         f"af_all_finite({max(f.size, 1)}, w.{f.name})" for f in state if not f.integer
     )
-    used = [k for k in ("af_mv", "af_dot", "af_norm") if f"{k}(" in b.code]
-    if "af_norm" in used and "af_dot" not in used:
-        used.append("af_dot")
-    helpers = "".join(_HELPERS[k] for k in ("af_mv", "af_dot", "af_norm") if k in used)
+    helpers = _used_helpers(b.code)
     source = f"""{head}
 #include <math.h>
 #include <string.h>
