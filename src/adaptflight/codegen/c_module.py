@@ -275,6 +275,17 @@ def _prologue(N: str, real: str) -> str:
     )
 
 
+def _structs(params, state, N: str) -> str:
+    """The parameter struct (const: nothing of it changes in flight) and the state struct
+    (everything that changes: one per instance)."""
+    return (
+        "/* the design's numbers (const: nothing of it changes in flight) */\n"
+        f"typedef struct {{\n{_fields(params, N)}\n}} {N}_params;\n\n"
+        "/* everything that changes: one struct per instance */\n"
+        f"typedef struct {{\n{_fields(state, N)}\n}} {N}_state;\n"
+    )
+
+
 def _tables(params, state) -> tuple[str, str]:
     """Initialisers of the parameter struct and of the initial state."""
     pinit = ",\n".join(f"  /* {f.name} */ {_array(f.values, f.integer)}" for f in params)
@@ -326,16 +337,7 @@ def render(aug: Augmentation, name: str, real: str = "double") -> tuple[str, str
 #define {U}_FAULT_RATE {FAULT_RATE}
 #define {U}_FAULT_STATE {FAULT_STATE}
 
-/* the design's numbers (const: nothing of it changes in flight) */
-typedef struct {{
-{_fields(params, N)}
-}} {N}_params;
-
-/* everything that changes: one struct per instance */
-typedef struct {{
-{_fields(state, N)}
-}} {N}_state;
-
+{_structs(params, state, N)}
 typedef struct {{
   {N}_real u_b[{aug.n_ub}];
   {N}_real x[{aug.n_x}];
@@ -528,14 +530,7 @@ def _render_standalone(aug: Augmentation, name: str, real: str) -> tuple[str, st
 #define {U}_N_X {nx}
 #define {U}_N_EST {ne}
 
-typedef struct {{
-{_fields(params, N)}
-}} {N}_params;
-
-typedef struct {{
-{_fields(state, N)}
-}} {N}_state;
-
+{_structs(params, state, N)}
 typedef struct {{
   {N}_real r[{nr}];
   {N}_real x[{nx}];
