@@ -465,6 +465,43 @@ def figures(
 
 @app.command()
 @user_errors
+def tune(
+    file: str = typer.Argument(..., help="Tuning file (TOML): case, space, objective, ..."),
+    json_out: bool = typer.Option(False, "--json", help="Machine-readable output."),
+):
+    """Tune design fields (gains, L, K, ...) of a pitch case with a constrained optimiser
+    (Optuna TPE, batched simulations); the sampled law's stability is always a constraint, and a
+    study with `storage` resumes where it stopped."""
+    from pathlib import Path
+
+    from adaptflight.scenarios.pitch_tuning import load_tune_file, run_tune
+
+    cfg = load_tune_file(file)
+    res = run_tune(cfg, progress=not json_out, base_dir=Path(file).parent)
+    doc = {
+        "case": cfg.case,
+        "objective": cfg.objective,
+        "evaluations": res.n_evaluations,
+        "feasible": int(res.feasible.sum()),
+        "best": res.best,
+        "best_value": res.best_value if res.best_index >= 0 else None,
+        "best_metrics": {k: float(v[res.best_index]) for k, v in res.metrics.items()}
+        if res.best_index >= 0 else {},
+    }  # fmt: skip
+    if json_out:
+        typer.echo(dumps(doc))
+        return
+    if res.best_index < 0:
+        typer.echo(f"{cfg.case}: no feasible point in {res.n_evaluations} evaluations")
+        return
+    typer.echo(f"{cfg.case}: best {cfg.objective} = {res.best_value:.4g} after "
+               f"{res.n_evaluations} evaluations ({doc['feasible']} feasible)")  # fmt: skip
+    for k, v in res.best.items():
+        typer.echo(f"  {k} = {v:.6g}")
+
+
+@app.command()
+@user_errors
 def export(
     scenario: str = typer.Argument(..., help=_SCENARIO_HELP),
     out: str = typer.Option(..., "--out", help="Directory for the C module and its files."),

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["DesignCheck", "LawCheck", "check_design", "tick_spectral_radius"]
+__all__ = ["DesignCheck", "LawCheck", "check_design", "sampled_radius", "tick_spectral_radius"]
 
 
 def tick_spectral_radius(Phi, GamB, PB, ts: float, gain: float) -> float:
@@ -165,3 +165,19 @@ def check_design(controller) -> DesignCheck:
                 )  # fmt: skip
             )
     return DesignCheck(tuple(out))
+
+
+def sampled_radius(controller) -> float:
+    """The largest per-tick spectral radius over the constant-regressor channels (no bisection:
+    the cheap form of :func:`check_design` for tuning constraints; < 1 is stable). ``0`` when
+    there is no such channel."""
+    from adaptflight.controllers import Augmented, AxisWise
+
+    part = controller.adaptive if isinstance(controller, Augmented) else controller
+    parts = list(part.parts) if isinstance(part, AxisWise) else [part]
+    rho = 0.0
+    for p in parts:
+        for _channel, gain, pred in _channels(p, ""):
+            Phi, GamB, PB = pred(float(p.ts))
+            rho = max(rho, tick_spectral_radius(Phi, GamB, PB, float(p.ts), gain))
+    return rho

@@ -18,7 +18,7 @@ import numpy as np
 
 from adaptflight.errors import ParameterError, describe
 
-__all__ = ["GridSearchResult", "grid_search"]
+__all__ = ["Dimension", "GridSearchResult", "OptimizeResult", "grid_search", "optimize"]
 
 _OPS = {"<=": np.less_equal, ">=": np.greater_equal, "<": np.less, ">": np.greater}
 
@@ -156,3 +156,192 @@ def grid_search(
     else:
         best = -1
     return GridSearchResult(points, metrics, feasible, best, objective)
+
+
+# -- constrained optimisation (issue 13, item 4) -------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Dimension:
+    """One design field to tune: ``low``/``high`` bounds, log-uniform or linear, or integer."""
+
+    name: str
+    low: float
+    high: float
+    log: bool = False
+    integer: bool = False
+
+    def __post_init__(self):
+        for k in ("low", "high"):
+            v = getattr(self, k)
+            if not (isinstance(v, int | float) and not isinstance(v, bool) and np.isfinite(v)):
+                raise ParameterError(describe(f"space.{self.name}.{k}", "a finite number", v))
+        if not self.low < self.high:
+            raise ParameterError(
+                describe(f"space.{self.name}", "low < high", (self.low, self.high))
+            )
+        if self.log and self.low <= 0:
+            raise ParameterError(describe(f"space.{self.name}.low", "> 0 for log", self.low))
+        if self.log and self.integer:
+            raise ParameterError(describe(f"space.{self.name}", "log or integer, not both", self))
+
+
+@dataclass(frozen=True)
+class OptimizeResult:
+    """Outcome of :func:`optimize`: every evaluated point and its metrics, the best feasible
+    one, and how many points were simulated."""
+
+    points: dict
+    metrics: dict
+    feasible: np.ndarray
+    best_index: int
+    objective: str
+
+    @property
+    def n_evaluations(self) -> int:
+        return int(self.feasible.size)
+
+    @property
+    def best(self) -> dict[str, float]:
+        if self.best_index < 0:
+            return {}
+        return {k: float(v[self.best_index]) for k, v in self.points.items()}
+
+    @property
+    def best_value(self) -> float:
+        if self.best_index < 0:
+            return float("nan")
+        return float(self.metrics[self.objective][self.best_index])
+
+
+def _violations(metrics: dict, cons: dict, i: int) -> list[float]:
+    """Optuna's convention: one value per constraint, feasible when <= 0."""
+    out = []
+    for k, (op, bound) in cons.items():
+        v = float(metrics[k][i])
+        if not np.isfinite(v):
+            out.append(1e30)
+        elif op[0] == "<":
+            out.append(v - bound)
+        else:
+            out.append(bound - v)
+    return out
+
+
+def optimize(
+    evaluate: Callable[[dict], Mapping[str, np.ndarray]],
+    space: list[Dimension],
+    objective: str,
+    *,
+    maximize: bool = False,
+    constraints: Mapping[str, tuple[str, float]] | None = None,
+    n_trials: int = 400,
+    batch: int = 50,
+    seed: int = 0,
+    storage: str | None = None,
+    study_name: str = "adaptflight",
+    progress: bool = False,
+) -> OptimizeResult:
+    """Constrained optimisation of design fields with Optuna's TPE sampler, in batches.
+
+    Optuna is chosen for its ask-and-tell interface (a batch of points is asked, simulated as
+    *one* engine batch, then told), its feasibility-aware TPE (``Trial.set_constraint``: a point
+    that breaks a hard constraint never becomes the incumbent) and its RDB storage, which makes a
+    study resumable (``storage="sqlite:///tune.db"``: a rerun continues with the points already
+    told). CMA-ES has no native constraints; scipy's differential evolution no resume.
+
+    Parameters
+    ----------
+    evaluate : callable
+        As for :func:`grid_search`: ``{name: (n,)} -> {metric: (n,)}``, one batch; a failed run
+        or an invalid design gives ``nan``/``inf``.
+    space : list of Dimension
+    objective : str
+    maximize : bool
+    constraints : mapping of str -> (op, bound), optional
+        Hard constraints on metrics the evaluator returns (``<=``, ``>=``, ``<``, ``>``).
+    n_trials : int
+        Total simulated points (the study's size, points already stored included).
+    batch : int
+        Points asked and simulated together.
+    seed : int
+        Sampler seed (the study is reproducible for a given seed and batch).
+    storage : str, optional
+        Optuna storage URL; with it the study is resumed if it exists.
+    """
+    import optuna
+
+    cons = dict(constraints or {})
+    for k, (op, _b) in cons.items():
+        if op not in _OPS:
+            raise ParameterError(describe(f"constraints[{k!r}]", f"an op in {sorted(_OPS)}", op))
+    if not space:
+        raise ParameterError(describe("space", "at least one dimension", space))
+    for name, v in (("n_trials", n_trials), ("batch", batch)):
+        if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
+            raise ParameterError(describe(name, "an integer >= 1", v))
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    sampler = optuna.samplers.TPESampler(seed=seed, n_startup_trials=min(batch, 20))
+    study = optuna.create_study(
+        study_name=study_name, storage=storage, load_if_exists=storage is not None,
+        direction="maximize" if maximize else "minimize", sampler=sampler,
+    )  # fmt: skip
+    bar = task = None
+    done = len(study.get_trials(states=(optuna.trial.TrialState.COMPLETE,)))
+    if progress:
+        from rich.console import Console
+        from rich.progress import Progress
+
+        bar = Progress(transient=True, console=Console(stderr=True))
+        task = bar.add_task("tune", total=n_trials, completed=done)
+        bar.start()
+    try:
+        while done < n_trials:
+            k = min(batch, n_trials - done)
+            trials = [study.ask() for _ in range(k)]
+            pts = {
+                d.name: np.array([
+                    t.suggest_int(d.name, int(d.low), int(d.high)) if d.integer
+                    else t.suggest_float(d.name, d.low, d.high, log=d.log)
+                    for t in trials
+                ], float)
+                for d in space
+            }  # fmt: skip
+            met = {m: np.asarray(v, float) for m, v in evaluate(pts).items()}
+            if objective not in met:
+                raise ParameterError(describe("objective", f"one of {sorted(met)}", objective))
+            for i, t in enumerate(trials):
+                val = float(met[objective][i])
+                for name, v in zip(cons, _violations(met, cons, i), strict=True):
+                    t.set_constraint(name, float(v))
+                for m, v in met.items():
+                    t.set_user_attr(f"m:{m}", float(v[i]))
+                bad = not np.isfinite(val)
+                study.tell(t, (-1e30 if maximize else 1e30) if bad else val)
+            done += k
+            if bar is not None:
+                bar.update(task, completed=done)
+    finally:
+        if bar is not None:
+            bar.stop()
+    return _result(study, space, objective, maximize, cons)
+
+
+def _result(study, space, objective, maximize, cons) -> OptimizeResult:
+    import optuna
+
+    ts = study.get_trials(states=(optuna.trial.TrialState.COMPLETE,))
+    points = {d.name: np.array([t.params[d.name] for t in ts], float) for d in space}
+    names = sorted({k[2:] for t in ts for k in t.user_attrs if k.startswith("m:")})
+    metrics = {m: np.array([t.user_attrs.get(f"m:{m}", np.nan) for t in ts]) for m in names}
+    obj = metrics.get(objective, np.full(len(ts), np.nan))
+    feasible = np.isfinite(obj)
+    for k, (op, bound) in cons.items():
+        feasible &= _OPS[op](np.nan_to_num(metrics[k], nan=np.inf if op[0] == "<" else -np.inf),
+                             bound)  # fmt: skip
+    if feasible.any():
+        score = np.where(feasible, -obj if maximize else obj, np.inf)
+        best = int(np.argmin(score))
+    else:
+        best = -1
+    return OptimizeResult(points, metrics, feasible, best, objective)

@@ -14,6 +14,7 @@ through ``AdaptiveLaw.run_gamma``):
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -26,7 +27,17 @@ from adaptflight.scenarios.registry import get_scenario
 from adaptflight.signals import Step
 from adaptflight.sim import Loop, SimConfig
 
-__all__ = ["GAIN_AXES", "delay_margin_evaluator", "disturbance_evaluator", "thesis_gain_axes"]
+__all__ = [
+    "DESIGN_FIELDS",
+    "GAIN_AXES",
+    "TuneConfig",
+    "load_tune_file",
+    "run_tune",
+    "delay_margin_evaluator",
+    "design_evaluator",
+    "disturbance_evaluator",
+    "thesis_gain_axes",
+]
 
 #: Gain names of each scheme, in :class:`PitchDesign` order.
 GAIN_AXES = {"mrac": ("g1", "g2", "g3", "g4"), "l1": ("g1", "g2", "g3", "g4", "g5")}
@@ -108,3 +119,196 @@ def delay_margin_evaluator(
         return {"tdm_s": margin}
 
     return evaluate
+
+
+#: Design fields a tuner may set besides the gains (one simulation batch per distinct value).
+DESIGN_FIELDS = ("L", "K", "sigma_bound", "eps")
+
+
+def design_evaluator(scenario: str = "S4", scheme: str = "mrac", base=None):
+    """Evaluator of any pitch design fields for :func:`~adaptflight.analysis.tuning.optimize`.
+
+    Points may set the gains (``g1``.. of :data:`GAIN_AXES`, per run: one batch) and the fields
+    of :data:`DESIGN_FIELDS` (one batch per distinct combination). Metrics: ``e_inf`` (sup |e|,
+    rad/s), ``max_error_deg`` (S3/S4 with the nominal cascade's response as the desired one)
+    and ``sampled_radius`` (the largest per-tick spectral radius of the sampled law's
+    constant-regressor channels; < 1 is stable). An invalid design (e.g. ``A + L`` not Hurwitz)
+    gets ``inf`` everywhere.
+    """
+    from adaptflight.analysis.sampled import sampled_radius
+
+    sc = get_scenario(scenario)
+    if getattr(sc, "disturbance", None) not in ("load", "loss"):
+        raise ParameterError(
+            describe("scenario", "a pitch disturbance scenario (S3, S4)", scenario)
+        )
+    sc = sc.with_(desired="nominal")
+    gains = GAIN_AXES.get(scheme, ())
+    base_design = (base or PitchDesign(scheme=scheme)).with_(scheme=scheme)
+
+    def evaluate(points: dict) -> dict[str, np.ndarray]:
+        unknown = sorted(set(points) - set(gains) - set(DESIGN_FIELDS))
+        if unknown:
+            raise ParameterError(
+                describe("points", f"fields among {[*gains, *DESIGN_FIELDS]}", unknown)
+            )
+        n = int(np.size(next(iter(points.values()))))
+        out = {k: np.full(n, np.inf) for k in ("e_inf", "max_error_deg", "sampled_radius")}
+        fields = [k for k in DESIGN_FIELDS if k in points]
+        keys = [tuple(float(points[k][i]) for k in fields) for i in range(n)]
+        default = base_design.gammas or (
+            (1.0, 1.0, 1.0, 5.0) if scheme == "mrac" else (1.0, 1.0, 1.0, 1.0, 500.0)
+        )
+        for key in sorted(set(keys)):
+            idx = np.array([i for i in range(n) if keys[i] == key])
+            g = tuple(
+                np.asarray(points[name], float)[idx] if name in points
+                else np.full(idx.size, float(default[j]))
+                for j, name in enumerate(gains)
+            )  # fmt: skip
+            try:
+                d = base_design.with_(**dict(zip(fields, key, strict=True)), gammas=g or None)
+                ctrl = pitch_controller(d, prefilter=sc.prefilter, u_sat=sc.u_sat)
+            except ParameterError:
+                continue  # an invalid design point: inf (infeasible)
+            met = run_pitch_batch(sc, ctrl, n_runs=idx.size)
+            ok = met["status"] == "ok"
+            out["e_inf"][idx] = np.where(ok, met["observer_error_max_rad_s"], np.inf)
+            out["max_error_deg"][idx] = np.where(ok, met["max_error_deg"], np.inf)
+            for j, i in enumerate(idx):
+                single = d.with_(gammas=tuple(float(gg[j]) for gg in g) or None)
+                out["sampled_radius"][i] = sampled_radius(
+                    pitch_controller(single, prefilter=sc.prefilter, u_sat=sc.u_sat)
+                )
+        return out
+
+    return evaluate
+
+
+# -- tuning files (adaptflight tune FILE.toml) -------------------------------------------------
+
+_TUNE_KEYS = {"case", "objective", "maximize", "trials", "batch", "seed", "storage", "space",
+              "constraints", "description"}  # fmt: skip
+_METRICS = ("e_inf", "max_error_deg", "sampled_radius")
+
+
+@dataclass(frozen=True)
+class TuneConfig:
+    """A validated tuning file (see ``docs/guide.md``); the sampled-law stability constraint
+    ``sampled_radius < 1`` is always added."""
+
+    case: str
+    space: tuple
+    objective: str = "e_inf"
+    maximize: bool = False
+    trials: int = 200
+    batch: int = 50
+    seed: int = 0
+    storage: str | None = None
+    constraints: tuple = ()
+
+    @property
+    def scheme_and_scenario(self) -> tuple[str, str]:
+        from adaptflight.scenarios.cases import get_case
+
+        c = get_case(self.case)
+        return c.design.scheme, c.scenario.name
+
+
+def load_tune_file(path) -> TuneConfig:
+    """Read and validate a tuning file; errors name the file, the key, the value and the rule."""
+    from pathlib import Path
+
+    from adaptflight.analysis.tuning import Dimension
+    from adaptflight.scenarios.cases import ConfigError, get_case
+    from adaptflight.validate import read_toml_file
+
+    p = Path(path)
+    data = read_toml_file(p, ConfigError)
+
+    def bad(key, rule, value):
+        raise ConfigError(f"{p}: {key}: value {value!r} is invalid ({rule})")
+
+    for k in sorted(set(data) - _TUNE_KEYS):
+        bad(k, f"an unknown key; allowed: {sorted(_TUNE_KEYS)}", data[k])
+    if not isinstance(data.get("case"), str):
+        bad("case", "required, the id of a pitch disturbance case with an adaptive design",
+            data.get("case"))  # fmt: skip
+    try:
+        case = get_case(data["case"])
+    except ConfigError as exc:
+        raise ConfigError(f"{p}: {exc}") from None
+    scheme = getattr(case.design, "scheme", None)
+    if scheme not in GAIN_AXES or getattr(case.scenario, "disturbance", None) is None:
+        bad("case", "a pitch-load-* or pitch-loss-* case of the mrac or l1 scheme", data["case"])
+    obj = data.get("objective", "e_inf")
+    if obj not in _METRICS:
+        bad("objective", f"one of {list(_METRICS)}", obj)
+    for key, lo in (("trials", 1), ("batch", 1), ("seed", 0)):
+        v = data.get(key, {"trials": 200, "batch": 50, "seed": 0}[key])
+        if not (isinstance(v, int) and not isinstance(v, bool) and lo <= v <= 100_000):
+            bad(key, f"an integer in [{lo}, 100000]", v)
+    if not isinstance(data.get("maximize", False), bool):
+        bad("maximize", "true or false", data.get("maximize"))
+    storage = data.get("storage")
+    if storage is not None and not (isinstance(storage, str) and storage):
+        bad("storage", "a file name for the study (SQLite)", storage)
+    space_t = data.get("space")
+    if not isinstance(space_t, dict) or not space_t:
+        bad("space", "a table of fields to tune, e.g. g1 = {low = 1e-4, high = 10, log = true}",
+            space_t)  # fmt: skip
+    allowed = [*GAIN_AXES[scheme], *DESIGN_FIELDS]
+    space = []
+    for name, spec in space_t.items():
+        if name not in allowed:
+            bad(f"space.{name}", f"a field among {allowed}", spec)
+        if not isinstance(spec, dict) or set(spec) - {"low", "high", "log", "integer"}:
+            bad(f"space.{name}", "a table {low, high[, log][, integer]}", spec)
+        try:
+            space.append(
+                Dimension(
+                    name,
+                    spec.get("low"),
+                    spec.get("high"),
+                    bool(spec.get("log", False)),
+                    bool(spec.get("integer", False)),
+                )
+            )
+        except ParameterError as exc:  # fmt: skip
+            raise ConfigError(f"{p}: {exc}") from None
+    cons = {}
+    for name, spec in (data.get("constraints") or {}).items():
+        if name not in _METRICS:
+            bad(f"constraints.{name}", f"a metric among {list(_METRICS)}", spec)
+        ok = (isinstance(spec, list) and len(spec) == 2 and spec[0] in ("<=", ">=", "<", ">")
+              and isinstance(spec[1], int | float) and math.isfinite(spec[1]))  # fmt: skip
+        if not ok:
+            bad(f"constraints.{name}", 'a pair [op, bound], e.g. ["<=", 5.0]', spec)
+        cons[name] = (spec[0], float(spec[1]))
+    cons.setdefault("sampled_radius", ("<", 1.0))  # the sampled law must be stable
+    return TuneConfig(
+        case=data["case"], space=tuple(space), objective=obj,
+        maximize=data.get("maximize", False), trials=data.get("trials", 200),
+        batch=data.get("batch", 50), seed=data.get("seed", 0), storage=storage,
+        constraints=tuple(cons.items()),
+    )  # fmt: skip
+
+
+def run_tune(cfg: TuneConfig, *, progress: bool = False, base_dir=None):
+    """Run (or resume, with ``storage``) the study of ``cfg``; returns an ``OptimizeResult``."""
+    from pathlib import Path
+
+    from adaptflight.analysis.tuning import optimize
+    from adaptflight.scenarios.cases import get_case
+
+    case = get_case(cfg.case)
+    ev = design_evaluator(case.scenario.name, case.design.scheme, base=case.design)
+    storage = None
+    if cfg.storage is not None:
+        db = Path(base_dir or ".") / cfg.storage
+        storage = f"sqlite:///{db}"
+    return optimize(
+        ev, list(cfg.space), cfg.objective, maximize=cfg.maximize,
+        constraints=dict(cfg.constraints), n_trials=cfg.trials, batch=cfg.batch, seed=cfg.seed,
+        storage=storage, study_name=cfg.case, progress=progress,
+    )  # fmt: skip
