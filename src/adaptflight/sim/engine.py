@@ -129,6 +129,7 @@ def simulate(
     seed: int | None = None,
     run_ids: Sequence[int] | None = None,
     metrics: Sequence = (),
+    keep_state: bool = False,
 ) -> SimResult:
     """Simulate ``n_runs`` closed loops in one batch.
 
@@ -147,6 +148,10 @@ def simulate(
     metrics : sequence of online metrics
         Objects with ``name``, ``init(n_runs)``, ``update(state, k, t, signals)``,
         ``result(state)``; computed while running so memory stays bounded.
+    keep_state : bool
+        Keep the final explicit states in ``metadata["final_state"]`` (``plant``,
+        ``controller``, ``command``, ``measurement``, ``d``, ``k``): the operating point of a
+        linearisation (:mod:`adaptflight.analysis.frozen`).
 
     Returns
     -------
@@ -263,6 +268,11 @@ def simulate(
         "n_runs": n_runs,
         "versions": {"adaptflight": version("adaptflight"), "numpy": np.__version__},
     }
+    if keep_state:
+        meta["final_state"] = {
+            "plant": ps, "controller": cs, "command": cmd_state, "measurement": meas_state,
+            "d": d, "k": n_ticks, "r": r_all[:, -1] if r_all.shape[0] == n_runs else r_all[0, -1],
+        }  # fmt: skip
     return SimResult(
         t=t[:: config.log_every],
         signals=logs,
