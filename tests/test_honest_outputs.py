@@ -211,3 +211,23 @@ def test_sampled_law_check_flags_the_rig_and_passes_the_pitch_designs():
     )
     res = RUNNER.invoke(app, ["run", "rig-steady-l1", "--json"])
     assert "a sampled adaptive law is unstable" in res.stderr
+
+
+def test_sampled_check_of_signal_dependent_channels():
+    # issue 13 (1): the DC-8 augmented L1 at 5 kHz, Gamma_omega = 1e4: at the run's largest
+    # |u_a| the omega channel's per-tick recursion is unstable (estimates reversing on almost
+    # every tick, as the issue reports); the pitch L1 stays stable at its own peaks
+    from adaptflight.analysis.sampled import check_design, regressor_peaks
+    from adaptflight.scenarios.cases import case_controller
+
+    for cid, ok in (("aircraft-l1-k300", False), ("pitch-loss-l1", True)):
+        case = get_case(cid)
+        ctrl = case_controller(case)
+        res = run_case(case)
+        chk = check_design(ctrl, regressor_peaks(ctrl, res.result))
+        assert chk.passed is ok, chk.describe()
+        if not ok:
+            bad = [c for c in chk.laws if not c.stable]
+            assert any(c.channel.startswith("omega") for c in bad)
+    out = RUNNER.invoke(app, ["run", "aircraft-l1-k300", "--json"])
+    assert out.exit_code == 0 and "omega (regressor u_a)" in out.stderr

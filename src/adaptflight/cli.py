@@ -62,12 +62,15 @@ def _table(**kw):
     return Table(**kw)
 
 
-def _warn_sampled(case) -> None:
-    """Warn on stderr when a sampled adaptive law of the case is unstable at its rate."""
-    from adaptflight.analysis.sampled import check_design
+def _warn_sampled(case, result=None) -> None:
+    """Warn on stderr when a sampled adaptive law of the case is unstable at its rate (with a
+    run's ``result``, also the signal-dependent channels at the run's largest regressors)."""
+    from adaptflight.analysis.sampled import check_design, regressor_peaks
     from adaptflight.scenarios.cases import case_controller
 
-    chk = check_design(case_controller(case))
+    ctrl = case_controller(case)
+    peaks = regressor_peaks(ctrl, result) if result is not None else None
+    chk = check_design(ctrl, peaks)
     if not chk.passed:
         bad = [c for c in chk.laws if not c.stable]
         typer.echo(
@@ -199,8 +202,9 @@ def run(
     case = load_case(scenario, set_)
     out_dir = check_out_dir(out)
     check_plot_file(plot)
-    _warn_sampled(case)
     res = run_case(case)
+    if res.status == "ok":
+        _warn_sampled(case, res.result)
     doc = res.as_dict(_versions())
     if out_dir is not None:
         (out_dir / "result.json").write_text(dumps(doc))

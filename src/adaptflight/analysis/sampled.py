@@ -19,7 +19,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["DesignCheck", "LawCheck", "check_design", "sampled_radius", "tick_spectral_radius"]
+__all__ = [
+    "DesignCheck",
+    "LawCheck",
+    "check_design",
+    "regressor_peaks",
+    "sampled_radius",
+    "tick_spectral_radius",
+]
 
 
 def tick_spectral_radius(Phi, GamB, PB, ts: float, gain: float) -> float:
@@ -105,16 +112,27 @@ def _rate_needed(pred_of_ts, gain: float, ts0: float) -> float:
     return 1.0 / lo
 
 
-def _channels(part, name: str):
-    """(channel, gain, predictor(ts) -> (Phi, GamB, PB)) of the constant-regressor channels."""
+def _channels(part, name: str, peaks: dict | None = None):
+    """(channel, gain, predictor(ts) -> (Phi, GamB, PB)) of the constant-regressor channels, and
+    with ``peaks`` (regressor magnitudes seen in a run) the signal-dependent ones at them."""
     from adaptflight.controllers import AugmentedL1, AugmentedMRAC
     from adaptflight.controllers.augment._common import _predictor, affine_coefficients
 
     if isinstance(part, AugmentedL1):
         law = part._m["law"]
         N = part._m["n"] + 3
-        g = law._g if isinstance(law._g, float) else float(np.diag(law._gamma(N))[N - 1])
-        yield "sigma", g, lambda ts, p=part: _pred(_predictor(p.A, p.B, p.L, p.Q, ts))
+        G = np.full(N, law._g) if isinstance(law._g, float) else np.diag(law._gamma(N))
+        pred = lambda ts, p=part: _pred(_predictor(p.A, p.B, p.L, p.Q, ts))  # noqa: E731
+        yield "sigma", float(G[N - 1]), pred
+        if peaks:  # [omega, lambda, theta..., sigma] with regressors [u_a, u_b, x..., 1]
+            n = N - 3
+            for i, (label, key, j) in enumerate(
+                [("omega (regressor u_a)", "u_a", 0), ("lambda (regressor u_b)", "u_b", 0)]
+                + [(f"theta[{k}] (regressor x[{k}])", "x", k) for k in range(n)]
+            ):
+                peak = np.atleast_1d(peaks.get(key, [0.0]))
+                if j < peak.size and peak[j] > 0:
+                    yield f"{label} at |{key}| = {peak[j]:.3g}", float(G[i] * peak[j] ** 2), pred
     elif isinstance(part, AugmentedMRAC):
         n = part._m["n"]
         mc = affine_coefficients(part.psi, n)
@@ -139,9 +157,28 @@ def _pred(m: dict):
     return Phi, GamB, m["PB"][:, 0]
 
 
-def check_design(controller) -> DesignCheck:
+def regressor_peaks(controller, result, run: int = 0) -> list[dict]:
+    """Peak magnitudes of the signal regressors an adaptive part saw in ``result`` (per part:
+    ``u_a``, ``u_b`` and ``x`` per state), for :func:`check_design`'s signal-dependent channels:
+    their per-tick gain is ``Gamma psi^2`` at the operating point, so the check is the
+    linearisation at the run's largest excursion."""
+    from adaptflight.controllers import Augmented
+
+    if not isinstance(controller, Augmented):
+        return []
+    x = np.asarray(controller.state_of(result["y_meas"][run]))
+    out = {"x": np.nanmax(np.abs(x), axis=0)}
+    for key in ("u_a", "u_b"):
+        if key in result.signals:
+            out[key] = np.nanmax(np.abs(result[key][run]), axis=0)
+    return [out]
+
+
+def check_design(controller, peaks: list[dict] | None = None) -> DesignCheck:
     """Sampled-law stability of every constant-regressor channel of ``controller`` (an
-    ``Augmented``, an ``AxisWise`` or an adaptive part) at its own ``ts``."""
+    ``Augmented``, an ``AxisWise`` or an adaptive part) at its own ``ts``; with ``peaks``
+    (:func:`regressor_peaks` of a run) also of the signal-dependent channels of the L1 schemes
+    at the run's largest regressor values."""
     from adaptflight.controllers import Augmented, AxisWise
 
     part = controller.adaptive if isinstance(controller, Augmented) else controller
@@ -149,7 +186,8 @@ def check_design(controller) -> DesignCheck:
     out = []
     for i, p in enumerate(parts):
         label = f"{type(p).__name__}" + (f"[axis {i}]" if len(parts) > 1 else "")
-        for channel, gain, pred in _channels(p, label):
+        pk = peaks[i] if peaks and i < len(peaks) and len(parts) == 1 else None
+        for channel, gain, pred in _channels(p, label, pk):
             ts = float(p.ts)
             Phi, GamB, PB = pred(ts)
             rho = tick_spectral_radius(Phi, GamB, PB, ts, gain)
