@@ -47,6 +47,11 @@ class GridSearchResult:
     objective: str
 
     @property
+    def n_evaluations(self) -> int:
+        """Points evaluated (simulated runs)."""
+        return int(self.feasible.size)
+
+    @property
     def best(self) -> dict[str, float]:
         """Parameters of the optimum (empty if none is feasible)."""
         if self.best_index < 0:
@@ -144,7 +149,12 @@ def grid_search(
     for k in cons:
         if k not in metrics:
             raise ParameterError(describe("constraints", f"keys among {sorted(metrics)}", k))
-    obj = metrics[objective]
+    return _pick(points, metrics, objective, cons, maximize)
+
+
+def _pick(points, metrics, objective, cons, maximize) -> GridSearchResult:
+    """Feasible points (objective finite, constraints met) and the best of them."""
+    obj = metrics.get(objective, np.full(next(iter(points.values())).size, np.nan))
     feasible = np.isfinite(obj)
     for k, (op, bound) in cons.items():
         feasible &= _OPS[op](
@@ -186,32 +196,8 @@ class Dimension:
             raise ParameterError(describe(f"space.{self.name}", "log or integer, not both", self))
 
 
-@dataclass(frozen=True)
-class OptimizeResult:
-    """Outcome of :func:`optimize`: every evaluated point and its metrics, the best feasible
-    one, and how many points were simulated."""
-
-    points: dict
-    metrics: dict
-    feasible: np.ndarray
-    best_index: int
-    objective: str
-
-    @property
-    def n_evaluations(self) -> int:
-        return int(self.feasible.size)
-
-    @property
-    def best(self) -> dict[str, float]:
-        if self.best_index < 0:
-            return {}
-        return {k: float(v[self.best_index]) for k, v in self.points.items()}
-
-    @property
-    def best_value(self) -> float:
-        if self.best_index < 0:
-            return float("nan")
-        return float(self.metrics[self.objective][self.best_index])
+#: The result of :func:`optimize` has the grid search's form (every evaluated point).
+OptimizeResult = GridSearchResult
 
 
 def _violations(metrics: dict, cons: dict, i: int) -> list[float]:
@@ -327,21 +313,11 @@ def optimize(
     return _result(study, space, objective, maximize, cons)
 
 
-def _result(study, space, objective, maximize, cons) -> OptimizeResult:
+def _result(study, space, objective, maximize, cons) -> GridSearchResult:
     import optuna
 
     ts = study.get_trials(states=(optuna.trial.TrialState.COMPLETE,))
     points = {d.name: np.array([t.params[d.name] for t in ts], float) for d in space}
     names = sorted({k[2:] for t in ts for k in t.user_attrs if k.startswith("m:")})
     metrics = {m: np.array([t.user_attrs.get(f"m:{m}", np.nan) for t in ts]) for m in names}
-    obj = metrics.get(objective, np.full(len(ts), np.nan))
-    feasible = np.isfinite(obj)
-    for k, (op, bound) in cons.items():
-        feasible &= _OPS[op](np.nan_to_num(metrics[k], nan=np.inf if op[0] == "<" else -np.inf),
-                             bound)  # fmt: skip
-    if feasible.any():
-        score = np.where(feasible, -obj if maximize else obj, np.inf)
-        best = int(np.argmin(score))
-    else:
-        best = -1
-    return OptimizeResult(points, metrics, feasible, best, objective)
+    return _pick(points, metrics, objective, cons, maximize)
