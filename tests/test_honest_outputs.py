@@ -220,7 +220,8 @@ def test_sampled_check_of_signal_dependent_channels():
     from adaptflight.analysis.sampled import check_design, regressor_peaks
     from adaptflight.scenarios.cases import case_controller
 
-    for cid, ok in (("aircraft-l1-k300", False), ("pitch-loss-l1", True)):
+    for cid, ok in (("aircraft-l1-k300", False), ("pitch-loss-l1", True),
+                    ("pitch-loss-mrac", True)):  # fmt: skip
         case = get_case(cid)
         ctrl = case_controller(case)
         res = run_case(case)
@@ -229,5 +230,7 @@ def test_sampled_check_of_signal_dependent_channels():
         if not ok:
             bad = [c for c in chk.laws if not c.stable]
             assert any(c.channel.startswith("omega") for c in bad)
+        else:  # the MRAC signal channels are checked too (theta[0] at |q|, lambda at |u_b|)
+            assert len(chk.laws) >= 3
     out = RUNNER.invoke(app, ["run", "aircraft-l1-k300", "--json"])
     assert out.exit_code == 0 and "omega (regressor u_a)" in out.stderr

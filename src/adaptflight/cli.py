@@ -73,9 +73,13 @@ def _warn_sampled(case, result=None) -> None:
     chk = check_design(ctrl, peaks)
     if not chk.passed:
         bad = [c for c in chk.laws if not c.stable]
+        where = (
+            "at the run's largest regressor values (at least transiently: the estimates chatter "
+            "there)" if peaks else "(the estimate cannot settle; results are those of a "
+            "switching law)"
+        )  # fmt: skip
         typer.echo(
-            f"warning: {case.id}: a sampled adaptive law is unstable at its rate (the estimate "
-            "cannot settle; results are those of a switching law):\n  "
+            f"warning: {case.id}: a sampled adaptive law is unstable at its rate {where}:\n  "
             + "\n  ".join(
                 f"{c.part} {c.channel}: spectral radius per tick {c.spectral_radius:.3g}, "
                 f"largest stable gain {c.max_stable_gain:.4g}"

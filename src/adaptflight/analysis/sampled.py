@@ -142,13 +142,20 @@ def _channels(part, name: str, peaks: dict | None = None):
         law = part.theta_law
         N = M.shape[0]
         G = np.full(N, law._g) if isinstance(law._g, float) else np.diag(law._gamma(N))
+        pred = lambda ts, p=part: _pred(_predictor(p.A, p.B, p.L, p.Q, ts, "observer"))  # noqa: E731
         for i in range(N):
             if not M[i].any() and c[i] != 0:
-                yield (
-                    f"theta[{i}] (constant regressor {c[i]:g})",
-                    float(G[i] * c[i] ** 2),
-                    lambda ts, p=part: _pred(_predictor(p.A, p.B, p.L, p.Q, ts, "observer")),
-                )
+                yield f"theta[{i}] (constant regressor {c[i]:g})", float(G[i] * c[i] ** 2), pred
+            elif peaks and M[i].any():  # psi_i = M_i x + c_i at the run's largest |x|
+                xp = np.atleast_1d(peaks.get("x", np.zeros(n)))[:n]
+                psi = float(np.abs(M[i]) @ np.abs(xp) + abs(c[i]))
+                if psi > 0:
+                    yield (f"theta[{i}] at |psi| = {psi:.3g}", float(G[i] * psi**2), pred)
+        lam = part.lambda_law
+        ub = float(np.max(np.atleast_1d(peaks.get("u_b", [0.0])))) if peaks else 0.0
+        if ub > 0 and lam.gain is None and lam.run_gamma is None:
+            g = lam._g if isinstance(lam._g, float) else float(np.ravel(lam._gamma(1))[0])
+            yield f"lambda at |u_b| = {ub:.3g}", float(g * ub**2), pred
 
 
 def _pred(m: dict):
