@@ -12,14 +12,13 @@ from __future__ import annotations
 
 import functools
 import json
-import math
 import os
 import tempfile
 from pathlib import Path
 
-import numpy as np
 import typer
 
+from adaptflight._json import jsonable
 from adaptflight.errors import DimensionError, ParameterError
 
 EXIT_OK, EXIT_RUN_FAILED, EXIT_USAGE = 0, 1, 2
@@ -94,19 +93,6 @@ def check_plot_file(path: str | None, option: str = "--plot") -> Path | None:
     if p.exists() and not os.access(p, os.W_OK):
         raise UsageError(f"{option}: {path!r} exists and cannot be overwritten")
     return p
-
-
-def jsonable(v):
-    """``v`` with numpy types as Python ones, NaN as None and inf as "inf" (strict JSON)."""
-    if isinstance(v, dict):
-        return {str(k): jsonable(x) for k, x in v.items()}
-    if isinstance(v, list | tuple | np.ndarray):
-        return [jsonable(x) for x in v]
-    if isinstance(v, np.generic):
-        v = v.item()
-    if isinstance(v, float) and not math.isfinite(v):
-        return None if math.isnan(v) else ("inf" if v > 0 else "-inf")
-    return v
 
 
 def dumps(doc) -> str:

@@ -62,12 +62,16 @@ class FrozenLoop:
 
     def loop_gain(self, w: np.ndarray) -> np.ndarray:
         """``L(e^{j w ts})`` at the frequencies ``w`` (rad/s)."""
-        z = np.exp(1j * np.asarray(w, float) * self.ts)
-        n = self.A.shape[0]
-        out = np.empty(z.shape, complex)
-        for i, zi in enumerate(z.ravel()):
-            out.ravel()[i] = -(self.C @ np.linalg.solve(zi * np.eye(n) - self.A, self.B))[0, 0]
-        return out
+        return _loop_at(self.A, self.B, self.C, np.exp(1j * np.asarray(w, float) * self.ts))
+
+
+def _loop_at(A, B, C, z) -> np.ndarray:
+    """``L(z) = -C (zI - A)^-1 B`` at the points ``z`` (any shape), one batched solve."""
+    z = np.asarray(z, complex)
+    M = z.reshape(-1, 1, 1) * np.eye(A.shape[0]) - A
+    return -(C @ np.linalg.solve(M, np.broadcast_to(B, (M.shape[0], *B.shape))))[:, 0, 0].reshape(
+        z.shape
+    )
 
 
 def _is_delay(node) -> bool:
@@ -218,18 +222,12 @@ def frozen_loop(
     fm, _ = tick(z0, -rel_step)
     B = ((fp - fm) / (2 * rel_step))[:, None]
     A, B, C = _drop_constants(A, B, C)
-    n = A.shape[0]
     ts = config.ts
 
-    def L(s):
-        zz = np.exp(np.asarray(s) * ts)
-        out = np.empty(zz.shape, complex)
-        eye = np.eye(n)
-        for idx, zi in np.ndenumerate(zz):
-            out[idx] = -(C @ np.linalg.solve(zi * eye - A, B))[0, 0]
-        return out
-
-    margins = loop_margins(L, omega_range=(1e-2, 0.999 * math.pi / ts))
+    margins = loop_margins(
+        lambda s: _loop_at(A, B, C, np.exp(np.asarray(s) * ts)),
+        omega_range=(1e-2, 0.999 * math.pi / ts),
+    )
     return FrozenLoop(A, B, C, ts, margins, _disk_margin(A, B, C, ts))
 
 

@@ -100,11 +100,11 @@ class CampaignConfig:
                     bad(f"sweep.{path}", "a non-empty list of values", values)
             if len(self.points()) > _MAX_RUNS:
                 bad("sweep", f"a grid of at most {_MAX_RUNS} points", len(self.points()))
-            for point in self.points():  # every grid point must be a valid case
-                with_overrides(base, point)
-        self._check_memory(base)
+            # every grid point must be a valid case (built once, also for the memory estimate)
+            cases = [with_overrides(base, point) for point in self.points()]
+        self._check_memory(base, cases if self.kind == "sweep" else ())
 
-    def _check_memory(self, base: Case) -> None:
+    def _check_memory(self, base: Case, cases) -> None:
         # one shard is one batch (Monte Carlo: disturbed runs and their twins, metrics online,
         # the engine's per-run tick arrays); a sweep point is one full-log run of its case
         sc = base.scenario
@@ -112,7 +112,7 @@ class CampaignConfig:
         if self.kind == "monte_carlo":
             est = 2 * min(self.shard_size, self.n_runs) * ticks * 8
         else:
-            est = max(case_memory_bytes(with_overrides(base, p)) for p in self.points())
+            est = max(case_memory_bytes(c) for c in cases)
         try:
             check_memory(est, "one shard")
         except ResourceLimitError as exc:

@@ -61,7 +61,6 @@ class Block:
     code: str = ""
     equations: str = ""
     est_names: list[str] = field(default_factory=list)
-    helpers: list[str] = field(default_factory=list)
     n_r: int = 0
     standalone: bool = False
 

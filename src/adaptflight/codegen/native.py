@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from adaptflight.codegen.blocks import ExportError
+from adaptflight.controllers.augment.composition import engaged
 
 __all__ = [
     "WARNING_FLAGS",
@@ -157,9 +158,7 @@ class CompiledController:
 
     def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
         sb, u_b, eb = self.baseline.step(state["baseline"], t, r, y)
-        on = 1
-        if self.engage is not None:
-            on = int(self.engage[0] - 1e-9 <= t < self.engage[1] - 1e-9)
+        on = int(engaged(self.engage, t))  # the Python Augmented's window, to the tick
         cst = state["c"].copy()
         out = self.compiled.step(cst, u_b, self.state_of(y), self.ts, on)
         u = out["u"].astype(float)

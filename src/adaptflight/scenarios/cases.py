@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
-import math
 import tomllib
 import typing
 from collections.abc import Mapping
@@ -22,6 +21,7 @@ from pathlib import Path
 import numpy as np
 import pydantic
 
+from adaptflight._json import jsonable
 from adaptflight.errors import ParameterError, describe
 from adaptflight.scenarios.dc8 import DC8Scenario, dc8_controller, run_dc8
 from adaptflight.scenarios.full_vehicle import (
@@ -98,7 +98,7 @@ class CaseResult:
         return {
             "scenario": self.case.id,
             "status": self.status,
-            "metrics": _jsonable(self.metrics),
+            "metrics": jsonable(self.metrics),
             "thesis": {k: float(v) for k, v in self.case.thesis.items()},
             "thesis_source": self.case.source,
             "config": config_dict(self.case),
@@ -106,25 +106,11 @@ class CaseResult:
         }
 
 
-def _jsonable(v):
-    if isinstance(v, dict):
-        return {k: _jsonable(x) for k, x in v.items()}
-    if isinstance(v, list | tuple | np.ndarray):
-        return [_jsonable(x) for x in v]
-    if isinstance(v, np.generic):
-        return v.item()
-    if isinstance(v, float) and not math.isfinite(v):
-        return None if math.isnan(v) else ("inf" if v > 0 else "-inf")
-    if dataclasses.is_dataclass(v) and not isinstance(v, type):
-        return {f.name: _jsonable(getattr(v, f.name)) for f in dataclasses.fields(v)}
-    return v
-
-
 def config_dict(case: Case) -> dict:
     """The scenario's and design's fields (JSON-ready)."""
-    out = {"scenario": {"type": type(case.scenario).__name__, **_jsonable(case.scenario)}}
+    out = {"scenario": {"type": type(case.scenario).__name__, **jsonable(case.scenario)}}
     if case.design is not None:
-        d = _jsonable(case.design)
+        d = jsonable(case.design)
         d.pop("params", None)
         out["design"] = d
     return out

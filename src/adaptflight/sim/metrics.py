@@ -237,10 +237,8 @@ class OnlineAbsMax:
         if self.signal not in sig:
             return state
         v = np.abs(np.asarray(sig[self.signal])[: self.n]).reshape(self.n, -1)
-        with np.errstate(invalid="ignore"):
-            m = np.nanmax(np.where(np.isnan(v), -np.inf, v), axis=1)
-        m = np.where(np.isneginf(m), np.nan, m)
-        return {"peak": np.fmax(state["peak"], m)}
+        # fmax ignores NaN: an all-NaN tick leaves the running peak as it was
+        return {"peak": np.fmax(state["peak"], np.fmax.reduce(v, axis=1))}
 
     def result(self, state: dict) -> np.ndarray:
         return state["peak"]

@@ -15,7 +15,14 @@ from adaptflight.laws._validate import positive
 from adaptflight.lti.discrete import DelayLine, DiscreteLTI
 from adaptflight.validate import number
 
-__all__ = ["ActuatorModel", "Augmented", "AxisWise", "LinearBaseline"]
+__all__ = ["ActuatorModel", "Augmented", "AxisWise", "LinearBaseline", "engaged"]
+
+
+def engaged(window: tuple[float, float] | None, t: float) -> float:
+    """1.0 while ``t`` is in the engage window ``[t_on, t_off)`` (ticks snapped), else 0.0."""
+    if window is None:
+        return 1.0
+    return float(window[0] - 1e-9 <= t < window[1] - 1e-9)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -157,9 +164,7 @@ class Augmented:
         if self.input_model is not None:
             new["input"], g_b = self.input_model.step(state["input"], g_b)
         new["adaptive"], u_a, ea = self.adaptive.step(state["adaptive"], g_b, self.state_of(y))
-        on = 1.0
-        if self.engage is not None:
-            on = float(self.engage[0] - 1e-9 <= t < self.engage[1] - 1e-9)
+        on = engaged(self.engage, t)
         if ch is None:
             u = u_b + on * u_a
         else:
