@@ -37,6 +37,7 @@ from benchmarks.bench_engine import bench_engine
 from benchmarks.bench_laws import bench_laws
 from benchmarks.bench_lti import bench_lti
 from benchmarks.bench_quadrotor import bench_quadrotor_adaptive
+from benchmarks.bench_speed import main as bench_speed
 
 
 def main():
@@ -47,6 +48,7 @@ def main():
     bench_engine()
     bench_lti()
     bench_codegen()
+    bench_speed()
 
 
 if __name__ == "__main__":

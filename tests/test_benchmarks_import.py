@@ -6,7 +6,16 @@ import pytest
 
 
 @pytest.mark.parametrize(
-    "name", ["run", "bench_lti", "bench_engine", "bench_laws", "bench_quadrotor", "bench_campaign"]
+    "name",
+    [
+        "run",
+        "bench_lti",
+        "bench_engine",
+        "bench_laws",
+        "bench_quadrotor",
+        "bench_campaign",
+        "bench_speed",
+    ],  # fmt: skip
 )
 def test_benchmark_module_imports(name):
     mod = importlib.import_module(f"benchmarks.{name}")
