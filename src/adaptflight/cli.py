@@ -196,6 +196,12 @@ def run(
     json_out: bool = typer.Option(False, "--json", help="Print the result as JSON."),
     plot: str = typer.Option(None, "--plot", help="Write a time-response plot (.png/.svg/.pdf)."),
     out: str = typer.Option(None, "--out", help="Directory for result.json (and the plot)."),
+    check_rate: bool = typer.Option(
+        False,
+        "--check-rate",
+        help="Also rerun at 2x and 4x the rates (loop rate, law sub-steps, plant rate) and report "
+        "the change of every metric; more than 2 % is flagged as not converged.",
+    ),
 ):
     """Run one scenario and print its metrics beside the thesis's values.
 
@@ -207,9 +213,12 @@ def run(
     out_dir = check_out_dir(out)
     check_plot_file(plot)
     res = run_case(case)
+    rate_doc = _check_rate(case, json_out) if check_rate else None
     if res.status == "ok":
         _warn_sampled(case, res.result)
     doc = res.as_dict(_versions())
+    if rate_doc is not None:
+        doc["check_rate"] = rate_doc
     if out_dir is not None:
         (out_dir / "result.json").write_text(dumps(doc))
         if plot is None:
@@ -227,6 +236,51 @@ def run(
             f"error: the run failed ({res.status}); its metrics are undefined (null)", err=True
         )
         raise typer.Exit(EXIT_RUN_FAILED)
+
+
+def _check_rate(case, quiet: bool) -> dict:
+    """``run --check-rate``: the table of the metrics at 1x, 2x, 4x and the flag (issue 13)."""
+    from adaptflight.scenarios.case_analysis import RATE_TOLERANCE, check_rate
+
+    rc = check_rate(case)
+    doc = {
+        "tolerance": RATE_TOLERANCE,
+        "reason": rc.reason or None,
+        "runs": {str(f): {"overrides": ov, "metrics": m} for f, (ov, m) in rc.runs.items()},
+        "relative_change": rc.change,
+        "flagged": rc.flagged,
+        "converged": rc.converged,
+    }
+    if quiet:
+        return doc
+    console = _console()
+    if rc.reason:
+        console.print(f"check-rate: {rc.reason}")
+        return doc
+    table = _table()
+    for col in ("metric", *(f"x{f}" for f in rc.runs), "max change"):
+        table.add_column(col, justify="left" if col == "metric" else "right")
+
+    def fmt(v):
+        if isinstance(v, list):
+            return "[" + ", ".join(fmt(x) for x in v) + "]"
+        return f"{v:.4g}" if isinstance(v, int | float) else "n/a"
+
+    for k, ch in rc.change.items():
+        mark = " [red]> 2 %[/]" if k in rc.flagged else ""
+        cells = [fmt(m.get(k)) for _, m in rc.runs.values()]
+        table.add_row(k, *cells, f"{100 * ch:.3g} %{mark}")
+    console.print(table)
+    for f, (ov, _) in rc.runs.items():
+        if ov:
+            console.print(f"x{f}: " + ", ".join(f"{k} = {v}" for k, v in ov.items()))
+    if rc.flagged:
+        typer.echo(
+            f"warning: not converged in the step: {', '.join(rc.flagged)} move by more than "
+            f"{100 * RATE_TOLERANCE:g} % at the finer rates",
+            err=True,
+        )
+    return doc
 
 
 def _print_run(case, doc: dict, status: str) -> None:

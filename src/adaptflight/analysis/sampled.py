@@ -195,7 +195,7 @@ def check_design(controller, peaks: list[dict] | None = None) -> DesignCheck:
         label = f"{type(p).__name__}" + (f"[axis {i}]" if len(parts) > 1 else "")
         pk = peaks[i] if peaks and i < len(peaks) and len(parts) == 1 else None
         for channel, gain, pred in _channels(p, label, pk):
-            ts = float(p.ts)
+            ts = float(getattr(p, "law_ts", p.ts))  # the law's own step (law_substeps)
             Phi, GamB, PB = pred(ts)
             rho = tick_spectral_radius(Phi, GamB, PB, ts, gain)
             out.append(
@@ -223,6 +223,7 @@ def sampled_radius(controller) -> float:
     rho = 0.0
     for p in parts:
         for _channel, gain, pred in _channels(p, ""):
-            Phi, GamB, PB = pred(float(p.ts))
-            rho = max(rho, tick_spectral_radius(Phi, GamB, PB, float(p.ts), gain))
+            ts = float(getattr(p, "law_ts", p.ts))
+            Phi, GamB, PB = pred(ts)
+            rho = max(rho, tick_spectral_radius(Phi, GamB, PB, ts, gain))
     return rho

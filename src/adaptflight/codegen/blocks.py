@@ -626,8 +626,22 @@ def _axiswise(ctrl, pfx: str) -> list[Block]:
     return blocks
 
 
-def block_of(ctrl, pfx: str = "") -> Block:
-    """The :class:`Block` of an adaptive part (ExportError for an uncovered component)."""
+def _substeps_exportable(ctrl) -> None:
+    if getattr(ctrl, "law_substeps", 1) != 1:
+        raise ExportError(
+            f"{type(ctrl).__name__}.law_substeps = {ctrl.law_substeps}: the sub-stepped law is "
+            "simulated but not exported yet; export the design with law_substeps = 1 (or run "
+            "the flight code at the sub-step rate)"
+        )
+
+
+def block_of(ctrl, pfx: str = "", *, for_export: bool = True) -> Block:
+    """The :class:`Block` of an adaptive part (ExportError for an uncovered component).
+
+    ``for_export=False`` gives the parameter/state layout alone (the compiled simulation reads
+    it), also for options whose C transcription is not written yet (``law_substeps``)."""
+    if for_export:
+        _substeps_exportable(ctrl)
     from adaptflight.controllers import (
         AugmentedL1,
         AugmentedL1PiecewiseConstant,

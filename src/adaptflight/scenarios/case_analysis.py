@@ -6,6 +6,7 @@ Used by ``adaptflight tdm`` and ``adaptflight design l1-filter``.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -15,12 +16,14 @@ from adaptflight.plants import dc8_short_period
 from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
 from adaptflight.scenarios.cases import Case, ConfigError
 from adaptflight.scenarios.dc8 import DC8Scenario
+from adaptflight.scenarios.full_vehicle import FullVehicleScenario
 from adaptflight.scenarios.pitch import PitchScenario, vehicle
 from adaptflight.scenarios.pitch_designs import PitchDesign, l1_filter_design, pitch_controller
+from adaptflight.scenarios.rig import RigScenario
 from adaptflight.signals import Step
 from adaptflight.sim import Loop, SimConfig
 
-__all__ = ["case_delay_margin", "case_filter_design"]
+__all__ = ["RATE_TOLERANCE", "RateCheck", "case_delay_margin", "case_filter_design", "check_rate"]
 
 
 def case_delay_margin(
@@ -114,3 +117,93 @@ def case_filter_design(case: Case) -> dict:
             "K_min_true_values_flipped_sign": k_min(0.5, lam * np.asarray(theta)),
         }
     raise ConfigError(describe_case(case, "an L1 case (pitch-*-l1 or aircraft-l1-*)"))
+
+
+#: Relative metric change above which a case is flagged as not converged in its step (issue 13).
+RATE_TOLERANCE = 0.02
+
+
+def _refinements(case: Case, factor: int) -> dict[str, object] | None:
+    """Overrides that run ``case`` ``factor`` times finer: the loop rate where the case has one
+    (DC-8: controller and plant), else the law's sub-steps and the plant's integration rate;
+    None when nothing in the case depends on a step (exact plant, exact law, fixed 100 Hz
+    controller of the thesis)."""
+    sc = case.scenario
+    if isinstance(sc, DC8Scenario):  # compiled where covered: 4x of 5 kHz is 20 kHz
+        return {"scenario.rate": sc.hz * factor, "scenario.engine": "auto"}
+    if isinstance(sc, PitchScenario):
+        d = case.design
+        if d is None or d.scheme not in ("mrac", "l1"):
+            return None
+        return {"design.law_substeps": d.law_substeps * factor}
+    if isinstance(sc, FullVehicleScenario):
+        out = {"scenario.plant_rate": sc.plant_rate * factor}
+        if sc.adaptive and sc.scheme in ("mrac", "l1"):
+            out["scenario.law_substeps"] = sc.law_substeps * factor
+        return out
+    if isinstance(sc, RigScenario):
+        return {"scenario.law_substeps": sc.law_substeps * factor} if sc.adaptive else None
+    return None
+
+
+@dataclass(frozen=True)
+class RateCheck:
+    """Metrics of a case at its own step and at ``factors`` times finer steps.
+
+    ``runs`` maps the factor (1 = as registered) to ``(overrides, metrics)``; ``change`` gives per
+    metric the largest relative change against factor 1; ``flagged`` the metrics above
+    :data:`RATE_TOLERANCE`. ``reason`` says why a case has nothing to refine.
+    """
+
+    case_id: str
+    runs: dict
+    change: dict
+    reason: str = ""
+
+    @property
+    def flagged(self) -> list[str]:
+        return [k for k, v in self.change.items() if not v <= RATE_TOLERANCE]
+
+    @property
+    def converged(self) -> bool | None:
+        return None if self.reason else not self.flagged
+
+
+def _relative_change(v0, v) -> float | None:
+    """Largest element-wise ``|v - v0| / |v0|`` (inf for a failed value); None if not numeric."""
+    a0 = np.asarray(v0, dtype=object).ravel()
+    if a0.size == 0 or not all(isinstance(x, int | float) and not isinstance(x, bool) for x in a0):
+        return None
+    a = np.asarray(v, dtype=object).ravel() if v is not None else np.array([None] * a0.size)
+    worst = 0.0
+    for x0, x in zip(a0, a, strict=False):
+        if not (isinstance(x, int | float) and math.isfinite(x) and math.isfinite(x0)):
+            return math.inf
+        worst = max(worst, abs(x - x0) / max(abs(x0), 1e-12))
+    return worst
+
+
+def check_rate(case: Case, factors: tuple[int, ...] = (2, 4)) -> RateCheck:
+    """Rerun ``case`` at ``factors`` times its rates (``run --check-rate``) and report the change
+    of every metric; a failed run counts as an infinite change."""
+    from adaptflight.scenarios.cases import run_case, with_overrides
+
+    if not factors or any(not isinstance(f, int) or f < 2 for f in factors):
+        raise ConfigError(f"factors: value {factors!r} is invalid (integers >= 2)")
+    if _refinements(case, 2) is None:
+        return RateCheck(case.id, {}, {}, "nothing depends on a step: exact plant and law at the "
+                         "thesis's fixed controller rate")  # fmt: skip
+    if isinstance(case.scenario, DC8Scenario):  # every factor on the same engine
+        case = with_overrides(case, {"scenario.engine": "auto"}, origin="--check-rate")
+    base = run_case(case)
+    runs = {1: ({}, base.metrics)}
+    change: dict[str, float] = {}
+    for f in factors:
+        ov = _refinements(case, f)
+        res = run_case(with_overrides(case, ov, origin="--check-rate"))
+        runs[f] = (ov, res.metrics)
+        for k, v0 in base.metrics.items():
+            rel = _relative_change(v0, res.metrics.get(k))
+            if rel is not None:
+                change[k] = max(change.get(k, 0.0), rel)
+    return RateCheck(case.id, runs, change)

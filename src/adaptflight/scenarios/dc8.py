@@ -22,7 +22,7 @@ from adaptflight.signals import PulseWave, SumOfSines
 from adaptflight.sim import CommandPath, Loop, SimConfig, SimResult, simulate
 from adaptflight.validate import integer, number, one_of
 
-__all__ = ["DC8Outcome", "DC8Scenario", "dc8_controller", "run_dc8"]
+__all__ = ["DC8Outcome", "DC8Scenario", "dc8_continuous", "dc8_controller", "run_dc8"]
 
 _RATES = {"baseline": 2000, "mrac": 2000, "l1": 5000}
 
@@ -42,6 +42,12 @@ class DC8Scenario:
         Duration, s.
     rate : int or None
         Controller and plant rate, Hz (default 2 kHz MRAC, 5 kHz L1).
+    law_substeps : int
+        Sub-steps of the augmentation's predictor and laws per period (``AugmentedL1`` /
+        ``AugmentedMRAC``).
+    engine : {"numpy", "compiled", "auto"}
+        Simulation path (:class:`~adaptflight.sim.SimConfig`); the compiled kernel makes the
+        high rates a converged DC-8 L1 run needs (>= 50 kHz) cost seconds.
     """
 
     design: str = "l1"
@@ -51,8 +57,12 @@ class DC8Scenario:
     sign: str = "corrected"
     t_end: float = 20.0
     rate: int | None = None
+    law_substeps: int = 1
+    engine: str = "numpy"
 
     def __post_init__(self):
+        integer("law_substeps", self.law_substeps, lo=1, hi=10_000)
+        one_of("engine", self.engine, ("numpy", "compiled", "auto"))
         one_of("design", self.design, tuple(sorted(_RATES)))
         one_of("reference", self.reference, ("pulse", "sines"))
         one_of("mode", self.mode, ("KD", "C"))
@@ -60,7 +70,7 @@ class DC8Scenario:
         number("t_end", self.t_end, lo=0.0, lo_open=True, unit="s")
         number("K", self.K, lo=0.0, lo_open=True, unit="rad/s")
         if self.rate is not None:
-            integer("rate", self.rate, lo=1, hi=100_000)
+            integer("rate", self.rate, lo=1, hi=1_000_000)
         ticks = self.t_end * self.hz
         if abs(ticks - round(ticks)) > 1e-6:
             raise ParameterError(
@@ -104,6 +114,7 @@ def _adaptive(sc: DC8Scenario, A, B, ts):
             ts=ts,
             theta_law=AdaptiveLaw(gamma=100.0, projection=IntervalProjection(low=-100.0, high=0.0)),
             lambda_law=AdaptiveLaw(gamma=10.0, projection=IntervalProjection(low=-2.0, high=0.0)),
+            law_substeps=sc.law_substeps,
         )
     return AugmentedL1(
         A=A,
@@ -117,6 +128,7 @@ def _adaptive(sc: DC8Scenario, A, B, ts):
         mode=sc.mode,
         sign=sc.sign,
         ts=ts,
+        law_substeps=sc.law_substeps,
     )
 
 
@@ -138,7 +150,13 @@ def run_dc8(sc: DC8Scenario, log_every: int = 10, controller=None) -> DC8Outcome
     ctrl = dc8_controller(sc) if controller is None else controller
     base = LinearBaseline(R=sp.thesis_baseline(), C=sp.C, ts=1.0 / sc.hz)
     ref = PulseWave(period=10.0) if sc.reference == "pulse" else SumOfSines()
-    cfg = SimConfig(t_end=sc.t_end, controller_rate=sc.hz, plant_rate=sc.hz, log_every=log_every)
+    cfg = SimConfig(
+        t_end=sc.t_end,
+        controller_rate=sc.hz,
+        plant_rate=sc.hz,
+        log_every=log_every,
+        engine=sc.engine,
+    )
 
     def run(plant, c):
         loop = Loop(plant=plant, controller=c, reference=ref, command=CommandPath(delay_samples=0))
@@ -148,3 +166,66 @@ def run_dc8(sc: DC8Scenario, log_every: int = 10, controller=None) -> DC8Outcome
     nom = run(LTIPlant(A=sp.A, B=sp.B, C=np.eye(2)), base)
     err = np.abs(res["x"][0, :, 0] - nom["x"][0, :, 0])
     return DC8Outcome(scenario=sc, result=res, nominal=nom, error=err)
+
+
+def dc8_continuous(
+    sc: DC8Scenario, *, rtol: float = 1e-9, n_out: int = 1000
+) -> tuple[np.ndarray, np.ndarray]:
+    """The continuous-time closed loop of an augmented-L1 DC-8 scenario, for convergence checks.
+
+    The same plant, baseline ``R(s)``, predictor, projected laws (the library's own
+    ``law.rate``: ``Proj`` of Eq. (10.12)) and filter (mode KD or C) as ODEs, integrated by
+    LSODA between the pulse edges (``rtol``, ``atol = 1e-11``). No sampling, no hold, no
+    per-tick containment: the limit the sampled simulation should approach as its rate grows.
+
+    Returns
+    -------
+    t : ndarray (n,)
+        Times, s (``n_out`` per 5-s segment).
+    alpha : ndarray (n,)
+        Angle of attack, deg.
+    """
+    from scipy.integrate import solve_ivp
+
+    from adaptflight.lti import as_ss
+
+    if sc.design != "l1" or sc.sign != "corrected" or sc.reference != "pulse":
+        raise ParameterError(
+            describe("scenario", "an augmented L1 (corrected sign) on the pulse", sc)
+        )
+    aug = dc8_controller(sc).adaptive
+    m, law = aug._m, aug._m["law"]
+    sp = dc8_short_period()
+    theta, lam = sp.thesis_uncertainty
+    th = np.asarray(theta, float).ravel()
+    A, B = sp.A, sp.B[:, 0]
+    Ar, Br, Cr, Dr = as_ss(sp.thesis_baseline(), "R")
+    PB, L, K = m["PB"][:, 0], m["L"], float(sc.K)
+
+    def f(t, z, r):
+        x, xr, xh, p, ua = z[0:2], z[2:4], z[4:6], z[6:11], z[11]
+        ub = float((Cr @ xr)[0] + Dr[0, 0] * (r - x[0]))
+        reg = np.array([ua, ub, x[0], x[1], 1.0])
+        eta = p @ reg
+        e = xh - x
+        dp = law.rate({"theta": p[None, :, None]}, reg[None], np.array([[e @ PB]]))["theta"]
+        dua = K * (-(eta - p[0] * ua) / p[0] - ua) if sc.mode == "C" else -K * eta
+        return np.concatenate(
+            [A @ x + B * lam * (ub + ua + th @ x), Ar @ xr + Br[:, 0] * (r - x[0]),
+             A @ xh + B * (ub + eta) + L @ e, dp[0, :, 0], [dua]]
+        )  # fmt: skip
+
+    z = np.concatenate([np.zeros(6), m["p0"], [0.0]])
+    ts, al = [], []
+    edges = np.append(np.arange(0.0, sc.t_end, 5.0), sc.t_end)
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        r = 1.0 if (a % 10.0) < 5.0 else 0.0
+        grid = np.linspace(a, b, n_out + 1)
+        sol = solve_ivp(f, (a, b), z, args=(r,), method="LSODA", rtol=rtol, atol=1e-11,
+                        t_eval=grid)  # fmt: skip
+        if sol.status != 0:
+            raise RuntimeError(f"dc8_continuous: the integration failed at t = {sol.t[-1]:g} s")
+        z = sol.y[:, -1]
+        ts.append(sol.t[:-1])
+        al.append(sol.y[0, :-1])
+    return np.concatenate(ts), np.concatenate(al)

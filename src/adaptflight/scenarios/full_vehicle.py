@@ -19,6 +19,7 @@ import numpy as np
 
 from adaptflight.controllers import ActuatorModel, Augmented, AxisWise
 from adaptflight.controllers.baseline import PositionController
+from adaptflight.errors import ParameterError, describe
 from adaptflight.plants.quadrotor import Quadrotor6DOF, nominal_params
 from adaptflight.scenarios.pitch_designs import PitchDesign, adaptive_part
 from adaptflight.signals import MotorLoss
@@ -59,6 +60,10 @@ class FullVehicleScenario:
         Adaptive scheme per axis (``l1`` as the thesis; ``mrac`` or ``l1pwc`` also work).
     seed : int
         Noise seed.
+    plant_rate : int
+        RK4 rate of the 6-DOF plant, Hz (a multiple of the 100 Hz controller).
+    law_substeps : int
+        Sub-steps of each axis's predictor and laws per period (mrac, l1).
     """
 
     adaptive: bool = True
@@ -70,8 +75,22 @@ class FullVehicleScenario:
     altitude: float = 1.0
     scheme: str = "l1"
     seed: int = 0
+    plant_rate: int = 1000
+    law_substeps: int = 1
 
     def __post_init__(self):
+        integer("plant_rate", self.plant_rate, lo=100, hi=100_000)
+        if self.plant_rate % 100:
+            raise ParameterError(
+                describe("plant_rate", "a multiple of the 100 Hz controller rate", self.plant_rate)
+            )
+        integer("law_substeps", self.law_substeps, lo=1, hi=10_000)
+        if self.law_substeps != 1 and self.scheme == "l1pwc":
+            raise ParameterError(
+                describe(
+                    "law_substeps", "1 for scheme 'l1pwc' (exact at the tick)", self.law_substeps
+                )  # fmt: skip
+            )
         one_of("adaptive", self.adaptive, (True, False))
         one_of("noise", self.noise, (True, False))
         one_of("scheme", self.scheme, ("l1", "mrac", "l1pwc"))
@@ -106,7 +125,10 @@ def full_vehicle_controller(sc: FullVehicleScenario):
     if not sc.adaptive:
         return base
     p = nominal_params()
-    parts = tuple(adaptive_part(PitchDesign(scheme=sc.scheme, axis=a)) for a in ("x", "y", "z"))
+    parts = tuple(
+        adaptive_part(PitchDesign(scheme=sc.scheme, axis=a, law_substeps=sc.law_substeps))
+        for a in ("x", "y", "z")
+    )
     return Augmented(
         baseline=base,
         adaptive=AxisWise(parts),
@@ -135,7 +157,7 @@ def run_full_vehicle(
         measurement=Measurement(noise_std=tuple(NOISE_STD) if sc.noise else 0.0),
         events=(MotorLoss(time=sc.t_loss, motor=sc.motor, fraction=sc.loss),),
     )
-    cfg = SimConfig(t_end=sc.t_end, plant_rate=1000, log_every=log_every)
+    cfg = SimConfig(t_end=sc.t_end, plant_rate=sc.plant_rate, log_every=log_every)
     res = simulate(loop, cfg, seed=sc.seed if sc.noise else None)
     pos = res["y"][0, :, :3]
     err = np.array([0.0, 0.0, ref_d]) - pos

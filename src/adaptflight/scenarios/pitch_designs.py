@@ -43,7 +43,7 @@ from adaptflight.controllers.baseline import (
 from adaptflight.errors import ParameterError, describe
 from adaptflight.laws import interval_law
 from adaptflight.plants.quadrotor import QuadrotorParams, nominal_params
-from adaptflight.validate import finite_array, number
+from adaptflight.validate import finite_array, integer, number
 
 __all__ = [
     "ALPHA1_BOUNDS",
@@ -113,6 +113,9 @@ class PitchDesign:
         Controller period, s.
     axis : {"x", "y", "z"}
         Axis of the design model and of the default bounds.
+    law_substeps : int
+        Sub-steps of the observer/predictor and laws per period (MRAC and L1 only; the
+        piecewise-constant law is exact at the tick), see :class:`AugmentedL1`.
     """
 
     scheme: str = "mrac"
@@ -128,8 +131,18 @@ class PitchDesign:
     alpha1_bounds: tuple[float, float] | None = None
     alpha2_bounds: tuple[float, float] | None = None
     sigma_bound: float | None = None
+    law_substeps: int = 1
 
     def __post_init__(self):
+        integer("law_substeps", self.law_substeps, lo=1, hi=10_000)
+        if self.law_substeps != 1 and self.scheme not in ("mrac", "l1"):
+            raise ParameterError(
+                describe(
+                    "law_substeps",
+                    f"1 for scheme {self.scheme!r} (sub-steps exist for the mrac and l1 laws)",
+                    self.law_substeps,
+                )
+            )
         if self.axis not in _AXES:
             raise ParameterError(describe("axis", "one of 'x', 'y', 'z'", self.axis))
         if self.scheme not in SCHEMES:
@@ -214,6 +227,7 @@ def _mrac(d: PitchDesign) -> AugmentedMRAC:
         lambda_law=lam_law,
         psi=lambda x: np.concatenate([x, np.ones_like(x)], axis=1),
         ts=d.ts,
+        law_substeps=d.law_substeps,
     )
 
 
@@ -242,6 +256,7 @@ def _l1(d: PitchDesign) -> AugmentedL1:
         sigma_bound=d.sigma_limit,
         eps=d.eps,
         ts=d.ts,
+        law_substeps=d.law_substeps,
     )
 
 

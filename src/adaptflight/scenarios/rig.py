@@ -33,7 +33,7 @@ from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
 from adaptflight.scenarios.pitch_designs import PitchDesign, adaptive_part, pitch_controller
 from adaptflight.signals import DisturbanceStep, ParameterChange, PulseWave, Step
 from adaptflight.sim import CommandPath, Loop, SimConfig, SimResult, simulate
-from adaptflight.validate import number, on_grid, one_of, positive
+from adaptflight.validate import integer, number, on_grid, one_of, positive
 
 __all__ = ["RIG_L1", "RigOutcome", "RigScenario", "ThrottleModel", "rig_l1", "run_rig"]
 
@@ -96,6 +96,8 @@ class RigScenario:
         experiment (see the module notes).
     amplitude_deg : float
         Pulse amplitude (28).
+    law_substeps : int
+        Sub-steps of the L1 predictor and laws per 10 ms period (1: the thesis's sampled law).
     """
 
     experiment: str = "steady"
@@ -106,8 +108,10 @@ class RigScenario:
     t_off: float | None = None
     t_end: float | None = None
     amplitude_deg: float = 28.0
+    law_substeps: int = 1
 
     def __post_init__(self):
+        integer("law_substeps", self.law_substeps, lo=1, hi=10_000)
         one_of("experiment", self.experiment, ("steady", "pulse"))
         one_of("adaptive", self.adaptive, (True, False))
         one_of("motor", self.motor, (1, 2, 3, 4))
@@ -161,7 +165,11 @@ def run_rig(sc: RigScenario) -> RigOutcome:
             ParameterChange(time=t_off, name="effectiveness", factor=1.0 / gain),
         ]
     pulse = sc.experiment == "pulse"
-    design = RIG_L1 if sc.adaptive else PitchDesign(scheme="baseline")
+    design = (
+        RIG_L1.with_(law_substeps=sc.law_substeps)
+        if sc.adaptive
+        else PitchDesign(scheme="baseline")
+    )
     ctrl = pitch_controller(design, prefilter=pulse)
     amp = math.radians(sc.amplitude_deg)
     ref = PulseWave(period=10.0, duty=0.5, amplitude=amp) if pulse else Step(amplitude=0.0)

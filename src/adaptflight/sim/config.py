@@ -38,6 +38,10 @@ class SimConfig:
         Names of the signals to log (``None``: all; ``()``: none, only online metrics).
     divergence_limit : float
         A run whose plant state exceeds this magnitude is marked ``diverged`` and frozen.
+    engine : {"numpy", "compiled", "auto"}
+        ``numpy``: the generic path (any component); ``compiled``: the compiled kernel of the
+        loop's family (:mod:`adaptflight.sim.fused`; refused, naming the reason, for a loop it
+        does not cover); ``auto``: compiled where covered, else numpy.
     """
 
     t_end: float
@@ -46,8 +50,13 @@ class SimConfig:
     log_every: int = 1
     log: tuple[str, ...] | None = None
     divergence_limit: float = 1e6
+    engine: str = "numpy"
 
     def __post_init__(self):
+        if self.engine not in ("numpy", "compiled", "auto"):
+            raise ParameterError(
+                describe("engine", "one of 'numpy', 'compiled', 'auto'", self.engine)
+            )
         _int_rate("controller_rate", self.controller_rate)
         _int_rate("plant_rate", self.plant_rate)
         if self.plant_rate % self.controller_rate:

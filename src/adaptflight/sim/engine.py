@@ -162,6 +162,20 @@ def simulate(
     run_ids = list(range(n_runs)) if run_ids is None else list(run_ids)
     if len(run_ids) != n_runs:
         raise DimensionError(describe("run_ids", f"of length n_runs = {n_runs}", len(run_ids)))
+    if config.engine != "numpy":
+        from adaptflight.sim.fused import fused_reason, simulate_fused
+
+        why = fused_reason(loop, metrics, keep_state)
+        if why is None:
+            return simulate_fused(loop, config, n_runs=n_runs, run_ids=run_ids)
+        if config.engine == "compiled":
+            raise ParameterError(
+                describe(
+                    "engine",
+                    "'numpy' or 'auto' for this loop (not compiled: " + why + ")",
+                    config.engine,
+                )  # fmt: skip
+            )
     plant, ctrl = loop.plant, loop.controller
     ts, n_ticks = config.ts, config.n_ticks
     # refuse before allocating: the tick grid and one reference channel per run at least

@@ -12,6 +12,7 @@ from adaptflight.laws import interval_law
 from adaptflight.laws._validate import positive
 from adaptflight.lti import as_ss
 from adaptflight.lti.discrete import DiscreteLTI
+from adaptflight.validate import integer
 
 __all__ = ["AugmentedL1", "AugmentedL1Actuator"]
 
@@ -58,6 +59,12 @@ class AugmentedL1:
         not say which it implemented; spec Sec. 3.3).
     sign : {"corrected", "printed"}
         Sign of the adaptive laws (10.12).
+    law_substeps : int
+        Sub-steps per controller period of the predictor, the laws and the filter, with the
+        measurement ``x`` and ``u_b`` held over the period (issue 13): the fast
+        predictor-law loop (per-tick gain ``Gamma u_a^2 ts``, see
+        :func:`adaptflight.analysis.check_design`) is then integrated at ``ts/law_substeps``
+        while the output still changes once per period. 1 is the plain sampled law.
     """
 
     A: object
@@ -76,9 +83,18 @@ class AugmentedL1:
     mode: str = "KD"
     sign: str = "corrected"
     D: object = None
+    law_substeps: int = 1
+
+    @property
+    def law_ts(self) -> float:
+        """Step of the predictor, laws and filter, s (``ts / law_substeps``)."""
+        return self.ts / self.law_substeps
 
     def __post_init__(self):
-        pred = _predictor(self.A, self.B, self.L, self.Q, self.ts)
+        integer("law_substeps", self.law_substeps, lo=1, hi=10_000)
+        positive("ts", self.ts)
+        h = self.law_ts
+        pred = _predictor(self.A, self.B, self.L, self.Q, h)
         n = pred["n"]
         if self.mode not in ("KD", "C"):
             raise ParameterError(describe("mode", "'KD' or 'C'", self.mode))
@@ -104,7 +120,7 @@ class AugmentedL1:
             + [float(np.clip(0.0, *self.theta_bounds))] * n
             + [0.0]
         )
-        Dphi, Dgam, Dc = _d_filter(self.D, self.K, (wl, wu), self.ts)
+        Dphi, Dgam, Dc = _d_filter(self.D, self.K, (wl, wu), h)
         object.__setattr__(
             self,
             "_m",
@@ -112,7 +128,7 @@ class AugmentedL1:
                 pred,
                 law=law,
                 p0=p0,
-                a=np.exp(-self.K * self.ts),
+                a=np.exp(-self.K * h),
                 DphiT=Dphi.T,
                 DgamT=Dgam.T,
                 DcT=Dc.T,
@@ -130,34 +146,39 @@ class AugmentedL1:
             "x_D": np.zeros((n_runs, m["DphiT"].shape[0])),
         }
 
-    def step(self, state: dict, u_b: np.ndarray, x: np.ndarray):
+    def _substep(self, x_hat, p_state, u_a, x_D, u_b, x):
+        """One step of ``law_ts``: returns the advanced (x_hat, p_state, u_a, x_D), and e, p."""
         m = self._m
-        x_hat = x if state["x_hat"] is None else state["x_hat"]
         e = x_hat - x
         ePB = e @ m["PB"]
-        p = state["p"]["theta"][:, :, 0]  # [omega, lambda, theta..., sigma]
-        u_a = state["u_a"]
+        p = p_state["theta"][:, :, 0]  # [omega, lambda, theta..., sigma]
         reg = np.concatenate([u_a, u_b, x, np.ones_like(u_a)], axis=1)
         eta = np.sum(p * reg, axis=1, keepdims=True)
+        h = self.law_ts
         if self.sign == "corrected":
-            p_new = m["law"].step(state["p"], self.ts, reg, ePB)
+            p_new = m["law"].step(p_state, h, reg, ePB)
         else:  # printed (10.12): -Gamma Proj(., -e^T P B reg), the negated corrected rate
-            rate = m["law"].rate(state["p"], reg, ePB)["theta"]
-            p_new = {"theta": m["law"].projection.contain(state["p"]["theta"] - self.ts * rate)}
-        x_D = state["x_D"]
-        if self.mode == "KD":  # u_a = D(s)(-K eta), D exact for eta held over the period
+            rate = m["law"].rate(p_state, reg, ePB)["theta"]
+            p_new = {"theta": m["law"].projection.contain(p_state["theta"] - h * rate)}
+        if self.mode == "KD":  # u_a = D(s)(-K eta), D exact for eta held over the step
             x_D = x_D @ m["DphiT"] - self.K * eta @ m["DgamT"]
             u_a_new = x_D @ m["DcT"]
-        else:  # C(s) = K/(s + K), exact for its input held over the period
+        else:  # C(s) = K/(s + K), exact for its input held over the step
             v = -(eta - p[:, :1] * u_a) / p[:, :1]
             u_a_new = m["a"] * u_a + (1.0 - m["a"]) * v
-        new = {
-            "p": p_new,
-            "u_a": u_a_new,
-            "x_D": x_D,
-            "x_hat": x_hat @ m["PhiT"] + ((u_b + eta) @ m["B"].T - x @ m["L"].T) @ m["GamT"],
-        }
-        n = m["n"]
+        x_hat_new = x_hat @ m["PhiT"] + ((u_b + eta) @ m["B"].T - x @ m["L"].T) @ m["GamT"]
+        return x_hat_new, p_new, u_a_new, x_D, e, p
+
+    def step(self, state: dict, u_b: np.ndarray, x: np.ndarray):
+        x_hat = x if state["x_hat"] is None else state["x_hat"]
+        u_a = state["u_a"]
+        xh, p_state, ua, x_D = x_hat, state["p"], u_a, state["x_D"]
+        for k in range(self.law_substeps):
+            xh, p_state, ua, x_D, e_k, p_k = self._substep(xh, p_state, ua, x_D, u_b, x)
+            if k == 0:
+                e, p = e_k, p_k
+        new = {"p": p_state, "u_a": ua, "x_D": x_D, "x_hat": xh}
+        n = self._m["n"]
         return (
             new,
             u_a,

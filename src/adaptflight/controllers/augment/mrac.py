@@ -11,6 +11,7 @@ from adaptflight.controllers.augment._common import _identity, _predictor
 from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.laws import AdaptiveLaw
 from adaptflight.lti.discrete import DiscreteLTI
+from adaptflight.validate import integer, positive
 
 __all__ = ["AugmentedMRAC", "AugmentedMRACActuator"]
 
@@ -44,6 +45,9 @@ class AugmentedMRAC:
     P : array_like, optional
         Override of the Lyapunov matrix (only to reproduce a printed design such as the P of
         Sec. 9.5, which solves the transposed equation); default: solved from ``A + L`` and ``Q``.
+    law_substeps : int
+        Sub-steps per period of the observer and the laws, with ``x`` and ``u_b`` held over the
+        period (as :class:`AugmentedL1`); ``u_a`` still changes once per period.
     """
 
     A: object
@@ -58,9 +62,17 @@ class AugmentedMRAC:
     lambda_sign: float = 1.0
     P: object = None
     ts: float = 0.001
+    law_substeps: int = 1
+
+    @property
+    def law_ts(self) -> float:
+        """Step of the observer and the laws, s (``ts / law_substeps``)."""
+        return self.ts / self.law_substeps
 
     def __post_init__(self):
-        m = _predictor(self.A, self.B, self.L, self.Q, self.ts, "observer")
+        integer("law_substeps", self.law_substeps, lo=1, hi=10_000)
+        positive("ts", self.ts)
+        m = _predictor(self.A, self.B, self.L, self.Q, self.law_ts, "observer")
         n, B = m["n"], m["B"]
         if B.shape[1] != 1:
             raise DimensionError(describe("B", f"of shape ({n}, 1)", B.shape))
@@ -103,11 +115,19 @@ class AugmentedMRAC:
         th = state["theta"]["theta"]
         lam = state["lambda"]["theta"][:, 0, :]
         u_a = -lam * u_b - np.einsum("rn,rnm->rm", psi, th)
-        new = {
-            "theta": self.theta_law.step(state["theta"], self.ts, psi, ePB, e),
-            "lambda": self.lambda_law.step(state["lambda"], self.ts, u_b, ePB, e),
-            "x_hat": x_hat @ m["PhiT"] + (u_b @ m["BT"] - x @ m["L"].T) @ m["GamT"],
-        }
+        h = self.law_ts
+        s_th, s_lam, xh, e_k, ePB_k = state["theta"], state["lambda"], x_hat, e, ePB
+        drive = (u_b @ m["BT"] - x @ m["L"].T) @ m["GamT"]
+        for k in range(self.law_substeps):
+            if k:
+                e_k = xh - x
+                ePB_k = (e_k @ m["PB"]) * self.lambda_sign
+            s_th, s_lam = (
+                self.theta_law.step(s_th, h, psi, ePB_k, e_k),
+                self.lambda_law.step(s_lam, h, u_b, ePB_k, e_k),
+            )
+            xh = xh @ m["PhiT"] + drive
+        new = {"theta": s_th, "lambda": s_lam, "x_hat": xh}
         n_runs = x.shape[0]
         return new, u_a, {"x_hat": x_hat, "e": e, "theta": th.reshape(n_runs, -1), "lambda": lam}
 
