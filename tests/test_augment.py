@@ -254,10 +254,10 @@ def test_augmented_l1_k1000_kd():
 
 
 def test_augmented_l1_mode_c_bounded():
-    # spec check 27: K = 300 bounded in mode "C" too; the spec's [R] late error (0.063 deg on
-    # [15, 20)) does not reproduce (ours ~0.4 deg each pulse edge; docs/reproduction.md), so only
-    # boundedness and the first-pulse error (spec 0.442 deg, factor-2 tolerance of the spec) are
-    # checked here
+    # spec check 27: K = 300 bounded in mode "C" too, with the thesis's forward-Euler law at
+    # 5 kHz (not converged in the step: ~0.4 deg on every pulse edge; the converged law matches
+    # the spec's 0.442 / 0.063, tests/test_converged.py), so only boundedness and the first-pulse
+    # error (spec 0.442 deg, factor-2 tolerance of the spec) are checked here
     res, d = _l1_run(300.0, 20.0, mode="C")
     assert res.ok.all() and d.max() < 1.0
     assert 0.442 / 2 < d[res.t < 10].max() < 0.442 * 2
@@ -265,8 +265,10 @@ def test_augmented_l1_mode_c_bounded():
 
 @pytest.mark.xfail(
     strict=True,
-    reason="spec [R] mode C, K = 55: max alpha 1.245 (overshoot 15-35 %); ours 1.038, well damped."
-    " The prototype's mode-C structure is not given in enough detail (docs/reproduction.md)",
+    reason="spec [R] mode C, K = 55: max alpha 1.245; the forward-Euler law at 5 kHz gives 1.038: "
+    "the sampled omega law is unstable per tick (check_design: 4.3) and the result depends on "
+    "the step. The converged law (implicit, 10 sub-steps: the DC-8 scenario's default) gives "
+    "1.241 (tests/test_converged.py, docs/reproduction.md)",
 )
 def test_augmented_l1_mode_c_k55_overshoot():
     res, d = _l1_run(55.0, 10.0, mode="C")

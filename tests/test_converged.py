@@ -40,7 +40,12 @@ def test_compiled_path_agrees_with_numpy(design, K, mode, t_end, rate):
     # L1 runs are short: at 5 kHz the sampled omega law is unstable per tick (check_design:
     # radius 4.3) and the loop amplifies round-off within 0.2 s (docs/reproduction.md); at
     # 50 kHz it is stable but stiff (gain Gamma u_a^2 ~ 2e8), round-off grows to ~6e-12 in 0.1 s
-    a, b = _pair(DC8Scenario(design=design, K=K, mode=mode, t_end=t_end, rate=rate))
+    sc = DC8Scenario(design=design, K=K, mode=mode, t_end=t_end, rate=rate)
+    if rate is None and design == "l1":  # the thesis's sampled law, as well as the default
+        a, b = _pair(dataclasses.replace(sc, law_substeps=1, law_integrator="euler"))
+        for k in a.signals:
+            assert np.nanmax(np.abs(a[k] - b[k])) <= 1e-12 * max(1.0, np.nanmax(np.abs(a[k])))
+    a, b = _pair(sc)
     tol = 1e-12 if rate is None else 1e-10
     assert set(a.signals) == set(b.signals)
     assert list(a.status) == list(b.status)
@@ -51,7 +56,7 @@ def test_compiled_path_agrees_with_numpy(design, K, mode, t_end, rate):
 
 
 def test_compiled_path_law_substeps_agree():
-    sc = DC8Scenario(K=300.0, mode="C", t_end=0.01, law_substeps=3)
+    sc = DC8Scenario(K=300.0, mode="C", t_end=0.01, law_substeps=3, law_integrator="euler")
     a, b = _pair(sc)
     for k in a.signals:
         assert np.nanmax(np.abs(a[k] - b[k])) <= 1e-11 * max(1.0, np.nanmax(np.abs(a[k]))), k
@@ -78,10 +83,12 @@ def test_compiled_engine_refuses_an_uncovered_loop():
     assert auto.ok.all() and "engine" not in auto.metadata
 
 
-def test_law_substeps_equal_the_finer_law_with_held_inputs():
+@pytest.mark.parametrize("integrator", ["euler", "implicit"])
+def test_law_substeps_equal_the_finer_law_with_held_inputs(integrator):
     # AugmentedL1(ts, law_substeps=M): one tick = M steps of the same law at ts/M with x and u_b
-    # held (the definition), checked against AugmentedL1(ts/M) stepped M times: 1e-13
-    base = dc8_controller(DC8Scenario(K=300.0, mode="C")).adaptive
+    # held (the definition), checked against AugmentedL1(ts/M) stepped M times: 1e-12
+    sc = DC8Scenario(K=300.0, mode="C", law_substeps=1, law_integrator=integrator)
+    base = dc8_controller(sc).adaptive
     M = 4
     sub = dataclasses.replace(base, law_substeps=M)
     fine = dataclasses.replace(base, ts=base.ts / M)
@@ -100,15 +107,45 @@ def test_law_substeps_equal_the_finer_law_with_held_inputs():
         assert np.allclose(s_sub["p"]["theta"], s_fine["p"]["theta"], rtol=0, atol=1e-12)
 
 
-def test_law_substeps_validation_and_export():
+def test_implicit_law_step_solves_the_end_of_step_error():
+    # the implicit step's error s must equal P B . (x_hat+ - x) of the step it produces, with
+    # x_hat+ the predictor advanced with the *new* estimates (no projection active: small step)
+    sc = DC8Scenario(K=300.0, law_substeps=1, law_integrator="implicit")
+    ad = dc8_controller(sc).adaptive
+    st = ad.init(1)
+    x0, u_b = np.array([[0.01, -0.02]]), np.array([[0.3]])
+    st, _, _ = ad.step(st, u_b, x0)  # x_hat(0) = x0
+    x1 = np.array([[0.012, -0.018]])
+    st["p"]["theta"][0, :, 0] = [0.75, -0.25, -25.0, -25.0, 0.0]  # the sets' centres
+    p_before = st["p"]["theta"][0, :, 0].copy()
+    new, _, _ = ad.step(st, u_b, x1)
+    reg = np.concatenate([st["u_a"][0], u_b[0], x1[0], [1.0]])
+    G = np.diag(ad._m["law"]._gamma(reg.size))
+    s = (new["x_hat"][0] - x1[0]) @ ad._m["PB"][:, 0]
+    dp = new["p"]["theta"][0, :, 0] - p_before
+    # tolerance: round-off of p_new - p_old with |p| ~ 25 (25 * 2.2e-16 ~ 6e-15)
+    assert np.allclose(dp, -ad.law_ts * G * reg * s, rtol=1e-9, atol=1e-13)
+
+
+def test_law_substeps_validation_and_export(tmp_path):
+    from adaptflight.codegen import export_c
+
     with pytest.raises(ParameterError, match="law_substeps must be an integer >= 1"):
         DC8Scenario(law_substeps=0)
     with pytest.raises(ParameterError, match="law_substeps must be 1 for scheme 'l1pwc'"):
         PitchDesign(scheme="l1pwc", law_substeps=2)
-    ad = dc8_controller(DC8Scenario(law_substeps=2)).adaptive
+    with pytest.raises(ParameterError, match="law_integrator must be 'euler' with sign"):
+        DC8Scenario(sign="printed", law_integrator="implicit")
+    # the converged default (10 implicit sub-steps) is exported: its C layout carries the step
+    b = block_of(dc8_controller(DC8Scenario()).adaptive)
+    assert {"h", "GB", "c1"} <= {f.name for f in b.params}
+    assert "10 law sub-step(s)" in b.equations
+    from adaptflight.controllers import AugmentedMRAC  # noqa: F401
+
+    mrac = dc8_controller(DC8Scenario(design="mrac", law_substeps=2)).adaptive
     with pytest.raises(ExportError, match="law_substeps = 2"):
-        block_of(ad)
-    assert block_of(ad, for_export=False).kind == "AugmentedL1"
+        block_of(mrac)
+    assert export_c
 
 
 def test_continuous_reference_and_first_order_convergence_of_mode_kd():
@@ -124,20 +161,36 @@ def test_continuous_reference_and_first_order_convergence_of_mode_kd():
     assert err[50000] < 0.15 * err[5000]
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="mode C (C(s) = K/(s+K) on -(...)/omega_hat) converges to the continuous loop far more "
-    "slowly than first order (K = 300, max error on [0, 1] s: 0.071, 0.034, 0.023 deg at 5, 50, "
-    "200 kHz; K = 55, max alpha on [0, 1] s: 1.124, 1.162, 1.177 at 50 kHz, 200 kHz, 1 MHz): "
-    "the sampled K = 55 overshoot does not settle within 2 points of the continuous 25.0 % "
-    "(docs/reproduction.md, issue 13)",
-)
-def test_mode_c_k55_overshoot_converges_to_the_continuous_loop():
-    # continuous-time system (dc8_continuous, LSODA; Radau agrees): max alpha 1.2502 on the
-    # first pulse (spec [R]: 1.245). Target: within 2 points at 200 kHz on the first second
-    sc = DC8Scenario(K=55.0, mode="C", t_end=1.0, rate=200_000, engine="compiled")
-    o = run_dc8(sc, log_every=200)
-    assert abs(o.result["x"][0, :, 0].max() - 1.2502) < 0.02
+def test_forward_euler_mode_c_converges_slowly_and_the_implicit_law_first_order():
+    # issue 13: mode C (C(s) = K/(s+K) on -(...)/omega_hat), K = 300, on [0, 1] s against the
+    # continuous-time loop (dc8_continuous). Forward-Euler law: the error falls far slower than
+    # the step (measured 0.071, 0.034 deg at 5, 50 kHz: omega_hat jumps between its bounds);
+    # implicit law: about first order (bound: 10x the rate, at most 0.3 of the error)
+    sc = DC8Scenario(K=300.0, mode="C", t_end=1.0)
+    t, alpha = dc8_continuous(sc, rtol=1e-8)
+
+    def err(rate, integrator):
+        s = dataclasses.replace(sc, rate=rate, law_substeps=1, law_integrator=integrator)
+        o = run_dc8(s, log_every=rate // 1000)
+        return np.abs(o.result["x"][0, :, 0] - np.interp(o.result.t, t, alpha)).max()
+
+    e_euler = err(5000, "euler"), err(50000, "euler")
+    e_imp = err(20000, "implicit"), err(200000, "implicit")
+    assert e_euler[1] > 0.3 * e_euler[0]  # slower than first order
+    assert e_imp[1] < 0.3 * e_imp[0]
+
+
+def test_dc8_mode_c_reproduces_the_continuous_loop_and_the_spec():
+    # issue 13 "done when": K = 55 mode C overshoot within 2 points of the continuous-time
+    # system (dc8_continuous: 25.0 %; spec [R] 1.245, i.e. 24.5 %) and K = 300 mode C the
+    # spec's windows 0.442 / 0.0626 deg (tolerances of the KD test: 15 % / 25 %), at the
+    # scenario's default (5 kHz loop, 10 implicit law sub-steps)
+    o55 = run_dc8(DC8Scenario(K=55.0, mode="C", t_end=10.0), log_every=5)
+    overshoot = 100 * (o55.result["x"][0, :, 0].max() - 1.0)
+    assert abs(overshoot - 25.0) < 2.0 and abs(overshoot - 24.5) < 2.0
+    o300 = run_dc8(DC8Scenario(K=300.0, mode="C", t_end=20.0), log_every=5)
+    assert o300.window_max(0.0, 10.0) == pytest.approx(0.442, rel=0.15)
+    assert o300.window_max(15.0, 20.0) == pytest.approx(0.0626, rel=0.25)
 
 
 def test_check_rate_dc8_mrac_and_an_exact_case():

@@ -218,11 +218,15 @@ def test_sampled_check_of_signal_dependent_channels():
     # |u_a| the omega channel's per-tick recursion is unstable (estimates reversing on almost
     # every tick, as the issue reports); the pitch L1 stays stable at its own peaks
     from adaptflight.analysis.sampled import check_design, regressor_peaks
-    from adaptflight.scenarios.cases import case_controller
+    from adaptflight.scenarios.cases import case_controller, with_overrides
 
-    for cid, ok in (("aircraft-l1-k300", False), ("pitch-loss-l1", True),
-                    ("pitch-loss-mrac", True)):  # fmt: skip
+    euler = {"scenario.law_substeps": 1, "scenario.law_integrator": "euler"}
+    for cid, ok in (("aircraft-l1-k300", False), ("aircraft-l1-k300", True),
+                    ("pitch-loss-l1", True), ("pitch-loss-mrac", True)):  # fmt: skip
+        # the forward-Euler law at 5 kHz is flagged; the default (10 implicit sub-steps) passes
         case = get_case(cid)
+        if cid.startswith("aircraft") and not ok:
+            case = with_overrides(case, euler)
         ctrl = case_controller(case)
         res = run_case(case)
         chk = check_design(ctrl, regressor_peaks(ctrl, res.result))
@@ -232,5 +236,11 @@ def test_sampled_check_of_signal_dependent_channels():
             assert any(c.channel.startswith("omega") for c in bad)
         else:  # the MRAC signal channels are checked too (theta[0] at |q|, lambda at |u_b|)
             assert len(chk.laws) >= 3
-    out = RUNNER.invoke(app, ["run", "aircraft-l1-k300", "--json"])
+    out = RUNNER.invoke(
+        app,
+        ["run", "aircraft-l1-k300", "--json", "--set", "scenario.law_substeps=1",
+         "--set", "scenario.law_integrator=euler"],
+    )  # fmt: skip
     assert out.exit_code == 0 and "omega (regressor u_a)" in out.stderr
+    out = RUNNER.invoke(app, ["run", "aircraft-l1-k300", "--json"])
+    assert out.exit_code == 0 and "omega (regressor u_a)" not in out.stderr

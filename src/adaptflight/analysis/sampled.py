@@ -15,6 +15,7 @@ largest stable gain and the rate a given gain needs.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -29,24 +30,36 @@ __all__ = [
 ]
 
 
-def tick_spectral_radius(Phi, GamB, PB, ts: float, gain: float) -> float:
-    """Spectral radius of the per-tick recursion above (``gain = gamma c^2``)."""
+def tick_spectral_radius(Phi, GamB, PB, ts: float, gain: float, implicit: bool = False) -> float:
+    """Spectral radius of the per-tick recursion above (``gain = gamma c^2``).
+
+    ``implicit``: the law of ``AugmentedL1(law_integrator="implicit")``, whose error is the
+    step's end value ``s = PB . X0 / (1 + ts gain PB . GamB)`` with ``X0 = Phi e + GamB d``;
+    then ``d+ = d - ts gain s`` and ``e+ = X0 - ts gain s GamB``."""
     n = Phi.shape[0]
     M = np.zeros((n + 1, n + 1))
     M[:n, :n] = Phi
     M[:n, n] = GamB
-    M[n, :n] = -ts * gain * PB
-    M[n, n] = 1.0
+    if not implicit:
+        M[n, :n] = -ts * gain * PB
+        M[n, n] = 1.0
+        return float(np.max(np.abs(np.linalg.eigvals(M))))
+    X0 = M[:n].copy()  # rows of X0 in terms of (e, d)
+    srow = (PB @ X0) / (1.0 + ts * gain * float(PB @ GamB))
+    M[:n] = X0 - ts * gain * np.outer(GamB, srow)
+    M[n] = np.eye(n + 1)[n] - ts * gain * srow
     return float(np.max(np.abs(np.linalg.eigvals(M))))
 
 
-def _largest_stable(Phi, GamB, PB, ts: float) -> float:
+def _largest_stable(Phi, GamB, PB, ts: float, implicit: bool = False) -> float:
     lo, hi = 0.0, 1.0
-    while tick_spectral_radius(Phi, GamB, PB, ts, hi) < 1.0 and hi < 1e15:
+    while tick_spectral_radius(Phi, GamB, PB, ts, hi, implicit) < 1.0 and hi < 1e15:
         lo, hi = hi, hi * 4.0
+    if hi >= 1e15:
+        return math.inf
     for _ in range(80):
         mid = 0.5 * (lo + hi)
-        if tick_spectral_radius(Phi, GamB, PB, ts, mid) < 1.0:
+        if tick_spectral_radius(Phi, GamB, PB, ts, mid, implicit) < 1.0:
             lo = mid
         else:
             hi = mid
@@ -93,11 +106,11 @@ class DesignCheck:
         return "\n".join(lines) or "no constant-regressor law channel to check"
 
 
-def _rate_needed(pred_of_ts, gain: float, ts0: float) -> float:
+def _rate_needed(pred_of_ts, gain: float, ts0: float, implicit: bool = False) -> float:
     """Smallest rate (Hz, on a doubling then bisection grid) at which ``gain`` is stable."""
     ts = ts0
     for _ in range(40):
-        if tick_spectral_radius(*pred_of_ts(ts), ts, gain) < 1.0:
+        if tick_spectral_radius(*pred_of_ts(ts), ts, gain, implicit) < 1.0:
             break
         ts /= 2.0
     else:
@@ -105,7 +118,7 @@ def _rate_needed(pred_of_ts, gain: float, ts0: float) -> float:
     lo, hi = ts, ts * 2.0  # stable at lo, maybe not at hi
     for _ in range(50):
         mid = 0.5 * (lo + hi)
-        if tick_spectral_radius(*pred_of_ts(mid), mid, gain) < 1.0:
+        if tick_spectral_radius(*pred_of_ts(mid), mid, gain, implicit) < 1.0:
             lo = mid
         else:
             hi = mid
@@ -194,19 +207,20 @@ def check_design(controller, peaks: list[dict] | None = None) -> DesignCheck:
     for i, p in enumerate(parts):
         label = f"{type(p).__name__}" + (f"[axis {i}]" if len(parts) > 1 else "")
         pk = peaks[i] if peaks and i < len(peaks) and len(parts) == 1 else None
+        imp = getattr(p, "law_integrator", "euler") == "implicit"
         for channel, gain, pred in _channels(p, label, pk):
             ts = float(getattr(p, "law_ts", p.ts))  # the law's own step (law_substeps)
             Phi, GamB, PB = pred(ts)
-            rho = tick_spectral_radius(Phi, GamB, PB, ts, gain)
+            rho = tick_spectral_radius(Phi, GamB, PB, ts, gain, imp)
             out.append(
                 LawCheck(
                     label,
                     channel,
                     gain,
                     rho,
-                    _largest_stable(Phi, GamB, PB, ts),
+                    _largest_stable(Phi, GamB, PB, ts, imp),
                     ts,
-                    _rate_needed(pred, gain, ts),
+                    _rate_needed(pred, gain, ts, imp),
                 )  # fmt: skip
             )
     return DesignCheck(tuple(out))
@@ -222,8 +236,9 @@ def sampled_radius(controller) -> float:
     parts = list(part.parts) if isinstance(part, AxisWise) else [part]
     rho = 0.0
     for p in parts:
+        imp = getattr(p, "law_integrator", "euler") == "implicit"
         for _channel, gain, pred in _channels(p, ""):
             ts = float(getattr(p, "law_ts", p.ts))
             Phi, GamB, PB = pred(ts)
-            rho = max(rho, tick_spectral_radius(Phi, GamB, PB, ts, gain))
+            rho = max(rho, tick_spectral_radius(Phi, GamB, PB, ts, gain, imp))
     return rho

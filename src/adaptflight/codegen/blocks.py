@@ -82,7 +82,8 @@ def _affine(fn, n: int, what: str) -> tuple[np.ndarray, np.ndarray]:
 # -- the adaptive law ------------------------------------------------------------------------
 
 
-def _law(law, N: int, pfx: str, theta: str, psi: str, ePB: str, e: str, n_e: int, tag: str):
+def _law(law, N: int, pfx: str, theta: str, psi: str, ePB: str, e: str, n_e: int, tag: str,
+         step: str = "P->ts[0]"):  # fmt: skip
     """Parameters and C of ``AdaptiveLaw.step`` for a single-column estimate ``theta`` (N,).
 
     Covered: a constant gain (scalar, diagonal or matrix), interval or ball projection, a dead
@@ -227,7 +228,7 @@ def _law(law, N: int, pfx: str, theta: str, psi: str, ePB: str, e: str, n_e: int
             f" P->{pfx}c[i]; n2 = n2 + d * d; }} for (i = 0; i < {N}; ++i)"
             f" onb[{{off}} + i] = (unsigned char)(n2 >= P->{pfx}tm2[0] * (R_(1.0) - R_(1e-12))); }}"
         )
-    lines.append(f"  for (i = 0; i < {N}; ++i) ({theta})[i] = ({theta})[i] + P->ts[0] * dth[i];")
+    lines.append(f"  for (i = 0; i < {N}; ++i) ({theta})[i] = ({theta})[i] + {step} * dth[i];")
     if contain:
         lines.append(contain)
     lines.append("}")
@@ -273,6 +274,11 @@ def _predictor_post(pfx: str, n: int, drive: str) -> str:
 def _mrac(ctrl, pfx: str) -> Block:
     from adaptflight.controllers import AugmentedMRAC  # noqa: F401  (documentation)
 
+    if ctrl.law_substeps != 1:
+        raise ExportError(
+            f"AugmentedMRAC.law_substeps = {ctrl.law_substeps}: the sub-stepped observer and "
+            "laws are simulated but not exported yet; export with law_substeps = 1"
+        )
     m = ctrl._m
     n = m["n"]
     M, c = _affine(ctrl.psi, n, "AugmentedMRAC.psi")
@@ -323,17 +329,29 @@ def _l1(ctrl, pfx: str) -> Block:
     n = m["n"]
     N = n + 3
     law = m["law"]
+    ns = int(ctrl.law_substeps)
+    implicit = ctrl.law_integrator == "implicit"
     b = Block("AugmentedL1", pfx, n_in=1, n_x=n, n_out=1, n_est=N)
     b.equations = "Eq. (10.6)-(10.12) (predictor, filter, element-wise projected laws)"
+    if ns > 1 or implicit:
+        b.equations += f"; {ns} law sub-step(s) per period" + (
+            ", implicit law step (error at the step's end)" if implicit else ""
+        )
     b.est_names = ["omega", "lambda"] + [f"theta[{i}]" for i in range(n)] + ["sigma"]
     nd = m["DphiT"].shape[0]
     b.params = _predictor_params(m, pfx, "predictor") + [
         Field(f"{pfx}K", np.array([ctrl.K]), "filter gain K"),
-        Field(f"{pfx}a", np.array([m["a"]]), "exp(-K ts) (mode C)"),
+        Field(f"{pfx}a", np.array([m["a"]]), "exp(-K h) (mode C), h the law step"),
         Field(f"{pfx}Dphi", m["DphiT"].T.copy(), "ZOH of D(s): state matrix"),
         Field(f"{pfx}Dgam", m["DgamT"].T[:, 0].copy(), "ZOH of D(s): input"),
         Field(f"{pfx}Dc", m["DcT"].T[0].copy(), "output of D(s)"),
+        Field(f"{pfx}h", np.array([ctrl.law_ts]), "law step h = ts / law_substeps, s"),
     ]
+    if implicit:
+        b.params += [
+            Field(f"{pfx}GB", m["GamB"].copy(), "Gam B (implicit law step)"),
+            Field(f"{pfx}c1", np.array([m["c1"]]), "(P B) . (Gam B) (implicit law step)"),
+        ]
     b.state = [
         Field(f"{pfx}started", np.array([0]), "x_hat initialised from x", integer=True),
         Field(f"{pfx}xh", np.zeros(n), "predictor state x_hat"),
@@ -341,7 +359,8 @@ def _l1(ctrl, pfx: str) -> Block:
         Field(f"{pfx}ua", np.zeros(1), "u_a (filter output)"),
         Field(f"{pfx}xd", np.zeros(nd), "state of D(s)"),
     ]
-    pl, code_law, bound = _law(law, N, f"{pfx}pl_", f"S->{pfx}p", "reg", "ePB", "e", n, "p")
+    pl, code_law, bound = _law(law, N, f"{pfx}pl_", f"S->{pfx}p", "reg", "ePB", "e", n, "p",
+                               step=f"P->{pfx}h[0]")  # fmt: skip
     b.params += pl
     b_p = bound.replace("{off}", "0") or f"for (i = 0; i < {N}; ++i) onb[i] = 0;"
     if ctrl.mode == "KD":
@@ -352,22 +371,63 @@ def _l1(ctrl, pfx: str) -> Block:
     S->{pfx}ua[0] = af_dot({nd}, P->{pfx}Dc, S->{pfx}xd); }}"""
     else:
         filt = f"""
-  {{ real v = -(eta - p0[0] * ua0) / p0[0];
-    S->{pfx}ua[0] = P->{pfx}a[0] * ua0 + (R_(1.0) - P->{pfx}a[0]) * v; }}"""
+  {{ real v = -(eta - p0[0] * uak) / p0[0];
+    S->{pfx}ua[0] = P->{pfx}a[0] * uak + (R_(1.0) - P->{pfx}a[0]) * v; }}"""
+    if implicit:  # X0 = Phi xk + Gam (B (ub + eta) - L x); s = PB.(X0 - x) / (1 + h q c1)
+        gsum = f"P->{pfx}pl_g[i]" if law_field_is_vector(pl, f"{pfx}pl_g") else f"P->{pfx}pl_g[0]"
+        pre_law = f"""
+    af_mv({n}, {n}, P->{pfx}L, x, t1);
+    for (i = 0; i < {n}; ++i) drive[i] = (ub[0] + eta) * P->{pfx}B[i] - t1[i];
+    af_mv({n}, {n}, P->{pfx}Phi, xk, t1);
+    af_mv({n}, {n}, P->{pfx}Gam, drive, t2);
+    for (i = 0; i < {n}; ++i) {{ xnew[i] = t1[i] + t2[i]; t1[i] = xnew[i] - x[i]; }}
+    {{ real q = R_(0.0);
+      for (i = 0; i < {N}; ++i) q = q + {gsum} * reg[i] * reg[i];
+      ePB = af_dot({n}, t1, P->{pfx}PB) / (R_(1.0) + P->{pfx}h[0] * q * P->{pfx}c1[0]); }}"""
+        post_law = f"""
+    {{ real eta1 = af_dot({N}, S->{pfx}p, reg);
+      for (i = 0; i < {n}; ++i) xk[i] = xnew[i] + (eta1 - eta) * P->{pfx}GB[i]; }}"""
+    else:
+        pre_law = ""
+        post_law = f"""
+    af_mv({n}, {n}, P->{pfx}L, x, t1);
+    for (i = 0; i < {n}; ++i) drive[i] = (ub[0] + eta) * P->{pfx}B[i] - t1[i];
+    af_mv({n}, {n}, P->{pfx}Phi, xk, t1);
+    af_mv({n}, {n}, P->{pfx}Gam, drive, t2);
+    for (i = 0; i < {n}; ++i) xk[i] = t1[i] + t2[i];"""
     b.code = f"""
-  real e[{n}], xh0[{n}], reg[{N}], p0[{N}], drive[{n}], t1[{n}], t2[{n}], ePB, eta, ua0;
-  int i;{_predictor_pre(pfx, n)}
+  real e[{n}], xh0[{n}], xk[{n}], xnew[{n}], reg[{N}], p0[{N}], drive[{n}], t1[{n}], t2[{n}];
+  real ePB, eta, ua0, uak;
+  int i, k;{_predictor_pre(pfx, n)}
   ua0 = S->{pfx}ua[0];
-  reg[0] = ua0; reg[1] = ub[0];
-  for (i = 0; i < {n}; ++i) reg[2 + i] = x[i];
-  reg[{N - 1}] = R_(1.0);
-  for (i = 0; i < {N}; ++i) p0[i] = S->{pfx}p[i];
-  eta = af_dot({N}, p0, reg);
-  for (i = 0; i < {N}; ++i) est[i] = p0[i];
+  for (i = 0; i < {N}; ++i) est[i] = S->{pfx}p[i];
   {b_p}
+  for (i = 0; i < {n}; ++i) {{ xk[i] = xh0[i]; err[i] = e[i]; xh[i] = xh0[i]; }}
+  (void)xnew;
+  for (k = 0; k < {ns}; ++k) {{  /* law sub-steps: x and u_b held over the period */
+    uak = S->{pfx}ua[0];
+    if (k > 0) {{
+      for (i = 0; i < {n}; ++i) e[i] = xk[i] - x[i];
+      ePB = af_dot({n}, e, P->{pfx}PB);
+    }}
+    reg[0] = uak; reg[1] = ub[0];
+    for (i = 0; i < {n}; ++i) reg[2 + i] = x[i];
+    reg[{N - 1}] = R_(1.0);
+    for (i = 0; i < {N}; ++i) p0[i] = S->{pfx}p[i];
+    eta = af_dot({N}, p0, reg);{pre_law}
 {code_law}
-{filt}{_predictor_post(pfx, n, "ub[0] + eta")}"""
+{filt}{post_law}
+  }}
+  for (i = 0; i < {n}; ++i) S->{pfx}xh[i] = xk[i];
+  S->{pfx}started[0] = 1;
+  ua[0] = ua0;
+"""
     return b
+
+
+def law_field_is_vector(fields: list[Field], name: str) -> bool:
+    """Whether the law's gain field ``name`` holds one value per element."""
+    return any(f.name == name and f.size > 1 for f in fields)
 
 
 def _pwc(ctrl, pfx: str) -> Block:
@@ -626,22 +686,10 @@ def _axiswise(ctrl, pfx: str) -> list[Block]:
     return blocks
 
 
-def _substeps_exportable(ctrl) -> None:
-    if getattr(ctrl, "law_substeps", 1) != 1:
-        raise ExportError(
-            f"{type(ctrl).__name__}.law_substeps = {ctrl.law_substeps}: the sub-stepped law is "
-            "simulated but not exported yet; export the design with law_substeps = 1 (or run "
-            "the flight code at the sub-step rate)"
-        )
-
-
 def block_of(ctrl, pfx: str = "", *, for_export: bool = True) -> Block:
     """The :class:`Block` of an adaptive part (ExportError for an uncovered component).
 
-    ``for_export=False`` gives the parameter/state layout alone (the compiled simulation reads
-    it), also for options whose C transcription is not written yet (``law_substeps``)."""
-    if for_export:
-        _substeps_exportable(ctrl)
+    ``for_export`` is kept for callers that only read the layout (the compiled simulation)."""
     from adaptflight.controllers import (
         AugmentedL1,
         AugmentedL1PiecewiseConstant,

@@ -287,6 +287,18 @@ class AdaptiveLaw:
         out["theta"] = dth if direct is None else dth + direct
         return out
 
+    def quadratic_gain(self, psi: np.ndarray) -> np.ndarray:
+        """``psi^T Gamma psi`` per run ``(n_runs,)`` (``run_gamma`` included): the loop gain of
+        the law through a scalar prediction error, for an implicit step of the coupled law."""
+        if self.gain is not None:
+            raise ParameterError(
+                describe("gain", "None (a constant Gamma) for an implicit law step", self.gain)
+            )
+        gp = psi @ self._gamma(psi.shape[1]).T
+        if self.run_gamma is not None:
+            gp = gp * self._rg[:, :, 0]
+        return np.sum(psi * gp, axis=1)
+
     def step(
         self,
         state: dict,

@@ -42,12 +42,17 @@ class DC8Scenario:
         Duration, s.
     rate : int or None
         Controller and plant rate, Hz (default 2 kHz MRAC, 5 kHz L1).
-    law_substeps : int
+    law_substeps : int or None
         Sub-steps of the augmentation's predictor and laws per period (``AugmentedL1`` /
-        ``AugmentedMRAC``).
+        ``AugmentedMRAC``); default 10 for the L1 (a 50 kHz law in the 5 kHz loop), 1 for MRAC.
+    law_integrator : {"implicit", "euler"} or None
+        ``AugmentedL1.law_integrator``; default ``implicit`` (``euler`` with the printed sign).
+        The forward-Euler law at 5 kHz is unstable per tick (Gamma_omega = 1e4) and its result
+        depends on the step; the default converges to the continuous-time loop of the spec's
+        prototype (docs/reproduction.md, issue 13).
     engine : {"numpy", "compiled", "auto"}
-        Simulation path (:class:`~adaptflight.sim.SimConfig`); the compiled kernel makes the
-        high rates a converged DC-8 L1 run needs (>= 50 kHz) cost seconds.
+        Simulation path (:class:`~adaptflight.sim.SimConfig`), default ``auto`` (the compiled
+        LTI kernel where numba is installed).
     """
 
     design: str = "l1"
@@ -57,11 +62,19 @@ class DC8Scenario:
     sign: str = "corrected"
     t_end: float = 20.0
     rate: int | None = None
-    law_substeps: int = 1
-    engine: str = "numpy"
+    law_substeps: int | None = None
+    law_integrator: str | None = None
+    engine: str = "auto"
 
     def __post_init__(self):
-        integer("law_substeps", self.law_substeps, lo=1, hi=10_000)
+        if self.law_substeps is not None:
+            integer("law_substeps", self.law_substeps, lo=1, hi=10_000)
+        if self.law_integrator is not None:
+            one_of("law_integrator", self.law_integrator, ("implicit", "euler"))
+            if self.law_integrator == "implicit" and self.sign == "printed":
+                raise ParameterError(
+                    describe("law_integrator", "'euler' with sign = 'printed'", "implicit")
+                )
         one_of("engine", self.engine, ("numpy", "compiled", "auto"))
         one_of("design", self.design, tuple(sorted(_RATES)))
         one_of("reference", self.reference, ("pulse", "sines"))
@@ -80,6 +93,20 @@ class DC8Scenario:
     @property
     def hz(self) -> int:
         return int(self.rate or _RATES[self.design])
+
+    @property
+    def substeps(self) -> int:
+        """Law sub-steps in use (``law_substeps`` or the design's default)."""
+        if self.law_substeps is not None:
+            return int(self.law_substeps)
+        return 10 if self.design == "l1" else 1
+
+    @property
+    def integrator(self) -> str:
+        """L1 law integrator in use (``law_integrator`` or the default)."""
+        if self.law_integrator is not None:
+            return self.law_integrator
+        return "euler" if self.sign == "printed" else "implicit"
 
 
 @dataclass(frozen=True)
@@ -114,7 +141,7 @@ def _adaptive(sc: DC8Scenario, A, B, ts):
             ts=ts,
             theta_law=AdaptiveLaw(gamma=100.0, projection=IntervalProjection(low=-100.0, high=0.0)),
             lambda_law=AdaptiveLaw(gamma=10.0, projection=IntervalProjection(low=-2.0, high=0.0)),
-            law_substeps=sc.law_substeps,
+            law_substeps=sc.substeps,
         )
     return AugmentedL1(
         A=A,
@@ -128,7 +155,8 @@ def _adaptive(sc: DC8Scenario, A, B, ts):
         mode=sc.mode,
         sign=sc.sign,
         ts=ts,
-        law_substeps=sc.law_substeps,
+        law_substeps=sc.substeps,
+        law_integrator=sc.integrator,
     )
 
 

@@ -48,7 +48,7 @@ def lti_loop(
     kind, n_sub, h, aPhi, aGam, aB, aL, aPB, aM, ac, sgn,
     lg, lc, ltm, llo, lhi, linner, leps, lproj,
     mg, mc, mtm, mlo, mhi, minner, meps, mproj,
-    p0, lam0, K, a_c, mode_c, Dphi, Dgam, Dc,
+    p0, lam0, K, a_c, mode_c, Dphi, Dgam, Dc, implicit, GB, c1,
     log, status, failed_at, ts,
 ):  # fmt: skip
     """Simulate every run; ``log`` ``(n_runs, n_log, W)`` is filled in the engine's signal
@@ -57,6 +57,8 @@ def lti_loop(
     ``PhiT``/``GamT`` ``(R or 1, n, n)``/``(R or 1, 1 + q, n)``; ``r_all`` ``(R or 1, K, n_r)``.
     ``kind``: 0 baseline alone, 1 augmented L1 (law ``l*``, element-wise over
     ``[omega, lambda, theta, sigma]``), 2 augmented MRAC (theta law ``l*``, lambda law ``m*``).
+    ``implicit`` (L1): the law's error at the step's end (``AugmentedL1.law_integrator``), with
+    ``GB = Gam B`` and ``c1 = (P B) . GB``.
     """
     n_runs = x0.shape[0]
     n = x0.shape[1]
@@ -146,9 +148,32 @@ def lti_loop(
                         for i in range(N):
                             eta += p[i] * reg[i]
                         p_old0 = p[0]
+                        if implicit:  # x_hat+ at the old estimates, then s at the step's end
+                            for i in range(n):
+                                acc = (ub + eta) * aB[i]
+                                for j in range(n):
+                                    acc -= aL[i, j] * y[j]
+                                drive[i] = acc
+                            qg = 0.0
+                            for i in range(N):
+                                qg += lg[i] * reg[i] * reg[i]
+                            s0 = 0.0
+                            for i in range(n):
+                                acc = 0.0
+                                for j in range(n):
+                                    acc += aPhi[i, j] * xs[j] + aGam[i, j] * drive[j]
+                                x_new[i] = acc
+                                s0 += (acc - y[i]) * aPB[i]
+                            ePB = s0 / (1.0 + h * qg * c1)
                         for i in range(N):
                             yv[i] = -reg[i] * ePB
                         _step_law(p, yv, h, lg, lc, ltm, llo, lhi, linner, leps[0], lproj, dth)
+                        if implicit:
+                            eta_new = 0.0
+                            for i in range(N):
+                                eta_new += p[i] * reg[i]
+                            for i in range(n):
+                                x_new[i] = x_new[i] + (eta_new - eta) * GB[i]
                         if mode_c:
                             v = -(eta - p_old0 * ua_s) / p_old0
                             ua_s = a_c * ua_s + (1.0 - a_c) * v
@@ -185,6 +210,10 @@ def lti_loop(
                                   dlam)  # fmt: skip
                         dr = ub
                     # predictor/observer: x_hat+ = Phi x_hat + Gam (B drive - L x)
+                    if implicit and kind == KIND_L1:
+                        for i in range(n):
+                            xs[i] = x_new[i]
+                        continue
                     for i in range(n):
                         acc = dr * aB[i]
                         for j in range(n):

@@ -151,6 +151,7 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None) -> SimResult:
     law_nil = (np.zeros(1),) * 6 + (np.ones(1), False)
     names = [("y", Cy.shape[0]), ("y_meas", Cy.shape[0]), ("r", r_all.shape[2]), ("u", 1),
              ("u_applied", 1), ("x", n), ("d", q)]  # fmt: skip
+    implicit, GB, c1 = False, np.zeros(n), 0.0
     if ad is None:
         kind, n_sub, h, N = kern.KIND_BASELINE, 1, ts, 0
         pred = (nil2, nil2, nil, nil2, nil, nil2, nil, 1.0)
@@ -167,6 +168,9 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None) -> SimResult:
             p0, lam0 = ad._m["p0"].astype(float), 0.0
             K, a_c, mode_c = float(ad.K), float(f["a"][0]), ad.mode == "C"
             Dphi, Dgam, Dc = f["Dphi"], f["Dgam"], f["Dc"]
+            implicit = ad.law_integrator == "implicit"
+            GB = f["Gam"] @ f["B"]
+            c1 = float(f["PB"] @ GB)
             names += [("x_hat", n), ("e", n), ("omega", 1), ("lambda", 1), ("theta", n),
                       ("sigma", 1)]  # fmt: skip
         else:
@@ -196,7 +200,7 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None) -> SimResult:
         bPhi, bGam, np.atleast_2d(bC), np.atleast_2d(bD), base._C,
         kind, int(n_sub), float(h), *pred, *l_args, *m_args,
         p0, lam0, K, a_c, mode_c, np.atleast_2d(Dphi), np.ravel(Dgam), np.ravel(Dc),
-        log, status, failed_at, float(ts),
+        implicit, GB, c1, log, status, failed_at, float(ts),
     )  # fmt: skip
     signals, c = {}, 0
     for name, w in names:

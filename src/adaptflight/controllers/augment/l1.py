@@ -12,7 +12,7 @@ from adaptflight.laws import interval_law
 from adaptflight.laws._validate import positive
 from adaptflight.lti import as_ss
 from adaptflight.lti.discrete import DiscreteLTI
-from adaptflight.validate import integer
+from adaptflight.validate import integer, one_of
 
 __all__ = ["AugmentedL1", "AugmentedL1Actuator"]
 
@@ -65,6 +65,14 @@ class AugmentedL1:
         predictor-law loop (per-tick gain ``Gamma u_a^2 ts``, see
         :func:`adaptflight.analysis.check_design`) is then integrated at ``ts/law_substeps``
         while the output still changes once per period. 1 is the plain sampled law.
+    law_integrator : {"euler", "implicit"}
+        ``euler``: the forward-Euler law with the prediction error at the step's start (the
+        thesis's sampled law). ``implicit``: the law uses the prediction error at the step's
+        *end*, solved exactly through the law's rank-one coupling with the predictor
+        (``s = P B . (x_hat+ - x)``, ``x_hat+`` containing ``B (eta + Delta eta)``, ``Delta eta =
+        -ts psi^T Gamma psi s``: one scalar division); the fast predictor-law mode (per-tick gain
+        ``Gamma psi^2 ts``) is then damped at any step and the loop converges at first order
+        in the step to the continuous-time system (docs/reproduction.md, issue 13).
     """
 
     A: object
@@ -84,6 +92,7 @@ class AugmentedL1:
     sign: str = "corrected"
     D: object = None
     law_substeps: int = 1
+    law_integrator: str = "euler"
 
     @property
     def law_ts(self) -> float:
@@ -92,6 +101,11 @@ class AugmentedL1:
 
     def __post_init__(self):
         integer("law_substeps", self.law_substeps, lo=1, hi=10_000)
+        one_of("law_integrator", self.law_integrator, ("euler", "implicit"))
+        if self.law_integrator == "implicit" and self.sign != "corrected":
+            raise ParameterError(
+                describe("law_integrator", "'euler' with sign = 'printed'", self.law_integrator)
+            )
         positive("ts", self.ts)
         h = self.law_ts
         pred = _predictor(self.A, self.B, self.L, self.Q, h)
@@ -132,6 +146,8 @@ class AugmentedL1:
                 DphiT=Dphi.T,
                 DgamT=Dgam.T,
                 DcT=Dc.T,
+                GamB=(pred["GamT"].T @ pred["B"])[:, 0],
+                c1=float(pred["PB"][:, 0] @ (pred["GamT"].T @ pred["B"])[:, 0]),
             ),
         )
 
@@ -155,6 +171,11 @@ class AugmentedL1:
         reg = np.concatenate([u_a, u_b, x, np.ones_like(u_a)], axis=1)
         eta = np.sum(p * reg, axis=1, keepdims=True)
         h = self.law_ts
+        implicit = self.law_integrator == "implicit"
+        if implicit:  # the prediction error at the step's end, through the law's coupling
+            x_hat_0 = x_hat @ m["PhiT"] + ((u_b + eta) @ m["B"].T - x @ m["L"].T) @ m["GamT"]
+            q = m["law"].quadratic_gain(reg)[:, None]
+            ePB = ((x_hat_0 - x) @ m["PB"]) / (1.0 + h * q * m["c1"])
         if self.sign == "corrected":
             p_new = m["law"].step(p_state, h, reg, ePB)
         else:  # printed (10.12): -Gamma Proj(., -e^T P B reg), the negated corrected rate
@@ -166,7 +187,11 @@ class AugmentedL1:
         else:  # C(s) = K/(s + K), exact for its input held over the step
             v = -(eta - p[:, :1] * u_a) / p[:, :1]
             u_a_new = m["a"] * u_a + (1.0 - m["a"]) * v
-        x_hat_new = x_hat @ m["PhiT"] + ((u_b + eta) @ m["B"].T - x @ m["L"].T) @ m["GamT"]
+        if implicit:
+            eta_new = np.sum(p_new["theta"][:, :, 0] * reg, axis=1, keepdims=True)
+            x_hat_new = x_hat_0 + (eta_new - eta) * m["GamB"]
+        else:
+            x_hat_new = x_hat @ m["PhiT"] + ((u_b + eta) @ m["B"].T - x @ m["L"].T) @ m["GamT"]
         return x_hat_new, p_new, u_a_new, x_D, e, p
 
     def step(self, state: dict, u_b: np.ndarray, x: np.ndarray):
