@@ -213,3 +213,45 @@ def test_cli_check_rate_json():
     assert set(cr["runs"]) == {"1", "2", "4"}
     assert cr["tolerance"] == RATE_TOLERANCE
     assert cr["flagged"] == [k for k, v in cr["relative_change"].items() if v > RATE_TOLERANCE]
+
+
+def test_refinements_per_case_kind():
+    from adaptflight.scenarios.case_analysis import _refinements
+
+    assert _refinements(get_case("aircraft-l1-k300"), 2) == {
+        "scenario.rate": 10000, "scenario.engine": "auto"}  # fmt: skip
+    assert _refinements(get_case("pitch-load-mrac"), 4) == {"design.law_substeps": 4}
+    assert _refinements(get_case("quad-thrustloss-l1"), 2) == {
+        "scenario.plant_rate": 2000, "scenario.law_substeps": 2}  # fmt: skip
+    assert _refinements(get_case("rig-steady-l1"), 2) == {"scenario.law_substeps": 2}
+    for cid in ("pitch-load-l1pwc", "pitch-step-nominal", "rig-steady-baseline"):
+        assert _refinements(get_case(cid), 2) is None
+
+
+def test_pitch_mrac_law_substeps_converged_and_relative_change_rules():
+    from adaptflight.scenarios.case_analysis import _relative_change
+
+    # pitch MRAC (100 Hz, the thesis's loop): the law at 200/400 Hz moves every metric < 1 %
+    rc = check_rate(get_case("pitch-load-mrac"))
+    assert rc.converged and max(rc.change.values()) < 0.01
+    # a failed value against a finite one is an infinite change; failed at both is consistent
+    assert _relative_change(1.0, float("nan")) == float("inf")
+    assert _relative_change(float("nan"), float("nan")) == 0.0
+    assert _relative_change([1.0, 2.0], [1.0, 2.1]) == pytest.approx(0.05)
+    assert _relative_change("ok", "ok") is None
+
+
+def test_report_convergence_section(tmp_path, monkeypatch):
+    from adaptflight.report import convergence as conv
+    from adaptflight.report.html import write_report
+
+    two = [("aircraft-mrac-pulse", ""), ("pitch-load-baseline", "")]
+    monkeypatch.setattr(conv, "list_cases", lambda: two)
+    checks = conv.convergence_checks()
+    h, j = write_report([], tmp_path, {}, {}, convergence=checks)
+    page = h.read_text()
+    assert "Convergence in the step" in page and "NOT converged" in page  # final_lambda 3.5 %
+    doc = json.loads(j.read_text())
+    by = {c["case"]: c for c in doc["convergence"]}
+    assert by["aircraft-mrac-pulse"]["flagged"] == ["final_lambda"]
+    assert by["pitch-load-baseline"]["converged"] is None and by["pitch-load-baseline"]["reason"]

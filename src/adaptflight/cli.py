@@ -112,26 +112,41 @@ def reproduce(
     out: str = typer.Option(
         None, "--out", help="Write DIR/report.html, DIR/reproduction.json and DIR/figures/."
     ),
+    check_rate: bool = typer.Option(
+        False,
+        "--check-rate",
+        help="Also rerun every case at 2x and 4x its rates and flag metrics that move by more "
+        "than 2 % (about 2 minutes more; a section of the report).",
+    ),
 ):
     """Reproduce the thesis's results and print them beside the thesis values."""
     check_out_dir(out)  # before minutes of work
     from adaptflight.report import all_checks
 
+    conv = None
     with Progress("reproduce") as bar:
         checks = all_checks(include_tables=tables or not quick, progress=bar.update)
+        if check_rate:
+            from adaptflight.report.convergence import convergence_checks
+
+            conv = convergence_checks(progress=bar.update)
         if out is not None:
             from adaptflight.report import figures as fg
             from adaptflight.report.html import write_report
 
             figs = fg.all_figures(f"{out}/figures", progress=bar.update)
-            meta = {
-                "command": f"adaptflight reproduce{' --quick' if quick else ''}",
-                "versions": _versions(),
-            }
-            h, j = write_report(checks, out, figs, meta)
+            flags = (" --quick" if quick else "") + (" --check-rate" if check_rate else "")
+            meta = {"command": f"adaptflight reproduce{flags}", "versions": _versions()}
+            h, j = write_report(checks, out, figs, meta, convergence=conv)
             typer.echo(f"wrote {h} and {j}", err=json_out)
     if json_out:
-        typer.echo(dumps([c.as_dict() for c in checks]))
+        if conv is None:
+            typer.echo(dumps([c.as_dict() for c in checks]))
+        else:
+            from adaptflight.report.convergence import convergence_dict
+
+            typer.echo(dumps({"checks": [c.as_dict() for c in checks],
+                              "convergence": convergence_dict(conv)}))  # fmt: skip
         return
     table = _table(title="adaptflight: thesis values beside ours")
     for col in ("item", "source", "thesis", "ours", "ratio", "tolerance", "status"):
@@ -162,6 +177,13 @@ def reproduce(
         f"{counts['match']} match, {counts['differs']} differ (see "
         f"docs/reproduction.md), {counts['erratum']} thesis errata{soft}"
     )
+    if conv is not None:
+        flagged = [rc for rc in conv if rc.flagged]
+        console.print(
+            f"convergence in the step: {len(flagged)} of {len(conv)} cases move by more than "
+            "2 % at 2x/4x their rates"
+            + "".join(f"\n  {rc.case_id}: {', '.join(rc.flagged)}" for rc in flagged)
+        )
 
 
 @app.command("list")

@@ -14,6 +14,8 @@ import json
 import re
 from pathlib import Path
 
+from adaptflight._json import jsonable
+
 __all__ = ["chapter_of", "write_report"]
 
 _CHAPTERS = {
@@ -81,7 +83,11 @@ def _row(c) -> str:
 
 
 def write_report(
-    checks, out_dir: str | Path, figures: dict[str, Path] | None = None, meta: dict | None = None
+    checks,
+    out_dir: str | Path,
+    figures: dict[str, Path] | None = None,
+    meta: dict | None = None,
+    convergence: list | None = None,
 ) -> tuple[Path, Path]:
     """Write ``report.html`` and ``reproduction.json`` into ``out_dir``.
 
@@ -94,6 +100,9 @@ def write_report(
         Embedded as base64 (the page needs no other file).
     meta : dict, optional
         Configuration and versions, printed at the end and stored in the JSON.
+    convergence : list of RateCheck, optional
+        :func:`adaptflight.report.convergence.convergence_checks`: a section flagging the cases
+        whose metrics move by more than 2 % at 2x/4x their rates.
 
     Returns
     -------
@@ -141,13 +150,20 @@ def write_report(
                 f"<figure><img alt='{html.escape(caption)}' src='data:image/png;base64,{data}'>"
                 f"<figcaption>{html.escape(caption)}</figcaption></figure>"
             )
+    if convergence is not None:
+        from adaptflight.report.convergence import convergence_html
+
+        parts.append(convergence_html(convergence))
     parts.append("<h2>Configuration and versions</h2>")
     parts.append(f"<pre id='meta'>{html.escape(json.dumps(meta, indent=2, default=str))}</pre>")
     parts.append(f"<script>{_JS}</script></body></html>")
     html_path = out / "report.html"
     html_path.write_text("".join(parts), encoding="utf-8")
     json_path = out / "reproduction.json"
-    json_path.write_text(
-        json.dumps({"meta": meta, "checks": [c.as_dict() for c in checks]}, indent=2, default=str)
-    )
+    doc = {"meta": meta, "checks": [c.as_dict() for c in checks]}
+    if convergence is not None:
+        from adaptflight.report.convergence import convergence_dict
+
+        doc["convergence"] = jsonable(convergence_dict(convergence))
+    json_path.write_text(json.dumps(doc, indent=2, default=str))
     return html_path, json_path

@@ -170,14 +170,18 @@ class RateCheck:
 
 
 def _relative_change(v0, v) -> float | None:
-    """Largest element-wise ``|v - v0| / |v0|`` (inf for a failed value); None if not numeric."""
+    """Largest element-wise ``|v - v0| / |v0|``; inf when one value failed (NaN/None) and the
+    other did not, 0 when both failed; None if not numeric."""
     a0 = np.asarray(v0, dtype=object).ravel()
     if a0.size == 0 or not all(isinstance(x, int | float) and not isinstance(x, bool) for x in a0):
         return None
     a = np.asarray(v, dtype=object).ravel() if v is not None else np.array([None] * a0.size)
     worst = 0.0
     for x0, x in zip(a0, a, strict=False):
-        if not (isinstance(x, int | float) and math.isfinite(x) and math.isfinite(x0)):
+        fin = isinstance(x, int | float) and math.isfinite(x)
+        if not math.isfinite(x0) and not fin:  # failed at both rates: consistent
+            continue
+        if not (fin and math.isfinite(x0)):
             return math.inf
         worst = max(worst, abs(x - x0) / max(abs(x0), 1e-12))
     return worst

@@ -162,6 +162,10 @@ def simulate(
     run_ids = list(range(n_runs)) if run_ids is None else list(run_ids)
     if len(run_ids) != n_runs:
         raise DimensionError(describe("run_ids", f"of length n_runs = {n_runs}", len(run_ids)))
+    plant, ctrl = loop.plant, loop.controller
+    ts, n_ticks = config.ts, config.n_ticks
+    # refuse before allocating: the tick grid and one reference channel per run at least
+    check_memory(n_runs * n_ticks * 8 + n_ticks * 16, "the horizon and batch")
     if config.engine != "numpy":
         from adaptflight.sim.fused import fused_reason, simulate_fused
 
@@ -176,10 +180,6 @@ def simulate(
                     config.engine,
                 )  # fmt: skip
             )
-    plant, ctrl = loop.plant, loop.controller
-    ts, n_ticks = config.ts, config.n_ticks
-    # refuse before allocating: the tick grid and one reference channel per run at least
-    check_memory(n_runs * n_ticks * 8 + n_ticks * 16, "the horizon and batch")
     t = np.arange(n_ticks) * ts
     r_all = _reference(loop, t, n_runs)
     events = event_ticks(loop.events, config.controller_rate, n_ticks)
