@@ -63,24 +63,68 @@ def test_compiled_path_law_substeps_agree():
 
 
 def test_compiled_engine_refuses_an_uncovered_loop():
-    with pytest.raises(ParameterError, match="engine"):
-        SimConfig(t_end=1.0, engine="gpu")
-    # the pitch loop (cascade PID) has no compiled kernel yet: 'compiled' names why
     from adaptflight.plants.quadrotor import nominal_params
     from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
     from adaptflight.scenarios.pitch_designs import pitch_controller
     from adaptflight.signals import Step
     from adaptflight.sim import Loop, simulate
 
+    with pytest.raises(ParameterError, match="engine"):
+        SimConfig(t_end=1.0, engine="gpu")
+    # the backstepping baseline has no compiled kernel: 'compiled' names why, 'auto' falls back
     loop = Loop(
         plant=PitchAxisPlant(params=nominal_params()),
-        controller=pitch_controller(PitchDesign()),
+        controller=pitch_controller(PitchDesign(scheme="backstepping")),
         reference=Step(amplitude=0.1),
     )
-    with pytest.raises(ParameterError, match="not an LTIPlant"):
+    with pytest.raises(ParameterError, match="not a LinearBaseline or a CascadeAxisController"):
         simulate(loop, SimConfig(t_end=0.1, engine="compiled"))
-    auto = simulate(loop, SimConfig(t_end=0.1, engine="auto"))  # falls back to numpy
+    auto = simulate(loop, SimConfig(t_end=0.1, engine="auto"))
     assert auto.ok.all() and "engine" not in auto.metadata
+
+
+def _covered_cases():
+    from adaptflight.scenarios.cases import list_cases
+
+    return [c for c, _ in list_cases() if c.startswith(("pitch", "rig", "aircraft"))]
+
+
+@pytest.mark.parametrize("cid", _covered_cases())
+def test_every_registered_case_same_on_both_engines(cid, monkeypatch):
+    # issue 15 "done when": every registered case gives the same metrics on the compiled and the
+    # generic path (1e-9 relative; the signals to round-off growth: 1e-10 of their range; failed
+    # runs compared up to their failure), and the cases it covers do run compiled
+    import adaptflight.scenarios.dc8 as dc8_mod
+    import adaptflight.scenarios.pitch as pitch_mod
+    import adaptflight.scenarios.rig as rig_mod
+    from adaptflight.scenarios.cases import run_case
+
+    out, engines = {}, []
+    for engine in ("numpy", "auto"):
+        real = pitch_mod.simulate
+
+        def patched(loop, cfg, _e=engine, _real=real, **kw):
+            res = _real(loop, dataclasses.replace(cfg, engine=_e), **kw)
+            engines.append(res.metadata.get("engine", "numpy"))
+            return res
+
+        for mod in (pitch_mod, rig_mod, dc8_mod):
+            monkeypatch.setattr(mod, "simulate", patched)
+        out[engine] = run_case(get_case(cid))
+        monkeypatch.undo()
+    a, b = out["numpy"], out["auto"]
+    for k, v in a.metrics.items():
+        np.testing.assert_allclose(np.asarray(b.metrics[k], float), np.asarray(v, float),
+                                   rtol=1e-9, atol=1e-12, err_msg=k)  # fmt: skip
+    ra, rb = a.result, b.result
+    assert set(ra.signals) == set(rb.signals)
+    assert list(ra.status) == list(rb.status)
+    keep = ra.t < np.nanmin(np.append(ra.failed_at, np.inf))
+    for k in ra.signals:
+        x, y = ra[k][:, keep], rb[k][:, keep]
+        assert np.nanmax(np.abs(x - y), initial=0.0) <= 1e-10 * max(1.0, np.nanmax(np.abs(x))), k
+    covered = not cid.split("-")[-1].startswith(("backstepping", "l1pwc"))
+    assert ("compiled" in engines) == covered, engines
 
 
 @pytest.mark.parametrize("integrator", ["euler", "implicit"])

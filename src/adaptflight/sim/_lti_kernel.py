@@ -1,10 +1,12 @@
-"""The compiled tick loop of the LTI family (numba): LTI plant, linear baseline, augmented L1 or
-MRAC, command delay and saturation, logging and the divergence rule of the engine.
+"""The compiled tick loop of the linear-plant family (numba): a linear plant advanced exactly
+(its parameter events precomputed as segments), a linear or cascaded-PID baseline, the augmented
+L1 or MRAC (with the software actuator model and a state selection), command delay and
+saturation, logging and the divergence rule of the engine.
 
-The parameters come from the components' explicit layouts (:mod:`adaptflight.codegen.blocks`,
-the same fields the C module is generated from), so the numpy step, the C step and this kernel
-read one description of each controller. Runs are independent, so the loop is run-outer,
-tick-inner; each run's state lives in a few small arrays.
+The parameters of the adaptive parts come from their explicit layouts
+(:mod:`adaptflight.codegen.blocks`, the fields the C module is generated from), so the numpy
+step, the C step and this kernel read one description of each controller. Runs are
+independent: the loop is run-outer, tick-inner.
 """
 
 from __future__ import annotations
@@ -13,28 +15,22 @@ import numpy as np
 from numba import njit
 
 KIND_BASELINE, KIND_L1, KIND_MRAC = 0, 1, 2
-
-
-@njit(cache=True, inline="always")
-def _interval_rate(th, y, g, c, tm, inner, eps, dth):
-    """``dth = g y`` with the element-wise projection of :class:`IntervalProjection`."""
-    for i in range(th.size):
-        dth[i] = g[i] * y[i]
-        d = th[i] - c[i]
-        if abs(d) > inner[i]:
-            tm2 = tm[i] * tm[i]
-            f = ((1.0 + eps) * d * d - tm2) / (eps * tm2)
-            if f > 0.0 and y[i] * d > 0.0:
-                dth[i] = dth[i] * (1.0 - f)
+BASE_LINEAR, BASE_CASCADE = 0, 1
 
 
 @njit(cache=True)
 def _step_law(th, y, h, g, c, tm, lo, hi, inner, eps, projected, dth):
-    if projected:
-        _interval_rate(th, y, g, c, tm, inner, eps, dth)
-    else:
-        for i in range(th.size):
-            dth[i] = g[i] * y[i]
+    """``th += h dth``, ``dth = g y`` with the element-wise projection of
+    :class:`IntervalProjection` (then contained in ``[lo, hi]``)."""
+    for i in range(th.size):
+        dth[i] = g[i] * y[i]
+        if projected:
+            d = th[i] - c[i]
+            if abs(d) > inner[i]:
+                tm2 = tm[i] * tm[i]
+                f = ((1.0 + eps) * d * d - tm2) / (eps * tm2)
+                if f > 0.0 and y[i] * d > 0.0:
+                    dth[i] = dth[i] * (1.0 - f)
     for i in range(th.size):
         th[i] = th[i] + h * dth[i]
         if projected:
@@ -42,43 +38,66 @@ def _step_law(th, y, h, g, c, tm, lo, hi, inner, eps, projected, dth):
 
 
 @njit(cache=True)
+def _pid(e, st, kp, ki, kd, tf, ts, sat, kaw):
+    """Discrete PID of :class:`DiscretePID` (state ``st = [I, f]``); returns ``u`` and updates
+    ``st`` in place."""
+    diff = e - st[1]
+    v = kp * e + st[0] + (kd / tf) * diff
+    u = v
+    if sat > 0.0:
+        u = min(max(v, -sat), sat)
+    st[0] = st[0] + ts * (ki * e + kaw * (u - v))
+    st[1] = st[1] + (ts / tf) * diff
+    return u
+
+
+@njit(cache=True)
 def lti_loop(
-    PhiT, GamT, x0, Cy, r_all, on, delays, sat, log_every, limit,
-    bPhi, bGam, bC, bD, bCsel,
+    seg_tick, PhiT, GamT, dseg, dlog, x0, Cy, r_all, on, delays, sat, log_every, limit, ts,
+    base_kind, bPhi, bGam, bC, bD, bCsel, pf_on, pfPhi, pfGam, pfC, pfD, pid,
+    S, am_n, am_a, am_on,
     kind, n_sub, h, aPhi, aGam, aB, aL, aPB, aM, ac, sgn,
     lg, lc, ltm, llo, lhi, linner, leps, lproj,
     mg, mc, mtm, mlo, mhi, minner, meps, mproj,
     p0, lam0, K, a_c, mode_c, Dphi, Dgam, Dc, implicit, GB, c1,
-    log, status, failed_at, ts,
+    log, status, failed_at,
 ):  # fmt: skip
     """Simulate every run; ``log`` ``(n_runs, n_log, W)`` is filled in the engine's signal
     order; ``status`` 0 ok, 1 diverged, 2 non-finite (``failed_at`` the time, s).
 
-    ``PhiT``/``GamT`` ``(R or 1, n, n)``/``(R or 1, 1 + q, n)``; ``r_all`` ``(R or 1, K, n_r)``.
-    ``kind``: 0 baseline alone, 1 augmented L1 (law ``l*``, element-wise over
-    ``[omega, lambda, theta, sigma]``), 2 augmented MRAC (theta law ``l*``, lambda law ``m*``).
-    ``implicit`` (L1): the law's error at the step's end (``AugmentedL1.law_integrator``), with
-    ``GB = Gam B`` and ``c1 = (P B) . GB``.
+    Plant: segment ``s`` (from tick ``seg_tick[s]``) has ``PhiT[s]`` ``(R or 1, n, n)``,
+    ``GamT[s]`` ``(R or 1, 1 + q, n)``, the disturbance input ``dseg[s]`` ``(R, q)`` (with the
+    plant's own offset) and the logged disturbance ``dlog[s]``.
+    Baseline: ``BASE_LINEAR`` (``u_b = C_R x_R + D_R (r - C_sel y)``) or ``BASE_CASCADE``
+    (prefilter, angle PD, rate PID; ``pid`` rows ``[kp, ki, kd, tf, sat, kaw]``).
+    Adaptive part (``kind``): sees ``x_a = S y`` and ``g_b`` (``u_b``, or the actuator model
+    ``am``: ``am_n``-tick delay and lag ``am_a``). ``implicit`` (L1): the law's error at the
+    step's end, with ``GB = Gam B`` and ``c1 = (P B) . GB``.
     """
     n_runs = x0.shape[0]
     n = x0.shape[1]
     n_ticks = r_all.shape[1]
     n_r = r_all.shape[2]
     n_y = Cy.shape[0]
+    na = S.shape[0]
     nb = bPhi.shape[0]
-    q = GamT.shape[1] - 1
+    npf = pfPhi.shape[0]
+    q = GamT.shape[2] - 1
     N = p0.size
     nd = Dphi.shape[0]
+    n_seg = seg_tick.size
     dmax = 0
     for i in range(delays.size):
         dmax = max(dmax, delays[i])
     for run in range(n_runs):
-        pi = run if PhiT.shape[0] > 1 else 0
+        pi = run if PhiT.shape[1] > 1 else 0
         ri = run if r_all.shape[0] > 1 else 0
         dly = delays[run]
         x = x0[run].copy()
         xb = np.zeros(nb)
-        xh = np.zeros(n)
+        xpf = np.zeros(npf)
+        pst = np.zeros((2, 2))  # [outer, inner] x [I, f]
+        xh = np.zeros(na)
         p = p0.copy()
         lam = np.zeros(1)
         lam[0] = lam0
@@ -86,9 +105,13 @@ def lti_loop(
         xd = np.zeros(nd)
         started = False
         buf = np.zeros(dmax + 1)
+        am_buf = np.zeros(am_n + 1)
+        am_m = 0.0
         y = np.zeros(n_y)
-        e = np.zeros(n)
-        xh0 = np.zeros(n)
+        xa = np.zeros(na)
+        e = np.zeros(na)
+        xh0 = np.zeros(na)
+        xs = np.zeros(na)
         reg = np.zeros(max(N, 1))
         yv = np.zeros(max(N, 1))
         dth = np.zeros(max(N, 1))
@@ -96,74 +119,110 @@ def lti_loop(
         dlam = np.zeros(1)
         p_log = np.zeros(max(N, 1))
         xd0 = np.zeros(nd)
+        tmpd = np.zeros(nd)
+        tmpb = np.zeros(nb)
+        tmpf = np.zeros(npf)
+        x_new = np.zeros(max(n, na))
+        drive = np.zeros(na)
         lam_log = lam0
         ua_s0 = 0.0
-        xs = np.zeros(n)
-        tmpb = np.zeros(nb)
-        tmpd = np.zeros(nd)
-        x_new = np.zeros(n)
-        drive = np.zeros(n)
+        pst0 = np.zeros((2, 2))
+        am_m0 = 0.0
         alive = True
+        seg = 0
         for k in range(n_ticks):
+            while seg + 1 < n_seg and seg_tick[seg + 1] <= k:
+                seg += 1
             for i in range(n_y):
                 acc = 0.0
                 for j in range(n):
                     acc += Cy[i, j] * x[j]
                 y[i] = acc
-            # baseline: u_b = C_R x_R + D_R err, err = r - C_sel y
-            err = r_all[ri, k, 0]
-            for j in range(n_y):
-                err -= bCsel[0, j] * y[j]
-            ub = bD[0, 0] * err
-            for j in range(nb):
-                ub += bC[0, j] * xb[j]
+            # -- baseline
+            r0 = r_all[ri, k, 0]
+            r_f = r0
+            w_ref = 0.0
+            err = 0.0
+            if base_kind == BASE_LINEAR:
+                err = r0
+                for j in range(n_y):
+                    err -= bCsel[0, j] * y[j]
+                ub = bD[0, 0] * err
+                for j in range(nb):
+                    ub += bC[0, j] * xb[j]
+            else:
+                if pf_on:
+                    r_f = pfD[0, 0] * r0
+                    for j in range(npf):
+                        r_f += pfC[0, j] * xpf[j]
+                for i in range(2):
+                    pst0[i, 0] = pst[i, 0]
+                    pst0[i, 1] = pst[i, 1]
+                w_ref = _pid(r_f - y[0], pst[0], pid[0, 0], pid[0, 1], pid[0, 2], pid[0, 3],
+                             ts, pid[0, 4], pid[0, 5])  # fmt: skip
+                ub = _pid(w_ref - y[1], pst[1], pid[1, 0], pid[1, 1], pid[1, 2], pid[1, 3],
+                          ts, pid[1, 4], pid[1, 5])  # fmt: skip
             ua = 0.0
-            # the adaptive part, from the state at the tick start (x = y: state_of identity)
+            lam_log = lam[0]
+            # -- the adaptive part, from the state at the tick start
             if kind != KIND_BASELINE:
-                for i in range(n):
-                    xh0[i] = xh[i] if started else y[i]
+                for i in range(na):
+                    acc = 0.0
+                    for j in range(n_y):
+                        acc += S[i, j] * y[j]
+                    xa[i] = acc
+                gb = ub
+                am_m0 = am_m
+                if am_on:  # software actuator: g_b = m_k; m+ = a m + (1 - a) u_b(k - n)
+                    gb = am_m
+                    if am_n == 0:
+                        ud = ub
+                    else:  # the DelayLine of the engine: write at k, read k - n
+                        am_buf[k % (am_n + 1)] = ub
+                        ud = am_buf[(k - am_n) % (am_n + 1)]
+                    am_m = am_a * am_m + (1.0 - am_a) * ud
+                for i in range(na):
+                    xh0[i] = xh[i] if started else xa[i]
+                    xs[i] = xh0[i]
                 for i in range(N):
                     p_log[i] = p[i]
-                lam_log = lam[0]
                 ua_s0 = ua_s
                 for i in range(nd):
                     xd0[i] = xd[i]
-                for i in range(n):
-                    xs[i] = xh0[i]
                 ua = ua_s
                 for s in range(n_sub):
                     ePB = 0.0
-                    for i in range(n):
-                        e_i = xs[i] - y[i]
+                    for i in range(na):
+                        e_i = xs[i] - xa[i]
                         if s == 0:
                             e[i] = e_i
                         ePB += e_i * aPB[i]
                     if kind == KIND_L1:
                         reg[0] = ua_s
-                        reg[1] = ub
-                        for i in range(n):
-                            reg[2 + i] = y[i]
+                        reg[1] = gb
+                        for i in range(na):
+                            reg[2 + i] = xa[i]
                         reg[N - 1] = 1.0
                         eta = 0.0
                         for i in range(N):
                             eta += p[i] * reg[i]
                         p_old0 = p[0]
                         if implicit:  # x_hat+ at the old estimates, then s at the step's end
-                            for i in range(n):
-                                acc = (ub + eta) * aB[i]
-                                for j in range(n):
-                                    acc -= aL[i, j] * y[j]
+                            for i in range(na):
+                                acc = (gb + eta) * aB[i]
+                                for j in range(na):
+                                    acc -= aL[i, j] * xa[j]
                                 drive[i] = acc
                             qg = 0.0
                             for i in range(N):
                                 qg += lg[i] * reg[i] * reg[i]
                             s0 = 0.0
-                            for i in range(n):
+                            for i in range(na):
                                 acc = 0.0
-                                for j in range(n):
+                                for j in range(na):
                                     acc += aPhi[i, j] * xs[j] + aGam[i, j] * drive[j]
                                 x_new[i] = acc
-                                s0 += (acc - y[i]) * aPB[i]
+                                s0 += (acc - xa[i]) * aPB[i]
                             ePB = s0 / (1.0 + h * qg * c1)
                         for i in range(N):
                             yv[i] = -reg[i] * ePB
@@ -172,71 +231,68 @@ def lti_loop(
                             eta_new = 0.0
                             for i in range(N):
                                 eta_new += p[i] * reg[i]
-                            for i in range(n):
+                            for i in range(na):
                                 x_new[i] = x_new[i] + (eta_new - eta) * GB[i]
                         if mode_c:
                             v = -(eta - p_old0 * ua_s) / p_old0
                             ua_s = a_c * ua_s + (1.0 - a_c) * v
                         else:
-                            tmp = tmpd
                             for i in range(nd):
                                 acc = 0.0
                                 for j in range(nd):
                                     acc += Dphi[i, j] * xd[j]
-                                tmp[i] = acc - K * eta * Dgam[i]
+                                tmpd[i] = acc - K * eta * Dgam[i]
                             acc = 0.0
                             for i in range(nd):
-                                xd[i] = tmp[i]
+                                xd[i] = tmpd[i]
                                 acc += Dc[i] * xd[i]
                             ua_s = acc
-                        dr = ub + eta
-                    else:  # MRAC: psi = M x + c, u_a = -lambda u_b - theta^T psi
+                        dr = gb + eta
+                    else:  # MRAC: psi = M x + c, u_a = -lambda g_b - theta^T psi
                         ePB = ePB * sgn
                         for i in range(N):
                             acc = ac[i]
-                            for j in range(n):
-                                acc += aM[i, j] * y[j]
+                            for j in range(na):
+                                acc += aM[i, j] * xa[j]
                             reg[i] = acc
                         if s == 0:
-                            acc = -lam[0] * ub
+                            acc = -lam[0] * gb
                             for i in range(N):
                                 acc -= p[i] * reg[i]
                             ua = acc
                         for i in range(N):
                             yv[i] = -reg[i] * ePB
-                        ylam[0] = -ub * ePB
+                        ylam[0] = -gb * ePB
                         _step_law(p, yv, h, lg, lc, ltm, llo, lhi, linner, leps[0], lproj, dth)
                         _step_law(lam, ylam, h, mg, mc, mtm, mlo, mhi, minner, meps[0], mproj,
                                   dlam)  # fmt: skip
-                        dr = ub
-                    # predictor/observer: x_hat+ = Phi x_hat + Gam (B drive - L x)
+                        dr = gb
                     if implicit and kind == KIND_L1:
-                        for i in range(n):
+                        for i in range(na):
                             xs[i] = x_new[i]
                         continue
-                    for i in range(n):
+                    # predictor/observer: x_hat+ = Phi x_hat + Gam (B drive - L x)
+                    for i in range(na):
                         acc = dr * aB[i]
-                        for j in range(n):
-                            acc -= aL[i, j] * y[j]
+                        for j in range(na):
+                            acc -= aL[i, j] * xa[j]
                         drive[i] = acc
-                    for i in range(n):
+                    for i in range(na):
                         acc = 0.0
-                        for j in range(n):
+                        for j in range(na):
                             acc += aPhi[i, j] * xs[j] + aGam[i, j] * drive[j]
                         x_new[i] = acc
-                    for i in range(n):
+                    for i in range(na):
                         xs[i] = x_new[i]
-                started = True
             u = ub + on[k] * ua
             if sat > 0.0:
                 u = min(max(u, -sat), sat)
             # command delay line (zero initial contents)
             if dly == 0:
                 u_app = u
-            else:
-                slot = k % (dly + 1)
-                u_app = buf[slot] if k >= dly else 0.0
-                buf[slot] = u
+            else:  # one ring of max(delays) + 1 for every run, as the engine's DelayLine
+                buf[k % (dmax + 1)] = u
+                u_app = buf[(k - dly) % (dmax + 1)]
             if k % log_every == 0:
                 row = k // log_every
                 c = 0
@@ -252,32 +308,38 @@ def lti_loop(
                 c += 2
                 for i in range(n):
                     log[run, row, c + i] = x[i]
-                c += n + q  # d = 0
+                c += n
+                for i in range(q):
+                    log[run, row, c + i] = dlog[seg, run, i]
+                c += q
+                if base_kind == BASE_CASCADE:
+                    log[run, row, c] = r_f
+                    log[run, row, c + 1] = w_ref
+                    c += 2
                 if kind != KIND_BASELINE:
-                    for i in range(n):
+                    for i in range(na):
                         log[run, row, c + i] = xh0[i]
-                        log[run, row, c + n + i] = e[i]
-                    c += 2 * n
-                    if kind == KIND_L1:  # omega, lambda, theta..., sigma
-                        for i in range(N):
-                            log[run, row, c + i] = p_log[i]
-                        c += N
-                    else:  # theta..., lambda
-                        for i in range(N):
-                            log[run, row, c + i] = p_log[i]
-                        log[run, row, c + N] = lam_log
-                        c += N + 1
+                        log[run, row, c + na + i] = e[i]
+                    c += 2 * na
+                    for i in range(N):
+                        log[run, row, c + i] = p_log[i]
+                    c += N
+                    if kind == KIND_MRAC:  # theta..., lambda
+                        log[run, row, c] = lam_log
+                        c += 1
                     log[run, row, c] = ub
                     log[run, row, c + 1] = ua
             ok = alive
             if alive:
-                # plant: x+ = Phi x + Gam [u_app; d] (d = 0)
+                # plant: x+ = Phi x + Gam [u_app; d]
                 finite = True
                 big = False
                 for i in range(n):
-                    acc = GamT[pi, 0, i] * u_app
+                    acc = GamT[seg, pi, 0, i] * u_app
+                    for j in range(q):
+                        acc += GamT[seg, pi, 1 + j, i] * dseg[seg, run, j]
                     for j in range(n):
-                        acc += PhiT[pi, j, i] * x[j]
+                        acc += PhiT[seg, pi, j, i] * x[j]
                     x_new[i] = acc
                     if not np.isfinite(acc):
                         finite = False
@@ -286,16 +348,24 @@ def lti_loop(
                 if finite and not big:
                     for i in range(n):
                         x[i] = x_new[i]
-                    # the baseline's state advances with the error of this tick
-                    for i in range(nb):
-                        acc = bGam[i, 0] * err
-                        for j in range(nb):
-                            acc += bPhi[i, j] * xb[j]
-                        tmpb[i] = acc
-                    for i in range(nb):
-                        xb[i] = tmpb[i]
+                    if base_kind == BASE_LINEAR:
+                        for i in range(nb):
+                            acc = bGam[i, 0] * err
+                            for j in range(nb):
+                                acc += bPhi[i, j] * xb[j]
+                            tmpb[i] = acc
+                        for i in range(nb):
+                            xb[i] = tmpb[i]
+                    elif pf_on:
+                        for i in range(npf):
+                            acc = pfGam[i, 0] * r0
+                            for j in range(npf):
+                                acc += pfPhi[i, j] * xpf[j]
+                            tmpf[i] = acc
+                        for i in range(npf):
+                            xpf[i] = tmpf[i]
                     if kind != KIND_BASELINE:
-                        for i in range(n):
+                        for i in range(na):
                             xh[i] = xs[i]
                         started = True
                 else:  # frozen from here on (the engine's _mask keeps the tick-start state)
@@ -303,10 +373,16 @@ def lti_loop(
                     failed_at[run] = (k + 1) * ts
                     alive = False
                     ok = False
-            if not ok and kind != KIND_BASELINE:  # discard this tick's adaptive update
-                for i in range(N):
-                    p[i] = p_log[i]
-                lam[0] = lam_log
-                ua_s = ua_s0
-                for i in range(nd):
-                    xd[i] = xd0[i]
+            if not ok:  # discard this tick's controller update
+                if base_kind == BASE_CASCADE:
+                    for i in range(2):
+                        pst[i, 0] = pst0[i, 0]
+                        pst[i, 1] = pst0[i, 1]
+                if kind != KIND_BASELINE:
+                    for i in range(N):
+                        p[i] = p_log[i]
+                    lam[0] = lam_log
+                    ua_s = ua_s0
+                    am_m = am_m0
+                    for i in range(nd):
+                        xd[i] = xd0[i]

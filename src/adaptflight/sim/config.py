@@ -38,10 +38,11 @@ class SimConfig:
         Names of the signals to log (``None``: all; ``()``: none, only online metrics).
     divergence_limit : float
         A run whose plant state exceeds this magnitude is marked ``diverged`` and frozen.
-    engine : {"numpy", "compiled", "auto"}
-        ``numpy``: the generic path (any component); ``compiled``: the compiled kernel of the
-        loop's family (:mod:`adaptflight.sim.fused`; refused, naming the reason, for a loop it
-        does not cover); ``auto``: compiled where covered, else numpy.
+    engine : {"auto", "numpy", "compiled"}
+        ``auto`` (default): the compiled kernel of the loop's family where it covers the loop
+        (:mod:`adaptflight.sim.fused`; numba installed), else the generic path; ``numpy``: the
+        generic path (any component); ``compiled``: the kernel, refused (naming the reason) for
+        a loop it does not cover.
     """
 
     t_end: float
@@ -50,7 +51,7 @@ class SimConfig:
     log_every: int = 1
     log: tuple[str, ...] | None = None
     divergence_limit: float = 1e6
-    engine: str = "numpy"
+    engine: str = "auto"
 
     def __post_init__(self):
         if self.engine not in ("numpy", "compiled", "auto"):

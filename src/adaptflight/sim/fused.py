@@ -1,16 +1,23 @@
-"""The compiled path of the engine for the LTI family of loops (issue 15, first part).
+"""The compiled path of the engine for the linear-plant family of loops (issue 15, first part).
 
 :func:`fused_reason` says whether a loop can run compiled (``None``) or why not;
 :func:`simulate_fused` runs it and returns the same :class:`SimResult` as the generic path (the
-same signals, status and failure times; agreement to round-off is tested on every DC-8 case).
+same signals, status and failure times; agreement to round-off is tested on every registered
+DC-8 and pitch case).
 
-Covered: :class:`~adaptflight.plants.LTIPlant` with ``psi(x) = x``, a single input and no events;
-a :class:`~adaptflight.controllers.LinearBaseline` alone or ``Augmented`` with an
+Covered: an :class:`~adaptflight.plants.LTIPlant` (``psi(x) = x``, one input) or a
+:class:`~adaptflight.plants.quadrotor.pitch.PitchAxisPlant`, with their events (disturbance
+steps, parameter changes, motor losses: precomputed as segments of the exact discretisation);
+a :class:`~adaptflight.controllers.LinearBaseline` or a
+:class:`~adaptflight.controllers.baseline.CascadeAxisController`, alone or ``Augmented`` with an
 :class:`~adaptflight.controllers.AugmentedL1` (corrected sign) or an
 :class:`~adaptflight.controllers.AugmentedMRAC` (affine regressor; constant gains; interval or no
-projection; no modification or dead zone), identity ``state_of``, no input model or channels;
-a command delay (per run allowed) and saturation; no measurement delay or noise; no online
-metrics. Anything else runs on the generic numpy path.
+projection; no modification or dead zone), a linear ``state_of``, an optional
+:class:`~adaptflight.controllers.ActuatorModel`, an engage window; a command delay (per run
+allowed) and scalar saturation; no measurement delay or noise; no online metrics.
+Anything else runs on the generic numpy path. After a run fails its logs are those of its
+frozen state in both paths, except the software actuator model's delay line (the engine keeps
+its tick counter running): compare failed runs up to ``failed_at``.
 """
 
 from __future__ import annotations
@@ -20,7 +27,7 @@ from importlib.metadata import version
 import numpy as np
 
 from adaptflight.errors import ParameterError
-from adaptflight.signals.events import event_ticks
+from adaptflight.signals.events import DisturbanceStep, event_ticks
 from adaptflight.sim.result import STATUS_DIVERGED, STATUS_NONFINITE, STATUS_OK, SimResult
 
 __all__ = ["fused_reason", "numba_available", "simulate_fused"]
@@ -34,38 +41,63 @@ def numba_available() -> bool:
     return True
 
 
+def _linear_map(fn, n_in: int):
+    """``S`` with ``fn(y) = y @ S.T`` (None if ``fn`` is not linear)."""
+    from adaptflight.controllers.augment._common import affine_coefficients
+
+    try:
+        mc = affine_coefficients(fn, n_in)
+    except Exception:  # a user map that fails on probe inputs: not covered
+        return None
+    if mc is None or np.any(mc[1] != 0):
+        return None
+    return mc[0]
+
+
 def _parts(loop):
-    from adaptflight.controllers import Augmented, AugmentedL1, AugmentedMRAC, LinearBaseline
-    from adaptflight.controllers.augment._common import _identity
+    """``(baseline, adaptive, augmented)`` of a covered loop, or the reason it is not."""
+    from adaptflight.controllers import (
+        ActuatorModel,
+        Augmented,
+        AugmentedL1,
+        AugmentedMRAC,
+        LinearBaseline,
+    )
+    from adaptflight.controllers.baseline import CascadeAxisController
     from adaptflight.plants import LTIPlant
+    from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
 
     plant, ctrl = loop.plant, loop.controller
-    if not isinstance(plant, LTIPlant):
-        return "the plant is not an LTIPlant"
-    if plant.psi is not None or plant.n_inputs != 1:
-        return "the LTIPlant has a nonlinear regressor or several inputs"
-    if loop.events:
-        return "the loop has events"
+    if isinstance(plant, LTIPlant):
+        if plant.psi is not None or plant.n_inputs != 1:
+            return "the LTIPlant has a nonlinear regressor or several inputs"
+    elif not isinstance(plant, PitchAxisPlant):
+        return "the plant is not an LTIPlant or a PitchAxisPlant"
     m = loop.measurement
     if np.any(np.asarray(m.delay_samples) != 0) or np.any(np.asarray(m.noise_std) != 0):
         return "the measurement has a delay or noise"
     sat = loop.command.saturation
     if sat is not None and np.ndim(sat) != 0:
         return "the saturation is not a scalar"
-    if isinstance(ctrl, LinearBaseline):
-        return ctrl, None
-    if not isinstance(ctrl, Augmented) or not isinstance(ctrl.baseline, LinearBaseline):
-        return "the controller is not a LinearBaseline, alone or augmented"
-    if ctrl.state_of is not _identity or ctrl.input_model is not None or ctrl.channels:
-        return "the augmentation has a state map, an input model or channels"
+    bases = (LinearBaseline, CascadeAxisController)
+    if isinstance(ctrl, bases):
+        if isinstance(ctrl, CascadeAxisController) and isinstance(ctrl.outer, tuple):
+            return "the cascade has per-channel gains"
+        return ctrl, None, None
+    if not isinstance(ctrl, Augmented) or not isinstance(ctrl.baseline, bases):
+        return "the controller is not a LinearBaseline or a CascadeAxisController, alone or " \
+            "augmented"  # fmt: skip
+    if ctrl.channels:
+        return "the augmentation has channels"
+    im = ctrl.input_model
+    if im is not None and not (isinstance(im, ActuatorModel) and im.width == 1):
+        return "the augmentation's input model is not a one-channel ActuatorModel"
     ad = ctrl.adaptive
-    if isinstance(ad, AugmentedL1):
-        if ad.sign != "corrected":
-            return "AugmentedL1.sign is 'printed'"
-        return ctrl.baseline, ad
-    if isinstance(ad, AugmentedMRAC):
-        return ctrl.baseline, ad
-    return f"the adaptive part {type(ad).__name__} has no compiled step"
+    if isinstance(ad, AugmentedL1) and ad.sign != "corrected":
+        return "AugmentedL1.sign is 'printed'"
+    if not isinstance(ad, AugmentedL1 | AugmentedMRAC):
+        return f"the adaptive part {type(ad).__name__} has no compiled step"
+    return ctrl.baseline, ad, ctrl
 
 
 def fused_reason(loop, metrics=(), keep_state: bool = False) -> str | None:
@@ -79,8 +111,11 @@ def fused_reason(loop, metrics=(), keep_state: bool = False) -> str | None:
     got = _parts(loop)
     if isinstance(got, str):
         return got
-    _, ad = got
+    _, ad, aug = got
     if ad is not None:
+        n_y = loop.plant.n_outputs
+        if _linear_map(aug.state_of, n_y) is None:
+            return "the augmentation's state_of is not a linear map of y"
         try:
             _law_fields(ad)
         except ParameterError as exc:
@@ -90,9 +125,12 @@ def fused_reason(loop, metrics=(), keep_state: bool = False) -> str | None:
 
 def _law_fields(ad) -> dict:
     """The parameter fields of the adaptive part (the layout the C module is generated from)."""
-    from adaptflight.codegen.blocks import block_of
+    from adaptflight.codegen.blocks import ExportError, block_of
 
-    b = block_of(ad, for_export=False)
+    try:
+        b = block_of(ad, for_export=False)
+    except ExportError as exc:
+        raise ParameterError(str(exc)) from None
     f = {fd.name: np.asarray(fd.values, float) for fd in b.params}
     unsupported = [k for k in f if k.split("_", 1)[-1].startswith(("dz", "sig", "tm2"))]
     if any(k.endswith("_G") for k in f) or unsupported:
@@ -112,56 +150,135 @@ def _law_args(f: dict, pfx: str, N: int):
     return g, z, z, z, z, z, np.ones(1), False
 
 
+def _segments(loop, ps: dict, events, n_runs: int):
+    """The plant's exact discretisation per event segment: ticks ``(S,)``, ``PhiT``/``GamT``
+    ``(S, R or 1, ., n)``, the disturbance input with the plant's offset and the logged one
+    ``(S, R, q)``."""
+    q = loop.plant.n_disturbances
+    d = np.zeros((n_runs, q))
+    ticks, phis, gams, dins, dlogs = [], [], [], [], []
+
+    def push(k, st):
+        PhiT, GamT = st["PhiT"], st["GamT"]
+        if st["shared"]:
+            PhiT, GamT = (
+                np.broadcast_to(PhiT, (1, *PhiT.shape)),
+                np.broadcast_to(GamT, (1, *GamT.shape)),
+            )
+        off = st.get("d_offset")
+        ticks.append(k)
+        phis.append(PhiT)
+        gams.append(GamT)
+        dins.append(d + (0.0 if off is None else off))
+        dlogs.append(d.copy())
+
+    push(0, ps)
+    i = 0
+    while i < len(events):
+        k = events[i][0]
+        while i < len(events) and events[i][0] == k:
+            ev = events[i][1]
+            if isinstance(ev, DisturbanceStep):
+                if not 0 <= ev.channel < q:
+                    raise ParameterError(f"DisturbanceStep.channel must be in [0, {q}); got "
+                                         f"{ev.channel}")  # fmt: skip
+                d = d.copy()
+                d[:, ev.channel] += np.broadcast_to(np.asarray(ev.value, float), (n_runs,))
+            else:
+                ps = loop.plant.apply_event(ps, ev)
+            i += 1
+        if ticks[-1] == k:  # events at tick 0 replace the initial segment
+            ticks.pop(), phis.pop(), gams.pop(), dins.pop(), dlogs.pop()
+        push(k, ps)
+    R = max(p.shape[0] for p in phis)
+
+    def stack(arrs):
+        return np.ascontiguousarray(np.stack([np.broadcast_to(a, (R, *a.shape[1:])) for a in arrs]))
+
+    ticks = np.array(ticks, dtype=np.int64)
+    return ticks, stack(phis), stack(gams), np.stack(dins), np.stack(dlogs)
+
+
+def _baseline_args(base):
+    from adaptflight.controllers import LinearBaseline
+    from adaptflight.sim import _lti_kernel as kern
+
+    nil2 = np.zeros((1, 1))
+    z0 = np.zeros((0, 0))
+    if isinstance(base, LinearBaseline):
+        bPhi, bGam, bC, bD = base._f._mats
+        pid = np.zeros((2, 6))
+        return (kern.BASE_LINEAR, bPhi, bGam, np.atleast_2d(bC), np.atleast_2d(bD), base._C,
+                False, z0, np.zeros((0, 1)), np.zeros((1, 0)), nil2, pid)  # fmt: skip
+    outer, inner, pf = base._blocks
+    pid = np.array(
+        [[pidb._k[f] for f in ("k_p", "k_i", "k_d", "t_f")]
+         + [-1.0 if pidb.u_sat is None else float(pidb.u_sat), float(pidb.k_aw)]
+         for pidb in (outer, inner)]
+    )  # fmt: skip
+    lin = (z0, np.zeros((0, 1)), np.zeros((1, 0)), nil2, np.zeros((1, 1)))
+    if pf is None:
+        pfa = (False, z0, np.zeros((0, 1)), np.zeros((1, 0)), nil2)
+    else:
+        P, G, C, D = pf._mats
+        pfa = (True, P, G, np.atleast_2d(C), np.atleast_2d(D))
+    return (kern.BASE_CASCADE, *lin, *pfa, pid)
+
+
 def simulate_fused(loop, config, n_runs: int = 1, run_ids=None) -> SimResult:
     """Run ``loop`` with the compiled kernel (see the module docstring for what is covered)."""
-    from adaptflight.controllers import AugmentedL1
+    from adaptflight.controllers import AugmentedL1, LinearBaseline
+    from adaptflight.controllers.augment.composition import engaged
     from adaptflight.sim import _lti_kernel as kern
     from adaptflight.sim.engine import _reference, check_memory
 
     got = _parts(loop)
     if isinstance(got, str):
         raise ParameterError(f"loop: not covered by the compiled path ({got})")
-    base, ad = got
+    base, ad, aug = got
     run_ids = list(range(n_runs)) if run_ids is None else list(run_ids)
     ts, n_ticks = config.ts, config.n_ticks
     t = np.arange(n_ticks) * ts
     r_all = _reference(loop, t, n_runs)
-    event_ticks(loop.events, config.controller_rate, n_ticks)
+    events = event_ticks(loop.events, config.controller_rate, n_ticks)
     ps = loop.plant.init(n_runs, ts, config.substeps)
-    PhiT, GamT = ps["PhiT"], ps["GamT"]
-    if ps["shared"]:
-        PhiT, GamT = PhiT[None], GamT[None]
-    Cy = loop.plant._mats[2]
-    n, q = PhiT.shape[1], GamT.shape[1] - 1
-    bPhi, bGam, bC, bD = base._f._mats
+    seg = _segments(loop, ps, events, n_runs)
+    n = ps["x"].shape[1]
+    q = loop.plant.n_disturbances
+    Cy = np.asarray(loop.plant.output({"x": np.eye(n)}), float).T.copy()
+    n_y = Cy.shape[0]
     delays = np.broadcast_to(
         np.asarray(loop.command.delay_samples)
         + np.asarray(loop.command.extra_delay_samples, dtype=np.int64),
         (n_runs,),
     ).astype(np.int64)
     sat = -1.0 if loop.command.saturation is None else float(loop.command.saturation)
-    from adaptflight.controllers.augment.composition import engaged
-
-    on = (
-        np.array([float(engaged(loop.controller.engage, tk)) for tk in t])
-        if ad
-        else np.ones(n_ticks)
-    )
+    on = np.ones(n_ticks)
+    if aug is not None and aug.engage is not None:
+        on = np.array([engaged(aug.engage, tk) for tk in t])
     nil, nil2 = np.zeros(1), np.zeros((1, 1))
     law_nil = (np.zeros(1),) * 6 + (np.ones(1), False)
-    names = [("y", Cy.shape[0]), ("y_meas", Cy.shape[0]), ("r", r_all.shape[2]), ("u", 1),
-             ("u_applied", 1), ("x", n), ("d", q)]  # fmt: skip
-    implicit, GB, c1 = False, np.zeros(n), 0.0
+    names = [("y", n_y), ("y_meas", n_y), ("r", r_all.shape[2]), ("u", 1), ("u_applied", 1),
+             ("x", n), ("d", q)]  # fmt: skip
+    if not isinstance(base, LinearBaseline):
+        names += [("r_f", 1), ("omega_ref", 1)]
+    implicit, GB, c1 = False, np.zeros(1), 0.0
+    S, am_n, am_a, am_on = np.zeros((0, n_y)), 0, 0.0, False
     if ad is None:
-        kind, n_sub, h, N = kern.KIND_BASELINE, 1, ts, 0
+        kind, n_sub, h = kern.KIND_BASELINE, 1, ts
         pred = (nil2, nil2, nil, nil2, nil, nil2, nil, 1.0)
         l_args, m_args = law_nil, law_nil
         p0, lam0, K, a_c, mode_c, Dphi, Dgam, Dc = nil, 0.0, 0.0, 0.0, False, nil2, nil, nil
+        p0 = np.zeros(0)
     else:
+        S = np.ascontiguousarray(_linear_map(aug.state_of, n_y))
+        na = S.shape[0]
+        if aug.input_model is not None:
+            am_n, am_a, am_on = int(aug.input_model.delay_samples), aug.input_model._a, True
         f = _law_fields(ad)
         pred_f = (f["Phi"], f["Gam"], f["B"], f["L"], f["PB"])
         if isinstance(ad, AugmentedL1):
-            N = n + 3
+            N = na + 3
             kind, n_sub, h = kern.KIND_L1, ad.law_substeps, ad.law_ts
             pred = (*pred_f, nil2, nil, 1.0)
             l_args, m_args = _law_args(f, "pl_", N), law_nil
@@ -171,7 +288,7 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None) -> SimResult:
             implicit = ad.law_integrator == "implicit"
             GB = f["Gam"] @ f["B"]
             c1 = float(f["PB"] @ GB)
-            names += [("x_hat", n), ("e", n), ("omega", 1), ("lambda", 1), ("theta", n),
+            names += [("x_hat", na), ("e", na), ("omega", 1), ("lambda", 1), ("theta", na),
                       ("sigma", 1)]  # fmt: skip
         else:
             M, c = f["M"], f["c"]
@@ -181,12 +298,9 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None) -> SimResult:
             l_args, m_args = _law_args(f, "tl_", N), _law_args(f, "ll_", 1)
             p0, lam0 = ad._m["th0"][:, 0].astype(float), float(ad.lambda0)
             K, a_c, mode_c, Dphi, Dgam, Dc = 0.0, 0.0, False, nil2, nil, nil
-            names += [("x_hat", n), ("e", n), ("theta", N), ("lambda", 1)]
+            names += [("x_hat", na), ("e", na), ("theta", N), ("lambda", 1)]
         names += [("u_b", 1), ("u_a", 1)]
-    if config.log is not None:
-        keep = set(config.log)
-    else:
-        keep = None
+    keep = None if config.log is None else set(config.log)
     W = sum(w for _, w in names)
     n_log = (n_ticks + config.log_every - 1) // config.log_every
     check_memory(n_runs * n_log * W * 8, f"the logs ({W} channels)")
@@ -194,19 +308,18 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None) -> SimResult:
     status = np.zeros(n_runs, dtype=np.int64)
     failed_at = np.full(n_runs, np.nan)
     kern.lti_loop(
-        np.ascontiguousarray(PhiT), np.ascontiguousarray(GamT), np.ascontiguousarray(ps["x"]),
-        np.ascontiguousarray(Cy), np.ascontiguousarray(r_all), on, delays, sat,
-        int(config.log_every), float(config.divergence_limit),
-        bPhi, bGam, np.atleast_2d(bC), np.atleast_2d(bD), base._C,
+        *seg, np.ascontiguousarray(ps["x"]), Cy, np.ascontiguousarray(r_all), on, delays, sat,
+        int(config.log_every), float(config.divergence_limit), float(ts),
+        *_baseline_args(base), S, am_n, float(am_a), am_on,
         kind, int(n_sub), float(h), *pred, *l_args, *m_args,
         p0, lam0, K, a_c, mode_c, np.atleast_2d(Dphi), np.ravel(Dgam), np.ravel(Dc),
-        implicit, GB, c1, log, status, failed_at, float(ts),
+        implicit, np.ravel(GB), c1, log, status, failed_at,
     )  # fmt: skip
-    signals, c = {}, 0
+    signals, col = {}, 0
     for name, w in names:
         if keep is None or name in keep:
-            signals[name] = log[:, :, c : c + w]
-        c += w
+            signals[name] = log[:, :, col : col + w]
+        col += w
     codes = np.array([STATUS_OK, STATUS_DIVERGED, STATUS_NONFINITE])
     meta = {
         "config": config,
