@@ -38,12 +38,14 @@ BASE = LinearBaseline(R=SP.thesis_baseline(), C=SP.C, ts=1 / RATE)
 PLANT = LTIPlant(A=SP.A, B=SP.B, C=np.eye(2), Lambda=LAM, theta=THETA)
 
 
-def _run(controller, ref, t_end, log_every=20, plant=PLANT):
+def _run(controller, ref, t_end, log_every=20, plant=PLANT, engine="auto"):
     return simulate(
         Loop(
             plant=plant, controller=controller, reference=ref, command=CommandPath(delay_samples=0)
         ),
-        SimConfig(t_end=t_end, controller_rate=RATE, plant_rate=RATE, log_every=log_every),
+        SimConfig(
+            t_end=t_end, controller_rate=RATE, plant_rate=RATE, log_every=log_every, engine=engine
+        ),
     )
 
 
@@ -95,7 +97,8 @@ def test_error_bound_9_26(pulse, sines):
 
 def test_black_box_baseline_gives_the_same_result():
     # the augmentation only sees u_b: an opaque callable baseline (internals hidden in a closure)
-    # gives exactly the same run as the transparent LinearBaseline
+    # gives exactly the same run as the transparent LinearBaseline (both on the generic path:
+    # the transparent one would otherwise run compiled, equal only to round-off)
     inner = LinearBaseline(R=SP.thesis_baseline(), C=SP.C, ts=1 / RATE)
 
     class Opaque:
@@ -110,7 +113,8 @@ def test_black_box_baseline_gives_the_same_result():
         def step(self, state, t, r, y):
             return self._step(state, t, r, y)
 
-    a = _run(Augmented(baseline=BASE, adaptive=_amrac()), PulseWave(period=10.0), 3.0)
+    a = _run(Augmented(baseline=BASE, adaptive=_amrac()), PulseWave(period=10.0), 3.0,
+             engine="numpy")  # fmt: skip
     b = _run(Augmented(baseline=Opaque(), adaptive=_amrac()), PulseWave(period=10.0), 3.0)
     np.testing.assert_array_equal(a["u"], b["u"])
 
