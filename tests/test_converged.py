@@ -299,3 +299,29 @@ def test_report_convergence_section(tmp_path, monkeypatch):
     by = {c["case"]: c for c in doc["convergence"]}
     assert by["aircraft-mrac-pulse"]["flagged"] == ["final_lambda"]
     assert by["pitch-load-baseline"]["converged"] is None and by["pitch-load-baseline"]["reason"]
+
+
+@pytest.mark.parametrize("scheme, desired", [("mrac", "self"), ("l1", "self"), ("mrac", "nominal"),
+                                             ("baseline", "self")])  # fmt: skip
+def test_batch_online_metrics_same_on_both_engines(scheme, desired, monkeypatch):
+    # the campaign shape (uncertain vehicles, twins or a desired array, online metrics) on the
+    # compiled kernel equals the numpy path: metrics to 1e-12 (round-off), status identical
+    import adaptflight.scenarios.pitch as pitch_mod
+    from adaptflight.scenarios.pitch import run_pitch_batch, sample_vehicles
+    from adaptflight.scenarios.pitch_designs import pitch_controller
+
+    sc = dataclasses.replace(get_case("pitch-loss-mrac").scenario, desired=desired)
+    veh = sample_vehicles(np.random.default_rng(0), 40)
+    ctrl = None if scheme == "baseline" else pitch_controller(PitchDesign(scheme=scheme))
+    out = {}
+    for engine in ("numpy", "compiled"):
+        real = pitch_mod.SimConfig
+        monkeypatch.setattr(
+            pitch_mod, "SimConfig", lambda _e=engine, _r=real, **kw: _r(engine=_e, **kw)
+        )
+        out[engine] = run_pitch_batch(sc, ctrl, veh)
+        monkeypatch.undo()
+    a, b = out["numpy"], out["compiled"]
+    assert list(a["status"]) == list(b["status"])
+    for k in ("reaction_time_s", "max_error_deg", "mean_error_deg", "observer_error_max_rad_s"):
+        np.testing.assert_allclose(b[k], a[k], rtol=1e-12, atol=1e-12, err_msg=k)

@@ -171,7 +171,7 @@ def simulate(
 
         why = fused_reason(loop, metrics, keep_state)
         if why is None:
-            return simulate_fused(loop, config, n_runs=n_runs, run_ids=run_ids)
+            return simulate_fused(loop, config, n_runs=n_runs, run_ids=run_ids, metrics=metrics)
         if config.engine == "compiled":
             raise ParameterError(
                 describe(

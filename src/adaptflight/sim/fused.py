@@ -14,7 +14,9 @@ a :class:`~adaptflight.controllers.LinearBaseline` or a
 :class:`~adaptflight.controllers.AugmentedMRAC` (affine regressor; constant gains; interval or no
 projection; no modification or dead zone), a linear ``state_of``, an optional
 :class:`~adaptflight.controllers.ActuatorModel`, an engage window; a command delay (per run
-allowed) and scalar saturation; no measurement delay or noise; no online metrics.
+allowed) and scalar saturation; no measurement delay or noise; the online metrics of the
+batches (:class:`~adaptflight.sim.metrics.OnlineDisturbanceMetrics` with the undisturbed twins or a
+desired array, :class:`~adaptflight.sim.metrics.OnlineAbsMax` of ``e``).
 Anything else runs on the generic numpy path. After a run fails its logs are those of its
 frozen state in both paths, except the software actuator model's delay line (the engine keeps
 its tick counter running): compare failed runs up to ``failed_at``.
@@ -104,8 +106,9 @@ def fused_reason(loop, metrics=(), keep_state: bool = False) -> str | None:
     """``None`` if :func:`simulate_fused` covers the loop, else the reason it does not."""
     if not numba_available():
         return "numba is not installed"
-    if metrics:
-        return "online metrics are requested"
+    why = _metrics_reason(metrics)
+    if why:
+        return why
     if keep_state:
         return "keep_state is requested"
     got = _parts(loop)
@@ -121,6 +124,61 @@ def fused_reason(loop, metrics=(), keep_state: bool = False) -> str | None:
         except ParameterError as exc:
             return str(exc)
     return None
+
+
+def _metrics_reason(metrics) -> str | None:
+    """The online metrics the kernel computes: one OnlineDisturbanceMetrics (any signal
+    channel of ``y``) and one OnlineAbsMax of ``e``, each at most once."""
+    from adaptflight.sim.metrics import OnlineAbsMax, OnlineDisturbanceMetrics
+
+    kinds = [type(m) for m in metrics]
+    if len(set(kinds)) != len(kinds):
+        return "an online metric is requested twice"
+    for m in metrics:
+        if isinstance(m, OnlineDisturbanceMetrics):
+            if m.signal not in ("y", "y_meas"):
+                return f"OnlineDisturbanceMetrics of {m.signal!r} (only y)"
+        elif isinstance(m, OnlineAbsMax):
+            if m.signal != "e":
+                return f"OnlineAbsMax of {m.signal!r} (only e)"
+        else:
+            return f"the online metric {type(m).__name__} has no compiled form"
+    return None
+
+
+def _metric_args(metrics, n_runs: int, n_ticks: int, ts: float):
+    """Kernel arguments of the online metrics: run order, rows, twin sources, desired array."""
+    from adaptflight.sim.metrics import OnlineAbsMax, OnlineDisturbanceMetrics
+
+    dist = next((m for m in metrics if isinstance(m, OnlineDisturbanceMetrics)), None)
+    obs = next((m for m in metrics if isinstance(m, OnlineAbsMax)), None)
+    n = max([m.n for m in metrics], default=0)
+    row = np.full(n_runs, -1, dtype=np.int64)
+    row[:n] = np.arange(n)
+    src = np.zeros(n_runs, dtype=np.bool_)
+    order = np.arange(n_runs, dtype=np.int64)
+    mode, desired, k0, k1, t0, scale, ch = 0, np.zeros((1, 1)), 0, 0, 0.0, 1.0, 0
+    if dist is not None:
+        t = np.arange(n_ticks) * ts
+        t0 = float(dist.t0)
+        k0 = int(np.argmax(t >= t0 - 1e-9)) if np.any(t >= t0 - 1e-9) else n_ticks
+        end = t >= t0 + dist.window - 1e-9
+        k1 = int(np.argmax(end)) if np.any(end) else n_ticks
+        scale, ch = float(dist.scale), int(dist.channel)
+        if dist.desired is None:  # twins: run n + i, simulated just before run i
+            mode = 1
+            src[n : 2 * n] = True
+            order = np.concatenate([np.ravel(np.column_stack([np.arange(n, 2 * n),
+                                                              np.arange(n)])),
+                                    np.arange(2 * n, n_runs)]).astype(np.int64)  # fmt: skip
+        else:
+            mode, desired = 2, np.ascontiguousarray(np.asarray(dist.desired, float))
+    if mode == 1:  # a twin and its partner in one group, the rest alone
+        gstart = np.concatenate([np.arange(0, 2 * n + 1, 2), np.arange(2 * n + 1, n_runs + 1)])
+    else:
+        gstart = np.arange(n_runs + 1)
+    gstart = gstart.astype(np.int64)
+    return (order, gstart, row, src, mode, desired, k0, k1, t0, scale, ch), (dist, obs, n)
 
 
 def _law_fields(ad) -> dict:
@@ -225,7 +283,7 @@ def _baseline_args(base):
     return (kern.BASE_CASCADE, *lin, *pfa, pid)
 
 
-def simulate_fused(loop, config, n_runs: int = 1, run_ids=None) -> SimResult:
+def simulate_fused(loop, config, n_runs: int = 1, run_ids=None, metrics=()) -> SimResult:
     """Run ``loop`` with the compiled kernel (see the module docstring for what is covered)."""
     from adaptflight.controllers import AugmentedL1, LinearBaseline
     from adaptflight.controllers.augment.composition import engaged
@@ -303,8 +361,13 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None) -> SimResult:
     keep = None if config.log is None else set(config.log)
     W = sum(w for _, w in names)
     n_log = (n_ticks + config.log_every - 1) // config.log_every
+    if keep is not None and not keep & {name for name, _ in names}:
+        n_log = 0  # nothing to log (online metrics only): no log array at all
     check_memory(n_runs * n_log * W * 8, f"the logs ({W} channels)")
     log = np.zeros((n_runs, n_log, W))
+    margs, (dist, obs, n_m) = _metric_args(metrics, n_runs, n_ticks, ts)
+    dist_out = np.full((max(n_m, 1), 3), np.nan)
+    obs_out = np.full(max(n_m, 1), np.nan)
     status = np.zeros(n_runs, dtype=np.int64)
     failed_at = np.full(n_runs, np.nan)
     kern.lti_loop(
@@ -313,13 +376,18 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None) -> SimResult:
         *_baseline_args(base), S, am_n, float(am_a), am_on,
         kind, int(n_sub), float(h), *pred, *l_args, *m_args,
         p0, lam0, K, a_c, mode_c, np.atleast_2d(Dphi), np.ravel(Dgam), np.ravel(Dc),
-        implicit, np.ravel(GB), c1, log, status, failed_at,
+        implicit, np.ravel(GB), c1, log, status, failed_at, *margs, dist_out, obs_out,
     )  # fmt: skip
     signals, col = {}, 0
     for name, w in names:
-        if keep is None or name in keep:
+        if n_log and (keep is None or name in keep):
             signals[name] = log[:, :, col : col + w]
         col += w
+    results = {}
+    if dist is not None:
+        results[dist.name] = dist_out[:n_m]
+    if obs is not None:
+        results[obs.name] = obs_out[:n_m]
     codes = np.array([STATUS_OK, STATUS_DIVERGED, STATUS_NONFINITE])
     meta = {
         "config": config,
@@ -334,6 +402,6 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None) -> SimResult:
         signals=signals,
         status=codes[status].astype(str),
         failed_at=failed_at,
-        metrics={},
+        metrics=results,
         metadata=meta,
     )
