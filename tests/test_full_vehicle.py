@@ -22,11 +22,14 @@ def runs():
 def test_l1_keeps_the_vehicle_and_the_baseline_alone_loses_it(runs):
     # FS1: 50 % thrust loss of motor 1 at 7 s. With L1 the run stays ok and the altitude returns
     # towards 1 m (integral action of the vertical loop: within 0.1 m at 15 s); the baseline alone
-    # loses attitude and diverges (our finding; the thesis shows the adaptive run only)
+    # loses attitude and falls to the ground (our finding; the thesis shows the adaptive run
+    # only): "crashed" at the ground contact, whatever the plant rate (issue 13: at 4 kHz the
+    # crash stayed under the divergence limit and the run was "ok" before the ground rule)
     good = runs[True, False]
     assert good.result.ok.all()
     assert -good.result["y"][0, -1, 2] == pytest.approx(1.0, abs=0.1)
-    assert runs[False, False].result.status[0] == "diverged"
+    bad = runs[False, False].result
+    assert bad.status[0] == "crashed" and 7.0 < bad.failed_at[0] < 15.0
 
 
 def test_observer_error_fig_13_20(runs):

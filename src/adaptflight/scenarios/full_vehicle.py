@@ -13,7 +13,7 @@ only; the thrust is not adapted. Sensor noise [A] (levels not given): 0.01 m, 0.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -24,6 +24,7 @@ from adaptflight.plants.quadrotor import Quadrotor6DOF, nominal_params
 from adaptflight.scenarios.pitch_designs import PitchDesign, adaptive_part
 from adaptflight.signals import MotorLoss
 from adaptflight.sim import CommandPath, Loop, Measurement, SimConfig, SimResult, simulate
+from adaptflight.sim.result import STATUS_CRASHED
 from adaptflight.validate import integer, number, on_grid, one_of
 
 __all__ = [
@@ -138,6 +139,24 @@ def full_vehicle_controller(sc: FullVehicleScenario):
     )
 
 
+def _ground_contact(res: SimResult) -> SimResult:
+    """Mark a run that comes back to the ground (``z_NED >= 0`` after it has been airborne; it
+    takes off from ``z = 0``) as ``crashed`` from that time, unless it failed earlier: a vehicle
+    on the ground must never count as ok, however finite its state stays (at a fine plant rate a
+    crash can stay under the engine's divergence limit for the whole run)."""
+    z = res["y"][:, :, 2]
+    hit = (z >= 0.0) & (np.maximum.accumulate(z < 0.0, axis=1))
+    t_hit = np.where(hit.any(axis=1), res.t[np.argmax(hit, axis=1)], np.inf)
+    crashed = t_hit < np.where(res.ok, np.inf, res.failed_at)
+    if not crashed.any():
+        return res
+    status = res.status.astype(object)
+    failed_at = res.failed_at.copy()
+    status[crashed] = STATUS_CRASHED
+    failed_at[crashed] = t_hit[crashed]
+    return replace(res, status=status.astype(str), failed_at=failed_at)
+
+
 def run_full_vehicle(
     sc: FullVehicleScenario, log_every: int = 1, controller=None
 ) -> FullVehicleOutcome:
@@ -158,7 +177,7 @@ def run_full_vehicle(
         events=(MotorLoss(time=sc.t_loss, motor=sc.motor, fraction=sc.loss),),
     )
     cfg = SimConfig(t_end=sc.t_end, plant_rate=sc.plant_rate, log_every=log_every)
-    res = simulate(loop, cfg, seed=sc.seed if sc.noise else None)
+    res = _ground_contact(simulate(loop, cfg, seed=sc.seed if sc.noise else None))
     pos = res["y"][0, :, :3]
     err = np.array([0.0, 0.0, ref_d]) - pos
     after = res.t >= sc.t_loss - 1e-9

@@ -6,11 +6,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["STATUS_DIVERGED", "STATUS_NONFINITE", "STATUS_OK", "SimResult"]
+__all__ = ["STATUS_CRASHED", "STATUS_DIVERGED", "STATUS_NONFINITE", "STATUS_OK", "SimResult"]
 
 STATUS_OK = "ok"
 STATUS_DIVERGED = "diverged"
 STATUS_NONFINITE = "nonfinite"
+#: set by a scenario's physical envelope (the 6-DOF vehicle reached the ground)
+STATUS_CRASHED = "crashed"
 
 
 @dataclass(frozen=True)
