@@ -123,7 +123,7 @@ def test_every_registered_case_same_on_both_engines(cid, monkeypatch):
     for k in ra.signals:
         x, y = ra[k][:, keep], rb[k][:, keep]
         assert np.nanmax(np.abs(x - y), initial=0.0) <= 1e-10 * max(1.0, np.nanmax(np.abs(x))), k
-    covered = not cid.split("-")[-1].startswith(("backstepping", "l1pwc"))
+    covered = "backstepping" not in cid
     assert ("compiled" in engines) == covered, engines
 
 
@@ -301,7 +301,7 @@ def test_report_convergence_section(tmp_path, monkeypatch):
     assert by["pitch-load-baseline"]["converged"] is None and by["pitch-load-baseline"]["reason"]
 
 
-@pytest.mark.parametrize("scheme, desired", [("mrac", "self"), ("l1", "self"), ("mrac", "nominal"),
+@pytest.mark.parametrize("scheme, desired", [("mrac", "self"), ("l1", "self"), ("l1pwc", "self"), ("mrac", "nominal"),
                                              ("baseline", "self")])  # fmt: skip
 def test_batch_online_metrics_same_on_both_engines(scheme, desired, monkeypatch):
     # the campaign shape (uncertain vehicles, twins or a desired array, online metrics) on the

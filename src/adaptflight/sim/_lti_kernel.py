@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-KIND_BASELINE, KIND_L1, KIND_MRAC = 0, 1, 2
+KIND_BASELINE, KIND_L1, KIND_MRAC, KIND_PWC = 0, 1, 2, 3
 BASE_LINEAR, BASE_CASCADE = 0, 1
 
 
@@ -59,7 +59,7 @@ def lti_loop(
     kind, n_sub, h, aPhi, aGam, aB, aL, aPB, aM, ac, sgn,
     lg, lc, ltm, llo, lhi, linner, leps, lproj,
     mg, mc, mtm, mlo, mhi, minner, meps, mproj,
-    p0, lam0, K, a_c, mode_c, Dphi, Dgam, Dc, implicit, GB, c1,
+    p0, lam0, K, a_c, mode_c, Dphi, Dgam, Dc, implicit, GB, c1, Ge, Gh,
     log, status, failed_at,
     order, gstart, m_row, m_src, m_mode, desired, k0, k1, m_t0, m_scale, m_ch, dist_out, obs_out,
 ):  # fmt: skip
@@ -73,7 +73,8 @@ def lti_loop(
     (prefilter, angle PD, rate PID; ``pid`` rows ``[kp, ki, kd, tf, sat, kaw]``).
     Adaptive part (``kind``): sees ``x_a = S y`` and ``g_b`` (``u_b``, or the actuator model
     ``am``: ``am_n``-tick delay and lag ``am_a``). ``implicit`` (L1): the law's error at the
-    step's end, with ``GB = Gam B`` and ``c1 = (P B) . GB``.
+    step's end, with ``GB = Gam B`` and ``c1 = (P B) . GB``. ``KIND_PWC``: the augmented L1
+    piecewise-constant law (one input), ``zeta = Ge e + Gh h``, filter pole ``a_c``.
 
     Online metrics (:class:`OnlineDisturbanceMetrics`, :class:`OnlineAbsMax` of ``e``): runs
     are simulated in ``order``, in independent groups ``order[gstart[g]:gstart[g + 1]]`` (run
@@ -140,6 +141,9 @@ def lti_loop(
             ua_s0 = 0.0
             pst0 = np.zeros((2, 2))
             am_m0 = 0.0
+            hp = np.zeros(na)
+            hp0 = np.zeros(na)
+            zeta = np.zeros(na)
             alive = True
             seg = 0
             for k in range(n_ticks):
@@ -202,7 +206,29 @@ def lti_loop(
                     for i in range(nd):
                         xd0[i] = xd[i]
                     ua = ua_s
-                    for s in range(n_sub):
+                    if kind == KIND_PWC:  # Eq. (13.65)-(13.72), zeta held over the tick
+                        for i in range(na):
+                            e[i] = xh0[i] - xa[i]
+                            hp0[i] = hp[i]
+                            hp[i] = hp[i] - e[i]
+                        for i in range(na):
+                            acc = 0.0
+                            for j in range(na):
+                                acc += Ge[i, j] * e[j] + Gh[i, j] * hp[j]
+                            zeta[i] = acc
+                        for i in range(na):
+                            acc = -aL[i, 0] * xa[0]
+                            acc += aB[i] * (gb + ua_s + zeta[0])
+                            for j in range(1, na):
+                                acc -= aL[i, j] * xa[j]
+                            drive[i] = acc
+                        for i in range(na):
+                            acc = 0.0
+                            for j in range(na):
+                                acc += aPhi[i, j] * xh0[j] + aGam[i, j] * drive[j]
+                            xs[i] = acc
+                        ua_s = a_c * ua_s - (1.0 - a_c) * zeta[0]
+                    for s in range(n_sub if kind != KIND_PWC else 0):
                         ePB = 0.0
                         for i in range(na):
                             e_i = xs[i] - xa[i]
@@ -357,6 +383,10 @@ def lti_loop(
                         for i in range(N):
                             log[run, row, c + i] = p_log[i]
                         c += N
+                        if kind == KIND_PWC:
+                            for i in range(na):
+                                log[run, row, c + i] = zeta[i]
+                            c += na
                         if kind == KIND_MRAC:  # theta..., lambda
                             log[run, row, c] = lam_log
                             c += 1
@@ -417,6 +447,9 @@ def lti_loop(
                         lam[0] = lam_log
                         ua_s = ua_s0
                         am_m = am_m0
+                        if kind == KIND_PWC:
+                            for i in range(na):
+                                hp[i] = hp0[i]
                         for i in range(nd):
                             xd[i] = xd0[i]
             if row_m >= 0:

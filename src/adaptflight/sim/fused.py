@@ -12,7 +12,8 @@ a :class:`~adaptflight.controllers.LinearBaseline` or a
 :class:`~adaptflight.controllers.baseline.CascadeAxisController`, alone or ``Augmented`` with an
 :class:`~adaptflight.controllers.AugmentedL1` (corrected sign) or an
 :class:`~adaptflight.controllers.AugmentedMRAC` (affine regressor; constant gains; interval or no
-projection; no modification or dead zone), a linear ``state_of``, an optional
+projection; no modification or dead zone) or a one-input
+:class:`~adaptflight.controllers.AugmentedL1PiecewiseConstant`, a linear ``state_of``, an optional
 :class:`~adaptflight.controllers.ActuatorModel`, an engage window; a command delay (per run
 allowed) and scalar saturation; no measurement delay or noise; the online metrics of the
 batches (:class:`~adaptflight.sim.metrics.OnlineDisturbanceMetrics` with the undisturbed twins or a
@@ -62,6 +63,7 @@ def _parts(loop):
         ActuatorModel,
         Augmented,
         AugmentedL1,
+        AugmentedL1PiecewiseConstant,
         AugmentedMRAC,
         LinearBaseline,
     )
@@ -97,7 +99,10 @@ def _parts(loop):
     ad = ctrl.adaptive
     if isinstance(ad, AugmentedL1) and ad.sign != "corrected":
         return "AugmentedL1.sign is 'printed'"
-    if not isinstance(ad, AugmentedL1 | AugmentedMRAC):
+    if isinstance(ad, AugmentedL1PiecewiseConstant):
+        if ad._m["n"] != 1:
+            return "AugmentedL1PiecewiseConstant with more than one input"
+    elif not isinstance(ad, AugmentedL1 | AugmentedMRAC):
         return f"the adaptive part {type(ad).__name__} has no compiled step"
     return ctrl.baseline, ad, ctrl
 
@@ -285,7 +290,7 @@ def _baseline_args(base):
 
 def simulate_fused(loop, config, n_runs: int = 1, run_ids=None, metrics=()) -> SimResult:
     """Run ``loop`` with the compiled kernel (see the module docstring for what is covered)."""
-    from adaptflight.controllers import AugmentedL1, LinearBaseline
+    from adaptflight.controllers import AugmentedL1, AugmentedL1PiecewiseConstant, LinearBaseline
     from adaptflight.controllers.augment.composition import engaged
     from adaptflight.sim import _lti_kernel as kern
     from adaptflight.sim.engine import _reference, check_memory
@@ -321,6 +326,7 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None, metrics=()) -> S
     if not isinstance(base, LinearBaseline):
         names += [("r_f", 1), ("omega_ref", 1)]
     implicit, GB, c1 = False, np.zeros(1), 0.0
+    Ge = Gh = np.zeros((1, 1))
     S, am_n, am_a, am_on = np.zeros((0, n_y)), 0, 0.0, False
     if ad is None:
         kind, n_sub, h = kern.KIND_BASELINE, 1, ts
@@ -334,8 +340,16 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None, metrics=()) -> S
         if aug.input_model is not None:
             am_n, am_a, am_on = int(aug.input_model.delay_samples), aug.input_model._a, True
         f = _law_fields(ad)
-        pred_f = (f["Phi"], f["Gam"], f["B"], f["L"], f["PB"])
-        if isinstance(ad, AugmentedL1):
+        if isinstance(ad, AugmentedL1PiecewiseConstant):
+            kind, n_sub, h = kern.KIND_PWC, 1, ts
+            pred = (f["Phi"], f["Gam"], np.ravel(f["B"]), f["L"], np.zeros(na), nil2, nil, 1.0)
+            l_args, m_args = law_nil, law_nil
+            p0, lam0, K, a_c, mode_c = np.zeros(0), 0.0, 0.0, float(f["a"][0]), False
+            Dphi, Dgam, Dc = nil2, nil, nil
+            Ge, Gh = f["Ge"], f["Gh"]
+            names += [("x_hat", na), ("e", na), ("zeta", na)]
+        elif isinstance(ad, AugmentedL1):
+            pred_f = (f["Phi"], f["Gam"], f["B"], f["L"], f["PB"])
             N = na + 3
             kind, n_sub, h = kern.KIND_L1, ad.law_substeps, ad.law_ts
             pred = (*pred_f, nil2, nil, 1.0)
@@ -349,6 +363,7 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None, metrics=()) -> S
             names += [("x_hat", na), ("e", na), ("omega", 1), ("lambda", 1), ("theta", na),
                       ("sigma", 1)]  # fmt: skip
         else:
+            pred_f = (f["Phi"], f["Gam"], f["B"], f["L"], f["PB"])
             M, c = f["M"], f["c"]
             N = M.shape[0]
             kind, n_sub, h = kern.KIND_MRAC, ad.law_substeps, ad.law_ts
@@ -376,7 +391,7 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None, metrics=()) -> S
         *_baseline_args(base), S, am_n, float(am_a), am_on,
         kind, int(n_sub), float(h), *pred, *l_args, *m_args,
         p0, lam0, K, a_c, mode_c, np.atleast_2d(Dphi), np.ravel(Dgam), np.ravel(Dc),
-        implicit, np.ravel(GB), c1, log, status, failed_at, *margs, dist_out, obs_out,
+        implicit, np.ravel(GB), c1, Ge, Gh, log, status, failed_at, *margs, dist_out, obs_out,
     )  # fmt: skip
     signals, col = {}, 0
     for name, w in names:
