@@ -301,8 +301,16 @@ def test_report_convergence_section(tmp_path, monkeypatch):
     assert by["pitch-load-baseline"]["converged"] is None and by["pitch-load-baseline"]["reason"]
 
 
-@pytest.mark.parametrize("scheme, desired", [("mrac", "self"), ("l1", "self"), ("l1pwc", "self"), ("mrac", "nominal"),
-                                             ("baseline", "self")])  # fmt: skip
+@pytest.mark.parametrize(
+    "scheme, desired",
+    [
+        ("mrac", "self"),
+        ("l1", "self"),
+        ("l1pwc", "self"),
+        ("mrac", "nominal"),
+        ("baseline", "self"),
+    ],
+)
 def test_batch_online_metrics_same_on_both_engines(scheme, desired, monkeypatch):
     # the campaign shape (uncertain vehicles, twins or a desired array, online metrics) on the
     # compiled kernel equals the numpy path: metrics to 1e-12 (round-off), status identical
