@@ -51,6 +51,22 @@ def _pid(e, st, kp, ki, kd, tf, ts, sat, kaw):
     return u
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _predict(aPhi, aGam, aB, aL, xa, x_from, dr, drive, out):
+    """``out = Phi x_from + Gam (B dr - L xa)``: the exact ZOH of the predictor/observer."""
+    na = xa.size
+    for i in range(na):
+        acc = dr * aB[i]
+        for j in range(na):
+            acc -= aL[i, j] * xa[j]
+        drive[i] = acc
+    for i in range(na):
+        acc = 0.0
+        for j in range(na):
+            acc += aPhi[i, j] * x_from[j] + aGam[i, j] * drive[j]
+        out[i] = acc
+
+
 @njit(cache=True, error_model="numpy", parallel=True)
 def lti_loop(
     seg_tick, PhiT, GamT, dseg, dlog, x0, Cy, r_all, on, delays, sat, log_every, limit, ts,
@@ -216,17 +232,7 @@ def lti_loop(
                             for j in range(na):
                                 acc += Ge[i, j] * e[j] + Gh[i, j] * hp[j]
                             zeta[i] = acc
-                        for i in range(na):
-                            acc = -aL[i, 0] * xa[0]
-                            acc += aB[i] * (gb + ua_s + zeta[0])
-                            for j in range(1, na):
-                                acc -= aL[i, j] * xa[j]
-                            drive[i] = acc
-                        for i in range(na):
-                            acc = 0.0
-                            for j in range(na):
-                                acc += aPhi[i, j] * xh0[j] + aGam[i, j] * drive[j]
-                            xs[i] = acc
+                        _predict(aPhi, aGam, aB, aL, xa, xh0, gb + ua_s + zeta[0], drive, xs)
                         ua_s = a_c * ua_s - (1.0 - a_c) * zeta[0]
                     for s in range(n_sub if kind != KIND_PWC else 0):
                         ePB = 0.0
@@ -246,21 +252,13 @@ def lti_loop(
                                 eta += p[i] * reg[i]
                             p_old0 = p[0]
                             if implicit:  # x_hat+ at the old estimates, then s at the step's end
-                                for i in range(na):
-                                    acc = (gb + eta) * aB[i]
-                                    for j in range(na):
-                                        acc -= aL[i, j] * xa[j]
-                                    drive[i] = acc
+                                _predict(aPhi, aGam, aB, aL, xa, xs, gb + eta, drive, x_new)
                                 qg = 0.0
                                 for i in range(N):
                                     qg += lg[i] * reg[i] * reg[i]
                                 s0 = 0.0
                                 for i in range(na):
-                                    acc = 0.0
-                                    for j in range(na):
-                                        acc += aPhi[i, j] * xs[j] + aGam[i, j] * drive[j]
-                                    x_new[i] = acc
-                                    s0 += (acc - xa[i]) * aPB[i]
+                                    s0 += (x_new[i] - xa[i]) * aPB[i]
                                 ePB = s0 / (1.0 + h * qg * c1)
                             for i in range(N):
                                 yv[i] = -reg[i] * ePB
@@ -309,17 +307,7 @@ def lti_loop(
                             for i in range(na):
                                 xs[i] = x_new[i]
                             continue
-                        # predictor/observer: x_hat+ = Phi x_hat + Gam (B drive - L x)
-                        for i in range(na):
-                            acc = dr * aB[i]
-                            for j in range(na):
-                                acc -= aL[i, j] * xa[j]
-                            drive[i] = acc
-                        for i in range(na):
-                            acc = 0.0
-                            for j in range(na):
-                                acc += aPhi[i, j] * xs[j] + aGam[i, j] * drive[j]
-                            x_new[i] = acc
+                        _predict(aPhi, aGam, aB, aL, xa, xs, dr, drive, x_new)
                         for i in range(na):
                             xs[i] = x_new[i]
                 u = ub + on[k] * ua
