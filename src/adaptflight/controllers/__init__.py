@@ -11,6 +11,7 @@ from adaptflight.controllers.augment import (
     AxisWise,
     LinearBaseline,
 )
+from adaptflight.controllers.backstepping_adaptive import AdaptiveBackstepping
 from adaptflight.controllers.concurrent import ConcurrentLearningMRAC
 from adaptflight.controllers.guard import SlidingModeGuard
 from adaptflight.controllers.l1 import L1InputGain
@@ -26,6 +27,7 @@ from adaptflight.controllers.qmod import QModificationMRAC
 
 __all__ = [
     "ActuatorModel",
+    "AdaptiveBackstepping",
     "AdaptivePosicast",
     "Augmented",
     "AugmentedL1",
