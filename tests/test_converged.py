@@ -99,6 +99,11 @@ def test_every_registered_case_same_on_both_engines(cid, monkeypatch):
     import adaptflight.scenarios.rig as rig_mod
     from adaptflight.scenarios.cases import run_case
 
+    case = get_case(cid)
+    if cid.startswith("aircraft-l1"):  # the numpy path at 10 law sub-steps costs ~45 s per 20 s
+        from adaptflight.scenarios.cases import with_overrides
+
+        case = with_overrides(case, {"scenario.t_end": 4.0})
     out, engines = {}, []
     for engine in ("numpy", "auto"):
         real = pitch_mod.simulate
@@ -110,7 +115,7 @@ def test_every_registered_case_same_on_both_engines(cid, monkeypatch):
 
         for mod in (pitch_mod, rig_mod, dc8_mod):
             monkeypatch.setattr(mod, "simulate", patched)
-        out[engine] = run_case(get_case(cid))
+        out[engine] = run_case(case)
         monkeypatch.undo()
     a, b = out["numpy"], out["auto"]
     for k, v in a.metrics.items():
