@@ -167,11 +167,14 @@ def simulate(
     # refuse before allocating: the tick grid and one reference channel per run at least
     check_memory(n_runs * n_ticks * 8 + n_ticks * 16, "the horizon and batch")
     if config.engine != "numpy":
-        from adaptflight.sim.fused import fused_reason, simulate_fused
+        from adaptflight.sim.fused import fused_plan, simulate_fused
 
-        why = fused_reason(loop, metrics, keep_state)
-        if why is None:
-            return simulate_fused(loop, config, n_runs=n_runs, run_ids=run_ids, metrics=metrics)
+        plan = fused_plan(loop, metrics, keep_state)
+        if not isinstance(plan, str):
+            return simulate_fused(
+                loop, config, n_runs=n_runs, run_ids=run_ids, metrics=metrics, plan=plan
+            )
+        why = plan
         if config.engine == "compiled":
             raise ParameterError(
                 describe(

@@ -1,6 +1,7 @@
 """The compiled path of the engine for the linear-plant family of loops (issue 15, first part).
 
-:func:`fused_reason` says whether a loop can run compiled (``None``) or why not;
+:func:`fused_plan` prepares a loop for the kernel (or says why it cannot run compiled; the
+reason alone: :func:`fused_reason`);
 :func:`simulate_fused` runs it and returns the same :class:`SimResult` as the generic path (the
 same signals, status and failure times; agreement to round-off is tested on every registered
 DC-8 and pitch case).
@@ -33,7 +34,7 @@ from adaptflight.errors import ParameterError
 from adaptflight.signals.events import DisturbanceStep, event_ticks
 from adaptflight.sim.result import STATUS_DIVERGED, STATUS_NONFINITE, STATUS_OK, SimResult
 
-__all__ = ["fused_reason", "numba_available", "simulate_fused"]
+__all__ = ["fused_plan", "fused_reason", "numba_available", "simulate_fused"]
 
 
 def numba_available() -> bool:
@@ -107,8 +108,10 @@ def _parts(loop):
     return ctrl.baseline, ad, ctrl
 
 
-def fused_reason(loop, metrics=(), keep_state: bool = False) -> str | None:
-    """``None`` if :func:`simulate_fused` covers the loop, else the reason it does not."""
+def fused_plan(loop, metrics=(), keep_state: bool = False):
+    """What :func:`simulate_fused` needs of the loop, ``(baseline, adaptive, augmented, S,
+    fields)`` (``S`` the state selection, ``fields`` the adaptive part's parameter layout), or the
+    reason (a string) it does not cover the loop. Computed once per simulation."""
     if not numba_available():
         return "numba is not installed"
     why = _metrics_reason(metrics)
@@ -119,16 +122,23 @@ def fused_reason(loop, metrics=(), keep_state: bool = False) -> str | None:
     got = _parts(loop)
     if isinstance(got, str):
         return got
-    _, ad, aug = got
-    if ad is not None:
-        n_y = loop.plant.n_outputs
-        if _linear_map(aug.state_of, n_y) is None:
-            return "the augmentation's state_of is not a linear map of y"
-        try:
-            _law_fields(ad)
-        except ParameterError as exc:
-            return str(exc)
-    return None
+    base, ad, aug = got
+    if ad is None:
+        return base, None, None, None, None
+    S = _linear_map(aug.state_of, loop.plant.n_outputs)
+    if S is None:
+        return "the augmentation's state_of is not a linear map of y"
+    try:
+        fields = _law_fields(ad)
+    except ParameterError as exc:
+        return str(exc)
+    return base, ad, aug, np.ascontiguousarray(S), fields
+
+
+def fused_reason(loop, metrics=(), keep_state: bool = False) -> str | None:
+    """``None`` if :func:`simulate_fused` covers the loop, else the reason it does not."""
+    plan = fused_plan(loop, metrics, keep_state)
+    return plan if isinstance(plan, str) else None
 
 
 def _metrics_reason(metrics) -> str | None:
@@ -288,17 +298,18 @@ def _baseline_args(base):
     return (kern.BASE_CASCADE, *lin, *pfa, pid)
 
 
-def simulate_fused(loop, config, n_runs: int = 1, run_ids=None, metrics=()) -> SimResult:
-    """Run ``loop`` with the compiled kernel (see the module docstring for what is covered)."""
+def simulate_fused(loop, config, n_runs: int = 1, run_ids=None, metrics=(), plan=None) -> SimResult:
+    """Run ``loop`` with the compiled kernel (see the module docstring for what is covered);
+    ``plan`` is :func:`fused_plan` of the loop when the caller already has it."""
     from adaptflight.controllers import AugmentedL1, AugmentedL1PiecewiseConstant, LinearBaseline
     from adaptflight.controllers.augment.composition import engaged
     from adaptflight.sim import _lti_kernel as kern
     from adaptflight.sim.engine import _reference, check_memory
 
-    got = _parts(loop)
-    if isinstance(got, str):
-        raise ParameterError(f"loop: not covered by the compiled path ({got})")
-    base, ad, aug = got
+    plan = fused_plan(loop, metrics) if plan is None else plan
+    if isinstance(plan, str):
+        raise ParameterError(f"loop: not covered by the compiled path ({plan})")
+    base, ad, aug, S, f = plan
     run_ids = list(range(n_runs)) if run_ids is None else list(run_ids)
     ts, n_ticks = config.ts, config.n_ticks
     t = np.arange(n_ticks) * ts
@@ -327,19 +338,17 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None, metrics=()) -> S
         names += [("r_f", 1), ("omega_ref", 1)]
     implicit, GB, c1 = False, np.zeros(1), 0.0
     Ge = Gh = np.zeros((1, 1))
-    S, am_n, am_a, am_on = np.zeros((0, n_y)), 0, 0.0, False
+    am_n, am_a, am_on = 0, 0.0, False
     if ad is None:
+        S = np.zeros((0, n_y))
         kind, n_sub, h = kern.KIND_BASELINE, 1, ts
         pred = (nil2, nil2, nil, nil2, nil, nil2, nil, 1.0)
         l_args, m_args = law_nil, law_nil
-        p0, lam0, K, a_c, mode_c, Dphi, Dgam, Dc = nil, 0.0, 0.0, 0.0, False, nil2, nil, nil
-        p0 = np.zeros(0)
+        p0, lam0, K, a_c, mode_c, Dphi, Dgam, Dc = np.zeros(0), 0.0, 0.0, 0.0, False, nil2, nil, nil
     else:
-        S = np.ascontiguousarray(_linear_map(aug.state_of, n_y))
         na = S.shape[0]
         if aug.input_model is not None:
             am_n, am_a, am_on = int(aug.input_model.delay_samples), aug.input_model._a, True
-        f = _law_fields(ad)
         if isinstance(ad, AugmentedL1PiecewiseConstant):
             kind, n_sub, h = kern.KIND_PWC, 1, ts
             pred = (f["Phi"], f["Gam"], np.ravel(f["B"]), f["L"], np.zeros(na), nil2, nil, 1.0)
