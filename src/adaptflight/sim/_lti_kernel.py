@@ -67,6 +67,18 @@ def _predict(aPhi, aGam, aB, aL, xa, x_from, dr, drive, out):
         out[i] = acc
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _zoh_advance(Phi, Gam, x, u, tmp):
+    """``x <- Phi x + Gam u`` in place (a SISO DiscreteLTI's state; ``tmp`` scratch)."""
+    for i in range(x.size):
+        acc = Gam[i, 0] * u
+        for j in range(x.size):
+            acc += Phi[i, j] * x[j]
+        tmp[i] = acc
+    for i in range(x.size):
+        x[i] = tmp[i]
+
+
 @njit(cache=True, error_model="numpy", parallel=True)
 def lti_loop(
     seg_tick, PhiT, GamT, dseg, dlog, x0, Cy, r_all, on, delays, sat, log_every, limit, ts,
@@ -400,21 +412,9 @@ def lti_loop(
                         for i in range(n):
                             x[i] = x_new[i]
                         if base_kind == BASE_LINEAR:
-                            for i in range(nb):
-                                acc = bGam[i, 0] * err
-                                for j in range(nb):
-                                    acc += bPhi[i, j] * xb[j]
-                                tmpb[i] = acc
-                            for i in range(nb):
-                                xb[i] = tmpb[i]
+                            _zoh_advance(bPhi, bGam, xb, err, tmpb)
                         elif pf_on:
-                            for i in range(npf):
-                                acc = pfGam[i, 0] * r0
-                                for j in range(npf):
-                                    acc += pfPhi[i, j] * xpf[j]
-                                tmpf[i] = acc
-                            for i in range(npf):
-                                xpf[i] = tmpf[i]
+                            _zoh_advance(pfPhi, pfGam, xpf, r0, tmpf)
                         if kind != KIND_BASELINE:
                             for i in range(na):
                                 xh[i] = xs[i]
