@@ -235,7 +235,7 @@ def run(
     out_dir = check_out_dir(out)
     check_plot_file(plot)
     res = run_case(case)
-    rate_doc = _check_rate(case, json_out) if check_rate else None
+    rate_doc = _check_rate(case, res, json_out) if check_rate else None
     if res.status == "ok":
         _warn_sampled(case, res.result)
     doc = res.as_dict(_versions())
@@ -260,11 +260,12 @@ def run(
         raise typer.Exit(EXIT_RUN_FAILED)
 
 
-def _check_rate(case, quiet: bool) -> dict:
-    """``run --check-rate``: the table of the metrics at 1x, 2x, 4x and the flag (issue 13)."""
+def _check_rate(case, res, quiet: bool) -> dict:
+    """``run --check-rate``: the table of the metrics at 1x, 2x, 4x and the flag (issue 13);
+    ``res`` the run just made (not run again)."""
     from adaptflight.scenarios.case_analysis import RATE_TOLERANCE, check_rate
 
-    rc = check_rate(case)
+    rc = check_rate(case, base=res)
     doc = {
         "tolerance": RATE_TOLERANCE,
         "reason": rc.reason or None,

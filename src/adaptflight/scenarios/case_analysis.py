@@ -187,9 +187,11 @@ def _relative_change(v0, v) -> float | None:
     return worst
 
 
-def check_rate(case: Case, factors: tuple[int, ...] = (2, 4)) -> RateCheck:
+def check_rate(case: Case, factors: tuple[int, ...] = (2, 4), base=None) -> RateCheck:
     """Rerun ``case`` at ``factors`` times its rates (``run --check-rate``) and report the change
-    of every metric; a failed run counts as an infinite change."""
+    of every metric; a run that fails at one rate and not at another counts as an infinite
+    change. ``base`` is :func:`run_case` of ``case`` when the caller already ran it (it is
+    rerun if the case must change engine)."""
     from adaptflight.scenarios.cases import run_case, with_overrides
 
     if not factors or any(not isinstance(f, int) or f < 2 for f in factors):
@@ -197,9 +199,11 @@ def check_rate(case: Case, factors: tuple[int, ...] = (2, 4)) -> RateCheck:
     if _refinements(case, 2) is None:
         return RateCheck(case.id, {}, {}, "nothing depends on a step: exact plant and law at the "
                          "thesis's fixed controller rate")  # fmt: skip
-    if isinstance(case.scenario, DC8Scenario):  # every factor on the same engine
+    if isinstance(case.scenario, DC8Scenario) and case.scenario.engine != "auto":
+        # every factor on the same engine (the refinements run "auto")
         case = with_overrides(case, {"scenario.engine": "auto"}, origin="--check-rate")
-    base = run_case(case)
+        base = None
+    base = run_case(case) if base is None else base
     runs = {1: ({}, base.metrics)}
     change: dict[str, float] = {}
     for f in factors:
