@@ -172,8 +172,9 @@ class AugmentedL1:
         eta = np.sum(p * reg, axis=1, keepdims=True)
         h = self.law_ts
         implicit = self.law_integrator == "implicit"
+        # the predictor advanced with the estimates of the step's start (exact ZOH)
+        x_hat_0 = x_hat @ m["PhiT"] + ((u_b + eta) @ m["B"].T - x @ m["L"].T) @ m["GamT"]
         if implicit:  # the prediction error at the step's end, through the law's coupling
-            x_hat_0 = x_hat @ m["PhiT"] + ((u_b + eta) @ m["B"].T - x @ m["L"].T) @ m["GamT"]
             q = m["law"].quadratic_gain(reg)[:, None]
             ePB = ((x_hat_0 - x) @ m["PB"]) / (1.0 + h * q * m["c1"])
         if self.sign == "corrected":
@@ -187,12 +188,10 @@ class AugmentedL1:
         else:  # C(s) = K/(s + K), exact for its input held over the step
             v = -(eta - p[:, :1] * u_a) / p[:, :1]
             u_a_new = m["a"] * u_a + (1.0 - m["a"]) * v
-        if implicit:
+        if implicit:  # ... and corrected by the estimates' change over the step
             eta_new = np.sum(p_new["theta"][:, :, 0] * reg, axis=1, keepdims=True)
-            x_hat_new = x_hat_0 + (eta_new - eta) * m["GamB"]
-        else:
-            x_hat_new = x_hat @ m["PhiT"] + ((u_b + eta) @ m["B"].T - x @ m["L"].T) @ m["GamT"]
-        return x_hat_new, p_new, u_a_new, x_D, e, p
+            x_hat_0 = x_hat_0 + (eta_new - eta) * m["GamB"]
+        return x_hat_0, p_new, u_a_new, x_D, e, p
 
     def step(self, state: dict, u_b: np.ndarray, x: np.ndarray):
         x_hat = x if state["x_hat"] is None else state["x_hat"]
