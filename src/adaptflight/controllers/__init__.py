@@ -1,5 +1,6 @@
 """Controllers: baselines, classical MRAC and L1, and the augmentation of a black-box baseline."""
 
+from adaptflight.controllers.allocation import Allocated
 from adaptflight.controllers.augment import (
     ActuatorModel,
     Augmented,
@@ -27,6 +28,7 @@ from adaptflight.controllers.qmod import QModificationMRAC
 
 __all__ = [
     "ActuatorModel",
+    "Allocated",
     "AdaptiveBackstepping",
     "AdaptivePosicast",
     "Augmented",

@@ -58,7 +58,8 @@ class ParameterChange:
 
 @dataclass(frozen=True, kw_only=True)
 class MotorLoss:
-    """From ``time`` on, motor ``motor`` (1-4) keeps ``1 - fraction`` of its thrust (Sec. 12.4)."""
+    """From ``time`` on, motor ``motor`` (1-based; the plant checks it against its rotor count)
+    keeps ``1 - fraction`` of its thrust (Sec. 12.4)."""
 
     time: float
     motor: int
@@ -66,8 +67,12 @@ class MotorLoss:
 
     def __post_init__(self):
         _time(self.time)
-        if self.motor not in (1, 2, 3, 4):
-            raise ParameterError(describe("motor", "1, 2, 3 or 4", self.motor))
+        if not (
+            isinstance(self.motor, int) and not isinstance(self.motor, bool) and self.motor >= 1
+        ):
+            raise ParameterError(
+                describe("motor", "an integer >= 1 (1-based rotor number)", self.motor)
+            )
         f = np.asarray(self.fraction, float)
         if not np.all((f >= 0) & (f <= 1)):
             raise ParameterError(describe("fraction", "in [0, 1]", self.fraction))

@@ -28,7 +28,59 @@ from adaptflight.controllers.baseline.pid import DiscretePID
 from adaptflight.errors import ParameterError, describe
 from adaptflight.rigid_body import dcm_body_from_earth
 
-__all__ = ["PositionController"]
+__all__ = ["PositionController", "PositionLoops"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class PositionLoops:
+    """The position and velocity loops alone (module docstring): ``r = [N, E, D, psi]`` and the
+    12 rigid-body outputs in, attitude references ``(phi, theta, psi)`` (rad) and the collective
+    thrust (N) out. The outer stage of :class:`PositionController` and of the autopilot
+    baselines (:mod:`~adaptflight.controllers.baseline.px4`, ``.ardupilot``), whose own position
+    controllers are outside this library [A].
+
+    Parameters: as :class:`PositionController` (``mass``, ``g``, ``k_pos``, ``velocity``,
+    ``tilt_max``, ``ts``).
+    """
+
+    mass: float = 1.5
+    g: float = 9.81
+    k_pos: tuple[float, float, float] = (0.3, 0.3, 2.0)
+    velocity: tuple[PIDGains, PIDGains, PIDGains] = (
+        PIDGains(k_p=0.6, k_i=0.05),
+        PIDGains(k_p=0.6, k_i=0.05),
+        PIDGains(k_p=4.0, k_i=1.0),
+    )
+    tilt_max: float = 0.35
+    ts: float = 0.01
+
+    def __post_init__(self):
+        for name in ("mass", "g", "tilt_max", "ts"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise ParameterError(describe(name, "a finite number > 0", v))
+        if len(self.k_pos) != 3 or min(self.k_pos) < 0:
+            raise ParameterError(describe("k_pos", "three gains >= 0", self.k_pos))
+        object.__setattr__(self, "_vel", DiscretePID(gains=tuple(self.velocity), ts=self.ts))
+
+    def init(self, n_runs: int) -> dict:
+        return self._vel.init(n_runs)
+
+    def step(self, state, r: np.ndarray, y: np.ndarray):
+        """Returns ``(state, att_ref (n_runs, 3) rad, thrust (n_runs,) N)``."""
+        ang = y[:, 6:9]
+        T = dcm_body_from_earth(ang[:, 0], ang[:, 1], ang[:, 2])
+        v_e = np.einsum("rji,rj->ri", T, y[:, 3:6])  # T_BE^T V_b
+        v_ref = np.asarray(self.k_pos) * (r[:, :3] - y[:, :3])
+        vel, a, _ = self._vel.step(state, v_ref - v_e)
+        psi = r[:, 3]
+        c, s = np.cos(psi), np.sin(psi)
+        lim = self.tilt_max
+        theta_ref = np.clip(-(a[:, 0] * c + a[:, 1] * s) / self.g, -lim, lim)
+        phi_ref = np.clip((-a[:, 0] * s + a[:, 1] * c) / self.g, -lim, lim)
+        tilt = np.maximum(np.cos(ang[:, 0]) * np.cos(ang[:, 1]), 0.2)
+        thrust = self.mass * (self.g - a[:, 2]) / tilt
+        return vel, np.stack([phi_ref, theta_ref, psi], axis=1), thrust
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -66,31 +118,17 @@ class PositionController:
     n_outputs = 4
 
     def __post_init__(self):
-        for name in ("mass", "g", "tilt_max", "ts"):
-            v = getattr(self, name)
-            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
-                raise ParameterError(describe(name, "a finite number > 0", v))
-        if len(self.k_pos) != 3 or min(self.k_pos) < 0:
-            raise ParameterError(describe("k_pos", "three gains >= 0", self.k_pos))
-        object.__setattr__(self, "_vel", DiscretePID(gains=tuple(self.velocity), ts=self.ts))
+        loops = PositionLoops(
+            mass=self.mass, g=self.g, k_pos=self.k_pos, velocity=self.velocity,
+            tilt_max=self.tilt_max, ts=self.ts,
+        )  # fmt: skip
+        object.__setattr__(self, "_loops", loops)
 
     def init(self, n_runs: int) -> dict:
-        return {"vel": self._vel.init(n_runs), "attitude": self.attitude.init(n_runs)}
+        return {"vel": self._loops.init(n_runs), "attitude": self.attitude.init(n_runs)}
 
     def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
-        ang = y[:, 6:9]
-        T = dcm_body_from_earth(ang[:, 0], ang[:, 1], ang[:, 2])
-        v_e = np.einsum("rji,rj->ri", T, y[:, 3:6])  # T_BE^T V_b
-        v_ref = np.asarray(self.k_pos) * (r[:, :3] - y[:, :3])
-        vel, a, _ = self._vel.step(state["vel"], v_ref - v_e)
-        psi = r[:, 3]
-        c, s = np.cos(psi), np.sin(psi)
-        lim = self.tilt_max
-        theta_ref = np.clip(-(a[:, 0] * c + a[:, 1] * s) / self.g, -lim, lim)
-        phi_ref = np.clip((-a[:, 0] * s + a[:, 1] * c) / self.g, -lim, lim)
-        tilt = np.maximum(np.cos(ang[:, 0]) * np.cos(ang[:, 1]), 0.2)
-        thrust = self.mass * (self.g - a[:, 2]) / tilt
-        att_ref = np.stack([phi_ref, theta_ref, psi], axis=1)
+        vel, att_ref, thrust = self._loops.step(state["vel"], r, y)
         att, moments, extras = self.attitude.step(state["attitude"], t, att_ref, y)
         u = np.concatenate([thrust[:, None], moments], axis=1)
         return {"vel": vel, "attitude": att}, u, {**extras, "attitude_ref": att_ref}

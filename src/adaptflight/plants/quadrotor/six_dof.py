@@ -1,19 +1,29 @@
-"""6-DOF quadrotor: rigid body (NED, Euler 3-2-1), X mixer, first-order motors, faults.
+"""6-DOF multirotor: rigid body (NED, Euler 3-2-1), mixer, first-order motors, faults.
 
-State ``x`` (16): ``[P_e (3, m), V_b (3, m/s), alpha_e (3, rad), omega_b (3, rad/s),
-Omega (4, rad/s)]``.
-Input ``u`` (4): commanded ``[T (N), L, M, N (N m)]``; the mixer inverse gives
-``Omega_ref = sqrt(max(chi^{-1} u, 0))`` (Eq. (11.32), clipped [A]), each motor follows
-``Omega' = (Omega_ref - Omega)/tau`` (Eq. (11.33)). Disturbance ``d`` (6): body moment (3, N m) and
-body force (3, N). Equations (Eq. (11.8)-(11.29))::
+State ``x`` (12 + n_rotors): ``[P_e (3, m), V_b (3, m/s), alpha_e (3, rad), omega_b (3, rad/s),
+Omega (n_rotors, rad/s)]`` (16 for the thesis quadrotor).
+Input ``u``, by ``command``:
+
+* ``"wrench"`` (the thesis, default; 4 inputs): commanded ``[T (N), L, M, N (N m)]``; the mixer
+  inverse gives ``Omega_ref = sqrt(max(chi^{-1} u, 0))`` (Eq. (11.32), clipped [A]; the
+  pseudo-inverse for more than 4 rotors);
+* ``"motors"`` (n_rotors inputs): each rotor's normalised command ``s_i`` in [0, 1] as an
+  autopilot's mixer outputs it, through the rotor's thrust curve
+  ``T_i = T_max (f s_i^2 + (1 - f) s_i)`` (PX4's ``THR_MDL_FAC`` / ArduPilot's
+  ``MOT_THST_EXPO`` model, ``T_max = K_T omega_max^2``), so ``Omega_ref = sqrt(T_i / K_T)``;
+
+each motor follows ``Omega' = (Omega_ref - Omega)/tau`` (Eq. (11.33)). Disturbance ``d`` (6):
+body moment (3, N m) and body force (3, N). Equations (Eq. (11.8)-(11.29))::
 
     P_e'     = T_BE^T V_b
     V_b'     = -omega_b x V_b + (T_BE [0, 0, m g] + [0, 0, -sum T_i] + F_d) / m
     alpha_e' = E^{-1} omega_b
-    omega_b' = I^{-1} (chi[1:4] (eff_i Omega_i^2) + A omega_b - omega_b x I omega_b + M_d)
+    omega_b' = I^{-1} (W[1:4] (eff_i Omega_i^2) + A omega_b - omega_b x I omega_b + M_d)
 
-with ``T_i = eff_i K_T Omega_i^2``; the moments are the rows of ``chi`` (no leading minus:
-Eq. (11.25) prints one, spec part 4 erratum 1). Nonlinear: RK4 substeps per controller period.
+with ``T_i = eff_i K_T Omega_i^2`` and ``W`` the wrench matrix of the rotor geometry
+(:func:`~adaptflight.plants.quadrotor.geometry.wrench_matrix`; for the thesis quadrotor the rows
+of ``chi``, no leading minus: Eq. (11.25) prints one, spec part 4 erratum 1). Nonlinear: RK4
+substeps per controller period.
 """
 
 from __future__ import annotations
@@ -23,11 +33,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from adaptflight.errors import ParameterError, describe
-from adaptflight.plants._integrate import rk4_step
 from adaptflight.plants._linear import per_run
-from adaptflight.plants.quadrotor.mixer import mixer_inverse
+from adaptflight.plants.quadrotor.geometry import RotorGeometry, wrench_matrix
+from adaptflight.plants.quadrotor.mixer import mixer_inverse, rotor_positions
 from adaptflight.plants.quadrotor.params import QuadrotorParams
-from adaptflight.rigid_body import dcm_body_from_earth, euler_rate_matrix_inv
 from adaptflight.signals.events import MotorLoss, ParameterChange
 
 __all__ = ["Quadrotor6DOF"]
@@ -47,9 +56,17 @@ class Quadrotor6DOF:
     motor_effectiveness : array_like, optional
         Per-motor thrust fraction ``(4,)`` or ``(n_runs, 4)`` (1 = healthy).
     omega_max : float, optional
-        Motor speed limit, rad/s ([A]: not given by the thesis; default none).
+        Motor speed limit, rad/s ([A]: not given by the thesis; default none). Required with
+        ``command="motors"`` (it sets the full-command thrust).
     x0 : array_like, optional
-        Initial state (16); default: at rest at the origin, motors at hover speed.
+        Initial state (12 + n_rotors); default: at rest at the origin, motors at hover speed.
+    rotors : RotorGeometry, optional
+        Hub positions and spin directions (default: the thesis's X of Eq. (11.30), scaled by
+        the per-run ``arm``).
+    command : {"wrench", "motors"}
+        What ``u`` is (module docstring).
+    thrust_curve : float
+        The rotors' true thrust-curve factor ``f`` in [0, 1] (``command="motors"``).
     """
 
     params: QuadrotorParams
@@ -62,14 +79,40 @@ class Quadrotor6DOF:
     motor_effectiveness: object = None
     omega_max: float | None = None
     x0: object = None
+    rotors: RotorGeometry | None = None
+    command: str = "wrench"
+    thrust_curve: float = 0.0
 
-    n_inputs = 4
     n_disturbances = 6
     n_outputs = 12
 
     def __post_init__(self):
         if self.omega_max is not None and not self.omega_max > 0:
             raise ParameterError(describe("omega_max", "None or > 0 (rad/s)", self.omega_max))
+        if self.command not in ("wrench", "motors"):
+            raise ParameterError(describe("command", "'wrench' or 'motors'", self.command))
+        if self.command == "motors" and self.omega_max is None:
+            raise ParameterError(
+                describe("omega_max", "a speed limit > 0 with command='motors'", self.omega_max)
+            )
+        if not (isinstance(self.thrust_curve, int | float) and 0.0 <= self.thrust_curve <= 1.0):
+            raise ParameterError(describe("thrust_curve", "in [0, 1]", self.thrust_curve))
+        if self.rotors is not None and not isinstance(self.rotors, RotorGeometry):
+            raise ParameterError(describe("rotors", "None or a RotorGeometry", self.rotors))
+
+    @property
+    def n_rotors(self) -> int:
+        return 4 if self.rotors is None else self.rotors.n_rotors
+
+    @property
+    def n_inputs(self) -> int:
+        return 4 if self.command == "wrench" else self.n_rotors
+
+    def _geometry(self, arm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Hub positions ``(n_runs, n_rotors, 2)`` and spin directions ``(n_rotors,)``."""
+        if self.rotors is None:
+            return rotor_positions(1.0)[None] * arm[:, None, None], np.array([-1.0, 1, -1, 1])
+        return np.broadcast_to(self.rotors.xy, (arm.size, self.n_rotors, 2)), self.rotors.spin
 
     def init(self, n_runs: int, ts: float, substeps: int = 10) -> dict:
         p = self.params
@@ -87,70 +130,75 @@ class Quadrotor6DOF:
         v["damping"] = per_run(
             "damping", p.damping if self.damping is None else self.damping, n_runs, (3,)
         )
+        nr = self.n_rotors
         v["motor_effectiveness"] = per_run(
             "motor_effectiveness",
-            np.ones(4) if self.motor_effectiveness is None else self.motor_effectiveness,
+            np.ones(nr) if self.motor_effectiveness is None else self.motor_effectiveness,
             n_runs,
-            (4,),
+            (nr,),
         )
         for name in ("mass", "k_thrust", "k_torque", "arm", "tau_motor"):
             if not np.all(v[name] > 0):
                 raise ParameterError(describe(name, "> 0 in every run", getattr(self, name)))
         if self.x0 is None:
-            x0 = np.zeros((n_runs, 16))
-            x0[:, 12:] = np.sqrt(v["mass"] * p.g / (4 * v["k_thrust"]))[:, None]
+            x0 = np.zeros((n_runs, 12 + nr))
+            x0[:, 12:] = np.sqrt(v["mass"] * p.g / (nr * v["k_thrust"]))[:, None]
         else:
-            x0 = per_run("x0", self.x0, n_runs, (16,))
+            x0 = per_run("x0", self.x0, n_runs, (12 + nr,))
         return {
             "x": x0,
             "values": v,
             "h": ts / substeps,
             "substeps": substeps,
-            "chi_inv": mixer_inverse(v["k_thrust"], v["k_torque"], v["arm"]),
+            "chi_inv": self._mixer_inverse(v),
         }
+
+    def _mixer_inverse(self, v: dict) -> np.ndarray | None:
+        if self.command == "motors":
+            return None
+        if self.rotors is None:  # the closed form of Eq. (11.32) (corrected)
+            return mixer_inverse(v["k_thrust"], v["k_torque"], v["arm"])
+        xy, spin = self._geometry(v["arm"])
+        return np.linalg.pinv(wrench_matrix(xy, spin, v["k_thrust"], v["k_torque"]))
 
     def output(self, state: dict) -> np.ndarray:
         return state["x"][:, :12]
 
     def motor_reference(self, state: dict, u: np.ndarray) -> np.ndarray:
-        """``Omega_ref`` of the commanded ``[T, L, M, N]``, shape (n_runs, 4)."""
+        """``Omega_ref`` of the command ``u`` (module docstring), shape (n_runs, n_rotors)."""
+        if self.command == "motors":
+            s = np.clip(u, 0.0, 1.0)
+            f = self.thrust_curve
+            return self.omega_max * np.sqrt(f * s * s + (1.0 - f) * s)
         sq = np.einsum("rij,rj->ri", state["chi_inv"], u)
         om = np.sqrt(np.maximum(sq, 0.0))
         return om if self.omega_max is None else np.minimum(om, self.omega_max)
 
+    def _kernel_args(self, v: dict) -> tuple:
+        xy, spin = self._geometry(v["arm"])
+        return (
+            v["mass"], v["inertia"], v["damping"], v["k_thrust"], v["k_torque"], v["tau_motor"],
+            np.ascontiguousarray(xy), np.ascontiguousarray(spin), v["motor_effectiveness"],
+            float(self.params.g),
+        )  # fmt: skip
+
     def derivative(self, x: np.ndarray, om_ref: np.ndarray, d: np.ndarray, v: dict) -> np.ndarray:
-        g = self.params.g
-        vel, ang, w, om = x[:, 3:6], x[:, 6:9], x[:, 9:12], x[:, 12:16]
-        T = dcm_body_from_earth(ang[:, 0], ang[:, 1], ang[:, 2])
-        dpos = np.einsum("rji,rj->ri", T, vel)  # T_BE^T V_b
-        om2 = v["motor_effectiveness"] * om * om
-        thrust = v["k_thrust"][:, None] * om2
-        a = v["arm"][:, None] / np.sqrt(2.0) * thrust
-        mom = np.stack(
-            [
-                a[:, 0] - a[:, 1] - a[:, 2] + a[:, 3],
-                a[:, 0] + a[:, 1] - a[:, 2] - a[:, 3],
-                v["k_torque"] * (-om2[:, 0] + om2[:, 1] - om2[:, 2] + om2[:, 3]),
-            ],
-            axis=1,
-        )
-        m = v["mass"][:, None]
-        force = m * g * T[:, :, 2] + d[:, 3:6]
-        force[:, 2] -= thrust.sum(axis=1)
-        dvel = -np.cross(w, vel) + force / m
-        Ei = euler_rate_matrix_inv(ang[:, 0], ang[:, 1])
-        dang = np.einsum("rij,rj->ri", Ei, w)
-        I = v["inertia"]
-        dw = (mom + v["damping"] * w - np.cross(w, I * w) + d[:, :3]) / I
-        dom = (om_ref - om) / v["tau_motor"][:, None]
-        return np.concatenate([dpos, dvel, dang, dw, dom], axis=1)
+        """``x'`` (n_runs, 12 + n_rotors) of the equations of the module docstring (compiled:
+        :mod:`adaptflight.plants.quadrotor._six_dof_kernel`)."""
+        from adaptflight.plants.quadrotor import _six_dof_kernel as kern
+
+        f = np.ascontiguousarray
+        return kern.derivative(f(x, float), f(om_ref, float), f(d, float), *self._kernel_args(v))
 
     def advance(self, state: dict, u: np.ndarray, d: np.ndarray) -> dict:
-        v = state["values"]
-        om_ref = self.motor_reference(state, u)
-        x = state["x"]
-        for _ in range(state["substeps"]):
-            x = rk4_step(lambda z: self.derivative(z, om_ref, d, v), x, state["h"])
+        """RK4 substeps over one controller period with ``u`` and ``d`` held (compiled)."""
+        from adaptflight.plants.quadrotor import _six_dof_kernel as kern
+
+        om_ref = np.ascontiguousarray(self.motor_reference(state, u), dtype=float)
+        x = kern.advance(
+            np.ascontiguousarray(state["x"], float), om_ref, np.ascontiguousarray(d, float),
+            *self._kernel_args(state["values"]), state["h"], state["substeps"],
+        )  # fmt: skip
         return {**state, "x": x}
 
     def apply_event(self, state: dict, event) -> dict:
@@ -158,6 +206,10 @@ class Quadrotor6DOF:
         v = dict(state["values"])
         n_runs = state["x"].shape[0]
         if isinstance(event, MotorLoss):
+            if event.motor > self.n_rotors:
+                raise ParameterError(
+                    describe("MotorLoss.motor", f"in 1..{self.n_rotors} (rotors)", event.motor)
+                )
             eff = v["motor_effectiveness"].copy()
             eff[:, event.motor - 1] *= 1.0 - per_run("fraction", event.fraction, n_runs)
             v["motor_effectiveness"] = eff
@@ -173,5 +225,5 @@ class Quadrotor6DOF:
                 describe("event", f"a MotorLoss or a ParameterChange of one of {sorted(v)}", event)
             )
         new = {**state, "values": v}
-        new["chi_inv"] = mixer_inverse(v["k_thrust"], v["k_torque"], v["arm"])
+        new["chi_inv"] = self._mixer_inverse(v)
         return new

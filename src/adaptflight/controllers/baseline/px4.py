@@ -1,0 +1,418 @@
+"""PX4's multicopter attitude and rate controllers and its control allocation, as baselines.
+
+The same equations as PX4's public sources, written anew (PX4-Autopilot, the versions read for
+this module: ``src/lib/rate_control/rate_control.cpp`` @c9ecd08, ``src/modules/mc_rate_control/
+MulticopterRateControl.cpp`` @8ab295e, ``mc_rate_control_params.yaml`` @e87d6af (defaults),
+``src/modules/mc_att_control/AttitudeControl/AttitudeControl.cpp``, ``src/modules/
+control_allocator/ActuatorEffectiveness/ActuatorEffectivenessRotors.cpp`` @f929353,
+``ControlAllocation/ControlAllocationPseudoInverse.cpp`` @3e1c9d7,
+``ControlAllocationSequentialDesaturation.cpp`` @1bdcb16, ``ControlAllocation.cpp`` @30f7a2c).
+
+Signals are PX4's normalised units: torque setpoint ``tau`` in [-1, 1] per axis, collective
+thrust in [0, 1], motor commands in [0, 1]. What PX4 computes elsewhere is modelled as stated:
+the gyro low-pass (``IMU_GYRO_CUTOFF``) and the angular-acceleration low-pass
+(``IMU_DGYRO_CUTOFF``) of ``VehicleAngularVelocity`` run at the rate-loop rate here (PX4 runs
+them at the gyro rate) [A]; the attitude comes from the plant (no estimator) [A]; the position
+loops are this library's :class:`~adaptflight.controllers.baseline.PositionLoops` [A].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from adaptflight.controllers.baseline._filters import Butterworth2, alpha_lowpass
+from adaptflight.controllers.baseline.position import PositionLoops
+from adaptflight.errors import ParameterError, describe
+from adaptflight.plants.quadrotor.geometry import RotorGeometry
+from adaptflight.quaternion import (
+    quat_canonical,
+    quat_conj,
+    quat_from_euler,
+    quat_from_two_vectors,
+    quat_mul,
+    quat_rotate,
+)
+
+__all__ = [
+    "PX4Allocator",
+    "PX4AttitudeControl",
+    "PX4Multicopter",
+    "PX4RateControl",
+]
+
+_FLT_EPSILON = 1.1920929e-07
+_EZ = np.array([0.0, 0.0, 1.0])
+
+
+def _vec3(name: str, v, lo: float = 0.0) -> tuple[float, float, float]:
+    a = np.asarray(v, float).reshape(-1)
+    if a.shape != (3,) or not np.all(np.isfinite(a)) or np.any(a < lo):
+        raise ParameterError(describe(name, f"3 finite values >= {lo:g} (roll, pitch, yaw)", v))
+    return tuple(float(x) for x in a)  # type: ignore[return-value]
+
+
+@dataclass(frozen=True, kw_only=True)
+class PX4RateControl:
+    """PX4's body-rate PID (``RateControl::update``) with its gyro filters.
+
+    Parameters (PX4 names; per axis roll, pitch, yaw)
+    ----------
+    p, i, d, ff : (float, float, float)
+        ``MC_*RATE_P/I/D/FF`` (defaults 0.15/0.2/0.003/0 roll and pitch, 0.2/0.1/0/0 yaw).
+    k : (float, float, float)
+        ``MC_*RATE_K``: multiplies P, I and D (ideal form), not FF (default 1).
+    int_lim : (float, float, float)
+        ``MC_RR/PR/YR_INT_LIM``, the integrator's bound (default 0.3).
+    gyro_cutoff, dgyro_cutoff : float
+        ``IMU_GYRO_CUTOFF`` (40 Hz) and ``IMU_DGYRO_CUTOFF`` (30 Hz): 2nd-order Butterworth on
+        the rate and on its finite difference; 0 disables.
+    yaw_torque_cutoff : float
+        ``MC_YAW_TQ_CUTOFF`` (2 Hz): first-order low-pass of the yaw torque; 0 disables.
+    rate : int
+        Loop rate, Hz.
+
+    Notes
+    -----
+    With ``e = omega_sp - omega_f`` (``omega_f`` the filtered rate) and ``alpha`` the filtered
+    derivative of the measured rate::
+
+        tau = K P e + I_int - K D alpha + FF omega_sp
+        I_int += i_f K I e' dt,   i_f = max(0, 1 - (e'/400 deg/s)^2),   |I_int| <= int_lim
+
+    where ``e' = min(e, 0)`` on an axis the allocator saturated positively in the previous tick
+    and ``max(e, 0)`` on one saturated negatively (the integrator freeze).
+    """
+
+    p: tuple[float, float, float] = (0.15, 0.15, 0.2)
+    i: tuple[float, float, float] = (0.2, 0.2, 0.1)
+    d: tuple[float, float, float] = (0.003, 0.003, 0.0)
+    ff: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    k: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    int_lim: tuple[float, float, float] = (0.3, 0.3, 0.3)
+    gyro_cutoff: float = 40.0
+    dgyro_cutoff: float = 30.0
+    yaw_torque_cutoff: float = 2.0
+    rate: int = 1000
+
+    def __post_init__(self):
+        for name in ("p", "i", "d", "ff", "int_lim"):
+            object.__setattr__(self, name, _vec3(name, getattr(self, name)))
+        object.__setattr__(self, "k", _vec3("k", self.k, lo=1e-6))
+        if not (isinstance(self.rate, int) and 1 <= self.rate <= 100_000):
+            raise ParameterError(describe("rate", "an integer in [1, 100000] Hz", self.rate))
+        for name in ("gyro_cutoff", "dgyro_cutoff", "yaw_torque_cutoff"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and 0 <= v < self.rate / 2):
+                raise ParameterError(
+                    describe(name, f"in [0, {self.rate / 2:g}) Hz (0 disables)", v)
+                )
+        object.__setattr__(self, "_gyro", Butterworth2(self.rate, self.gyro_cutoff))
+        object.__setattr__(self, "_dgyro", Butterworth2(self.rate, self.dgyro_cutoff))
+
+    @property
+    def ts(self) -> float:
+        return 1.0 / self.rate
+
+    @property
+    def gains(self) -> dict[str, np.ndarray]:
+        """The parallel-form gains PX4 hands to ``RateControl`` (``K`` applied), shape (3,)."""
+        k = np.asarray(self.k)
+        return {"P": k * self.p, "I": k * self.i, "D": k * self.d, "FF": np.asarray(self.ff)}
+
+    def init(self, n_runs: int) -> dict:
+        z = np.zeros((n_runs, 3))
+        return {
+            "int": z.copy(),
+            "gyro": self._gyro.init(n_runs, 3),
+            "dgyro": self._dgyro.init(n_runs, 3),
+            "w_last": z.copy(),
+            "yaw_tq": np.zeros(n_runs),
+        }
+
+    def step(self, state: dict, rate_sp, rates, sat_pos, sat_neg):
+        """One tick. ``rate_sp``, ``rates`` (n_runs, 3) rad/s; ``sat_pos``/``sat_neg`` (n_runs, 3)
+        bool, the allocator's saturation of the previous tick. Returns ``(state, tau (n_runs, 3),
+        extras)``."""
+        g = self.gains
+        dt = self.ts
+        gyro, w_f = self._gyro.step(state["gyro"], rates)
+        dgyro, acc = self._dgyro.step(state["dgyro"], (rates - state["w_last"]) / dt)
+        err = rate_sp - w_f
+        tau = g["P"] * err + state["int"] - g["D"] * acc + g["FF"] * rate_sp
+        e_i = np.where(sat_pos, np.minimum(err, 0.0), err)
+        e_i = np.where(sat_neg, np.maximum(e_i, 0.0), e_i)
+        i_factor = np.maximum(0.0, 1.0 - (e_i / math.radians(400.0)) ** 2)
+        rate_i = state["int"] + i_factor * g["I"] * e_i * dt
+        lim = np.asarray(self.int_lim)
+        integ = np.where(np.isfinite(rate_i), np.clip(rate_i, -lim, lim), state["int"])
+        a = alpha_lowpass(self.yaw_torque_cutoff, dt)
+        yaw = state["yaw_tq"] + a * (tau[:, 2] - state["yaw_tq"])
+        tau = np.concatenate([tau[:, :2], yaw[:, None]], axis=1)
+        new = {"int": integ, "gyro": gyro, "dgyro": dgyro, "w_last": rates, "yaw_tq": yaw}
+        return new, tau, {"rate_integral": integ}
+
+
+@dataclass(frozen=True, kw_only=True)
+class PX4AttitudeControl:
+    """PX4's quaternion attitude controller (``AttitudeControl::update``).
+
+    Parameters
+    ----------
+    p : (float, float, float)
+        ``MC_ROLL_P``, ``MC_PITCH_P``, ``MC_YAW_P`` (defaults 6.5, 6.5, 2.8), 1/s.
+    yaw_weight : float
+        ``MC_YAW_WEIGHT`` in [0, 1] (default 0.4); the yaw gain is divided by it.
+    rate_max : (float, float, float)
+        ``MC_ROLLRATE_MAX``, ``MC_PITCHRATE_MAX``, ``MC_YAWRATE_MAX`` (220, 220, 200 deg/s), rad/s.
+
+    Notes
+    -----
+    The reduced attitude ``q_red`` turns the body z axis onto the desired one by the shortest
+    rotation; the yaw part of the remaining rotation is scaled by ``yaw_weight``; with
+    ``q_e = q^-1 q_d`` (canonical) the rate setpoint is ``2 Im(q_e) * p``, plus the yaw-rate
+    feed-forward about the earth z axis, clipped to ``rate_max``.
+    """
+
+    p: tuple[float, float, float] = (6.5, 6.5, 2.8)
+    yaw_weight: float = 0.4
+    rate_max: tuple[float, float, float] = tuple(math.radians(v) for v in (220.0, 220.0, 200.0))
+
+    def __post_init__(self):
+        object.__setattr__(self, "p", _vec3("p", self.p))
+        object.__setattr__(self, "rate_max", _vec3("rate_max", self.rate_max, lo=1e-9))
+        if not (isinstance(self.yaw_weight, int | float) and 0 <= self.yaw_weight <= 1):
+            raise ParameterError(describe("yaw_weight", "in [0, 1]", self.yaw_weight))
+
+    @property
+    def gains(self) -> np.ndarray:
+        """The proportional gains as PX4 stores them (yaw divided by the yaw weight)."""
+        p = np.array(self.p)
+        if self.yaw_weight > 1e-4:
+            p[2] /= self.yaw_weight
+        return p
+
+    def rate_setpoint(self, q: np.ndarray, qd: np.ndarray, yawspeed_sp=0.0) -> np.ndarray:
+        """Rate setpoint (n_runs, 3), rad/s, of attitude ``q`` and setpoint ``qd`` (n_runs, 4)."""
+        e_z = quat_rotate(q, np.broadcast_to(_EZ, q[:, 1:].shape))
+        e_z_d = quat_rotate(qd, np.broadcast_to(_EZ, q[:, 1:].shape))
+        qd_red = quat_from_two_vectors(e_z, e_z_d)
+        corner = (np.abs(qd_red[:, 1]) > 1 - 1e-5) | (np.abs(qd_red[:, 2]) > 1 - 1e-5)
+        qd_red = np.where(corner[:, None], qd, quat_mul(qd_red, q))
+        q_mix = quat_canonical(quat_mul(quat_conj(qd_red), qd))
+        w = self.yaw_weight
+        c0 = np.clip(q_mix[:, 0], -1.0, 1.0)
+        c3 = np.clip(q_mix[:, 3], -1.0, 1.0)
+        z = np.zeros_like(c0)
+        qd = quat_mul(
+            qd_red, np.stack([np.cos(w * np.arccos(c0)), z, z, np.sin(w * np.arcsin(c3))], 1)
+        )
+        qe = quat_canonical(quat_mul(quat_conj(q), qd))
+        rate_sp = 2.0 * qe[:, 1:] * self.gains
+        rate_sp = rate_sp + quat_rotate(quat_conj(q), np.broadcast_to(_EZ, rate_sp.shape)) * (
+            np.asarray(yawspeed_sp, float).reshape(-1, 1)
+        )
+        lim = np.asarray(self.rate_max)
+        return np.clip(rate_sp, -lim, lim)
+
+
+@dataclass(frozen=True, kw_only=True)
+class PX4Allocator:
+    """PX4's multirotor control allocation: effectiveness from the rotor geometry, normalised
+    pseudo-inverse, sequential desaturation, motor thrust curve.
+
+    Parameters
+    ----------
+    rotors : RotorGeometry
+        ``CA_ROTORi_PX/PY`` and the sign of ``CA_ROTORi_KM``.
+    ct : float or sequence
+        ``CA_ROTORi_CT``, thrust at full command, N (default 6.5).
+    km : float or sequence
+        ``|CA_ROTORi_KM|``, yaw moment per thrust, m (default 0.05).
+    thrust_curve : float
+        ``THR_MDL_FAC`` in [0, 1]: the controller's model ``T/T_max = f u^2 + (1 - f) u``.
+    airmode : {0, 1, 2}
+        ``MC_AIRMODE`` (0 disabled, 1 roll/pitch, 2 roll/pitch/yaw).
+
+    Notes
+    -----
+    ``E`` (6 x n): column ``i`` is ``[ct (p_i x a) - ct km_i a ; ct a]`` with ``a = (0, 0, -1)``.
+    ``mix = pinv(E)``, normalised (roll and pitch columns by ``sqrt(max |col|^2 / (n/2))``, yaw by
+    its largest entry, z thrust by ``-sum/n``); entries below 1e-3 are zeroed. The allocation of
+    ``c = [tau_x, tau_y, tau_z, 0, 0, -thrust]`` desaturates along thrust, roll, pitch and yaw in
+    PX4's order for the air mode, then clips to [0, 1]; ``unallocated = c - (E u) * scale``
+    feeds the rate controller's integrator freeze (the ``control_allocator_status`` message:
+    saturated unless ``|unallocated torque|^2 < 1e-6``). Motor outputs invert the thrust curve.
+    """
+
+    rotors: RotorGeometry
+    ct: object = 6.5
+    km: object = 0.05
+    thrust_curve: float = 0.0
+    airmode: int = 0
+
+    n_feedback = 6  # saturation flags (positive roll, pitch, yaw; negative roll, pitch, yaw)
+
+    def __post_init__(self):
+        n = self.rotors.n_rotors
+        for name in ("ct", "km"):
+            v = np.broadcast_to(np.asarray(getattr(self, name), float), (n,))
+            if not (np.all(np.isfinite(v)) and np.all(v > 0)):
+                raise ParameterError(describe(name, f"> 0 for each of the {n} rotors", v.tolist()))
+            object.__setattr__(self, name, tuple(v.tolist()))
+        if not (isinstance(self.thrust_curve, int | float) and 0 <= self.thrust_curve <= 1):
+            raise ParameterError(
+                describe("thrust_curve", "in [0, 1] (THR_MDL_FAC)", self.thrust_curve)
+            )
+        if self.airmode not in (0, 1, 2):
+            raise ParameterError(describe("airmode", "0, 1 or 2 (MC_AIRMODE)", self.airmode))
+        E = self.effectiveness
+        mix = np.linalg.pinv(E)
+        scale = np.ones(6)
+        rp = math.sqrt(max(np.sum(mix[:, 0] ** 2), np.sum(mix[:, 1] ** 2)) / (n / 2.0))
+        if rp > _FLT_EPSILON:
+            scale[:2] = rp
+        if mix[:, 2].max() > _FLT_EPSILON:
+            scale[2] = mix[:, 2].max()
+        xy = max(mix[:, 3].max(), mix[:, 4].max())
+        if xy > _FLT_EPSILON:
+            scale[3:5] = xy
+        zs = -mix[:, 5].sum()
+        if zs > _FLT_EPSILON:
+            scale[5] = zs / n
+        mix = mix / scale
+        mix[np.abs(mix) < 1e-3] = 0.0
+        object.__setattr__(self, "_mix", mix)
+        object.__setattr__(self, "_scale", scale)
+
+    @property
+    def n_rotors(self) -> int:
+        return self.rotors.n_rotors
+
+    @property
+    def effectiveness(self) -> np.ndarray:
+        """``E``, shape (6, n_rotors): rows torque x, y, z (N m), thrust x, y, z (N)."""
+        ct = np.asarray(self.ct)
+        km = np.asarray(self.km) * self.rotors.spin
+        xy = self.rotors.xy
+        # p x (0, 0, -1) = (-p_y, p_x, 0); -ct km a = (0, 0, ct km)
+        return np.stack([-ct * xy[:, 1], ct * xy[:, 0], ct * km, 0 * ct, 0 * ct, -ct], axis=0)
+
+    @property
+    def mix(self) -> np.ndarray:
+        """The normalised allocation matrix, shape (n_rotors, 6)."""
+        return self._mix.copy()
+
+    @property
+    def scale(self) -> np.ndarray:
+        """``_control_allocation_scale`` (6,): normalised setpoint 1 = ``1/scale`` N m or N."""
+        return self._scale.copy()
+
+    @property
+    def torque_per_unit(self) -> np.ndarray:
+        """Physical torque (N m) of a unit normalised torque setpoint per axis, shape (3,)."""
+        return 1.0 / self._scale[:3]
+
+    def init(self, n_runs: int) -> np.ndarray:
+        return np.zeros((n_runs, self.n_feedback))
+
+    def allocate(self, state: np.ndarray, v: np.ndarray):
+        """``v = [thrust (0..1), tau_x, tau_y, tau_z]`` (n_runs, 4) -> ``(state (saturation
+        flags), motor commands (n_runs, n_rotors) in [0, 1], extras)``."""
+        from adaptflight.controllers.baseline._mixers import px4_allocate
+
+        c = np.zeros((v.shape[0], 6))
+        c[:, :3] = v[:, 1:4]
+        c[:, 5] = -v[:, 0]
+        act = px4_allocate(c, self._mix, self.airmode)
+        act = np.clip(act, 0.0, 1.0)
+        allocated = (act @ self.effectiveness.T) * self._scale
+        un = c[:, :3] - allocated[:, :3]
+        sat = np.sum(un * un, axis=1) >= 1e-6
+        flags = np.concatenate(
+            [sat[:, None] & (un > _FLT_EPSILON), sat[:, None] & (un < -_FLT_EPSILON)], axis=1
+        ).astype(float)
+        f = self.thrust_curve
+        if f > 0:  # FunctionMotors::updateValues: invert T/T_max = f u^2 + (1 - f) u
+            u = -(1 - f) / (2 * f) + np.sqrt((1 - f) ** 2 / (4 * f * f) + np.maximum(act, 0.0) / f)
+        else:
+            u = act
+        return flags, u, {"unallocated": un, "thrust_linear": act}
+
+
+@dataclass(frozen=True, kw_only=True)
+class PX4Multicopter:
+    """PX4's attitude and rate loops behind this library's position loops: the baseline whose
+    output, the torque setpoint, an augmentation adds to.
+
+    ``r = [N, E, D (m), psi (rad)]``; ``y`` = the 12 rigid-body outputs followed by the
+    allocator's 6 saturation flags (the :class:`~adaptflight.controllers.Allocated` wrapper
+    appends them). Output ``[thrust (0..1), tau_x, tau_y, tau_z]`` (normalised).
+
+    Parameters
+    ----------
+    rate : PX4RateControl
+        Runs every tick (its ``rate`` is the loop rate).
+    attitude : PX4AttitudeControl
+    attitude_divider : int
+        The attitude loop runs every ``attitude_divider`` rate-loop ticks and its rate setpoint
+        is held in between (e.g. 4: 250 Hz over a 1 kHz rate loop).
+    position : PositionLoops
+        Outer loops (their ``ts`` must be the rate loop's period).
+    hover_thrust : float
+        ``MPC_THR_HOVER``: normalised thrust that holds ``m g`` (default 0.5).
+    """
+
+    rate: PX4RateControl = field(default_factory=PX4RateControl)
+    attitude: PX4AttitudeControl = field(default_factory=PX4AttitudeControl)
+    attitude_divider: int = 4
+    position: PositionLoops = field(default_factory=lambda: PositionLoops(ts=0.001))
+    hover_thrust: float = 0.5
+
+    n_outputs = 4
+
+    def __post_init__(self):
+        if not (isinstance(self.attitude_divider, int) and self.attitude_divider >= 1):
+            raise ParameterError(
+                describe("attitude_divider", "an integer >= 1", self.attitude_divider)
+            )
+        if not (isinstance(self.hover_thrust, int | float) and 0.05 <= self.hover_thrust <= 0.95):
+            raise ParameterError(
+                describe("hover_thrust", "in [0.05, 0.95] (MPC_THR_HOVER)", self.hover_thrust)
+            )
+        if abs(self.position.ts - self.rate.ts) > 1e-12:
+            raise ParameterError(
+                describe(
+                    "position.ts", f"the rate loop's period {self.rate.ts:g} s", self.position.ts
+                )
+            )
+
+    @property
+    def ts(self) -> float:
+        return self.rate.ts
+
+    def init(self, n_runs: int) -> dict:
+        return {
+            "pos": self.position.init(n_runs), "rate": self.rate.init(n_runs),
+            "rate_sp": np.zeros((n_runs, 3)), "k": 0,
+        }  # fmt: skip
+
+    def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
+        pos, att_ref, thrust_n = self.position.step(state["pos"], r, y)
+        ang = y[:, 6:9]
+        if state["k"] % self.attitude_divider == 0:
+            q = quat_from_euler(ang[:, 0], ang[:, 1], ang[:, 2])
+            qd = quat_from_euler(att_ref[:, 0], att_ref[:, 1], att_ref[:, 2])
+            rate_sp = self.attitude.rate_setpoint(q, qd)
+        else:
+            rate_sp = state["rate_sp"]
+        flags = y[:, 12:18] > 0.5 if y.shape[1] >= 18 else np.zeros((y.shape[0], 6), bool)
+        rs, tau, ex = self.rate.step(state["rate"], rate_sp, y[:, 9:12], flags[:, :3], flags[:, 3:])
+        thrust = np.clip(
+            thrust_n * self.hover_thrust / (self.position.mass * self.position.g), 0.0, 1.0
+        )
+        u = np.concatenate([thrust[:, None], tau], axis=1)
+        new = {"pos": pos, "rate": rs, "rate_sp": rate_sp, "k": state["k"] + 1}
+        return new, u, {"attitude_ref": att_ref, "rate_sp": rate_sp, **ex}

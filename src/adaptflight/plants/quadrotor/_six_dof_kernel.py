@@ -1,0 +1,104 @@
+"""The 6-DOF multirotor's derivative and its RK4 advance, compiled (numba): the one
+implementation of the dynamics of :class:`~adaptflight.plants.quadrotor.Quadrotor6DOF`
+(equations in its module docstring), hand-written cross products and rotation matrix, one run
+per row. ``Quadrotor6DOF.derivative`` and ``.advance`` both call it.
+
+Per-run parameters (``n`` runs, ``m`` rotors): ``mass (n,)``, ``inertia (n, 3)``,
+``damping (n, 3)``, ``kt (n,)``, ``kq (n,)``, ``tau (n,)``, ``xy (n, m, 2)``, ``spin (m,)``,
+``eff (n, m)``; ``g`` scalar.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _f(x, om_ref, d, mass, I, A, kt, kq, tau, xy, spin, eff, g, out):
+    m = om_ref.size
+    u, v, w = x[3], x[4], x[5]
+    phi, th, psi = x[6], x[7], x[8]
+    p, q, r = x[9], x[10], x[11]
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(th), math.sin(th)
+    cp, sp = math.cos(psi), math.sin(psi)
+    # T_BE = R_X(phi) R_Y(theta) R_Z(psi) (Eq. (11.1)-(11.4)); P_e' = T_BE^T V_b
+    t00, t01, t02 = ct * cp, ct * sp, -st
+    t10, t11, t12 = sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct
+    t20, t21, t22 = cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct
+    out[0] = t00 * u + t10 * v + t20 * w
+    out[1] = t01 * u + t11 * v + t21 * w
+    out[2] = t02 * u + t12 * v + t22 * w
+    thrust = 0.0
+    L = 0.0
+    M = 0.0
+    N = 0.0
+    for i in range(m):
+        om = x[12 + i]
+        o2 = eff[i] * om * om
+        ti = kt * o2
+        thrust += ti
+        L -= xy[i, 1] * ti
+        M += xy[i, 0] * ti
+        N += kq * spin[i] * o2
+        out[12 + i] = (om_ref[i] - om) / tau
+    # V_b' = -omega x V_b + (T_BE [0, 0, m g] + [0, 0, -sum T] + F_d) / m
+    out[3] = -(q * w - r * v) + (mass * g * t02 + d[3]) / mass
+    out[4] = -(r * u - p * w) + (mass * g * t12 + d[4]) / mass
+    out[5] = -(p * v - q * u) + (mass * g * t22 - thrust + d[5]) / mass
+    # alpha_e' = E^{-1} omega_b
+    tt = st / ct
+    out[6] = p + sf * tt * q + cf * tt * r
+    out[7] = cf * q - sf * r
+    out[8] = (sf * q + cf * r) / ct
+    # omega_b' = I^{-1} (moments + A omega - omega x I omega + M_d)
+    ix, iy, iz = I[0], I[1], I[2]
+    out[9] = (L + A[0] * p - (q * iz * r - r * iy * q) + d[0]) / ix
+    out[10] = (M + A[1] * q - (r * ix * p - p * iz * r) + d[1]) / iy
+    out[11] = (N + A[2] * r - (p * iy * q - q * ix * p) + d[2]) / iz
+
+
+@njit(cache=True, error_model="numpy", parallel=False)
+def derivative(x, om_ref, d, mass, I, A, kt, kq, tau, xy, spin, eff, g):
+    """``x'`` of every run, shape of ``x`` (n, 12 + m)."""
+    out = np.empty_like(x)
+    for k in range(x.shape[0]):
+        _f(x[k], om_ref[k], d[k], mass[k], I[k], A[k], kt[k], kq[k], tau[k], xy[k], spin,
+           eff[k], g, out[k])  # fmt: skip
+    return out
+
+
+@njit(cache=True, error_model="numpy", parallel=True)
+def advance(x, om_ref, d, mass, I, A, kt, kq, tau, xy, spin, eff, g, h, substeps):
+    """``substeps`` classical RK4 steps of ``h`` with ``om_ref`` and ``d`` held, every run."""
+    n, nx = x.shape
+    out = np.empty_like(x)
+    for k in prange(n):
+        z = x[k].copy()
+        k1 = np.empty(nx)
+        k2 = np.empty(nx)
+        k3 = np.empty(nx)
+        k4 = np.empty(nx)
+        tmp = np.empty(nx)
+        for _ in range(substeps):
+            _f(z, om_ref[k], d[k], mass[k], I[k], A[k], kt[k], kq[k], tau[k], xy[k], spin,
+               eff[k], g, k1)  # fmt: skip
+            for j in range(nx):
+                tmp[j] = z[j] + 0.5 * h * k1[j]
+            _f(tmp, om_ref[k], d[k], mass[k], I[k], A[k], kt[k], kq[k], tau[k], xy[k], spin,
+               eff[k], g, k2)  # fmt: skip
+            for j in range(nx):
+                tmp[j] = z[j] + 0.5 * h * k2[j]
+            _f(tmp, om_ref[k], d[k], mass[k], I[k], A[k], kt[k], kq[k], tau[k], xy[k], spin,
+               eff[k], g, k3)  # fmt: skip
+            for j in range(nx):
+                tmp[j] = z[j] + h * k3[j]
+            _f(tmp, om_ref[k], d[k], mass[k], I[k], A[k], kt[k], kq[k], tau[k], xy[k], spin,
+               eff[k], g, k4)  # fmt: skip
+            for j in range(nx):
+                z[j] = z[j] + (h / 6.0) * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+        out[k] = z
+    return out
