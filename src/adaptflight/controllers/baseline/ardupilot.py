@@ -57,8 +57,8 @@ def _vec3(name: str, v, lo: float = 0.0) -> tuple[float, float, float]:
 
 def sqrt_controller(error, p, second_ord_lim, dt: float) -> np.ndarray:
     """ArduPilot's ``sqrt_controller``: linear ``p error`` near zero,
-    ``sqrt(2 a (|e| - a/(2 p^2)))`` beyond ``a/p^2`` (so the commanded deceleration never exceeds ``a = second_ord_lim``), and
-    never more than ``|error|/dt`` (no overshoot in one step).
+    ``sqrt(2 a (|e| - a/(2 p^2)))`` beyond ``a/p^2`` (so the commanded deceleration never
+    exceeds ``a = second_ord_lim``), and never more than ``|error|/dt`` (no overshoot in one step).
 
     Parameters
     ----------

@@ -162,7 +162,8 @@ class PX4AttitudeControl:
     Parameters
     ----------
     p : (float, float, float)
-        ``MC_ROLL_P``, ``MC_PITCH_P``, ``MC_YAW_P`` (defaults 6.5, 6.5, 2.8), 1/s.
+        ``MC_ROLL_P``, ``MC_PITCH_P``, ``MC_YAW_P`` (defaults 4.0, 4.0, 2.8:
+        ``mc_att_control_params.yaml`` @4f0eb72), 1/s.
     yaw_weight : float
         ``MC_YAW_WEIGHT`` in [0, 1] (default 0.4); the yaw gain is divided by it.
     rate_max : (float, float, float)
@@ -176,7 +177,7 @@ class PX4AttitudeControl:
     feed-forward about the earth z axis, clipped to ``rate_max``.
     """
 
-    p: tuple[float, float, float] = (6.5, 6.5, 2.8)
+    p: tuple[float, float, float] = (4.0, 4.0, 2.8)
     yaw_weight: float = 0.4
     rate_max: tuple[float, float, float] = tuple(math.radians(v) for v in (220.0, 220.0, 200.0))
 
