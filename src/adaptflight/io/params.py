@@ -82,7 +82,7 @@ def _px4_schema() -> dict[str, Spec]:
     s["IMU_DGYRO_CUTOFF"] = Spec(30.0, 0.0, 1000.0, required=False)
     s["IMU_GYRO_RATEMAX"] = Spec(400, 100, 2000, required=False, integer=True)
     s["MPC_THR_HOVER"] = Spec(0.5, 0.1, 0.8)
-    s["THR_MDL_FAC"] = Spec(0.0, 0.0, 1.0)
+    s["THR_MDL_FAC"] = Spec(0.0, 0.0, 1.0, required=False)  # PX4 >= 1.7
     s["CA_ROTOR_COUNT"] = Spec(0, 0, 12, required=False, integer=True)
     for i in range(12):
         for k, (dflt, lo, hi) in {

@@ -116,6 +116,12 @@ class PitchDesign:
     law_substeps : int
         Sub-steps of the observer/predictor and laws per period (MRAC and L1 only; the
         piecewise-constant law is exact at the tick), see :class:`AugmentedL1`.
+    input_scale : float
+        Body torque per unit of the controller's output, N m (1: the thesis commands N m; an
+        autopilot's normalised torque setpoint has its allocator's scale, e.g.
+        :attr:`~adaptflight.controllers.baseline.px4.PX4Allocator.torque_per_unit`). The design
+        model's input gain is ``K_n = input_scale / I``; ``u_sat`` and the bounds are then in
+        the controller's units.
     """
 
     scheme: str = "mrac"
@@ -132,8 +138,10 @@ class PitchDesign:
     alpha2_bounds: tuple[float, float] | None = None
     sigma_bound: float | None = None
     law_substeps: int = 1
+    input_scale: float = 1.0
 
     def __post_init__(self):
+        number("input_scale", self.input_scale, lo=0.0, lo_open=True, unit="N m per unit")
         integer("law_substeps", self.law_substeps, lo=1, hi=10_000)
         if self.law_substeps != 1 and self.scheme not in ("mrac", "l1"):
             raise ParameterError(
@@ -190,10 +198,11 @@ class PitchDesign:
 
     @property
     def model(self) -> tuple[float, float]:
-        """``(K_n A_n, K_n)`` of the axis, 1/s and 1/(kg m^2)."""
+        """``(K_n A_n, K_n)`` of the axis: 1/s and rad/s^2 per unit of the controller's output
+        (1/(kg m^2) when it commands N m)."""
         k = _AXES.index(self.axis)
         kn = 1.0 / self.params.inertia[k]
-        return kn * self.params.damping[k], kn
+        return kn * self.params.damping[k], kn * self.input_scale
 
     @property
     def bounds(self) -> tuple[tuple[float, float], tuple[float, float]]:

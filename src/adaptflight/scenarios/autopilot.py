@@ -1,0 +1,311 @@
+"""The controllers people fly: PX4- and ArduPilot-tuned quadrotors, alone and augmented.
+
+A scenario takes a vehicle file (:mod:`adaptflight.io.vehicle`; shipped ``x500``) and an
+autopilot parameter file (shipped ``px4_x500.params`` / ``ardupilot_x500.param``), builds the
+autopilot's baseline and allocator from them (:func:`adaptflight.io.px4_baseline`,
+:func:`~adaptflight.io.ardupilot_baseline`), and flies the 6-DOF vehicle with motor-command input
+at the autopilot's own rates (PX4: rate loop at ``IMU_GYRO_RATEMAX``, attitude every
+``attitude_divider`` ticks; ArduPilot: ``SCHED_LOOP_RATE``). With ``scheme`` the thesis's
+augmentations (one decoupled block per axis, Sec. 13.4) add ``u_a`` to the torque setpoint before
+the allocation, each designed on the vehicle's rate-axis model in the autopilot's units
+(``input_scale`` = torque per unit setpoint from the allocator's geometry).
+
+Faults at ``t_fault``: ``motor_loss`` (motor ``motor`` keeps ``1 - loss`` of its thrust) or
+``payload`` (mass ``+ payload_mass`` with its weight ``payload_offset`` m ahead of the centre of
+gravity: a constant nose-down moment ``m_p g x`` at hover; the inertia change is neglected [A]).
+These are our own cases, not the thesis's: their numbers are in docs/reproduction.md as results.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from functools import cached_property
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from adaptflight.controllers import ActuatorModel, Allocated, Augmented, AxisWise
+from adaptflight.errors import ParameterError, describe
+from adaptflight.io import ardupilot_baseline, load_vehicle, px4_baseline, read_params
+from adaptflight.plants.quadrotor import nominal_params
+from adaptflight.scenarios.pitch_designs import L1_GAMMAS, MRAC_GAMMAS, PitchDesign, adaptive_part
+from adaptflight.signals import DisturbanceStep, MotorLoss, ParameterChange
+from adaptflight.sim import CommandPath, Loop, SimConfig, SimResult, simulate
+from adaptflight.validate import integer, number, one_of
+
+__all__ = [
+    "AutopilotOutcome",
+    "AutopilotScenario",
+    "autopilot_controller",
+    "autopilot_loop",
+    "run_autopilot",
+]
+
+AUTOPILOTS = ("px4", "ardupilot")
+AP_SCHEMES = ("baseline", "l1", "l1pwc", "mrac")
+_SHIPPED_PARAMS = {"px4": "px4_x500.params", "ardupilot": "ardupilot_x500.param"}
+#: Input-effectiveness range the augmentation's projection bounds are built on (Eq. (13.11):
+#: ``alpha2 = 1 - 1/lambda``) [A]: half to 1.5 times the nominal torque per unit.
+LAMBDA_RANGE = (0.5, 1.5)
+#: ``alpha1`` bound in the controller's units per rad/s [A] (the x500 has no rate damping).
+ALPHA1_HALF_WIDTH = 0.02
+
+
+@dataclass(frozen=True, kw_only=True)
+class AutopilotScenario:
+    """A fault case of an autopilot-tuned quadrotor.
+
+    Parameters
+    ----------
+    autopilot : {"px4", "ardupilot"}
+    scheme : {"baseline", "l1", "l1pwc", "mrac"}
+        Augmentation of the three torque setpoints (``baseline``: none).
+    fault : {"motor_loss", "payload", "none"}
+    vehicle : str
+        A shipped vehicle (``x500``, ``thesis``) or a vehicle TOML path.
+    params : str, optional
+        Autopilot parameter file (``.params``, ``.ulg``, ``.param``); default the shipped one.
+    motor, loss : int, float
+        Failing motor (1-based) and the thrust fraction it loses.
+    payload_mass, payload_offset : float
+        kg, and m ahead of the centre of gravity.
+    t_fault, t_end : float
+        s.
+    altitude : float
+        Hover altitude, m.
+    attitude_divider : int
+        PX4 attitude loop every this many rate ticks (4: 250 Hz over 1 kHz).
+    plant_rate_factor : int
+        RK4 steps per rate-loop tick.
+    law_substeps : int
+        Sub-steps of each axis's predictor/observer and laws (l1, mrac).
+    """
+
+    autopilot: str = "px4"
+    scheme: str = "baseline"
+    fault: str = "motor_loss"
+    vehicle: str = "x500"
+    params: str | None = None
+    motor: int = 1
+    loss: float = 0.3
+    payload_mass: float = 0.5
+    payload_offset: float = 0.05
+    t_fault: float = 4.0
+    t_end: float = 10.0
+    altitude: float = 1.0
+    attitude_divider: int = 4
+    plant_rate_factor: int = 2
+    law_substeps: int = 1
+
+    def __post_init__(self):
+        one_of("autopilot", self.autopilot, AUTOPILOTS)
+        one_of("scheme", self.scheme, AP_SCHEMES)
+        one_of("fault", self.fault, ("motor_loss", "payload", "none"))
+        integer("motor", self.motor, lo=1, hi=12)
+        number("loss", self.loss, lo=0.0, hi=1.0)
+        number("payload_mass", self.payload_mass, lo=0.0, hi=100.0, unit="kg")
+        number("payload_offset", self.payload_offset, lo=-2.0, hi=2.0, unit="m")
+        number("t_end", self.t_end, lo=0.0, lo_open=True, hi=600.0, unit="s")
+        number("t_fault", self.t_fault, lo=0.0, hi=self.t_end, hi_open=True, unit="s")
+        number("altitude", self.altitude, lo=0.0, lo_open=True, hi=1000.0, unit="m")
+        integer("attitude_divider", self.attitude_divider, lo=1, hi=100)
+        integer("plant_rate_factor", self.plant_rate_factor, lo=1, hi=100)
+        integer("law_substeps", self.law_substeps, lo=1, hi=1000)
+        if self.law_substeps != 1 and self.scheme not in ("l1", "mrac"):
+            raise ParameterError(
+                describe("law_substeps", f"1 for scheme {self.scheme!r}", self.law_substeps)
+            )
+        if self.motor > self.vehicle_model.n_rotors:
+            raise ParameterError(
+                describe("motor", f"in 1..{self.vehicle_model.n_rotors}", self.motor)
+            )
+        self.baseline_parts  # noqa: B018 - parse and map the parameter file now, not mid-run
+        for name in ("t_fault", "t_end"):
+            k = getattr(self, name) * self.rate
+            if abs(k - round(k)) > 1e-9 * max(1.0, k):
+                raise ParameterError(
+                    describe(
+                        name, f"a multiple of the {self.rate} Hz loop period", getattr(self, name)
+                    )
+                )
+
+    @cached_property
+    def vehicle_model(self):
+        return load_vehicle(self.vehicle)
+
+    @property
+    def params_path(self) -> str:
+        if self.params is not None:
+            return self.params
+        ref = resources.files("adaptflight").joinpath(
+            f"data/params/{_SHIPPED_PARAMS[self.autopilot]}"
+        )
+        return str(ref)
+
+    @cached_property
+    def baseline_parts(self):
+        """``(baseline, allocator, MappingReport)`` mapped from the parameter file."""
+        pf = read_params(self.params_path)
+        v = self.vehicle_model
+        if self.autopilot == "px4":
+            return px4_baseline(pf, v, attitude_divider=self.attitude_divider)
+        return ardupilot_baseline(pf, v)
+
+    @property
+    def rate(self) -> int:
+        """The rate loop's rate, Hz."""
+        return self.baseline_parts[0].rate.rate
+
+    @property
+    def torque_per_unit(self) -> np.ndarray:
+        """Body torque (N m) per unit torque setpoint, (3,)."""
+        alloc = self.baseline_parts[1]
+        if self.autopilot == "px4":
+            return alloc.torque_per_unit
+        v = self.vehicle_model
+        return alloc.torque_per_unit(v.thrust_max, v.k_torque / v.k_thrust)
+
+    def with_(self, **changes) -> AutopilotScenario:
+        return replace(self, **changes)
+
+
+def axis_design(sc: AutopilotScenario, axis: str, scheme: str | None = None) -> PitchDesign:
+    """The per-axis adaptive design of ``sc`` on its vehicle's rate-axis model.
+
+    Bounds from Eq. (13.11) over :data:`LAMBDA_RANGE` (``alpha2 = 1 - 1/lambda``), ``alpha1``
+    within :data:`ALPHA1_HALF_WIDTH`, ``|sigma| <= 1.022`` (full authority, Eq. (13.28) with
+    ``u_sat = 1`` normalised) [A]. Adaptation gains: the thesis's (Eq. (13.29), Table 13.4
+    calibration) at the same adaptation bandwidth, ``Gamma (K_thesis / K_n)^2`` [D]: the error
+    dynamics see ``Gamma P B^2``, and ``K_n`` of the x500 in PX4 units is 6.8 times the thesis's
+    ``1/I_yy``, so the thesis's gains unscaled make the MRAC loop unstable at once.
+    """
+    k = "xyz".index(axis)
+    lo, hi = LAMBDA_RANGE
+    s = scheme or sc.scheme
+    kn = float(sc.torque_per_unit[k]) / sc.vehicle_model.inertia[k]
+    scale = (1.0 / nominal_params().inertia[k] / kn) ** 2
+    base = {"mrac": MRAC_GAMMAS, "l1": L1_GAMMAS}.get(s)
+    return PitchDesign(
+        gammas=None if base is None else tuple(g * scale for g in base),
+        scheme=s, axis=axis, params=sc.vehicle_model.params,
+        ts=1.0 / sc.rate, input_scale=float(sc.torque_per_unit[k]), u_sat=1.0,
+        alpha1_bounds=(-ALPHA1_HALF_WIDTH, ALPHA1_HALF_WIDTH),
+        alpha2_bounds=(1 - 1 / lo, 1 - 1 / hi), law_substeps=sc.law_substeps,
+    )  # fmt: skip
+
+
+def autopilot_controller(sc: AutopilotScenario, scheme: str | None = None):
+    """``Allocated(baseline [+ augmentation], allocator)`` of ``sc``."""
+    base, alloc, _ = sc.baseline_parts
+    scheme = scheme or sc.scheme
+    inner = base
+    if scheme != "baseline":
+        parts = tuple(adaptive_part(axis_design(sc, a, scheme)) for a in "xyz")
+        inner = Augmented(
+            baseline=base,
+            adaptive=AxisWise(parts),
+            state_of=lambda y: y[:, 9:12],
+            input_model=ActuatorModel(
+                tau=sc.vehicle_model.tau_motor, delay_samples=1, ts=1.0 / sc.rate, width=3
+            ),
+            channels=(1, 2, 3),
+        )
+    return Allocated(controller=inner, allocator=alloc)
+
+
+def _events(sc: AutopilotScenario) -> tuple:
+    if sc.fault == "motor_loss":
+        return (MotorLoss(time=sc.t_fault, motor=sc.motor, fraction=sc.loss),)
+    if sc.fault == "payload":
+        v = sc.vehicle_model
+        return (
+            ParameterChange(time=sc.t_fault, name="mass", value=v.mass + sc.payload_mass),
+            DisturbanceStep(
+                time=sc.t_fault, channel=1, value=-sc.payload_mass * v.g * sc.payload_offset
+            ),
+        )
+    return ()
+
+
+def autopilot_loop(sc: AutopilotScenario, controller=None, **plant_overrides) -> Loop:
+    """The closed loop of ``sc`` (``controller`` replaces the scenario's own)."""
+    ref_d = -sc.altitude
+
+    def reference(t):
+        t = np.atleast_1d(t)
+        return np.stack([0 * t, 0 * t, np.full(t.shape, ref_d), 0 * t], axis=1)
+
+    return Loop(
+        plant=sc.vehicle_model.plant(**plant_overrides),
+        controller=autopilot_controller(sc) if controller is None else controller,
+        reference=reference,
+        command=CommandPath(delay_samples=1),
+        events=_events(sc),
+    )
+
+
+def sim_config(sc: AutopilotScenario, **changes) -> SimConfig:
+    return SimConfig(
+        t_end=sc.t_end, controller_rate=sc.rate,
+        plant_rate=sc.rate * sc.plant_rate_factor, **changes,
+    )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class AutopilotOutcome:
+    """``result`` and the metrics (units in the keys; NaN for a run that is not ``ok``):
+
+    ``max_tilt_error_deg`` (largest roll/pitch error from the attitude reference after the
+    fault), ``mean_tilt_error_deg``, ``recovery_time_s`` (last time after the fault the tilt
+    error exceeds 1 deg, from the fault), ``max_yaw_error_deg``, ``altitude_drop_m``,
+    ``horizontal_drift_m``, ``motor_saturation_pct`` (share of ticks after the fault with a
+    motor command at 0 or 1).
+    """
+
+    scenario: AutopilotScenario
+    result: SimResult
+    metrics: dict
+
+
+def autopilot_metrics(sc: AutopilotScenario, res: SimResult, run: int = 0) -> dict:
+    t = res.t
+    after = t >= sc.t_fault - 1e-9
+    y = res["y"][run]
+    ref = res["attitude_ref"][run]
+    tilt = np.degrees(np.hypot(*(y[:, 6:8] - ref[:, :2]).T))
+    yaw = np.degrees(np.abs(np.angle(np.exp(1j * (y[:, 8] - ref[:, 2])))))
+    over = np.nonzero(after & (tilt > 1.0))[0]
+    u = res["u"][run]
+    sat = ((u <= 1e-9) | (u >= 1 - 1e-9)).any(axis=1)
+    met = {
+        "max_tilt_error_deg": float(tilt[after].max()),
+        "mean_tilt_error_deg": float(tilt[after].mean()),
+        "recovery_time_s": float(t[over[-1]] - sc.t_fault) if over.size else 0.0,
+        "max_yaw_error_deg": float(yaw[after].max()),
+        "altitude_drop_m": float(np.max(y[after, 2] + sc.altitude)),
+        "horizontal_drift_m": float(np.abs(y[after, :2]).max()),
+        "motor_saturation_pct": float(100.0 * sat[after].mean()),
+    }
+    if str(res.status[run]) != "ok":
+        met = dict.fromkeys(met, math.nan)
+    return met
+
+
+def run_autopilot(sc: AutopilotScenario, controller=None, log_every: int = 1) -> AutopilotOutcome:
+    """Simulate ``sc`` and compute its metrics; ``controller`` replaces its own (e.g. the same
+    design compiled to C). A run that comes back to the ground is ``crashed`` (as FS1)."""
+    from adaptflight.scenarios.full_vehicle import _ground_contact
+
+    loop = autopilot_loop(sc, controller)
+    res = _ground_contact(simulate(loop, sim_config(sc, log_every=log_every)))
+    return AutopilotOutcome(sc, res, autopilot_metrics(sc, res))
+
+
+def params_file(autopilot: str) -> Path:
+    """The shipped parameter file of ``autopilot``."""
+    one_of("autopilot", autopilot, AUTOPILOTS)
+    return Path(
+        str(resources.files("adaptflight").joinpath(f"data/params/{_SHIPPED_PARAMS[autopilot]}"))
+    )
