@@ -16,7 +16,9 @@
     "design.K" = [5.0, 9.0, 20.0]
 
 Monte Carlo draws the pitch axis's inertia, damping, motor time constant and effectiveness from
-the thesis's uncertainty model (Table 12.1, Sec. 12.3.3; ``UncertaintyModel.sample``), one
+the thesis's uncertainty model (Table 12.1, Sec. 12.3.3; ``UncertaintyModel.sample``), or for an
+autopilot case (``px4-*``, ``ardupilot-*``) the vehicle file's mass, inertia, motor time constant
+and thrust coefficient within its ``[uncertainty]`` ranges (``Vehicle.sample``), one
 ``SeedSequence`` child per shard, so a shard is reproducible on its own (resume, Dask).
 """
 
@@ -30,6 +32,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from adaptflight.errors import ResourceLimitError
+from adaptflight.scenarios.autopilot import AutopilotScenario
 from adaptflight.scenarios.cases import (
     Case,
     ConfigError,
@@ -87,9 +90,10 @@ class CampaignConfig:
         base = self.base_case()  # the case exists and the overrides are valid
         if self.kind == "monte_carlo":
             sc = base.scenario
-            if not (isinstance(sc, PitchScenario) and sc.disturbance in ("load", "loss")):
-                bad("case", "a pitch disturbance case (pitch-load-*, pitch-loss-*) for Monte Carlo",
-                    self.case)  # fmt: skip
+            pitch = isinstance(sc, PitchScenario) and sc.disturbance in ("load", "loss")
+            if not (pitch or isinstance(sc, AutopilotScenario)):
+                bad("case", "a pitch disturbance case (pitch-load-*, pitch-loss-*) or an "
+                    "autopilot case (px4-*, ardupilot-*) for Monte Carlo", self.case)  # fmt: skip
             if self.sweep:
                 bad("sweep", "empty for kind = 'monte_carlo'", self.sweep)
         else:

@@ -36,6 +36,11 @@ from filelock import FileLock, Timeout
 from adaptflight._versions import package_versions
 from adaptflight.campaigns.config import CampaignConfig
 from adaptflight.errors import ResourceLimitError
+from adaptflight.scenarios.autopilot import (
+    AUTOPILOT_METRIC_KEYS,
+    AutopilotScenario,
+    run_autopilot_batch,
+)
 from adaptflight.scenarios.cases import PITCH_METRIC_KEYS, ConfigError, run_case, with_overrides
 from adaptflight.scenarios.pitch import run_pitch_batch, sample_vehicles
 from adaptflight.scenarios.pitch_designs import pitch_controller
@@ -73,7 +78,27 @@ def run_shard(cfg: CampaignConfig, shard: int) -> pa.Table:
         "run_id": np.arange(start, stop, dtype=np.int64),
         "shard": np.full(stop - start, shard, dtype=np.int64),
     }
-    if cfg.kind == "monte_carlo":
+    if cfg.kind == "monte_carlo" and isinstance(case.scenario, AutopilotScenario):
+        n = stop - start
+        sc = case.scenario
+        veh = sc.vehicle_model.sample(n, _shard_rng(cfg, shard))
+        try:
+            met = run_autopilot_batch(sc, veh, n)
+        except ResourceLimitError:
+            raise
+        except _RUN_ERRORS as exc:  # the shard's rows record the failure; the campaign goes on
+            met = {k: np.full(n, np.nan) for k in AUTOPILOT_METRIC_KEYS}
+            met["status"] = np.full(n, f"error: {type(exc).__name__}: {exc}"[:200])
+        for k, v in veh.items():
+            v = np.asarray(v)
+            if v.ndim == 2:
+                for j, ax in enumerate("xyz"):
+                    cols[f"vehicle_{k}_{ax}"] = v[:, j]
+            else:
+                cols[f"vehicle_{k}"] = v
+        cols.update({k: met[k] for k in AUTOPILOT_METRIC_KEYS})
+        cols["status"] = met["status"]
+    elif cfg.kind == "monte_carlo":
         n = stop - start
         veh = sample_vehicles(_shard_rng(cfg, shard), n, case.scenario.vehicle)
         ctrl = pitch_controller(case.design, prefilter=case.scenario.prefilter,

@@ -38,9 +38,13 @@ from adaptflight.validate import integer, number, one_of
 __all__ = [
     "AutopilotOutcome",
     "AutopilotScenario",
+    "AUTOPILOT_METRIC_KEYS",
     "autopilot_controller",
     "autopilot_loop",
+    "axis_design",
+    "params_file",
     "run_autopilot",
+    "run_autopilot_batch",
 ]
 
 AUTOPILOTS = ("px4", "ardupilot")
@@ -309,3 +313,35 @@ def params_file(autopilot: str) -> Path:
     return Path(
         str(resources.files("adaptflight").joinpath(f"data/params/{_SHIPPED_PARAMS[autopilot]}"))
     )
+
+
+#: The metrics of :func:`autopilot_metrics`, in order (campaign columns).
+AUTOPILOT_METRIC_KEYS = (
+    "max_tilt_error_deg",
+    "mean_tilt_error_deg",
+    "recovery_time_s",
+    "max_yaw_error_deg",
+    "altitude_drop_m",
+    "horizontal_drift_m",
+    "motor_saturation_pct",
+)
+#: Log decimation of batched runs (metrics on the 100 Hz grid of a 1 kHz loop).
+BATCH_LOG_EVERY = 10
+
+
+def run_autopilot_batch(sc: AutopilotScenario, vehicles: dict, n_runs: int) -> dict:
+    """``n_runs`` runs of ``sc`` in one batch, with per-run vehicle parameters ``vehicles``
+    (``Vehicle.sample``: ``mass``, ``inertia``, ``tau_motor``, ``k_thrust``). The logs keep
+    ``y``, ``attitude_ref`` and ``u`` every :data:`BATCH_LOG_EVERY` ticks, so memory stays
+    bounded; metrics are computed on that grid. Returns ``{metric: (n_runs,), "status": ...}``;
+    a failed run has NaN metrics and its status (it never aborts the batch)."""
+    from adaptflight.scenarios.full_vehicle import _ground_contact
+
+    every = max(1, min(BATCH_LOG_EVERY, sc.rate // 100))
+    loop = autopilot_loop(sc, **vehicles)
+    cfg = sim_config(sc, log_every=every, log=("y", "attitude_ref", "u"))
+    res = _ground_contact(simulate(loop, cfg, n_runs=n_runs))
+    rows = [autopilot_metrics(sc, res, i) for i in range(n_runs)]
+    out = {k: np.array([r[k] for r in rows]) for k in AUTOPILOT_METRIC_KEYS}
+    out["status"] = np.asarray(res.status, dtype=str)
+    return out

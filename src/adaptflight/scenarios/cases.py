@@ -23,6 +23,12 @@ import pydantic
 
 from adaptflight._json import jsonable
 from adaptflight.errors import ParameterError, describe
+from adaptflight.scenarios.autopilot import (
+    AP_SCHEMES,
+    AutopilotScenario,
+    autopilot_controller,
+    run_autopilot,
+)
 from adaptflight.scenarios.dc8 import DC8Scenario, dc8_controller, run_dc8
 from adaptflight.scenarios.full_vehicle import (
     FullVehicleScenario,
@@ -235,7 +241,33 @@ def _other_cases() -> dict[str, Case]:
     }
 
 
-CASES: dict[str, Case] = {**_pitch_cases(), **_other_cases()}
+_AP_TEXT = {"px4": "PX4", "ardupilot": "ArduPilot"}
+_FAULT_TEXT = {
+    "motorloss": ("motor_loss", "30 % thrust loss of motor 1 at 4 s"),
+    "payload": ("payload", "0.5 kg payload 5 cm ahead of the CG at 4 s"),
+}
+
+
+def _autopilot_cases() -> dict[str, Case]:
+    """Our cases (not the thesis's): the x500 with its PX4 / ArduPilot parameter files."""
+    out = {}
+    for ap, ap_text in _AP_TEXT.items():
+        for fid, (fault, text) in _FAULT_TEXT.items():
+            for s in AP_SCHEMES:
+                cid = f"{ap}-{fid}-{s}"
+                aug = (
+                    "baseline alone" if s == "baseline" else f"+ {s.upper()} at the torque setpoint"
+                )
+                out[cid] = Case(
+                    cid,
+                    f"x500, {ap_text} rate/attitude loops from its parameter file: {text}, {aug}",
+                    AutopilotScenario(autopilot=ap, scheme=s, fault=fault),
+                    source="our case (docs/reproduction.md, autopilot section)",
+                )
+    return out
+
+
+CASES: dict[str, Case] = {**_pitch_cases(), **_other_cases(), **_autopilot_cases()}
 
 
 #: The thesis-section names, kept as aliases of the registered cases.
@@ -295,7 +327,10 @@ PITCH_METRIC_KEYS = (
 
 
 #: Logged channels per run of each scenario type, an upper bound for the memory estimate.
-_LOG_CHANNELS = {PitchScenario: 24, DC8Scenario: 24, FullVehicleScenario: 96, RigScenario: 24}
+_LOG_CHANNELS = {
+    PitchScenario: 24, DC8Scenario: 24, FullVehicleScenario: 96, RigScenario: 24,
+    AutopilotScenario: 128,
+}  # fmt: skip
 
 
 def case_memory_bytes(case: Case) -> float:
@@ -305,6 +340,8 @@ def case_memory_bytes(case: Case) -> float:
         ticks = 2 * sc.t_end * sc.hz / 10
     elif isinstance(sc, RigScenario):
         ticks = sc.times[2] * 100
+    elif isinstance(sc, AutopilotScenario):
+        ticks = sc.t_end * sc.rate
     else:  # pitch: the disturbed run and its twin
         ticks = 2 * sc.t_end * 100
     return ticks * _LOG_CHANNELS[type(sc)] * 8
@@ -324,6 +361,8 @@ def case_controller(case: Case):
     if isinstance(sc, RigScenario):
         design = RIG_L1 if sc.adaptive else PitchDesign(scheme="baseline")
         return pitch_controller(design, prefilter=sc.experiment == "pulse")
+    if isinstance(sc, AutopilotScenario):
+        return autopilot_controller(sc)
     raise ConfigError(describe("scenario", "a known scenario type", type(sc).__name__))
 
 
@@ -360,6 +399,10 @@ def run_case(case: Case) -> CaseResult:
         out = run_rig(sc)
         res = out.result
         met = {"mse_deg2": out.metrics["mse_deg2"], "control_l2": out.metrics["control_l2"]}
+    elif isinstance(sc, AutopilotScenario):
+        out = run_autopilot(sc)
+        res = out.result
+        met = dict(out.metrics)
     else:  # pragma: no cover - the registry holds only the types above
         raise ConfigError(describe("scenario", "a known scenario type", type(sc).__name__))
     runs = [res.status, getattr(out, "nominal", res).status]  # with the twins / nominal loop
