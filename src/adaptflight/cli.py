@@ -365,11 +365,27 @@ def tdm(
         "delays_s": {k: v.delays.tolist() for k, v in res.items()},
         "stable": {k: v.stable.tolist() for k, v in res.items()},
     }
+    lin = None
+    if type(case.scenario).__name__ == "AutopilotScenario":
+        from adaptflight.scenarios.case_analysis import case_rate_loop_margins
+
+        lin = case_rate_loop_margins(case)
+        doc["rate_loop_margins"] = {
+            ax: {"gain_margin_db": m.gain_margin_db, "phase_margin_deg": m.phase_margin_deg,
+                 "w_gc_rad_s": m.w_gc, "delay_margin_s": m.delay_margin}
+            for ax, m in lin.items()
+        }  # fmt: skip
     if json_out:
         typer.echo(dumps(doc))
         return
     for k, v in res.items():
         typer.echo(f"{case.id}, {k} vehicle: time-delay margin {v.describe()}")
+    for ax, m in (lin or {}).items():
+        typer.echo(
+            f"  {ax} rate loop (linearised, baseline, delays exact): gain margin "
+            f"{m.gain_margin_db:.1f} dB, phase margin {m.phase_margin_deg:.1f} deg at "
+            f"{m.w_gc:.1f} rad/s, delay margin {m.delay_margin * 1e3:.1f} ms"
+        )
 
 
 design_app = typer.Typer(help="Design analyses of a scenario's controller.", no_args_is_help=True)

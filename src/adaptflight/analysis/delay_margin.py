@@ -71,6 +71,7 @@ def simulated_delay_margin(
     window: float = 5.0,
     target: float | None = None,
     subdivide: int = 1,
+    tolerance: float | None = None,
 ) -> DelayMarginResult:
     """Find the time-delay margin of ``loop`` by simulating every candidate delay in one batch.
 
@@ -96,6 +97,9 @@ def simulated_delay_margin(
         the same sampled-data loop) and the command and measurement delays scaled, so the extra
         delay can be a fraction of the controller period (``subdivide=2``: 5 ms at 100 Hz).
         Candidates are ``0 .. max_extra_samples`` fine ticks.
+    tolerance : float, optional
+        Absolute band around ``target`` (units of the output), in place of ``band |target|``
+        (needed when the target is 0, e.g. an attitude held level).
     """
     margin, delays, stable, err = simulated_delay_margins(
         loop,
@@ -107,6 +111,7 @@ def simulated_delay_margin(
         window=window,
         target=target,
         subdivide=subdivide,
+        tolerance=tolerance,
     )
     return DelayMarginResult(
         margin=float(margin[0]), delays=delays, stable=stable[0], tail_error=err[0]
@@ -124,6 +129,7 @@ def simulated_delay_margins(
     window: float = 5.0,
     target: float | None = None,
     subdivide: int = 1,
+    tolerance: float | None = None,
 ):
     """The margins of ``n_groups`` loops at once (e.g. the points of a gain grid).
 
@@ -172,7 +178,9 @@ def simulated_delay_margins(
     peak = OnlinePeak("tail", "y", channel=channel, t_from=config.t_end - window, offset=target)
     res = simulate(batch, cfg, n_runs=n_groups * extra.size, metrics=[peak])
     err = np.where(res.ok, res.metrics["tail"][:, 0], np.inf).reshape(n_groups, extra.size)
-    stable = err <= band * max(abs(target), 1e-12)
+    if tolerance is not None and not (isinstance(tolerance, int | float) and tolerance > 0):
+        raise ParameterError(describe("tolerance", "None or > 0", tolerance))
+    stable = err <= (band * max(abs(target), 1e-12) if tolerance is None else tolerance)
     first_bad = np.where(stable.all(axis=1), extra.size, np.argmin(stable, axis=1))
     margin = np.maximum(first_bad - 1, 0) * cfg.ts
     return margin, extra * cfg.ts, stable, err

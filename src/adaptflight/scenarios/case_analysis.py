@@ -6,24 +6,34 @@ Used by ``adaptflight tdm`` and ``adaptflight design l1-filter``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from adaptflight.analysis.augmentation import l1_reference_threshold
+from adaptflight.analysis.autopilot_loops import rate_loop_margins
 from adaptflight.analysis.delay_margin import DelayMarginResult, simulated_delay_margin
 from adaptflight.plants import dc8_short_period
 from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
+from adaptflight.scenarios.autopilot import AutopilotScenario, autopilot_loop, sim_config
 from adaptflight.scenarios.cases import Case, ConfigError
 from adaptflight.scenarios.dc8 import DC8Scenario
 from adaptflight.scenarios.full_vehicle import FullVehicleScenario
 from adaptflight.scenarios.pitch import PitchScenario, vehicle
 from adaptflight.scenarios.pitch_designs import PitchDesign, l1_filter_design, pitch_controller
 from adaptflight.scenarios.rig import RigScenario
-from adaptflight.signals import Step
+from adaptflight.signals import DisturbanceStep, Step
 from adaptflight.sim import Loop, SimConfig
 
-__all__ = ["RATE_TOLERANCE", "RateCheck", "case_delay_margin", "case_filter_design", "check_rate"]
+__all__ = [
+    "RATE_TOLERANCE",
+    "RateCheck",
+    "autopilot_delay_margin",
+    "case_delay_margin",
+    "case_filter_design",
+    "case_rate_loop_margins",
+    "check_rate",
+]
 
 
 def case_delay_margin(
@@ -40,8 +50,12 @@ def case_delay_margin(
     ``resolution`` is 0.01 s (the controller period) or 0.005 s; ``vehicles`` are names of
     :func:`~adaptflight.scenarios.vehicle` (``worst`` = the minimum-phase-margin case).
     """
+    if isinstance(case.scenario, AutopilotScenario):
+        return {"nominal": autopilot_delay_margin(case.scenario, max_delay=max_delay)}
     if not isinstance(case.scenario, PitchScenario):
-        raise ConfigError(describe_case(case, "a pitch case (pitch-*) for the delay margin"))
+        raise ConfigError(
+            describe_case(case, "a pitch case (pitch-*) or an autopilot case for the delay margin")
+        )
     if not (isinstance(resolution, int | float) and resolution in (0.01, 0.005)):
         raise ConfigError(f"resolution: value {resolution!r} is invalid (0.01 or 0.005 s)")
     sub = round(0.01 / resolution)
@@ -62,6 +76,40 @@ def case_delay_margin(
             loop, SimConfig(t_end=t_end), max_extra_samples=n, subdivide=sub
         )
     return out
+
+
+def autopilot_delay_margin(
+    sc: AutopilotScenario, *, max_delay: float = 0.06, t_end: float = 6.0, window: float = 2.0
+) -> DelayMarginResult:
+    """Time-delay margin of an autopilot case's controller by simulation: the vehicle takes off
+    and holds its altitude with no fault, and at 1 s a constant 0.05 N m roll and pitch moment
+    (it excites the attitude loops, which symmetry would otherwise leave at rest); every
+    candidate extra command delay (multiples of the rate-loop period up to ``max_delay``) runs
+    in one batch; a run is stable if it stays ``ok`` and its roll is within 1 deg of level over
+    the last ``window`` s (the integrators trim the moment out)."""
+    if not (isinstance(max_delay, int | float) and 0 < max_delay <= 0.5):
+        raise ConfigError(f"max_delay: value {max_delay!r} is invalid (in (0, 0.5] s)")
+    quiet = sc.with_(fault="none", t_end=t_end, t_fault=0.0)
+    n = max(1, round(max_delay * quiet.rate))
+    kick = tuple(DisturbanceStep(time=1.0, channel=c, value=0.05) for c in (0, 1))
+    loop = replace(autopilot_loop(quiet), events=kick)
+    return simulated_delay_margin(
+        loop, sim_config(quiet), max_extra_samples=n, channel=6, target=0.0, window=window,
+        tolerance=math.radians(1.0),
+    )  # fmt: skip
+
+
+def case_rate_loop_margins(case: Case) -> dict:
+    """Margins of the linearised rate loops of an autopilot case's baseline (with the real
+    command delay, hold and filters): ``analysis.autopilot_loops.rate_loop_margins``."""
+    sc = case.scenario
+    if not isinstance(sc, AutopilotScenario):
+        raise ConfigError(describe_case(case, "an autopilot case (px4-*, ardupilot-*)"))
+    v = sc.vehicle_model
+    return rate_loop_margins(
+        sc.baseline_parts[0], sc.torque_per_unit, inertia=v.inertia, damping=v.damping,
+        tau_motor=v.tau_motor, delay_samples=1,
+    )  # fmt: skip
 
 
 def describe_case(case: Case, rule: str) -> str:
@@ -143,6 +191,11 @@ def _refinements(case: Case, factor: int) -> dict[str, object] | None:
         return out
     if isinstance(sc, RigScenario):
         return {"scenario.law_substeps": sc.law_substeps * factor} if sc.adaptive else None
+    if isinstance(sc, AutopilotScenario):  # the firmware's rates are fixed; the plant's is not
+        out = {"scenario.plant_rate_factor": sc.plant_rate_factor * factor}
+        if sc.scheme in ("mrac", "l1"):
+            out["scenario.law_substeps"] = sc.law_substeps * factor
+        return out
     return None
 
 
