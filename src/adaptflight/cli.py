@@ -388,6 +388,61 @@ def tdm(
         )
 
 
+@app.command()
+@user_errors
+def replay(
+    log: str = typer.Argument(..., help="A PX4 ULog (.ulg)."),
+    design: str = typer.Option(..., "--design", help="Replay design file (TOML)."),
+    rate: int = typer.Option(None, help="Replay rate, Hz (default: the torque setpoint's)."),
+    plot: str = typer.Option(None, "--plot", help="Write the replay figure to this file."),
+    json_out: bool = typer.Option(False, "--json", help="Machine-readable output."),
+):
+    """Shadow-mode replay: run an augmentation's observer/predictor and laws over a log's body
+    rates and torque setpoints without closing the loop (what it would have commanded and
+    estimated), and identify each rate axis (gain, pole, delay, 95 % intervals; says when the
+    log is too weakly excited to trust)."""
+    from adaptflight.scenarios.autopilot import load_replay_design, replay_log
+
+    check_plot_file(plot)
+    spec = load_replay_design(design)
+    with Progress("replay") as bar:
+        bar.update("replaying the log", 0, 1)
+        out = replay_log(log, spec, rate)
+    if plot is not None:
+        from adaptflight.report.figures import plot_replay
+
+        plot_replay(out, plot)
+    lg, rep = out["log"], out["replay"]
+    doc = {
+        "log": lg.path, "rate_hz": lg.rate, "duration_s": lg.duration, "topics": lg.topics,
+        "scheme": spec["scheme"], "shadow": rep.summary(),
+        "identification": [f.as_dict() for f in out["fits"]],
+        "design_gain_rad_s2_per_unit": out["design_gain"],
+        "law_substeps": out["law_substeps"], "stable_as_sampled": out["sampled_check"].passed,
+    }  # fmt: skip
+    if json_out:
+        typer.echo(dumps(doc))
+        return
+    typer.echo(f"{lg.path}: {lg.duration:.1f} s at {lg.rate} Hz ({', '.join(lg.topics.values())})")
+    chk = out["sampled_check"]
+    typer.echo(
+        f"  {spec['scheme']} design at {lg.rate} Hz x {out['law_substeps']} law sub-steps: "
+        + ("stable as sampled" if chk.passed else "UNSTABLE as sampled (the replay diverges)")
+    )
+    sm = rep.summary()
+    for k, ax in enumerate(("roll", "pitch", "yaw")):
+        f = out["fits"][k]
+        typer.echo(
+            f"  {ax}: shadow {spec['scheme']} u_a rms {sm['u_a_rms'][k]:.3g}, peak "
+            f"{sm['u_a_peak'][k]:.3g}; prediction error peak {sm['e_peak_rad_s'][k]:.3g} rad/s"
+        )
+        typer.echo(
+            f"    identified: gain {f.gain:.4g} +- {f.gain_ci:.2g} rad/s^2 per unit (design "
+            f"{out['design_gain'][k]:.4g}), pole {f.pole:.3g} +- {f.pole_ci:.2g} 1/s, delay "
+            f"{f.delay * 1e3:.0f} ms; {'trusted' if f.trustworthy else 'NOT trusted'}: {f.reason}"
+        )
+
+
 design_app = typer.Typer(help="Design analyses of a scenario's controller.", no_args_is_help=True)
 app.add_typer(design_app, name="design")
 

@@ -199,8 +199,10 @@ def check_design(controller, peaks: list[dict] | None = None) -> DesignCheck:
     ``Augmented``, an ``AxisWise`` or an adaptive part) at its own ``ts``; with ``peaks``
     (:func:`regressor_peaks` of a run) also of the signal-dependent channels of the L1 schemes
     at the run's largest regressor values."""
-    from adaptflight.controllers import Augmented, AxisWise
+    from adaptflight.controllers import Allocated, Augmented, AxisWise
 
+    if isinstance(controller, Allocated):  # an autopilot's allocation around the augmentation
+        controller = controller.controller
     part = controller.adaptive if isinstance(controller, Augmented) else controller
     parts = list(part.parts) if isinstance(part, AxisWise) else [part]
     out = []
@@ -230,8 +232,10 @@ def sampled_radius(controller) -> float:
     """The largest per-tick spectral radius over the constant-regressor channels (no bisection:
     the cheap form of :func:`check_design` for tuning constraints; < 1 is stable). ``0`` when
     there is no such channel."""
-    from adaptflight.controllers import Augmented, AxisWise
+    from adaptflight.controllers import Allocated, Augmented, AxisWise
 
+    if isinstance(controller, Allocated):  # an autopilot's allocation around the augmentation
+        controller = controller.controller
     part = controller.adaptive if isinstance(controller, Augmented) else controller
     parts = list(part.parts) if isinstance(part, AxisWise) else [part]
     rho = 0.0

@@ -393,3 +393,27 @@ def all_figures(out_dir: str | Path, svg: bool = True, progress=None) -> dict[st
         fs1, d / "fs1_trajectory_3d.png", svg
     )
     return figs
+
+
+def plot_replay(out: dict, path: str | Path, svg: bool = False) -> Path:
+    """Shadow replay of a log (:func:`adaptflight.scenarios.autopilot.replay_log`): per axis the
+    logged rate, the logged torque setpoint ``u_b`` with what the augmentation would have added
+    (``u_a``), and the prediction error."""
+    plt = _pyplot()
+    log, rep = out["log"], out["replay"]
+    fig, axes = plt.subplots(3, 3, figsize=(11, 7), sharex=True)
+    for k, name in enumerate(("roll", "pitch", "yaw")):
+        axes[0, k].plot(log.t, np.degrees(log.rates[:, k]), lw=0.8)
+        axes[0, k].set_title(f"{name}: logged rate (deg/s)", fontsize=9)
+        axes[1, k].plot(log.t, log.torque_sp[:, k], lw=0.8, label="u_b (logged)")
+        axes[1, k].plot(log.t, rep.u_a[:, k], lw=0.8, label="u_a (shadow)")
+        axes[1, k].set_title("torque setpoint (normalised)", fontsize=9)
+        axes[2, k].plot(log.t, np.degrees(rep.e[:, k]), lw=0.8)
+        axes[2, k].set_title("prediction error (deg/s)", fontsize=9)
+        axes[2, k].set_xlabel("t (s)")
+        for r in range(3):
+            axes[r, k].grid(True, alpha=0.3)
+    axes[1, 0].legend(fontsize=7)
+    fig.suptitle(f"Shadow replay of {Path(log.path).name} at {log.rate} Hz", fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path, svg)

@@ -345,3 +345,83 @@ def run_autopilot_batch(sc: AutopilotScenario, vehicles: dict, n_runs: int) -> d
     out = {k: np.array([r[k] for r in rows]) for k in AUTOPILOT_METRIC_KEYS}
     out["status"] = np.asarray(res.status, dtype=str)
     return out
+
+
+# -- log replay in shadow mode -----------------------------------------------------------------
+
+_DESIGN_KEYS = {"scheme", "autopilot", "vehicle", "design"}
+
+
+def load_replay_design(path) -> dict:
+    """A replay design file (TOML)::
+
+        scheme = "l1"            # l1, l1pwc or mrac
+        autopilot = "px4"        # the log's autopilot (PX4 ULog)
+        vehicle = "x500"         # a shipped vehicle or a vehicle TOML path
+        [design]                 # optional PitchDesign fields, e.g. K = 9.0, L = -50.0
+
+    validated (unknown keys, bad values named with the file) before anything runs.
+    """
+    from adaptflight.scenarios.cases import ConfigError
+    from adaptflight.validate import read_toml_file
+
+    data = read_toml_file(path, ConfigError)
+    extra = sorted(set(data) - _DESIGN_KEYS)
+    if extra:
+        raise ConfigError(f"{path}: {extra[0]}: unknown key; allowed: {sorted(_DESIGN_KEYS)}")
+    scheme = data.get("scheme", "l1")
+    if scheme not in ("l1", "l1pwc", "mrac"):
+        raise ConfigError(f"{path}: scheme must be 'l1', 'l1pwc' or 'mrac'; got {scheme!r}")
+    if data.get("autopilot", "px4") != "px4":
+        raise ConfigError(
+            f"{path}: autopilot must be 'px4' (ULog replay); got {data['autopilot']!r}"
+        )
+    design = data.get("design", {})
+    if not isinstance(design, dict):
+        raise ConfigError(f"{path}: design must be a table; got {design!r}")
+    return {"scheme": scheme, "vehicle": str(data.get("vehicle", "x500")), "design": design}
+
+
+def replay_log(log_path, design: dict, rate: int | None = None) -> dict:
+    """Shadow replay of ``design`` (:func:`load_replay_design`) over a PX4 ULog and the rate-axis
+    identification of the same signals. The torque scale comes from the log's own parameters
+    (``CA_ROTOR*``, or the vehicle file for logs before control allocation)."""
+    from adaptflight.analysis.replay import identify_rate_axis, shadow_replay
+    from adaptflight.analysis.sampled import check_design
+    from adaptflight.io.ulog import read_rate_log
+    from adaptflight.scenarios.cases import ConfigError
+
+    log = read_rate_log(log_path, rate)
+    sc = AutopilotScenario(
+        autopilot="px4", scheme=design["scheme"], vehicle=design["vehicle"], params=str(log_path)
+    )
+    over = dict(design["design"])
+    # a log is often recorded far below the loop rate: sub-step the law until it is stable as
+    # sampled at the log's rate (check_design), unless the file sets law_substeps itself
+    tries = [over.pop("law_substeps")] if "law_substeps" in over else [1, 2, 4, 8, 16, 32, 64]
+    if design["scheme"] == "l1pwc":
+        tries = tries[:1]
+    for m in tries:
+        parts = []
+        for a in "xyz":
+            d = axis_design(sc, a).with_(ts=1.0 / log.rate)
+            try:
+                d = d.with_(**over, **({"law_substeps": m} if design["scheme"] != "l1pwc" else {}))
+            except (TypeError, ParameterError) as exc:
+                raise ConfigError(f"design: {exc}") from None
+            parts.append(adaptive_part(d))
+        check = check_design(AxisWise(tuple(parts)))
+        if check.passed:
+            break
+    im = ActuatorModel(tau=sc.vehicle_model.tau_motor, delay_samples=1, ts=1.0 / log.rate, width=3)
+    rep = shadow_replay(AxisWise(tuple(parts)), log.t, log.rates, log.torque_sp, im)
+    fits = [
+        identify_rate_axis(log.rates, log.torque_sp, log.rate, k, thrust=log.thrust)
+        for k in range(3)
+    ]
+    v = sc.vehicle_model
+    design_gain = [float(sc.torque_per_unit[k]) / v.inertia[k] for k in range(3)]
+    return {
+        "log": log, "replay": rep, "fits": fits, "design_gain": design_gain, "scenario": sc,
+        "law_substeps": m, "sampled_check": check,
+    }  # fmt: skip

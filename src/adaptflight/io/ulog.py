@@ -1,0 +1,114 @@
+"""The rate-loop signals of a PX4 ULog, on one uniform time grid, for replay and identification.
+
+Topics read (the first found of each; multi-instance 0):
+
+* body rates: ``vehicle_angular_velocity.xyz`` (PX4 >= 1.11), else ``sensor_combined.gyro_rad``;
+* torque setpoint ``u_b`` (normalised): ``vehicle_torque_setpoint.xyz`` (control allocation,
+  PX4 >= 1.13), else ``actuator_controls_0.control[0..2]``;
+* collective thrust (0..1): ``vehicle_thrust_setpoint.xyz[2]`` (negated), else
+  ``actuator_controls_0.control[3]``.
+
+The grid runs at ``rate`` Hz (default: the torque setpoint's median logging rate, rounded)
+over the span all topics cover; each signal is held at its latest sample (zero-order hold, as
+the controller sees it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from adaptflight.io.params import ParamFileError
+
+__all__ = ["RateLog", "read_rate_log"]
+
+
+@dataclass(frozen=True)
+class RateLog:
+    """``t`` (n,) s from the grid start; ``rates`` (n, 3) rad/s; ``torque_sp`` (n, 3)
+    normalised; ``thrust`` (n,); ``rate`` Hz; ``topics`` used; ``path``."""
+
+    path: str
+    rate: int
+    t: np.ndarray
+    rates: np.ndarray
+    torque_sp: np.ndarray
+    thrust: np.ndarray
+    topics: dict
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1] - self.t[0]) if self.t.size else 0.0
+
+
+def _first(ulog, name):
+    for d in ulog.data_list:
+        if d.name == name and d.multi_id == 0:
+            return d
+    return None
+
+
+def _hold(t_src, v_src, t):
+    idx = np.searchsorted(t_src, t, side="right") - 1
+    return v_src[np.clip(idx, 0, len(t_src) - 1)]
+
+
+def read_rate_log(path: str | Path, rate: int | None = None) -> RateLog:
+    """Read and resample a ULog's rate-loop signals (module docstring)."""
+    p = Path(path)
+    try:
+        from pyulog import ULog
+
+        ulog = ULog(str(p))
+    except FileNotFoundError:
+        raise ParamFileError(f"{p}: no such file") from None
+    except Exception as exc:  # pyulog raises bare exceptions on corrupt data
+        raise ParamFileError(f"{p}: not a readable ULog ({type(exc).__name__}: {exc})") from None
+    topics = {}
+    av = _first(ulog, "vehicle_angular_velocity")
+    if av is not None:
+        t_w, w = av.data["timestamp"], np.stack([av.data[f"xyz[{i}]"] for i in range(3)], 1)
+        topics["rates"] = "vehicle_angular_velocity.xyz"
+    else:
+        sc = _first(ulog, "sensor_combined")
+        if sc is None:
+            raise ParamFileError(f"{p}: no body rates (vehicle_angular_velocity, sensor_combined)")
+        t_w, w = sc.data["timestamp"], np.stack([sc.data[f"gyro_rad[{i}]"] for i in range(3)], 1)
+        topics["rates"] = "sensor_combined.gyro_rad"
+    ts = _first(ulog, "vehicle_torque_setpoint")
+    ac = _first(ulog, "actuator_controls_0")
+    if ts is not None:
+        t_u, u = ts.data["timestamp"], np.stack([ts.data[f"xyz[{i}]"] for i in range(3)], 1)
+        topics["torque_sp"] = "vehicle_torque_setpoint.xyz"
+        th = _first(ulog, "vehicle_thrust_setpoint")
+        t_th, thr = (th.data["timestamp"], -th.data["xyz[2]"]) if th is not None else (t_u, 0 * t_u)
+        topics["thrust"] = "-vehicle_thrust_setpoint.xyz[2]" if th is not None else "none"
+    elif ac is not None:
+        t_u = ac.data["timestamp"]
+        u = np.stack([ac.data[f"control[{i}]"] for i in range(3)], 1)
+        t_th, thr = t_u, ac.data["control[3]"]
+        topics["torque_sp"] = "actuator_controls_0.control[0:3]"
+        topics["thrust"] = "actuator_controls_0.control[3]"
+    else:
+        raise ParamFileError(
+            f"{p}: no torque setpoint (vehicle_torque_setpoint, actuator_controls_0)"
+        )
+    if len(t_u) < 10 or len(t_w) < 10:
+        raise ParamFileError(f"{p}: fewer than 10 samples of the rates or the torque setpoint")
+    if rate is None:
+        rate = max(1, round(1e6 / float(np.median(np.diff(t_u)))))
+    if not (isinstance(rate, int) and 1 <= rate <= 10_000):
+        raise ParamFileError(f"rate must be an integer in [1, 10000] Hz; got {rate!r}")
+    start = max(t_w[0], t_u[0], t_th[0])
+    stop = min(t_w[-1], t_u[-1], t_th[-1])
+    n = int((stop - start) * 1e-6 * rate)
+    if n < 10:
+        raise ParamFileError(f"{p}: the topics overlap for less than 10 samples at {rate} Hz")
+    t_us = start + np.arange(n) * 1e6 / rate
+    return RateLog(
+        path=str(p), rate=int(rate), t=(t_us - start) * 1e-6,
+        rates=_hold(t_w, w.astype(float), t_us), torque_sp=_hold(t_u, u.astype(float), t_us),
+        thrust=_hold(t_th, np.asarray(thr, float), t_us), topics=topics,
+    )  # fmt: skip
