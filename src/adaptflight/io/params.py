@@ -220,15 +220,35 @@ def read_px4_params(path: str | Path) -> ParamFile:
     return ParamFile(str(p), "px4", values, lines)
 
 
+_ULOG_MAGIC = b"ULog\x01\x12\x35"
+
+
+def open_ulog(p: Path):
+    """The ULog at ``p`` opened for reading, after checking its magic bytes (a clear error for a
+    file that is not a ULog, and no file handle left open by the parser)."""
+    try:
+        fh = open(p, "rb")  # noqa: SIM115 - returned to a with-block
+    except FileNotFoundError:
+        raise ParamFileError(f"{p}: no such file") from None
+    except OSError as exc:
+        raise ParamFileError(f"{p}: cannot be read ({exc.strerror or exc})") from None
+    if fh.read(7) != _ULOG_MAGIC:
+        fh.close()
+        raise ParamFileError(f"{p}: not a readable ULog (no ULog header)")
+    fh.seek(0)
+    return fh
+
+
 def read_ulog_params(path: str | Path) -> ParamFile:
     """The initial parameters of a PX4 ULog."""
     p = Path(path)
     try:
         from pyulog import ULog
 
-        ulog = ULog(str(p), message_name_filter_list=[])
-    except FileNotFoundError:
-        raise ParamFileError(f"{p}: no such file") from None
+        with open_ulog(p) as fh:
+            ulog = ULog(fh, message_name_filter_list=[])
+    except ParamFileError:
+        raise
     except Exception as exc:  # pyulog raises bare exceptions on a corrupt header
         raise ParamFileError(f"{p}: not a readable ULog ({type(exc).__name__}: {exc})") from None
     values = {k: float(v) for k, v in ulog.initial_parameters.items()}
@@ -284,7 +304,7 @@ class _Reader:
             if name in schema or name in unused or not name.startswith(families):
                 continue
             close = difflib.get_close_matches(name, known, n=1, cutoff=0.9)
-            if close and len(close[0]) == len(name):
+            if close and abs(len(close[0]) - len(name)) <= 1:
                 raise ParamFileError(
                     f"{pf.where(name)}: {name} is not a parameter this mapping knows "
                     f"(did you mean {close[0]}?)"

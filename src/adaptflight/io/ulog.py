@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from adaptflight.io.params import ParamFileError
+from adaptflight.io.params import ParamFileError, open_ulog
 
 __all__ = ["RateLog", "read_rate_log"]
 
@@ -61,9 +61,10 @@ def read_rate_log(path: str | Path, rate: int | None = None) -> RateLog:
     try:
         from pyulog import ULog
 
-        ulog = ULog(str(p))
-    except FileNotFoundError:
-        raise ParamFileError(f"{p}: no such file") from None
+        with open_ulog(p) as fh:
+            ulog = ULog(fh)
+    except ParamFileError:
+        raise
     except Exception as exc:  # pyulog raises bare exceptions on corrupt data
         raise ParamFileError(f"{p}: not a readable ULog ({type(exc).__name__}: {exc})") from None
     topics = {}
