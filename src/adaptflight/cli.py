@@ -677,7 +677,7 @@ def export(
     --allow-unstable-law)."""
     from adaptflight.analysis.sampled import check_design
     from adaptflight.codegen import export_c
-    from adaptflight.controllers import Augmented
+    from adaptflight.controllers import Allocated, Augmented
     from adaptflight.errors import ParameterError
     from adaptflight.scenarios.cases import case_controller, load_case
 
@@ -686,6 +686,8 @@ def export(
     case = load_case(scenario, set_)
     out_dir = check_out_dir(out)
     ctrl = case_controller(case)
+    if isinstance(ctrl, Allocated):  # an autopilot case: the augmentation before the allocation
+        ctrl = ctrl.controller
     if not isinstance(ctrl, Augmented):
         raise ParameterError(
             f"scenario: case {case.id!r} runs the baseline alone; there is no augmentation to "
