@@ -3,7 +3,7 @@ PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
-API_MODULES := $(addprefix adaptflight.,lti signals plants laws controllers sim analysis scenarios campaigns codegen report validate rigid_body)
+API_MODULES := $(addprefix adaptflight.,lti signals plants laws controllers sim analysis scenarios campaigns codegen io report validate rigid_body quaternion)
 
 .PHONY: demo test bench lint docs clean
 

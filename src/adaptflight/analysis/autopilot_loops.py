@@ -104,8 +104,15 @@ def rate_loop_margins(baseline, torque_per_unit, *, inertia, damping, tau_motor,
     nyq = np.pi / baseline.rate.ts
     return {
         name: loop_margins(
-            rate_loop(baseline, torque_per_unit, inertia=inertia, damping=damping,
-                      tau_motor=tau_motor, axis=k, delay_samples=delay_samples),
+            rate_loop(
+                baseline,
+                torque_per_unit,
+                inertia=inertia,
+                damping=damping,
+                tau_motor=tau_motor,
+                axis=k,
+                delay_samples=delay_samples,
+            ),
             omega_range=(0.1, 0.999 * nyq),
         )  # fmt: skip
         for k, name in enumerate(("roll", "pitch", "yaw"))
