@@ -373,3 +373,30 @@ def test_roll_moment_from_a_thrust_differential():
     assert dx[0, 9] == pytest.approx(-a * p.k_thrust * om2 / 0.02, rel=1e-12)
     assert dx[0, 10] == pytest.approx(a * p.k_thrust * om2 / 0.03, rel=1e-12)
     assert dx[0, 11] == pytest.approx(p.k_torque * om2 / 0.04, rel=1e-12)  # CCW: +yaw
+
+
+def test_px4_hex_allocation_is_exact_when_unsaturated():
+    al = PX4Allocator(rotors=hex_x(0.3), ct=8.0, km=0.05)
+    v = np.array([[0.5, 0.08, -0.05, 0.03]])
+    _, _, ex = al.allocate(al.init(1), v)
+    got = (ex["thrust_linear"] @ al.effectiveness.T) * al.scale
+    assert np.allclose(got[0, :3], v[0, 1:], atol=1e-12) and got[0, 5] == pytest.approx(-0.5)
+
+
+def test_px4_attitude_loop_runs_at_its_divider():
+    # the rate setpoint is recomputed every 4th rate tick and held in between (250 Hz / 1 kHz)
+    from adaptflight.controllers.baseline.position import PositionLoops
+    from adaptflight.controllers.baseline.px4 import PX4Multicopter
+
+    base = PX4Multicopter(attitude_divider=4, position=PositionLoops(ts=1e-3))
+    st = base.init(1)
+    y = np.zeros((1, 12))
+    r = np.array([[1.0, 0.0, -1.0, 0.0]])  # a North step: the position loop tilts the vehicle
+    seen = []
+    for k in range(8):
+        y[0, 6] = 0.01 * k  # the attitude moves every tick
+        st, _, ex = base.step(st, k * 1e-3, r, y)
+        seen.append(ex["rate_sp"][0].copy())
+    for k in range(8):
+        same = np.array_equal(seen[k], seen[k - 1]) if k else False
+        assert same == (k % 4 != 0), k

@@ -208,3 +208,14 @@ def test_cli_run_tdm_replay_and_campaign(tmp_path):
     tab = load_results(tmp_path / "out")
     assert tab.num_rows == 3 and set(tab.column("status").to_pylist()) == {"ok"}
     assert len(set(tab.column("vehicle_mass").to_pylist())) == 3  # three sampled vehicles
+
+
+def test_cli_exports_an_autopilot_augmentation(tmp_path):
+    _need_cc()
+    r = RUNNER.invoke(app, ["export", "px4-motorloss-l1", "--out", str(tmp_path), "--json"])
+    assert r.exit_code == 0, r.output
+    doc = json.loads(r.output)
+    assert doc["rate_hz"] == 1000 and doc["sampled_law_check"]["passed"]
+    assert any(f.endswith("px4_motorloss_l1.c") for f in doc["files"])
+    r = RUNNER.invoke(app, ["export", "px4-motorloss-baseline", "--out", str(tmp_path / "b")])
+    assert r.exit_code == 2 and "baseline alone" in r.output

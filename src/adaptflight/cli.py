@@ -320,7 +320,7 @@ def _print_run(case, doc: dict, status: str) -> None:
         table.add_row(k, ours, "-" if th is None else f"{th:g}", ratio)
     console.print(table)
     if case.source:
-        console.print(f"thesis: {case.source}")
+        console.print(f"{'thesis' if case.thesis else 'source'}: {case.source}")
     console.print(f"status: {status}")
 
 
