@@ -13,7 +13,16 @@ import numpy as np
 
 from adaptflight.errors import ParameterError, describe
 
-__all__ = ["DisturbanceStep", "Event", "MotorLoss", "ParameterChange", "event_ticks"]
+__all__ = [
+    "DisturbanceStep",
+    "Event",
+    "MotorLoss",
+    "MotorStuck",
+    "ParameterChange",
+    "PayloadAttach",
+    "PayloadRelease",
+    "event_ticks",
+]
 
 
 def _time(t) -> float:
@@ -78,7 +87,61 @@ class MotorLoss:
             raise ParameterError(describe("fraction", "in [0, 1]", self.fraction))
 
 
-Event = DisturbanceStep | ParameterChange | MotorLoss
+@dataclass(frozen=True, kw_only=True)
+class MotorStuck:
+    """From ``time`` on, motor ``motor`` (1-based) holds ``speed`` rad/s (None: the speed it has
+    at ``time``) whatever it is commanded; ``speed = 0`` is a motor that stops."""
+
+    time: float
+    motor: int
+    speed: float | np.ndarray | None = None
+
+    def __post_init__(self):
+        _time(self.time)
+        if not (
+            isinstance(self.motor, int) and not isinstance(self.motor, bool) and self.motor >= 1
+        ):
+            raise ParameterError(
+                describe("motor", "an integer >= 1 (1-based rotor number)", self.motor)
+            )
+        if self.speed is not None:
+            v = np.asarray(self.speed, float)
+            if not (np.all(np.isfinite(v)) and np.all(v >= 0)):
+                raise ParameterError(describe("speed", "None or >= 0 rad/s", self.speed))
+
+
+@dataclass(frozen=True, kw_only=True)
+class PayloadAttach:
+    """From ``time`` on, a payload of ``mass`` kg (scalar or one per run) hangs at body-frame
+    ``offset`` (x forward, y right, z down; m) from the centre of gravity."""
+
+    time: float
+    mass: float | np.ndarray
+    offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self):
+        _time(self.time)
+        m = np.asarray(self.mass, float)
+        if not (np.all(np.isfinite(m)) and np.all(m >= 0)):
+            raise ParameterError(describe("mass", ">= 0 kg", self.mass))
+        r = np.asarray(self.offset, float)
+        if r.shape != (3,) or not np.all(np.isfinite(r)):
+            raise ParameterError(
+                describe("offset", "3 finite numbers (m, body frame)", self.offset)
+            )
+
+
+@dataclass(frozen=True, kw_only=True)
+class PayloadRelease:
+    """At ``time`` the payload attached by :class:`PayloadAttach` is released."""
+
+    time: float
+
+    def __post_init__(self):
+        _time(self.time)
+
+
+Event = DisturbanceStep | ParameterChange | MotorLoss | MotorStuck | PayloadAttach | PayloadRelease
 
 
 def event_ticks(events, rate: int, n_ticks: int) -> list[tuple[int, Event]]:

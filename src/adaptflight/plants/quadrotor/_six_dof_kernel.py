@@ -5,7 +5,11 @@ per row. ``Quadrotor6DOF.derivative`` and ``.advance`` both call it.
 
 Per-run parameters (``n`` runs, ``m`` rotors): ``mass (n,)``, ``inertia (n, 3)``,
 ``damping (n, 3)``, ``kt (n,)``, ``kq (n,)``, ``tau (n,)``, ``xy (n, m, 2)``, ``spin (m,)``,
-``eff (n, m)``; ``g`` scalar.
+``eff (n, m)``; ``g`` scalar; ``aero (n, 6)`` the coefficients of
+:class:`~adaptflight.plants.quadrotor.aero.AeroParams` (all zero: no aerodynamics), ``wind
+(n, 3)`` the earth-frame wind, m/s, held over the period, and ``pay (n, 4)`` a payload's mass
+(kg) and body-frame offset (m): its weight's moment ``r x m_p g_B`` (the mass and the inertia
+are already in ``mass`` and ``inertia``).
 """
 
 from __future__ import annotations
@@ -17,7 +21,7 @@ from numba import njit, prange
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _f(x, om_ref, d, mass, I, A, kt, kq, tau, xy, spin, eff, g, out):
+def _f(x, om_ref, d, mass, I, A, kt, kq, tau, xy, spin, eff, g, aero, wind, pay, out):
     m = om_ref.size
     u, v, w = x[3], x[4], x[5]
     phi, th, psi = x[6], x[7], x[8]
@@ -36,6 +40,18 @@ def _f(x, om_ref, d, mass, I, A, kt, kq, tau, xy, spin, eff, g, out):
     L = 0.0
     M = 0.0
     N = 0.0
+    fx = 0.0
+    fy = 0.0
+    fz = 0.0
+    has_aero = aero[0] + aero[1] + aero[2] + aero[3] + aero[4] + aero[5] > 0.0
+    if has_aero:  # body airspeed v_a = V_b - T_BE wind
+        ax = u - (t00 * wind[0] + t01 * wind[1] + t02 * wind[2])
+        ay = v - (t10 * wind[0] + t11 * wind[1] + t12 * wind[2])
+        az = w - (t20 * wind[0] + t21 * wind[1] + t22 * wind[2])
+        sp_a = math.sqrt(ax * ax + ay * ay + az * az)
+        fx -= sp_a * aero[0] * ax
+        fy -= sp_a * aero[1] * ay
+        fz -= sp_a * aero[2] * az
     for i in range(m):
         om = x[12 + i]
         o2 = eff[i] * om * om
@@ -44,11 +60,31 @@ def _f(x, om_ref, d, mass, I, A, kt, kq, tau, xy, spin, eff, g, out):
         L -= xy[i, 1] * ti
         M += xy[i, 0] * ti
         N += kq * spin[i] * o2
+        if has_aero:  # v_i = v_a + omega x r_i, r_i = (x_i, y_i, 0)
+            xi, yi = xy[i, 0], xy[i, 1]
+            vx = ax - r * yi
+            vy = ay + r * xi
+            vz = az + p * yi - q * xi
+            hx = -om * aero[3] * vx
+            hy = -om * aero[3] * vy
+            hz = -om * aero[4] * vz
+            fx += hx
+            fy += hy
+            fz += hz
+            # r_i x H_i and the flapping moment Omega k_flap (v_i x e_z) = (v_y, -v_x, 0)
+            L += yi * hz + om * aero[5] * vy
+            M -= xi * hz + om * aero[5] * vx
+            N += xi * hy - yi * hx
         out[12 + i] = (om_ref[i] - om) / tau
-    # V_b' = -omega x V_b + (T_BE [0, 0, m g] + [0, 0, -sum T] + F_d) / m
-    out[3] = -(q * w - r * v) + (mass * g * t02 + d[3]) / mass
-    out[4] = -(r * u - p * w) + (mass * g * t12 + d[4]) / mass
-    out[5] = -(p * v - q * u) + (mass * g * t22 - thrust + d[5]) / mass
+    if pay[0] > 0.0:  # the payload's weight at r: r x (m_p g T_BE e_z)
+        gx, gy, gz = pay[0] * g * t02, pay[0] * g * t12, pay[0] * g * t22
+        L += pay[2] * gz - pay[3] * gy
+        M += pay[3] * gx - pay[1] * gz
+        N += pay[1] * gy - pay[2] * gx
+    # V_b' = -omega x V_b + (T_BE [0, 0, m g] + [0, 0, -sum T] + F_aero + F_d) / m
+    out[3] = -(q * w - r * v) + (mass * g * t02 + fx + d[3]) / mass
+    out[4] = -(r * u - p * w) + (mass * g * t12 + fy + d[4]) / mass
+    out[5] = -(p * v - q * u) + (mass * g * t22 - thrust + fz + d[5]) / mass
     # alpha_e' = E^{-1} omega_b
     tt = st / ct
     out[6] = p + sf * tt * q + cf * tt * r
@@ -62,17 +98,18 @@ def _f(x, om_ref, d, mass, I, A, kt, kq, tau, xy, spin, eff, g, out):
 
 
 @njit(cache=True, error_model="numpy", parallel=False)
-def derivative(x, om_ref, d, mass, I, A, kt, kq, tau, xy, spin, eff, g):
+def derivative(x, om_ref, d, mass, I, A, kt, kq, tau, xy, spin, eff, g, aero, wind, pay):
     """``x'`` of every run, shape of ``x`` (n, 12 + m)."""
     out = np.empty_like(x)
     for k in range(x.shape[0]):
         _f(x[k], om_ref[k], d[k], mass[k], I[k], A[k], kt[k], kq[k], tau[k], xy[k], spin,
-           eff[k], g, out[k])  # fmt: skip
+           eff[k], g, aero[k], wind[k], pay[k], out[k])  # fmt: skip
     return out
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
-def advance(x, om_ref, d, mass, I, A, kt, kq, tau, xy, spin, eff, g, h, substeps):
+def advance(x, om_ref, d, mass, I, A, kt, kq, tau, xy, spin, eff, g, aero, wind, pay, h,
+            substeps):  # fmt: skip
     """``substeps`` classical RK4 steps of ``h`` with ``om_ref`` and ``d`` held, every run."""
     n, nx = x.shape
     out = np.empty_like(x)
@@ -85,19 +122,19 @@ def advance(x, om_ref, d, mass, I, A, kt, kq, tau, xy, spin, eff, g, h, substeps
         tmp = np.empty(nx)
         for _ in range(substeps):
             _f(z, om_ref[k], d[k], mass[k], I[k], A[k], kt[k], kq[k], tau[k], xy[k], spin,
-               eff[k], g, k1)  # fmt: skip
+               eff[k], g, aero[k], wind[k], pay[k], k1)  # fmt: skip
             for j in range(nx):
                 tmp[j] = z[j] + 0.5 * h * k1[j]
             _f(tmp, om_ref[k], d[k], mass[k], I[k], A[k], kt[k], kq[k], tau[k], xy[k], spin,
-               eff[k], g, k2)  # fmt: skip
+               eff[k], g, aero[k], wind[k], pay[k], k2)  # fmt: skip
             for j in range(nx):
                 tmp[j] = z[j] + 0.5 * h * k2[j]
             _f(tmp, om_ref[k], d[k], mass[k], I[k], A[k], kt[k], kq[k], tau[k], xy[k], spin,
-               eff[k], g, k3)  # fmt: skip
+               eff[k], g, aero[k], wind[k], pay[k], k3)  # fmt: skip
             for j in range(nx):
                 tmp[j] = z[j] + h * k3[j]
             _f(tmp, om_ref[k], d[k], mass[k], I[k], A[k], kt[k], kq[k], tau[k], xy[k], spin,
-               eff[k], g, k4)  # fmt: skip
+               eff[k], g, aero[k], wind[k], pay[k], k4)  # fmt: skip
             for j in range(nx):
                 z[j] = z[j] + (h / 6.0) * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
         out[k] = z

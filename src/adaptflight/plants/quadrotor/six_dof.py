@@ -28,20 +28,29 @@ substeps per controller period.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from adaptflight.errors import ParameterError, describe
 from adaptflight.plants._linear import per_run
+from adaptflight.plants.quadrotor.aero import AeroParams
 from adaptflight.plants.quadrotor.geometry import RotorGeometry, wrench_matrix
 from adaptflight.plants.quadrotor.mixer import mixer_inverse, rotor_positions
 from adaptflight.plants.quadrotor.params import QuadrotorParams
-from adaptflight.signals.events import MotorLoss, ParameterChange
+from adaptflight.signals.events import (
+    MotorLoss,
+    MotorStuck,
+    ParameterChange,
+    PayloadAttach,
+    PayloadRelease,
+)
 
 __all__ = ["Quadrotor6DOF"]
 
 _SCALARS = ("mass", "k_thrust", "k_torque", "arm", "tau_motor")
+_CHANGEABLE = (*_SCALARS, "inertia", "damping", "motor_effectiveness")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -67,6 +76,23 @@ class Quadrotor6DOF:
         What ``u`` is (module docstring).
     thrust_curve : float
         The rotors' true thrust-curve factor ``f`` in [0, 1] (``command="motors"``).
+    aero : AeroParams, optional
+        Frame drag, rotor drag and blade flapping (:mod:`.aero`); default none (the thesis).
+    wind : wind model, optional
+        ``init(n_runs, ts)``, ``step(state, t) -> (state, wind (n_runs, 3))``, earth-frame m/s
+        held over each period (:mod:`adaptflight.signals.wind`); only felt through ``aero``.
+    thrust_decay : float
+        Battery sag: every rotor's ``K_T`` falls as ``K_T (1 - thrust_decay t)`` (1/s; 0: none).
+    omega_min : float
+        Idle speed of a running motor, rad/s (default 0).
+
+    Notes
+    -----
+    Events (``apply_event``): :class:`MotorLoss` (effectiveness), :class:`MotorStuck` (the rotor
+    holds a speed whatever its command), :class:`PayloadAttach` / :class:`PayloadRelease` (mass
+    ``m_p`` at body offset ``r``: mass ``m + m_p``, inertia ``+ m_p (|r|^2 - r_i^2)`` per axis,
+    and the weight's moment ``r x m_p g_B``; the offset's coupling of translation and rotation
+    is neglected [A]), :class:`ParameterChange`.
     """
 
     params: QuadrotorParams
@@ -82,6 +108,10 @@ class Quadrotor6DOF:
     rotors: RotorGeometry | None = None
     command: str = "wrench"
     thrust_curve: float = 0.0
+    aero: AeroParams | None = None
+    wind: object = None
+    thrust_decay: float = 0.0
+    omega_min: float = 0.0
 
     n_disturbances = 6
     n_outputs = 12
@@ -99,6 +129,17 @@ class Quadrotor6DOF:
             raise ParameterError(describe("thrust_curve", "in [0, 1]", self.thrust_curve))
         if self.rotors is not None and not isinstance(self.rotors, RotorGeometry):
             raise ParameterError(describe("rotors", "None or a RotorGeometry", self.rotors))
+        if self.aero is not None and not isinstance(self.aero, AeroParams):
+            raise ParameterError(describe("aero", "None or an AeroParams", self.aero))
+        if self.wind is not None and not callable(getattr(self.wind, "step", None)):
+            raise ParameterError(describe("wind", "None or a wind model with step()", self.wind))
+        if not (isinstance(self.thrust_decay, int | float) and 0 <= self.thrust_decay < 1):
+            raise ParameterError(
+                describe("thrust_decay", "in [0, 1) per second", self.thrust_decay)
+            )
+        hi = math.inf if self.omega_max is None else self.omega_max
+        if not (isinstance(self.omega_min, int | float) and 0 <= self.omega_min < hi):
+            raise ParameterError(describe("omega_min", f"in [0, omega_max = {hi})", self.omega_min))
 
     @property
     def n_rotors(self) -> int:
@@ -145,13 +186,22 @@ class Quadrotor6DOF:
             x0[:, 12:] = np.sqrt(v["mass"] * p.g / (nr * v["k_thrust"]))[:, None]
         else:
             x0 = per_run("x0", self.x0, n_runs, (12 + nr,))
-        return {
+        v["aero"] = np.tile(self.aero.vector if self.aero is not None else np.zeros(6), (n_runs, 1))
+        v["payload"] = np.zeros((n_runs, 4))
+        v["stuck"] = np.full((n_runs, nr), np.nan)  # NaN: free; else the held speed, rad/s
+        st = {
             "x": x0,
             "values": v,
             "h": ts / substeps,
             "substeps": substeps,
+            "ts": ts,
+            "t": 0.0,
+            "wind": np.zeros((n_runs, 3)),
             "chi_inv": self._mixer_inverse(v),
         }
+        if self.wind is not None:
+            st["wind_state"] = self.wind.init(n_runs, ts)
+        return st
 
     def _mixer_inverse(self, v: dict) -> np.ndarray | None:
         if self.command == "motors":
@@ -169,17 +219,30 @@ class Quadrotor6DOF:
         if self.command == "motors":
             s = np.clip(u, 0.0, 1.0)
             f = self.thrust_curve
-            return self.omega_max * np.sqrt(f * s * s + (1.0 - f) * s)
-        sq = np.einsum("rij,rj->ri", state["chi_inv"], u)
-        om = np.sqrt(np.maximum(sq, 0.0))
-        return om if self.omega_max is None else np.minimum(om, self.omega_max)
+            om = self.omega_max * np.sqrt(f * s * s + (1.0 - f) * s)
+        else:
+            sq = np.einsum("rij,rj->ri", state["chi_inv"], u)
+            om = np.sqrt(np.maximum(sq, 0.0))
+            om = om if self.omega_max is None else np.minimum(om, self.omega_max)
+        if self.omega_min > 0:
+            om = np.maximum(om, self.omega_min)
+        stuck = state["values"]["stuck"]
+        return np.where(np.isnan(stuck), om, stuck)
 
-    def _kernel_args(self, v: dict) -> tuple:
+    def _kernel_args(self, v: dict, wind=None, t: float = 0.0) -> tuple:
         xy, spin = self._geometry(v["arm"])
+        kt = (
+            v["k_thrust"] * max(0.0, 1.0 - self.thrust_decay * t)
+            if self.thrust_decay
+            else v["k_thrust"]
+        )
+        n = xy.shape[0]
         return (
-            v["mass"], v["inertia"], v["damping"], v["k_thrust"], v["k_torque"], v["tau_motor"],
+            v["mass"], v["inertia"], v["damping"], kt, v["k_torque"], v["tau_motor"],
             np.ascontiguousarray(xy), np.ascontiguousarray(spin), v["motor_effectiveness"],
-            float(self.params.g),
+            float(self.params.g), v.get("aero", np.zeros((n, 6))),
+            np.zeros((n, 3)) if wind is None else np.ascontiguousarray(wind, float),
+            v.get("payload", np.zeros((n, 4))),
         )  # fmt: skip
 
     def derivative(self, x: np.ndarray, om_ref: np.ndarray, d: np.ndarray, v: dict) -> np.ndarray:
@@ -195,25 +258,42 @@ class Quadrotor6DOF:
         from adaptflight.plants.quadrotor import _six_dof_kernel as kern
 
         om_ref = np.ascontiguousarray(self.motor_reference(state, u), dtype=float)
+        t = state.get("t", 0.0)
+        new = dict(state)
+        wind = state.get("wind")
+        if self.wind is not None:
+            new["wind_state"], wind = self.wind.step(state["wind_state"], t)
+            new["wind"] = wind
         x = kern.advance(
             np.ascontiguousarray(state["x"], float), om_ref, np.ascontiguousarray(d, float),
-            *self._kernel_args(state["values"]), state["h"], state["substeps"],
+            *self._kernel_args(state["values"], wind, t), state["h"], state["substeps"],
         )  # fmt: skip
-        return {**state, "x": x}
+        new["x"] = x
+        new["t"] = t + state.get("ts", state["h"] * state["substeps"])
+        return new
 
     def apply_event(self, state: dict, event) -> dict:
-        """:class:`MotorLoss` (motor effectiveness) or :class:`ParameterChange` of a parameter."""
+        """:class:`MotorLoss`, :class:`MotorStuck`, :class:`PayloadAttach`,
+        :class:`PayloadRelease` or a :class:`ParameterChange` of a parameter (class notes)."""
         v = dict(state["values"])
         n_runs = state["x"].shape[0]
-        if isinstance(event, MotorLoss):
-            if event.motor > self.n_rotors:
-                raise ParameterError(
-                    describe("MotorLoss.motor", f"in 1..{self.n_rotors} (rotors)", event.motor)
-                )
+        if isinstance(event, MotorStuck | MotorLoss) and event.motor > self.n_rotors:
+            raise ParameterError(
+                describe(f"{type(event).__name__}.motor", f"in 1..{self.n_rotors}", event.motor)
+            )
+        if isinstance(event, MotorStuck):
+            stuck = v["stuck"].copy()
+            i = event.motor - 1
+            held = state["x"][:, 12 + i] if event.speed is None else event.speed
+            stuck[:, i] = per_run("speed", held, n_runs)
+            v["stuck"] = stuck
+        elif isinstance(event, PayloadAttach | PayloadRelease):
+            v = self._payload(v, event, n_runs)
+        elif isinstance(event, MotorLoss):
             eff = v["motor_effectiveness"].copy()
             eff[:, event.motor - 1] *= 1.0 - per_run("fraction", event.fraction, n_runs)
             v["motor_effectiveness"] = eff
-        elif isinstance(event, ParameterChange) and event.name in v:
+        elif isinstance(event, ParameterChange) and event.name in _CHANGEABLE:
             tail = v[event.name].shape[1:]
             v[event.name] = (
                 per_run(event.name, event.value, n_runs, tail)
@@ -222,8 +302,30 @@ class Quadrotor6DOF:
             )
         else:
             raise ParameterError(
-                describe("event", f"a MotorLoss or a ParameterChange of one of {sorted(v)}", event)
+                describe(
+                    "event",
+                    "a MotorLoss, MotorStuck, PayloadAttach, PayloadRelease or a ParameterChange "
+                    f"of one of {sorted(_CHANGEABLE)}",
+                    event,
+                )
             )
         new = {**state, "values": v}
         new["chi_inv"] = self._mixer_inverse(v)
         return new
+
+    @staticmethod
+    def _payload(v: dict, event, n_runs: int) -> dict:
+        old = v["payload"]
+        r_old = old[:, 1:]
+        m_old = old[:, 0]
+        # remove the attached payload, then add the new one (attach replaces, release clears)
+        mass = v["mass"] - m_old
+        inertia = v["inertia"] - m_old[:, None] * (np.sum(r_old**2, 1, keepdims=True) - r_old**2)
+        pay = np.zeros_like(old)
+        if isinstance(event, PayloadAttach):
+            m = per_run("mass", event.mass, n_runs)
+            r = np.broadcast_to(np.asarray(event.offset, float), (n_runs, 3))
+            mass = mass + m
+            inertia = inertia + m[:, None] * (np.sum(r**2, 1, keepdims=True) - r**2)
+            pay = np.concatenate([m[:, None], r], axis=1)
+        return {**v, "mass": mass, "inertia": inertia, "payload": pay}
