@@ -19,7 +19,7 @@ import numpy as np
 
 from adaptflight.errors import ParameterError, describe
 
-__all__ = ["RotorGeometry", "hex_x", "px4_quad_x", "thesis_quad_x", "wrench_matrix"]
+__all__ = ["RotorGeometry", "hex_x", "octo_x", "px4_quad_x", "thesis_quad_x", "wrench_matrix"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -118,3 +118,11 @@ def wrench_matrix(xy, spin, k_thrust, k_torque) -> np.ndarray:
     return np.stack(
         [kt * ones, -xy[..., 1] * kt, xy[..., 0] * kt, kq * np.asarray(spin, float) * ones], axis=-2
     )
+
+
+def octo_x(arm: float) -> RotorGeometry:
+    """Octorotor X (PX4 numbering of ``octo_x``): arms at 22.5, 202.5, 67.5, 157.5, 337.5,
+    247.5, 112.5, 292.5 deg from forward, directions CCW, CCW, CW, CW, CW, CW, CCW, CCW."""
+    ang = np.radians([22.5, 202.5, 67.5, 157.5, 337.5, 247.5, 112.5, 292.5])
+    pos = tuple((arm * math.cos(a), arm * math.sin(a)) for a in ang)
+    return RotorGeometry(positions=pos, directions=(1, 1, -1, -1, -1, -1, 1, 1), name="octo X")
