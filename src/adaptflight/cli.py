@@ -443,6 +443,74 @@ def replay(
         )
 
 
+@app.command()
+@user_errors
+def boundary(
+    scenario: str = typer.Argument(..., help="An autopilot case (px4-*, ardupilot-*)."),
+    family: str = typer.Option(
+        ..., "--family", help="wind, gust, turbulence, loss, payload, delay."
+    ),
+    metric: str = typer.Option("horizontal_drift_m", "--metric", help="Metric of the envelope."),
+    limit: float = typer.Option(..., "--limit", help="The envelope: metric <= limit."),
+    lo: float = typer.Option(0.0, "--lo", help="Smallest intensity tried."),
+    hi: float = typer.Option(None, "--hi", help="Largest intensity tried (default per family)."),
+    schemes: str = typer.Option("baseline,l1,l1pwc,mrac", "--schemes", help="Comma-separated."),
+    mc: int = typer.Option(0, "--mc", help="Sampled vehicles per intensity (0: nominal only)."),
+    steps: int = typer.Option(3, "--steps", help="Bisection steps."),
+    set_: list[str] = typer.Option(None, "--set", help=_SET_HELP),
+    plot: str = typer.Option(None, "--plot", help="Write survival vs intensity to this file."),
+    json_out: bool = typer.Option(False, "--json", help="Machine-readable output."),
+):
+    """Failure boundary: per controller, the largest disturbance intensity at which the run stays
+    ok with METRIC <= LIMIT (batched bisection, all candidates of a step in one batch); with
+    --mc N, the intensity 95 % of N sampled vehicles survive."""
+    from adaptflight.errors import ParameterError
+    from adaptflight.scenarios.autopilot import FAMILIES, AutopilotScenario, autopilot_boundary
+    from adaptflight.scenarios.cases import load_case
+
+    case = load_case(scenario, set_)
+    if not isinstance(case.scenario, AutopilotScenario):
+        raise ParameterError(
+            f"scenario: value {case.id!r} is invalid (an autopilot case: px4-*, ardupilot-*)"
+        )
+    if family not in FAMILIES:
+        raise ParameterError(f"--family: value {family!r} is invalid (one of {sorted(FAMILIES)})")
+    check_plot_file(plot)
+    names = [x.strip() for x in schemes.split(",") if x.strip()]
+    bad = [x for x in names if x not in ("baseline", "l1", "l1pwc", "mrac")]
+    if bad or not names:
+        raise ParameterError(f"--schemes: value {schemes!r} is invalid (baseline, l1, l1pwc, mrac)")
+    default_hi = {"wind": 20.0, "gust": 25.0, "turbulence": 5.0, "loss": 1.0, "payload": 2.0,
+                  "delay": 0.1 * case.scenario.rate}  # fmt: skip
+    top = default_hi[family] if hi is None else hi
+    unit = FAMILIES[family][0]
+    results = {}
+    with Progress("boundary") as bar:
+        for i, sname in enumerate(names):
+            bar.update(f"{sname}: bisecting", i, len(names))
+            results[sname] = autopilot_boundary(
+                case.scenario.with_(scheme=sname), family, metric, limit, lo, top,
+                n_mc=mc, steps=steps,
+            )  # fmt: skip
+    if plot is not None:
+        from adaptflight.report.figures import plot_boundary
+
+        plot_boundary(results, plot, family=family, unit=unit, metric=metric, limit=limit)
+    doc = {
+        "scenario": case.id, "family": family, "unit": unit, "metric": metric, "limit": limit,
+        "mc": mc,
+        "boundary": {k: {"value": r.boundary, "bracket": list(r.bracket), "text": r.describe(unit),
+                         "monotone": r.monotone, "tried": r.tried} for k, r in results.items()},
+    }  # fmt: skip
+    if json_out:
+        typer.echo(dumps(doc))
+        return
+    typer.echo(f"{case.id}: {family} ({FAMILIES[family][1]}), envelope {metric} <= {limit:g}")
+    for k, r in results.items():
+        note = "" if r.monotone else " (not monotone on the grid: see --json)"
+        typer.echo(f"  {k:9s} {r.describe(unit)}{note}")
+
+
 design_app = typer.Typer(help="Design analyses of a scenario's controller.", no_args_is_help=True)
 app.add_typer(design_app, name="design")
 

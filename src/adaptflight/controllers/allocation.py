@@ -32,17 +32,30 @@ class Allocated:
         ``init(n_runs) -> feedback (n_runs, n_feedback)``, ``allocate(feedback, v) ->
         (feedback, motors (n_runs, n_rotors), extras)``, ``n_rotors``, ``n_feedback``.
 
+    reconfigure : (float, allocator), optional
+        From this time (s) on, allocate with the second allocator (e.g. PX4's with a failed motor
+        removed, after its failure detector fired: an ideal detector with the latency the
+        caller chooses).
+
     The extras add ``v`` (the virtual command) and ``feedback`` to the controller's.
     """
 
     controller: object
     allocator: object
+    reconfigure: tuple | None = None
 
     def __post_init__(self):
         for name, meth in (("controller", "step"), ("allocator", "allocate")):
             part = getattr(self, name)
             if not callable(getattr(part, meth, None)):
                 raise ParameterError(describe(name, f"an object with {meth}(...)", part))
+        if self.reconfigure is not None and not (
+            isinstance(self.reconfigure, tuple) and len(self.reconfigure) == 2
+            and callable(getattr(self.reconfigure[1], "allocate", None))
+        ):  # fmt: skip
+            raise ParameterError(
+                describe("reconfigure", "None or (time, allocator)", self.reconfigure)
+            )
 
     @property
     def n_outputs(self) -> int:
@@ -54,5 +67,8 @@ class Allocated:
     def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
         fb = state["feedback"]
         inner, v, ex = self.controller.step(state["inner"], t, r, np.concatenate([y, fb], axis=1))
-        fb_new, motors, ax = self.allocator.allocate(fb, v)
+        alloc = self.allocator
+        if self.reconfigure is not None and t >= self.reconfigure[0] - 1e-9:
+            alloc = self.reconfigure[1]
+        fb_new, motors, ax = alloc.allocate(fb, v)
         return {"inner": inner, "feedback": fb_new}, motors, {**ex, **ax, "v": v, "feedback": fb}

@@ -8,6 +8,7 @@ File layout (see ``adaptflight/data/vehicles/*.toml``, shipped: ``thesis``, ``x5
               positions [[x, y], ...] (m, FRD) and directions [+1 CCW / -1 CW, ...];
               k_thrust (N/(rad/s)^2), k_torque (N m/(rad/s)^2), tau_motor (s),
               omega_max (rad/s), thrust_curve (f in [0, 1])
+    [aero]    optional RotorPy coefficients: c_d [3] (N/(m/s)^2), k_d, k_z, k_flap
     [uncertainty]  relative half-ranges for Monte Carlo: mass, inertia, tau_motor, k_thrust
     [sources]      where each number comes from (free text)
 
@@ -24,9 +25,11 @@ from pathlib import Path
 import numpy as np
 
 from adaptflight.errors import ParameterError
+from adaptflight.plants.quadrotor.aero import AeroParams
 from adaptflight.plants.quadrotor.geometry import (
     RotorGeometry,
     hex_x,
+    octo_x,
     px4_quad_x,
     thesis_quad_x,
 )
@@ -37,7 +40,9 @@ from adaptflight.validate import read_toml_file
 __all__ = ["SHIPPED_VEHICLES", "Vehicle", "VehicleFileError", "load_vehicle", "vehicle_from_dict"]
 
 SHIPPED_VEHICLES = ("thesis", "x500")
-_FRAMES = {"thesis_quad_x": thesis_quad_x, "px4_quad_x": px4_quad_x, "hex_x": hex_x}
+_FRAMES = {
+    "thesis_quad_x": thesis_quad_x, "px4_quad_x": px4_quad_x, "hex_x": hex_x, "octo_x": octo_x,
+}  # fmt: skip
 _UNCERTAIN = ("mass", "inertia", "tau_motor", "k_thrust")
 
 
@@ -81,6 +86,7 @@ class Vehicle:
     tau_motor: float
     omega_max: float
     thrust_curve: float = 0.0
+    aero: AeroParams | None = None
     uncertainty: dict = field(default_factory=dict, compare=False)
     sources: dict = field(default_factory=dict, compare=False)
     g: float = 9.81
@@ -113,11 +119,14 @@ class Vehicle:
             k_thrust=self.k_thrust, k_torque=self.k_torque, tau_motor=self.tau_motor,
         )  # fmt: skip
 
-    def plant(self, command: str = "motors", **overrides) -> Quadrotor6DOF:
-        """The 6-DOF plant of this vehicle (``overrides``: per-run ``Quadrotor6DOF`` fields)."""
+    def plant(self, command: str = "motors", aero: bool = False, **overrides) -> Quadrotor6DOF:
+        """The 6-DOF plant of this vehicle (``aero``: with the file's aerodynamics;
+        ``overrides``: ``Quadrotor6DOF`` fields, e.g. per-run parameters or a wind model)."""
+        if aero and self.aero is None:
+            raise VehicleFileError(f"aero: vehicle {self.name!r} has no [aero] section")
         return Quadrotor6DOF(
             params=self.params, rotors=self.rotors, command=command, omega_max=self.omega_max,
-            thrust_curve=self.thrust_curve, **overrides,
+            thrust_curve=self.thrust_curve, aero=self.aero if aero else None, **overrides,
         )  # fmt: skip
 
     def sample(self, n_runs: int, rng: np.random.Generator) -> dict:
@@ -159,7 +168,7 @@ def _known(origin: str, table: dict, where: str, names: tuple[str, ...]) -> None
 
 def vehicle_from_dict(data: dict, origin: str = "") -> Vehicle:
     """Validate the parsed TOML of a vehicle file (``origin``: ``"path: "`` for messages)."""
-    _known(origin, data, "top", ("name", "body", "rotors", "uncertainty", "sources"))
+    _known(origin, data, "top", ("name", "body", "rotors", "aero", "uncertainty", "sources"))
     for sec in ("body", "rotors"):
         if not isinstance(data.get(sec), dict):
             raise VehicleFileError(f"{origin}[{sec}] is required (a table)")
@@ -191,6 +200,23 @@ def vehicle_from_dict(data: dict, origin: str = "") -> Vehicle:
             )
         except (ParameterError, TypeError, ValueError) as exc:
             raise VehicleFileError(f"{origin}rotors.{exc}") from None
+    aero = None
+    if "aero" in data:
+        a = data["aero"]
+        if not isinstance(a, dict):
+            raise VehicleFileError(f"{origin}[aero] must be a table; got {a!r}")
+        _known(origin, a, "aero", ("c_d", "k_d", "k_z", "k_flap"))
+        try:
+            aero = AeroParams(
+                c_d=_triple(origin, "aero.c_d", a.get("c_d", [0.0, 0.0, 0.0]), 0.0, 100.0),
+                **{
+                    k: _number(origin, f"aero.{k}", a[k], 0.0, 1.0)
+                    for k in ("k_d", "k_z", "k_flap")
+                    if k in a
+                },
+            )
+        except ParameterError as exc:
+            raise VehicleFileError(f"{origin}aero.{exc}") from None
     unc = data.get("uncertainty", {})
     _known(origin, unc, "uncertainty", _UNCERTAIN)
     for k, v in unc.items():
@@ -206,6 +232,7 @@ def vehicle_from_dict(data: dict, origin: str = "") -> Vehicle:
         tau_motor=_number(origin, "rotors.tau_motor", rot["tau_motor"], 0, 1, True),
         omega_max=_number(origin, "rotors.omega_max", rot["omega_max"], 0, 1e5, True),
         thrust_curve=_number(origin, "rotors.thrust_curve", rot.get("thrust_curve", 0.0), 0, 1),
+        aero=aero,
         uncertainty={k: float(v) for k, v in unc.items()},
         sources={str(k): str(v) for k, v in data.get("sources", {}).items()},
     )

@@ -417,3 +417,22 @@ def plot_replay(out: dict, path: str | Path, svg: bool = False) -> Path:
     fig.suptitle(f"Shadow replay of {Path(log.path).name} at {log.rate} Hz", fontsize=10)
     fig.tight_layout()
     return _save(fig, path, svg)
+
+
+def plot_boundary(results: dict, path, svg: bool = False, *, family: str, unit: str,
+                  metric: str, limit: float) -> Path:  # fmt: skip
+    """Survival fraction against the disturbance intensity, one curve per controller (label ->
+    :class:`~adaptflight.analysis.boundary.BoundaryResult`), boundaries marked."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    for label, r in results.items():
+        x, f = np.array(r.tried).T
+        (line,) = ax.plot(x, f, "o-", ms=3, label=f"{label}: {r.describe(unit)}")
+        ax.axvline(r.boundary, color=line.get_color(), ls=":", lw=0.8)
+    ax.set_xlabel(f"{family} intensity ({unit})" if unit else f"{family} intensity")
+    ax.set_ylabel(f"fraction with {metric} <= {limit:g}")
+    ax.set_ylim(-0.05, 1.05)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title("Failure boundary (batched bisection)")
+    return _save(fig, path, svg)

@@ -32,6 +32,8 @@ from adaptflight.io import ardupilot_baseline, load_vehicle, px4_baseline, read_
 from adaptflight.plants.quadrotor import nominal_params
 from adaptflight.scenarios.pitch_designs import L1_GAMMAS, MRAC_GAMMAS, PitchDesign, adaptive_part
 from adaptflight.signals import DisturbanceStep, MotorLoss, ParameterChange
+from adaptflight.signals.events import MotorStuck
+from adaptflight.signals.wind import DrydenTurbulence, OneMinusCosineGust, WindStep
 from adaptflight.sim import CommandPath, Loop, SimConfig, SimResult, simulate
 from adaptflight.validate import integer, number, one_of
 
@@ -39,6 +41,9 @@ __all__ = [
     "AutopilotOutcome",
     "AutopilotScenario",
     "AUTOPILOT_METRIC_KEYS",
+    "FAMILIES",
+    "autopilot_boundary",
+    "run_family_batch",
     "autopilot_controller",
     "autopilot_loop",
     "axis_design",
@@ -49,6 +54,7 @@ __all__ = [
 
 AUTOPILOTS = ("px4", "ardupilot")
 AP_SCHEMES = ("baseline", "l1", "l1pwc", "mrac")
+FAULTS = ("motor_loss", "motor_stop", "motor_stuck", "payload", "none")
 _SHIPPED_PARAMS = {"px4": "px4_x500.params", "ardupilot": "ardupilot_x500.param"}
 #: Input-effectiveness range the augmentation's projection bounds are built on (Eq. (13.11):
 #: ``alpha2 = 1 - 1/lambda``) [A]: half to 1.5 times the nominal torque per unit.
@@ -85,6 +91,21 @@ class AutopilotScenario:
         RK4 steps per rate-loop tick.
     law_substeps : int
         Sub-steps of each axis's predictor/observer and laws (l1, mrac).
+    aero : bool
+        The vehicle file's aerodynamics (frame and rotor drag); forced on by a wind.
+    wind : {"none", "constant", "gust", "turbulence"}
+        From ``t_fault``: a steady ``wind_speed`` (m/s, toward North); a 1-cosine gust of
+        ``gust_amplitude`` over ``gust_duration``; or from the start Dryden turbulence of 20-ft
+        wind ``w20`` carried by a mean wind ``wind_speed``. Faults and wind combine.
+
+    failure_detection : float, optional
+        PX4 only: ``detection`` s after a ``motor_stop`` the allocator drops the motor from its
+        effectiveness (``CA_FAILURE_MODE`` 1; an ideal detector with this latency [A]).
+
+    Notes
+    -----
+    ``fault`` also takes ``motor_stop`` (motor ``motor`` stops: zero speed) and ``motor_stuck``
+    (it keeps the speed it has at ``t_fault``, whatever it is commanded).
     """
 
     autopilot: str = "px4"
@@ -102,11 +123,37 @@ class AutopilotScenario:
     attitude_divider: int = 4
     plant_rate_factor: int = 2
     law_substeps: int = 1
+    aero: bool = False
+    wind: str = "none"
+    wind_speed: float = 5.0
+    gust_amplitude: float = 8.0
+    gust_duration: float = 2.0
+    w20: float = 10.0
+    failure_detection: float | None = None
 
     def __post_init__(self):
         one_of("autopilot", self.autopilot, AUTOPILOTS)
         one_of("scheme", self.scheme, AP_SCHEMES)
-        one_of("fault", self.fault, ("motor_loss", "payload", "none"))
+        one_of("fault", self.fault, FAULTS)
+        one_of("aero", self.aero, (True, False))
+        one_of("wind", self.wind, ("none", "constant", "gust", "turbulence"))
+        number("wind_speed", self.wind_speed, lo=0.0, hi=50.0, unit="m/s")
+        number("gust_amplitude", self.gust_amplitude, lo=0.0, hi=50.0, unit="m/s")
+        number("gust_duration", self.gust_duration, lo=0.0, lo_open=True, hi=60.0, unit="s")
+        number("w20", self.w20, lo=0.0, lo_open=True, hi=50.0, unit="m/s")
+        if self.failure_detection is not None:
+            number("failure_detection", self.failure_detection, lo=0.0, hi=10.0, unit="s")
+            if self.autopilot != "px4" or self.fault != "motor_stop":
+                raise ParameterError(
+                    describe("failure_detection", "None unless autopilot 'px4' with fault "
+                             "'motor_stop' (PX4's CA_FAILURE_MODE)", self.failure_detection)
+                )  # fmt: skip
+        if self.wind == "turbulence" and not self.wind_speed > 0:
+            raise ParameterError(
+                describe(
+                    "wind_speed", "> 0 with turbulence (it carries the field)", self.wind_speed
+                )
+            )
         integer("motor", self.motor, lo=1, hi=12)
         number("loss", self.loss, lo=0.0, hi=1.0)
         number("payload_mass", self.payload_mass, lo=0.0, hi=100.0, unit="kg")
@@ -216,12 +263,20 @@ def autopilot_controller(sc: AutopilotScenario, scheme: str | None = None):
             ),
             channels=(1, 2, 3),
         )
-    return Allocated(controller=inner, allocator=alloc)
+    reconf = None
+    if sc.failure_detection is not None:
+        t = sc.t_fault + sc.failure_detection
+        reconf = (round(t * sc.rate) / sc.rate, replace(alloc, failed=(sc.motor,)))
+    return Allocated(controller=inner, allocator=alloc, reconfigure=reconf)
 
 
 def _events(sc: AutopilotScenario) -> tuple:
     if sc.fault == "motor_loss":
         return (MotorLoss(time=sc.t_fault, motor=sc.motor, fraction=sc.loss),)
+    if sc.fault == "motor_stop":
+        return (MotorStuck(time=sc.t_fault, motor=sc.motor, speed=0.0),)
+    if sc.fault == "motor_stuck":
+        return (MotorStuck(time=sc.t_fault, motor=sc.motor),)
     if sc.fault == "payload":
         v = sc.vehicle_model
         return (
@@ -233,16 +288,33 @@ def _events(sc: AutopilotScenario) -> tuple:
     return ()
 
 
+def _wind(sc: AutopilotScenario, intensity=None):
+    """The wind model of ``sc`` (``intensity`` per run replaces its magnitude)."""
+    if sc.wind == "constant":
+        return WindStep(time=sc.t_fault, speed=sc.wind_speed if intensity is None else intensity)
+    if sc.wind == "gust":
+        amp = sc.gust_amplitude if intensity is None else intensity
+        return OneMinusCosineGust(time=sc.t_fault, duration=sc.gust_duration, amplitude=amp)
+    if sc.wind == "turbulence":
+        return DrydenTurbulence(
+            w20=sc.w20, mean_speed=sc.wind_speed, altitude=sc.altitude,
+            intensity=1.0 if intensity is None else intensity,
+        )  # fmt: skip
+    return None
+
+
 def autopilot_loop(sc: AutopilotScenario, controller=None, **plant_overrides) -> Loop:
     """The closed loop of ``sc`` (``controller`` replaces the scenario's own)."""
     ref_d = -sc.altitude
+    wind = plant_overrides.pop("wind", _wind(sc))
+    aero = sc.aero or wind is not None
 
     def reference(t):
         t = np.atleast_1d(t)
         return np.stack([0 * t, 0 * t, np.full(t.shape, ref_d), 0 * t], axis=1)
 
     return Loop(
-        plant=sc.vehicle_model.plant(**plant_overrides),
+        plant=sc.vehicle_model.plant(aero=aero, wind=wind, **plant_overrides),
         controller=autopilot_controller(sc) if controller is None else controller,
         reference=reference,
         command=CommandPath(delay_samples=1),
@@ -425,3 +497,83 @@ def replay_log(log_path, design: dict, rate: int | None = None) -> dict:
         "log": log, "replay": rep, "fits": fits, "design_gain": design_gain, "scenario": sc,
         "law_substeps": m, "sampled_check": check,
     }  # fmt: skip
+
+
+# -- failure boundary ---------------------------------------------------------------------------
+
+#: Disturbance families of :func:`autopilot_boundary`: (unit, description, integer).
+FAMILIES = {
+    "wind": ("m/s", "steady wind from t_fault (with drag)", False),
+    "gust": ("m/s", "1-cosine gust amplitude at t_fault (with drag)", False),
+    "turbulence": ("x", "Dryden turbulence intensity (1 = MIL-F-8785C sigma at w20)", False),
+    "loss": ("", "thrust fraction lost by motor `motor` at t_fault", False),
+    "payload": ("kg", "payload mass at payload_offset, attached at t_fault", False),
+    "delay": ("ticks", "extra command delay, rate-loop ticks", True),
+}
+
+
+def run_family_batch(sc: AutopilotScenario, family: str, intensities, vehicles: dict | None = None):
+    """Runs of ``sc`` with the disturbance ``family`` at ``intensities`` (one run each; with
+    ``vehicles``, per-run vehicle parameters of the same length). The family replaces the
+    scenario's fault and wind. Returns the metrics dict of :func:`run_autopilot_batch`."""
+    from adaptflight.scenarios.full_vehicle import _ground_contact
+
+    one_of("family", family, tuple(FAMILIES))
+    x = np.asarray(intensities, float)
+    n = x.size
+    base = sc.with_(fault="none", wind="none")
+    if family in ("wind", "gust", "turbulence"):
+        base = base.with_(wind="constant" if family == "wind" else family, aero=True)
+        loop = autopilot_loop(base, wind=_wind(base, x), **(vehicles or {}))
+    else:
+        loop = autopilot_loop(base, **(vehicles or {}))
+        if family == "loss":
+            loop = replace(loop, events=(MotorLoss(time=sc.t_fault, motor=sc.motor, fraction=x),))
+        elif family == "payload":
+            v = sc.vehicle_model
+            ev = (
+                ParameterChange(time=sc.t_fault, name="mass", value=v.mass + x),
+                DisturbanceStep(time=sc.t_fault, channel=1, value=-x * v.g * sc.payload_offset),
+            )
+            loop = replace(loop, events=ev)
+        else:  # delay
+            loop = replace(loop, command=replace(loop.command, extra_delay_samples=x.astype(int)))
+    every = max(1, min(BATCH_LOG_EVERY, sc.rate // 100))
+    cfg = sim_config(sc, log_every=every, log=("y", "attitude_ref", "u"))
+    res = _ground_contact(simulate(loop, cfg, n_runs=n))
+    rows = [autopilot_metrics(base.with_(fault=sc.fault), res, i) for i in range(n)]
+    out = {k: np.array([r[k] for r in rows]) for k in AUTOPILOT_METRIC_KEYS}
+    out["status"] = np.asarray(res.status, dtype=str)
+    return out
+
+
+def autopilot_boundary(
+    sc: AutopilotScenario, family: str, metric: str, limit: float, lo: float, hi: float, *,
+    n_mc: int = 0, quantile: float = 0.95, seed: int = 0, steps: int = 3, per_step: int = 4,
+):  # fmt: skip
+    """The largest intensity of ``family`` at which ``sc``'s controller keeps ``metric`` at or
+    below ``limit`` (and the run ``ok``): :func:`~adaptflight.analysis.boundary.failure_boundary`.
+    With ``n_mc`` sampled vehicles (``Vehicle.sample``) per intensity, the intensity that
+    ``quantile`` of them survive."""
+    from adaptflight.analysis.boundary import failure_boundary
+
+    if metric not in AUTOPILOT_METRIC_KEYS:
+        raise ParameterError(describe("metric", f"one of {AUTOPILOT_METRIC_KEYS}", metric))
+    number("limit", limit, lo=0.0, lo_open=True)
+    integer("n_mc", n_mc, lo=0, hi=10_000)
+    integ = FAMILIES[family][2] if family in FAMILIES else False
+
+    def evaluate(xs):
+        m = max(n_mc, 1)
+        runs = np.repeat(xs, m)
+        veh = None
+        if n_mc:
+            veh = sc.vehicle_model.sample(runs.size, np.random.default_rng(seed))
+        out = run_family_batch(sc, family, runs, veh)
+        ok = (out["status"] == "ok") & (np.nan_to_num(out[metric], nan=np.inf) <= limit)
+        return ok.reshape(xs.size, m).mean(axis=1)
+
+    return failure_boundary(
+        evaluate, lo, hi, steps=steps, per_step=per_step,
+        quantile=quantile if n_mc else 1.0, integer=integ,
+    )  # fmt: skip

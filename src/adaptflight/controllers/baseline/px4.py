@@ -236,6 +236,10 @@ class PX4Allocator:
         ``THR_MDL_FAC`` in [0, 1]: the controller's model ``T/T_max = f u^2 + (1 - f) u``.
     airmode : {0, 1, 2}
         ``MC_AIRMODE`` (0 disabled, 1 roll/pitch, 2 roll/pitch/yaw).
+    failed : tuple of int
+        Motors (1-based) removed from the effectiveness before the pseudo-inverse, as PX4 does
+        once its failure detector reports them (``CA_FAILURE_MODE`` 1,
+        ``ControlAllocator::update_effectiveness_matrix_if_needed``); their command is 0.
 
     Notes
     -----
@@ -253,6 +257,7 @@ class PX4Allocator:
     km: object = 0.05
     thrust_curve: float = 0.0
     airmode: int = 0
+    failed: tuple[int, ...] = ()
 
     n_feedback = 6  # saturation flags (positive roll, pitch, yaw; negative roll, pitch, yaw)
 
@@ -269,7 +274,10 @@ class PX4Allocator:
             )
         if self.airmode not in (0, 1, 2):
             raise ParameterError(describe("airmode", "0, 1 or 2 (MC_AIRMODE)", self.airmode))
-        E = self.effectiveness
+        if not all(isinstance(i, int) and 1 <= i <= n for i in self.failed):
+            raise ParameterError(describe("failed", f"motor numbers in 1..{n}", self.failed))
+        E = self.effectiveness.copy()
+        E[:, [i - 1 for i in self.failed]] = 0.0
         mix = np.linalg.pinv(E)
         scale = np.ones(6)
         rp = math.sqrt(max(np.sum(mix[:, 0] ** 2), np.sum(mix[:, 1] ** 2)) / (n / 2.0))
