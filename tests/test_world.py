@@ -198,3 +198,66 @@ def test_motor_loss_event_on_a_hex_names_the_range():
 
     with pytest.raises(ParameterError, match="MotorLoss.motor"):
         plant.apply_event(st, MotorLoss(time=0.0, motor=7, fraction=1.0))
+
+
+@pytest.mark.parametrize(("sa", "sg"), [(0.05, 0.0), (0.0, 0.01), (0.1, 0.005)])
+def test_mahony_error_statistics_match_the_complementary_filter(sa, sg):
+    # at rest, the roll error is a first-order low-pass (bandwidth k_p) of the accelerometer
+    # angle noise plus the integrated gyro noise: var = (s_a/g)^2 k_p dt/2 + s_g^2 dt/(2 k_p);
+    # 200 runs x 5000 samples: the standard deviation within 5 %
+    from adaptflight.controllers.estimation import Estimated, IMUModel, MahonyFilter
+
+    class Hold:
+        n_outputs = 4
+
+        def init(self, n):
+            return {}
+
+        def step(self, st, t, r, y):
+            return st, np.zeros((y.shape[0], 4)), {}
+
+    dt, kp = 0.004, 2.0
+    e = Estimated(controller=Hold(), imu=IMUModel(gyro_noise=sg, accel_noise=sa, heading_noise=None,
+                                                  seed=3),
+                  estimator=MahonyFilter(k_p=kp, k_i=0.0), ts=dt)  # fmt: skip
+    n = 200
+    st = e.init(n)
+    y = np.zeros((n, 12))
+    errs = []
+    for k in range(6000):
+        st, _, ex = e.step(st, k * dt, None, y)
+        if k > 1000:
+            errs.append(ex["attitude_est_error"][:, 0])
+    pred = math.sqrt((sa / 9.81) ** 2 * kp * dt / 2 + sg**2 * dt / (2 * kp))
+    assert np.std(errs) == pytest.approx(pred, rel=0.05)
+
+
+def test_gyro_bias_is_estimated_by_the_integral_term():
+    from adaptflight.controllers.estimation import Estimated, IMUModel, MahonyFilter
+
+    class Probe:
+        n_outputs = 4
+
+        def init(self, n):
+            return {}
+
+        def step(self, st, t, r, y):
+            return st, np.zeros((y.shape[0], 4)), {"rates": y[:, 9:12].copy()}
+
+    e = Estimated(controller=Probe(), imu=IMUModel(gyro_noise=0.0, accel_noise=0.0,
+                                                   heading_noise=0.0),
+                  estimator=MahonyFilter(k_p=2.0, k_i=0.5), ts=0.01)  # fmt: skip
+    st = e.init(1)
+    st["bg"] = np.array([[0.02, -0.01, 0.005]])  # a constant gyro bias
+    for k in range(6000):
+        st, _, ex = e.step(st, k * 0.01, None, np.zeros((1, 12)))
+    # the corrected rates the controller sees converge to the true (zero) rates
+    assert np.abs(ex["rates"]).max() < 1e-4 and np.abs(ex["attitude_est_error"]).max() < 1e-3
+
+
+def test_noisy_case_keeps_the_augmentations_advantage():
+    from adaptflight.scenarios.cases import get_case, run_case
+
+    b = run_case(get_case("px4-noisy-baseline")).metrics
+    a = run_case(get_case("px4-noisy-l1pwc")).metrics
+    assert a["max_tilt_error_deg"] < 0.65 * b["max_tilt_error_deg"]

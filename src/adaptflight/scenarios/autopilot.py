@@ -10,9 +10,10 @@ augmentations (one decoupled block per axis, Sec. 13.4) add ``u_a`` to the torqu
 the allocation, each designed on the vehicle's rate-axis model in the autopilot's units
 (``input_scale`` = torque per unit setpoint from the allocator's geometry).
 
-Faults at ``t_fault``: ``motor_loss`` (motor ``motor`` keeps ``1 - loss`` of its thrust) or
-``payload`` (mass ``+ payload_mass`` with its weight ``payload_offset`` m ahead of the centre of
-gravity: a constant nose-down moment ``m_p g x`` at hover; the inertia change is neglected [A]).
+Faults at ``t_fault``: ``motor_loss`` (motor ``motor`` keeps ``1 - loss`` of its thrust),
+``motor_stop``, ``motor_stuck``, or ``payload`` (:class:`~adaptflight.signals.PayloadAttach`:
+``payload_mass`` kg hung ``payload_offset`` m ahead of the centre of gravity: the mass, the
+inertia and the weight's moment ``r x m_p g_B`` change).
 These are our own cases, not the thesis's: their numbers are in docs/reproduction.md as results.
 """
 
@@ -31,8 +32,8 @@ from adaptflight.errors import ParameterError, describe
 from adaptflight.io import ardupilot_baseline, load_vehicle, px4_baseline, read_params
 from adaptflight.plants.quadrotor import nominal_params
 from adaptflight.scenarios.pitch_designs import L1_GAMMAS, MRAC_GAMMAS, PitchDesign, adaptive_part
-from adaptflight.signals import DisturbanceStep, MotorLoss, ParameterChange
-from adaptflight.signals.events import MotorStuck
+from adaptflight.signals import MotorLoss
+from adaptflight.signals.events import MotorStuck, PayloadAttach
 from adaptflight.signals.wind import DrydenTurbulence, OneMinusCosineGust, WindStep
 from adaptflight.sim import CommandPath, Loop, SimConfig, SimResult, simulate
 from adaptflight.validate import integer, number, one_of
@@ -98,6 +99,13 @@ class AutopilotScenario:
         ``gust_amplitude`` over ``gust_duration``; or from the start Dryden turbulence of 20-ft
         wind ``w20`` carried by a mean wind ``wind_speed``. Faults and wind combine.
 
+    sensors : bool
+        IMU noise and bias random walks with a Mahony attitude estimator in the loop
+        (:class:`~adaptflight.controllers.estimation.Estimated`): the controllers see estimated
+        attitude and measured rates. Noise densities of the x500's Gazebo IMU (gyro 0.05 deg/s
+        and accelerometer 0.65 mg per sample at 250 Hz, ``x500_base/model.sdf``), scaled to the
+        loop rate; bias walks gyro 1e-4 rad/s/sqrt(s), accel 1e-3 m/s^2/sqrt(s) [A]; heading
+        reference 0.02 rad [A]; filter k_p 1, k_i 0.05, k_heading 0.5 [A].
     failure_detection : float, optional
         PX4 only: ``detection`` s after a ``motor_stop`` the allocator drops the motor from its
         effectiveness (``CA_FAILURE_MODE`` 1; an ideal detector with this latency [A]).
@@ -130,12 +138,14 @@ class AutopilotScenario:
     gust_duration: float = 2.0
     w20: float = 10.0
     failure_detection: float | None = None
+    sensors: bool = False
 
     def __post_init__(self):
         one_of("autopilot", self.autopilot, AUTOPILOTS)
         one_of("scheme", self.scheme, AP_SCHEMES)
         one_of("fault", self.fault, FAULTS)
         one_of("aero", self.aero, (True, False))
+        one_of("sensors", self.sensors, (True, False))
         one_of("wind", self.wind, ("none", "constant", "gust", "turbulence"))
         number("wind_speed", self.wind_speed, lo=0.0, hi=50.0, unit="m/s")
         number("gust_amplitude", self.gust_amplitude, lo=0.0, hi=50.0, unit="m/s")
@@ -263,6 +273,13 @@ def autopilot_controller(sc: AutopilotScenario, scheme: str | None = None):
             ),
             channels=(1, 2, 3),
         )
+    if sc.sensors:
+        from adaptflight.controllers.estimation import Estimated, IMUModel, MahonyFilter
+
+        scale = math.sqrt(sc.rate / 250.0)  # the SDF's per-sample sigma is at 250 Hz
+        imu = IMUModel(gyro_noise=0.0008726646 * scale, accel_noise=0.00637 * scale,
+                       gyro_bias_walk=1e-4, accel_bias_walk=1e-3, heading_noise=0.02)  # fmt: skip
+        inner = Estimated(controller=inner, imu=imu, estimator=MahonyFilter(), ts=1.0 / sc.rate)
     reconf = None
     if sc.failure_detection is not None:
         t = sc.t_fault + sc.failure_detection
@@ -278,11 +295,9 @@ def _events(sc: AutopilotScenario) -> tuple:
     if sc.fault == "motor_stuck":
         return (MotorStuck(time=sc.t_fault, motor=sc.motor),)
     if sc.fault == "payload":
-        v = sc.vehicle_model
         return (
-            ParameterChange(time=sc.t_fault, name="mass", value=v.mass + sc.payload_mass),
-            DisturbanceStep(
-                time=sc.t_fault, channel=1, value=-sc.payload_mass * v.g * sc.payload_offset
+            PayloadAttach(
+                time=sc.t_fault, mass=sc.payload_mass, offset=(sc.payload_offset, 0.0, 0.0)
             ),
         )
     return ()
@@ -530,11 +545,7 @@ def run_family_batch(sc: AutopilotScenario, family: str, intensities, vehicles: 
         if family == "loss":
             loop = replace(loop, events=(MotorLoss(time=sc.t_fault, motor=sc.motor, fraction=x),))
         elif family == "payload":
-            v = sc.vehicle_model
-            ev = (
-                ParameterChange(time=sc.t_fault, name="mass", value=v.mass + x),
-                DisturbanceStep(time=sc.t_fault, channel=1, value=-x * v.g * sc.payload_offset),
-            )
+            ev = (PayloadAttach(time=sc.t_fault, mass=x, offset=(sc.payload_offset, 0.0, 0.0)),)
             loop = replace(loop, events=ev)
         else:  # delay
             loop = replace(loop, command=replace(loop.command, extra_delay_samples=x.astype(int)))

@@ -245,6 +245,8 @@ _AP_TEXT = {"px4": "PX4", "ardupilot": "ArduPilot"}
 _FAULT_TEXT = {
     "motorloss": ("motor_loss", "30 % thrust loss of motor 1 at 4 s"),
     "payload": ("payload", "0.5 kg payload 5 cm ahead of the CG at 4 s"),
+    "gust": ("none", "8 m/s 1-cosine gust over 2 s at 4 s, with drag"),
+    "noisy": ("motor_loss", "30 % loss of motor 1 at 4 s, IMU noise + Mahony estimator"),
 }
 
 
@@ -258,10 +260,12 @@ def _autopilot_cases() -> dict[str, Case]:
                 aug = (
                     "baseline alone" if s == "baseline" else f"+ {s.upper()} at the torque setpoint"
                 )
+                wind = {"wind": "gust", "aero": True} if fid == "gust" else {}
+                wind = {"sensors": True} if fid == "noisy" else wind
                 out[cid] = Case(
                     cid,
                     f"x500, {ap_text} rate/attitude loops from its parameter file: {text}, {aug}",
-                    AutopilotScenario(autopilot=ap, scheme=s, fault=fault),
+                    AutopilotScenario(autopilot=ap, scheme=s, fault=fault, **wind),
                     source="our case (docs/reproduction.md, autopilot section)",
                 )
     return out
