@@ -116,7 +116,13 @@ def reproduce(
         False,
         "--check-rate",
         help="Also rerun every case at 2x and 4x its rates and flag metrics that move by more "
-        "than 2 % (about 2 minutes more; a section of the report).",
+        "than 2 % (several minutes more; a section of the report).",
+    ),
+    boundary_: bool = typer.Option(
+        False,
+        "--boundary",
+        help="Also the failure boundaries of the PX4/ArduPilot cases (about 4 minutes; a "
+        "section of the report).",
     ),
 ):
     """Reproduce the thesis's results and print them beside the thesis values."""
@@ -130,23 +136,34 @@ def reproduce(
             from adaptflight.report.convergence import convergence_checks
 
             conv = convergence_checks(progress=bar.update)
+        bnd = None
+        if boundary_:
+            from adaptflight.report.boundary import boundary_studies
+
+            bnd = boundary_studies(progress=bar.update)
         if out is not None:
             from adaptflight.report import figures as fg
             from adaptflight.report.html import write_report
 
             figs = fg.all_figures(f"{out}/figures", progress=bar.update)
             flags = (" --quick" if quick else "") + (" --check-rate" if check_rate else "")
+            flags += " --boundary" if boundary_ else ""
             meta = {"command": f"adaptflight reproduce{flags}", "versions": _versions()}
-            h, j = write_report(checks, out, figs, meta, convergence=conv)
+            h, j = write_report(checks, out, figs, meta, convergence=conv, boundary=bnd)
             typer.echo(f"wrote {h} and {j}", err=json_out)
     if json_out:
-        if conv is None:
+        if conv is None and bnd is None:
             typer.echo(dumps([c.as_dict() for c in checks]))
         else:
+            from adaptflight.report.boundary import boundary_dict
             from adaptflight.report.convergence import convergence_dict
 
-            typer.echo(dumps({"checks": [c.as_dict() for c in checks],
-                              "convergence": convergence_dict(conv)}))  # fmt: skip
+            doc = {"checks": [c.as_dict() for c in checks]}
+            if conv is not None:
+                doc["convergence"] = convergence_dict(conv)
+            if bnd is not None:
+                doc["boundary"] = boundary_dict(bnd)
+            typer.echo(dumps(doc))
         return
     table = _table(title="adaptflight: thesis values beside ours")
     for col in ("item", "source", "thesis", "ours", "ratio", "tolerance", "status"):
@@ -177,6 +194,12 @@ def reproduce(
         f"{counts['match']} match, {counts['differs']} differ (see "
         f"docs/reproduction.md), {counts['erratum']} thesis errata{soft}"
     )
+    for st in bnd or []:
+        console.print(
+            f"failure boundary, {st['autopilot']} {st['family']} ({st['metric']} <= "
+            f"{st['limit']:g}): "
+            + ", ".join(f"{s} {r.describe(st['unit'])}" for s, r in st["results"].items())
+        )
     if conv is not None:
         flagged = [rc for rc in conv if rc.flagged]
         console.print(

@@ -88,6 +88,7 @@ def write_report(
     figures: dict[str, Path] | None = None,
     meta: dict | None = None,
     convergence: list | None = None,
+    boundary: list | None = None,
 ) -> tuple[Path, Path]:
     """Write ``report.html`` and ``reproduction.json`` into ``out_dir``.
 
@@ -103,6 +104,8 @@ def write_report(
     convergence : list of RateCheck, optional
         :func:`adaptflight.report.convergence.convergence_checks`: a section flagging the cases
         whose metrics move by more than 2 % at 2x/4x their rates.
+    boundary : list, optional
+        :func:`adaptflight.report.boundary.boundary_studies`: the failure-boundary section.
 
     Returns
     -------
@@ -154,6 +157,10 @@ def write_report(
         from adaptflight.report.convergence import convergence_html
 
         parts.append(convergence_html(convergence))
+    if boundary is not None:
+        from adaptflight.report.boundary import boundary_html
+
+        parts.append(boundary_html(boundary))
     parts.append("<h2>Configuration and versions</h2>")
     parts.append(f"<pre id='meta'>{html.escape(json.dumps(meta, indent=2, default=str))}</pre>")
     parts.append(f"<script>{_JS}</script></body></html>")
@@ -165,5 +172,9 @@ def write_report(
         from adaptflight.report.convergence import convergence_dict
 
         doc["convergence"] = jsonable(convergence_dict(convergence))
+    if boundary is not None:
+        from adaptflight.report.boundary import boundary_dict
+
+        doc["boundary"] = jsonable(boundary_dict(boundary))
     json_path.write_text(json.dumps(doc, indent=2, default=str))
     return html_path, json_path

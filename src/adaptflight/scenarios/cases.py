@@ -223,6 +223,17 @@ def _other_cases() -> dict[str, Case]:
             thesis={"altitude_drop_m": 0.8, "observer_error_max_rad_s": 0.12},
             source="Sec. 13.4, Figs. 13.17-13.20",
         ),
+        **{
+            f"quad-gust-{s}": Case(
+                f"quad-gust-{s}",
+                "6-DOF thesis vehicle: climb to 1 m, 8 m/s 1-cosine gust at 7 s with drag, "
+                + ("L1 on 3 axes" if s == "l1" else "baseline alone")
+                + " (our case)",
+                FullVehicleScenario(adaptive=s == "l1", loss=0.0, gust=8.0),
+                source="our case (issue 16; the thesis has no wind)",
+            )
+            for s in ("baseline", "l1")
+        },
         "quad-thrustloss-baseline": Case(
             "quad-thrustloss-baseline",
             "6-DOF: the same fault, baseline alone",

@@ -65,6 +65,12 @@ class FullVehicleScenario:
         RK4 rate of the 6-DOF plant, Hz (a multiple of the 100 Hz controller).
     law_substeps : int
         Sub-steps of each axis's predictor and laws per period (mrac, l1).
+    gust : float
+        Amplitude (m/s) of a 1-cosine gust toward North over ``gust_duration`` s from
+        ``t_loss``, with aerodynamic drag on (coefficients of ``data/vehicles/thesis.toml``
+        [aero], assumed: the thesis models none); 0 (default): no wind, no drag, the thesis.
+    gust_duration : float
+        s.
     """
 
     adaptive: bool = True
@@ -78,8 +84,12 @@ class FullVehicleScenario:
     seed: int = 0
     plant_rate: int = 1000
     law_substeps: int = 1
+    gust: float = 0.0
+    gust_duration: float = 2.0
 
     def __post_init__(self):
+        number("gust", self.gust, lo=0.0, hi=50.0, unit="m/s")
+        number("gust_duration", self.gust_duration, lo=0.0, lo_open=True, hi=60.0, unit="s")
         integer("plant_rate", self.plant_rate, lo=100, hi=100_000)
         if self.plant_rate % 100:
             raise ParameterError(
@@ -168,8 +178,19 @@ def run_full_vehicle(
         t = np.atleast_1d(t)
         return np.stack([0 * t, 0 * t, np.full(t.shape, ref_d), 0 * t], axis=1)
 
+    world = {}
+    if sc.gust > 0:
+        from adaptflight.io import load_vehicle  # io sits below scenarios (architecture.md)
+        from adaptflight.signals.wind import OneMinusCosineGust
+
+        world = {
+            "aero": load_vehicle("thesis").aero,
+            "wind": OneMinusCosineGust(
+                time=sc.t_loss, duration=sc.gust_duration, amplitude=sc.gust
+            ),
+        }
     loop = Loop(
-        plant=Quadrotor6DOF(params=nominal_params()),
+        plant=Quadrotor6DOF(params=nominal_params(), **world),
         controller=full_vehicle_controller(sc) if controller is None else controller,
         reference=reference,
         command=CommandPath(delay_samples=1),
