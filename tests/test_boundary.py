@@ -115,3 +115,18 @@ def test_cli_boundary(tmp_path):
     assert r.exit_code == 2 and "autopilot case" in r.output
     r = CliRunner().invoke(app, ["boundary", "px4-payload-l1", "--family", "hail", "--limit", "4"])
     assert r.exit_code == 2 and "--family" in r.output
+
+
+def test_report_section(tmp_path, monkeypatch):
+    import adaptflight.report.boundary as rb
+    from adaptflight.report.html import write_report
+
+    monkeypatch.setattr(rb, "BOUNDARY_STUDIES", (("ardupilot", "loss", "max_tilt_error_deg",
+                                                   4.0, 0.0, 1.0),))  # fmt: skip
+    monkeypatch.setattr(rb, "SCHEMES", ("baseline", "l1pwc"))
+    st = rb.boundary_studies(steps=0)
+    h, j = write_report([], tmp_path, boundary=st)
+    page = h.read_text()
+    assert "Failure boundaries" in page and "l1pwc" in page
+    doc = json.loads(j.read_text())
+    assert doc["boundary"][0]["boundary"]["baseline"]["value"] >= 0.0

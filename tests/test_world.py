@@ -261,3 +261,22 @@ def test_noisy_case_keeps_the_augmentations_advantage():
     b = run_case(get_case("px4-noisy-baseline")).metrics
     a = run_case(get_case("px4-noisy-l1pwc")).metrics
     assert a["max_tilt_error_deg"] < 0.65 * b["max_tilt_error_deg"]
+
+
+def test_noise_family_scales_the_sensor_errors():
+    from adaptflight.scenarios.autopilot import AutopilotScenario, run_family_batch
+
+    sc = AutopilotScenario(autopilot="ardupilot", scheme="baseline", t_fault=1.0, t_end=3.0)
+    out = run_family_batch(sc, "noise", [0.0, 1.0, 10.0, 100.0])
+    tilt = out["max_tilt_error_deg"]
+    assert tilt[0] == pytest.approx(0.0, abs=1e-9)  # no noise, no fault: it hovers level
+    assert np.all(np.diff(tilt) > 0)  # worse sensors, larger attitude errors
+
+
+def test_thesis_vehicle_payload_case():
+    from adaptflight.scenarios.cases import get_case, run_case
+
+    b = run_case(get_case("quad-payload-baseline")).metrics
+    a = run_case(get_case("quad-payload-l1")).metrics
+    # the L1 trims the payload's moment: a third of the baseline's drift or less
+    assert a["horizontal_drift_m"] < b["horizontal_drift_m"] / 3

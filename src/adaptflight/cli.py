@@ -504,7 +504,7 @@ def boundary(
     if bad or not names:
         raise ParameterError(f"--schemes: value {schemes!r} is invalid (baseline, l1, l1pwc, mrac)")
     default_hi = {"wind": 20.0, "gust": 25.0, "turbulence": 5.0, "loss": 1.0, "payload": 2.0,
-                  "delay": 0.1 * case.scenario.rate}  # fmt: skip
+                  "noise": 50.0, "delay": 0.1 * case.scenario.rate}  # fmt: skip
     top = default_hi[family] if hi is None else hi
     unit = FAMILIES[family][0]
     results = {}

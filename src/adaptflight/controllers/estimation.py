@@ -57,7 +57,8 @@ def _nonneg(name, v):
 class IMUModel:
     """Gyro and accelerometer white noise (1 sigma per sample: rad/s, m/s^2) and bias random
     walks (rad/s/sqrt(s), m/s^2/sqrt(s)); ``heading_noise`` (rad) of a heading reference
-    (magnetometer/GNSS yaw; None: none)."""
+    (magnetometer/GNSS yaw; None: none); ``scale`` multiplies all of them, a scalar or one
+    value per run (a batch can sweep the sensor quality)."""
 
     gyro_noise: float = 0.0008726646
     accel_noise: float = 0.00637
@@ -65,6 +66,7 @@ class IMUModel:
     accel_bias_walk: float = 0.0
     heading_noise: float | None = 0.02
     seed: int = 0
+    scale: object = 1.0
 
     def __post_init__(self):
         for name in ("gyro_noise", "accel_noise", "gyro_bias_walk", "accel_bias_walk"):
@@ -73,6 +75,9 @@ class IMUModel:
             _nonneg("heading_noise", self.heading_noise)
         if not (isinstance(self.seed, int) and self.seed >= 0):
             raise ParameterError(describe("seed", "an integer >= 0", self.seed))
+        sc = np.asarray(self.scale, float)
+        if sc.ndim > 1 or not np.all(np.isfinite(sc)) or np.any(sc < 0):
+            raise ParameterError(describe("scale", ">= 0, a scalar or one per run", self.scale))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -127,7 +132,7 @@ class Estimated:
         noise = state["noise"]
         if k % _BLOCK == 0:  # gyro 3, accel 3, bias walks 6, heading 1
             noise = np.stack([g.standard_normal((_BLOCK, 13)) for g in state["gens"]])
-        z = noise[:, k % _BLOCK]
+        z = noise[:, k % _BLOCK] * np.broadcast_to(np.asarray(imu.scale, float), (n,))[:, None]
         ang, vel, w = y[:, 6:9], y[:, 3:6], y[:, 9:12]
         T = dcm_body_from_earth(ang[:, 0], ang[:, 1], ang[:, 2])
         g_b = self.g * T[:, :, 2]

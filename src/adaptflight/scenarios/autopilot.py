@@ -257,8 +257,9 @@ def axis_design(sc: AutopilotScenario, axis: str, scheme: str | None = None) -> 
     )  # fmt: skip
 
 
-def autopilot_controller(sc: AutopilotScenario, scheme: str | None = None):
-    """``Allocated(baseline [+ augmentation], allocator)`` of ``sc``."""
+def autopilot_controller(sc: AutopilotScenario, scheme: str | None = None, imu_scale=1.0):
+    """``Allocated(baseline [+ augmentation], allocator)`` of ``sc`` (``imu_scale``: the
+    sensors' noise multiplier, scalar or one per run, with ``sensors``)."""
     base, alloc, _ = sc.baseline_parts
     scheme = scheme or sc.scheme
     inner = base
@@ -278,7 +279,8 @@ def autopilot_controller(sc: AutopilotScenario, scheme: str | None = None):
 
         scale = math.sqrt(sc.rate / 250.0)  # the SDF's per-sample sigma is at 250 Hz
         imu = IMUModel(gyro_noise=0.0008726646 * scale, accel_noise=0.00637 * scale,
-                       gyro_bias_walk=1e-4, accel_bias_walk=1e-3, heading_noise=0.02)  # fmt: skip
+                       gyro_bias_walk=1e-4, accel_bias_walk=1e-3, heading_noise=0.02,
+                       scale=imu_scale)  # fmt: skip
         inner = Estimated(controller=inner, imu=imu, estimator=MahonyFilter(), ts=1.0 / sc.rate)
     reconf = None
     if sc.failure_detection is not None:
@@ -524,6 +526,11 @@ FAMILIES = {
     "loss": ("", "thrust fraction lost by motor `motor` at t_fault", False),
     "payload": ("kg", "payload mass at payload_offset, attached at t_fault", False),
     "delay": ("ticks", "extra command delay, rate-loop ticks", True),
+    "noise": (
+        "x",
+        "IMU noise and bias-walk multiplier (1 = the x500's IMU), estimator in the loop",
+        False,
+    ),
 }
 
 
@@ -540,6 +547,10 @@ def run_family_batch(sc: AutopilotScenario, family: str, intensities, vehicles: 
     if family in ("wind", "gust", "turbulence"):
         base = base.with_(wind="constant" if family == "wind" else family, aero=True)
         loop = autopilot_loop(base, wind=_wind(base, x), **(vehicles or {}))
+    elif family == "noise":
+        base = base.with_(sensors=True)
+        ctrl = autopilot_controller(base, imu_scale=x)
+        loop = autopilot_loop(base, controller=ctrl, **(vehicles or {}))
     else:
         loop = autopilot_loop(base, **(vehicles or {}))
         if family == "loss":

@@ -234,6 +234,29 @@ def _other_cases() -> dict[str, Case]:
             )
             for s in ("baseline", "l1")
         },
+        **{
+            f"quad-{kind}-{s}": Case(
+                f"quad-{kind}-{s}",
+                f"6-DOF thesis vehicle: climb to 1 m, {text} at 7 s, "
+                + ("L1 on 3 axes" if s == "l1" else "baseline alone")
+                + " (our case)",
+                FullVehicleScenario(adaptive=s == "l1", **fields),
+                source="our case (issue 16)",
+            )
+            for kind, text, fields in (
+                (
+                    "payload",
+                    "0.5 kg payload 5 cm ahead of the CG",
+                    {"loss": 0.0, "payload_mass": 0.5},
+                ),
+                (
+                    "noisy",
+                    "50 % thrust loss of motor 1, IMU noise + Mahony estimator",
+                    {"sensors": True},
+                ),
+            )
+            for s in ("baseline", "l1")
+        },
         "quad-thrustloss-baseline": Case(
             "quad-thrustloss-baseline",
             "6-DOF: the same fault, baseline alone",

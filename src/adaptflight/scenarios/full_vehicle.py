@@ -23,6 +23,7 @@ from adaptflight.errors import ParameterError, describe
 from adaptflight.plants.quadrotor import Quadrotor6DOF, nominal_params
 from adaptflight.scenarios.pitch_designs import PitchDesign, adaptive_part
 from adaptflight.signals import MotorLoss
+from adaptflight.signals.events import PayloadAttach
 from adaptflight.sim import CommandPath, Loop, Measurement, SimConfig, SimResult, simulate
 from adaptflight.sim.result import STATUS_CRASHED
 from adaptflight.validate import integer, number, on_grid, one_of
@@ -71,6 +72,12 @@ class FullVehicleScenario:
         [aero], assumed: the thesis models none); 0 (default): no wind, no drag, the thesis.
     gust_duration : float
         s.
+    payload_mass, payload_offset : float
+        A payload (kg) hung ``payload_offset`` m ahead of the centre of gravity at ``t_loss``
+        (:class:`~adaptflight.signals.events.PayloadAttach`); 0 (default): none.
+    sensors : bool
+        IMU noise and a Mahony estimator in the loop (the noise densities of
+        :mod:`adaptflight.scenarios.autopilot`'s ``sensors``, at 100 Hz) [A]; default off.
     """
 
     adaptive: bool = True
@@ -86,8 +93,14 @@ class FullVehicleScenario:
     law_substeps: int = 1
     gust: float = 0.0
     gust_duration: float = 2.0
+    payload_mass: float = 0.0
+    payload_offset: float = 0.05
+    sensors: bool = False
 
     def __post_init__(self):
+        number("payload_mass", self.payload_mass, lo=0.0, hi=100.0, unit="kg")
+        number("payload_offset", self.payload_offset, lo=-2.0, hi=2.0, unit="m")
+        one_of("sensors", self.sensors, (True, False))
         number("gust", self.gust, lo=0.0, hi=50.0, unit="m/s")
         number("gust_duration", self.gust_duration, lo=0.0, lo_open=True, hi=60.0, unit="s")
         integer("plant_rate", self.plant_rate, lo=100, hi=100_000)
@@ -131,7 +144,20 @@ class FullVehicleOutcome:
 
 
 def full_vehicle_controller(sc: FullVehicleScenario):
-    """The controller of FS1: the position/attitude cascade, with the three-axis L1 if adaptive."""
+    """The controller of FS1: the position/attitude cascade, with the three-axis L1 if adaptive
+    (behind the IMU and estimator with ``sensors``)."""
+    ctrl = _controller(sc)
+    if not sc.sensors:
+        return ctrl
+    from adaptflight.controllers.estimation import Estimated, IMUModel, MahonyFilter
+
+    scale = math.sqrt(100 / 250.0)  # the x500 SDF's per-sample sigma is at 250 Hz
+    imu = IMUModel(gyro_noise=0.0008726646 * scale, accel_noise=0.00637 * scale,
+                   gyro_bias_walk=1e-4, accel_bias_walk=1e-3, heading_noise=0.02)  # fmt: skip
+    return Estimated(controller=ctrl, imu=imu, estimator=MahonyFilter(), ts=0.01)
+
+
+def _controller(sc: FullVehicleScenario):
     base = PositionController()
     if not sc.adaptive:
         return base
@@ -195,7 +221,16 @@ def run_full_vehicle(
         reference=reference,
         command=CommandPath(delay_samples=1),
         measurement=Measurement(noise_std=tuple(NOISE_STD) if sc.noise else 0.0),
-        events=(MotorLoss(time=sc.t_loss, motor=sc.motor, fraction=sc.loss),),
+        events=(MotorLoss(time=sc.t_loss, motor=sc.motor, fraction=sc.loss),)
+        + (
+            (
+                PayloadAttach(
+                    time=sc.t_loss, mass=sc.payload_mass, offset=(sc.payload_offset, 0.0, 0.0)
+                ),
+            )
+            if sc.payload_mass > 0
+            else ()
+        ),  # fmt: skip
     )
     cfg = SimConfig(t_end=sc.t_end, plant_rate=sc.plant_rate, log_every=log_every)
     res = _ground_contact(simulate(loop, cfg, seed=sc.seed if sc.noise else None))
