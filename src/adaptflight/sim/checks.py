@@ -36,7 +36,8 @@ def _arrays(tree):
 def _same(a, b) -> bool:
     la, lb = list(_arrays(a)), list(_arrays(b))
     return len(la) == len(lb) and all(
-        x.shape == y.shape and np.array_equal(x, y) for x, y in zip(la, lb, strict=True)
+        x.shape == y.shape and np.array_equal(x, y, equal_nan=x.dtype.kind in "fc")
+        for x, y in zip(la, lb, strict=True)
     )
 
 
