@@ -25,6 +25,12 @@ __all__ = [
 ]
 
 
+def _motor(m) -> int:
+    if not (isinstance(m, int) and not isinstance(m, bool) and m >= 1):
+        raise ParameterError(describe("motor", "an integer >= 1 (1-based rotor number)", m))
+    return m
+
+
 def _time(t) -> float:
     if not (isinstance(t, int | float) and math.isfinite(t) and t >= 0):
         raise ParameterError(describe("time", "a finite number >= 0 (s)", t))
@@ -76,12 +82,7 @@ class MotorLoss:
 
     def __post_init__(self):
         _time(self.time)
-        if not (
-            isinstance(self.motor, int) and not isinstance(self.motor, bool) and self.motor >= 1
-        ):
-            raise ParameterError(
-                describe("motor", "an integer >= 1 (1-based rotor number)", self.motor)
-            )
+        _motor(self.motor)
         f = np.asarray(self.fraction, float)
         if not np.all((f >= 0) & (f <= 1)):
             raise ParameterError(describe("fraction", "in [0, 1]", self.fraction))
@@ -98,12 +99,7 @@ class MotorStuck:
 
     def __post_init__(self):
         _time(self.time)
-        if not (
-            isinstance(self.motor, int) and not isinstance(self.motor, bool) and self.motor >= 1
-        ):
-            raise ParameterError(
-                describe("motor", "an integer >= 1 (1-based rotor number)", self.motor)
-            )
+        _motor(self.motor)
         if self.speed is not None:
             v = np.asarray(self.speed, float)
             if not (np.all(np.isfinite(v)) and np.all(v >= 0)):

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from adaptflight.controllers.baseline._axes import EZ, vec3
 from adaptflight.controllers.baseline._filters import alpha_lowpass
 from adaptflight.controllers.baseline.position import PositionLoops
 from adaptflight.errors import ParameterError, describe
@@ -44,15 +45,6 @@ __all__ = [
     "ArduCopter",
     "sqrt_controller",
 ]
-
-_EZ = np.array([0.0, 0.0, 1.0])
-
-
-def _vec3(name: str, v, lo: float = 0.0) -> tuple[float, float, float]:
-    a = np.asarray(v, float).reshape(-1)
-    if a.shape != (3,) or not np.all(np.isfinite(a)) or np.any(a < lo):
-        raise ParameterError(describe(name, f"3 finite values >= {lo:g} (roll, pitch, yaw)", v))
-    return tuple(float(x) for x in a)  # type: ignore[return-value]
 
 
 def sqrt_controller(error, p, second_ord_lim, dt: float) -> np.ndarray:
@@ -126,7 +118,7 @@ class APRatePID:
 
     def __post_init__(self):
         for name in ("p", "i", "d", "ff", "imax", "flt_t", "flt_e", "flt_d", "smax"):
-            object.__setattr__(self, name, _vec3(name, getattr(self, name)))
+            object.__setattr__(self, name, vec3(name, getattr(self, name)))
         if not (isinstance(self.rate, int) and 1 <= self.rate <= 100_000):
             raise ParameterError(describe("rate", "an integer in [1, 100000] Hz", self.rate))
         for name in ("flt_t", "flt_e", "flt_d"):
@@ -230,7 +222,7 @@ class APAttitudeControl:
 
     def __post_init__(self):
         for name in ("p", "accel_max", "rate_max"):
-            object.__setattr__(self, name, _vec3(name, getattr(self, name)))
+            object.__setattr__(self, name, vec3(name, getattr(self, name)))
         if not (isinstance(self.rate, int) and self.rate >= 1):
             raise ParameterError(describe("rate", "an integer >= 1 Hz", self.rate))
 
@@ -246,7 +238,7 @@ class APAttitudeControl:
     def attitude_error(self, q: np.ndarray, qt: np.ndarray) -> np.ndarray:
         """``thrust_heading_rotation_angles``: the tilt error of the thrust vector (x, y) and the
         remaining heading error (z), rad, body frame, shape (n_runs, 3)."""
-        ez = np.broadcast_to(_EZ, q[:, 1:].shape)
+        ez = np.broadcast_to(EZ, q[:, 1:].shape)
         b = quat_rotate(q, ez)
         tgt = quat_rotate(qt, ez)
         cross = np.cross(b, tgt)

@@ -30,6 +30,10 @@ from adaptflight.rigid_body import dcm_body_from_earth
 
 __all__ = ["PositionController", "PositionLoops"]
 
+# the module docstring's gains [A]
+_K_POS = (0.3, 0.3, 2.0)
+_VELOCITY = (PIDGains(k_p=0.6, k_i=0.05), PIDGains(k_p=0.6, k_i=0.05), PIDGains(k_p=4.0, k_i=1.0))
+
 
 @dataclass(frozen=True, kw_only=True)
 class PositionLoops:
@@ -45,12 +49,8 @@ class PositionLoops:
 
     mass: float = 1.5
     g: float = 9.81
-    k_pos: tuple[float, float, float] = (0.3, 0.3, 2.0)
-    velocity: tuple[PIDGains, PIDGains, PIDGains] = (
-        PIDGains(k_p=0.6, k_i=0.05),
-        PIDGains(k_p=0.6, k_i=0.05),
-        PIDGains(k_p=4.0, k_i=1.0),
-    )
+    k_pos: tuple[float, float, float] = _K_POS
+    velocity: tuple[PIDGains, PIDGains, PIDGains] = _VELOCITY
     tilt_max: float = 0.35
     ts: float = 0.01
 
@@ -105,12 +105,8 @@ class PositionController:
 
     mass: float = 1.5
     g: float = 9.81
-    k_pos: tuple[float, float, float] = (0.3, 0.3, 2.0)
-    velocity: tuple[PIDGains, PIDGains, PIDGains] = (
-        PIDGains(k_p=0.6, k_i=0.05),
-        PIDGains(k_p=0.6, k_i=0.05),
-        PIDGains(k_p=4.0, k_i=1.0),
-    )
+    k_pos: tuple[float, float, float] = _K_POS
+    velocity: tuple[PIDGains, PIDGains, PIDGains] = _VELOCITY
     tilt_max: float = 0.35
     attitude: AttitudeCascade3 = AttitudeCascade3(angle_index=(6, 7, 8), rate_index=(9, 10, 11))
     ts: float = 0.01

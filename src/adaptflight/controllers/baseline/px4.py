@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from adaptflight.controllers.baseline._axes import EZ, vec3
 from adaptflight.controllers.baseline._filters import Butterworth2, alpha_lowpass
 from adaptflight.controllers.baseline.position import PositionLoops
 from adaptflight.errors import ParameterError, describe
@@ -44,14 +45,6 @@ __all__ = [
 ]
 
 _FLT_EPSILON = 1.1920929e-07
-_EZ = np.array([0.0, 0.0, 1.0])
-
-
-def _vec3(name: str, v, lo: float = 0.0) -> tuple[float, float, float]:
-    a = np.asarray(v, float).reshape(-1)
-    if a.shape != (3,) or not np.all(np.isfinite(a)) or np.any(a < lo):
-        raise ParameterError(describe(name, f"3 finite values >= {lo:g} (roll, pitch, yaw)", v))
-    return tuple(float(x) for x in a)  # type: ignore[return-value]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -99,8 +92,8 @@ class PX4RateControl:
 
     def __post_init__(self):
         for name in ("p", "i", "d", "ff", "int_lim"):
-            object.__setattr__(self, name, _vec3(name, getattr(self, name)))
-        object.__setattr__(self, "k", _vec3("k", self.k, lo=1e-6))
+            object.__setattr__(self, name, vec3(name, getattr(self, name)))
+        object.__setattr__(self, "k", vec3("k", self.k, lo=1e-6))
         if not (isinstance(self.rate, int) and 1 <= self.rate <= 100_000):
             raise ParameterError(describe("rate", "an integer in [1, 100000] Hz", self.rate))
         for name in ("gyro_cutoff", "dgyro_cutoff", "yaw_torque_cutoff"):
@@ -182,8 +175,8 @@ class PX4AttitudeControl:
     rate_max: tuple[float, float, float] = tuple(math.radians(v) for v in (220.0, 220.0, 200.0))
 
     def __post_init__(self):
-        object.__setattr__(self, "p", _vec3("p", self.p))
-        object.__setattr__(self, "rate_max", _vec3("rate_max", self.rate_max, lo=1e-9))
+        object.__setattr__(self, "p", vec3("p", self.p))
+        object.__setattr__(self, "rate_max", vec3("rate_max", self.rate_max, lo=1e-9))
         if not (isinstance(self.yaw_weight, int | float) and 0 <= self.yaw_weight <= 1):
             raise ParameterError(describe("yaw_weight", "in [0, 1]", self.yaw_weight))
 
@@ -197,8 +190,8 @@ class PX4AttitudeControl:
 
     def rate_setpoint(self, q: np.ndarray, qd: np.ndarray, yawspeed_sp=0.0) -> np.ndarray:
         """Rate setpoint (n_runs, 3), rad/s, of attitude ``q`` and setpoint ``qd`` (n_runs, 4)."""
-        e_z = quat_rotate(q, np.broadcast_to(_EZ, q[:, 1:].shape))
-        e_z_d = quat_rotate(qd, np.broadcast_to(_EZ, q[:, 1:].shape))
+        e_z = quat_rotate(q, np.broadcast_to(EZ, q[:, 1:].shape))
+        e_z_d = quat_rotate(qd, np.broadcast_to(EZ, q[:, 1:].shape))
         qd_red = quat_from_two_vectors(e_z, e_z_d)
         corner = (np.abs(qd_red[:, 1]) > 1 - 1e-5) | (np.abs(qd_red[:, 2]) > 1 - 1e-5)
         qd_red = np.where(corner[:, None], qd, quat_mul(qd_red, q))
@@ -212,7 +205,7 @@ class PX4AttitudeControl:
         )
         qe = quat_canonical(quat_mul(quat_conj(q), qd))
         rate_sp = 2.0 * qe[:, 1:] * self.gains
-        rate_sp = rate_sp + quat_rotate(quat_conj(q), np.broadcast_to(_EZ, rate_sp.shape)) * (
+        rate_sp = rate_sp + quat_rotate(quat_conj(q), np.broadcast_to(EZ, rate_sp.shape)) * (
             np.asarray(yawspeed_sp, float).reshape(-1, 1)
         )
         lim = np.asarray(self.rate_max)
