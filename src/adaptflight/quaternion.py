@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = [
+    "cross3",
     "quat_axis_angle",
     "quat_canonical",
     "quat_conj",
@@ -38,8 +39,8 @@ def quat_from_euler(phi, theta, psi) -> np.ndarray:
 
 def quat_mul(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     """Hamilton product ``p q``."""
-    pw, px, py, pz = np.moveaxis(p, -1, 0)
-    qw, qx, qy, qz = np.moveaxis(q, -1, 0)
+    pw, px, py, pz = p[..., 0], p[..., 1], p[..., 2], p[..., 3]
+    qw, qx, qy, qz = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
     return np.stack(
         [
             pw * qw - px * qx - py * qy - pz * qz,
@@ -61,17 +62,25 @@ def quat_canonical(q: np.ndarray) -> np.ndarray:
     return np.where(q[..., :1] < 0, -q, q)
 
 
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a x b`` over the last axis (3-vectors, batched)."""
+    # np.cross costs ~20 us of dispatch per call on small batches; this is the same arithmetic
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def quat_rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """``q v q^*`` for vectors ``v`` (n_runs, 3)."""
     w, u = q[..., :1], q[..., 1:]
-    t = 2.0 * np.cross(u, v)
-    return v + w * t + np.cross(u, t)
+    t = 2.0 * cross3(u, v)
+    return v + w * t + cross3(u, t)
 
 
 def quat_from_two_vectors(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
     """The shortest rotation taking unit vector ``src`` to unit ``dst`` (PX4's
     ``Quaternion(src, dst)``; the antiparallel case picks an axis orthogonal to ``src``)."""
-    cr = np.cross(src, dst)
+    cr = cross3(src, dst)
     dt = np.sum(src * dst, axis=-1, keepdims=True)
     q = np.concatenate([dt + np.sqrt(dt * dt + np.sum(cr * cr, axis=-1, keepdims=True)), cr], -1)
     anti = (np.linalg.norm(cr, axis=-1) < 1e-5) & (dt[..., 0] < 0)

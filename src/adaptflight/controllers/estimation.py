@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from adaptflight.errors import ParameterError, describe
-from adaptflight.quaternion import quat_conj, quat_from_euler, quat_mul, quat_rotate
+from adaptflight.quaternion import cross3, quat_conj, quat_from_euler, quat_mul, quat_rotate
 from adaptflight.rigid_body import dcm_body_from_earth
 
 __all__ = ["Estimated", "IMUModel", "MahonyFilter", "quat_to_euler"]
@@ -137,7 +137,7 @@ class Estimated:
         T = dcm_body_from_earth(ang[:, 0], ang[:, 1], ang[:, 2])
         g_b = self.g * T[:, :, 2]
         v_last = vel if state["v_last"] is None else state["v_last"]
-        f = (vel - v_last) / dt + np.cross(w, vel) - g_b
+        f = (vel - v_last) / dt + cross3(w, vel) - g_b
         bg = state["bg"] + imu.gyro_bias_walk * math.sqrt(dt) * z[:, 6:9]
         ba = state["ba"] + imu.accel_bias_walk * math.sqrt(dt) * z[:, 9:12]
         gyro = w + bg + imu.gyro_noise * z[:, :3]
@@ -145,7 +145,7 @@ class Estimated:
         q = quat_from_euler(ang[:, 0], ang[:, 1], ang[:, 2]) if state["q"] is None else state["q"]
         a_hat = acc / np.maximum(np.linalg.norm(acc, axis=1, keepdims=True), 1e-9)
         v_hat = quat_rotate(quat_conj(q), np.broadcast_to([0.0, 0.0, -1.0], (n, 3)))
-        e = np.cross(a_hat, v_hat)
+        e = cross3(a_hat, v_hat)
         if imu.heading_noise is not None and est.k_p > 0:
             psi_m = ang[:, 2] + imu.heading_noise * z[:, 12]
             psi_hat = quat_to_euler(q)[:, 2]

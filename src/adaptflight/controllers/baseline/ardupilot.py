@@ -30,6 +30,7 @@ from adaptflight.controllers.baseline.position import PositionLoops
 from adaptflight.errors import ParameterError, describe
 from adaptflight.plants.quadrotor.geometry import RotorGeometry
 from adaptflight.quaternion import (
+    cross3,
     quat_axis_angle,
     quat_conj,
     quat_from_axis_angle,
@@ -241,7 +242,7 @@ class APAttitudeControl:
         ez = np.broadcast_to(EZ, q[:, 1:].shape)
         b = quat_rotate(q, ez)
         tgt = quat_rotate(qt, ez)
-        cross = np.cross(b, tgt)
+        cross = cross3(b, tgt)
         ang = np.arccos(np.clip(np.sum(b * tgt, axis=1), -1.0, 1.0))
         ln = np.linalg.norm(cross, axis=1)
         ok = (ln > 0) & (ang > 0)
