@@ -162,7 +162,7 @@ def bench_engine():
     )
     code = (
         "import time, resource, numpy as np\n"
-        "from benchmarks.run import batch_10k\n"
+        "from benchmarks.bench_engine import batch_10k\n"
         "t = time.perf_counter(); n_ok = batch_10k(); dt = time.perf_counter() - t\n"
         "rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024\n"
         "print(f'{dt:.3f} {rss:.0f} {n_ok}')\n"
@@ -178,7 +178,7 @@ def bench_engine():
     )
     code6 = (
         "import time\n"
-        "from benchmarks.run import batch_6dof\n"
+        "from benchmarks.bench_engine import batch_6dof\n"
         "t = time.perf_counter(); batch_6dof(); print(time.perf_counter() - t)\n"
     )
     dt6 = float(
