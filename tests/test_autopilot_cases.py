@@ -219,3 +219,23 @@ def test_cli_exports_an_autopilot_augmentation(tmp_path):
     assert any(f.endswith("px4_motorloss_l1.c") for f in doc["files"])
     r = RUNNER.invoke(app, ["export", "px4-motorloss-baseline", "--out", str(tmp_path / "b")])
     assert r.exit_code == 2 and "baseline alone" in r.output
+
+
+def test_cli_points_a_case_at_the_users_files(tmp_path):
+    # the user's own parameter file (a copy with a different rate P) and vehicle file, by --set
+    from adaptflight.scenarios.autopilot import params_file
+
+    par = tmp_path / "mine.param"
+    par.write_text(
+        params_file("ardupilot").read_text().replace("ATC_RAT_RLL_P,0.135", "ATC_RAT_RLL_P,0.2")
+    )
+    r = RUNNER.invoke(app, ["run", "ardupilot-motorloss-baseline", "--set",
+                            f"scenario.params_file={par}", "--set", "scenario.vehicle=x500",
+                            "--set", "scenario.t_end=5.0", "--json"])  # fmt: skip
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.output)["status"] == "ok"
+    bad = tmp_path / "bad.param"
+    bad.write_text(par.read_text().replace("ATC_RAT_RLL_P,0.2", "ATC_RAT_RLL_P,9"))
+    r = RUNNER.invoke(app, ["run", "ardupilot-motorloss-baseline", "--set",
+                            f"scenario.params_file={bad}"])  # fmt: skip
+    assert r.exit_code == 2 and "ATC_RAT_RLL_P must be in" in r.output and str(bad) in r.output

@@ -91,8 +91,8 @@ def test_a_stopped_motor_is_survivable_on_a_hex_not_on_a_quad(tmp_path):
     veh, hex_par, quad_par = _hex_files(tmp_path, airmode=1)
     common = dict(autopilot="px4", fault="motor_stop", t_fault=4.0, t_end=9.0, altitude=3.0,
                   failure_detection=0.05)  # fmt: skip
-    hexa = run_autopilot(AutopilotScenario(vehicle=veh, params=hex_par, **common))
-    quad = run_autopilot(AutopilotScenario(params=quad_par, **common))
+    hexa = run_autopilot(AutopilotScenario(vehicle=veh, params_file=hex_par, **common))
+    quad = run_autopilot(AutopilotScenario(params_file=quad_par, **common))
     assert hexa.result.status[0] == "ok" and hexa.metrics["max_tilt_error_deg"] < 5.0
     assert quad.result.status[0] == "crashed"
     # the quad's yaw runs away before it falls: it spins (> 90 deg of yaw error)

@@ -76,7 +76,7 @@ class AutopilotScenario:
     fault : {"motor_loss", "payload", "none"}
     vehicle : str
         A shipped vehicle (``x500``, ``thesis``) or a vehicle TOML path.
-    params : str, optional
+    params_file : str, optional
         Autopilot parameter file (``.params``, ``.ulg``, ``.param``); default the shipped one.
     motor, loss : int, float
         Failing motor (1-based) and the thrust fraction it loses.
@@ -120,7 +120,7 @@ class AutopilotScenario:
     scheme: str = "baseline"
     fault: str = "motor_loss"
     vehicle: str = "x500"
-    params: str | None = None
+    params_file: str | None = None
     motor: int = 1
     loss: float = 0.3
     payload_mass: float = 0.5
@@ -198,8 +198,8 @@ class AutopilotScenario:
 
     @property
     def params_path(self) -> str:
-        if self.params is not None:
-            return self.params
+        if self.params_file is not None:
+            return self.params_file
         ref = resources.files("adaptflight").joinpath(
             f"data/params/{_SHIPPED_PARAMS[self.autopilot]}"
         )
@@ -482,7 +482,10 @@ def replay_log(log_path, design: dict, rate: int | None = None) -> dict:
 
     log = read_rate_log(log_path, rate)
     sc = AutopilotScenario(
-        autopilot="px4", scheme=design["scheme"], vehicle=design["vehicle"], params=str(log_path)
+        autopilot="px4",
+        scheme=design["scheme"],
+        vehicle=design["vehicle"],
+        params_file=str(log_path),
     )
     over = dict(design["design"])
     # a log is often recorded far below the loop rate: sub-step the law until it is stable as
