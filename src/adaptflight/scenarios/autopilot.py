@@ -198,12 +198,10 @@ class AutopilotScenario:
 
     @property
     def params_path(self) -> str:
-        if self.params_file is not None:
-            return self.params_file
-        ref = resources.files("adaptflight").joinpath(
-            f"data/params/{_SHIPPED_PARAMS[self.autopilot]}"
+        """The parameter file: ``params_file`` or the shipped one of the autopilot."""
+        return (
+            self.params_file if self.params_file is not None else str(params_file(self.autopilot))
         )
-        return str(ref)
 
     @cached_property
     def baseline_parts(self):
@@ -424,10 +422,15 @@ def run_autopilot_batch(sc: AutopilotScenario, vehicles: dict, n_runs: int) -> d
     ``y``, ``attitude_ref`` and ``u`` every :data:`BATCH_LOG_EVERY` ticks, so memory stays
     bounded; metrics are computed on that grid. Returns ``{metric: (n_runs,), "status": ...}``;
     a failed run has NaN metrics and its status (it never aborts the batch)."""
+    return _run_batch(sc, autopilot_loop(sc, **vehicles), n_runs)
+
+
+def _run_batch(sc: AutopilotScenario, loop: Loop, n_runs: int) -> dict:
+    """Simulate ``loop`` (``n_runs`` runs at ``sc``'s rates) with the bounded logs of
+    :data:`BATCH_LOG_EVERY` and return every run's metrics and status."""
     from adaptflight.scenarios.full_vehicle import _ground_contact
 
     every = max(1, min(BATCH_LOG_EVERY, sc.rate // 100))
-    loop = autopilot_loop(sc, **vehicles)
     cfg = sim_config(sc, log_every=every, log=("y", "attitude_ref", "u"))
     res = _ground_contact(simulate(loop, cfg, n_runs=n_runs))
     rows = [autopilot_metrics(sc, res, i) for i in range(n_runs)]
@@ -541,8 +544,6 @@ def run_family_batch(sc: AutopilotScenario, family: str, intensities, vehicles: 
     """Runs of ``sc`` with the disturbance ``family`` at ``intensities`` (one run each; with
     ``vehicles``, per-run vehicle parameters of the same length). The family replaces the
     scenario's fault and wind. Returns the metrics dict of :func:`run_autopilot_batch`."""
-    from adaptflight.scenarios.full_vehicle import _ground_contact
-
     one_of("family", family, tuple(FAMILIES))
     x = np.asarray(intensities, float)
     n = x.size
@@ -563,13 +564,8 @@ def run_family_batch(sc: AutopilotScenario, family: str, intensities, vehicles: 
             loop = replace(loop, events=ev)
         else:  # delay
             loop = replace(loop, command=replace(loop.command, extra_delay_samples=x.astype(int)))
-    every = max(1, min(BATCH_LOG_EVERY, sc.rate // 100))
-    cfg = sim_config(sc, log_every=every, log=("y", "attitude_ref", "u"))
-    res = _ground_contact(simulate(loop, cfg, n_runs=n))
-    rows = [autopilot_metrics(base.with_(fault=sc.fault), res, i) for i in range(n)]
-    out = {k: np.array([r[k] for r in rows]) for k in AUTOPILOT_METRIC_KEYS}
-    out["status"] = np.asarray(res.status, dtype=str)
-    return out
+    # the metrics read only t_fault and the altitude, which the family does not change
+    return _run_batch(sc, loop, n)
 
 
 def autopilot_boundary(
