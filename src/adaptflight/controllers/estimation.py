@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from adaptflight._random import run_streams
 from adaptflight.errors import ParameterError, describe
 from adaptflight.quaternion import cross3, quat_conj, quat_from_euler, quat_mul, quat_rotate
 from adaptflight.rigid_body import dcm_body_from_earth
@@ -116,9 +117,7 @@ class Estimated:
         return self.controller.n_outputs
 
     def init(self, n_runs: int) -> dict:
-        root = np.random.SeedSequence(self.imu.seed)
-        gens = [np.random.default_rng(np.random.SeedSequence(root.entropy, spawn_key=(i,)))
-                for i in range(n_runs)]  # fmt: skip
+        gens = run_streams(self.imu.seed, range(n_runs))
         return {
             "inner": self.controller.init(n_runs), "q": None, "int": np.zeros((n_runs, 3)),
             "bg": np.zeros((n_runs, 3)), "ba": np.zeros((n_runs, 3)), "v_last": None,

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from adaptflight._random import run_streams
 from adaptflight.errors import ParameterError, describe
 
 __all__ = [
@@ -207,9 +208,7 @@ class DrydenTurbulence:
         return dryden_scales(self.altitude, self.w20)
 
     def init(self, n_runs: int, ts: float) -> dict:
-        root = np.random.SeedSequence(self.seed)
-        gens = [np.random.default_rng(np.random.SeedSequence(root.entropy, spawn_key=(i,)))
-                for i in range(n_runs)]  # fmt: skip
+        gens = run_streams(self.seed, range(n_runs))
         filt = _filters(self.scales, self.mean_speed, ts)
         return {
             "x": [np.zeros((n_runs, f[0].shape[0])) for f in filt],

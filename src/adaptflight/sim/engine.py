@@ -21,6 +21,7 @@ from importlib.metadata import version
 
 import numpy as np
 
+from adaptflight._random import run_streams
 from adaptflight._threads import with_limited_blas
 from adaptflight.errors import DimensionError, ParameterError, ResourceLimitError, describe
 from adaptflight.lti.discrete import DelayLine, saturate
@@ -111,15 +112,6 @@ def check_memory(n_bytes: float, what: str) -> None:
         )
 
 
-def _streams(seed, run_ids) -> list[np.random.Generator]:
-    """Per-run generators: stream ``i`` is child ``i`` of ``SeedSequence(seed)``."""
-    root = np.random.SeedSequence(seed)
-    return [
-        np.random.default_rng(np.random.SeedSequence(root.entropy, spawn_key=(int(i),)))
-        for i in run_ids
-    ]
-
-
 @with_limited_blas
 def simulate(
     loop: Loop,
@@ -199,7 +191,7 @@ def simulate(
     noisy = bool(np.any(std > 0))
     if noisy and seed is None:
         seed = int(np.random.SeedSequence().entropy % (2**63))
-    gens = _streams(seed, run_ids) if noisy else []
+    gens = run_streams(seed, run_ids) if noisy else []
     noise = None
 
     status = np.full(n_runs, STATUS_OK, dtype=object)
