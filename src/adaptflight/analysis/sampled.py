@@ -194,17 +194,23 @@ def regressor_peaks(controller, result, run: int = 0) -> list[dict]:
     return [out]
 
 
-def check_design(controller, peaks: list[dict] | None = None) -> DesignCheck:
-    """Sampled-law stability of every constant-regressor channel of ``controller`` (an
-    ``Augmented``, an ``AxisWise`` or an adaptive part) at its own ``ts``; with ``peaks``
-    (:func:`regressor_peaks` of a run) also of the signal-dependent channels of the L1 schemes
-    at the run's largest regressor values."""
+def _adaptive_parts(controller) -> list:
+    """The adaptive parts of ``controller`` (an ``Allocated`` around an ``Augmented``, an
+    ``Augmented``, an ``AxisWise`` or a single part)."""
     from adaptflight.controllers import Allocated, Augmented, AxisWise
 
     if isinstance(controller, Allocated):  # an autopilot's allocation around the augmentation
         controller = controller.controller
     part = controller.adaptive if isinstance(controller, Augmented) else controller
-    parts = list(part.parts) if isinstance(part, AxisWise) else [part]
+    return list(part.parts) if isinstance(part, AxisWise) else [part]
+
+
+def check_design(controller, peaks: list[dict] | None = None) -> DesignCheck:
+    """Sampled-law stability of every constant-regressor channel of ``controller`` (an
+    ``Augmented``, an ``AxisWise`` or an adaptive part) at its own ``ts``; with ``peaks``
+    (:func:`regressor_peaks` of a run) also of the signal-dependent channels of the L1 schemes
+    at the run's largest regressor values."""
+    parts = _adaptive_parts(controller)
     out = []
     for i, p in enumerate(parts):
         label = f"{type(p).__name__}" + (f"[axis {i}]" if len(parts) > 1 else "")
@@ -232,12 +238,7 @@ def sampled_radius(controller) -> float:
     """The largest per-tick spectral radius over the constant-regressor channels (no bisection:
     the cheap form of :func:`check_design` for tuning constraints; < 1 is stable). ``0`` when
     there is no such channel."""
-    from adaptflight.controllers import Allocated, Augmented, AxisWise
-
-    if isinstance(controller, Allocated):  # an autopilot's allocation around the augmentation
-        controller = controller.controller
-    part = controller.adaptive if isinstance(controller, Augmented) else controller
-    parts = list(part.parts) if isinstance(part, AxisWise) else [part]
+    parts = _adaptive_parts(controller)
     rho = 0.0
     for p in parts:
         imp = getattr(p, "law_integrator", "euler") == "implicit"

@@ -145,9 +145,10 @@ class Estimated:
         a_hat = acc / np.maximum(np.linalg.norm(acc, axis=1, keepdims=True), 1e-9)
         v_hat = quat_rotate(quat_conj(q), np.broadcast_to([0.0, 0.0, -1.0], (n, 3)))
         e = cross3(a_hat, v_hat)
+        euler_hat = quat_to_euler(q)
         if imu.heading_noise is not None and est.k_p > 0:
             psi_m = ang[:, 2] + imu.heading_noise * z[:, 12]
-            psi_hat = quat_to_euler(q)[:, 2]
+            psi_hat = euler_hat[:, 2]
             dpsi = np.angle(np.exp(1j * (psi_m - psi_hat)))
             ez_b = quat_rotate(quat_conj(q), np.broadcast_to([0.0, 0.0, 1.0], (n, 3)))
             e = e + (est.k_heading / est.k_p) * dpsi[:, None] * ez_b
@@ -158,7 +159,7 @@ class Estimated:
         q_new = quat_mul(q, dq)
         q_new /= np.linalg.norm(q_new, axis=1, keepdims=True)
         y_est = y.copy()
-        y_est[:, 6:9] = quat_to_euler(q)
+        y_est[:, 6:9] = euler_hat
         y_est[:, 9:12] = gyro + est.k_i * integ  # the bias estimate is -k_i int e
         inner, u, ex = self.controller.step(state["inner"], t, r, y_est)
         new = {**state, "inner": inner, "q": q_new, "int": integ, "bg": bg, "ba": ba,

@@ -38,6 +38,7 @@ from adaptflight.quaternion import (
     quat_mul,
     quat_rotate,
 )
+from adaptflight.validate import integer
 
 __all__ = [
     "APAttitudeControl",
@@ -120,8 +121,7 @@ class APRatePID:
     def __post_init__(self):
         for name in ("p", "i", "d", "ff", "imax", "flt_t", "flt_e", "flt_d", "smax"):
             object.__setattr__(self, name, vec3(name, getattr(self, name)))
-        if not (isinstance(self.rate, int) and 1 <= self.rate <= 100_000):
-            raise ParameterError(describe("rate", "an integer in [1, 100000] Hz", self.rate))
+        integer("rate", self.rate, lo=1, hi=100_000)
         for name in ("flt_t", "flt_e", "flt_d"):
             if max(getattr(self, name)) >= self.rate / 2:
                 raise ParameterError(
@@ -224,8 +224,7 @@ class APAttitudeControl:
     def __post_init__(self):
         for name in ("p", "accel_max", "rate_max"):
             object.__setattr__(self, name, vec3(name, getattr(self, name)))
-        if not (isinstance(self.rate, int) and self.rate >= 1):
-            raise ParameterError(describe("rate", "an integer >= 1 Hz", self.rate))
+        integer("rate", self.rate, lo=1, hi=100_000)
 
     @property
     def sqrt_accel(self) -> np.ndarray:

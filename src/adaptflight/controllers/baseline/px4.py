@@ -36,6 +36,7 @@ from adaptflight.quaternion import (
     quat_mul,
     quat_rotate,
 )
+from adaptflight.validate import integer
 
 __all__ = [
     "PX4Allocator",
@@ -94,8 +95,7 @@ class PX4RateControl:
         for name in ("p", "i", "d", "ff", "int_lim"):
             object.__setattr__(self, name, vec3(name, getattr(self, name)))
         object.__setattr__(self, "k", vec3("k", self.k, lo=1e-6))
-        if not (isinstance(self.rate, int) and 1 <= self.rate <= 100_000):
-            raise ParameterError(describe("rate", "an integer in [1, 100000] Hz", self.rate))
+        integer("rate", self.rate, lo=1, hi=100_000)
         for name in ("gyro_cutoff", "dgyro_cutoff", "yaw_torque_cutoff"):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and 0 <= v < self.rate / 2):
@@ -269,7 +269,13 @@ class PX4Allocator:
             raise ParameterError(describe("airmode", "0, 1 or 2 (MC_AIRMODE)", self.airmode))
         if not all(isinstance(i, int) and 1 <= i <= n for i in self.failed):
             raise ParameterError(describe("failed", f"motor numbers in 1..{n}", self.failed))
-        E = self.effectiveness.copy()
+        ct = np.asarray(self.ct)
+        km = np.asarray(self.km) * self.rotors.spin
+        xy = self.rotors.xy
+        # p x (0, 0, -1) = (-p_y, p_x, 0); -ct km a = (0, 0, ct km)
+        E0 = np.stack([-ct * xy[:, 1], ct * xy[:, 0], ct * km, 0 * ct, 0 * ct, -ct], axis=0)
+        object.__setattr__(self, "_E", E0)
+        E = E0.copy()
         E[:, [i - 1 for i in self.failed]] = 0.0
         mix = np.linalg.pinv(E)
         scale = np.ones(6)
@@ -296,11 +302,7 @@ class PX4Allocator:
     @property
     def effectiveness(self) -> np.ndarray:
         """``E``, shape (6, n_rotors): rows torque x, y, z (N m), thrust x, y, z (N)."""
-        ct = np.asarray(self.ct)
-        km = np.asarray(self.km) * self.rotors.spin
-        xy = self.rotors.xy
-        # p x (0, 0, -1) = (-p_y, p_x, 0); -ct km a = (0, 0, ct km)
-        return np.stack([-ct * xy[:, 1], ct * xy[:, 0], ct * km, 0 * ct, 0 * ct, -ct], axis=0)
+        return self._E.copy()
 
     @property
     def mix(self) -> np.ndarray:
@@ -330,7 +332,7 @@ class PX4Allocator:
         c[:, 5] = -v[:, 0]
         act = px4_allocate(c, self._mix, self.airmode)
         act = np.clip(act, 0.0, 1.0)
-        allocated = (act @ self.effectiveness.T) * self._scale
+        allocated = (act @ self._E.T) * self._scale
         un = c[:, :3] - allocated[:, :3]
         sat = np.sum(un * un, axis=1) >= 1e-6
         flags = np.concatenate(
