@@ -276,11 +276,18 @@ def _other_cases() -> dict[str, Case]:
 
 
 _AP_TEXT = {"px4": "PX4", "ardupilot": "ArduPilot"}
+#: case kind -> (the scenario's fields, description)
 _FAULT_TEXT = {
-    "motorloss": ("motor_loss", "30 % thrust loss of motor 1 at 4 s"),
-    "payload": ("payload", "0.5 kg payload 5 cm ahead of the CG at 4 s"),
-    "gust": ("none", "8 m/s 1-cosine gust over 2 s at 4 s, with drag"),
-    "noisy": ("motor_loss", "30 % loss of motor 1 at 4 s, IMU noise + Mahony estimator"),
+    "motorloss": ({"fault": "motor_loss"}, "30 % thrust loss of motor 1 at 4 s"),
+    "payload": ({"fault": "payload"}, "0.5 kg payload 5 cm ahead of the CG at 4 s"),
+    "gust": (
+        {"fault": "none", "wind": "gust", "aero": True},
+        "8 m/s 1-cosine gust over 2 s at 4 s, with drag",
+    ),
+    "noisy": (
+        {"fault": "motor_loss", "sensors": True},
+        "30 % loss of motor 1 at 4 s, IMU noise + Mahony estimator",
+    ),
 }
 
 
@@ -288,18 +295,16 @@ def _autopilot_cases() -> dict[str, Case]:
     """Our cases (not the thesis's): the x500 with its PX4 / ArduPilot parameter files."""
     out = {}
     for ap, ap_text in _AP_TEXT.items():
-        for fid, (fault, text) in _FAULT_TEXT.items():
+        for fid, (fields, text) in _FAULT_TEXT.items():
             for s in AP_SCHEMES:
                 cid = f"{ap}-{fid}-{s}"
                 aug = (
                     "baseline alone" if s == "baseline" else f"+ {s.upper()} at the torque setpoint"
                 )
-                wind = {"wind": "gust", "aero": True} if fid == "gust" else {}
-                wind = {"sensors": True} if fid == "noisy" else wind
                 out[cid] = Case(
                     cid,
                     f"x500, {ap_text} rate/attitude loops from its parameter file: {text}, {aug}",
-                    AutopilotScenario(autopilot=ap, scheme=s, fault=fault, **wind),
+                    AutopilotScenario(autopilot=ap, scheme=s, **fields),
                     source="our case (docs/reproduction.md, autopilot section)",
                 )
     return out
