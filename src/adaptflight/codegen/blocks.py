@@ -98,6 +98,8 @@ def _law(law, N: int, pfx: str, theta: str, psi: str, ePB: str, e: str, n_e: int
     )
 
     name = f"{tag} law"
+    if law.memory is not None:
+        raise ExportError(f"{name}: a memory term ({type(law.memory).__name__}) is not covered")
     if law.gain is not None:
         raise ExportError(f"{name}: a time-varying gain ({type(law.gain).__name__}) is not covered")
     if law.run_gamma is not None:
@@ -329,6 +331,8 @@ def _l1(ctrl, pfx: str) -> Block:
     n = m["n"]
     N = n + 3
     law = m["law"]
+    if law.memory is not None:
+        raise ExportError(f"AugmentedL1.memory ({type(law.memory).__name__}) is not covered")
     ns = int(ctrl.law_substeps)
     implicit = ctrl.law_integrator == "implicit"
     b = Block("AugmentedL1", pfx, n_in=1, n_x=n, n_out=1, n_est=N)

@@ -25,6 +25,7 @@ from adaptflight._lazy import control
 from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.laws import AdaptiveLaw, BallProjection, IntervalProjection
 from adaptflight.laws._validate import positive
+from adaptflight.laws.memory import memory_signals
 from adaptflight.lti import as_ss, lyapunov, spectral_abscissa
 from adaptflight.lti.discrete import DiscreteLTI, zoh_discretize
 
@@ -61,6 +62,14 @@ class L1InputGain:
     omega0, theta0, sigma0 : initial estimates (default centre of Omega, 0, 0).
     ts : float
         Controller period, s.
+    memory : QModification or ConcurrentLearning, optional
+        Memory term of both laws, each fed the plant's data with the other law's estimates held
+        ([A], a block Gauss-Seidel fit of ``x' = A_n x + B (omega u + theta^T x + sigma)``):
+        ``g = A_n x``, held ``h = B (omega_hat u + sigma_hat)`` for ``theta_hat`` (regressor
+        ``x``), ``g = A_n x + B theta_hat^T x`` for ``(omega_hat, sigma_hat)`` (regressor
+        ``[u, 1]``); ``z = x``.
+    theta_gain : CovarianceGain or KalmanGain, optional
+        Time-varying gain of the ``theta_hat`` law (its ``Gamma_2`` is then ``Gamma(0)``).
     """
 
     A_n: object
@@ -80,6 +89,8 @@ class L1InputGain:
     theta0: object = None
     sigma0: float = 0.0
     ts: float = 0.001
+    memory: object = None
+    theta_gain: object = None
 
     def __post_init__(self):
         A = np.atleast_2d(np.asarray(self.A_n, float))
@@ -121,12 +132,15 @@ class L1InputGain:
                 projection=IntervalProjection(
                     low=[lo, -self.sigma_bound], high=[hi, self.sigma_bound], eps=self.eps
                 ),
+                memory=self.memory,
             ),
             AdaptiveLaw(
                 gamma=float(g[1]),
                 projection=BallProjection(
                     radius=self.theta_radius, center=self.theta_center, eps=self.eps
                 ),
+                memory=self.memory,
+                gain=self.theta_gain,
             ),
         )
         filt = DiscreteLTI((Ad, Bd, Cd, Dd), self.ts)
@@ -144,6 +158,7 @@ class L1InputGain:
                 laws=laws,
                 filt=filt,
                 PB=P @ B,
+                Bp=np.linalg.pinv(B),
                 Cd=Cd,
                 BGamT=B.T @ Gam.T,
                 LGamT=Lm.T @ Gam.T,
@@ -196,14 +211,44 @@ class L1InputGain:
             drive = drive - x @ m["LGamT"]
         new = {
             "omega_sigma": lws.step(
-                state["omega_sigma"], self.ts, np.concatenate((u, np.ones_like(u)), axis=1), ePB
+                state["omega_sigma"],
+                self.ts,
+                np.concatenate((u, np.ones_like(u)), axis=1),
+                ePB,
+                e,
+                self._ident(x, (th * x).sum(axis=1, keepdims=True), 0.0, (True, True)),
             ),
-            "theta": lt.step(state["theta"], self.ts, x, ePB),
+            "theta": lt.step(state["theta"], self.ts, x, ePB, e, self._ident(x, 0.0, w * u + sg)),
             "x_hat": state["x_hat"] @ m["Phi"].T + drive,
             "filter": fstate @ Phi_f + eta @ Gam_f,  # exact ZOH of D(s), eta held
         }
         return (
             new,
             u,
-            {"x_hat": state["x_hat"], "e": e, "omega": w, "theta": th, "sigma": sg, "eta": eta},
+            {
+                "x_hat": state["x_hat"],
+                "e": e,
+                "omega": w,
+                "theta": th,
+                "sigma": sg,
+                "eta": eta,
+                **memory_signals(lt, {**new["theta"], "theta": state["theta"]["theta"]}),
+                **{
+                    f"{k}_omega_sigma": v
+                    for k, v in memory_signals(
+                        lws, {**new["omega_sigma"], "theta": state["omega_sigma"]["theta"]}
+                    ).items()
+                },
+            },
         )
+
+    def _ident(self, x, smooth_input, held_input, psi_held=None):
+        """A law's identification data, the other law's part of the input known (``None``
+        without a memory term)."""
+        m = self._m
+        if self.memory is None:
+            return None
+        g = x @ m["A"].T + np.broadcast_to(smooth_input, (x.shape[0], 1)) @ m["B"].T
+        h = np.broadcast_to(held_input, (x.shape[0], 1)) @ m["B"].T
+        ident = {"z": x, "g": g, "h": h, "Bp": m["Bp"], "ts": self.ts, "psi_held": psi_held}
+        return {"ident": ident}

@@ -16,6 +16,7 @@ import numpy as np
 from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.laws import AdaptiveLaw, IntervalProjection
 from adaptflight.laws._validate import gain_matrix, positive
+from adaptflight.laws.memory import memory_signals
 from adaptflight.lti import lyapunov, spectral_abscissa
 from adaptflight.lti.discrete import zoh_discretize
 from adaptflight.validate import as_matrix
@@ -94,6 +95,10 @@ class DirectMRAC:
     hedge : callable, optional
         Actuator model ``f(u)`` (e.g. a saturation) for hedging (Sec. 6.4.1, Eq. (6.75)-(6.78)):
         the reference model gets ``B (f(u) - u)``, hiding the actuator from the adaptation.
+
+    Identification data for a ``memory`` term of ``theta_law`` (Q-modification, concurrent
+    learning; Eq. (6.56) with ``Lambda = I``): ``z = x``, ``g = A_n x``, the held ``h = B f(u)``
+    and ``B^+``.
     """
 
     A_n: object
@@ -111,6 +116,7 @@ class DirectMRAC:
 
     def __post_init__(self):
         object.__setattr__(self, "_m", _model(self.A_n, self.B, self.K_r, self.Q, self.ts, self.L))
+        object.__setattr__(self, "_Bp", np.linalg.pinv(self._m[1]))
         if self.hedge is not None and not callable(self.hedge):
             raise ParameterError(describe("hedge", "None or a callable f(u)", self.hedge))
 
@@ -143,6 +149,10 @@ class DirectMRAC:
         psi = self.psi(x)
         th, kr = state["theta"]["theta"], state["k_r"]["theta"]
         u = -np.einsum("rn,rnm->rm", psi, th) + np.einsum("rj,rjm->rm", r, kr)
+        if self.theta_law.memory is not None:
+            u_act = u if self.hedge is None else np.asarray(self.hedge(u))
+            ident = {"z": x, "g": x @ A.T, "h": u_act @ B.T, "Bp": self._Bp, "ts": self.ts}
+            ctx = {**(ctx or {}), "ident": ident}
         new = {
             "theta": self.theta_law.step(state["theta"], self.ts, psi, ePB, e, ctx),
             "k_r": (
@@ -161,6 +171,7 @@ class DirectMRAC:
                 "e": e,
                 "theta": th.reshape(n_runs, -1),
                 "k_r": kr.reshape(n_runs, -1),
+                **memory_signals(self.theta_law, {**new["theta"], "theta": th}),
             },
         )
 
@@ -197,6 +208,11 @@ class IndirectMRAC:
     ``Lambda_hat`` is diagonal; it must stay invertible, so it is projected onto
     ``[lambda_min, lambda_max]`` (an :class:`~adaptflight.laws.IntervalProjection`, [A]).
 
+    Identification data for a ``memory`` term of ``theta_law``: ``z = x``, ``g = A_n x``, held
+    ``h = B Lambda_hat u`` and ``Lambda_hat^-1 B^+``, i.e. Eq. (6.56) with the current
+    ``Lambda_hat`` in place of the unknown ``Lambda`` ([A]; exact once ``Lambda_hat`` has settled,
+    the gap spec Sec. 6.8 flags for unknown ``Lambda``).
+
     Parameters
     ----------
     A_n, B, K_r : array_like
@@ -232,6 +248,7 @@ class IndirectMRAC:
         if not np.all(g > 0):
             raise ParameterError(describe("gamma_lambda", "> 0", self.gamma_lambda))
         object.__setattr__(self, "_proj", IntervalProjection(low=lo, high=hi, eps=self.eps))
+        object.__setattr__(self, "_Bp", np.linalg.pinv(self._m[1]))
 
     @property
     def P(self) -> np.ndarray:
@@ -268,8 +285,13 @@ class IndirectMRAC:
         g = np.atleast_1d(np.asarray(self.gamma_lambda, float))
         dlam = self._proj.apply(lam[:, None, :], ylam, np.eye(1))[:, 0, :] * g
         lam_new = self._proj.contain((lam + self.ts * dlam)[:, None, :])[:, 0, :]
+        ctx = None
+        if self.theta_law.memory is not None:
+            Bp = self._Bp[None] / lam[:, :, None]  # Lambda_hat^-1 B^+ per run
+            ident = {"z": x, "g": x @ A.T, "h": (lam * u) @ B.T, "Bp": Bp, "ts": self.ts}
+            ctx = {"ident": ident}
         new = {
-            "theta": self.theta_law.step(state["theta"], self.ts, psi, ePB, e),
+            "theta": self.theta_law.step(state["theta"], self.ts, psi, ePB, e, ctx),
             "lambda": lam_new,
             "x_hat": state["x_hat"] @ Phi.T + ((lam * v) @ B.T) @ Gam.T,
         }
@@ -277,7 +299,13 @@ class IndirectMRAC:
         return (
             new,
             u,
-            {"x_hat": state["x_hat"], "e": e, "theta": th.reshape(n_runs, -1), "lambda": lam},
+            {
+                "x_hat": state["x_hat"],
+                "e": e,
+                "theta": th.reshape(n_runs, -1),
+                "lambda": lam,
+                **memory_signals(self.theta_law, {**new["theta"], "theta": th}),
+            },
         )
 
 

@@ -1,5 +1,5 @@
 """The adaptive-control library: projection, the base adaptive law and its options, modifications,
-adaptive gains, estimators, feature maps, observers."""
+adaptive gains, memory terms, estimators, feature maps, observers."""
 
 from adaptflight.laws.adaptive_law import AdaptiveLaw, CovarianceGain, KalmanGain, interval_law
 from adaptflight.laws.derivative_free import DerivativeFreeLaw, pseudo_control_hedge
@@ -10,6 +10,13 @@ from adaptflight.laws.estimators import (
     batch_least_squares,
 )
 from adaptflight.laws.features import ModulationFunction, RBFNetwork, SigmoidNN, rbf_default_width
+from adaptflight.laws.memory import (
+    CentredDifference,
+    ConcurrentLearning,
+    KalmanSmoother,
+    QModification,
+    min_singular_value,
+)
 from adaptflight.laws.modifications import (
     AdaptiveLoopRecovery,
     DeadZone,
@@ -26,6 +33,8 @@ __all__ = [
     "AdaptiveLaw",
     "AdaptiveLoopRecovery",
     "BallProjection",
+    "CentredDifference",
+    "ConcurrentLearning",
     "CovarianceGain",
     "DeadZone",
     "DerivativeEstimator",
@@ -34,16 +43,19 @@ __all__ = [
     "GradientEstimator",
     "IntervalProjection",
     "KalmanGain",
+    "KalmanSmoother",
     "KModification",
     "LuenbergerObserver",
     "MITRule",
     "ModulationFunction",
     "OptimalModification",
+    "QModification",
     "RBFNetwork",
     "RecursiveLeastSquares",
     "SigmaModification",
     "SigmoidNN",
     "batch_least_squares",
+    "min_singular_value",
     "pseudo_control_hedge",
     "rbf_default_width",
     "signal_norm",

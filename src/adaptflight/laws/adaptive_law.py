@@ -5,8 +5,12 @@
     theta' = Proj_Gamma( theta,  mu(|e|) (-psi e^T P B) + sum_i y_i )          P, DZ, RM
     Gamma  = constant, or Gamma(t) from a gain law                              K
 
-Options: ``projection`` (P), ``dead_zone`` (DZ), ``modifications`` (RM, any additive term), and
-``gain`` (K, a time-varying gain such as :class:`~adaptflight.laws.CovarianceGain`). The discrete
+Options: ``projection`` (P), ``dead_zone`` (DZ), ``modifications`` (RM, any additive term),
+``gain`` (K, a time-varying gain such as :class:`~adaptflight.laws.CovarianceGain` or
+:class:`KalmanGain`) and ``memory`` (a term fitted to recorded data of the plant:
+:class:`~adaptflight.laws.QModification` or :class:`~adaptflight.laws.ConcurrentLearning`, with
+the identification data the scheme supplies in ``ctx["ident"]``; see
+:mod:`adaptflight.laws.memory`). The discrete
 step is forward Euler at the controller period followed by the projection's containment, so the
 estimate can never leave its set.
 
@@ -109,8 +113,10 @@ class AdaptiveLaw:
     dead_zone : DeadZone, optional
     modifications : tuple
         Terms with ``term(theta, psi, ePB, ctx) -> (y, scaled)``.
-    gain : CovarianceGain, optional
+    gain : CovarianceGain or KalmanGain, optional
         Time-varying gain law.
+    memory : QModification or ConcurrentLearning, optional
+        Memory term (Sec. 6.2.7 / 6.2.10); needs a scheme that supplies ``ctx["ident"]``.
     run_gamma : array_like (n_runs,) or (n_runs, N), optional
         Per-run positive multiplier of a scalar or diagonal ``gamma`` (a gain sweep run as one
         batch): run ``i`` adapts with ``diag(run_gamma[i]) gamma``. Exact for element-wise
@@ -124,6 +130,7 @@ class AdaptiveLaw:
     modifications: tuple = ()
     gain: object = None
     run_gamma: object = None
+    memory: object = None
 
     def __post_init__(self):
         g = gain_matrix("gamma", self.gamma) if np.ndim(self.gamma) else None
@@ -165,6 +172,19 @@ class AdaptiveLaw:
                     )
                 )
             object.__setattr__(self, "_rg", rg.reshape(rg.shape[0], -1, 1))
+        if self.gain is not None and isinstance(self.projection, IntervalProjection):
+            raise ParameterError(
+                describe("gain", "None with an IntervalProjection (the element-wise projection is "
+                         "defined for a constant diagonal Gamma; use a BallProjection)",
+                         type(self.gain).__name__)
+            )  # fmt: skip
+        if self.memory is not None and not all(
+            hasattr(self.memory, a) for a in ("init", "observe", "term")
+        ):
+            raise ParameterError(
+                describe("memory", "None, QModification(...) or ConcurrentLearning(...)",
+                         self.memory)
+            )  # fmt: skip
         for m in self.modifications:
             if not (hasattr(m, "term") or hasattr(m, "update")):
                 raise ParameterError(
@@ -226,7 +246,22 @@ class AdaptiveLaw:
             st["mods"] = stateful
         if self.gain is not None:
             st["gamma"] = np.broadcast_to(G, (n_runs, N, N)).copy()
+        if self.memory is not None:
+            st["memory"] = self.memory.init(n_runs, N, t0.shape[2])
+            st["memory"]["ts"] = None  # the data period, set by the first observation
         return st
+
+    def gain_batch(self, state: dict) -> np.ndarray:
+        """The adaptation gain in use, per run ``(n_runs, N, N)`` (``run_gamma`` included)."""
+        theta = state["theta"]
+        n_runs, N = theta.shape[:2]
+        if self.gain is not None:
+            G = self.gain.effective(state["gamma"])
+        else:
+            G = np.broadcast_to(self._gamma(N), (n_runs, N, N))
+        if self.run_gamma is not None:
+            G = G * self._rg  # diag(run_gamma) Gamma (Gamma diagonal)
+        return G
 
     def rate(
         self,
@@ -249,6 +284,18 @@ class AdaptiveLaw:
                 raise DimensionError(describe("e", "given with a dead zone", None))
             y = y * self.dead_zone.factor(np.linalg.norm(e, axis=1))[:, None, None]
         direct = None  # terms that enter theta' without Gamma (none: skip the add)
+        if self.memory is not None:
+            ms = state["memory"]
+            if ms["ts"] is None:
+                raise ParameterError(
+                    describe("memory", "used in a scheme that supplies identification data "
+                             "(ctx['ident'], e.g. DirectMRAC's theta_law)", self.memory)
+                )  # fmt: skip
+            term, scaled = self.memory.term(theta, psi, ms, self.gain_batch(state), ms["ts"])
+            if term is not None and scaled:
+                y = y + term
+            elif term is not None:
+                direct = term
         for i, m in enumerate(self.modifications):
             if hasattr(m, "update"):  # stateful terms enter theta' directly (K-modification)
                 t_ = m.term_with(theta, state["mods"][str(i)], ctx["ts"])
@@ -308,11 +355,21 @@ class AdaptiveLaw:
         e: np.ndarray | None = None,
         ctx: dict | None = None,
     ) -> dict:
-        """Forward-Euler step of ``ts`` seconds; the projection's set is never left."""
+        """Forward-Euler step of ``ts`` seconds; the projection's set is never left.
+
+        With a ``memory`` term, ``ctx["ident"]`` (a dict of ``z``, ``g``, ``Bp`` and the data
+        period ``ts``) is recorded first; the law's sub-steps within one period pass it once."""
+        ident = None if ctx is None else ctx.get("ident")
+        if self.memory is not None and ident is not None:
+            ms = self.memory.observe(state["memory"], psi, ident)
+            ms["ts"] = float(ident["ts"])
+            state = {**state, "memory": ms}
         if "mods" in state:
             ctx = {**(ctx or {}), "ts": ts}
         r = self.rate(state, psi, ePB, e, ctx)
         new = {k: state[k] + ts * r[k] for k in r}
+        if "memory" in state:
+            new["memory"] = state["memory"]
         if "mods" in state:
             new["mods"] = {
                 key: self.modifications[int(key)].update(ms, state["theta"], ts)
@@ -325,7 +382,7 @@ class AdaptiveLaw:
         return new
 
 
-def interval_law(blocks, eps: float = 0.1) -> AdaptiveLaw:
+def interval_law(blocks, eps: float = 0.1, memory=None) -> AdaptiveLaw:
     """One element-wise projected law over stacked parameter groups.
 
     Parameters
@@ -335,6 +392,8 @@ def interval_law(blocks, eps: float = 0.1) -> AdaptiveLaw:
         gain sweep in one batch), its interval and its number of components.
     eps : float
         Projection tolerance.
+    memory : QModification or ConcurrentLearning, optional
+        Memory term of the stacked law.
     """
     lo, hi, cols = [], [], []
     for g, low, high, count in blocks:
@@ -346,6 +405,6 @@ def interval_law(blocks, eps: float = 0.1) -> AdaptiveLaw:
     n_runs = max((c.size for c in cols if c.ndim == 1), default=0)
     proj = IntervalProjection(low=lo, high=hi, eps=eps)
     if n_runs == 0:
-        return AdaptiveLaw(gamma=np.array([float(c) for c in cols]), projection=proj)
+        return AdaptiveLaw(gamma=np.array([float(c) for c in cols]), projection=proj, memory=memory)
     run = np.column_stack([np.broadcast_to(c, (n_runs,)) for c in cols])
-    return AdaptiveLaw(gamma=np.ones(len(cols)), projection=proj, run_gamma=run)
+    return AdaptiveLaw(gamma=np.ones(len(cols)), projection=proj, run_gamma=run, memory=memory)

@@ -10,6 +10,7 @@ from adaptflight.controllers.augment._common import _d_filter, _omega_bounds, _p
 from adaptflight.errors import ParameterError, describe
 from adaptflight.laws import interval_law
 from adaptflight.laws._validate import positive
+from adaptflight.laws.memory import memory_signals
 from adaptflight.lti import as_ss
 from adaptflight.lti.discrete import DiscreteLTI
 from adaptflight.validate import integer, one_of
@@ -65,6 +66,12 @@ class AugmentedL1:
         predictor-law loop (per-tick gain ``Gamma u_a^2 ts``, see
         :func:`adaptflight.analysis.check_design`) is then integrated at ``ts/law_substeps``
         while the output still changes once per period. 1 is the plain sampled law.
+    omega0, lambda0, theta0 : initial estimates (default: the centre of ``omega_bounds``, 0 and
+        0, clipped to their sets; ``theta0`` ``(n,)``), e.g. a warm start from a previous flight.
+    memory : QModification or ConcurrentLearning, optional
+        Memory term of the stacked law (Sec. 6.2.7 / 6.2.10), fed once per period with the plant's
+        identification data ``B^+ (x' - A x - B u_b) = p^T [u_a, u_b, x, 1]`` (``z = x``,
+        ``g = A x``, held ``h = B u_b``), exact in the parameterisation (10.4).
     law_integrator : {"euler", "implicit"}
         ``euler``: the forward-Euler law with the prediction error at the step's start (the
         thesis's sampled law). ``implicit``: the law uses the prediction error at the step's
@@ -93,6 +100,9 @@ class AugmentedL1:
     D: object = None
     law_substeps: int = 1
     law_integrator: str = "euler"
+    memory: object = None
+    lambda0: float = 0.0
+    theta0: object = None
 
     @property
     def law_ts(self) -> float:
@@ -125,15 +135,18 @@ class AugmentedL1:
                 (g4, -self.sigma_bound, self.sigma_bound, 1),
             ],
             self.eps,
+            memory=self.memory,
         )
         w0 = 0.5 * (wl + wu) if self.omega0 is None else self.omega0
         if not wl <= w0 <= wu:
             raise ParameterError(describe("omega0", f"inside omega_bounds [{wl}, {wu}]", w0))
-        p0 = np.array(
-            [w0, np.clip(0.0, *self.lambda_bounds)]
-            + [float(np.clip(0.0, *self.theta_bounds))] * n
-            + [0.0]
-        )
+        th0 = np.zeros(n) if self.theta0 is None else np.asarray(self.theta0, float).ravel()
+        if th0.shape != (n,):
+            raise ParameterError(describe("theta0", f"of shape ({n},)", np.shape(self.theta0)))
+        p0 = np.concatenate(
+            [[w0, np.clip(self.lambda0, *self.lambda_bounds)],
+             np.clip(th0, *self.theta_bounds), [0.0]]
+        )  # fmt: skip
         Dphi, Dgam, Dc = _d_filter(self.D, self.K, (wl, wu), h)
         object.__setattr__(
             self,
@@ -147,6 +160,9 @@ class AugmentedL1:
                 DgamT=Dgam.T,
                 DcT=Dc.T,
                 GamB=(pred["GamT"].T @ pred["B"])[:, 0],
+                Anom=np.atleast_2d(np.asarray(self.A, float)),
+                Bp=np.linalg.pinv(pred["B"]),
+                held=np.array([True, True] + [False] * n + [False]),  # u_a, u_b are held
                 c1=float(pred["PB"][:, 0] @ (pred["GamT"].T @ pred["B"])[:, 0]),
             ),
         )
@@ -162,7 +178,7 @@ class AugmentedL1:
             "x_D": np.zeros((n_runs, m["DphiT"].shape[0])),
         }
 
-    def _substep(self, x_hat, p_state, u_a, x_D, u_b, x):
+    def _substep(self, x_hat, p_state, u_a, x_D, u_b, x, ctx=None):
         """One step of ``law_ts``: returns the advanced (x_hat, p_state, u_a, x_D), and e, p."""
         m = self._m
         e = x_hat - x
@@ -178,7 +194,7 @@ class AugmentedL1:
             q = m["law"].quadratic_gain(reg)[:, None]
             ePB = ((x_hat_0 - x) @ m["PB"]) / (1.0 + h * q * m["c1"])
         if self.sign == "corrected":
-            p_new = m["law"].step(p_state, h, reg, ePB)
+            p_new = m["law"].step(p_state, h, reg, ePB, e, ctx)
         else:  # printed (10.12): -Gamma Proj(., -e^T P B reg), the negated corrected rate
             rate = m["law"].rate(p_state, reg, ePB)["theta"]
             p_new = {"theta": m["law"].projection.contain(p_state["theta"] - h * rate)}
@@ -197,8 +213,22 @@ class AugmentedL1:
         x_hat = x if state["x_hat"] is None else state["x_hat"]
         u_a = state["u_a"]
         xh, p_state, ua, x_D = x_hat, state["p"], u_a, state["x_D"]
+        ctx = None
+        if self.memory is not None:  # the plant's data, once per period
+            m = self._m
+            ident = {
+                "z": x,
+                "g": x @ m["Anom"].T,
+                "h": u_b @ m["B"].T,
+                "Bp": m["Bp"],
+                "ts": self.ts,
+                "psi_held": m["held"],
+            }
+            ctx = {"ident": ident}
         for k in range(self.law_substeps):
-            xh, p_state, ua, x_D, e_k, p_k = self._substep(xh, p_state, ua, x_D, u_b, x)
+            xh, p_state, ua, x_D, e_k, p_k = self._substep(
+                xh, p_state, ua, x_D, u_b, x, ctx if k == 0 else None
+            )
             if k == 0:
                 e, p = e_k, p_k
         new = {"p": p_state, "u_a": ua, "x_D": x_D, "x_hat": xh}
@@ -213,6 +243,7 @@ class AugmentedL1:
                 "lambda": p[:, 1:2],
                 "theta": p[:, 2 : 2 + n],
                 "sigma": p[:, 2 + n :],
+                **memory_signals(self._m["law"], {**p_state, "theta": state["p"]["theta"]}),
             },
         )
 

@@ -10,6 +10,7 @@ import numpy as np
 from adaptflight.controllers.augment._common import _identity, _predictor
 from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.laws import AdaptiveLaw
+from adaptflight.laws.memory import memory_signals
 from adaptflight.lti.discrete import DiscreteLTI
 from adaptflight.validate import integer, positive
 
@@ -48,6 +49,11 @@ class AugmentedMRAC:
     law_substeps : int
         Sub-steps per period of the observer and the laws, with ``x`` and ``u_b`` held over the
         period (as :class:`AugmentedL1`); ``u_a`` still changes once per period.
+
+    Identification data for a ``memory`` term of ``theta_law`` (once per period): the plant
+    ``x' = A x + B Lambda (u_b + u_a + theta^T psi)`` with ``Lambda = 1/(1 - lambda_hat)``
+    ([A], the current estimate for the unknown ``Lambda``), i.e. ``z = x``,
+    ``g = A x``, held ``h = B (u_b + u_a)/(1 - lambda_hat)`` and ``(1 - lambda_hat) B^+``.
     """
 
     A: object
@@ -90,7 +96,10 @@ class AugmentedMRAC:
             proj = law.projection
             if proj is not None and not np.array_equal(proj.contain(v[None]), v[None]):
                 raise ParameterError(describe(name, "inside its projection set", v.ravel()))
-        object.__setattr__(self, "_m", dict(m, BT=B.T, th0=th0.reshape(N, 1)))
+        object.__setattr__(
+            self, "_m", dict(m, BT=B.T, th0=th0.reshape(N, 1), Bp=np.linalg.pinv(B),
+                             A=np.atleast_2d(np.asarray(self.A, float)))
+        )  # fmt: skip
 
     @property
     def lyapunov_matrix(self) -> np.ndarray:
@@ -118,18 +127,28 @@ class AugmentedMRAC:
         h = self.law_ts
         s_th, s_lam, xh, e_k, ePB_k = state["theta"], state["lambda"], x_hat, e, ePB
         drive = (u_b @ m["BT"] - x @ m["L"].T) @ m["GamT"]
+        ctx = None
+        if self.theta_law.memory is not None:  # the plant's data, once per period
+            lam_s = 1.0 - lam  # 1/Lambda_hat, kept off zero
+            lam_s = np.where(np.abs(lam_s) < 1e-6, 1e-6, lam_s)
+            ident = {"z": x, "g": x @ m["A"].T, "h": ((u_b + u_a) / lam_s) @ m["BT"],
+                     "Bp": m["Bp"][None] * lam_s[:, :, None], "ts": self.ts}  # fmt: skip
+            ctx = {"ident": ident}
         for k in range(self.law_substeps):
             if k:
                 e_k = xh - x
                 ePB_k = (e_k @ m["PB"]) * self.lambda_sign
+                ctx = None
             s_th, s_lam = (
-                self.theta_law.step(s_th, h, psi, ePB_k, e_k),
+                self.theta_law.step(s_th, h, psi, ePB_k, e_k, ctx),
                 self.lambda_law.step(s_lam, h, u_b, ePB_k, e_k),
             )
             xh = xh @ m["PhiT"] + drive
         new = {"theta": s_th, "lambda": s_lam, "x_hat": xh}
         n_runs = x.shape[0]
-        return new, u_a, {"x_hat": x_hat, "e": e, "theta": th.reshape(n_runs, -1), "lambda": lam}
+        sig = memory_signals(self.theta_law, {**s_th, "theta": th})
+        return new, u_a, {"x_hat": x_hat, "e": e, "theta": th.reshape(n_runs, -1), "lambda": lam,
+                          **sig}  # fmt: skip
 
 
 @dataclass(frozen=True, kw_only=True)
