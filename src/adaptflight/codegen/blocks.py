@@ -453,12 +453,50 @@ def _pwc(ctrl, pfx: str) -> Block:
         Field(f"{pfx}Gh", m["Gh"].copy(), "G_h = Phi^-1"),
         Field(f"{pfx}a", np.array([m["a"]]), "exp(-K ts)"),
     ]
+    zb, eb, ub_ = m["zeta_bound"], m["error_bound"], m["u_a_bound"]
+    if zb is not None:
+        b.params += [
+            Field(f"{pfx}zb", zb, "bound on |zeta_hat| (per component)"),
+            Field(f"{pfx}GhInv", m["GhInv"].copy(), "G_h^-1 (anti-windup of h)"),
+        ]
+    if eb is not None:
+        b.params.append(Field(f"{pfx}eb", eb, "bound on |x_hat - x| after the update"))
+    if ub_ is not None:
+        b.params.append(Field(f"{pfx}uab", ub_, "bound on |u_a| (filter state)"))
+    if zb is not None or eb is not None or ub_ is not None:
+        b.equations += "; bounds on zeta_hat (h anti-windup), x_hat - x and u_a"
     b.state = [
         Field(f"{pfx}started", np.array([0]), "x_hat initialised from x", integer=True),
         Field(f"{pfx}xh", np.zeros(n), "predictor state x_hat"),
         Field(f"{pfx}h", np.zeros(n), "h_k"),
         Field(f"{pfx}ua", np.zeros(n), "u_a (filter output)"),
     ]
+    clip_zeta = (
+        ""
+        if zb is None
+        else f"""
+  {{ int hit = 0; real zc;
+    for (i = 0; i < {n}; ++i) {{
+      zc = AF_FMIN(AF_FMAX(zeta[i], -P->{pfx}zb[i]), P->{pfx}zb[i]);
+      if (zc != zeta[i]) hit = 1;
+      zeta[i] = zc; }}
+    if (hit) {{ for (i = 0; i < {n}; ++i) s1[i] = zeta[i] - t1[i];
+      af_mv({n}, {n}, P->{pfx}GhInv, s1, S->{pfx}h); }} }}"""
+    )
+    clip_xh = (
+        ""
+        if eb is None
+        else f"""
+  for (i = 0; i < {n}; ++i)
+    S->{pfx}xh[i] = AF_FMIN(AF_FMAX(S->{pfx}xh[i], x[i] - P->{pfx}eb[i]), x[i] + P->{pfx}eb[i]);"""
+    )
+    clip_ua = (
+        ""
+        if ub_ is None
+        else f"""
+  for (i = 0; i < {n}; ++i)
+    S->{pfx}ua[i] = AF_FMIN(AF_FMAX(S->{pfx}ua[i], -P->{pfx}uab[i]), P->{pfx}uab[i]);"""
+    )
     b.code = f"""
   real e[{n}], xh0[{n}], zeta[{n}], ua0[{n}], s1[{n}], drive[{n}], t1[{n}], t2[{n}];
   int i;
@@ -467,16 +505,16 @@ def _pwc(ctrl, pfx: str) -> Block:
   for (i = 0; i < {n}; ++i) S->{pfx}h[i] = S->{pfx}h[i] - e[i];
   af_mv({n}, {n}, P->{pfx}Ge, e, t1);
   af_mv({n}, {n}, P->{pfx}Gh, S->{pfx}h, t2);
-  for (i = 0; i < {n}; ++i) zeta[i] = t1[i] + t2[i];
+  for (i = 0; i < {n}; ++i) zeta[i] = t1[i] + t2[i];{clip_zeta}
   for (i = 0; i < {n}; ++i) {{ ua0[i] = S->{pfx}ua[i]; s1[i] = ub[i] + ua0[i] + zeta[i]; }}
   af_mv({n}, {n}, P->{pfx}B, s1, t1);
   af_mv({n}, {n}, P->{pfx}L, x, t2);
   for (i = 0; i < {n}; ++i) drive[i] = t1[i] - t2[i];
   af_mv({n}, {n}, P->{pfx}Phi, xh0, t1);
   af_mv({n}, {n}, P->{pfx}Gam, drive, t2);
-  for (i = 0; i < {n}; ++i) S->{pfx}xh[i] = t1[i] + t2[i];
+  for (i = 0; i < {n}; ++i) S->{pfx}xh[i] = t1[i] + t2[i];{clip_xh}
   for (i = 0; i < {n}; ++i)
-    S->{pfx}ua[i] = P->{pfx}a[0] * ua0[i] - (R_(1.0) - P->{pfx}a[0]) * zeta[i];
+    S->{pfx}ua[i] = P->{pfx}a[0] * ua0[i] - (R_(1.0) - P->{pfx}a[0]) * zeta[i];{clip_ua}
   S->{pfx}started[0] = 1;
   for (i = 0; i < {n}; ++i) {{ ua[i] = ua0[i]; est[i] = zeta[i]; err[i] = e[i]; xh[i] = xh0[i];
     onb[i] = 0; }}

@@ -106,6 +106,10 @@ class AutopilotScenario:
         and accelerometer 0.65 mg per sample at 250 Hz, ``x500_base/model.sdf``), scaled to the
         loop rate; bias walks gyro 1e-4 rad/s/sqrt(s), accel 1e-3 m/s^2/sqrt(s) [A]; heading
         reference 0.02 rad [A]; filter k_p 1, k_i 0.05, k_heading 0.5 [A].
+    estimate_bounds : bool
+        Scheme l1pwc: bound each axis's piecewise-constant estimate and augmentation, with the
+        anti-windup of ``h`` (:attr:`PitchDesign.pwc_bounds`), so saturated motors cannot wind
+        them up (issue 17, item 3).
     failure_detection : float, optional
         PX4 only: ``detection`` s after a ``motor_stop`` the allocator drops the motor from its
         effectiveness (``CA_FAILURE_MODE`` 1; an ideal detector with this latency [A]).
@@ -139,6 +143,7 @@ class AutopilotScenario:
     w20: float = 10.0
     failure_detection: float | None = None
     sensors: bool = False
+    estimate_bounds: bool = False
 
     def __post_init__(self):
         one_of("autopilot", self.autopilot, AUTOPILOTS)
@@ -146,6 +151,12 @@ class AutopilotScenario:
         one_of("fault", self.fault, FAULTS)
         one_of("aero", self.aero, (True, False))
         one_of("sensors", self.sensors, (True, False))
+        one_of("estimate_bounds", self.estimate_bounds, (True, False))
+        if self.estimate_bounds and self.scheme != "l1pwc":
+            raise ParameterError(
+                describe("estimate_bounds", f"false for scheme {self.scheme!r} (l1pwc only)",
+                         True)
+            )  # fmt: skip
         one_of("wind", self.wind, ("none", "constant", "gust", "turbulence"))
         number("wind_speed", self.wind_speed, lo=0.0, hi=50.0, unit="m/s")
         number("gust_amplitude", self.gust_amplitude, lo=0.0, hi=50.0, unit="m/s")
@@ -252,6 +263,7 @@ def axis_design(sc: AutopilotScenario, axis: str, scheme: str | None = None) -> 
         ts=1.0 / sc.rate, input_scale=float(sc.torque_per_unit[k]), u_sat=1.0,
         alpha1_bounds=(-ALPHA1_HALF_WIDTH, ALPHA1_HALF_WIDTH),
         alpha2_bounds=(1 - 1 / lo, 1 - 1 / hi), law_substeps=sc.law_substeps,
+        pwc_bounds=sc.estimate_bounds and s == "l1pwc",
     )  # fmt: skip
 
 

@@ -122,6 +122,12 @@ class PitchDesign:
         :attr:`~adaptflight.controllers.baseline.px4.PX4Allocator.torque_per_unit`). The design
         model's input gain is ``K_n = input_scale / I``; ``u_sat`` and the bounds are then in
         the controller's units.
+    pwc_bounds : bool
+        Scheme l1pwc: bound the piecewise-constant estimate, ``|zeta_hat| <= sigma_limit``
+        (Eq. (13.28)'s full authority), with the anti-windup of ``h``, and the augmentation,
+        ``|u_a| <= 2 u_sat`` (it can then undo any baseline command) [A] (issue 17, item 3;
+        :class:`~adaptflight.controllers.AugmentedL1PiecewiseConstant`). Off by default: the
+        thesis's law has no bound.
     """
 
     scheme: str = "mrac"
@@ -139,6 +145,7 @@ class PitchDesign:
     sigma_bound: float | None = None
     law_substeps: int = 1
     input_scale: float = 1.0
+    pwc_bounds: bool = False
 
     def __post_init__(self):
         number("input_scale", self.input_scale, lo=0.0, lo_open=True, unit="N m per unit")
@@ -150,6 +157,12 @@ class PitchDesign:
                     f"1 for scheme {self.scheme!r} (sub-steps exist for the mrac and l1 laws)",
                     self.law_substeps,
                 )
+            )
+        if self.pwc_bounds not in (True, False):
+            raise ParameterError(describe("pwc_bounds", "true or false", self.pwc_bounds))
+        if self.pwc_bounds and self.scheme != "l1pwc":
+            raise ParameterError(
+                describe("pwc_bounds", f"false for scheme {self.scheme!r} (l1pwc only)", True)
             )
         if self.axis not in _AXES:
             raise ParameterError(describe("axis", "one of 'x', 'y', 'z'", self.axis))
@@ -271,7 +284,12 @@ def _l1(d: PitchDesign) -> AugmentedL1:
 
 def _pwc(d: PitchDesign) -> AugmentedL1PiecewiseConstant:
     a, b = d.model
-    return AugmentedL1PiecewiseConstant(A=[[a]], B=[[b]], K=d.K, L=[[d.observer_gain]], ts=d.ts)
+    bounds = {}
+    if d.pwc_bounds:
+        bounds = dict(zeta_bound=d.sigma_limit, u_a_bound=2.0 * d.u_sat)
+    return AugmentedL1PiecewiseConstant(
+        A=[[a]], B=[[b]], K=d.K, L=[[d.observer_gain]], ts=d.ts, **bounds
+    )
 
 
 def pitch_controller(

@@ -103,6 +103,8 @@ def _parts(loop):
     if isinstance(ad, AugmentedL1PiecewiseConstant):
         if ad._m["n"] != 1:
             return "AugmentedL1PiecewiseConstant with more than one input"
+        if ad.bounded:
+            return "AugmentedL1PiecewiseConstant with bounds (zeta, error or u_a)"
     elif not isinstance(ad, AugmentedL1 | AugmentedMRAC):
         return f"the adaptive part {type(ad).__name__} has no compiled step"
     return ctrl.baseline, ad, ctrl

@@ -17,6 +17,18 @@ from adaptflight.lti.discrete import zoh_discretize
 __all__ = ["AugmentedL1PiecewiseConstant"]
 
 
+def _bound(name: str, value, n: int):
+    """A bound as ``(n,)`` of finite numbers > 0, or None."""
+    if value is None:
+        return None
+    b = np.broadcast_to(np.asarray(value, float), (n,)) if np.size(value) in (1, n) else None
+    if b is None or not np.all(np.isfinite(b) & (b > 0)):
+        raise ParameterError(
+            describe(name, f"None or finite numbers > 0 (a scalar or {n} values)", value)
+        )
+    return b.copy()
+
+
 @dataclass(frozen=True, kw_only=True)
 class AugmentedL1PiecewiseConstant:
     """Augmented L1 with the piecewise-constant law (the scheme of Sec. 13.5, Eq. (13.65)-(13.72)).
@@ -45,6 +57,17 @@ class AugmentedL1PiecewiseConstant:
         Nominal input map ``g_n(u_b)`` of the predictor (default identity).
     ts : float
         Controller period, s.
+    zeta_bound : float or array_like (n,), optional
+        ``|zeta_hat_i| <= zeta_bound_i`` (the thesis library's bound on the estimate). When it
+        clips, ``h`` is reset to the value that gives the clipped estimate,
+        ``h = G_h^-1 (zeta_hat - G_e e)`` (anti-windup): ``h`` cannot integrate an error the
+        estimate may not follow, e.g. the predictor's excess over saturated motors.
+    error_bound : float or array_like (n,), optional
+        ``|x_hat_i - x_i| <= error_bound_i`` after each predictor update (the bound on the
+        predictor state, relative to the last measurement).
+    u_a_bound : float or array_like (n,), optional
+        ``|u_a_i| <= u_a_bound_i``: the output of ``C(s)``, which is its state, so the clip is the
+        filter's anti-windup.
     """
 
     A: object
@@ -53,6 +76,9 @@ class AugmentedL1PiecewiseConstant:
     L: object
     g: Callable = _identity
     ts: float = 0.01
+    zeta_bound: object = None
+    error_bound: object = None
+    u_a_bound: object = None
 
     def __post_init__(self):
         A = np.atleast_2d(np.asarray(self.A, float))
@@ -68,6 +94,8 @@ class AugmentedL1PiecewiseConstant:
         positive("ts", self.ts)
         Ge, Gh = pwc_gains(Ae, B, self.ts)
         Pp, Gp = zoh_discretize(Ae, np.eye(n), self.ts)
+        bounds = {name: _bound(name, getattr(self, name), n)
+                  for name in ("zeta_bound", "error_bound", "u_a_bound")}  # fmt: skip
         object.__setattr__(
             self,
             "_m",
@@ -80,8 +108,15 @@ class AugmentedL1PiecewiseConstant:
                 PhiT=Pp.T,
                 GamT=Gp.T,
                 a=np.exp(-self.K * self.ts),
+                GhInv=np.linalg.inv(Gh),
+                **bounds,
             ),
         )
+
+    @property
+    def bounded(self) -> bool:
+        """Whether any of the bounds is set."""
+        return any(getattr(self, k) is not None for k in ("zeta_bound", "error_bound", "u_a_bound"))
 
     n_outputs = 1
 
@@ -100,11 +135,20 @@ class AugmentedL1PiecewiseConstant:
         e = x_hat - x
         h = state["h"] - e
         zeta = e @ m["Ge"].T + h @ m["Gh"].T
+        zb = m["zeta_bound"]
+        if zb is not None:
+            clipped = np.clip(zeta, -zb, zb)
+            hit = np.any(clipped != zeta, axis=1, keepdims=True)
+            # anti-windup: the h that gives the clipped estimate (only where it clipped)
+            h = np.where(hit, (clipped - e @ m["Ge"].T) @ m["GhInv"].T, h)
+            zeta = clipped
         u_a = state["u_a"]
         drive = (self.g(u_b) + u_a + zeta) @ m["B"].T - x @ m["L"].T
-        new = {
-            "x_hat": x_hat @ m["PhiT"] + drive @ m["GamT"],
-            "h": h,
-            "u_a": m["a"] * u_a - (1.0 - m["a"]) * zeta,  # C(s) exact for zeta held
-        }
+        x_hat_new = x_hat @ m["PhiT"] + drive @ m["GamT"]
+        if m["error_bound"] is not None:
+            x_hat_new = np.clip(x_hat_new, x - m["error_bound"], x + m["error_bound"])
+        u_a_new = m["a"] * u_a - (1.0 - m["a"]) * zeta  # C(s) exact for zeta held
+        if m["u_a_bound"] is not None:
+            u_a_new = np.clip(u_a_new, -m["u_a_bound"], m["u_a_bound"])
+        new = {"x_hat": x_hat_new, "h": h, "u_a": u_a_new}
         return new, u_a, {"x_hat": x_hat, "e": e, "zeta": zeta}
