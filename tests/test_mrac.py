@@ -7,9 +7,6 @@ from adaptflight.controllers import DirectMRAC, IndirectMRAC
 from adaptflight.errors import ParameterError
 from adaptflight.laws import (
     AdaptiveLaw,
-    EModification,
-    OptimalModification,
-    SigmaModification,
 )
 from adaptflight.lti import excitation
 from adaptflight.plants import LTIPlant
@@ -109,39 +106,36 @@ def test_indirect_mrac_identifies_lambda():
     assert np.linalg.norm(res["e"][0, -1]) < 0.02
 
 
-def _drift(law):
-    # Sec. 6.1: x' = -0.1 x + tau, tau = 0.5/(s + 0.5) u (unmodelled), x_n' = -x_n + r, r = 1,
-    # u = -theta x + r, theta' = -Gamma x e / 2 (P = 1/2); 100 s at the thesis's 100 Hz
-    plant = LTIPlant(
-        A=[[-0.1, 1.0], [0.0, -0.5]], B=[[0.0], [0.5]], C=[[1.0, 0.0]], E=np.zeros((2, 1))
-    )
-    ctrl = DirectMRAC(A_n=[[-1.0]], B=[[1.0]], K_r=[[1.0]], theta_law=law, kr0=[[1.0]], ts=0.01)
-    res = _run(plant, ctrl, np.ones_like, 100.0, 100)
-    return res["theta"][0, :, 0], res["e"][0, :, 0]
+def _drift(case_id):
+    # Sec. 6.1 (the registered law-drift-* cases): x' = -0.1 x + tau, tau = 0.5/(s + 0.5) u
+    # (unmodelled), x_n' = -x_n + r, r = 1, u = -theta x + r, theta' = -Gamma x e / 2 (P = 1/2);
+    # 100 s at the thesis's 100 Hz
+    from adaptflight.scenarios.cases import get_case, run_case
+
+    out = run_case(get_case(case_id))
+    assert out.status == "ok"
+    return out.result["theta"][0, :, 0], out.result["e"][0, :, 0], out.metrics
 
 
 def test_parameter_drift_example_6_1():
     # spec Sec. 6.1 [R]: Gamma = 0.1: theta(100) in [0.85, 0.95], |e(100)| < 0.02;
     # Gamma = 40: max |theta| > 10 (bursting)
-    th, e = _drift(AdaptiveLaw(gamma=0.1))
+    th, e, met = _drift("law-drift-g0.1")
     assert 0.85 <= th[-1] <= 0.95 and abs(e[-1]) < 0.02
-    th, _ = _drift(AdaptiveLaw(gamma=40.0))
-    assert np.abs(th).max() > 10
+    assert met["final_theta"] == th[-1] and met["final_error_abs"] == abs(e[-1])
+    th, _, met = _drift("law-drift-g40")
+    assert np.abs(th).max() > 10 and met["max_abs_theta"] == np.abs(th).max()
 
 
 @pytest.mark.parametrize(
-    "mod",
-    [
-        SigmaModification(sigma=1.0),
-        EModification(sigma=1.0),
-        OptimalModification(sigma=1.0, A_n=[[-1.0]], B=[[1.0]]),
-    ],
-    ids=lambda m: type(m).__name__,
-)
-def test_modifications_bound_the_drift(mod):
-    # spec Sec. 6.1 [R] at Gamma = 40, sigma = 1: max|theta| 0.91 / 1.59 / 0.90; test: < 2
-    th, _ = _drift(AdaptiveLaw(gamma=40.0, modifications=(mod,)))
-    assert np.abs(th).max() < 2.0
+    ("case_id", "spec"),
+    [("law-drift-g40-sigmamod", 0.91), ("law-drift-g40-emod", 1.59),
+     ("law-drift-g40-optimalmod", 0.90)],
+)  # fmt: skip
+def test_modifications_bound_the_drift(case_id, spec):
+    # spec Sec. 6.1 [R] at Gamma = 40, sigma = 1: max|theta| 0.91 / 1.59 / 0.90, to 0.01
+    _, _, met = _drift(case_id)
+    assert met["max_abs_theta"] == pytest.approx(spec, abs=0.01)
 
 
 def test_mrac_conforms_and_validates():

@@ -598,8 +598,6 @@ def _direct_mrac(ctrl, pfx: str) -> Block:
     n, mm = B.shape
     if mm != 1:
         raise ExportError("DirectMRAC: only a single input (B of one column) is covered")
-    if ctrl.hedge is not None:
-        raise ExportError("DirectMRAC.hedge: hedging is not covered")
     M, c = _affine(ctrl.psi, n, "DirectMRAC.psi")
     N = M.shape[0]
     nr = Kr.shape[1]
@@ -741,6 +739,8 @@ def block_of(ctrl, pfx: str = "", *, for_export: bool = True) -> Block:
         L1PiecewiseConstant,
     )
 
+    if getattr(ctrl, "hedge", None) is not None:
+        raise ExportError(f"{type(ctrl).__name__}.hedge: hedging is not covered by the C export")
     if isinstance(ctrl, AugmentedMRACActuator):
         return _mrac_actuator(ctrl, pfx)
     if isinstance(ctrl, DirectMRAC):

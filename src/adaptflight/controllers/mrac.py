@@ -16,6 +16,7 @@ import numpy as np
 from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.laws import AdaptiveLaw, IntervalProjection
 from adaptflight.laws._validate import gain_matrix, positive
+from adaptflight.laws.hedging import as_hedge
 from adaptflight.laws.memory import memory_signals
 from adaptflight.lti import lyapunov, spectral_abscissa
 from adaptflight.lti.discrete import zoh_discretize
@@ -92,9 +93,12 @@ class DirectMRAC:
         Closed-loop reference model (CRM, Sec. 6.6, Eq. (6.103)):
         ``x_n' = A_n x_n + B K_r r + L e``, ``A_n + L`` Hurwitz; ``P`` then solves the Lyapunov
         equation of ``A_n + L``. Default: the open-loop model.
-    hedge : callable, optional
-        Actuator model ``f(u)`` (e.g. a saturation) for hedging (Sec. 6.4.1, Eq. (6.75)-(6.78)):
-        the reference model gets ``B (f(u) - u)``, hiding the actuator from the adaptation.
+    hedge : callable, ControlDeficiencyHedge or PseudoControlHedge, optional
+        Hedging of the reference model (Sec. 6.4): a static actuator model ``f(u)`` (e.g. a
+        saturation; the model gets ``B (f(u) - u)``, Eq. (6.75)-(6.78)), an actuator model with
+        a rate limit and dynamics ``C_act(s)`` (Eq. (6.81)-(6.82)), or pseudo-control hedging
+        (Eq. (6.86)-(6.87)); see :mod:`adaptflight.laws.hedging`. It hides the actuator from the
+        adaptation.
 
     Identification data for a ``memory`` term of ``theta_law`` (Q-modification, concurrent
     learning; Eq. (6.56) with ``Lambda = I``): ``z = x``, ``g = A_n x``, the held ``h = B f(u)``
@@ -107,7 +111,7 @@ class DirectMRAC:
     theta_law: AdaptiveLaw
     kr_law: AdaptiveLaw | None = None
     L: object = None
-    hedge: Callable | None = None
+    hedge: object = None
     psi: Callable = _identity
     Q: object = None
     theta0: object = None
@@ -117,8 +121,7 @@ class DirectMRAC:
     def __post_init__(self):
         object.__setattr__(self, "_m", _model(self.A_n, self.B, self.K_r, self.Q, self.ts, self.L))
         object.__setattr__(self, "_Bp", np.linalg.pinv(self._m[1]))
-        if self.hedge is not None and not callable(self.hedge):
-            raise ParameterError(describe("hedge", "None or a callable f(u)", self.hedge))
+        object.__setattr__(self, "_hedge", as_hedge("hedge", self.hedge))
 
     @property
     def P(self) -> np.ndarray:
@@ -136,7 +139,10 @@ class DirectMRAC:
         th0 = np.zeros((N, m)) if self.theta0 is None else self.theta0
         kr0 = np.zeros((Kr.shape[1], m)) if self.kr0 is None else self.kr0
         kr = (AdaptiveLaw(gamma=1.0) if self.kr_law is None else self.kr_law).init(n_runs, kr0)
-        return {"x_n": np.zeros((n_runs, n)), "theta": self.theta_law.init(n_runs, th0), "k_r": kr}
+        st = {"x_n": np.zeros((n_runs, n)), "theta": self.theta_law.init(n_runs, th0), "k_r": kr}
+        if self._hedge is not None:
+            st["hedge"] = self._hedge.init(n_runs, m)
+        return st
 
     def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
         return self._step(state, t, r, y, None)
@@ -149,8 +155,12 @@ class DirectMRAC:
         psi = self.psi(x)
         th, kr = state["theta"]["theta"], state["k_r"]["theta"]
         u = -np.einsum("rn,rnm->rm", psi, th) + np.einsum("rj,rjm->rm", r, kr)
+        drive = r @ Kr.T @ B.T
+        u_act = u
+        if self._hedge is not None:  # the model's derivative gets the hedge term (6.77)
+            h_state, h_drive, u_act = self._hedge.step(state["hedge"], u, x, B)
+            drive = drive + h_drive
         if self.theta_law.memory is not None:
-            u_act = u if self.hedge is None else np.asarray(self.hedge(u))
             ident = {"z": x, "g": x @ A.T, "h": u_act @ B.T, "Bp": self._Bp, "ts": self.ts}
             ctx = {**(ctx or {}), "ident": ident}
         new = {
@@ -160,8 +170,10 @@ class DirectMRAC:
                 if self.kr_law is None
                 else self.kr_law.step(state["k_r"], self.ts, -r, ePB, e)
             ),
-            "x_n": state["x_n"] @ Phi.T + (self._model_drive(r, u, Kr, B) - x @ Lm.T) @ Gam.T,
+            "x_n": state["x_n"] @ Phi.T + (drive - x @ Lm.T) @ Gam.T,
         }
+        if self._hedge is not None:
+            new["hedge"] = h_state
         n_runs = x.shape[0]
         return (
             new,
@@ -174,12 +186,6 @@ class DirectMRAC:
                 **memory_signals(self.theta_law, {**new["theta"], "theta": th}),
             },
         )
-
-    def _model_drive(self, r, u, Kr, B):
-        drive = r @ Kr.T
-        if self.hedge is not None:
-            drive = drive + (np.asarray(self.hedge(u)) - u)  # control deficiency (6.75)
-        return drive @ B.T
 
     def lyapunov_function(self, e, theta, kr, theta_true, kr_ideal, Lambda=1.0) -> np.ndarray:
         """``V = e^T P e + Tr(dtheta^T G1^-1 dtheta L) + Tr(dK^T G2^-1 dK L)`` (Eq. (4.26)), for

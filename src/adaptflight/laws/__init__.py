@@ -10,6 +10,7 @@ from adaptflight.laws.estimators import (
     batch_least_squares,
 )
 from adaptflight.laws.features import ModulationFunction, RBFNetwork, SigmoidNN, rbf_default_width
+from adaptflight.laws.hedging import ControlDeficiencyHedge, PseudoControlHedge
 from adaptflight.laws.memory import (
     CentredDifference,
     ConcurrentLearning,
@@ -35,6 +36,7 @@ __all__ = [
     "BallProjection",
     "CentredDifference",
     "ConcurrentLearning",
+    "ControlDeficiencyHedge",
     "CovarianceGain",
     "DeadZone",
     "DerivativeEstimator",
@@ -49,6 +51,7 @@ __all__ = [
     "MITRule",
     "ModulationFunction",
     "OptimalModification",
+    "PseudoControlHedge",
     "QModification",
     "RBFNetwork",
     "RecursiveLeastSquares",

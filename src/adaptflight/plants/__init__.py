@@ -1,5 +1,6 @@
 """Plants: LTI and aircraft models, the quadrotor, uncertainty."""
 
+from adaptflight.plants.actuator import ActuatorLimits
 from adaptflight.plants.aircraft import ShortPeriod, dc8_short_period
 from adaptflight.plants.lti_plant import LTIPlant
 from adaptflight.plants.nonlinear import NonlinearPlant
@@ -12,6 +13,7 @@ from adaptflight.plants.uncertainty import (
 )
 
 __all__ = [
+    "ActuatorLimits",
     "EtaBounds",
     "LTIPlant",
     "NonlinearPlant",

@@ -12,6 +12,7 @@ the fault onset marked (Figs. 13.2-13.5, 13.7-13.10, 13.21-13.24).
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -320,7 +321,7 @@ def all_figures(out_dir: str | Path, svg: bool = True, progress=None) -> dict[st
 
     def tick(label: str) -> None:
         if progress is not None:
-            progress(label, next(step), 5)
+            progress(label, next(step), 6)
 
     from adaptflight.scenarios import get_scenario, run_pitch, run_pitch_batch, sample_vehicles
     from adaptflight.scenarios.case_analysis import case_delay_margin
@@ -387,12 +388,73 @@ def all_figures(out_dir: str | Path, svg: bool = True, progress=None) -> dict[st
     figs["Sec. 13.2, Monte Carlo (500 vehicles of Table 12.1): S4 peak error"] = plot_histograms(
         cols, d / "monte_carlo_S4_max_error.png", svg
     )
+    tick("figures: Part II examples (drift, hedging)")
+    figs["Sec. 6.1, Figs. 6.1-6.3: parameter drift and the modifications"] = plot_drift(
+        d / "drift_fig_6_1_6_3.png", svg
+    )
+    figs["Sec. 6.4: estimates behind a limited actuator, hedged and not"] = plot_hedging(
+        d / "hedging_sec_6_4.png", svg
+    )
     tick("figures: 6-DOF trajectory")
     fs1 = run_full_vehicle(FullVehicleScenario()).result
     figs["Sec. 13.4: 6-DOF trajectory, 50 % thrust loss at 7 s, L1 on"] = plot_trajectory_3d(
         fs1, d / "fs1_trajectory_3d.png", svg
     )
     return figs
+
+
+def plot_drift(path: str | Path, svg: bool = False) -> Path:
+    """Figs. 6.1-6.3 from the ``law-drift-*`` cases: the estimate against time (small and large
+    Gamma, and the modifications at Gamma = 40), the ``(e, Delta theta)`` phase plot, and
+    ``x`` with ``x_n`` at Gamma = 40."""
+    from adaptflight.scenarios.cases import get_case, run_case
+
+    plt = _pyplot()
+    ids = ("law-drift-g0.1", "law-drift-g40", "law-drift-g40-sigmamod", "law-drift-g40-emod",
+           "law-drift-g40-optimalmod")  # fmt: skip
+    runs = {cid: run_case(get_case(cid)).result for cid in ids}
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    for cid, res in runs.items():
+        label = cid.removeprefix("law-drift-").replace("g", "Gamma = ", 1).replace("-", ", ")
+        axes[0].plot(res.t, res["theta"][0, :, 0], label=label, lw=1)
+        axes[1].plot(res["theta"][0, :, 0] - 0.9, res["e"][0, :, 0], lw=0.8, label=label)
+    axes[0].set(xlabel="t (s)", ylabel="theta_hat", title="Fig. 6.2: the estimate", yscale="symlog")
+    axes[1].set(xlabel="Delta theta = theta_hat - 0.9", ylabel="e = x_n - x",
+                title="Fig. 6.1: (e, Delta theta)", xscale="symlog")  # fmt: skip
+    big = runs["law-drift-g40"]
+    axes[2].plot(big.t, big["y"][0, :, 0], label="x")
+    axes[2].plot(big.t, big["x_ref"][0, :, 0], "--", label="x_n")
+    axes[2].set(xlabel="t (s)", title="Fig. 6.3: x and x_n, Gamma = 40")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=7)
+    axes[2].legend(fontsize=8)
+    return _save(fig, path, svg)
+
+
+def plot_hedging(path: str | Path, svg: bool = False) -> Path:
+    """Sec. 6.4: the parameter error of each scheme of the ``law-hedge-*`` cases, hedged (solid)
+    and unhedged (dashed), behind a saturating and a rate-limited actuator."""
+    from adaptflight.scenarios.cases import get_case
+    from adaptflight.scenarios.law_examples import run_law_example
+
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8), sharey=True)
+    for ax, act, title in zip(axes, ("sat", "rate"), ("saturation |u| <= 3",
+                                                      "rate limit 5 /s"), strict=True):  # fmt: skip
+        for i, scheme in enumerate(("direct", "augmrac", "augl1")):
+            sc = get_case(f"law-hedge-{act}-{scheme}").scenario
+            for hedged, style in ((True, "-"), (False, "--")):
+                out = run_law_example(replace(sc, hedged=hedged))
+                res = out.result
+                err = np.linalg.norm(res["theta"][0] - out.truth, axis=1)
+                ax.plot(res.t, err, style, color=f"C{i}", lw=1,
+                        label=f"{scheme}, {'hedged' if hedged else 'unhedged'}")  # fmt: skip
+        ax.set(xlabel="t (s)", title=f"Sec. 6.4, {title}", yscale="log")
+        ax.grid(True, alpha=0.3)
+    axes[0].set_ylabel("|theta_hat - theta|")
+    axes[0].legend(fontsize=7)
+    return _save(fig, path, svg)
 
 
 def plot_replay(out: dict, path: str | Path, svg: bool = False) -> Path:

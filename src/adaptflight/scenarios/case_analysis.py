@@ -19,6 +19,7 @@ from adaptflight.scenarios.autopilot import AutopilotScenario, autopilot_loop, s
 from adaptflight.scenarios.cases import Case, ConfigError
 from adaptflight.scenarios.dc8 import DC8Scenario
 from adaptflight.scenarios.full_vehicle import FullVehicleScenario
+from adaptflight.scenarios.law_examples import LawExampleScenario
 from adaptflight.scenarios.pitch import PitchScenario, vehicle
 from adaptflight.scenarios.pitch_designs import PitchDesign, l1_filter_design, pitch_controller
 from adaptflight.scenarios.rig import RigScenario
@@ -191,6 +192,8 @@ def _refinements(case: Case, factor: int) -> dict[str, object] | None:
         return out
     if isinstance(sc, RigScenario):
         return {"scenario.law_substeps": sc.law_substeps * factor} if sc.adaptive else None
+    if isinstance(sc, LawExampleScenario):  # the library's example: one rate for the whole loop
+        return {"scenario.rate": sc.rate * factor}
     if isinstance(sc, AutopilotScenario):  # the firmware's rates are fixed; the plant's is not
         out = {"scenario.plant_rate_factor": sc.plant_rate_factor * factor}
         if sc.scheme in ("mrac", "l1"):

@@ -35,6 +35,11 @@ from adaptflight.scenarios.full_vehicle import (
     full_vehicle_controller,
     run_full_vehicle,
 )
+from adaptflight.scenarios.law_examples import (
+    LawExampleScenario,
+    law_example_controller,
+    run_law_example,
+)
 from adaptflight.scenarios.pitch import PitchScenario, run_pitch
 from adaptflight.scenarios.pitch_designs import PitchDesign, pitch_controller
 from adaptflight.scenarios.rig import RIG_L1, RigScenario, run_rig
@@ -72,7 +77,8 @@ class Case:
     id : str
     description : str
         One line.
-    scenario : PitchScenario, DC8Scenario, FullVehicleScenario or RigScenario
+    scenario : PitchScenario, DC8Scenario, FullVehicleScenario, RigScenario,
+        AutopilotScenario or LawExampleScenario
     design : PitchDesign, optional
         Pitch cases only.
     thesis : mapping of str -> float
@@ -275,6 +281,45 @@ def _other_cases() -> dict[str, Case]:
     }
 
 
+def _law_cases() -> dict[str, Case]:
+    """Part II's examples: the drift of Sec. 6.1 (Figs. 6.1-6.3) and hedging (Sec. 6.4)."""
+    out = {
+        "law-drift-g0.1": Case(
+            "law-drift-g0.1",
+            "Sec. 6.1 drift example, unmodelled actuator, Gamma = 0.1: converges (Figs. 6.1-6.3)",
+            LawExampleScenario(example="drift", gamma=0.1),
+            source="Figs. 6.1-6.3 (plots, no printed values)",
+        ),
+        "law-drift-g40": Case(
+            "law-drift-g40",
+            "Sec. 6.1 drift example, Gamma = 40: the estimate bursts (Figs. 6.1-6.3)",
+            LawExampleScenario(example="drift", gamma=40.0),
+            source="Figs. 6.1-6.3 (plots, no printed values)",
+        ),
+    }
+    for mod, text in (("sigma", "sigma"), ("e", "e"), ("optimal", "optimal")):
+        cid = f"law-drift-g40-{mod}mod"
+        out[cid] = Case(
+            cid,
+            f"Sec. 6.1 drift example, Gamma = 40 with the {text}-modification (sigma = 1)",
+            LawExampleScenario(example="drift", gamma=40.0, modification=mod),
+            source="Sec. 6.2 (no printed values)",
+        )
+    for act in ("saturation", "rate"):
+        for scheme, text in (("direct", "MRAC"), ("aug_mrac", "augmented MRAC"),
+                             ("aug_l1", "augmented L1")):  # fmt: skip
+            cid = f"law-hedge-{'sat' if act == 'saturation' else 'rate'}-{scheme.replace('_', '')}"
+            out[cid] = Case(
+                cid,
+                f"Sec. 6.4 hedging: {text} behind a "
+                + ("saturating" if act == "saturation" else "rate-limited")
+                + " actuator, hedged (--set scenario.hedged=false: unhedged) (our case)",
+                LawExampleScenario(example="hedging", scheme=scheme, actuator=act),
+                source="our case (issue 17; the thesis has no numbers)",
+            )
+    return out
+
+
 _AP_TEXT = {"px4": "PX4", "ardupilot": "ArduPilot"}
 #: case kind -> (the scenario's fields, description)
 _FAULT_TEXT = {
@@ -310,7 +355,9 @@ def _autopilot_cases() -> dict[str, Case]:
     return out
 
 
-CASES: dict[str, Case] = {**_pitch_cases(), **_other_cases(), **_autopilot_cases()}
+CASES: dict[str, Case] = {
+    **_pitch_cases(), **_other_cases(), **_autopilot_cases(), **_law_cases()
+}  # fmt: skip
 
 
 #: The thesis-section names, kept as aliases of the registered cases.
@@ -372,7 +419,7 @@ PITCH_METRIC_KEYS = (
 #: Logged channels per run of each scenario type, an upper bound for the memory estimate.
 _LOG_CHANNELS = {
     PitchScenario: 24, DC8Scenario: 24, FullVehicleScenario: 96, RigScenario: 24,
-    AutopilotScenario: 128,
+    AutopilotScenario: 128, LawExampleScenario: 24,
 }  # fmt: skip
 
 
@@ -385,6 +432,8 @@ def case_memory_bytes(case: Case) -> float:
         ticks = sc.times[2] * 100
     elif isinstance(sc, AutopilotScenario):
         ticks = sc.t_end * sc.rate
+    elif isinstance(sc, LawExampleScenario):
+        ticks = sc.duration * sc.rate
     else:  # pitch: the disturbed run and its twin
         ticks = 2 * sc.t_end * 100
     return ticks * _LOG_CHANNELS[type(sc)] * 8
@@ -406,6 +455,8 @@ def case_controller(case: Case):
         return pitch_controller(design, prefilter=sc.experiment == "pulse")
     if isinstance(sc, AutopilotScenario):
         return autopilot_controller(sc)
+    if isinstance(sc, LawExampleScenario):
+        return law_example_controller(sc)
     raise ConfigError(describe("scenario", "a known scenario type", type(sc).__name__))
 
 
@@ -444,6 +495,10 @@ def run_case(case: Case) -> CaseResult:
         met = {"mse_deg2": out.metrics["mse_deg2"], "control_l2": out.metrics["control_l2"]}
     elif isinstance(sc, AutopilotScenario):
         out = run_autopilot(sc)
+        res = out.result
+        met = dict(out.metrics)
+    elif isinstance(sc, LawExampleScenario):
+        out = run_law_example(sc)
         res = out.result
         met = dict(out.metrics)
     else:  # pragma: no cover - the registry holds only the types above

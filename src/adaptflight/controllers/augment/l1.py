@@ -10,6 +10,7 @@ from adaptflight.controllers.augment._common import _d_filter, _omega_bounds, _p
 from adaptflight.errors import ParameterError, describe
 from adaptflight.laws import interval_law
 from adaptflight.laws._validate import positive
+from adaptflight.laws.hedging import as_hedge
 from adaptflight.laws.memory import memory_signals
 from adaptflight.lti import as_ss
 from adaptflight.lti.discrete import DiscreteLTI
@@ -66,6 +67,11 @@ class AugmentedL1:
         predictor-law loop (per-tick gain ``Gamma u_a^2 ts``, see
         :func:`adaptflight.analysis.check_design`) is then integrated at ``ts/law_substeps``
         while the output still changes once per period. 1 is the plain sampled law.
+    hedge : callable, ControlDeficiencyHedge or PseudoControlHedge, optional
+        Hedging of the predictor (Sec. 6.4, :mod:`adaptflight.laws.hedging`): it gets the
+        modelled deficiency ``B (g_hat(u_b + u_a) - (u_b + u_a))`` of the total command (with the
+        actuator's gain taken as known, as Eq. (6.72)), so a saturating or slow actuator is not
+        learnt as uncertainty. ``u_b`` is the input the adaptive part sees.
     omega0, lambda0, theta0 : initial estimates (default: the centre of ``omega_bounds``, 0 and
         0, clipped to their sets; ``theta0`` ``(n,)``), e.g. a warm start from a previous flight.
     memory : QModification or ConcurrentLearning, optional
@@ -103,6 +109,7 @@ class AugmentedL1:
     memory: object = None
     lambda0: float = 0.0
     theta0: object = None
+    hedge: object = None
 
     @property
     def law_ts(self) -> float:
@@ -148,6 +155,7 @@ class AugmentedL1:
              np.clip(th0, *self.theta_bounds), [0.0]]
         )  # fmt: skip
         Dphi, Dgam, Dc = _d_filter(self.D, self.K, (wl, wu), h)
+        object.__setattr__(self, "_hedge", as_hedge("hedge", self.hedge))
         object.__setattr__(
             self,
             "_m",
@@ -171,14 +179,17 @@ class AugmentedL1:
 
     def init(self, n_runs: int) -> dict:
         m = self._m
-        return {
+        st = {
             "x_hat": None,
             "p": m["law"].init(n_runs, m["p0"]),
             "u_a": np.zeros((n_runs, 1)),
             "x_D": np.zeros((n_runs, m["DphiT"].shape[0])),
         }
+        if self._hedge is not None:
+            st["hedge"] = self._hedge.init(n_runs, 1)
+        return st
 
-    def _substep(self, x_hat, p_state, u_a, x_D, u_b, x, ctx=None):
+    def _substep(self, x_hat, p_state, u_a, x_D, u_b, x, ctx=None, h_drive=None):
         """One step of ``law_ts``: returns the advanced (x_hat, p_state, u_a, x_D), and e, p."""
         m = self._m
         e = x_hat - x
@@ -189,7 +200,10 @@ class AugmentedL1:
         h = self.law_ts
         implicit = self.law_integrator == "implicit"
         # the predictor advanced with the estimates of the step's start (exact ZOH)
-        x_hat_0 = x_hat @ m["PhiT"] + ((u_b + eta) @ m["B"].T - x @ m["L"].T) @ m["GamT"]
+        drive = (u_b + eta) @ m["B"].T - x @ m["L"].T
+        if h_drive is not None:
+            drive = drive + h_drive
+        x_hat_0 = x_hat @ m["PhiT"] + drive @ m["GamT"]
         if implicit:  # the prediction error at the step's end, through the law's coupling
             q = m["law"].quadratic_gain(reg)[:, None]
             ePB = ((x_hat_0 - x) @ m["PB"]) / (1.0 + h * q * m["c1"])
@@ -213,13 +227,15 @@ class AugmentedL1:
         x_hat = x if state["x_hat"] is None else state["x_hat"]
         u_a = state["u_a"]
         xh, p_state, ua, x_D = x_hat, state["p"], u_a, state["x_D"]
-        ctx = None
+        m = self._m
+        ctx, h_drive, h_state = None, None, None
+        if self._hedge is not None:  # the total command's deficiency, once per period
+            h_state, h_drive, _ = self._hedge.step(state["hedge"], u_b + u_a, x, m["B"])
         if self.memory is not None:  # the plant's data, once per period
-            m = self._m
             ident = {
                 "z": x,
                 "g": x @ m["Anom"].T,
-                "h": u_b @ m["B"].T,
+                "h": u_b @ m["B"].T + (0.0 if h_drive is None else h_drive),
                 "Bp": m["Bp"],
                 "ts": self.ts,
                 "psi_held": m["held"],
@@ -227,11 +243,13 @@ class AugmentedL1:
             ctx = {"ident": ident}
         for k in range(self.law_substeps):
             xh, p_state, ua, x_D, e_k, p_k = self._substep(
-                xh, p_state, ua, x_D, u_b, x, ctx if k == 0 else None
+                xh, p_state, ua, x_D, u_b, x, ctx if k == 0 else None, h_drive
             )
             if k == 0:
                 e, p = e_k, p_k
         new = {"p": p_state, "u_a": ua, "x_D": x_D, "x_hat": xh}
+        if h_state is not None:
+            new["hedge"] = h_state
         n = self._m["n"]
         return (
             new,

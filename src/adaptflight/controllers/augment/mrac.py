@@ -10,6 +10,7 @@ import numpy as np
 from adaptflight.controllers.augment._common import _identity, _predictor
 from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.laws import AdaptiveLaw
+from adaptflight.laws.hedging import as_hedge
 from adaptflight.laws.memory import memory_signals
 from adaptflight.lti.discrete import DiscreteLTI
 from adaptflight.validate import integer, positive
@@ -46,6 +47,11 @@ class AugmentedMRAC:
     P : array_like, optional
         Override of the Lyapunov matrix (only to reproduce a printed design such as the P of
         Sec. 9.5, which solves the transposed equation); default: solved from ``A + L`` and ``Q``.
+    hedge : callable, ControlDeficiencyHedge or PseudoControlHedge, optional
+        Hedging of the observer (Sec. 6.4, :mod:`adaptflight.laws.hedging`): it gets the
+        modelled deficiency ``B (g_hat(u_b + u_a) - (u_b + u_a))`` of the total command (the
+        actuator's gain taken as known, Eq. (6.72)), so the laws do not learn a saturating or
+        slow actuator as uncertainty. ``u_b`` is the input the adaptive part sees.
     law_substeps : int
         Sub-steps per period of the observer and the laws, with ``x`` and ``u_b`` held over the
         period (as :class:`AugmentedL1`); ``u_a`` still changes once per period.
@@ -69,6 +75,7 @@ class AugmentedMRAC:
     P: object = None
     ts: float = 0.001
     law_substeps: int = 1
+    hedge: object = None
 
     @property
     def law_ts(self) -> float:
@@ -78,6 +85,7 @@ class AugmentedMRAC:
     def __post_init__(self):
         integer("law_substeps", self.law_substeps, lo=1, hi=10_000)
         positive("ts", self.ts)
+        object.__setattr__(self, "_hedge", as_hedge("hedge", self.hedge))
         m = _predictor(self.A, self.B, self.L, self.Q, self.law_ts, "observer")
         n, B = m["n"], m["B"]
         if B.shape[1] != 1:
@@ -108,11 +116,14 @@ class AugmentedMRAC:
 
     def init(self, n_runs: int) -> dict:
         m = self._m
-        return {
+        st = {
             "x_hat": None,
             "theta": self.theta_law.init(n_runs, m["th0"]),
             "lambda": self.lambda_law.init(n_runs, [[self.lambda0]]),
         }
+        if self._hedge is not None:
+            st["hedge"] = self._hedge.init(n_runs, 1)
+        return st
 
     def step(self, state: dict, u_b: np.ndarray, x: np.ndarray):
         """``u_a`` from the baseline output ``u_b`` ``(n_runs, 1)`` and the state ``x``."""
@@ -126,12 +137,17 @@ class AugmentedMRAC:
         u_a = -lam * u_b - np.einsum("rn,rnm->rm", psi, th)
         h = self.law_ts
         s_th, s_lam, xh, e_k, ePB_k = state["theta"], state["lambda"], x_hat, e, ePB
-        drive = (u_b @ m["BT"] - x @ m["L"].T) @ m["GamT"]
+        drive = u_b @ m["BT"] - x @ m["L"].T
+        h_state, u_act = None, u_b + u_a
+        if self._hedge is not None:  # the total command's deficiency (6.77), once per period
+            h_state, h_drive, u_act = self._hedge.step(state["hedge"], u_b + u_a, x, m["B"])
+            drive = drive + h_drive
+        drive = drive @ m["GamT"]
         ctx = None
         if self.theta_law.memory is not None:  # the plant's data, once per period
             lam_s = 1.0 - lam  # 1/Lambda_hat, kept off zero
             lam_s = np.where(np.abs(lam_s) < 1e-6, 1e-6, lam_s)
-            ident = {"z": x, "g": x @ m["A"].T, "h": ((u_b + u_a) / lam_s) @ m["BT"],
+            ident = {"z": x, "g": x @ m["A"].T, "h": (u_act / lam_s) @ m["BT"],
                      "Bp": m["Bp"][None] * lam_s[:, :, None], "ts": self.ts}  # fmt: skip
             ctx = {"ident": ident}
         for k in range(self.law_substeps):
@@ -145,6 +161,8 @@ class AugmentedMRAC:
             )
             xh = xh @ m["PhiT"] + drive
         new = {"theta": s_th, "lambda": s_lam, "x_hat": xh}
+        if h_state is not None:
+            new["hedge"] = h_state
         n_runs = x.shape[0]
         sig = memory_signals(self.theta_law, {**s_th, "theta": th})
         return new, u_a, {"x_hat": x_hat, "e": e, "theta": th.reshape(n_runs, -1), "lambda": lam,
