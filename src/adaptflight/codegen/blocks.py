@@ -98,7 +98,7 @@ def _law(law, N: int, pfx: str, theta: str, psi: str, ePB: str, e: str, n_e: int
     )
 
     name = f"{tag} law"
-    if law.memory is not None:
+    if getattr(law, "memory", None) is not None:
         raise ExportError(f"{name}: a memory term ({type(law.memory).__name__}) is not covered")
     if law.gain is not None:
         raise ExportError(f"{name}: a time-varying gain ({type(law.gain).__name__}) is not covered")

@@ -160,7 +160,7 @@ class DirectMRAC:
         if self._hedge is not None:  # the model's derivative gets the hedge term (6.77)
             h_state, h_drive, u_act = self._hedge.step(state["hedge"], u, x, B)
             drive = drive + h_drive
-        if self.theta_law.memory is not None:
+        if getattr(self.theta_law, "memory", None) is not None:
             ident = {"z": x, "g": x @ A.T, "h": u_act @ B.T, "Bp": self._Bp, "ts": self.ts}
             ctx = {**(ctx or {}), "ident": ident}
         new = {
@@ -292,7 +292,7 @@ class IndirectMRAC:
         dlam = self._proj.apply(lam[:, None, :], ylam, np.eye(1))[:, 0, :] * g
         lam_new = self._proj.contain((lam + self.ts * dlam)[:, None, :])[:, 0, :]
         ctx = None
-        if self.theta_law.memory is not None:
+        if getattr(self.theta_law, "memory", None) is not None:
             Bp = self._Bp[None] / lam[:, :, None]  # Lambda_hat^-1 B^+ per run
             ident = {"z": x, "g": x @ A.T, "h": (lam * u) @ B.T, "Bp": Bp, "ts": self.ts}
             ctx = {"ident": ident}

@@ -332,7 +332,7 @@ def memory_signals(law, law_state: dict) -> dict:
     ``Delta_j`` and of the residuals ``theta_hat^T psi_j - Delta_j`` over the recorded points.
     Q-modification: the residual ``theta_hat^T q - c`` and ``c`` (zero until the window is full).
     """
-    mem = law.memory
+    mem = getattr(law, "memory", None)
     if mem is None:
         return {}
     ms = law_state["memory"]

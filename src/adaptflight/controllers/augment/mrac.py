@@ -144,7 +144,7 @@ class AugmentedMRAC:
             drive = drive + h_drive
         drive = drive @ m["GamT"]
         ctx = None
-        if self.theta_law.memory is not None:  # the plant's data, once per period
+        if getattr(self.theta_law, "memory", None) is not None:  # the plant's data, once per period
             lam_s = 1.0 - lam  # 1/Lambda_hat, kept off zero
             lam_s = np.where(np.abs(lam_s) < 1e-6, 1e-6, lam_s)
             ident = {"z": x, "g": x @ m["A"].T, "h": (u_act / lam_s) @ m["BT"],
