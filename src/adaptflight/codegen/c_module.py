@@ -115,6 +115,11 @@ def augmentation_of(ctrl) -> Augmentation:
     actuator, channels, n_ub, adaptive = None, None, None, ctrl
     if isinstance(ctrl, Augmented):
         adaptive = ctrl.adaptive
+        if ctrl.deficiency_of is not None:
+            raise ExportError(
+                "Augmented.deficiency_of: the measured-deficiency hedge is not covered by the "
+                "export (feed the module's u_b input with u_b minus the allocator's deficiency)"
+            )
         if ctrl.input_model is not None:
             if not isinstance(ctrl.input_model, ActuatorModel):
                 raise ExportError(

@@ -17,7 +17,7 @@ import numpy as np
 
 from adaptflight.errors import ParameterError, describe
 
-__all__ = ["Allocated"]
+__all__ = ["Allocated", "WrenchAllocator"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -72,3 +72,66 @@ class Allocated:
             alloc = self.reconfigure[1]
         fb_new, motors, ax = alloc.allocate(fb, v)
         return {"inner": inner, "feedback": fb_new}, motors, {**ex, **ax, "v": v, "feedback": fb}
+
+
+@dataclass(frozen=True, kw_only=True)
+class WrenchAllocator:
+    """The thesis's mixer (Eq. (11.30)-(11.32), corrected inverse) with the motors' speed limits,
+    and the deficiency it reports.
+
+    ``Omega^2 = clip(chi^-1 [T, L, M, N], omega_min^2, omega_max^2)``, the command of each motor
+    through the inverse of the rotors' thrust curve (``Omega = omega_max sqrt(f s^2 + (1 - f) s)``,
+    :class:`~adaptflight.plants.quadrotor.Quadrotor6DOF` with ``command="motors"``), and the
+    feedback ``Delta = v - chi Omega^2``: the part of the wrench the motors could not deliver
+    ``(n_runs, 4)``, [T, L, M, N]. It is the thesis loop's saturation made visible: the plant in
+    wrench mode clips the same speeds silently.
+
+    Parameters
+    ----------
+    k_thrust, k_torque, arm : float
+        Rotor constants (N/(rad/s)^2, N m/(rad/s)^2) and arm, m.
+    omega_max, omega_min : float
+        Motor speed limits, rad/s.
+    thrust_curve : float
+        ``f`` of the thrust curve, [0, 1].
+    """
+
+    k_thrust: float
+    k_torque: float
+    arm: float
+    omega_max: float
+    omega_min: float = 0.0
+    thrust_curve: float = 0.0
+
+    n_rotors = 4
+    n_feedback = 4
+
+    def __post_init__(self):
+        from adaptflight.plants.quadrotor.mixer import mixer_inverse, mixer_matrix
+
+        for name in ("k_thrust", "k_torque", "arm", "omega_max"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v > 0):
+                raise ParameterError(describe(name, "a finite number > 0", v))
+        if not 0 <= self.omega_min < self.omega_max:
+            raise ParameterError(describe("omega_min", "in [0, omega_max)", self.omega_min))
+        if not 0 <= self.thrust_curve <= 1:
+            raise ParameterError(describe("thrust_curve", "in [0, 1]", self.thrust_curve))
+        chi = mixer_matrix(self.k_thrust, self.k_torque, self.arm)
+        chi_inv = mixer_inverse(self.k_thrust, self.k_torque, self.arm)
+        object.__setattr__(self, "_mats", (chi.T.copy(), chi_inv.T.copy()))
+
+    def init(self, n_runs: int) -> np.ndarray:
+        return np.zeros((n_runs, self.n_feedback))
+
+    def allocate(self, feedback: np.ndarray, v: np.ndarray):
+        chiT, chi_invT = self._mats
+        sq = np.clip(v @ chi_invT, self.omega_min**2, self.omega_max**2)
+        w = sq / self.omega_max**2  # (Omega/omega_max)^2 = f s^2 + (1 - f) s
+        f = self.thrust_curve
+        if f == 0:
+            s = w
+        else:
+            s = (-(1.0 - f) + np.sqrt((1.0 - f) ** 2 + 4.0 * f * w)) / (2.0 * f)
+        achieved = sq @ chiT
+        return v - achieved, s, {"achieved": achieved}

@@ -12,13 +12,15 @@ only; the thrust is not adapted. Sensor noise [A] (levels not given): 0.01 m, 0.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, replace
 
 import numpy as np
 
-from adaptflight.controllers import ActuatorModel, Augmented, AxisWise
-from adaptflight.controllers.baseline import PositionController
+from adaptflight.controllers import ActuatorModel, Allocated, Augmented, AxisWise
+from adaptflight.controllers.allocation import WrenchAllocator
+from adaptflight.controllers.baseline import AttitudeCascade3, PositionController
 from adaptflight.errors import ParameterError, describe
 from adaptflight.plants.quadrotor import Quadrotor6DOF, nominal_params
 from adaptflight.scenarios.pitch_designs import PitchDesign, adaptive_part
@@ -35,6 +37,16 @@ __all__ = [
     "full_vehicle_controller",
     "run_full_vehicle",
 ]
+
+
+@functools.cache
+def _thesis_motor() -> tuple[float, float]:
+    """``(omega_max, thrust_curve)`` of the thesis vehicle file (assumed values, see it)."""
+    from adaptflight.io import load_vehicle  # io sits below scenarios (architecture.md)
+
+    v = load_vehicle("thesis")
+    return float(v.omega_max), float(v.thrust_curve)
+
 
 #: Measurement noise (1 sigma) of the 12 outputs [A].
 NOISE_STD = np.array([0.01] * 3 + [0.02] * 3 + [math.radians(0.2)] * 3 + [0.01] * 3)
@@ -78,6 +90,21 @@ class FullVehicleScenario:
     sensors : bool
         IMU noise and a Mahony estimator in the loop (the noise densities of
         :mod:`adaptflight.scenarios.autopilot`'s ``sensors``, at 100 Hz) [A]; default off.
+    motor_limits : bool
+        Motor speeds limited to ``[omega_min, omega_max]`` of ``data/vehicles/thesis.toml``
+        (``omega_max`` assumed: the thesis gives none and its loop never saturates): the thesis
+        mixer becomes a :class:`~adaptflight.controllers.allocation.WrenchAllocator` in front
+        of per-motor commands, which reports the moments it could not deliver. Default off.
+    saturation_feedback : {"both", "baseline", "augmentation", "none"}
+        With ``motor_limits``, where the report goes: the baseline's rate PIDs (anti-windup on
+        the delivered moments) and/or the augmentation (which then sees the delivered baseline
+        share: the measured-deficiency hedge). ``none``: the limits act unseen, as in the
+        plant's wrench mode.
+    omega_min : float
+        Idle speed with ``motor_limits``, rad/s.
+    k_aw : float
+        Back-calculation gain of the rate PIDs, 1/s (the thesis's ``T_f`` = 0.01 by default,
+        which is too weak to matter; e.g. 10 to see the anti-windup act).
     """
 
     adaptive: bool = True
@@ -96,8 +123,22 @@ class FullVehicleScenario:
     payload_mass: float = 0.0
     payload_offset: float = 0.05
     sensors: bool = False
+    motor_limits: bool = False
+    saturation_feedback: str = "both"
+    omega_min: float = 0.0
+    k_aw: float = 0.01
 
     def __post_init__(self):
+        one_of("motor_limits", self.motor_limits, (True, False))
+        one_of("saturation_feedback", self.saturation_feedback,
+               ("both", "baseline", "augmentation", "none"))  # fmt: skip
+        number("omega_min", self.omega_min, lo=0.0, hi=_thesis_motor()[0], hi_open=True,
+               unit="rad/s")  # fmt: skip
+        if self.omega_min > 0 and not self.motor_limits:
+            raise ParameterError(
+                describe("omega_min", "0 unless motor_limits is true", self.omega_min)
+            )
+        number("k_aw", self.k_aw, lo=0.0, hi=1e4, unit="1/s")
         number("payload_mass", self.payload_mass, lo=0.0, hi=100.0, unit="kg")
         number("payload_offset", self.payload_offset, lo=-2.0, hi=2.0, unit="m")
         one_of("sensors", self.sensors, (True, False))
@@ -135,7 +176,8 @@ class FullVehicleOutcome:
     ``metrics``: ``position_error_max_m`` (sup ``||p_ref - p||_2`` over the run, Eq. (13.58)-
     (13.60)), ``altitude_drop_m`` (largest fall below the commanded altitude after the fault),
     ``horizontal_drift_m`` (largest North/East excursion after the fault), and with adaptation
-    ``observer_error_max_rad_s`` (per axis p, q, r).
+    ``observer_error_max_rad_s`` (per axis p, q, r); with ``motor_limits``
+    ``motor_saturation_pct`` (share of the ticks after the fault with an undelivered wrench).
     """
 
     scenario: FullVehicleScenario
@@ -158,7 +200,27 @@ def full_vehicle_controller(sc: FullVehicleScenario):
 
 
 def _controller(sc: FullVehicleScenario):
-    base = PositionController()
+    fb = sc.saturation_feedback if sc.motor_limits else "none"
+    base = PositionController(
+        attitude=AttitudeCascade3(
+            angle_index=(6, 7, 8), rate_index=(9, 10, 11), k_aw=sc.k_aw,
+            deficiency_index=(13, 14, 15) if fb in ("both", "baseline") else None,  # y: T,L,M,N
+        )
+    )  # fmt: skip
+    if sc.motor_limits:
+        inner = _augmented(sc, base, fb in ("both", "augmentation"))
+        return Allocated(controller=inner, allocator=_allocator(sc))
+    return _augmented(sc, base, False)
+
+
+def _allocator(sc: FullVehicleScenario):
+    p = nominal_params()
+    return WrenchAllocator(k_thrust=p.k_thrust, k_torque=p.k_torque, arm=p.arm,
+                           omega_max=_thesis_motor()[0], omega_min=sc.omega_min,
+                           thrust_curve=_thesis_motor()[1])  # fmt: skip
+
+
+def _augmented(sc: FullVehicleScenario, base, feedback: bool):
     if not sc.adaptive:
         return base
     p = nominal_params()
@@ -172,6 +234,7 @@ def _controller(sc: FullVehicleScenario):
         state_of=lambda y: y[:, 9:12],
         input_model=ActuatorModel(tau=p.tau_motor, delay_samples=1, ts=0.01, width=3),
         channels=(1, 2, 3),
+        deficiency_of=(lambda y: y[:, 13:16]) if feedback else None,
     )
 
 
@@ -194,10 +257,11 @@ def _ground_contact(res: SimResult) -> SimResult:
 
 
 def run_full_vehicle(
-    sc: FullVehicleScenario, log_every: int = 1, controller=None
+    sc: FullVehicleScenario, log_every: int = 1, controller=None, plant=None
 ) -> FullVehicleOutcome:
     """Simulate FS1 (RK4 at 1 kHz, controller at 100 Hz) and compute its metrics; ``controller``
-    replaces the scenario's own (e.g. the same design compiled to C)."""
+    replaces the scenario's own (e.g. the same design compiled to C), ``plant`` its
+    :class:`~adaptflight.plants.quadrotor.Quadrotor6DOF`."""
     ref_d = -sc.altitude
 
     def reference(t):
@@ -215,8 +279,12 @@ def run_full_vehicle(
                 time=sc.t_loss, duration=sc.gust_duration, amplitude=sc.gust
             ),
         }
+    if sc.motor_limits:  # per-motor commands from the allocator (the controller's last stage)
+        w_max, curve = _thesis_motor()
+        world.update(command="motors", omega_max=w_max, thrust_curve=curve,
+                     omega_min=sc.omega_min)  # fmt: skip
     loop = Loop(
-        plant=Quadrotor6DOF(params=nominal_params(), **world),
+        plant=Quadrotor6DOF(params=nominal_params(), **world) if plant is None else plant,
         controller=full_vehicle_controller(sc) if controller is None else controller,
         reference=reference,
         command=CommandPath(delay_samples=1),
@@ -245,4 +313,7 @@ def run_full_vehicle(
     }
     if sc.adaptive:
         met["observer_error_max_rad_s"] = np.abs(res["e"][0]).max(axis=0).tolist()
+    if "feedback" in res.signals:  # ticks after the fault with an undelivered wrench
+        short = np.abs(res["feedback"][0, after]).max(axis=1) > 1e-9
+        met["motor_saturation_pct"] = float(100.0 * short.mean())
     return FullVehicleOutcome(sc, res, met)

@@ -94,6 +94,8 @@ def _parts(loop):
             "augmented"  # fmt: skip
     if ctrl.channels:
         return "the augmentation has channels"
+    if ctrl.deficiency_of is not None:
+        return "the augmentation reads an allocator's deficiency"
     im = ctrl.input_model
     if im is not None and not (isinstance(im, ActuatorModel) and im.width == 1):
         return "the augmentation's input model is not a one-channel ActuatorModel"

@@ -104,6 +104,12 @@ class Augmented:
     channels : tuple of int, optional
         Baseline outputs the adaptive part sees and augments (default all), e.g. ``(1, 2, 3)``:
         the three moments of ``[T, L, M, N]`` (the thrust is not adapted, Sec. 13.4).
+    deficiency_of : callable, optional
+        Map from ``y`` to the part of the augmented channels' command the actuators did not
+        deliver (an allocator's report, e.g. :class:`~adaptflight.controllers.allocation.
+        WrenchAllocator` through :class:`~adaptflight.controllers.Allocated`). The adaptive
+        part then sees ``u_b - Delta``, the delivered baseline share: hedging with the measured
+        deficiency (Sec. 6.4), so motor saturation is not learnt as uncertainty (issue 16).
     """
 
     baseline: object
@@ -112,6 +118,7 @@ class Augmented:
     engage: tuple[float, float] | None = None
     input_model: object = None
     channels: tuple[int, ...] | None = None
+    deficiency_of: Callable | None = None
 
     def __post_init__(self):
         for name in ("baseline", "adaptive"):
@@ -161,6 +168,8 @@ class Augmented:
         new = {"baseline": sb}
         ch = None if self.channels is None else list(self.channels)
         g_b = u_b if ch is None else u_b[:, ch]
+        if self.deficiency_of is not None:
+            g_b = g_b - self.deficiency_of(y)
         if self.input_model is not None:
             new["input"], g_b = self.input_model.step(state["input"], g_b)
         new["adaptive"], u_a, ea = self.adaptive.step(state["adaptive"], g_b, self.state_of(y))

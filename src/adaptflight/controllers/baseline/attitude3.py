@@ -43,6 +43,12 @@ class AttitudeCascade3:
     angle_index, rate_index : tuple of 3 int
         Where the angles and body rates sit in the measurement vector (``(0, 1, 2)``,
         ``(3, 4, 5)`` for :class:`~adaptflight.plants.quadrotor.AttitudePlant3`).
+    deficiency_index : tuple of 3 int, optional
+        Where the moments the motors could not deliver sit in the measurement vector (the report
+        of :class:`~adaptflight.controllers.allocation.WrenchAllocator` through
+        :class:`~adaptflight.controllers.Allocated`, one tick old): the rate PIDs' anti-windup
+        then acts on the delivered moments ``u - Delta`` (issue 16). Default: none, the thesis's
+        loop, which sees only its own ``u_sat``.
     """
 
     outer: tuple[PIDGains, ...] = tuple(THESIS_OUTER_GAINS[a] for a in _AX)
@@ -53,6 +59,7 @@ class AttitudeCascade3:
     prefilter_bandwidth: float | None = None
     angle_index: tuple[int, int, int] = (0, 1, 2)
     rate_index: tuple[int, int, int] = (3, 4, 5)
+    deficiency_index: tuple[int, int, int] | None = None
 
     n_outputs = 3
 
@@ -94,7 +101,8 @@ class AttitudeCascade3:
         ang = y[:, list(self.angle_index)]
         rates = y[:, list(self.rate_index)]
         new["outer"], w_ref, _ = outer.step(state["outer"], r_f - ang)
-        new["inner"], u, _ = inner.step(state["inner"], w_ref - rates)
+        d = None if self.deficiency_index is None else y[:, list(self.deficiency_index)]
+        new["inner"], u, _ = inner.step(state["inner"], w_ref - rates, d)
         return new, u, {"r_f": r_f, "omega_ref": w_ref}
 
 

@@ -73,15 +73,24 @@ class DiscretePID:
         z = np.zeros((n_runs, self.width if width is None else width))
         return {"i": z, "f": z.copy()}
 
-    def step(self, state: dict, e: np.ndarray) -> tuple[dict, np.ndarray, np.ndarray]:
-        """Returns the new state, the saturated output ``u`` and the unsaturated ``v``."""
+    def step(
+        self, state: dict, e: np.ndarray, deficiency: np.ndarray | None = None
+    ) -> tuple[dict, np.ndarray, np.ndarray]:
+        """Returns the new state, the saturated output ``u`` and the unsaturated ``v``.
+
+        ``deficiency``: the part of the output the actuators did not deliver, when the loop
+        measures it (e.g. the allocator's report); the back-calculation then acts on the
+        delivered output, ``I += t_s k_aw (u - deficiency - v)``, so saturation downstream
+        reaches the integrator."""
         g = self._k
         f = state["f"]
         diff = e - f
         v = g["k_p"] * e + state["i"] + (g["k_d"] / g["t_f"]) * diff
         u = v if self.u_sat is None else np.clip(v, -self.u_sat, self.u_sat)
         new = {
-            "i": state["i"] + self.ts * (g["k_i"] * e + self.k_aw * (u - v)),
+            "i": state["i"]
+            + self.ts
+            * (g["k_i"] * e + self.k_aw * ((u if deficiency is None else u - deficiency) - v)),
             "f": f + (self.ts / g["t_f"]) * diff,
         }
         return new, u, v
