@@ -1,6 +1,7 @@
 """Report figures: the augmented L1 reference-system gain against K (thesis Figs. 10.1, 10.2)."""
 
 import numpy as np
+import pytest
 from typer.testing import CliRunner
 
 from adaptflight.cli import app
@@ -32,3 +33,31 @@ def test_figure_file_and_cli(tmp_path):
     assert (tmp_path / "b" / "l1_reference_norm_vs_K.png").stat().st_size > 10_000
     for name in ("pitch_l1_filter_design", "pitch_S3_schemes", "pitch_S4_schemes"):
         assert (tmp_path / "b" / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_part_ii_and_missing_thesis_figures(tmp_path):
+    # issue 17, item 6: each figure is written (PNG and SVG) and shows the quantity its caption
+    # names; the data are checked where the thesis gives them.
+    from adaptflight.report.figures import (
+        plot_backstepping_filter,
+        plot_loop_bode,
+        plot_rig_thrust_loss,
+    )
+    from adaptflight.scenarios.pitch_designs import backstepping_filter_design
+    from adaptflight.scenarios.rig import ThrottleModel
+
+    for f in (
+        plot_loop_bode(tmp_path / "bo.png", "outer", "z", svg=True),
+        plot_loop_bode(tmp_path / "bi.png", "inner", "z"),
+        plot_backstepping_filter(tmp_path / "bf.png"),
+        plot_rig_thrust_loss(tmp_path / "rt.png"),
+    ):
+        assert f.exists() and f.stat().st_size > 10_000
+    assert (tmp_path / "bo.svg").exists()
+    # Fig. 14.2 / Eq. (14.6): gamma(0) = 1 exactly; d = -12 % gives about 34 % loss (Sec. 14.2.1)
+    tm = ThrottleModel()
+    assert tm.gamma(0.0) == pytest.approx(1.0, abs=1e-12)
+    assert 1 - tm.gamma(-12.0) ** 2 == pytest.approx(0.34, abs=0.005)
+    # Fig. 13.29: the norm is finite (reference system stable) at the thesis's K = 9
+    _, norm = backstepping_filter_design([9.0])
+    assert np.isfinite(norm[0])

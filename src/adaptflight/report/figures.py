@@ -235,6 +235,93 @@ def plot_bode_margins(path: str | Path, axis: str = "y", svg: bool = False) -> P
     return _save(fig, path, svg)
 
 
+#: Tables 12.4 / 12.5 (w_gc rad/s, PM deg, GM absolute), for the overlays of the Bode plots.
+_THESIS_MARGINS = {
+    ("inner", "x"): (20.4, 84.5, 2.84), ("inner", "y"): (20.4, 84.5, 2.84),
+    ("inner", "z"): (2.65, 86.9, 23.9), ("outer", "x"): (1.51, 78.3, 24.55),
+    ("outer", "y"): (1.51, 78.3, 24.55), ("outer", "z"): (1.29, 74.9, 54.95),
+}  # fmt: skip
+
+
+def plot_loop_bode(path: str | Path, loop: str = "outer", axis: str = "y",
+                   svg: bool = False) -> Path:  # fmt: skip
+    """Bode plot of the ``inner`` (rate) or ``outer`` (angle) loop of ``axis`` with its margins
+    and the thesis's crossover marked (Figs. 12.3/12.4 beside Tables 12.4/12.5)."""
+    from adaptflight.analysis import axis_loops
+    from adaptflight.lti import loop_margins
+    from adaptflight.plants.quadrotor import nominal_params
+
+    plt = _pyplot()
+    loops = axis_loops(nominal_params(), axis)
+    w = np.logspace(-2, 3, 900)
+    if loop == "inner":
+        m = loop_margins(loops.inner_rational, delay=loops.loop_delay)
+        resp = loops.inner(1j * w)
+    else:
+        m = loop_margins(loops.outer, omega_range=(1e-3, 1e4))
+        resp = loops.outer(1j * w)
+    wgc_t, pm_t, gm_t = _THESIS_MARGINS[(loop, axis)]
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7.5, 6), sharex=True)
+    a1.semilogx(w, 20 * np.log10(np.abs(resp)))
+    a1.axhline(0, color="k", lw=0.6)
+    a1.axvline(m.w_gc, color="g", ls=":", label=f"ours: w_gc {m.w_gc:.3g} rad/s")
+    a1.axvline(wgc_t, color="k", ls="--", lw=0.8, label=f"thesis: w_gc {wgc_t:g} rad/s")
+    a1.set_ylabel("|L| (dB)")
+    a1.set_title(f"{loop.capitalize()} loop {axis.upper()}: GM {m.gain_margin:.3g} (thesis "
+                 f"{gm_t:g}), PM {m.phase_margin_deg:.3g} deg (thesis {pm_t:g})")  # fmt: skip
+    a1.legend(fontsize=8)
+    a2.semilogx(w, np.degrees(np.unwrap(np.angle(resp))))
+    a2.axhline(-180, color="k", lw=0.6)
+    a2.axvline(m.w_pc, color="r", ls=":", label=f"w_pc {m.w_pc:.3g} rad/s")
+    a2.set(ylabel="phase (deg)", xlabel="w (rad/s)")
+    a2.legend(fontsize=8)
+    for a in (a1, a2):
+        a.grid(True, which="both", alpha=0.3)
+    return _save(fig, path, svg)
+
+
+def plot_backstepping_filter(path: str | Path, svg: bool = False) -> Path:
+    """Fig. 13.29: ``||G_d||_L1`` against ``K`` of the L1 PWC backstepping design (infinite where
+    ``C(s)`` is unstable), the thesis's choice ``K = 9`` marked."""
+    from adaptflight.scenarios.pitch_designs import backstepping_filter_design
+
+    plt = _pyplot()
+    K, norm = backstepping_filter_design(np.linspace(0.5, 60.0, 120))
+    fig, ax = plt.subplots(figsize=(7, 3.8))
+    ax.semilogy(K, np.where(np.isfinite(norm), norm, np.nan))
+    ax.axvline(9.0, color="k", ls="--", lw=0.8, label="thesis: K = 9")
+    ax.set(
+        xlabel="K (rad/s)",
+        ylabel="||G_d||_L1",
+        title="Fig. 13.29: L1 norm of G_d (finite: the reference system is stable)",
+    )
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    return _save(fig, path, svg)
+
+
+def plot_rig_thrust_loss(path: str | Path, svg: bool = False) -> Path:
+    """Fig. 14.2: the thrust factor ``gamma^2`` of the rig's throttle offset ``d`` at hover
+    (Eq. (14.6)), with the thesis's point ``d = -12 %`` -> about 34 % loss marked."""
+    from adaptflight.scenarios.rig import ThrottleModel
+
+    plt = _pyplot()
+    tm = ThrottleModel()
+    d = np.linspace(-40.0, 40.0, 161)
+    g2 = np.array([tm.gamma(x) ** 2 for x in d])
+    fig, ax = plt.subplots(figsize=(7, 3.8))
+    ax.plot(d, g2, label="gamma^2 (Eq. (14.6))")
+    ax.plot([-12.0], [0.66], "kx", ms=9, mew=2, label="thesis: d = -12 %, about 34 % loss")
+    ax.set(
+        xlabel="throttle offset d (%)",
+        ylabel="gamma^2 (thrust factor)",
+        title="Fig. 14.2: loss of thrust due to d in hover",
+    )
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    return _save(fig, path, svg)
+
+
 def plot_delay_margin(
     results: dict, path: str | Path, svg: bool = False, thesis: dict | None = None
 ) -> Path:
@@ -335,6 +422,21 @@ def all_figures(out_dir: str | Path, svg: bool = True, progress=None) -> dict[st
     figs = {
         "Table 12.4: Bode plot of the pitch rate loop with its margins": plot_bode_margins(
             d / "bode_inner_y.png", "y", svg
+        ),
+        "Table 12.4 (Fig. 12.3): Bode plot of the yaw (Z) rate loop": plot_loop_bode(
+            d / "bode_inner_z.png", "inner", "z", svg
+        ),
+        "Table 12.5 (Fig. 12.4): Bode plot of the pitch angle (outer) loop": plot_loop_bode(
+            d / "bode_outer_y.png", "outer", "y", svg
+        ),
+        "Table 12.5 (Fig. 12.4): Bode plot of the yaw angle (outer) loop": plot_loop_bode(
+            d / "bode_outer_z.png", "outer", "z", svg
+        ),
+        "Fig. 13.29: L1 norm of G_d against K (backstepping L1 PWC design)": (
+            plot_backstepping_filter(d / "backstepping_filter_fig_13_29.png", svg)
+        ),
+        "Fig. 14.2: rig thrust loss against the throttle offset": plot_rig_thrust_loss(
+            d / "rig_thrust_loss_fig_14_2.png", svg
         ),
         "Figs. 10.1/10.2: DC-8 reference-system gain against K": plot_reference_norms(
             d / "l1_reference_norm_vs_K.png", svg=svg
