@@ -141,3 +141,18 @@ def test_crm_validates_and_conforms():
         ),
         1,
     )
+
+
+def test_kalman_gain_of_the_sigma_modification():
+    # Sec. 6.3.1 on sigma-mod ("any added term", Eq. (6.60)-(6.64)): S' = -sigma S^2/R + Q_K
+    # -> S* = sqrt(Q_K R/sigma) whatever e is (analytic, to 1e-6); and it composes with a scheme
+    from adaptflight.errors import ParameterError
+
+    sigma, q, r = 0.5, 2.0, 3.0
+    law = AdaptiveLaw(gamma=1.0, gain=KalmanGain(sigma=sigma, q_k=q, r=r, modification="sigma"))
+    s = law.init(1, [0.0])
+    for _ in range(20000):
+        s = law.step(s, 1e-3, np.zeros((1, 1)), np.zeros((1, 1)), e=np.zeros((1, 1)))
+    assert s["gamma"][0, 0, 0] == pytest.approx(np.sqrt(q * r / sigma), rel=1e-6)
+    with pytest.raises(ParameterError, match="modification must be 'e' or 'sigma'"):
+        KalmanGain(sigma=1.0, q_k=1.0, modification="q")

@@ -52,6 +52,7 @@ MEMORY = {
 GAINS = {
     "covariance": CovarianceGain(alpha_10=0.5, k_alpha=10.0, alpha_2=0.1),
     "kalman": KalmanGain(sigma=0.1, q_k=1.0),
+    "kalman_sigma": KalmanGain(sigma=0.1, q_k=1.0, modification="sigma"),
 }
 
 
@@ -134,6 +135,7 @@ def _options():
         yield mem, MEMORY[mem], None
     yield "cl+covariance", MEMORY["cl"], GAINS["covariance"]
     yield "kalman", None, GAINS["kalman"]
+    yield "kalman-sigma", None, GAINS["kalman_sigma"]
 
 
 @pytest.mark.parametrize("scheme", SCHEMES)

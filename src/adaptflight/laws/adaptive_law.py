@@ -61,22 +61,27 @@ class CovarianceGain:
 
 @dataclass(frozen=True, kw_only=True)
 class KalmanGain:
-    """Kalman-filter adaptive gain of the e-modification (Eq. (6.65))::
+    """Kalman-filter adaptive gain of the e- or sigma-modification (Sec. 6.3.1, Eq. (6.65))::
 
         theta' = -S R^-1 (psi e^T P B + sigma |e| theta)
         S'     = -sigma |e| S R^-1 S + Q_K
 
     The law's ``gamma`` is ``S(0)``; ``R`` and ``Q_K`` are ``(N, N)`` SPD (scalars allowed). Uses
     ``|e|`` as printed in (6.65) (``use_ePB=True`` switches to ``|e^T P B|`` of (6.9)).
+    ``modification="sigma"`` is the same construction on the sigma-modification, the "any added
+    term" of Eq. (6.60)-(6.64): ``|e|`` replaced by 1, so ``S`` tends to ``sqrt(Q_K R/sigma)``.
     """
 
     sigma: float
     q_k: object
     r: object = 1.0
     use_ePB: bool = False
+    modification: str = "e"
 
     def __post_init__(self):
         positive("sigma", self.sigma)
+        if self.modification not in ("e", "sigma"):
+            raise ParameterError(describe("modification", "'e' or 'sigma'", self.modification))
         for name in ("q_k", "r"):
             v = getattr(self, name)
             gain_matrix(name, v) if np.ndim(v) else positive(name, v)
@@ -87,6 +92,8 @@ class KalmanGain:
         return Q, np.linalg.inv(R)
 
     def _size(self, e, ePB):
+        if self.modification == "sigma":
+            return np.ones(ePB.shape[0])
         return np.linalg.norm(ePB if self.use_ePB else e, axis=1)
 
     def effective(self, S: np.ndarray) -> np.ndarray:
