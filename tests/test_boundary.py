@@ -130,3 +130,27 @@ def test_report_section(tmp_path, monkeypatch):
     assert "Failure boundaries" in page and "l1pwc" in page
     doc = json.loads(j.read_text())
     assert doc["boundary"][0]["boundary"]["baseline"]["value"] >= 0.0
+
+
+def test_thesis_vehicle_boundary_agrees_with_a_sweep_and_the_cli():
+    # FS1 (the thesis vehicle and cascade, L1 on): the bisected motor-loss boundary (drift
+    # <= 2 m, no crash) lies in the bracket a brute-force 1 %-step sweep finds (measured
+    # 0.56: the L1 holds 56 % of one motor's thrust; the baseline 9.6 %, docs/reproduction.md).
+    from adaptflight.scenarios.full_vehicle import (
+        FullVehicleScenario,
+        full_vehicle_boundary,
+        run_full_vehicle_family,
+    )
+
+    sc = FullVehicleScenario(adaptive=True, t_end=12.0)
+    grid = np.round(np.arange(0.52, 0.63, 0.01), 2)
+    out = run_full_vehicle_family(sc, "loss", grid)
+    ok = (out["status"] == "ok") & (out["horizontal_drift_m"] <= 2.0)
+    assert ok[0] and not ok[-1]
+    last_ok = grid[np.flatnonzero(ok)[-1]]
+    r = full_vehicle_boundary(sc, "loss", "horizontal_drift_m", 2.0, 0.52, 0.62, steps=2)
+    assert r.monotone and not r.fails_at_lo and not r.at_search_limit
+    assert last_ok <= r.bracket[1] and r.boundary <= last_ok + 0.01
+    res = CliRunner().invoke(app, ["boundary", "quad-thrustloss-l1", "--family", "loss",
+                                   "--limit", "2", "--steps", "1", "--mc", "3"])  # fmt: skip
+    assert res.exit_code == 2 and "--mc: value 3 is invalid" in res.output

@@ -9,6 +9,8 @@ its metrics null) or 2 (invalid input or output path; nothing run or written). H
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import typer
 
 from adaptflight import __version__
@@ -469,9 +471,11 @@ def replay(
 @app.command()
 @user_errors
 def boundary(
-    scenario: str = typer.Argument(..., help="An autopilot case (px4-*, ardupilot-*)."),
+    scenario: str = typer.Argument(
+        ..., help="An autopilot case (px4-*, ardupilot-*) or a thesis-vehicle 6-DOF case (quad-*)."
+    ),
     family: str = typer.Option(
-        ..., "--family", help="wind, gust, turbulence, loss, payload, delay."
+        ..., "--family", help="wind, gust, turbulence, loss, payload, delay, noise."
     ),
     metric: str = typer.Option("horizontal_drift_m", "--metric", help="Metric of the envelope."),
     limit: float = typer.Option(..., "--limit", help="The envelope: metric <= limit."),
@@ -490,12 +494,17 @@ def boundary(
     from adaptflight.errors import ParameterError
     from adaptflight.scenarios.autopilot import FAMILIES, AutopilotScenario, autopilot_boundary
     from adaptflight.scenarios.cases import load_case
+    from adaptflight.scenarios.full_vehicle import FullVehicleScenario, full_vehicle_boundary
 
     case = load_case(scenario, set_)
-    if not isinstance(case.scenario, AutopilotScenario):
+    sc = case.scenario
+    if not isinstance(sc, AutopilotScenario | FullVehicleScenario):
         raise ParameterError(
-            f"scenario: value {case.id!r} is invalid (an autopilot case: px4-*, ardupilot-*)"
+            f"scenario: value {case.id!r} is invalid (an autopilot case: px4-*, ardupilot-*, or "
+            "a thesis-vehicle 6-DOF case: quad-*)"
         )
+    if isinstance(sc, FullVehicleScenario) and mc:
+        raise ParameterError(f"--mc: value {mc!r} is invalid (0 for the quad-* cases)")
     if family not in FAMILIES:
         raise ParameterError(f"--family: value {family!r} is invalid (one of {sorted(FAMILIES)})")
     check_plot_file(plot)
@@ -503,17 +512,23 @@ def boundary(
     bad = [x for x in names if x not in ("baseline", "l1", "l1pwc", "mrac")]
     if bad or not names:
         raise ParameterError(f"--schemes: value {schemes!r} is invalid (baseline, l1, l1pwc, mrac)")
+    rate = sc.rate if isinstance(sc, AutopilotScenario) else 100
     default_hi = {"wind": 20.0, "gust": 25.0, "turbulence": 5.0, "loss": 1.0, "payload": 2.0,
-                  "noise": 50.0, "delay": 0.1 * case.scenario.rate}  # fmt: skip
+                  "noise": 50.0, "delay": 0.1 * rate}  # fmt: skip
     top = default_hi[family] if hi is None else hi
     unit = FAMILIES[family][0]
     results = {}
     with Progress("boundary") as bar:
         for i, sname in enumerate(names):
             bar.update(f"{sname}: bisecting", i, len(names))
+            if isinstance(sc, FullVehicleScenario):
+                one = replace(sc, adaptive=sname != "baseline",
+                              scheme=sc.scheme if sname == "baseline" else sname)  # fmt: skip
+                results[sname] = full_vehicle_boundary(one, family, metric, limit, lo, top,
+                                                       steps=steps)  # fmt: skip
+                continue
             results[sname] = autopilot_boundary(
-                case.scenario.with_(scheme=sname), family, metric, limit, lo, top,
-                n_mc=mc, steps=steps,
+                sc.with_(scheme=sname), family, metric, limit, lo, top, n_mc=mc, steps=steps,
             )  # fmt: skip
     if plot is not None:
         from adaptflight.report.figures import plot_boundary

@@ -31,8 +31,12 @@ from adaptflight.sim.result import STATUS_CRASHED
 from adaptflight.validate import integer, number, on_grid, one_of
 
 __all__ = [
+    "FULL_VEHICLE_METRIC_KEYS",
     "FullVehicleOutcome",
     "FullVehicleScenario",
+    "full_vehicle_boundary",
+    "full_vehicle_loop",
+    "run_full_vehicle_family",
     "NOISE_STD",
     "full_vehicle_controller",
     "run_full_vehicle",
@@ -185,9 +189,10 @@ class FullVehicleOutcome:
     metrics: dict
 
 
-def full_vehicle_controller(sc: FullVehicleScenario):
+def full_vehicle_controller(sc: FullVehicleScenario, imu_scale=1.0):
     """The controller of FS1: the position/attitude cascade, with the three-axis L1 if adaptive
-    (behind the IMU and estimator with ``sensors``)."""
+    (behind the IMU and estimator with ``sensors``; ``imu_scale`` multiplies its noise, scalar or
+    one per run)."""
     ctrl = _controller(sc)
     if not sc.sensors:
         return ctrl
@@ -195,7 +200,8 @@ def full_vehicle_controller(sc: FullVehicleScenario):
 
     scale = math.sqrt(100 / 250.0)  # the x500 SDF's per-sample sigma is at 250 Hz
     imu = IMUModel(gyro_noise=0.0008726646 * scale, accel_noise=0.00637 * scale,
-                   gyro_bias_walk=1e-4, accel_bias_walk=1e-3, heading_noise=0.02)  # fmt: skip
+                   gyro_bias_walk=1e-4, accel_bias_walk=1e-3, heading_noise=0.02,
+                   scale=imu_scale)  # fmt: skip
     return Estimated(controller=ctrl, imu=imu, estimator=MahonyFilter(), ts=0.01)
 
 
@@ -256,64 +262,152 @@ def _ground_contact(res: SimResult) -> SimResult:
     return replace(res, status=status.astype(str), failed_at=failed_at)
 
 
-def run_full_vehicle(
-    sc: FullVehicleScenario, log_every: int = 1, controller=None, plant=None
-) -> FullVehicleOutcome:
-    """Simulate FS1 (RK4 at 1 kHz, controller at 100 Hz) and compute its metrics; ``controller``
-    replaces the scenario's own (e.g. the same design compiled to C), ``plant`` its
-    :class:`~adaptflight.plants.quadrotor.Quadrotor6DOF`."""
+def _reference(sc: FullVehicleScenario):
     ref_d = -sc.altitude
 
     def reference(t):
         t = np.atleast_1d(t)
         return np.stack([0 * t, 0 * t, np.full(t.shape, ref_d), 0 * t], axis=1)
 
+    return reference
+
+
+def _world(sc: FullVehicleScenario, wind=None) -> dict:
+    """Plant options of ``sc``: drag and a wind (``wind`` replaces the scenario's gust), the
+    per-motor command input with ``motor_limits``."""
     world = {}
-    if sc.gust > 0:
-        from adaptflight.io import load_vehicle  # io sits below scenarios (architecture.md)
+    if wind is None and sc.gust > 0:
         from adaptflight.signals.wind import OneMinusCosineGust
 
-        world = {
-            "aero": load_vehicle("thesis").aero,
-            "wind": OneMinusCosineGust(
-                time=sc.t_loss, duration=sc.gust_duration, amplitude=sc.gust
-            ),
-        }
+        wind = OneMinusCosineGust(time=sc.t_loss, duration=sc.gust_duration, amplitude=sc.gust)
+    if wind is not None:
+        from adaptflight.io import load_vehicle  # io sits below scenarios (architecture.md)
+
+        world = {"aero": load_vehicle("thesis").aero, "wind": wind}
     if sc.motor_limits:  # per-motor commands from the allocator (the controller's last stage)
         w_max, curve = _thesis_motor()
         world.update(command="motors", omega_max=w_max, thrust_curve=curve,
                      omega_min=sc.omega_min)  # fmt: skip
-    loop = Loop(
-        plant=Quadrotor6DOF(params=nominal_params(), **world) if plant is None else plant,
+    return world
+
+
+def _events(sc: FullVehicleScenario, loss=None, payload=None) -> tuple:
+    loss = sc.loss if loss is None else loss
+    mass = sc.payload_mass if payload is None else payload
+    ev = (MotorLoss(time=sc.t_loss, motor=sc.motor, fraction=loss),)
+    if np.any(np.asarray(mass) > 0):
+        ev += (PayloadAttach(time=sc.t_loss, mass=mass, offset=(sc.payload_offset, 0.0, 0.0)),)
+    return ev
+
+
+def full_vehicle_loop(sc: FullVehicleScenario, controller=None, plant=None) -> Loop:
+    """The closed loop of FS1 (``controller`` / ``plant`` replace the scenario's own)."""
+    return Loop(
+        plant=Quadrotor6DOF(params=nominal_params(), **_world(sc)) if plant is None else plant,
         controller=full_vehicle_controller(sc) if controller is None else controller,
-        reference=reference,
+        reference=_reference(sc),
         command=CommandPath(delay_samples=1),
         measurement=Measurement(noise_std=tuple(NOISE_STD) if sc.noise else 0.0),
-        events=(MotorLoss(time=sc.t_loss, motor=sc.motor, fraction=sc.loss),)
-        + (
-            (
-                PayloadAttach(
-                    time=sc.t_loss, mass=sc.payload_mass, offset=(sc.payload_offset, 0.0, 0.0)
-                ),
-            )
-            if sc.payload_mass > 0
-            else ()
-        ),  # fmt: skip
+        events=_events(sc),
     )
-    cfg = SimConfig(t_end=sc.t_end, plant_rate=sc.plant_rate, log_every=log_every)
-    res = _ground_contact(simulate(loop, cfg, seed=sc.seed if sc.noise else None))
-    pos = res["y"][0, :, :3]
+
+
+def _position_metrics(sc: FullVehicleScenario, res: SimResult, run: int) -> dict:
+    ref_d = -sc.altitude
+    pos = res["y"][run, :, :3]
     err = np.array([0.0, 0.0, ref_d]) - pos
     after = res.t >= sc.t_loss - 1e-9
-    met = {
+    return {
         "position_error_max_m": float(np.linalg.norm(err, axis=1).max()),
         "altitude_drop_m": float(np.max(pos[after, 2] - ref_d)),
         "horizontal_drift_m": float(np.abs(pos[after, :2]).max()),
-        "status": str(res.status[0]),
     }
+
+
+def run_full_vehicle(
+    sc: FullVehicleScenario, log_every: int = 1, controller=None, plant=None
+) -> FullVehicleOutcome:
+    """Simulate FS1 (RK4 at 1 kHz, controller at 100 Hz) and compute its metrics; ``controller``
+    replaces the scenario's own (e.g. the same design compiled to C), ``plant`` its
+    :class:`~adaptflight.plants.quadrotor.Quadrotor6DOF`."""
+    loop = full_vehicle_loop(sc, controller, plant)
+    cfg = SimConfig(t_end=sc.t_end, plant_rate=sc.plant_rate, log_every=log_every)
+    res = _ground_contact(simulate(loop, cfg, seed=sc.seed if sc.noise else None))
+    after = res.t >= sc.t_loss - 1e-9
+    met = {**_position_metrics(sc, res, 0), "status": str(res.status[0])}
     if sc.adaptive:
         met["observer_error_max_rad_s"] = np.abs(res["e"][0]).max(axis=0).tolist()
     if "feedback" in res.signals:  # ticks after the fault with an undelivered wrench
         short = np.abs(res["feedback"][0, after]).max(axis=1) > 1e-9
         met["motor_saturation_pct"] = float(100.0 * short.mean())
     return FullVehicleOutcome(sc, res, met)
+
+
+#: The metrics a failure boundary of FS1 can bound (:func:`full_vehicle_boundary`).
+FULL_VEHICLE_METRIC_KEYS = ("position_error_max_m", "altitude_drop_m", "horizontal_drift_m")
+
+
+def run_full_vehicle_family(sc: FullVehicleScenario, family: str, intensities) -> dict:
+    """Runs of FS1 with the disturbance ``family`` (the families of
+    :data:`adaptflight.scenarios.autopilot.FAMILIES`) at ``intensities``, one run each, in one
+    batch. The family replaces the scenario's fault (``loss`` 0) and gust, from ``t_loss``,
+    except ``delay`` (100 Hz ticks of extra command delay), which keeps the scenario's motor loss
+    as the transient it must ride out; turbulence is carried by a 2 m/s mean wind [A].
+    Returns ``{metric: (n,), "status": (n,)}``; a failed run has NaN metrics (it never aborts
+    the batch)."""
+    from adaptflight.scenarios.autopilot import FAMILIES
+    from adaptflight.signals.wind import DrydenTurbulence, OneMinusCosineGust, WindStep
+
+    one_of("family", family, tuple(FAMILIES))
+    x = np.asarray(intensities, float)
+    n = x.size
+    base = replace(sc, loss=0.0, gust=0.0, payload_mass=0.0)
+    wind = None
+    if family == "wind":
+        wind = WindStep(time=sc.t_loss, speed=x)
+    elif family == "gust":
+        wind = OneMinusCosineGust(time=sc.t_loss, duration=sc.gust_duration, amplitude=x)
+    elif family == "turbulence":
+        wind = DrydenTurbulence(w20=10.0, mean_speed=2.0, altitude=sc.altitude, intensity=x)
+    ctrl = None
+    if family == "noise":
+        base = replace(base, sensors=True)
+        ctrl = full_vehicle_controller(base, imu_scale=x)
+    loop = replace(
+        full_vehicle_loop(base, ctrl, Quadrotor6DOF(params=nominal_params(),
+                                                    **_world(base, wind))),
+        events=_events(base, loss=x if family == "loss" else (sc.loss if family == "delay"
+                                                                   else 0.0),
+                       payload=x if family == "payload" else 0.0),
+    )  # fmt: skip
+    if family == "delay":
+        loop = replace(loop, command=replace(loop.command, extra_delay_samples=x.astype(int)))
+    cfg = SimConfig(t_end=sc.t_end, plant_rate=sc.plant_rate, log_every=1, log=("y",))
+    res = _ground_contact(simulate(loop, cfg, n_runs=n, seed=sc.seed))
+    rows = [_position_metrics(sc, res, i) for i in range(n)]
+    out = {k: np.array([r[k] for r in rows]) for k in FULL_VEHICLE_METRIC_KEYS}
+    out["status"] = np.asarray(res.status, dtype=str)
+    bad = out["status"] != "ok"
+    for k in FULL_VEHICLE_METRIC_KEYS:
+        out[k][bad] = np.nan
+    return out
+
+
+def full_vehicle_boundary(sc: FullVehicleScenario, family: str, metric: str, limit: float,
+                          lo: float, hi: float, *, steps: int = 3, per_step: int = 4):  # fmt: skip
+    """The largest intensity of ``family`` at which FS1's controller keeps ``metric`` at or below
+    ``limit`` (and the run ``ok``): :func:`~adaptflight.analysis.boundary.failure_boundary`."""
+    from adaptflight.analysis.boundary import failure_boundary
+    from adaptflight.scenarios.autopilot import FAMILIES
+
+    if metric not in FULL_VEHICLE_METRIC_KEYS:
+        raise ParameterError(describe("metric", f"one of {FULL_VEHICLE_METRIC_KEYS}", metric))
+    number("limit", limit, lo=0.0, lo_open=True)
+
+    def evaluate(xs):
+        out = run_full_vehicle_family(sc, family, xs)
+        ok = (out["status"] == "ok") & (np.nan_to_num(out[metric], nan=np.inf) <= limit)
+        return ok.astype(float)
+
+    return failure_boundary(evaluate, lo, hi, steps=steps, per_step=per_step,
+                            integer=FAMILIES[family][2])  # fmt: skip
