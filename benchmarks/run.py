@@ -20,6 +20,8 @@ Target of issue 7 (campaigns):
 * a 100,000-run Monte Carlo campaign on a 2-worker local Dask cluster reaches at least 80 % of
   the in-process batched throughput (same campaign, same machine, measured in the same run).
 
+Issue 16 (the world): the cost of each effect on FS1, against the plain FS1 in the same run.
+
 Targets of issue 2:
 * ``l1_norm`` of a 10-state SISO system to rtol 1e-6 in under 20 ms;
 * a 500-point parameter sweep of ``l1_norm`` (Fig. 10.1 / 13.6 kind) in under 10 s;
@@ -38,6 +40,7 @@ from benchmarks.bench_laws import bench_laws
 from benchmarks.bench_lti import bench_lti
 from benchmarks.bench_quadrotor import bench_quadrotor_adaptive
 from benchmarks.bench_speed import main as bench_speed
+from benchmarks.bench_world import bench_world
 
 
 def main():
@@ -49,6 +52,7 @@ def main():
     bench_lti()
     bench_codegen()
     bench_speed()
+    bench_world()
 
 
 if __name__ == "__main__":

@@ -15,6 +15,7 @@ import pytest
         "bench_quadrotor",
         "bench_campaign",
         "bench_speed",
+        "bench_world",
     ],  # fmt: skip
 )
 def test_benchmark_module_imports(name):
