@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from adaptflight._limits import check_limit, limited
 from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.laws._validate import positive
 
@@ -59,9 +60,7 @@ class ControlDeficiencyHedge:
     def __post_init__(self):
         positive("ts", self.ts)
         for name in ("saturation", "rate_limit"):
-            v = getattr(self, name)
-            if v is not None and not np.all(np.isfinite(v) & (np.asarray(v, float) > 0)):
-                raise ParameterError(describe(name, "None or finite numbers > 0", v))
+            check_limit(name, getattr(self, name))
         mats = None
         if self.dynamics is not None:
             from adaptflight.lti import as_ss, spectral_abscissa
@@ -87,10 +86,7 @@ class ControlDeficiencyHedge:
 
     def model(self, state: dict, u: np.ndarray) -> tuple[dict, np.ndarray]:
         """``(new_state, g_hat(u))`` for the command ``u`` ``(n_runs, m)`` of this period."""
-        v = u if self.saturation is None else np.clip(u, -self.saturation, self.saturation)
-        if self.rate_limit is not None:
-            step = np.asarray(self.rate_limit, float) * self.ts
-            v = state["g"] + np.clip(v - state["g"], -step, step)
+        v = limited(u, state["g"], self.saturation, self.rate_limit, self.ts)
         new = {"g": v, "xc": state["xc"]}
         if self._mats is None:
             return new, v

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from adaptflight.errors import ParameterError, describe
+from adaptflight._limits import check_limit, limited
 
 __all__ = ["ActuatorLimits"]
 
@@ -35,9 +35,7 @@ class ActuatorLimits:
 
     def __post_init__(self):
         for name in ("saturation", "rate_limit"):
-            v = getattr(self, name)
-            if v is not None and not np.all(np.isfinite(v) & (np.asarray(v, float) > 0)):
-                raise ParameterError(describe(name, "None or finite numbers > 0", v))
+            check_limit(name, getattr(self, name))
 
     @property
     def n_inputs(self) -> int:
@@ -62,11 +60,7 @@ class ActuatorLimits:
 
     def actuator_output(self, state: dict, u: np.ndarray) -> np.ndarray:
         """What the plant receives for the command ``u`` this step."""
-        v = u if self.saturation is None else np.clip(u, -self.saturation, self.saturation)
-        if self.rate_limit is not None:
-            step = np.asarray(self.rate_limit, float) * state["ts"]
-            v = state["act"] + np.clip(v - state["act"], -step, step)
-        return v
+        return limited(u, state["act"], self.saturation, self.rate_limit, state["ts"])
 
     def advance(self, state: dict, u: np.ndarray, d: np.ndarray) -> dict:
         v = self.actuator_output(state, u)
