@@ -123,8 +123,8 @@ def reproduce(
     boundary_: bool = typer.Option(
         False,
         "--boundary",
-        help="Also the failure boundaries of the PX4/ArduPilot cases (about 4 minutes; a "
-        "section of the report).",
+        help="Also the failure boundaries of the PX4/ArduPilot cases and the thesis vehicle "
+        "(about 5 minutes; a section of the report).",
     ),
 ):
     """Reproduce the thesis's results and print them beside the thesis values."""

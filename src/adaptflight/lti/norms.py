@@ -188,7 +188,8 @@ def l1_norm(sys: Any, *, rtol: float = 1e-6) -> float:
 
     Examples
     --------
-    >>>     >>> round(l1_norm(control.tf([1], [1, 1])), 6)
+    >>> import control
+    >>> round(l1_norm(control.tf([1], [1, 1])), 6)
     1.0
     """
     return l1_norm_info(sys, rtol=rtol).value
