@@ -25,14 +25,31 @@ def test_curves_start_at_the_thresholds():
     assert all(v[1] < v[0] < 100 for v in g.values())
 
 
-def test_figure_file_and_cli(tmp_path):
+def test_figure_file_and_cli(tmp_path, monkeypatch):
+    # the figures themselves are drawn by the real all_figures in tests/test_report_browser.py's
+    # report (reproduce --out); here the command's own part: its output directory, its SVG flag
+    # and its listing (all_figures replaced by one real figure, to keep the suite fast)
+    import json
+
+    import adaptflight.report.figures as fg
+
     p = plot_reference_norms(tmp_path / "a" / "fig.png", K=np.array([200.0, 300.0, 1000.0]))
     assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    res = CliRunner().invoke(app, ["figures", "--out", str(tmp_path / "b")])
+    seen = {}
+
+    def one(out_dir, svg=True, progress=None):
+        seen["svg"] = svg
+        return {"Fig. 10.1": plot_reference_norms(f"{out_dir}/l1_reference_norm_vs_K.png",
+                                                  K=np.array([200.0, 300.0]), svg=svg)}  # fmt: skip
+
+    monkeypatch.setattr(fg, "all_figures", one)
+    res = CliRunner().invoke(app, ["figures", "--out", str(tmp_path / "b"), "--json"])
     assert res.exit_code == 0, res.output
+    assert seen["svg"] is True
+    listed = json.loads(res.output)
+    assert list(listed) == ["Fig. 10.1"]
     assert (tmp_path / "b" / "l1_reference_norm_vs_K.png").stat().st_size > 10_000
-    for name in ("pitch_l1_filter_design", "pitch_S3_schemes", "pitch_S4_schemes"):
-        assert (tmp_path / "b" / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (tmp_path / "b" / "l1_reference_norm_vs_K.svg").exists()
 
 
 def test_part_ii_and_missing_thesis_figures(tmp_path):

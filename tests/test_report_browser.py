@@ -53,7 +53,9 @@ def test_report_files(report):
     names = (
         "pitch_l1_filter_design", "pitch_S4_schemes", "l1_reference_norm_vs_K", "bode_inner_y",
         "delay_margin_curves", "improvements_fig_13_25", "monte_carlo_S4_max_error",
-        "fs1_trajectory_3d",
+        "fs1_trajectory_3d", "bode_inner_z", "bode_outer_y", "bode_outer_z",
+        "backstepping_filter_fig_13_29", "rig_thrust_loss_fig_14_2", "drift_fig_6_1_6_3",
+        "hedging_sec_6_4", "pitch_S3_schemes",
     )  # fmt: skip
     for name in names:
         assert (report / "figures" / f"{name}.png").stat().st_size > 10_000
