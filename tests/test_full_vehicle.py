@@ -72,3 +72,20 @@ def test_validation():
         FullVehicleScenario(motor=5)
     with pytest.raises(ParameterError, match="loss must be a finite number >= 0 and < 1"):
         FullVehicleScenario(loss=1.0)
+
+
+def test_batched_runs_are_the_single_run():
+    # run_full_vehicle(n_runs=) (issue 15, item 2): the batch of identical FS1 runs gives the
+    # single run's metrics in every entry (to 1e-12: the same arithmetic per run), and with
+    # sensor noise each run draws its own stream (the runs differ)
+    from adaptflight.scenarios.full_vehicle import FullVehicleScenario, run_full_vehicle
+
+    sc = FullVehicleScenario(t_end=9.0)
+    one = run_full_vehicle(sc).metrics
+    many = run_full_vehicle(sc, n_runs=3).metrics
+    for k in ("position_error_max_m", "altitude_drop_m", "horizontal_drift_m"):
+        assert many[k].shape == (3,)
+        assert np.allclose(many[k], one[k], rtol=1e-12, atol=0), k
+    assert list(many["status"]) == ["ok"] * 3
+    noisy = run_full_vehicle(FullVehicleScenario(t_end=9.0, noise=True), n_runs=2).metrics
+    assert noisy["horizontal_drift_m"][0] != noisy["horizontal_drift_m"][1]

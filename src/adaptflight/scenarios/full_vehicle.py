@@ -325,22 +325,32 @@ def _position_metrics(sc: FullVehicleScenario, res: SimResult, run: int) -> dict
 
 
 def run_full_vehicle(
-    sc: FullVehicleScenario, log_every: int = 1, controller=None, plant=None
+    sc: FullVehicleScenario, log_every: int = 1, controller=None, plant=None, n_runs: int = 1
 ) -> FullVehicleOutcome:
     """Simulate FS1 (RK4 at 1 kHz, controller at 100 Hz) and compute its metrics; ``controller``
     replaces the scenario's own (e.g. the same design compiled to C), ``plant`` its
-    :class:`~adaptflight.plants.quadrotor.Quadrotor6DOF`."""
+    :class:`~adaptflight.plants.quadrotor.Quadrotor6DOF` (with per-run parameters for a Monte
+    Carlo batch). With ``n_runs > 1`` the runs go in one batch (each with its own noise stream
+    when ``noise`` or ``sensors``) and every metric is an array ``(n_runs,)`` (``status`` too,
+    the observer error ``(n_runs, 3)``); with 1 they are scalars, as before."""
+    integer("n_runs", n_runs, lo=1, hi=1_000_000)
     loop = full_vehicle_loop(sc, controller, plant)
     cfg = SimConfig(t_end=sc.t_end, plant_rate=sc.plant_rate, log_every=log_every)
-    res = _ground_contact(simulate(loop, cfg, seed=sc.seed if sc.noise else None))
+    seed = sc.seed if (sc.noise or n_runs > 1) else None
+    res = _ground_contact(simulate(loop, cfg, n_runs=n_runs, seed=seed))
     after = res.t >= sc.t_loss - 1e-9
-    met = {**_position_metrics(sc, res, 0), "status": str(res.status[0])}
-    if sc.adaptive:
-        met["observer_error_max_rad_s"] = np.abs(res["e"][0]).max(axis=0).tolist()
-    if "feedback" in res.signals:  # ticks after the fault with an undelivered wrench
-        short = np.abs(res["feedback"][0, after]).max(axis=1) > 1e-9
-        met["motor_saturation_pct"] = float(100.0 * short.mean())
-    return FullVehicleOutcome(sc, res, met)
+    rows = []
+    for i in range(n_runs):
+        met = {**_position_metrics(sc, res, i), "status": str(res.status[i])}
+        if sc.adaptive:
+            met["observer_error_max_rad_s"] = np.abs(res["e"][i]).max(axis=0).tolist()
+        if "feedback" in res.signals:  # ticks after the fault with an undelivered wrench
+            short = np.abs(res["feedback"][i, after]).max(axis=1) > 1e-9
+            met["motor_saturation_pct"] = float(100.0 * short.mean())
+        rows.append(met)
+    if n_runs == 1:
+        return FullVehicleOutcome(sc, res, rows[0])
+    return FullVehicleOutcome(sc, res, {k: np.array([r[k] for r in rows]) for k in rows[0]})
 
 
 #: The metrics a failure boundary of FS1 can bound (:func:`full_vehicle_boundary`).
