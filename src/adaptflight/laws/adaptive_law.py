@@ -364,8 +364,9 @@ class AdaptiveLaw:
     ) -> dict:
         """Forward-Euler step of ``ts`` seconds; the projection's set is never left.
 
-        With a ``memory`` term, ``ctx["ident"]`` (a dict of ``z``, ``g``, ``Bp`` and the data
-        period ``ts``) is recorded first; the law's sub-steps within one period pass it once."""
+        With a ``memory`` term, ``ctx["ident"]`` (a dict of ``z``, ``g``, the held ``h``, ``Bp``,
+        the data period ``ts`` and optionally ``psi_held``; :mod:`adaptflight.laws.memory`) is
+        recorded first; the law's sub-steps within one period pass it once."""
         ident = None if ctx is None else ctx.get("ident")
         if self.memory is not None and ident is not None:
             ms = self.memory.observe(state["memory"], psi, ident)

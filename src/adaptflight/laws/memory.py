@@ -60,9 +60,10 @@ def _projected(ident: dict, psi: np.ndarray):
     """``(name, value)`` of one sample: ``B^+ z``, ``B^+ g``, ``B^+ h`` and ``psi``."""
     Bp = ident["Bp"]
     h = ident.get("h")
-    yield "z", _project(ident["z"], Bp)
+    z = _project(ident["z"], Bp)
+    yield "z", z
     yield "g", _project(ident["g"], Bp)
-    yield "h", np.zeros_like(_project(ident["z"], Bp)) if h is None else _project(h, Bp)
+    yield "h", np.zeros_like(z) if h is None else _project(h, Bp)
     yield "p", psi
 
 
