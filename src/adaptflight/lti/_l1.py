@@ -51,8 +51,11 @@ def _cubic_eval(coef, tau):
     return ((a * tau + b) * tau + c) * tau + d
 
 
-def _bisect_cubic(coef, lo, hi, iters=60):
-    """Vectorised bisection for a sign change of the cubic on [lo, hi]."""
+def _bisect_cubic(coef, lo, hi, iters=24):
+    """Vectorised bisection for a sign change of the cubic on [lo, hi].
+
+    The cubic only seeds Newton on the exact ``g`` (:func:`_refine_zeros`): it differs from
+    ``g`` by O(h^4) anyway, so a bracket of 2^-24 is all the seed needs."""
     flo = _cubic_eval(coef, lo)
     for _ in range(iters):
         mid = 0.5 * (lo + hi)
@@ -75,10 +78,13 @@ class _SubstepExp:
         self.A, self.h = A, h
         self.M = int(min(4096, max(1, np.ceil(np.linalg.norm(A * h, 1) / 0.25))))
         E = sla.expm(A * (h / self.M))
-        P = [np.eye(A.shape[0])]
-        for _ in range(self.M):
-            P.append(E @ P[-1])
-        self.P = np.array(P)  # (M + 1, n, n)
+        # the table E^0..E^M by doubling: E^{k + 2^i} = E^k E^{2^i}, one stacked product per i
+        P = np.eye(A.shape[0])[None]
+        Ek = E
+        while P.shape[0] < self.M + 1:
+            P = np.concatenate([P, P @ Ek])
+            Ek = Ek @ Ek
+        self.P = P[: self.M + 1]  # (M + 1, n, n)
 
     def __call__(self, x_start: np.ndarray, tau: np.ndarray) -> np.ndarray:
         j = np.clip(np.floor(tau * self.M).astype(int), 0, self.M)
@@ -93,27 +99,36 @@ class _SubstepExp:
         return out
 
 
+_TAU_TOL = 1e-10  # Newton stops when every step is below this (in units of the grid step)
+
+
 def _refine_zeros(expa, c, cA, x_start, h, tau, lo, hi):
-    """Newton on the exact ``g`` for zeros at ``t_k + tau h``; returns tau and the states there."""
-    for _ in range(6):
+    """Newton on the exact ``g`` for zeros at ``t_k + tau h``; returns tau and the states there.
+
+    The sum of the two exact integrals either side of a split point is stationary at the true
+    zero (its derivative is ``|g|`` there), so a split ``delta h`` off the zero costs only
+    ``O(|g'| (delta h)^2)``: ``delta = 1e-10`` is far below round-off, and the states returned
+    are those at the last iterate (no extra evaluation).
+    """
+    for _ in range(8):
         X = expa(x_start, tau)
         g = X @ c
         dg = (X @ cA) * h
         with np.errstate(divide="ignore", invalid="ignore"):
             step = np.where(dg != 0, g / dg, 0.0)
-        new = np.clip(tau - step, lo, hi)
-        done = np.all(np.abs(new - tau) < 1e-14)
-        tau = new
-        if done:
+        if np.all(np.abs(step) < _TAU_TOL):
             break
-    return tau, expa(x_start, tau)
+        tau = np.clip(tau - step, lo, hi)
+    else:
+        X = expa(x_start, tau)
+    return tau, X
 
 
 class IllConditionedRealisation(ArithmeticError):
     """The state-space realisation is too ill-conditioned for a certified L1 norm."""
 
 
-def impulse_l1(A: np.ndarray, b: np.ndarray, c: np.ndarray, rtol: float):
+def impulse_l1(A: np.ndarray, b: np.ndarray, c: np.ndarray, rtol: float, eig=None):
     """L1 norm of ``g(t) = c e^{At} b`` for Hurwitz ``A``.
 
     Parameters
@@ -124,6 +139,8 @@ def impulse_l1(A: np.ndarray, b: np.ndarray, c: np.ndarray, rtol: float):
         Input and output vectors.
     rtol : float
         Relative accuracy wanted.
+    eig : ndarray, shape (n,), optional
+        Eigenvalues of ``A`` if the caller has them (balancing does not change them).
 
     Returns
     -------
@@ -143,7 +160,7 @@ def impulse_l1(A: np.ndarray, b: np.ndarray, c: np.ndarray, rtol: float):
     Ab, T = sla.matrix_balance(A, permute=False, separate=True)
     s = T[0]
     A, b, c = Ab, b / s, c * s
-    eig = np.linalg.eigvals(A)
+    eig = np.linalg.eigvals(A) if eig is None else np.asarray(eig)
     alpha = -float(np.max(eig.real))
     a = 0.5 * alpha
     Qa = sla.solve_continuous_lyapunov((A + a * np.eye(n)).T, -np.outer(c, c))
@@ -173,6 +190,7 @@ def impulse_l1(A: np.ndarray, b: np.ndarray, c: np.ndarray, rtol: float):
     value = 0.0
     n_zeros = 0
     steps = 0
+    expa = None
     while True:
         alive = death[order] > t
         rho = float(np.max(mag[order][alive])) if np.any(alive) else float(np.min(mag))
@@ -181,7 +199,8 @@ def impulse_l1(A: np.ndarray, b: np.ndarray, c: np.ndarray, rtol: float):
         nxt = death[order][alive]
         horizon = float(np.min(nxt)) - t if nxt.size else np.inf
         m = int(min(_CHUNK, max(1, np.ceil(horizon / h))))
-        expa = _SubstepExp(A, h)
+        if expa is None or expa.h != h:  # the step changes only when a mode dies
+            expa = _SubstepExp(A, h)
         Phi = expa.P[-1]
         X = _propagate(Phi, x, m)  # (n, m+1)
         g = c @ X

@@ -114,7 +114,7 @@ def _sos_realisation(sys) -> tuple:
     return out.A, out.B, out.C, out.D
 
 
-def _marginal_margin(A: np.ndarray) -> float:
+def _marginal_margin(A: np.ndarray) -> tuple[float, np.ndarray]:
     """How far left of the imaginary axis a computed pole must be to count as stable.
 
     The round-off of each eigenvalue is bounded by its condition number times the backward
@@ -122,9 +122,10 @@ def _marginal_margin(A: np.ndarray) -> float:
     axis than that is indistinguishable from a marginal one. Unlike a margin relative to the
     spectral radius, this does not misfire on widely separated poles (``s^2 + 1e5 s + 1``: poles
     -1e-5 and -1e5, both exact to ~1e-11) nor on companion forms with huge entries.
+    Returns the margin and the eigenvalues it was computed from.
     """
     if A.shape[0] == 0:
-        return 0.0
+        return 0.0, np.zeros(0)
     Ab, _ = sla.matrix_balance(A)
     w, vl, vr = sla.eig(Ab, left=True, right=True)
     with np.errstate(divide="ignore"):
@@ -132,7 +133,7 @@ def _marginal_margin(A: np.ndarray) -> float:
     tol = 100 * np.finfo(float).eps * max(np.linalg.norm(Ab, 2), np.finfo(float).tiny)
     near = kappa * tol  # per eigenvalue; only the right-most matters
     i = int(np.argmax(w.real))
-    return float(min(near[i], 1e-6 * max(1.0, float(np.abs(w).max()))))
+    return float(min(near[i], 1e-6 * max(1.0, float(np.abs(w).max())))), w
 
 
 def _l1_info(abcd, rtol: float) -> L1Norm:
@@ -144,8 +145,7 @@ def _l1_info(abcd, rtol: float) -> L1Norm:
     zeros = 0
     # a pole within round-off of the imaginary axis (e.g. an integrator left by a cancellation)
     # counts as marginal: the impulse response is not integrable in practice
-    margin = _marginal_margin(A)
-    eig = np.linalg.eigvals(A) if A.shape[0] else np.zeros(0)
+    margin, eig = _marginal_margin(A)  # eig: the eigenvalues of A (balanced, same spectrum)
     stable = bool(eig.size == 0 or eig.real.max() < -margin)
     for i in range(ell):
         for j in range(m):
@@ -160,7 +160,7 @@ def _l1_info(abcd, rtol: float) -> L1Norm:
                 if Ai.shape[0] and spectral_abscissa(Ai) >= -margin:
                     entries[i, j] = math.inf
                     continue
-            val, e, te, nz = impulse_l1(Ai, b, c, rtol)
+            val, e, te, nz = impulse_l1(Ai, b, c, rtol, eig if stable else None)
             entries[i, j] += val
             err[i, j] = e
             t_end = max(t_end, te)
