@@ -9,6 +9,8 @@ its metrics null) or 2 (invalid input or output path; nothing run or written). H
 
 from __future__ import annotations
 
+import contextlib
+import os
 from dataclasses import replace
 
 import typer
@@ -103,6 +105,28 @@ def version() -> None:
     typer.echo(__version__)
 
 
+@contextlib.contextmanager
+def _figures_beside(out: str | None, parallel: bool):
+    """The report's figures drawn in a spawned process while this one runs the checks (the
+    two share nothing but the output directory; each is deterministic on its own). Yields the
+    pending result (``.get()`` re-raises the worker's error), or None when not used; the worker
+    is terminated if this process fails first."""
+    if out is None or not parallel:
+        yield None
+        return
+    import multiprocessing
+
+    from adaptflight.report import figures as fg
+
+    pool = multiprocessing.get_context("spawn").Pool(1)
+    try:
+        yield pool.apply_async(fg.all_figures, (f"{out}/figures",))
+        pool.close()
+    finally:
+        pool.terminate()
+        pool.join()
+
+
 @app.command()
 @user_errors
 def reproduce(
@@ -126,13 +150,22 @@ def reproduce(
         help="Also the failure boundaries of the PX4/ArduPilot cases and the thesis vehicle "
         "(about 5 minutes; a section of the report).",
     ),
+    jobs: int = typer.Option(
+        None,
+        "--jobs",
+        min=1,
+        help="Processes: with --out, the figures are drawn in a second process while the checks "
+        "run (default: 2 if the machine has 2 cores or more; 1 runs everything in this one).",
+    ),
 ):
     """Reproduce the thesis's results and print them beside the thesis values."""
     check_out_dir(out)  # before minutes of work
     from adaptflight.report import all_checks
 
     conv = None
-    with Progress("reproduce") as bar:
+    if jobs is None:
+        jobs = 2 if (os.cpu_count() or 1) >= 2 else 1
+    with Progress("reproduce") as bar, _figures_beside(out, jobs > 1) as pending:
         checks = all_checks(include_tables=tables or not quick, progress=bar.update)
         if check_rate:
             from adaptflight.report.convergence import convergence_checks
@@ -147,7 +180,11 @@ def reproduce(
             from adaptflight.report import figures as fg
             from adaptflight.report.html import write_report
 
-            figs = fg.all_figures(f"{out}/figures", progress=bar.update)
+            if pending is not None:
+                bar.update("figures (drawn in a second process)", 0, 1)
+                figs = pending.get()
+            else:
+                figs = fg.all_figures(f"{out}/figures", progress=bar.update)
             flags = (" --quick" if quick else "") + (" --check-rate" if check_rate else "")
             flags += " --boundary" if boundary_ else ""
             meta = {"command": f"adaptflight reproduce{flags}", "versions": _versions()}

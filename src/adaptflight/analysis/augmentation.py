@@ -28,6 +28,7 @@ __all__ = [
     "L1ReferenceThreshold",
     "baseline_assumptions",
     "l1_reference_matrix",
+    "l1_reference_gain",
     "l1_reference_norms",
     "l1_reference_threshold",
     "observer_l1_filter_sweep",
@@ -156,20 +157,36 @@ def l1_reference_norms(
     nG1, nG2, nG3 = l1_norm(G1), l1_norm(G2), l1_norm(G3)
     Ll = abs(lambda_t) if L_lambda is None else L_lambda
     Lt = float(np.abs(th).sum()) if L_theta is None else L_theta
-    Acl = l1_reference_matrix(A, Bv, Co, R, C_filter, lambda_t, th)
-    # r -> x of the reference system: u_b gets D_r r, x_R gets B_r r
-    Ac_, Bc_, _, _ = as_ss(C_filter, "C_filter")
-    lam = float(lambda_t)
-    Bcl = np.vstack([(1 + lam) * Bv @ Dr, Br, -lam * Bc_ @ Dr])
-    Ccl = np.hstack([np.eye(n), np.zeros((n, Acl.shape[0] - n))])
-    GdG1 = l1_norm((Acl, Bcl, Ccl, np.zeros((n, 1)))) if spectral_abscissa(Acl) < 0 else np.inf
     return L1ReferenceNorms(
         G1=float(nG1),
         G2=float(nG2),
         G3=float(nG3),
         small_gain=float(nG2 * Ll + nG3 * Lt),
-        GdG1=float(GdG1),
+        GdG1=l1_reference_gain(A, Bv, Co, R, C_filter, lambda_t, th),
     )
+
+
+def l1_reference_gain(A, B, C_out, R, C_filter, lambda_t: float, theta_t) -> float:
+    """``||G_d G_1||_L1`` (``r -> x`` of the reference system, Thm 10.4.2; Figs. 10.1/10.2), or
+    ``inf`` where the reference system is unstable: the one norm of
+    :func:`l1_reference_norms` a sweep over ``K`` needs."""
+    from adaptflight.lti import l1_norm
+
+    A = np.atleast_2d(np.asarray(A, float))
+    n = A.shape[0]
+    Bv = np.asarray(B, float).reshape(n, 1)
+    Co = np.asarray(C_out, float).reshape(1, n)
+    th = np.asarray(theta_t, float).reshape(n)
+    _, Br, _, Dr = as_ss(R, "R")
+    Acl = l1_reference_matrix(A, Bv, Co, R, C_filter, lambda_t, th)
+    if spectral_abscissa(Acl) >= 0:
+        return np.inf
+    # r -> x of the reference system: u_b gets D_r r, x_R gets B_r r
+    _, Bc, _, _ = as_ss(C_filter, "C_filter")
+    lam = float(lambda_t)
+    Bcl = np.vstack([(1 + lam) * Bv @ Dr, Br, -lam * Bc @ Dr])
+    Ccl = np.hstack([np.eye(n), np.zeros((n, Acl.shape[0] - n))])
+    return float(l1_norm((Acl, Bcl, Ccl, np.zeros((n, 1)))))
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from adaptflight._lazy import control
-from adaptflight.analysis.augmentation import l1_reference_norms
+from adaptflight.analysis.augmentation import l1_reference_gain
 from adaptflight.plants import dc8_short_period
 
 __all__ = [
@@ -57,10 +57,7 @@ def reference_norm_curves(K: np.ndarray) -> dict[str, np.ndarray]:
     out = {}
     for label, (lam, th) in _cases().items():
         out[label] = np.array(
-            [
-                l1_reference_norms(sp.A, sp.B, sp.C, R, control.tf([k], [1.0, k]), lam, th).GdG1
-                for k in K
-            ]
+            [l1_reference_gain(sp.A, sp.B, sp.C, R, control.tf([k], [1.0, k]), lam, th) for k in K]
         )
     return out
 
@@ -112,7 +109,7 @@ def plot_l1_filter_design(path: str | Path, svg: bool = False) -> Path:
     from adaptflight.scenarios.pitch_designs import l1_filter_design
 
     plt = _pyplot()
-    sw = l1_filter_design(np.linspace(0.1, 70.0, 700))
+    sw = l1_filter_design()  # the default grid, shared with the report's check
     fig, ax = plt.subplots(figsize=(7.5, 4.5))
     ax.semilogy(sw.K, np.where(np.isfinite(sw.norm), sw.norm, np.nan), label="||G_d G_1||_L1")
     ax.axvline(9.0, color="k", ls="--", lw=0.8, label="chosen K = 9")

@@ -21,6 +21,7 @@ l1pwc``             model in the predictor)
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, replace
 
@@ -342,13 +343,25 @@ def l1_filter_design(
     """``||G_d G_1||_L1`` against ``K`` for the pitch L1 design (Fig. 13.6, Sec. 13.3.1).
 
     Worst-case point ``alpha1 = -0.02``, ``alpha2 = 0.21``; design model ``K_n``, ``K_n A_n`` of
-    ``params`` (nominal). Default grid: 0.1 to 80 rad/s.
+    ``params`` (nominal). Default grid: 0.1 to 80 rad/s (800 points). The sweep of the default
+    grid and vehicle is computed once per process (the report's check and figure share it;
+    its arrays are read-only).
     """
+    if K_grid is None and params is None:
+        return _default_l1_filter_design(float(alpha1), float(alpha2))
     p = nominal_params() if params is None else params
     kn = 1.0 / p.inertia[1]
     R, F = rate_loop_models()
     K = np.linspace(0.1, 80.0, 800) if K_grid is None else K_grid
     return observer_l1_filter_sweep(kn, kn * p.damping[1], R, F, alpha1, alpha2, K)
+
+
+@functools.lru_cache(maxsize=4)
+def _default_l1_filter_design(alpha1: float, alpha2: float) -> ObserverL1FilterSweep:
+    sw = l1_filter_design(np.linspace(0.1, 80.0, 800), alpha1=alpha1, alpha2=alpha2)
+    for a in (sw.K, sw.norm, sw.filter_stable):
+        a.flags.writeable = False
+    return sw
 
 
 def backstepping_filter_design(K_grid, *, F=None, a_m2: float = -5.0, params=None):
