@@ -239,3 +239,63 @@ def batch_6dof(n=1000):
         events=(MotorLoss(time=7.0, motor=1, fraction=0.3),),
     )
     simulate(loop, SimConfig(t_end=15.0, plant_rate=1000, log=()), n_runs=n)
+
+
+def pitch_peer_mrac(loss: float = 0.3, t_loss: float = 7.0):
+    """Scenario S4 with the augmented MRAC (Sec. 13.2) as one hand-fused continuous ``nlsys``:
+    the peer of issue 15's first row. Same vehicle (worst case), cascade, design (observer,
+    laws, interval projections, software actuator model) and motor loss as
+    ``run_pitch(get_scenario("S4"), pitch_controller(PitchDesign(scheme="mrac")))``; the delays
+    are first-order Pade and the laws continuous, so it is the continuous counterpart of the
+    sampled loop, not its twin. ``loss = 0`` is the undisturbed twin run."""
+    import math
+
+    from adaptflight.plants.quadrotor import worst_case_params
+    from adaptflight.scenarios.pitch_designs import PitchDesign, pitch_controller
+
+    ctrl = pitch_controller(PitchDesign(scheme="mrac"))
+    ad, gi, go = ctrl.adaptive, ctrl.baseline.inner, ctrl.baseline.outer
+    a_n, b_n, ell = float(ad.A[0][0]), float(ad.B[0][0]), float(ad.L[0][0])
+    pb = b_n / (-2.0 * (a_n + ell))  # P B with (A + L) P + P (A + L) = -1
+    th_lo, th_hi = ad.theta_law.projection.low, ad.theta_law.projection.high
+    la_lo, la_hi = ad.lambda_law.projection.low[0], ad.lambda_law.projection.high[0]
+    g_th, g_la = ad.theta_law.gamma, ad.lambda_law.gamma[0]
+    tau_m = ctrl.input_model.tau
+    p = worst_case_params()
+    I, A, tau, eff = p.inertia[1], p.damping[1], p.tau_motor, p.effectiveness
+    arm = p.arm / math.sqrt(2.0)
+    a = 2 / 0.015  # first-order Pade of the 1.5-sample delay (command path and model)
+
+    def proj(v, rate, lo, hi):  # interval projection: no rate out of the box
+        return 0.0 if (v >= hi and rate > 0) or (v <= lo and rate < 0) else rate
+
+    def upd(t, x, u, params):
+        xpf, fo, ii, fi, xd, m, th, q, gd, gb, xh, a1, sg, lam = x
+        eo = xpf - th
+        ei = go.k_p * eo + go.k_d * (eo - fo) / go.t_f - q
+        ub = gi.k_p * ei + ii + gi.k_d * (ei - fi) / gi.t_f
+        ub_seen = -ub + 2 * a * gd  # the software actuator model's delay ...
+        u_a = -lam * gb - a1 * q - sg  # ... and lag give gb; psi = [q, 1]
+        uc = ub + u_a
+        on = t >= t_loss
+        e_eff = eff * (1 - loss / 4) if on else eff
+        d = -loss * arm * p.mass * p.g / 4 if on else 0.0
+        epb = (xh - q) * pb
+        return [
+            2 * math.pi * (u[0] - xpf),
+            (eo - fo) / go.t_f,
+            gi.k_i * ei,
+            (ei - fi) / gi.t_f,
+            -a * xd + uc,
+            (-uc + 2 * a * xd - m) / tau,
+            q,
+            (A * q + e_eff * m + d) / I,
+            -a * gd + ub,
+            (ub_seen - gb) / tau_m,
+            a_n * xh + b_n * gb + ell * (xh - q),
+            proj(a1, -g_th[0] * epb * q, th_lo[0], th_hi[0]),
+            proj(sg, -g_th[1] * epb, th_lo[1], th_hi[1]),
+            proj(lam, -g_la * epb * gb, la_lo, la_hi),
+        ]
+
+    return control.nlsys(upd, None, inputs=1, states=14, outputs=14)

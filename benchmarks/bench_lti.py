@@ -8,7 +8,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from adaptflight.lti import l1_norm, l1_norm_info, loop_margins_batch
-from benchmarks.common import best_of
+from benchmarks.common import best_of, record
 
 
 def ten_state_system(seed=0):
@@ -48,6 +48,8 @@ def bench_lti():
         f"error {abs(info.value - ref) / ref:.1e}; fixed-grid trapezoid at equal accuracy "
         f"({n} points): {t_trap * 1e3:.1f} ms, ratio {t_trap / t_l1:.1f}x"
     )
+    record("l1_norm, 10 states, rtol 1e-6", t_l1, f"fixed-grid trapezoid, {n} points", t_trap,
+           "<= 2 ms")  # fmt: skip
 
     # 500-point sweep of the L1 filter bandwidth of C(s) = K/(s + K) in a loop with a plant.
     K = np.linspace(1, 500, 500)

@@ -1,18 +1,22 @@
-"""Benchmarks of issue 15's first items, each a ratio against its peer in the same run:
-vectorised ZOH vs scipy's per-matrix expm, the 10k-run campaign shape (time, peak memory), and
-the CLI's start-up vs importing python-control alone."""
+"""Benchmarks of issue 15, each a ratio against its peer in the same run: vectorised ZOH vs
+scipy's per-matrix expm; one S4 MRAC run vs python-control; the 10k-run campaign shape (time,
+peak memory; cold and warm kernel); 1,000 six-DOF L1 runs vs RotorPy; the MRAC gain grid of
+10^5 points; ``reproduce --quick``; the CLI's start-up. Each issue-15 row also goes into the
+table printed at the end of ``make bench``."""
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
 import scipy.linalg as sla
 
 from adaptflight.lti.discrete import expm_batched
-from benchmarks.common import best_of
+from benchmarks.common import best_of, record
 
 
 def bench_expm():
@@ -43,9 +47,10 @@ _SHAPE = (
 )
 
 
-def _shape(engine: str, n: int):
-    out = subprocess.run([sys.executable, "-c", _SHAPE.format(engine=engine, n=n)],
-                         capture_output=True, text=True, check=True).stdout.split()  # fmt: skip
+def _shape(engine: str, n: int, env=None):
+    env = None if env is None else {**os.environ, **env}
+    cmd = [sys.executable, "-c", _SHAPE.format(engine=engine, n=n)]
+    out = subprocess.run(cmd, capture_output=True, text=True, check=True, env=env).stdout.split()
     return float(out[0]), float(out[1]), float(out[2]), int(out[3]), float(out[4])
 
 
@@ -53,13 +58,20 @@ def bench_campaign_shape(n: int = 10_000):
     """The 10k campaign shape (S4 MRAC, twins, online metrics), compiled vs numpy, each in its
     own process (peak memory per process); the first small batch of each process is reported
     apart (it loads, or on a cold cache compiles, the kernel)."""
+    with tempfile.TemporaryDirectory() as cache:  # an empty numba cache: the first compile
+        cold_first, cold_dt, *_ = _shape("auto", 4, {"NUMBA_CACHE_DIR": cache})
     c_first, c_dt, c_rss, c_ok, c_err = _shape("auto", n)
     p_first, p_dt, p_rss, p_ok, p_err = _shape("numpy", n)
+    record(f"{n} uncertain 20 s MRAC runs (campaign shape), warm", c_dt,
+           "numpy engine, same batch", p_dt, "<= 1.5 s")  # fmt: skip
+    record("  first 4-run batch with an empty compile cache", cold_first,
+           "the same batch, warm cache", c_first, "cold make demo < 3 min")  # fmt: skip
     print(f"{n} uncertain 20 s MRAC runs (S4, twins + online metrics): compiled {c_dt:.2f} s "
           f"vs numpy {p_dt:.1f} s -> {p_dt / c_dt:.1f}x (target <= 1.5 s); peak RSS "
           f"{c_rss:.0f} MB / {p_rss:.0f} MB (target < 300 MB); first 4-run batch of the process "
           f"{c_first:.2f} s compiled (kernel load/compile) vs {p_first:.2f} s; ok {c_ok}/{p_ok}; "
-          f"mean max error {c_err:.6f} / {p_err:.6f} deg")  # fmt: skip
+          f"mean max error {c_err:.6f} / {p_err:.6f} deg; with an empty numba cache the first "
+          f"batch takes {cold_first:.1f} s (compile)")  # fmt: skip
 
 
 def bench_single_run():
@@ -84,8 +96,16 @@ def bench_single_run():
     import adaptflight.scenarios.pitch as P
 
     case = get_case("pitch-loss-mrac")
-    run_case(case)
+    ours = run_case(case)
     t_c, _ = best_of(lambda: run_case(case), repeat=5)
+    from benchmarks.bench_engine import pitch_peer_mrac
+
+    def peer_pair():  # the disturbed run and its undisturbed twin, as the case runs them
+        return [control.input_output_response(pitch_peer_mrac(lo), T, U) for lo in (0.3, 0.0)]
+
+    t_pm, (r1, r0) = best_of(peer_pair, repeat=3)
+    err_ours = ours.metrics["max_error_deg"]
+    err_peer = float(np.degrees(np.abs(r1.states[6] - r0.states[6]))[T >= 7.0].max())
     real = P.simulate
     P.simulate = lambda loop, cfg, **kw: real(loop, dataclasses.replace(cfg, engine="numpy"), **kw)
     try:
@@ -95,12 +115,16 @@ def bench_single_run():
     print(f"one 20 s pitch cascade run: {t_one * 1e3:.1f} ms vs python-control "
           f"input_output_response {t_peer * 1e3:.0f} ms -> {t_peer / t_one:.0f}x (target >= 10x); "
           f"S4 MRAC case (disturbed + twin run, metrics): compiled {t_c * 1e3:.1f} ms vs numpy "
-          f"{t_n * 1e3:.0f} ms -> {t_n / t_c:.0f}x")  # fmt: skip
+          f"{t_n * 1e3:.0f} ms -> {t_n / t_c:.0f}x; python-control input_output_response of "
+          f"the continuous MRAC loop (twice) {t_pm * 1e3:.0f} ms -> {t_pm / t_c:.0f}x (max "
+          f"error {err_peer:.2f} deg there, {err_ours:.2f} deg sampled)")  # fmt: skip
+    record("one 20 s S4 MRAC run (+ twin, metrics)", t_c,
+           "python-control input_output_response, continuous loop", t_pm, ">= 10x")  # fmt: skip
 
 
-def _wall(cmd) -> float:
+def _wall(cmd, repeat: int = 3) -> float:
     best = np.inf
-    for _ in range(3):
+    for _ in range(repeat):
         t0 = time.perf_counter()
         subprocess.run(cmd, check=True, capture_output=True)
         best = min(best, time.perf_counter() - t0)
@@ -116,10 +140,86 @@ def bench_startup():
           "faster than that import")  # fmt: skip
 
 
+def bench_six_dof_l1(n: int = 1000):
+    """1,000 FS1 runs (thesis vehicle, cascade + L1, 50 % loss, 15 s, plant 1 kHz) in one batch,
+    against RotorPy's per-run cost (its ``Environment.run``, hummingbird, SE3 controller, hover,
+    1 kHz; 2 s of flight timed and scaled to 15 s x ``n``), if RotorPy is installed."""
+    from adaptflight.scenarios.full_vehicle import FullVehicleScenario, run_full_vehicle
+
+    sc = FullVehicleScenario()
+    run_full_vehicle(sc, n_runs=2)  # warm
+    t_ours, _ = best_of(lambda: run_full_vehicle(sc, n_runs=n), repeat=1)
+    peer = None
+    try:
+        from rotorpy.controllers.quadrotor_control import SE3Control
+        from rotorpy.environments import Environment
+        from rotorpy.trajectories.hover_traj import HoverTraj
+        from rotorpy.vehicles.hummingbird_params import quad_params
+        from rotorpy.vehicles.multirotor import Multirotor
+
+        def rotorpy_run():
+            env = Environment(vehicle=Multirotor(quad_params), controller=SE3Control(quad_params),
+                              trajectory=HoverTraj(), sim_rate=1000)  # fmt: skip
+            env.run(t_final=2.0, plot=False, animate_bool=False, verbose=False)
+
+        t_rp, _ = best_of(rotorpy_run, repeat=1)
+        peer = t_rp / 2.0 * 15.0 * n
+    except ImportError:
+        pass
+    note = "not installed" if peer is None else f"{peer / n:.1f} s per run"
+    print(f"{n} six-DOF L1 runs of 15 s (FS1, plant 1 kHz, controller 100 Hz): {t_ours:.2f} s; "
+          f"RotorPy per-run cost x {n}: {note}")  # fmt: skip
+    record(f"{n} six-DOF L1 runs x 15 s", t_ours, "RotorPy per-run cost x 1000 (scaled)", peer,
+           "<= 6 s")  # fmt: skip
+
+
+def bench_gain_grid(n_axis: int = 18):
+    """The MRAC gain grid of ``n_axis^4`` (10^5) points, S4 worst case, compiled, against the
+    numpy engine on the 10^4-point grid scaled by the number of points (both batched)."""
+    from adaptflight.analysis.tuning import grid_search
+    from adaptflight.scenarios import pitch as P
+    from adaptflight.scenarios.pitch_tuning import disturbance_evaluator, thesis_gain_axes
+
+    ev = disturbance_evaluator("S4")
+    axes = thesis_gain_axes("mrac", n=n_axis)
+    n_pts = n_axis**4
+    grid_search(ev, {k: v[:2] for k, v in axes.items()}, "e_inf")  # warm: load the kernel
+    t_c, res = best_of(lambda: grid_search(ev, axes, "e_inf"), repeat=1)
+    real = P.SimConfig
+    P.SimConfig = lambda **kw: real(engine="numpy", **kw)
+    try:
+        t_n, _ = best_of(lambda: grid_search(ev, thesis_gain_axes("mrac"), "e_inf"), repeat=1)
+    finally:
+        P.SimConfig = real
+    peer = t_n * n_pts / 10**4
+    print(
+        f"MRAC gain grid, {n_pts} points, S4 worst case, 20 s: {t_c:.1f} s compiled; numpy "
+        f"engine {t_n:.1f} s for 10^4 points -> {peer:.0f} s scaled; best {res.best}"
+    )
+    record(f"MRAC gain grid, {n_pts} points x 20 s", t_c, "numpy engine, 10^4 points scaled",
+           peer, "<= 8 s")  # fmt: skip
+
+
+def bench_reproduce():
+    """``adaptflight reproduce --quick --out DIR`` (what ``make demo`` runs), against the same
+    command with ``--jobs 1`` (checks and figures one after the other in one process)."""
+    cli = [sys.executable, "-m", "adaptflight.cli", "reproduce", "--quick", "--out"]
+    with tempfile.TemporaryDirectory() as d:
+        t_par = _wall([*cli, f"{d}/a"], repeat=1)
+        t_ser = _wall([*cli, f"{d}/b", "--jobs", "1"], repeat=1)
+    print(f"reproduce --quick --out: {t_par:.1f} s (figures in a second process) vs --jobs 1 "
+          f"{t_ser:.1f} s -> {t_ser / t_par:.2f}x")  # fmt: skip
+    record("adaptflight reproduce --quick --out", t_par, "the same with --jobs 1", t_ser,
+           "<= 20 s")  # fmt: skip
+
+
 def main():
     bench_expm()
     bench_single_run()
     bench_campaign_shape()
+    bench_six_dof_l1()
+    bench_gain_grid()
+    bench_reproduce()
     bench_startup()
 
 

@@ -1,8 +1,11 @@
-"""Timing helper shared by the benchmark modules."""
+"""Timing helper and the table of issue 15's targets, shared by the benchmark modules."""
 
 from __future__ import annotations
 
 import time
+
+# rows of the targets table: filled by the benchmarks that measure them, printed last by run.py
+ROWS: list[dict] = []
 
 
 def best_of(fn, repeat=5):
@@ -12,3 +15,27 @@ def best_of(fn, repeat=5):
         out = fn()
         times.append(time.perf_counter() - t)
     return min(times), out
+
+
+def record(work: str, ours: float, peer: str, peer_s: float | None, target: str) -> None:
+    """One row of the targets table: our time (s), the peer's time in the same run (s, None if
+    the peer is not available here) and the issue's target."""
+    ROWS.append({"work": work, "ours": ours, "peer": peer, "peer_s": peer_s, "target": target})
+
+
+def _fmt(s: float | None) -> str:
+    if s is None:
+        return "-"
+    return f"{s * 1e3:.2f} ms" if s < 1 else f"{s:.2f} s"
+
+
+def print_targets() -> None:
+    """The table of issue 15: each row with its peer and the ratio, all from this run."""
+    if not ROWS:
+        return
+    print("\nIssue 15 targets (this run; ratio = peer time / our time):")
+    w = max(len(r["work"]) for r in ROWS)
+    for r in ROWS:
+        ratio = "-" if r["peer_s"] is None else f"{r['peer_s'] / r['ours']:.1f}x"
+        print(f"  {r['work']:<{w}}  {_fmt(r['ours']):>10}  peer {_fmt(r['peer_s']):>10} "
+              f"({r['peer']})  ratio {ratio:>8}  target {r['target']}")  # fmt: skip

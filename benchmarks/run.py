@@ -20,6 +20,9 @@ Target of issue 7 (campaigns):
 * a 100,000-run Monte Carlo campaign on a 2-worker local Dask cluster reaches at least 80 % of
   the in-process batched throughput (same campaign, same machine, measured in the same run).
 
+Issue 15 (speed): the table printed last, each row against its peer in the same run (see
+``benchmarks.bench_speed``).
+
 Issue 16 (the world): the cost of each effect on FS1, against the plain FS1 in the same run.
 
 Targets of issue 2:
@@ -41,6 +44,7 @@ from benchmarks.bench_lti import bench_lti
 from benchmarks.bench_quadrotor import bench_quadrotor_adaptive
 from benchmarks.bench_speed import main as bench_speed
 from benchmarks.bench_world import bench_world
+from benchmarks.common import print_targets
 
 
 def main():
@@ -53,6 +57,7 @@ def main():
     bench_codegen()
     bench_speed()
     bench_world()
+    print_targets()
 
 
 if __name__ == "__main__":

@@ -338,3 +338,44 @@ def test_batch_online_metrics_same_on_both_engines(scheme, desired, monkeypatch)
     assert list(a["status"]) == list(b["status"])
     for k in ("reaction_time_s", "max_error_deg", "mean_error_deg", "observer_error_max_rad_s"):
         np.testing.assert_allclose(b[k], a[k], rtol=1e-12, atol=1e-12, err_msg=k)
+
+
+@pytest.mark.parametrize("scheme", ["mrac", "l1"])
+def test_gain_grid_same_on_both_engines(scheme, monkeypatch):
+    # a gain grid (one adaptation gain per run, AdaptiveLaw.run_gamma) runs in the compiled
+    # kernel ("compiled" refuses a loop it does not cover) and equals the numpy path to 1e-12
+    # (round-off: the same equations); 2 values per gain of the thesis's axes (Sec. 13.2.3)
+    import adaptflight.scenarios.pitch as pitch_mod
+    from adaptflight.analysis.tuning import grid_search
+    from adaptflight.scenarios.pitch_tuning import disturbance_evaluator, thesis_gain_axes
+
+    axes = {k: v[[0, -1]] for k, v in thesis_gain_axes(scheme).items()}
+    ev = disturbance_evaluator("S4", scheme)
+    out = {}
+    for engine in ("numpy", "compiled"):
+        real = pitch_mod.SimConfig
+        monkeypatch.setattr(
+            pitch_mod, "SimConfig", lambda _e=engine, _r=real, **kw: _r(engine=_e, **kw)
+        )
+        out[engine] = grid_search(ev, axes, "e_inf")
+        monkeypatch.undo()
+    a, b = out["numpy"], out["compiled"]
+    assert a.best_index == b.best_index
+    for k in a.metrics:
+        np.testing.assert_allclose(b.metrics[k], a.metrics[k], rtol=1e-12, atol=1e-12, err_msg=k)
+
+
+def test_compiled_gain_grid_checks_the_number_of_runs():
+    # run_gamma of 5 runs in a batch of 3: the law's own shape error, named, on the kernel too
+    from adaptflight.errors import DimensionError
+    from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
+    from adaptflight.scenarios.pitch import vehicle
+    from adaptflight.scenarios.pitch_designs import pitch_controller
+    from adaptflight.signals import Step
+    from adaptflight.sim import Loop, simulate
+
+    d = PitchDesign(scheme="mrac", gammas=(np.ones(5), 1.0, 1.0, 1.0))
+    loop = Loop(plant=PitchAxisPlant(params=vehicle("worst")), controller=pitch_controller(d),
+                reference=Step(amplitude=0.1))  # fmt: skip
+    with pytest.raises(DimensionError, match="run_gamma must be of shape"):
+        simulate(loop, SimConfig(t_end=0.1, engine="compiled"), n_runs=3)

@@ -100,7 +100,8 @@ def lti_loop(
     Baseline: ``BASE_LINEAR`` (``u_b = C_R x_R + D_R (r - C_sel y)``) or ``BASE_CASCADE``
     (prefilter, angle PD, rate PID; ``pid`` rows ``[kp, ki, kd, tf, sat, kaw]``).
     Adaptive part (``kind``): sees ``x_a = S y`` and ``g_b`` (``u_b``, or the actuator model
-    ``am``: ``am_n``-tick delay and lag ``am_a``). ``implicit`` (L1): the law's error at the
+    ``am``: ``am_n``-tick delay and lag ``am_a``). Law gains ``lg``/``mg`` are ``(R or 1, N)``:
+    one row per run for a gain grid. ``implicit`` (L1): the law's error at the
     step's end, with ``GB = Gam B`` and ``c1 = (P B) . GB``. ``KIND_PWC``: the augmented L1
     piecewise-constant law (one input), ``zeta = Ge e + Gh h``, filter pole ``a_c``.
 
@@ -132,6 +133,8 @@ def lti_loop(
             row_m = m_row[run]
             peak, t_peak, msum, mcount, obs = -1.0, np.nan, 0.0, 0, np.nan
             pi = run if PhiT.shape[1] > 1 else 0
+            lgr = lg[run] if lg.shape[0] > 1 else lg[0]  # per-run gains (a gain grid)
+            mgr = mg[run] if mg.shape[0] > 1 else mg[0]
             ri = run if r_all.shape[0] > 1 else 0
             dly = delays[run]
             x = x0[run].copy()
@@ -267,14 +270,14 @@ def lti_loop(
                                 _predict(aPhi, aGam, aB, aL, xa, xs, gb + eta, drive, x_new)
                                 qg = 0.0
                                 for i in range(N):
-                                    qg += lg[i] * reg[i] * reg[i]
+                                    qg += lgr[i] * reg[i] * reg[i]
                                 s0 = 0.0
                                 for i in range(na):
                                     s0 += (x_new[i] - xa[i]) * aPB[i]
                                 ePB = s0 / (1.0 + h * qg * c1)
                             for i in range(N):
                                 yv[i] = -reg[i] * ePB
-                            _step_law(p, yv, h, lg, lc, ltm, llo, lhi, linner, leps[0], lproj, dth)
+                            _step_law(p, yv, h, lgr, lc, ltm, llo, lhi, linner, leps[0], lproj, dth)
                             if implicit:
                                 eta_new = 0.0
                                 for i in range(N):
@@ -311,8 +314,8 @@ def lti_loop(
                             for i in range(N):
                                 yv[i] = -reg[i] * ePB
                             ylam[0] = -gb * ePB
-                            _step_law(p, yv, h, lg, lc, ltm, llo, lhi, linner, leps[0], lproj, dth)
-                            _step_law(lam, ylam, h, mg, mc, mtm, mlo, mhi, minner, meps[0], mproj,
+                            _step_law(p, yv, h, lgr, lc, ltm, llo, lhi, linner, leps[0], lproj, dth)
+                            _step_law(lam, ylam, h, mgr, mc, mtm, mlo, mhi, minner, meps[0], mproj,
                                       dlam)  # fmt: skip
                             dr = gb
                         if implicit and kind == KIND_L1:

@@ -13,7 +13,8 @@ a :class:`~adaptflight.controllers.LinearBaseline` or a
 :class:`~adaptflight.controllers.baseline.CascadeAxisController`, alone or ``Augmented`` with an
 :class:`~adaptflight.controllers.AugmentedL1` (corrected sign) or an
 :class:`~adaptflight.controllers.AugmentedMRAC` (affine regressor; constant gains; interval or no
-projection; no modification or dead zone) or a one-input
+projection; no modification or dead zone), both with constant gains or one gain per run (a
+gain grid, ``AdaptiveLaw.run_gamma``), or a one-input
 :class:`~adaptflight.controllers.AugmentedL1PiecewiseConstant`, a linear ``state_of``, an optional
 :class:`~adaptflight.controllers.ActuatorModel`, an engage window; a command delay (per run
 allowed) and scalar saturation; no measurement delay or noise; the online metrics of the
@@ -26,6 +27,7 @@ its tick counter running): compare failed runs up to ``failed_at``.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from importlib.metadata import version
 
 import numpy as np
@@ -200,10 +202,35 @@ def _metric_args(metrics, n_runs: int, n_ticks: int, ts: float):
     return (order, gstart, row, src, mode, desired, k0, k1, t0, scale, ch), (dist, obs, n)
 
 
+def _without_run_gamma(ad):
+    """``ad`` with its laws' ``run_gamma`` removed (the kernel takes the per-run gains apart,
+    :func:`_gain_rows`; the C layout has no gain grid)."""
+    from adaptflight.controllers import AugmentedL1, AugmentedMRAC
+
+    if isinstance(ad, AugmentedL1):  # gains (arrays for a grid) become the law's run_gamma
+        if ad._m["law"].run_gamma is None:
+            return ad
+        return replace(ad, gammas=(1.0,) * len(ad.gammas))
+    if not isinstance(ad, AugmentedMRAC):
+        return ad
+    laws = {k: getattr(ad, k) for k in ("theta_law", "lambda_law")}
+    grid = {k: replace(law, run_gamma=None) for k, law in laws.items() if law.run_gamma is not None}
+    return replace(ad, **grid) if grid else ad
+
+
+def _gain_rows(law, g: np.ndarray, n_runs: int) -> np.ndarray:
+    """Adaptation gains per run ``(n_runs or 1, N)``: ``diag(run_gamma[i]) gamma``."""
+    if law is None or law.run_gamma is None:
+        return np.ascontiguousarray(g[None, :])
+    law.init(n_runs, np.zeros((g.size, 1)))  # the law's own shape check of run_gamma
+    return np.ascontiguousarray(g[None, :] * law._rg[:, :, 0])
+
+
 def _law_fields(ad) -> dict:
     """The parameter fields of the adaptive part (the layout the C module is generated from)."""
     from adaptflight.codegen.blocks import ExportError, block_of
 
+    ad = _without_run_gamma(ad)
     try:
         b = block_of(ad, for_export=False)
     except ExportError as exc:
@@ -335,7 +362,7 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None, metrics=(), plan
     if aug is not None and aug.engage is not None:
         on = np.array([engaged(aug.engage, tk) for tk in t])
     nil, nil2 = np.zeros(1), np.zeros((1, 1))
-    law_nil = (np.zeros(1),) * 6 + (np.ones(1), False)
+    law_nil = (np.zeros((1, 1)),) + (np.zeros(1),) * 5 + (np.ones(1), False)
     names = [("y", n_y), ("y_meas", n_y), ("r", r_all.shape[2]), ("u", 1), ("u_applied", 1),
              ("x", n), ("d", q)]  # fmt: skip
     if not isinstance(base, LinearBaseline):
@@ -367,6 +394,7 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None, metrics=(), plan
             kind, n_sub, h = kern.KIND_L1, ad.law_substeps, ad.law_ts
             pred = (*pred_f, nil2, nil, 1.0)
             l_args, m_args = _law_args(f, "pl_", N), law_nil
+            l_args = (_gain_rows(ad._m["law"], l_args[0], n_runs), *l_args[1:])
             p0, lam0 = ad._m["p0"].astype(float), 0.0
             K, a_c, mode_c = float(ad.K), float(f["a"][0]), ad.mode == "C"
             Dphi, Dgam, Dc = f["Dphi"], f["Dgam"], f["Dc"]
@@ -382,6 +410,8 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None, metrics=(), plan
             kind, n_sub, h = kern.KIND_MRAC, ad.law_substeps, ad.law_ts
             pred = (*pred_f, M, c, float(f["sgn"][0]))
             l_args, m_args = _law_args(f, "tl_", N), _law_args(f, "ll_", 1)
+            l_args = (_gain_rows(ad.theta_law, l_args[0], n_runs), *l_args[1:])
+            m_args = (_gain_rows(ad.lambda_law, m_args[0], n_runs), *m_args[1:])
             p0, lam0 = ad._m["th0"][:, 0].astype(float), float(ad.lambda0)
             K, a_c, mode_c, Dphi, Dgam, Dc = 0.0, 0.0, False, nil2, nil, nil
             names += [("x_hat", na), ("e", na), ("theta", N), ("lambda", 1)]
