@@ -148,7 +148,7 @@ def bench_six_dof_l1(n: int = 1000):
 
     sc = FullVehicleScenario()
     run_full_vehicle(sc, n_runs=2)  # warm
-    t_ours, _ = best_of(lambda: run_full_vehicle(sc, n_runs=n), repeat=1)
+    t_ours, _ = best_of(lambda: run_full_vehicle(sc, n_runs=n, log=()), repeat=1)
     peer = None
     try:
         from rotorpy.controllers.quadrotor_control import SE3Control

@@ -86,6 +86,11 @@ def test_batched_runs_are_the_single_run():
     for k in ("position_error_max_m", "altitude_drop_m", "horizontal_drift_m"):
         assert many[k].shape == (3,)
         assert np.allclose(many[k], one[k], rtol=1e-12, atol=0), k
+    # log=(): only the signals the metrics read are kept, and the metrics are the same
+    lean = run_full_vehicle(sc, n_runs=3, log=())
+    assert set(lean.result.signals) == {"y", "e"}
+    for k, v in many.items():
+        np.testing.assert_array_equal(lean.metrics[k], v, err_msg=k)
     assert list(many["status"]) == ["ok"] * 3
     noisy = run_full_vehicle(FullVehicleScenario(t_end=9.0, noise=True), n_runs=2).metrics
     assert noisy["horizontal_drift_m"][0] != noisy["horizontal_drift_m"][1]

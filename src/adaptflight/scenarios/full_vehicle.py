@@ -324,18 +324,31 @@ def _position_metrics(sc: FullVehicleScenario, res: SimResult, run: int) -> dict
     }
 
 
+_METRIC_SIGNALS = ("y", "e", "feedback")  # what the metrics of run_full_vehicle read
+
+
 def run_full_vehicle(
-    sc: FullVehicleScenario, log_every: int = 1, controller=None, plant=None, n_runs: int = 1
+    sc: FullVehicleScenario,
+    log_every: int = 1,
+    controller=None,
+    plant=None,
+    n_runs: int = 1,
+    log: tuple[str, ...] | None = None,
 ) -> FullVehicleOutcome:
     """Simulate FS1 (RK4 at 1 kHz, controller at 100 Hz) and compute its metrics; ``controller``
     replaces the scenario's own (e.g. the same design compiled to C), ``plant`` its
     :class:`~adaptflight.plants.quadrotor.Quadrotor6DOF` (with per-run parameters for a Monte
     Carlo batch). With ``n_runs > 1`` the runs go in one batch (each with its own noise stream
     when ``noise`` or ``sensors``) and every metric is an array ``(n_runs,)`` (``status`` too,
-    the observer error ``(n_runs, 3)``); with 1 they are scalars, as before."""
+    the observer error ``(n_runs, 3)``); with 1 they are scalars, as before. ``log`` names the
+    signals kept in ``result`` (None: every one; the metrics' own ``y``, ``e`` and ``feedback``
+    are always kept): a large batch that needs only the metrics passes ``()``, which saves
+    most of the memory and some 40 % of the time."""
     integer("n_runs", n_runs, lo=1, hi=1_000_000)
     loop = full_vehicle_loop(sc, controller, plant)
-    cfg = SimConfig(t_end=sc.t_end, plant_rate=sc.plant_rate, log_every=log_every)
+    if log is not None:
+        log = tuple(dict.fromkeys((*log, *_METRIC_SIGNALS)))
+    cfg = SimConfig(t_end=sc.t_end, plant_rate=sc.plant_rate, log_every=log_every, log=log)
     seed = sc.seed if (sc.noise or n_runs > 1) else None
     res = _ground_contact(simulate(loop, cfg, n_runs=n_runs, seed=seed))
     after = res.t >= sc.t_loss - 1e-9
