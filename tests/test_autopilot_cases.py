@@ -36,8 +36,13 @@ RUNNER = CliRunner()
 ULOGS = Path(__file__).resolve().parents[2] / "shared" / "data" / "ulog"
 
 
-# ``motor_loss``: the eight fault runs, a session fixture of tests/conftest.py (computed in a
-# second process while the first runs other tests)
+@pytest.fixture(scope="module")
+def motor_loss():
+    return {
+        (ap, s): run_autopilot(AutopilotScenario(autopilot=ap, scheme=s, fault="motor_loss"))
+        for ap in ("px4", "ardupilot")
+        for s in ("baseline", "l1", "l1pwc", "mrac")
+    }
 
 
 @pytest.mark.parametrize("ap", ["px4", "ardupilot"])
