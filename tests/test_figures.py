@@ -78,3 +78,18 @@ def test_part_ii_and_missing_thesis_figures(tmp_path):
     # Fig. 13.29: the norm is finite (reference system stable) at the thesis's K = 9
     _, norm = backstepping_filter_design([9.0])
     assert np.isfinite(norm[0])
+
+
+def test_figure_groups_validation_and_report_order(tmp_path):
+    # the groups two processes share out (reproduce --out): an unknown group is refused by name
+    # before anything is drawn, and results merged from either process come out in report order
+    import adaptflight.report.figures as fg
+    from adaptflight.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="groups must be one of .*got 'nope'"):
+        fg.figure_groups(tmp_path, ["six_dof", "nope"])
+    assert not any(tmp_path.iterdir())
+    parts = {"laws": {"c": "p3"}, "bode": {"a": "p1", "b": "p2"}, "six_dof": {"d": "p4"}}
+    assert list(fg.flatten_figures(parts)) == ["a", "b", "c", "d"]
+    res = CliRunner().invoke(app, ["reproduce", "--quick", "--jobs", "0"])
+    assert res.exit_code == 2 and "--jobs" in res.output

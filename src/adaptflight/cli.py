@@ -105,12 +105,17 @@ def version() -> None:
     typer.echo(__version__)
 
 
+# figure groups this process draws after the checks (the Fig. 13.6 sweep is cached here by
+# then); a second process draws the others meanwhile: about equal halves on two cores
+_FIGURES_AFTER_CHECKS = ("pitch", "improvements", "monte_carlo", "six_dof")
+
+
 @contextlib.contextmanager
 def _figures_beside(out: str | None, parallel: bool):
-    """The report's figures drawn in a spawned process while this one runs the checks (the
-    two share nothing but the output directory; each is deterministic on its own). Yields the
-    pending result (``.get()`` re-raises the worker's error), or None when not used; the worker
-    is terminated if this process fails first."""
+    """Part of the report's figures drawn in a spawned process while this one runs the checks
+    (they share nothing but the output directory; each group is deterministic on its own).
+    Yields the pending ``group -> figures`` (``.get()`` re-raises the worker's error), or None
+    when not used; the worker is terminated if this process fails first."""
     if out is None or not parallel:
         yield None
         return
@@ -118,9 +123,10 @@ def _figures_beside(out: str | None, parallel: bool):
 
     from adaptflight.report import figures as fg
 
+    others = [g for g in fg.FIGURE_GROUPS if g not in _FIGURES_AFTER_CHECKS]
     pool = multiprocessing.get_context("spawn").Pool(1)
     try:
-        yield pool.apply_async(fg.all_figures, (f"{out}/figures",))
+        yield pool.apply_async(fg.figure_groups, (f"{out}/figures", others))
         pool.close()
     finally:
         pool.terminate()
@@ -181,8 +187,11 @@ def reproduce(
             from adaptflight.report.html import write_report
 
             if pending is not None:
-                bar.update("figures (drawn in a second process)", 0, 1)
-                figs = pending.get()
+                mine = fg.figure_groups(
+                    f"{out}/figures", _FIGURES_AFTER_CHECKS, progress=bar.update
+                )
+                bar.update("figures (the rest, drawn in a second process)", 0, 1)
+                figs = fg.flatten_figures({**mine, **pending.get()})
             else:
                 figs = fg.all_figures(f"{out}/figures", progress=bar.update)
             flags = (" --quick" if quick else "") + (" --check-rate" if check_rate else "")

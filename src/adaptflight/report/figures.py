@@ -20,9 +20,13 @@ import numpy as np
 from adaptflight._lazy import control
 from adaptflight.analysis.augmentation import l1_reference_gain
 from adaptflight.plants import dc8_short_period
+from adaptflight.validate import one_of
 
 __all__ = [
+    "FIGURE_GROUPS",
     "all_figures",
+    "figure_groups",
+    "flatten_figures",
     "plot_bode_margins",
     "plot_case",
     "plot_delay_margin",
@@ -395,28 +399,8 @@ def plot_trajectory_3d(res, path: str | Path, svg: bool = False) -> Path:
     return _save(fig, path, svg)
 
 
-def all_figures(out_dir: str | Path, svg: bool = True, progress=None) -> dict[str, Path]:
-    """Every figure of the reproduction report, written to ``out_dir`` (caption -> PNG path,
-    with an SVG beside each PNG when ``svg``).
-
-    ``progress(stage, done, total)``, if given, is called before each stage.
-    """
-    step = iter(range(100))
-
-    def tick(label: str) -> None:
-        if progress is not None:
-            progress(label, next(step), 6)
-
-    from adaptflight.scenarios import get_scenario, run_pitch, run_pitch_batch, sample_vehicles
-    from adaptflight.scenarios.case_analysis import case_delay_margin
-    from adaptflight.scenarios.cases import get_case
-    from adaptflight.scenarios.full_vehicle import FullVehicleScenario, run_full_vehicle
-    from adaptflight.scenarios.pitch_designs import PitchDesign, pitch_controller
-    from adaptflight.sim.metrics import improvement
-
-    d = Path(out_dir)
-    tick("figures: Bode, L1 norms, S3/S4 schemes")
-    figs = {
+def _bode_figures(d: Path, svg: bool) -> dict:
+    return {
         "Table 12.4: Bode plot of the pitch rate loop with its margins": plot_bode_margins(
             d / "bode_inner_y.png", "y", svg
         ),
@@ -429,6 +413,11 @@ def all_figures(out_dir: str | Path, svg: bool = True, progress=None) -> dict[st
         "Table 12.5 (Fig. 12.4): Bode plot of the yaw angle (outer) loop": plot_loop_bode(
             d / "bode_outer_z.png", "outer", "z", svg
         ),
+    }
+
+
+def _norm_figures(d: Path, svg: bool) -> dict:
+    return {
         "Fig. 13.29: L1 norm of G_d against K (backstepping L1 PWC design)": (
             plot_backstepping_filter(d / "backstepping_filter_fig_13_29.png", svg)
         ),
@@ -438,6 +427,11 @@ def all_figures(out_dir: str | Path, svg: bool = True, progress=None) -> dict[st
         "Figs. 10.1/10.2: DC-8 reference-system gain against K": plot_reference_norms(
             d / "l1_reference_norm_vs_K.png", svg=svg
         ),
+    }
+
+
+def _pitch_design_figures(d: Path, svg: bool) -> dict:
+    return {
         "Fig. 13.6: pitch L1 filter design": plot_l1_filter_design(
             d / "pitch_l1_filter_design.png", svg
         ),
@@ -448,7 +442,14 @@ def all_figures(out_dir: str | Path, svg: bool = True, progress=None) -> dict[st
             d / "pitch_S4_schemes.png", "S4", svg
         ),
     }
-    tick("figures: Fig. 13.25 improvements")
+
+
+def _improvement_figures(d: Path, svg: bool) -> dict:
+    from adaptflight.scenarios import get_scenario, run_pitch
+    from adaptflight.scenarios.cases import get_case
+    from adaptflight.scenarios.pitch_designs import PitchDesign, pitch_controller
+    from adaptflight.sim.metrics import improvement
+
     pct, pct_thesis = {}, {}
     for sc_name in ("S3", "S4"):
         sc = get_scenario(sc_name)
@@ -464,42 +465,111 @@ def all_figures(out_dir: str | Path, svg: bool = True, progress=None) -> dict[st
             pct_thesis[f"{scheme.upper()} {sc_name}"] = [
                 float(improvement(nominal.thesis[k], case.thesis[k])["percent"]) for k in keys
             ]
-    figs["Fig. 13.25: improvement over the nominal controller"] = plot_improvements(
-        pct, d / "improvements_fig_13_25.png", svg, thesis=pct_thesis
-    )
-    tick("figures: delay-margin curves")
+    return {
+        "Fig. 13.25: improvement over the nominal controller": plot_improvements(
+            pct, d / "improvements_fig_13_25.png", svg, thesis=pct_thesis
+        )
+    }
+
+
+def _delay_margin_figures(d: Path, svg: bool) -> dict:
+    from adaptflight.scenarios.case_analysis import case_delay_margin
+    from adaptflight.scenarios.cases import get_case
+
     tdm = {}
     for scheme in ("baseline", "mrac", "l1", "l1pwc"):
         r = case_delay_margin(get_case(f"pitch-load-{scheme}"), ("worst",))
         tdm[f"{scheme}, worst"] = r["worst"]
     tdm_thesis = {"baseline, worst": 0.03, "mrac, worst": 0.01, "l1, worst": 0.02,
                   "l1pwc, worst": 0.03}  # Table 13.12, min phi_m case  # fmt: skip
-    figs["Table 13.12: delay-margin curves (minimum phi_m vehicle, 5 ms)"] = plot_delay_margin(
-        tdm, d / "delay_margin_curves.png", svg, thesis=tdm_thesis
-    )
-    tick("figures: Monte Carlo histograms")
+    return {
+        "Table 13.12: delay-margin curves (minimum phi_m vehicle, 5 ms)": plot_delay_margin(
+            tdm, d / "delay_margin_curves.png", svg, thesis=tdm_thesis
+        )
+    }
+
+
+def _monte_carlo_figures(d: Path, svg: bool) -> dict:
+    from adaptflight.scenarios import get_scenario, run_pitch_batch, sample_vehicles
+    from adaptflight.scenarios.pitch_designs import PitchDesign, pitch_controller
+
     s4 = get_scenario("S4")
     veh = sample_vehicles(np.random.default_rng(0), 500, s4.vehicle)
     cols = {}
     for scheme in ("baseline", "mrac"):
         met = run_pitch_batch(s4, pitch_controller(PitchDesign(scheme=scheme)), veh)
         cols[f"S4 max error, {scheme} (deg)"] = met["max_error_deg"]
-    figs["Sec. 13.2, Monte Carlo (500 vehicles of Table 12.1): S4 peak error"] = plot_histograms(
-        cols, d / "monte_carlo_S4_max_error.png", svg
-    )
-    tick("figures: Part II examples (drift, hedging)")
-    figs["Sec. 6.1, Figs. 6.1-6.3: parameter drift and the modifications"] = plot_drift(
-        d / "drift_fig_6_1_6_3.png", svg
-    )
-    figs["Sec. 6.4: estimates behind a limited actuator, hedged and not"] = plot_hedging(
-        d / "hedging_sec_6_4.png", svg
-    )
-    tick("figures: 6-DOF trajectory")
+    return {
+        "Sec. 13.2, Monte Carlo (500 vehicles of Table 12.1): S4 peak error": plot_histograms(
+            cols, d / "monte_carlo_S4_max_error.png", svg
+        )
+    }
+
+
+def _law_figures(d: Path, svg: bool) -> dict:
+    return {
+        "Sec. 6.1, Figs. 6.1-6.3: parameter drift and the modifications": plot_drift(
+            d / "drift_fig_6_1_6_3.png", svg
+        ),
+        "Sec. 6.4: estimates behind a limited actuator, hedged and not": plot_hedging(
+            d / "hedging_sec_6_4.png", svg
+        ),
+    }
+
+
+def _six_dof_figures(d: Path, svg: bool) -> dict:
+    from adaptflight.scenarios.full_vehicle import FullVehicleScenario, run_full_vehicle
+
     fs1 = run_full_vehicle(FullVehicleScenario()).result
-    figs["Sec. 13.4: 6-DOF trajectory, 50 % thrust loss at 7 s, L1 on"] = plot_trajectory_3d(
-        fs1, d / "fs1_trajectory_3d.png", svg
-    )
-    return figs
+    return {
+        "Sec. 13.4: 6-DOF trajectory, 50 % thrust loss at 7 s, L1 on": plot_trajectory_3d(
+            fs1, d / "fs1_trajectory_3d.png", svg
+        )
+    }
+
+
+#: The report's figures in groups, in report order: ``name -> (progress label, draw(d, svg))``.
+FIGURE_GROUPS = {
+    "bode": ("figures: Bode plots", _bode_figures),
+    "norms": ("figures: L1 norms (Figs. 10.1, 13.29, 14.2)", _norm_figures),
+    "pitch": ("figures: Fig. 13.6, S3/S4 schemes", _pitch_design_figures),
+    "improvements": ("figures: Fig. 13.25 improvements", _improvement_figures),
+    "delay": ("figures: delay-margin curves", _delay_margin_figures),
+    "monte_carlo": ("figures: Monte Carlo histograms", _monte_carlo_figures),
+    "laws": ("figures: Part II examples (drift, hedging)", _law_figures),
+    "six_dof": ("figures: 6-DOF trajectory", _six_dof_figures),
+}
+
+
+def figure_groups(out_dir: str | Path, groups=None, svg: bool = True, progress=None) -> dict:
+    """The figure ``groups`` (names of :data:`FIGURE_GROUPS`; default all) written to
+    ``out_dir``: ``group -> {caption: PNG path}``. Groups are independent, so two processes
+    can each draw some (``adaptflight reproduce --out``)."""
+    names = list(FIGURE_GROUPS) if groups is None else list(groups)
+    for name in names:
+        one_of("groups", name, tuple(FIGURE_GROUPS))
+    d = Path(out_dir)
+    out = {}
+    for i, name in enumerate(names):
+        label, draw = FIGURE_GROUPS[name]
+        if progress is not None:
+            progress(label, i, len(names))
+        out[name] = draw(d, svg)
+    return out
+
+
+def flatten_figures(parts: dict) -> dict[str, Path]:
+    """``caption -> path`` of :func:`figure_groups` results, in report order."""
+    return {c: p for name in FIGURE_GROUPS if name in parts for c, p in parts[name].items()}
+
+
+def all_figures(out_dir: str | Path, svg: bool = True, progress=None) -> dict[str, Path]:
+    """Every figure of the reproduction report, written to ``out_dir`` (caption -> PNG path,
+    with an SVG beside each PNG when ``svg``).
+
+    ``progress(stage, done, total)``, if given, is called before each group.
+    """
+    return flatten_figures(figure_groups(out_dir, svg=svg, progress=progress))
 
 
 def plot_drift(path: str | Path, svg: bool = False) -> Path:
