@@ -17,8 +17,8 @@ def reproduction():
     from adaptflight.report import all_checks
     from adaptflight.report.reproduction import monte_carlo_table_checks
 
-    full = all_checks(include_tables=True)
     mc = {a: monte_carlo_margins(2000, seed=0, axis=a) for a in ("y", "z")}
+    full = all_checks(include_tables=True, mc=mc)
     n_tables = len(monte_carlo_table_checks(mc))
     return full[: len(full) - n_tables], full
 

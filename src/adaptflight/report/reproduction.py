@@ -654,10 +654,12 @@ def experiment_checks() -> list[Check]:
     ]  # fmt: skip
 
 
-def all_checks(include_tables: bool = False, progress=None) -> list[Check]:
+def all_checks(include_tables: bool = False, progress=None, mc: dict | None = None) -> list[Check]:
     """Every reproduction check implemented so far (``include_tables``: every Monte Carlo cell).
 
     ``progress(stage, done, total)``, if given, is called before each stage (for a progress bar).
+    ``mc``: the Monte Carlo margins ``{"y": ..., "z": ...}`` of
+    ``monte_carlo_margins(2000, seed=0, axis=a)`` if the caller already has them.
     """
     from adaptflight.analysis.monte_carlo import monte_carlo_margins
 
@@ -673,11 +675,10 @@ def all_checks(include_tables: bool = False, progress=None) -> list[Check]:
     if include_tables:
         stages.append(("Tables 12.6-12.13", None))
     out: list[Check] = []
-    mc = None
     for i, (label, fn) in enumerate(stages):
         if progress is not None:
             progress(label, i, len(stages))
-        if i == 0:
+        if i == 0 and mc is None:
             mc = {a: monte_carlo_margins(2000, seed=0, axis=a) for a in ("y", "z")}
         elif label == "Ch. 12 robustness":
             out += robustness_checks(mc)

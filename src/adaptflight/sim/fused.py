@@ -428,14 +428,19 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None, metrics=(), plan
     obs_out = np.full(max(n_m, 1), np.nan)
     status = np.zeros(n_runs, dtype=np.int64)
     failed_at = np.full(n_runs, np.nan)
-    kern.lti_loop(
-        *seg, np.ascontiguousarray(ps["x"]), Cy, np.ascontiguousarray(r_all), on, delays, sat,
+    args = (
+        *seg, ps["x"], Cy, r_all, on, delays, sat,
         int(config.log_every), float(config.divergence_limit), float(ts),
         *_baseline_args(base), S, am_n, float(am_a), am_on,
         kind, int(n_sub), float(h), *pred, *l_args, *m_args,
         p0, lam0, K, a_c, mode_c, np.atleast_2d(Dphi), np.ravel(Dgam), np.ravel(Dc),
         implicit, np.ravel(GB), c1, Ge, Gh, log, status, failed_at, *margs, dist_out, obs_out,
     )  # fmt: skip
+    # every array C-contiguous, aligned and writable: one compiled signature for every loop (a
+    # layout 'A' or read-only argument compiles another ~30 s specialisation on a cold cache);
+    # the outputs already are, so they are passed as themselves and filled in place
+    kern.lti_loop(*(np.require(a, requirements="CAW") if isinstance(a, np.ndarray) else a
+                    for a in args))  # fmt: skip
     signals, col = {}, 0
     for name, w in names:
         if n_log and (keep is None or name in keep):

@@ -53,6 +53,13 @@ _SCALARS = ("mass", "k_thrust", "k_torque", "arm", "tau_motor")
 _CHANGEABLE = (*_SCALARS, "inertia", "damping", "motor_effectiveness")
 
 
+def _kernel_array(a) -> np.ndarray:
+    """``a`` as float64, C-contiguous, aligned and writable (copied only if it is not): the
+    compiled kernels then have one signature (a read-only or strided argument would compile
+    another specialisation, ~10 s each on a cold cache)."""
+    return np.require(a, np.float64, "CAW")
+
+
 @dataclass(frozen=True, kw_only=True)
 class Quadrotor6DOF:
     """The full vehicle; outputs the 12 rigid-body states (motor speeds are not measured).
@@ -237,21 +244,21 @@ class Quadrotor6DOF:
             else v["k_thrust"]
         )
         n = xy.shape[0]
-        return (
+        return tuple(_kernel_array(a) if isinstance(a, np.ndarray) else a for a in (
             v["mass"], v["inertia"], v["damping"], kt, v["k_torque"], v["tau_motor"],
-            np.ascontiguousarray(xy), np.ascontiguousarray(spin), v["motor_effectiveness"],
+            xy, spin, v["motor_effectiveness"],
             float(self.params.g), v.get("aero", np.zeros((n, 6))),
-            np.zeros((n, 3)) if wind is None else np.ascontiguousarray(wind, float),
+            np.zeros((n, 3)) if wind is None else wind,
             v.get("payload", np.zeros((n, 4))),
-        )  # fmt: skip
+        ))  # fmt: skip
 
     def derivative(self, x: np.ndarray, om_ref: np.ndarray, d: np.ndarray, v: dict) -> np.ndarray:
         """``x'`` (n_runs, 12 + n_rotors) of the equations of the module docstring (compiled:
         :mod:`adaptflight.plants.quadrotor._six_dof_kernel`)."""
         from adaptflight.plants.quadrotor import _six_dof_kernel as kern
 
-        f = np.ascontiguousarray
-        return kern.derivative(f(x, float), f(om_ref, float), f(d, float), *self._kernel_args(v))
+        f = _kernel_array
+        return kern.derivative(f(x), f(om_ref), f(d), *self._kernel_args(v))
 
     def advance(self, state: dict, u: np.ndarray, d: np.ndarray) -> dict:
         """RK4 substeps over one controller period with ``u`` and ``d`` held (compiled)."""
@@ -265,7 +272,7 @@ class Quadrotor6DOF:
             new["wind_state"], wind = self.wind.step(state["wind_state"], t)
             new["wind"] = wind
         x = kern.advance(
-            np.ascontiguousarray(state["x"], float), om_ref, np.ascontiguousarray(d, float),
+            _kernel_array(state["x"]), _kernel_array(om_ref), _kernel_array(d),
             *self._kernel_args(state["values"], wind, t), state["h"], state["substeps"],
         )  # fmt: skip
         new["x"] = x
