@@ -213,6 +213,19 @@ def bench_reproduce():
            "<= 20 s")  # fmt: skip
 
 
+def bench_suite():
+    """``make test``'s suite (``pytest``), timed only with ``ADAPTFLIGHT_BENCH_SUITE=1`` (it takes
+    minutes); its peer is the issue's own starting figure, not a measurement of this run."""
+    if os.environ.get("ADAPTFLIGHT_BENCH_SUITE") != "1":
+        print("make test: not timed here (ADAPTFLIGHT_BENCH_SUITE=1 runs the suite)")
+        record("make test (the suite)", float("nan"), "not timed (ADAPTFLIGHT_BENCH_SUITE=1)",
+               None, "<= 6 min")  # fmt: skip
+        return
+    t = _wall([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider"], repeat=1)
+    print(f"make test's suite: {t / 60:.1f} min")
+    record("make test (the suite)", t, "issue 15's starting figure, 7 min", 420.0, "<= 6 min")
+
+
 def main():
     bench_expm()
     bench_single_run()
@@ -221,6 +234,7 @@ def main():
     bench_gain_grid()
     bench_reproduce()
     bench_startup()
+    bench_suite()
 
 
 if __name__ == "__main__":

@@ -24,7 +24,7 @@ def record(work: str, ours: float, peer: str, peer_s: float | None, target: str)
 
 
 def _fmt(s: float | None) -> str:
-    if s is None:
+    if s is None or s != s:  # not measured (None or NaN)
         return "-"
     return f"{s * 1e3:.2f} ms" if s < 1 else f"{s:.2f} s"
 
@@ -36,6 +36,7 @@ def print_targets() -> None:
     print("\nIssue 15 targets (this run; ratio = peer time / our time):")
     w = max(len(r["work"]) for r in ROWS)
     for r in ROWS:
-        ratio = "-" if r["peer_s"] is None else f"{r['peer_s'] / r['ours']:.1f}x"
+        measured = r["peer_s"] is not None and r["ours"] == r["ours"]
+        ratio = f"{r['peer_s'] / r['ours']:.1f}x" if measured else "-"
         print(f"  {r['work']:<{w}}  {_fmt(r['ours']):>10}  peer {_fmt(r['peer_s']):>10} "
               f"({r['peer']})  ratio {ratio:>8}  target {r['target']}")  # fmt: skip

@@ -678,8 +678,9 @@ def all_checks(include_tables: bool = False, progress=None, mc: dict | None = No
     for i, (label, fn) in enumerate(stages):
         if progress is not None:
             progress(label, i, len(stages))
-        if i == 0 and mc is None:
-            mc = {a: monte_carlo_margins(2000, seed=0, axis=a) for a in ("y", "z")}
+        if i == 0:
+            if mc is None:
+                mc = {a: monte_carlo_margins(2000, seed=0, axis=a) for a in ("y", "z")}
         elif label == "Ch. 12 robustness":
             out += robustness_checks(mc)
         elif label.startswith("Tables"):
