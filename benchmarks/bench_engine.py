@@ -161,10 +161,11 @@ def bench_engine():
         f"single nlsys {t_fused * 1e3:.0f} ms -> {t_fused / t_one:.1f}x"
     )
     code = (
-        "import time, resource, numpy as np\n"
+        "import time, numpy as np\n"
         "from benchmarks.bench_engine import batch_10k\n"
+        "from benchmarks.common import own_peak_rss_mb\n"
         "t = time.perf_counter(); n_ok = batch_10k(); dt = time.perf_counter() - t\n"
-        "rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024\n"
+        "rss = own_peak_rss_mb()\n"
         "print(f'{dt:.3f} {rss:.0f} {n_ok}')\n"
     )
     out = subprocess.run(

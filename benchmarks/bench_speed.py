@@ -29,7 +29,7 @@ def bench_expm():
 
 
 _SHAPE = (
-    "import time, resource, numpy as np, dataclasses\n"
+    "import time, numpy as np, dataclasses\n"
     "import adaptflight.scenarios.pitch as P\n"
     "from adaptflight.scenarios import get_scenario, run_pitch_batch, sample_vehicles\n"
     "from adaptflight.scenarios.pitch_designs import PitchDesign, pitch_controller\n"
@@ -41,7 +41,8 @@ _SHAPE = (
     "t = time.perf_counter(); run_pitch_batch(sc, ctrl, small); first = time.perf_counter() - t\n"
     "veh = sample_vehicles(np.random.default_rng(0), {n}, sc.vehicle)\n"
     "t = time.perf_counter(); met = run_pitch_batch(sc, ctrl, veh); dt = time.perf_counter() - t\n"
-    "rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024\n"
+    "from benchmarks.common import own_peak_rss_mb\n"
+    "rss = own_peak_rss_mb()\n"
     "ok = int((met['status'] == 'ok').sum())\n"
     "print(first, dt, rss, ok, float(np.nanmean(met['max_error_deg'])))\n"
 )
@@ -64,8 +65,8 @@ def bench_campaign_shape(n: int = 10_000):
     p_first, p_dt, p_rss, p_ok, p_err = _shape("numpy", n)
     record(f"{n} uncertain 20 s MRAC runs (campaign shape), warm", c_dt,
            "numpy engine, same batch", p_dt, "<= 1.5 s")  # fmt: skip
-    record("  first 4-run batch with an empty compile cache", cold_first,
-           "the same batch, warm cache", c_first, "cold make demo < 3 min")  # fmt: skip
+    record("  first 4-run batch of a process, warm cache", c_first,
+           "empty numba cache (compile)", cold_first, "cold make demo < 3 min")  # fmt: skip
     print(f"{n} uncertain 20 s MRAC runs (S4, twins + online metrics): compiled {c_dt:.2f} s "
           f"vs numpy {p_dt:.1f} s -> {p_dt / c_dt:.1f}x (target <= 1.5 s); peak RSS "
           f"{c_rss:.0f} MB / {p_rss:.0f} MB (target < 300 MB); first 4-run batch of the process "

@@ -8,6 +8,16 @@ import time
 ROWS: list[dict] = []
 
 
+def own_peak_rss_mb() -> float:
+    """This process's own peak resident memory, MB: ``VmHWM`` of /proc (Linux). Not
+    ``ru_maxrss``: Linux carries the parent's peak over into a child across exec, so a
+    benchmark subprocess would report its parent's memory."""
+    import re
+
+    with open("/proc/self/status") as f:
+        return int(re.search(r"VmHWM:\s+(\d+)", f.read())[1]) / 1024
+
+
 def best_of(fn, repeat=5):
     times = []
     for _ in range(repeat):
