@@ -209,3 +209,26 @@ def test_checker_catches_hidden_state():
 
     with pytest.raises(ConformanceError, match="dataclass"):
         check_controller(Leaky(), 2)
+
+
+
+def test_six_dof_serial_and_parallel_rk4_are_the_same_arithmetic():
+    # a few runs step on one thread (advance_serial), a large batch on the thread pool
+    # (advance): the same per-run arithmetic, so each run's state is equal bit for bit
+    import adaptflight.plants.quadrotor.six_dof as six
+
+    n = 80
+    assert n >= six._PARALLEL_MIN_RUNS
+    rng = np.random.default_rng(3)
+    inertia = rng.uniform(0.02, 0.04, (n, 3))
+    st = Quadrotor6DOF(params=P, inertia=inertia).init(n, 0.01, 10)
+    st["x"][:, 6:12] = rng.normal(0.0, 0.2, (n, 6))  # off hover: attitude and rates
+    u = np.column_stack([P.mass * P.g * rng.uniform(0.9, 1.1, n), rng.normal(0, 0.05, (n, 3))])
+    d = np.zeros((n, 6))
+    batch = Quadrotor6DOF(params=P, inertia=inertia).advance(st, u, d)["x"]
+    for i in range(3):  # single runs: the serial kernel
+        one = Quadrotor6DOF(params=P, inertia=inertia[i : i + 1])
+        s1 = one.init(1, 0.01, 10)
+        s1["x"] = st["x"][i : i + 1].copy()
+        np.testing.assert_array_equal(one.advance(s1, u[i : i + 1], d[i : i + 1])["x"],
+                                      batch[i : i + 1])  # fmt: skip

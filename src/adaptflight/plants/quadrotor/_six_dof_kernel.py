@@ -107,35 +107,56 @@ def derivative(x, om_ref, d, mass, I, A, kt, kq, tau, xy, spin, eff, g, aero, wi
     return out
 
 
+@njit(cache=True, error_model="numpy")
+def _rk4_run(k, x, om_ref, d, mass, I, A, kt, kq, tau, xy, spin, eff, g, aero, wind, pay, h,
+             substeps, out):  # fmt: skip
+    """``substeps`` classical RK4 steps of run ``k`` into ``out[k]``."""
+    nx = x.shape[1]
+    z = x[k].copy()
+    k1 = np.empty(nx)
+    k2 = np.empty(nx)
+    k3 = np.empty(nx)
+    k4 = np.empty(nx)
+    tmp = np.empty(nx)
+    for _ in range(substeps):
+        _f(z, om_ref[k], d[k], mass[k], I[k], A[k], kt[k], kq[k], tau[k], xy[k], spin,
+           eff[k], g, aero[k], wind[k], pay[k], k1)  # fmt: skip
+        for j in range(nx):
+            tmp[j] = z[j] + 0.5 * h * k1[j]
+        _f(tmp, om_ref[k], d[k], mass[k], I[k], A[k], kt[k], kq[k], tau[k], xy[k], spin,
+           eff[k], g, aero[k], wind[k], pay[k], k2)  # fmt: skip
+        for j in range(nx):
+            tmp[j] = z[j] + 0.5 * h * k2[j]
+        _f(tmp, om_ref[k], d[k], mass[k], I[k], A[k], kt[k], kq[k], tau[k], xy[k], spin,
+           eff[k], g, aero[k], wind[k], pay[k], k3)  # fmt: skip
+        for j in range(nx):
+            tmp[j] = z[j] + h * k3[j]
+        _f(tmp, om_ref[k], d[k], mass[k], I[k], A[k], kt[k], kq[k], tau[k], xy[k], spin,
+           eff[k], g, aero[k], wind[k], pay[k], k4)  # fmt: skip
+        for j in range(nx):
+            z[j] = z[j] + (h / 6.0) * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+    out[k] = z
+
+
 @njit(cache=True, error_model="numpy", parallel=True)
 def advance(x, om_ref, d, mass, I, A, kt, kq, tau, xy, spin, eff, g, aero, wind, pay, h,
             substeps):  # fmt: skip
-    """``substeps`` classical RK4 steps of ``h`` with ``om_ref`` and ``d`` held, every run."""
-    n, nx = x.shape
+    """``substeps`` classical RK4 steps of ``h`` with ``om_ref`` and ``d`` held, every run
+    (runs in parallel: for large batches)."""
     out = np.empty_like(x)
-    for k in prange(n):
-        z = x[k].copy()
-        k1 = np.empty(nx)
-        k2 = np.empty(nx)
-        k3 = np.empty(nx)
-        k4 = np.empty(nx)
-        tmp = np.empty(nx)
-        for _ in range(substeps):
-            _f(z, om_ref[k], d[k], mass[k], I[k], A[k], kt[k], kq[k], tau[k], xy[k], spin,
-               eff[k], g, aero[k], wind[k], pay[k], k1)  # fmt: skip
-            for j in range(nx):
-                tmp[j] = z[j] + 0.5 * h * k1[j]
-            _f(tmp, om_ref[k], d[k], mass[k], I[k], A[k], kt[k], kq[k], tau[k], xy[k], spin,
-               eff[k], g, aero[k], wind[k], pay[k], k2)  # fmt: skip
-            for j in range(nx):
-                tmp[j] = z[j] + 0.5 * h * k2[j]
-            _f(tmp, om_ref[k], d[k], mass[k], I[k], A[k], kt[k], kq[k], tau[k], xy[k], spin,
-               eff[k], g, aero[k], wind[k], pay[k], k3)  # fmt: skip
-            for j in range(nx):
-                tmp[j] = z[j] + h * k3[j]
-            _f(tmp, om_ref[k], d[k], mass[k], I[k], A[k], kt[k], kq[k], tau[k], xy[k], spin,
-               eff[k], g, aero[k], wind[k], pay[k], k4)  # fmt: skip
-            for j in range(nx):
-                z[j] = z[j] + (h / 6.0) * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
-        out[k] = z
+    for k in prange(x.shape[0]):
+        _rk4_run(k, x, om_ref, d, mass, I, A, kt, kq, tau, xy, spin, eff, g, aero, wind, pay, h,
+                 substeps, out)  # fmt: skip
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def advance_serial(x, om_ref, d, mass, I, A, kt, kq, tau, xy, spin, eff, g, aero, wind, pay, h,
+                   substeps):  # fmt: skip
+    """:func:`advance` on one thread: for a few runs, where waking the thread pool every tick
+    costs more than it saves (and much more on a loaded machine). Same arithmetic per run."""
+    out = np.empty_like(x)
+    for k in range(x.shape[0]):
+        _rk4_run(k, x, om_ref, d, mass, I, A, kt, kq, tau, xy, spin, eff, g, aero, wind, pay, h,
+                 substeps, out)  # fmt: skip
     return out

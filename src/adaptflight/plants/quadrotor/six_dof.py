@@ -53,6 +53,9 @@ _SCALARS = ("mass", "k_thrust", "k_torque", "arm", "tau_motor")
 _CHANGEABLE = (*_SCALARS, "inertia", "damping", "motor_effectiveness")
 
 
+_PARALLEL_MIN_RUNS = 8  # below this a batch's RK4 runs on one thread (see advance_serial)
+
+
 def _kernel_array(a) -> np.ndarray:
     """``a`` as float64, C-contiguous, aligned and writable (copied only if it is not): the
     compiled kernels then have one signature (a read-only or strided argument would compile
@@ -271,7 +274,8 @@ class Quadrotor6DOF:
         if self.wind is not None:
             new["wind_state"], wind = self.wind.step(state["wind_state"], t)
             new["wind"] = wind
-        x = kern.advance(
+        step = kern.advance if state["x"].shape[0] >= _PARALLEL_MIN_RUNS else kern.advance_serial
+        x = step(
             _kernel_array(state["x"]), _kernel_array(om_ref), _kernel_array(d),
             *self._kernel_args(state["values"], wind, t), state["h"], state["substeps"],
         )  # fmt: skip
