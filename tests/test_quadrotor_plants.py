@@ -211,7 +211,6 @@ def test_checker_catches_hidden_state():
         check_controller(Leaky(), 2)
 
 
-
 def test_six_dof_serial_and_parallel_rk4_are_the_same_arithmetic():
     # a few runs step on one thread (advance_serial), a large batch on the thread pool
     # (advance): the same per-run arithmetic, so each run's state is equal bit for bit
