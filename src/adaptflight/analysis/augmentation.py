@@ -122,6 +122,14 @@ class L1ReferenceNorms:
     GdG1: float
 
 
+def _plant_arrays(A, B, C_out, theta_t):
+    """``A (n, n)``, ``n``, ``B (n, 1)``, ``C_out (1, n)``, ``theta~ (n,)`` as float arrays."""
+    A = np.atleast_2d(np.asarray(A, float))
+    n = A.shape[0]
+    return (A, n, np.asarray(B, float).reshape(n, 1), np.asarray(C_out, float).reshape(1, n),
+            np.asarray(theta_t, float).reshape(n))  # fmt: skip
+
+
 def l1_reference_norms(
     A,
     B,
@@ -138,11 +146,7 @@ def l1_reference_norms(
     ``M = 1 - C(s)``; ``L_lambda``, ``L_theta`` default to ``|lambda~|``, ``||theta~||_1``."""
     from adaptflight.lti import l1_norm
 
-    A = np.atleast_2d(np.asarray(A, float))
-    n = A.shape[0]
-    Bv = np.asarray(B, float).reshape(n, 1)
-    Co = np.asarray(C_out, float).reshape(1, n)
-    th = np.asarray(theta_t, float).reshape(n)
+    A, n, Bv, Co, th = _plant_arrays(A, B, C_out, theta_t)
     Ar, Br, Cr, Dr = as_ss(R, "R")
     # H: input d at the plant input, output x, with u_b = R(-C x)
     Ah = np.block([[A - Bv @ Dr @ Co, Bv @ Cr], [-Br @ Co, Ar]])
@@ -172,11 +176,7 @@ def l1_reference_gain(A, B, C_out, R, C_filter, lambda_t: float, theta_t) -> flo
     :func:`l1_reference_norms` a sweep over ``K`` needs."""
     from adaptflight.lti import l1_norm
 
-    A = np.atleast_2d(np.asarray(A, float))
-    n = A.shape[0]
-    Bv = np.asarray(B, float).reshape(n, 1)
-    Co = np.asarray(C_out, float).reshape(1, n)
-    th = np.asarray(theta_t, float).reshape(n)
+    A, n, Bv, Co, th = _plant_arrays(A, B, C_out, theta_t)
     _, Br, _, Dr = as_ss(R, "R")
     Acl = l1_reference_matrix(A, Bv, Co, R, C_filter, lambda_t, th)
     if spectral_abscissa(Acl) >= 0:
