@@ -76,3 +76,22 @@ def test_cli_reproduce_table_with_monte_carlo_cells(use_cached_reproduction):
     assert "Table 12.4" in result.output and "erratum" in result.output
     assert "Table 12.13" in result.output and "soft (not judged" in result.output
     assert Check("a", "s", 1.0, 5.0, soft=True).status == "soft"
+
+
+def test_cli_reproduce_out_in_one_process(use_cached_reproduction, tmp_path, monkeypatch):
+    # --jobs 1 (and the default on a one-core machine): checks and figures in this process,
+    # through all_figures (here one real figure, to keep the suite fast); the two-process
+    # default is exercised by tests/test_report_browser.py's report
+    import numpy as np
+
+    import adaptflight.report.figures as fg
+
+    def one(out_dir, svg=True, progress=None):
+        return {"Fig. 10.1": fg.plot_reference_norms(f"{out_dir}/l1_reference_norm_vs_K.png",
+                                                     K=np.array([200.0, 300.0]))}  # fmt: skip
+
+    monkeypatch.setattr(fg, "all_figures", one)
+    res = CliRunner().invoke(app, ["reproduce", "--quick", "--out", str(tmp_path), "--jobs", "1"])
+    assert res.exit_code == 0, res.output
+    html = (tmp_path / "report.html").read_text()
+    assert "Fig. 10.1" in html and (tmp_path / "figures" / "l1_reference_norm_vs_K.png").exists()
