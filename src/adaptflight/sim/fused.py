@@ -32,6 +32,7 @@ from importlib.metadata import version
 
 import numpy as np
 
+from adaptflight._kernel_args import kernel_args
 from adaptflight.errors import ParameterError
 from adaptflight.signals.events import DisturbanceStep, event_ticks
 from adaptflight.sim.result import STATUS_DIVERGED, STATUS_NONFINITE, STATUS_OK, SimResult
@@ -219,11 +220,13 @@ def _without_run_gamma(ad):
 
 
 def _gain_rows(law, g: np.ndarray, n_runs: int) -> np.ndarray:
-    """Adaptation gains per run ``(n_runs or 1, N)``: ``diag(run_gamma[i]) gamma``."""
+    """Adaptation gains per run ``(n_runs or 1, N)``: ``g`` once, or for a gain grid the
+    diagonal of the law's own per-run gain ``diag(run_gamma[i]) Gamma`` (its ``init`` checks
+    ``run_gamma`` against ``n_runs``)."""
     if law is None or law.run_gamma is None:
-        return np.ascontiguousarray(g[None, :])
-    law.init(n_runs, np.zeros((g.size, 1)))  # the law's own shape check of run_gamma
-    return np.ascontiguousarray(g[None, :] * law._rg[:, :, 0])
+        return g[None, :]
+    G = law.gain_batch(law.init(n_runs, np.zeros((g.size, 1))))
+    return np.diagonal(G, axis1=1, axis2=2)
 
 
 def _law_fields(ad) -> dict:
@@ -436,11 +439,7 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None, metrics=(), plan
         p0, lam0, K, a_c, mode_c, np.atleast_2d(Dphi), np.ravel(Dgam), np.ravel(Dc),
         implicit, np.ravel(GB), c1, Ge, Gh, log, status, failed_at, *margs, dist_out, obs_out,
     )  # fmt: skip
-    # every array C-contiguous, aligned and writable: one compiled signature for every loop (a
-    # layout 'A' or read-only argument compiles another ~30 s specialisation on a cold cache);
-    # the outputs already are, so they are passed as themselves and filled in place
-    kern.lti_loop(*(np.require(a, requirements="CAW") if isinstance(a, np.ndarray) else a
-                    for a in args))  # fmt: skip
+    kern.lti_loop(*kernel_args(args))  # one compiled signature; outputs filled in place
     signals, col = {}, 0
     for name, w in names:
         if n_log and (keep is None or name in keep):

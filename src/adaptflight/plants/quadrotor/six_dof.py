@@ -33,6 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from adaptflight._kernel_args import kernel_args, kernel_array
 from adaptflight.errors import ParameterError, describe
 from adaptflight.plants._linear import per_run
 from adaptflight.plants.quadrotor.aero import AeroParams
@@ -54,13 +55,6 @@ _CHANGEABLE = (*_SCALARS, "inertia", "damping", "motor_effectiveness")
 
 
 _PARALLEL_MIN_RUNS = 8  # below this a batch's RK4 runs on one thread (see advance_serial)
-
-
-def _kernel_array(a) -> np.ndarray:
-    """``a`` as float64, C-contiguous, aligned and writable (copied only if it is not): the
-    compiled kernels then have one signature (a read-only or strided argument would compile
-    another specialisation, ~10 s each on a cold cache)."""
-    return np.require(a, np.float64, "CAW")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -247,21 +241,22 @@ class Quadrotor6DOF:
             else v["k_thrust"]
         )
         n = xy.shape[0]
-        return tuple(_kernel_array(a) if isinstance(a, np.ndarray) else a for a in (
+        return kernel_args((
             v["mass"], v["inertia"], v["damping"], kt, v["k_torque"], v["tau_motor"],
             xy, spin, v["motor_effectiveness"],
             float(self.params.g), v.get("aero", np.zeros((n, 6))),
             np.zeros((n, 3)) if wind is None else wind,
             v.get("payload", np.zeros((n, 4))),
-        ))  # fmt: skip
+        ), np.float64)  # fmt: skip
 
     def derivative(self, x: np.ndarray, om_ref: np.ndarray, d: np.ndarray, v: dict) -> np.ndarray:
         """``x'`` (n_runs, 12 + n_rotors) of the equations of the module docstring (compiled:
         :mod:`adaptflight.plants.quadrotor._six_dof_kernel`)."""
         from adaptflight.plants.quadrotor import _six_dof_kernel as kern
 
-        f = _kernel_array
-        return kern.derivative(f(x), f(om_ref), f(d), *self._kernel_args(v))
+        f64 = np.float64
+        xs = (kernel_array(x, f64), kernel_array(om_ref, f64), kernel_array(d, f64))
+        return kern.derivative(*xs, *self._kernel_args(v))
 
     def advance(self, state: dict, u: np.ndarray, d: np.ndarray) -> dict:
         """RK4 substeps over one controller period with ``u`` and ``d`` held (compiled)."""
@@ -276,7 +271,7 @@ class Quadrotor6DOF:
             new["wind"] = wind
         step = kern.advance if state["x"].shape[0] >= _PARALLEL_MIN_RUNS else kern.advance_serial
         x = step(
-            _kernel_array(state["x"]), _kernel_array(om_ref), _kernel_array(d),
+            *(kernel_array(a, np.float64) for a in (state["x"], om_ref, d)),
             *self._kernel_args(state["values"], wind, t), state["h"], state["substeps"],
         )  # fmt: skip
         new["x"] = x
