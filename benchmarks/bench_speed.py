@@ -16,7 +16,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from adaptflight.lti.discrete import expm_batched
-from benchmarks.common import best_of, record
+from benchmarks.common import best_of, pitch_engine, record
 
 
 def bench_expm():
@@ -60,7 +60,7 @@ def bench_campaign_shape(n: int = 10_000):
     own process (peak memory per process); the first small batch of each process is reported
     apart (it loads, or on a cold cache compiles, the kernel)."""
     with tempfile.TemporaryDirectory() as cache:  # an empty numba cache: the first compile
-        cold_first, cold_dt, *_ = _shape("auto", 4, {"NUMBA_CACHE_DIR": cache})
+        cold_first, *_ = _shape("auto", 4, {"NUMBA_CACHE_DIR": cache})
     c_first, c_dt, c_rss, c_ok, c_err = _shape("auto", n)
     p_first, p_dt, p_rss, p_ok, p_err = _shape("numpy", n)
     record(f"{n} uncertain 20 s MRAC runs (campaign shape), warm", c_dt,
@@ -79,7 +79,6 @@ def bench_single_run():
     """One 20 s S3-shape cascade run (no disturbance) against python-control's default
     input_output_response of the same interconnected loop, and one S4 MRAC run compiled vs
     numpy."""
-    import dataclasses
     import math
 
     from adaptflight._lazy import control
@@ -94,7 +93,6 @@ def bench_single_run():
     sc = get_scenario("S3").with_(disturbance=None, t_end=20.0, u_sat=1.0)
     run_pitch(sc)  # warm
     t_one, _ = best_of(lambda: run_pitch(sc), repeat=5)
-    import adaptflight.scenarios.pitch as P
 
     case = get_case("pitch-loss-mrac")
     ours = run_case(case)
@@ -107,12 +105,8 @@ def bench_single_run():
     t_pm, (r1, r0) = best_of(peer_pair, repeat=3)
     err_ours = ours.metrics["max_error_deg"]
     err_peer = float(np.degrees(np.abs(r1.states[6] - r0.states[6]))[T >= 7.0].max())
-    real = P.simulate
-    P.simulate = lambda loop, cfg, **kw: real(loop, dataclasses.replace(cfg, engine="numpy"), **kw)
-    try:
+    with pitch_engine("numpy"):
         t_n, _ = best_of(lambda: run_case(case), repeat=3)
-    finally:
-        P.simulate = real
     print(f"one 20 s pitch cascade run: {t_one * 1e3:.1f} ms vs python-control "
           f"input_output_response {t_peer * 1e3:.0f} ms -> {t_peer / t_one:.0f}x (target >= 10x); "
           f"S4 MRAC case (disturbed + twin run, metrics): compiled {t_c * 1e3:.1f} ms vs numpy "
@@ -178,7 +172,6 @@ def bench_gain_grid(n_axis: int = 18):
     """The MRAC gain grid of ``n_axis^4`` (10^5) points, S4 worst case, compiled, against the
     numpy engine on the 10^4-point grid scaled by the number of points (both batched)."""
     from adaptflight.analysis.tuning import grid_search
-    from adaptflight.scenarios import pitch as P
     from adaptflight.scenarios.pitch_tuning import disturbance_evaluator, thesis_gain_axes
 
     ev = disturbance_evaluator("S4")
@@ -186,12 +179,8 @@ def bench_gain_grid(n_axis: int = 18):
     n_pts = n_axis**4
     grid_search(ev, {k: v[:2] for k, v in axes.items()}, "e_inf")  # warm: load the kernel
     t_c, res = best_of(lambda: grid_search(ev, axes, "e_inf"), repeat=1)
-    real = P.SimConfig
-    P.SimConfig = lambda **kw: real(engine="numpy", **kw)
-    try:
+    with pitch_engine("numpy"):
         t_n, _ = best_of(lambda: grid_search(ev, thesis_gain_axes("mrac"), "e_inf"), repeat=1)
-    finally:
-        P.SimConfig = real
     peer = t_n * n_pts / 10**4
     print(
         f"MRAC gain grid, {n_pts} points, S4 worst case, 20 s: {t_c:.1f} s compiled; numpy "

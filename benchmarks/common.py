@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
 import time
 
 # rows of the targets table: filled by the benchmarks that measure them, printed last by run.py
@@ -16,6 +18,20 @@ def own_peak_rss_mb() -> float:
 
     with open("/proc/self/status") as f:
         return int(re.search(r"VmHWM:\s+(\d+)", f.read())[1]) / 1024
+
+
+@contextlib.contextmanager
+def pitch_engine(engine: str):
+    """The pitch-family scenarios (``adaptflight.scenarios.pitch``) simulated on ``engine``
+    ("numpy", "compiled", "auto") inside the block: the peer of a compiled row."""
+    import adaptflight.scenarios.pitch as P
+
+    real = P.simulate
+    P.simulate = lambda loop, cfg, **kw: real(loop, dataclasses.replace(cfg, engine=engine), **kw)
+    try:
+        yield
+    finally:
+        P.simulate = real
 
 
 def best_of(fn, repeat=5):
