@@ -15,6 +15,10 @@ import numpy as np
 
 def kernel_array(a, dtype=None) -> np.ndarray:
     """``a`` C-contiguous, aligned and writable (``dtype`` if given), copied only if needed."""
+    if type(a) is np.ndarray and (dtype is None or a.dtype == dtype):
+        f = a.flags  # the usual case, checked without np.require's overhead (a per-tick path)
+        if f.c_contiguous and f.aligned and f.writeable:
+            return a
     return np.require(a, dtype, "CAW")
 
 
