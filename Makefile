@@ -16,8 +16,10 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	ADAPTFLIGHT_PROGRESS=1 $(BIN)/adaptflight reproduce --quick --out report
 
+# Test files run on up to 4 worker processes (pytest-xdist), a whole file per worker so its
+# module fixtures are computed once; `pytest` alone runs serially.
 test: $(STAMP)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n auto --maxprocesses 4 --dist loadfile
 
 bench: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[dev,bench]'
