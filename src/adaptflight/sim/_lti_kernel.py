@@ -14,57 +14,16 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-KIND_BASELINE, KIND_L1, KIND_MRAC, KIND_PWC = 0, 1, 2, 3
+from adaptflight.controllers.augment._kernel import (  # noqa: F401 (the kinds: the callers')
+    KIND_BASELINE,
+    KIND_L1,
+    KIND_MRAC,
+    KIND_PWC,
+    adaptive_tick,
+)
+from adaptflight.controllers.baseline._kernel import pid_step as _pid
+
 BASE_LINEAR, BASE_CASCADE = 0, 1
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _step_law(th, y, h, g, c, tm, lo, hi, inner, eps, projected, dth):
-    """``th += h dth``, ``dth = g y`` with the element-wise projection of
-    :class:`IntervalProjection` (then contained in ``[lo, hi]``)."""
-    for i in range(th.size):
-        dth[i] = g[i] * y[i]
-        if projected:
-            d = th[i] - c[i]
-            if abs(d) > inner[i]:
-                tm2 = tm[i] * tm[i]
-                f = ((1.0 + eps) * d * d - tm2) / (eps * tm2)
-                if f > 0.0 and y[i] * d > 0.0:
-                    dth[i] = dth[i] * (1.0 - f)
-    for i in range(th.size):
-        th[i] = th[i] + h * dth[i]
-        if projected:
-            th[i] = min(max(th[i], lo[i]), hi[i])
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _pid(e, st, kp, ki, kd, tf, ts, sat, kaw):
-    """Discrete PID of :class:`DiscretePID` (state ``st = [I, f]``); returns ``u`` and updates
-    ``st`` in place."""
-    diff = e - st[1]
-    v = kp * e + st[0] + (kd / tf) * diff
-    u = v
-    if sat > 0.0:
-        u = min(max(v, -sat), sat)
-    st[0] = st[0] + ts * (ki * e + kaw * (u - v))
-    st[1] = st[1] + (ts / tf) * diff
-    return u
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _predict(aPhi, aGam, aB, aL, xa, x_from, dr, drive, out):
-    """``out = Phi x_from + Gam (B dr - L xa)``: the exact ZOH of the predictor/observer."""
-    na = xa.size
-    for i in range(na):
-        acc = dr * aB[i]
-        for j in range(na):
-            acc -= aL[i, j] * xa[j]
-        drive[i] = acc
-    for i in range(na):
-        acc = 0.0
-        for j in range(na):
-            acc += aPhi[i, j] * x_from[j] + aGam[i, j] * drive[j]
-        out[i] = acc
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -145,7 +104,7 @@ def lti_loop(
             p = p0.copy()
             lam = np.zeros(1)
             lam[0] = lam0
-            ua_s = 0.0
+            uas = np.zeros(1)  # the L1 filter's output / the PWC input, the state of u_a
             xd = np.zeros(nd)
             started = False
             buf = np.zeros(dmax + 1)
@@ -169,7 +128,7 @@ def lti_loop(
             x_new = np.zeros(max(n, na))
             drive = np.zeros(na)
             lam_log = lam0
-            ua_s0 = 0.0
+            uas0 = 0.0
             pst0 = np.zeros((2, 2))
             am_m0 = 0.0
             hp = np.zeros(na)
@@ -228,103 +187,21 @@ def lti_loop(
                             am_buf[k % (am_n + 1)] = ub
                             ud = am_buf[(k - am_n) % (am_n + 1)]
                         am_m = am_a * am_m + (1.0 - am_a) * ud
-                    for i in range(na):
-                        xh0[i] = xh[i] if started else xa[i]
-                        xs[i] = xh0[i]
                     for i in range(N):
                         p_log[i] = p[i]
-                    ua_s0 = ua_s
+                    uas0 = uas[0]
                     for i in range(nd):
                         xd0[i] = xd[i]
-                    ua = ua_s
-                    if kind == KIND_PWC:  # Eq. (13.65)-(13.72), zeta held over the tick
-                        for i in range(na):
-                            e[i] = xh0[i] - xa[i]
-                            hp0[i] = hp[i]
-                            hp[i] = hp[i] - e[i]
-                        for i in range(na):
-                            acc = 0.0
-                            for j in range(na):
-                                acc += Ge[i, j] * e[j] + Gh[i, j] * hp[j]
-                            zeta[i] = acc
-                        _predict(aPhi, aGam, aB, aL, xa, xh0, gb + ua_s + zeta[0], drive, xs)
-                        ua_s = a_c * ua_s - (1.0 - a_c) * zeta[0]
-                    for s in range(n_sub if kind != KIND_PWC else 0):
-                        ePB = 0.0
-                        for i in range(na):
-                            e_i = xs[i] - xa[i]
-                            if s == 0:
-                                e[i] = e_i
-                            ePB += e_i * aPB[i]
-                        if kind == KIND_L1:
-                            reg[0] = ua_s
-                            reg[1] = gb
-                            for i in range(na):
-                                reg[2 + i] = xa[i]
-                            reg[N - 1] = 1.0
-                            eta = 0.0
-                            for i in range(N):
-                                eta += p[i] * reg[i]
-                            p_old0 = p[0]
-                            if implicit:  # x_hat+ at the old estimates, then s at the step's end
-                                _predict(aPhi, aGam, aB, aL, xa, xs, gb + eta, drive, x_new)
-                                qg = 0.0
-                                for i in range(N):
-                                    qg += lgr[i] * reg[i] * reg[i]
-                                s0 = 0.0
-                                for i in range(na):
-                                    s0 += (x_new[i] - xa[i]) * aPB[i]
-                                ePB = s0 / (1.0 + h * qg * c1)
-                            for i in range(N):
-                                yv[i] = -reg[i] * ePB
-                            _step_law(p, yv, h, lgr, lc, ltm, llo, lhi, linner, leps[0], lproj, dth)
-                            if implicit:
-                                eta_new = 0.0
-                                for i in range(N):
-                                    eta_new += p[i] * reg[i]
-                                for i in range(na):
-                                    x_new[i] = x_new[i] + (eta_new - eta) * GB[i]
-                            if mode_c:
-                                v = -(eta - p_old0 * ua_s) / p_old0
-                                ua_s = a_c * ua_s + (1.0 - a_c) * v
-                            else:
-                                for i in range(nd):
-                                    acc = 0.0
-                                    for j in range(nd):
-                                        acc += Dphi[i, j] * xd[j]
-                                    tmpd[i] = acc - K * eta * Dgam[i]
-                                acc = 0.0
-                                for i in range(nd):
-                                    xd[i] = tmpd[i]
-                                    acc += Dc[i] * xd[i]
-                                ua_s = acc
-                            dr = gb + eta
-                        else:  # MRAC: psi = M x + c, u_a = -lambda g_b - theta^T psi
-                            ePB = ePB * sgn
-                            for i in range(N):
-                                acc = ac[i]
-                                for j in range(na):
-                                    acc += aM[i, j] * xa[j]
-                                reg[i] = acc
-                            if s == 0:
-                                acc = -lam[0] * gb
-                                for i in range(N):
-                                    acc -= p[i] * reg[i]
-                                ua = acc
-                            for i in range(N):
-                                yv[i] = -reg[i] * ePB
-                            ylam[0] = -gb * ePB
-                            _step_law(p, yv, h, lgr, lc, ltm, llo, lhi, linner, leps[0], lproj, dth)
-                            _step_law(lam, ylam, h, mgr, mc, mtm, mlo, mhi, minner, meps[0], mproj,
-                                      dlam)  # fmt: skip
-                            dr = gb
-                        if implicit and kind == KIND_L1:
-                            for i in range(na):
-                                xs[i] = x_new[i]
-                            continue
-                        _predict(aPhi, aGam, aB, aL, xa, xs, dr, drive, x_new)
-                        for i in range(na):
-                            xs[i] = x_new[i]
+                    for i in range(na):
+                        hp0[i] = hp[i]
+                    ua = adaptive_tick(
+                        kind, n_sub, h, xa, gb, xh, started, p, lam, uas, xd, hp,
+                        aPhi, aGam, aB, aL, aPB, aM, ac, sgn,
+                        lgr, lc, ltm, llo, lhi, linner, leps, lproj,
+                        mgr, mc, mtm, mlo, mhi, minner, meps, mproj,
+                        K, a_c, mode_c, Dphi, Dgam, Dc, implicit, GB, c1, Ge, Gh,
+                        xh0, xs, e, zeta, reg, yv, dth, ylam, dlam, tmpd, x_new, drive,
+                    )  # fmt: skip
                 u = ub + on[k] * ua
                 if sat > 0.0:
                     u = min(max(u, -sat), sat)
@@ -436,7 +313,7 @@ def lti_loop(
                         for i in range(N):
                             p[i] = p_log[i]
                         lam[0] = lam_log
-                        ua_s = ua_s0
+                        uas[0] = uas0
                         am_m = am_m0
                         if kind == KIND_PWC:
                             for i in range(na):

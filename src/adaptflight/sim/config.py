@@ -40,9 +40,10 @@ class SimConfig:
         A run whose plant state exceeds this magnitude is marked ``diverged`` and frozen.
     engine : {"auto", "numpy", "compiled"}
         ``auto`` (default): the compiled kernel of the loop's family where it covers the loop
-        (:mod:`adaptflight.sim.fused`; numba installed), else the generic path; ``numpy``: the
-        generic path (any component); ``compiled``: the kernel, refused (naming the reason) for
-        a loop it does not cover.
+        (:mod:`adaptflight.sim.fused`; numba installed), else the generic path with its
+        covered per-axis augmentations compiled (:mod:`adaptflight.sim.compiled_parts`);
+        ``numpy``: the generic path, every component on numpy; ``compiled``: the kernel,
+        refused (naming the reason) for a loop it does not cover.
     """
 
     t_end: float

@@ -175,6 +175,11 @@ def simulate(
                     config.engine,
                 )  # fmt: skip
             )
+    n_compiled = 0
+    if config.engine != "numpy" and not keep_state:  # the per-axis augmentations, compiled
+        from adaptflight.sim.compiled_parts import with_compiled_parts
+
+        ctrl, n_compiled = with_compiled_parts(ctrl)
     t = np.arange(n_ticks) * ts
     r_all = _reference(loop, t, n_runs)
     events = event_ticks(loop.events, config.controller_rate, n_ticks)
@@ -275,6 +280,7 @@ def simulate(
         "seed": seed,
         "run_ids": run_ids,
         "n_runs": n_runs,
+        "compiled_parts": n_compiled,
         "versions": {"adaptflight": version("adaptflight"), "numpy": np.__version__},
     }
     if keep_state:

@@ -1,0 +1,141 @@
+"""The compiled per-axis augmentation of the generic tick loop (issue 15): the same controller as
+the numpy AxisWise, to round-off, on every registered 6-DOF case and on direct steps of every
+covered variant."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from adaptflight.controllers import (
+    AugmentedL1,
+    AugmentedL1PiecewiseConstant,
+    AugmentedMRAC,
+    AxisWise,
+)
+from adaptflight.errors import ParameterError
+from adaptflight.scenarios.pitch_designs import PitchDesign, adaptive_part
+from adaptflight.sim.compiled_parts import CompiledAxisWise, compiled_reason, with_compiled_parts
+
+
+def _parts(scheme, **kw):
+    return tuple(adaptive_part(PitchDesign(scheme=scheme, axis=a, **kw)) for a in "xyz")
+
+
+def _l1_variant(mode, integrator, substeps):
+    return tuple(
+        dataclasses.replace(p, mode=mode, law_integrator=integrator, law_substeps=substeps)
+        for p in _parts("l1")
+    )
+
+
+VARIANTS = {
+    "l1": _parts("l1"),
+    "l1-mode-c": _l1_variant("C", "euler", 1),
+    "l1-implicit-4-substeps": _l1_variant("KD", "implicit", 4),
+    "mrac": _parts("mrac"),
+    "l1pwc": _parts("l1pwc"),
+}
+
+
+def _drive(ctrl, n_runs, n_ticks, seed=0):
+    """Step ``ctrl`` on a random input sequence; returns u_a, the extras and the final state."""
+    rng = np.random.default_rng(seed)
+    st = ctrl.init(n_runs)
+    us, ex = [], []
+    for _ in range(n_ticks):
+        u_b = rng.normal(0.0, 0.05, (n_runs, 3))
+        x = rng.normal(0.0, 0.3, (n_runs, 3))
+        st, u_a, extras = ctrl.step(st, u_b, x)
+        us.append(u_a)
+        ex.append(extras)
+    return np.stack(us), {k: np.stack([e[k] for e in ex]) for k in ex[0]}
+
+
+@pytest.mark.parametrize("name", list(VARIANTS))
+def test_direct_steps_equal_the_numpy_parts(name):
+    # the compiled step and the numpy AxisWise on one random input sequence (300 ticks, 4 runs):
+    # u_a and every extra equal to round-off (1e-12 absolute on signals of order 0.01-1)
+    ref = AxisWise(VARIANTS[name])
+    fast = CompiledAxisWise(ref)
+    u_ref, ex_ref = _drive(ref, 4, 300)
+    u_fast, ex_fast = _drive(fast, 4, 300)
+    assert np.abs(u_ref).max() > 1e-4  # the augmentation does act on this sequence
+    np.testing.assert_allclose(u_fast, u_ref, rtol=0, atol=1e-12)
+    assert list(ex_fast) == list(ex_ref)  # the same signals, in the same order
+    for key, v in ex_ref.items():
+        np.testing.assert_allclose(ex_fast[key], v, rtol=0, atol=1e-12, err_msg=key)
+
+
+def test_uncovered_parts_keep_the_numpy_step_and_name_the_reason():
+    from adaptflight.laws import AdaptiveLaw
+
+    mixed = AxisWise((*_parts("l1")[:2], _parts("mrac")[2]))
+    assert compiled_reason(mixed) == "the parts are of different kinds"
+    with pytest.raises(ParameterError, match="different kinds"):
+        CompiledAxisWise(mixed)
+    printed = AxisWise(tuple(dataclasses.replace(p, sign="printed") for p in _parts("l1")))
+    assert "printed" in compiled_reason(printed)
+    bounded = AxisWise(_parts("l1pwc", pwc_bounds=True))
+    assert "bounds" in compiled_reason(bounded)
+    grid = tuple(
+        dataclasses.replace(p, theta_law=dataclasses.replace(p.theta_law, run_gamma=[1.0, 2.0]))
+        for p in _parts("mrac")
+    )
+    assert "gain grid" in compiled_reason(AxisWise(grid))
+    # the C layout has no sub-stepped MRAC yet (the export refuses it): the numpy step keeps it
+    assert "law_substeps" in compiled_reason(AxisWise(_parts("mrac", law_substeps=3)))
+    assert isinstance(grid[0].theta_law, AdaptiveLaw)
+    # the tree walk leaves an uncovered AxisWise (and everything else) as it was
+    ctrl, n = with_compiled_parts(mixed)
+    assert n == 0 and ctrl is mixed
+    assert isinstance(_parts("l1")[0], AugmentedL1)
+    assert isinstance(_parts("mrac")[0], AugmentedMRAC)
+    assert isinstance(_parts("l1pwc")[0], AugmentedL1PiecewiseConstant)
+
+
+def _six_dof_cases():
+    from adaptflight.scenarios.cases import list_cases
+
+    six_dof = ("quad", "px4", "ardupilot")
+    return [c for c, _ in list_cases() if c.startswith(six_dof) and not c.endswith("baseline")]
+
+
+@pytest.mark.parametrize("cid", _six_dof_cases())
+def test_every_registered_six_dof_case_same_with_compiled_parts(cid, monkeypatch):
+    # issue 15 "done when": every registered adaptive 6-DOF case gives the same metrics with the
+    # compiled per-axis augmentation as on the numpy path (1e-9 relative), and does use it.
+    # Shortened: the case's event at 0.5 s, 1.5 s in all (the same code runs every tick).
+    import adaptflight.scenarios.autopilot as ap_mod
+    import adaptflight.scenarios.full_vehicle as fv_mod
+    from adaptflight.scenarios.cases import get_case, run_case, with_overrides
+
+    case = get_case(cid)
+    sc = case.scenario
+    event = "scenario.t_loss" if hasattr(sc, "t_loss") else "scenario.t_fault"
+    case = with_overrides(case, {event: 0.5, "scenario.t_end": 1.5})
+    out, used = {}, []
+    for engine in ("numpy", "auto"):
+        for mod in (ap_mod, fv_mod):
+            real = mod.simulate
+
+            def patched(loop, cfg, _e=engine, _real=real, **kw):
+                res = _real(loop, dataclasses.replace(cfg, engine=_e), **kw)
+                used.append((_e, res.metadata["compiled_parts"]))
+                return res
+
+            monkeypatch.setattr(mod, "simulate", patched)
+        out[engine] = run_case(case)
+        monkeypatch.undo()
+    assert {n for e, n in used if e == "numpy"} == {0}
+    assert {n for e, n in used if e == "auto"} == {1}
+    a, b = out["numpy"], out["auto"]
+    assert a.metrics and list(a.metrics) == list(b.metrics)
+    for k, v in a.metrics.items():
+        va, vb = np.asarray(v), np.asarray(b.metrics[k])
+        if va.dtype.kind in "fc":
+            np.testing.assert_allclose(vb, va, rtol=1e-9, atol=1e-12, err_msg=k)
+        else:
+            assert vb.tolist() == va.tolist(), k
