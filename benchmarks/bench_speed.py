@@ -135,6 +135,9 @@ def bench_startup():
           "faster than that import")  # fmt: skip
 
 
+_PARALLEL_RUNS = 8  # sim.fused_six_dof runs batches this large on the thread pool
+
+
 def bench_six_dof_l1(n: int = 1000):
     """1,000 FS1 runs (thesis vehicle, cascade + L1, 50 % loss, 15 s, plant 1 kHz) in one batch,
     against RotorPy's per-run cost (its ``Environment.run``, hummingbird, SE3 controller, hover,
@@ -142,7 +145,16 @@ def bench_six_dof_l1(n: int = 1000):
     from adaptflight.scenarios.full_vehicle import FullVehicleScenario, run_full_vehicle
 
     sc = FullVehicleScenario()
-    run_full_vehicle(sc, n_runs=2)  # warm
+    run_full_vehicle(sc, n_runs=_PARALLEL_RUNS)  # warm: load both compiled loops
+    run_full_vehicle(sc)
+    t_one, _ = best_of(lambda: run_full_vehicle(sc), repeat=3)
+    with pitch_engine("numpy", "adaptflight.scenarios.full_vehicle"):
+        t_one_np, _ = best_of(lambda: run_full_vehicle(sc), repeat=3)
+    print(
+        f"one FS1 run of 15 s, every signal logged: {t_one * 1e3:.0f} ms compiled loop; "
+        f"{t_one_np * 1e3:.0f} ms on the generic numpy engine -> {t_one_np / t_one:.1f}x"
+    )
+    record("one six-DOF L1 run x 15 s (FS1)", t_one, "generic numpy engine", t_one_np, "-")
     t_ours, _ = best_of(lambda: run_full_vehicle(sc, n_runs=n, log=()), repeat=1)
     peer = None
     try:
@@ -211,7 +223,9 @@ def bench_suite():
         record("make test (the suite)", float("nan"), "not timed (ADAPTFLIGHT_BENCH_SUITE=1)",
                None, "<= 6 min")  # fmt: skip
         return
-    t = _wall([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider"], repeat=1)
+    # as `make test` runs it: xdist workers, one test file per worker
+    t = _wall([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-n", "auto",
+               "--maxprocesses", "4", "--dist", "loadfile"], repeat=1)  # fmt: skip
     print(f"make test's suite: {t / 60:.1f} min")
     record("make test (the suite)", t, "issue 15's starting figure, 7 min", 420.0, "<= 6 min")
 

@@ -21,10 +21,12 @@ def own_peak_rss_mb() -> float:
 
 
 @contextlib.contextmanager
-def pitch_engine(engine: str):
-    """The pitch-family scenarios (``adaptflight.scenarios.pitch``) simulated on ``engine``
+def pitch_engine(engine: str, module: str = "adaptflight.scenarios.pitch"):
+    """The scenarios of ``module`` (default the pitch family) simulated on ``engine``
     ("numpy", "compiled", "auto") inside the block: the peer of a compiled row."""
-    import adaptflight.scenarios.pitch as P
+    import importlib
+
+    P = importlib.import_module(module)
 
     real = P.simulate
     P.simulate = lambda loop, cfg, **kw: real(loop, dataclasses.replace(cfg, engine=engine), **kw)

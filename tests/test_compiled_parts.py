@@ -99,14 +99,18 @@ def test_uncovered_parts_keep_the_numpy_step_and_name_the_reason():
 def _six_dof_cases():
     from adaptflight.scenarios.cases import list_cases
 
-    six_dof = ("quad", "px4", "ardupilot")
-    return [c for c, _ in list_cases() if c.startswith(six_dof) and not c.endswith("baseline")]
+    # every thesis-vehicle case, and the autopilot cases with an augmentation (their baselines
+    # have no compiled part)
+    ids = [c for c, _ in list_cases()]
+    return [c for c in ids if c.startswith("quad")
+            or (c.startswith(("px4", "ardupilot")) and not c.endswith("baseline"))]  # fmt: skip
 
 
 @pytest.mark.parametrize("cid", _six_dof_cases())
-def test_every_registered_six_dof_case_same_with_compiled_parts(cid, monkeypatch):
-    # issue 15 "done when": every registered adaptive 6-DOF case gives the same metrics with the
-    # compiled per-axis augmentation as on the numpy path (1e-9 relative), and does use it.
+def test_every_registered_six_dof_case_same_compiled(cid, monkeypatch):
+    # issue 15 "done when": every registered 6-DOF case gives the same metrics on the compiled
+    # paths as on the numpy one (1e-9 relative), and does use them: the full vehicle's own
+    # loop (sim.fused_six_dof) where it covers the case, else the compiled per-axis parts.
     # Shortened: the case's event at 0.5 s, 1.5 s in all (the same code runs every tick).
     import adaptflight.scenarios.autopilot as ap_mod
     import adaptflight.scenarios.full_vehicle as fv_mod
@@ -123,14 +127,18 @@ def test_every_registered_six_dof_case_same_with_compiled_parts(cid, monkeypatch
 
             def patched(loop, cfg, _e=engine, _real=real, **kw):
                 res = _real(loop, dataclasses.replace(cfg, engine=_e), **kw)
-                used.append((_e, res.metadata["compiled_parts"]))
+                used.append((_e, res.metadata.get("engine"), res.metadata["compiled_parts"]))
                 return res
 
             monkeypatch.setattr(mod, "simulate", patched)
         out[engine] = run_case(case)
         monkeypatch.undo()
-    assert {n for e, n in used if e == "numpy"} == {0}
-    assert {n for e, n in used if e == "auto"} == {1}
+    assert {(eng, n) for e, eng, n in used if e == "numpy"} == {(None, 0)}
+    auto = {(eng, n) for e, eng, n in used if e == "auto"}
+    allowed = {("compiled", 0), (None, 1)} | ({(None, 0)} if cid.endswith("baseline") else set())
+    assert auto and auto <= allowed, auto
+    if cid.startswith("quad") and "gust" not in cid and "noisy" not in cid:
+        assert auto == {("compiled", 0)}  # no wind model, no estimator: the fused loop
     a, b = out["numpy"], out["auto"]
     assert a.metrics and list(a.metrics) == list(b.metrics)
     for k, v in a.metrics.items():

@@ -167,6 +167,17 @@ def simulate(
                 loop, config, n_runs=n_runs, run_ids=run_ids, metrics=metrics, plan=plan
             )
         why = plan
+        from adaptflight.plants.quadrotor import Quadrotor6DOF
+
+        if isinstance(plant, Quadrotor6DOF):  # the full vehicle's own compiled loop
+            from adaptflight.sim.fused_six_dof import simulate_six_dof, six_dof_plan
+
+            plan = six_dof_plan(loop, metrics, keep_state)
+            if not isinstance(plan, str):
+                return simulate_six_dof(
+                    loop, config, n_runs=n_runs, run_ids=run_ids, seed=seed, plan=plan
+                )
+            why = plan
         if config.engine == "compiled":
             raise ParameterError(
                 describe(

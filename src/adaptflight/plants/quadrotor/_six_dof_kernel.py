@@ -108,16 +108,14 @@ def derivative(x, om_ref, d, mass, I, A, kt, kq, tau, xy, spin, eff, g, aero, wi
 
 
 @njit(cache=True, error_model="numpy")
-def _rk4_run(k, x, om_ref, d, mass, I, A, kt, kq, tau, xy, spin, eff, g, aero, wind, pay, h,
-             substeps, out):  # fmt: skip
-    """``substeps`` classical RK4 steps of run ``k`` into ``out[k]``."""
+def rk4_steps(k, x, om_ref, d, mass, I, A, kt, kq, tau, xy, spin, eff, g, aero, wind, pay, h,
+              substeps, out, work):  # fmt: skip
+    """``substeps`` classical RK4 steps of run ``k`` into ``out[k]``; ``work`` ``(6, nx)``
+    scratch (a caller that steps one run many times allocates it once)."""
     nx = x.shape[1]
-    z = x[k].copy()
-    k1 = np.empty(nx)
-    k2 = np.empty(nx)
-    k3 = np.empty(nx)
-    k4 = np.empty(nx)
-    tmp = np.empty(nx)
+    z, k1, k2, k3, k4, tmp = work[0], work[1], work[2], work[3], work[4], work[5]
+    for j in range(nx):
+        z[j] = x[k, j]
     for _ in range(substeps):
         _f(z, om_ref[k], d[k], mass[k], I[k], A[k], kt[k], kq[k], tau[k], xy[k], spin,
            eff[k], g, aero[k], wind[k], pay[k], k1)  # fmt: skip
@@ -135,7 +133,16 @@ def _rk4_run(k, x, om_ref, d, mass, I, A, kt, kq, tau, xy, spin, eff, g, aero, w
            eff[k], g, aero[k], wind[k], pay[k], k4)  # fmt: skip
         for j in range(nx):
             z[j] = z[j] + (h / 6.0) * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
-    out[k] = z
+    for j in range(nx):
+        out[k, j] = z[j]
+
+
+@njit(cache=True, error_model="numpy")
+def _rk4_run(k, x, om_ref, d, mass, I, A, kt, kq, tau, xy, spin, eff, g, aero, wind, pay, h,
+             substeps, out):  # fmt: skip
+    """:func:`rk4_steps` with its own scratch."""
+    rk4_steps(k, x, om_ref, d, mass, I, A, kt, kq, tau, xy, spin, eff, g, aero, wind, pay, h,
+              substeps, out, np.empty((6, x.shape[1])))  # fmt: skip
 
 
 @njit(cache=True, error_model="numpy", parallel=True)

@@ -1,0 +1,380 @@
+"""The compiled tick loop of the thesis's full vehicle (numba): the 6-DOF multirotor advanced by
+its compiled RK4 (:mod:`adaptflight.plants.quadrotor._six_dof_kernel`, the one implementation
+of its dynamics), the position/velocity loops and the attitude cascade of
+:class:`~adaptflight.controllers.baseline.PositionController`, optionally the per-axis
+augmentation of the three moments (:func:`adaptflight.controllers.augment._kernel.adaptive_tick`,
+the one compiled copy of each scheme) behind the software actuator model, command delay and
+saturation, measurement noise, logging and the engine's divergence rule.
+
+Runs are independent: each is simulated start to end by :func:`_run`; :func:`six_dof_loop`
+spreads them over the cores, :func:`six_dof_loop_serial` runs them on one thread (a few runs).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from adaptflight.controllers.augment._kernel import KIND_BASELINE, KIND_L1, KIND_MRAC, adaptive_tick
+from adaptflight.controllers.baseline._kernel import pid_step
+from adaptflight.plants.quadrotor._six_dof_kernel import rk4_steps
+
+__all__ = []
+
+# signal ids of the column offsets ``col`` (-1: not logged), in the engine's order
+SIG_Y, SIG_YM, SIG_R, SIG_U, SIG_UAPP, SIG_X, SIG_D = 0, 1, 2, 3, 4, 5, 6
+SIG_RF, SIG_WREF, SIG_ATT = 7, 8, 9
+SIG_XHAT, SIG_E, SIG_EST1, SIG_EST2, SIG_EST3, SIG_EST4 = 10, 11, 12, 13, 14, 15
+SIG_UB, SIG_UA = 16, 17
+N_SIG = 18
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _put(log, run, row, col, sig, vals, n):
+    c = col[sig]
+    if c >= 0:
+        for i in range(n):
+            log[run, row, c + i] = vals[i]
+
+
+@njit(cache=True, error_model="numpy")
+def _run(
+    run, seg_tick, mass, inertia, damping, kt, kq, tau, xy, spin, eff, g, aero, pay, chi_inv,
+    stuck, dseg, om_lim, h_rk, substeps, X, XN, OM, WIND,
+    r_all, noise, noisy, delays, dmax, sat, log_every, limit, ts,
+    kpos, vel_pid, mass_n, g_n, tilt_max, outer_pid, inner_pid, ang_idx, rate_idx,
+    kind, S, am_n, am_a, am_on, on, n_sub, hh,
+    aPhi, aGam, aB, aL, aPB, aM, ac, sgn,
+    lg, lc, ltm, llo, lhi, linner, leps, lproj,
+    mg, mc, mtm, mlo, mhi, minner, meps, mproj,
+    K, a_c, mode_c, Dphi, Dgam, Dc, implicit, GB, c1, Ge, Gh,
+    p0, lam0, col, log, status, failed_at,
+):  # fmt: skip
+    """Simulate run ``run`` over every tick (see :func:`six_dof_loop` for the arguments)."""
+    n_ticks = r_all.shape[1]
+    nx = X.shape[1]
+    m = spin.size
+    n_seg = seg_tick.size
+    ri = run if r_all.shape[0] > 1 else 0
+    k_ax = p0.shape[0]
+    N = p0.shape[1]
+    nd = Dphi.shape[1]
+    nw = max(N, 1)
+    adaptive = kind != KIND_BASELINE
+    dly = delays[run]
+    # controller state (and its copy at the tick start, to undo a failed run's tick)
+    pv = np.zeros((3, 2))
+    po = np.zeros((3, 2))
+    pi = np.zeros((3, 2))
+    pv0 = np.zeros((3, 2))
+    po0 = np.zeros((3, 2))
+    pi0 = np.zeros((3, 2))
+    xh = np.zeros((k_ax, 1))
+    xs = np.zeros((k_ax, 1))
+    p = p0.copy()
+    p_log = p0.copy()
+    lam = np.zeros((k_ax, 1))
+    lam_log = np.zeros((k_ax, 1))
+    for a in range(k_ax):
+        lam[a, 0] = lam0[a]
+    uas = np.zeros((k_ax, 1))
+    uas0 = np.zeros((k_ax, 1))
+    xd = np.zeros((k_ax, nd))
+    xd0 = np.zeros((k_ax, nd))
+    hp = np.zeros((k_ax, 1))
+    hp0 = np.zeros((k_ax, 1))
+    am_m = np.zeros(k_ax)
+    am_m0 = np.zeros(k_ax)
+    am_buf = np.zeros((am_n + 1, k_ax))
+    started = False
+    buf = np.zeros((dmax + 1, 4))
+    # per-tick values and scratch
+    y = np.zeros(12)
+    ym = np.zeros(12)
+    ve = np.zeros(3)
+    acc3 = np.zeros(3)
+    att = np.zeros(3)
+    wref = np.zeros(3)
+    ub = np.zeros(4)
+    u = np.zeros(4)
+    uapp = np.zeros(4)
+    gb = np.zeros(k_ax)
+    xa_all = np.zeros(k_ax)
+    ua = np.zeros(k_ax)
+    xh0_all = np.zeros(k_ax)
+    e_all = np.zeros(k_ax)
+    zeta_all = np.zeros(k_ax)
+    est = np.zeros(max(k_ax * nw, 1))
+    xa = np.zeros(1)
+    xh0 = np.zeros(1)
+    e1 = np.zeros(1)
+    z1 = np.zeros(1)
+    reg = np.zeros(nw)
+    yv = np.zeros(nw)
+    dth = np.zeros(nw)
+    ylam = np.zeros(1)
+    dlam = np.zeros(1)
+    tmpd = np.zeros(nd)
+    x_new = np.zeros(1)
+    drive = np.zeros(1)
+    rvec = np.zeros(4)
+    work = np.empty((6, nx))  # the RK4's scratch, once per run
+    alive = True
+    seg = 0
+    for k in range(n_ticks):
+        while seg + 1 < n_seg and seg_tick[seg + 1] <= k:
+            seg += 1
+        for i in range(12):
+            y[i] = X[run, i]
+            ym[i] = y[i] + (noise[run, k, i] if noisy else 0.0)
+        for i in range(4):
+            rvec[i] = r_all[ri, k, i]
+        for i in range(3):
+            pv0[i, 0], pv0[i, 1] = pv[i, 0], pv[i, 1]
+            po0[i, 0], po0[i, 1] = po[i, 0], po[i, 1]
+            pi0[i, 0], pi0[i, 1] = pi[i, 0], pi[i, 1]
+        # -- position and velocity loops (PositionLoops)
+        phi, th, psi = ym[6], ym[7], ym[8]
+        cf, sf = math.cos(phi), math.sin(phi)
+        ct, st = math.cos(th), math.sin(th)
+        cp, sp = math.cos(psi), math.sin(psi)
+        t00, t01, t02 = ct * cp, ct * sp, -st
+        t10, t11, t12 = sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct
+        t20, t21, t22 = cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct
+        ve[0] = t00 * ym[3] + t10 * ym[4] + t20 * ym[5]
+        ve[1] = t01 * ym[3] + t11 * ym[4] + t21 * ym[5]
+        ve[2] = t02 * ym[3] + t12 * ym[4] + t22 * ym[5]
+        for i in range(3):
+            ev = kpos[i] * (rvec[i] - ym[i]) - ve[i]
+            acc3[i] = pid_step(ev, pv[i], vel_pid[i, 0], vel_pid[i, 1], vel_pid[i, 2],
+                               vel_pid[i, 3], ts, vel_pid[i, 4], vel_pid[i, 5])  # fmt: skip
+        psi_r = rvec[3]
+        c, s = math.cos(psi_r), math.sin(psi_r)
+        att[1] = min(max(-(acc3[0] * c + acc3[1] * s) / g_n, -tilt_max), tilt_max)
+        att[0] = min(max((-acc3[0] * s + acc3[1] * c) / g_n, -tilt_max), tilt_max)
+        att[2] = psi_r
+        tilt = max(math.cos(ym[6]) * math.cos(ym[7]), 0.2)
+        ub[0] = mass_n * (g_n - acc3[2]) / tilt
+        # -- attitude cascade (AttitudeCascade3): angle PD -> rate PID
+        for i in range(3):
+            wref[i] = pid_step(att[i] - ym[ang_idx[i]], po[i], outer_pid[i, 0], outer_pid[i, 1],
+                               outer_pid[i, 2], outer_pid[i, 3], ts, outer_pid[i, 4],
+                               outer_pid[i, 5])  # fmt: skip
+            ub[1 + i] = pid_step(wref[i] - ym[rate_idx[i]], pi[i], inner_pid[i, 0],
+                                 inner_pid[i, 1], inner_pid[i, 2], inner_pid[i, 3], ts,
+                                 inner_pid[i, 4], inner_pid[i, 5])  # fmt: skip
+        for i in range(4):
+            u[i] = ub[i]
+        # -- the augmentation of the three moments, from the state at the tick start
+        if adaptive:
+            for a in range(k_ax):
+                acc = 0.0
+                for j in range(12):
+                    acc += S[a, j] * ym[j]
+                xa_all[a] = acc
+                gb[a] = ub[1 + a]
+                am_m0[a] = am_m[a]
+            if am_on:  # software actuator: g_b = m_k; m+ = a m + (1 - a) u_b(k - n)
+                for a in range(k_ax):
+                    if am_n == 0:
+                        ud = gb[a]
+                    else:  # the DelayLine of the engine: write at k, read k - n
+                        am_buf[k % (am_n + 1), a] = gb[a]
+                        ud = am_buf[(k - am_n) % (am_n + 1), a]
+                    g_a = am_m[a]
+                    am_m[a] = am_a * am_m[a] + (1.0 - am_a) * ud
+                    gb[a] = g_a
+            for a in range(k_ax):
+                for i in range(N):
+                    p_log[a, i] = p[a, i]
+                lam_log[a, 0] = lam[a, 0]
+                uas0[a, 0] = uas[a, 0]
+                hp0[a, 0] = hp[a, 0]
+                for i in range(nd):
+                    xd0[a, i] = xd[a, i]
+                xa[0] = xa_all[a]
+                z1[0] = 0.0
+                ua[a] = adaptive_tick(
+                    kind, n_sub[a], hh[a], xa, gb[a], xh[a], started, p[a], lam[a], uas[a],
+                    xd[a], hp[a], aPhi[a], aGam[a], aB[a], aL[a], aPB[a], aM[a], ac[a], sgn[a],
+                    lg[a], lc[a], ltm[a], llo[a], lhi[a], linner[a], leps[a], lproj[a],
+                    mg[a], mc[a], mtm[a], mlo[a], mhi[a], minner[a], meps[a], mproj[a],
+                    K[a], a_c[a], mode_c[a], Dphi[a], Dgam[a], Dc[a], implicit[a], GB[a], c1[a],
+                    Ge[a], Gh[a], xh0, xs[a], e1, z1, reg, yv, dth, ylam, dlam, tmpd, x_new,
+                    drive,
+                )  # fmt: skip
+                xh0_all[a] = xh0[0]
+                e_all[a] = e1[0]
+                zeta_all[a] = z1[0]
+                u[1 + a] = ub[1 + a] + on[k] * ua[a]
+        if sat > 0.0:
+            for i in range(4):
+                u[i] = min(max(u[i], -sat), sat)
+        # command delay line (zero initial contents)
+        for i in range(4):
+            if dly == 0:
+                uapp[i] = u[i]
+            else:  # one ring of max(delays) + 1 for every run, as the engine's DelayLine
+                buf[k % (dmax + 1), i] = u[i]
+                uapp[i] = buf[(k - dly) % (dmax + 1), i]
+        # -- log (the signals of the engine, before the plant advances)
+        if log.shape[1] > 0 and k % log_every == 0:
+            row = k // log_every
+            _put(log, run, row, col, SIG_Y, y, 12)
+            _put(log, run, row, col, SIG_YM, ym, 12)
+            _put(log, run, row, col, SIG_R, rvec, 4)
+            _put(log, run, row, col, SIG_U, u, 4)
+            _put(log, run, row, col, SIG_UAPP, uapp, 4)
+            _put(log, run, row, col, SIG_X, X[run], nx)
+            _put(log, run, row, col, SIG_D, dseg[seg, run], 6)
+            _put(log, run, row, col, SIG_RF, att, 3)
+            _put(log, run, row, col, SIG_WREF, wref, 3)
+            _put(log, run, row, col, SIG_ATT, att, 3)
+            if adaptive:
+                _put(log, run, row, col, SIG_XHAT, xh0_all, k_ax)
+                _put(log, run, row, col, SIG_E, e_all, k_ax)
+                if kind == KIND_L1:  # omega, lambda, theta, sigma (one state per axis)
+                    for j in range(4):
+                        for a in range(k_ax):
+                            est[a] = p_log[a, j]
+                        _put(log, run, row, col, SIG_EST1 + j, est, k_ax)
+                elif kind == KIND_MRAC:  # theta (axis-major), lambda
+                    for a in range(k_ax):
+                        for i in range(N):
+                            est[a * N + i] = p_log[a, i]
+                    _put(log, run, row, col, SIG_EST1, est, k_ax * N)
+                    for a in range(k_ax):
+                        est[a] = lam_log[a, 0]
+                    _put(log, run, row, col, SIG_EST2, est, k_ax)
+                else:  # PWC: zeta
+                    _put(log, run, row, col, SIG_EST1, zeta_all, k_ax)
+                _put(log, run, row, col, SIG_UB, ub, 4)
+                _put(log, run, row, col, SIG_UA, ua, k_ax)
+        ok = alive
+        if alive:
+            # plant: Omega_ref of the wrench (the mixer inverse), RK4 with it held
+            for i in range(m):
+                sq = 0.0
+                for j in range(4):
+                    sq += chi_inv[seg, run, i, j] * uapp[j]
+                om = math.sqrt(max(sq, 0.0))
+                if om_lim[1] > 0.0:
+                    om = min(om, om_lim[1])
+                if om_lim[0] > 0.0:
+                    om = max(om, om_lim[0])
+                sk = stuck[seg, run, i]
+                OM[run, i] = om if sk != sk else sk
+            rk4_steps(run, X, OM, dseg[seg], mass[seg], inertia[seg], damping[seg], kt[seg],
+                      kq[seg], tau[seg], xy[seg], spin, eff[seg], g, aero[seg], WIND, pay[seg],
+                      h_rk, substeps, XN, work)  # fmt: skip
+            finite = True
+            big = False
+            for i in range(nx):
+                v = XN[run, i]
+                if not np.isfinite(v):
+                    finite = False
+                elif abs(v) > limit:
+                    big = True
+            if finite and not big:
+                for i in range(nx):
+                    X[run, i] = XN[run, i]
+                if adaptive:
+                    for a in range(k_ax):
+                        xh[a, 0] = xs[a, 0]
+                    started = True
+            else:  # frozen from here on (the engine's _mask keeps the tick-start state)
+                status[run] = 2 if not finite else 1
+                failed_at[run] = (k + 1) * ts
+                alive = False
+                ok = False
+        if not ok:  # discard this tick's controller update
+            for i in range(3):
+                pv[i, 0], pv[i, 1] = pv0[i, 0], pv0[i, 1]
+                po[i, 0], po[i, 1] = po0[i, 0], po0[i, 1]
+                pi[i, 0], pi[i, 1] = pi0[i, 0], pi0[i, 1]
+            if adaptive:
+                for a in range(k_ax):
+                    for i in range(N):
+                        p[a, i] = p_log[a, i]
+                    lam[a, 0] = lam_log[a, 0]
+                    uas[a, 0] = uas0[a, 0]
+                    hp[a, 0] = hp0[a, 0]
+                    am_m[a] = am_m0[a]
+                    for i in range(nd):
+                        xd[a, i] = xd0[a, i]
+
+
+@njit(cache=True, error_model="numpy", parallel=True)
+def six_dof_loop(
+    seg_tick, mass, inertia, damping, kt, kq, tau, xy, spin, eff, g, aero, pay, chi_inv,
+    stuck, dseg, om_lim, h_rk, substeps, X, XN, OM, WIND,
+    r_all, noise, noisy, delays, dmax, sat, log_every, limit, ts,
+    kpos, vel_pid, mass_n, g_n, tilt_max, outer_pid, inner_pid, ang_idx, rate_idx,
+    kind, S, am_n, am_a, am_on, on, n_sub, hh,
+    aPhi, aGam, aB, aL, aPB, aM, ac, sgn,
+    lg, lc, ltm, llo, lhi, linner, leps, lproj,
+    mg, mc, mtm, mlo, mhi, minner, meps, mproj,
+    K, a_c, mode_c, Dphi, Dgam, Dc, implicit, GB, c1, Ge, Gh,
+    p0, lam0, col, log, status, failed_at,
+):  # fmt: skip
+    """Simulate every run, in parallel (``run`` passed as int64: the parfor index is unsigned,
+    and an unsigned index mixed with 0 types as a float).
+
+    Plant: segment ``s`` (from tick ``seg_tick[s]``) has the per-run parameters ``mass[s]``
+    ``(R,)``, ``inertia``/``damping`` ``(R, 3)``, ``kt``/``kq``/``tau`` ``(R,)``, ``xy``
+    ``(R, m, 2)``, ``eff`` ``(R, m)``, ``aero`` ``(R, 6)``, ``pay`` ``(R, 4)``, the mixer
+    inverse ``chi_inv`` ``(R, m, 4)``, the stuck speeds ``stuck`` ``(R, m)`` (NaN: free) and
+    the disturbance ``dseg`` ``(R, 6)``; ``om_lim`` ``[omega_min, omega_max]`` (<= 0: none).
+    ``X`` ``(R, 12 + m)`` the state (advanced in place), ``XN``/``OM``/``WIND`` scratch.
+    Controller: the position loops (``kpos``, velocity PID rows ``[kp, ki, kd, tf, sat,
+    kaw]``, nominal mass and gravity, ``tilt_max``), the attitude cascade (``outer_pid``,
+    ``inner_pid``, the angle and rate indices of ``y``); the augmentation ``kind`` of the
+    moments on ``x_a = S y_meas`` with one row of parameters per axis (as
+    :func:`adaptflight.sim._parts_kernel.axes_tick`), engaged by ``on[k]``.
+    ``log`` ``(R, n_log, W)``: signal ``i`` at columns ``col[i]:`` (-1: not logged);
+    ``status`` 0 ok, 1 diverged, 2 non-finite (``failed_at`` the time, s).
+    """
+    for run in prange(X.shape[0]):
+        _run(
+            np.int64(run), seg_tick, mass, inertia, damping, kt, kq, tau, xy, spin, eff, g,
+            aero, pay, chi_inv, stuck, dseg, om_lim, h_rk, substeps, X, XN, OM, WIND,
+            r_all, noise, noisy, delays, dmax, sat, log_every, limit, ts,
+            kpos, vel_pid, mass_n, g_n, tilt_max, outer_pid, inner_pid, ang_idx, rate_idx,
+            kind, S, am_n, am_a, am_on, on, n_sub, hh,
+            aPhi, aGam, aB, aL, aPB, aM, ac, sgn,
+            lg, lc, ltm, llo, lhi, linner, leps, lproj,
+            mg, mc, mtm, mlo, mhi, minner, meps, mproj,
+            K, a_c, mode_c, Dphi, Dgam, Dc, implicit, GB, c1, Ge, Gh,
+            p0, lam0, col, log, status, failed_at,
+        )  # fmt: skip
+
+
+@njit(cache=True, error_model="numpy")
+def six_dof_loop_serial(
+    seg_tick, mass, inertia, damping, kt, kq, tau, xy, spin, eff, g, aero, pay, chi_inv,
+    stuck, dseg, om_lim, h_rk, substeps, X, XN, OM, WIND,
+    r_all, noise, noisy, delays, dmax, sat, log_every, limit, ts,
+    kpos, vel_pid, mass_n, g_n, tilt_max, outer_pid, inner_pid, ang_idx, rate_idx,
+    kind, S, am_n, am_a, am_on, on, n_sub, hh,
+    aPhi, aGam, aB, aL, aPB, aM, ac, sgn,
+    lg, lc, ltm, llo, lhi, linner, leps, lproj,
+    mg, mc, mtm, mlo, mhi, minner, meps, mproj,
+    K, a_c, mode_c, Dphi, Dgam, Dc, implicit, GB, c1, Ge, Gh,
+    p0, lam0, col, log, status, failed_at,
+):  # fmt: skip
+    """:func:`six_dof_loop` on one thread (a few runs: no thread pool to wake)."""
+    for run in range(X.shape[0]):
+        _run(
+            np.int64(run), seg_tick, mass, inertia, damping, kt, kq, tau, xy, spin, eff, g,
+            aero, pay, chi_inv, stuck, dseg, om_lim, h_rk, substeps, X, XN, OM, WIND,
+            r_all, noise, noisy, delays, dmax, sat, log_every, limit, ts,
+            kpos, vel_pid, mass_n, g_n, tilt_max, outer_pid, inner_pid, ang_idx, rate_idx,
+            kind, S, am_n, am_a, am_on, on, n_sub, hh,
+            aPhi, aGam, aB, aL, aPB, aM, ac, sgn,
+            lg, lc, ltm, llo, lhi, linner, leps, lproj,
+            mg, mc, mtm, mlo, mhi, minner, meps, mproj,
+            K, a_c, mode_c, Dphi, Dgam, Dc, implicit, GB, c1, Ge, Gh,
+            p0, lam0, col, log, status, failed_at,
+        )  # fmt: skip

@@ -1,0 +1,313 @@
+"""The compiled path of the engine for the thesis's full vehicle (issue 15): one compiled tick
+loop (:mod:`adaptflight.sim._six_dof_loop`) for the loops of Sec. 13.4.
+
+:func:`six_dof_plan` prepares a loop for the kernel or says why it does not cover it;
+:func:`simulate_six_dof` runs it and returns the same :class:`SimResult` as the generic path
+(the same signals in the same order, status and failure times; agreement to round-off is tested,
+``tests/test_fused_six_dof.py``).
+
+Covered: a :class:`~adaptflight.plants.quadrotor.Quadrotor6DOF` with wrench commands (any rotor
+geometry, drag coefficients, speed limits; no wind model, no thrust decay) and its events
+(:class:`~adaptflight.signals.MotorLoss`, payload attach/release, parameter changes and
+disturbance steps, precomputed as segments); a
+:class:`~adaptflight.controllers.baseline.PositionController` around an
+:class:`~adaptflight.controllers.baseline.AttitudeCascade3` (no prefilter, no deficiency
+feedback), alone or ``Augmented`` on the three moments (``channels=(1, 2, 3)``) by an
+``AxisWise`` the compiled step covers (:mod:`adaptflight.sim.compiled_parts`), with a linear
+``state_of``, an optional three-channel :class:`~adaptflight.controllers.ActuatorModel` and an
+engage window; a command delay (per run allowed) and scalar saturation; measurement noise (the
+runs' own streams, drawn as the generic path draws them), no measurement delay; no online
+metrics. Anything else runs on the generic path. After a run fails its logs are those of its
+frozen state, except the delay lines (their tick counters keep running in the engine):
+compare failed runs up to ``failed_at``.
+"""
+
+from __future__ import annotations
+
+from importlib.metadata import version
+
+import numpy as np
+
+from adaptflight._kernel_args import kernel_args
+from adaptflight.errors import ParameterError, describe
+from adaptflight.signals.events import DisturbanceStep, event_ticks
+from adaptflight.sim.result import STATUS_DIVERGED, STATUS_NONFINITE, STATUS_OK, SimResult
+
+__all__ = ["simulate_six_dof", "six_dof_plan"]
+
+_PARALLEL_MIN_RUNS = 8  # as the plant's own advance: below it the pool costs more than it saves
+
+
+def _controller_parts(ctrl):
+    """``(position controller, Augmented or None)`` of a covered controller, or the reason."""
+    from adaptflight.controllers import ActuatorModel, Augmented, AxisWise
+    from adaptflight.controllers.baseline import AttitudeCascade3, PositionController
+    from adaptflight.sim.compiled_parts import compiled_reason
+
+    aug = None
+    if isinstance(ctrl, Augmented):
+        aug, ctrl = ctrl, ctrl.baseline
+    if not isinstance(ctrl, PositionController):
+        return "the controller is not a PositionController, alone or augmented"
+    att = ctrl.attitude
+    if not isinstance(att, AttitudeCascade3):
+        return "the attitude controller is not an AttitudeCascade3"
+    if att.prefilter_bandwidth is not None:
+        return "the attitude cascade has a prefilter"
+    if att.deficiency_index is not None:
+        return "the attitude cascade reads an allocator's deficiency"
+    if aug is None:
+        return ctrl, None
+    if not isinstance(aug.adaptive, AxisWise) or len(aug.adaptive.parts) != 3:
+        return "the augmentation is not an AxisWise of three parts"
+    if tuple(aug.channels or ()) != (1, 2, 3):
+        return "the augmentation is not on the three moments (channels (1, 2, 3))"
+    if aug.deficiency_of is not None:
+        return "the augmentation reads an allocator's deficiency"
+    im = aug.input_model
+    if im is not None and not (isinstance(im, ActuatorModel) and im.width == 3):
+        return "the augmentation's input model is not a three-channel ActuatorModel"
+    why = compiled_reason(aug.adaptive)
+    if why:
+        return why
+    return ctrl, aug
+
+
+def six_dof_plan(loop, metrics=(), keep_state: bool = False):
+    """What :func:`simulate_six_dof` needs of ``loop`` (a dict), or the reason (a string) it
+    does not cover it."""
+    from adaptflight.plants.quadrotor import Quadrotor6DOF
+    from adaptflight.signals.events import MotorStuck
+    from adaptflight.sim.fused import _linear_map, numba_available
+
+    if not numba_available():
+        return "numba is not installed"
+    if metrics:
+        return "online metrics are requested"
+    if keep_state:
+        return "keep_state is requested"
+    plant = loop.plant
+    if not isinstance(plant, Quadrotor6DOF):
+        return "the plant is not a Quadrotor6DOF"
+    if plant.command != "wrench":
+        return "the plant takes per-motor commands"
+    if plant.wind is not None:
+        return "the plant has a wind model"
+    if plant.thrust_decay:
+        return "the plant's thrust decays"
+    if any(isinstance(ev, MotorStuck) for ev in loop.events):
+        return "a MotorStuck event (it reads the state at its time)"
+    if np.any(np.asarray(loop.measurement.delay_samples) != 0):
+        return "the measurement has a delay"
+    if loop.command.saturation is not None and np.ndim(loop.command.saturation) != 0:
+        return "the saturation is not a scalar"
+    got = _controller_parts(loop.controller)
+    if isinstance(got, str):
+        return got
+    pos, aug = got
+    plan = {"position": pos, "augmented": aug}
+    if aug is not None:
+        S = _linear_map(aug.state_of, plant.n_outputs)
+        if S is None or S.shape != (3, plant.n_outputs):
+            return "the augmentation's state_of is not a linear map of y to three states"
+        plan["S"] = np.ascontiguousarray(S)
+    return plan
+
+
+def _segments(loop, ps: dict, events, n_runs: int):
+    """The plant's parameters per event segment: ticks ``(S,)`` and the kernel's per-run arrays
+    stacked ``(S, R, ...)`` (as the plant's own advance receives them)."""
+    plant = loop.plant
+    d = np.zeros((n_runs, plant.n_disturbances))
+    ticks, rows = [], []
+
+    def push(k, st):
+        a = plant._kernel_args(st["values"])
+        # mass, inertia, damping, kt, kq, tau, xy, spin, eff, g, aero, wind, pay
+        rows.append(dict(mass=a[0], inertia=a[1], damping=a[2], kt=a[3], kq=a[4], tau=a[5],
+                         xy=a[6], eff=a[8], aero=a[10], pay=a[12], chi_inv=st["chi_inv"],
+                         stuck=st["values"]["stuck"], d=d.copy()))  # fmt: skip
+        ticks.append(k)
+        return a[7], a[9]
+
+    spin, g = push(0, ps)
+    i = 0
+    while i < len(events):
+        k = events[i][0]
+        while i < len(events) and events[i][0] == k:
+            ev = events[i][1]
+            if isinstance(ev, DisturbanceStep):
+                if not 0 <= ev.channel < d.shape[1]:
+                    raise ParameterError(
+                        describe("DisturbanceStep.channel", f"in [0, {d.shape[1]})", ev.channel)
+                    )
+                d = d.copy()
+                d[:, ev.channel] += np.broadcast_to(np.asarray(ev.value, float), (n_runs,))
+            else:
+                ps = plant.apply_event(ps, ev)
+            i += 1
+        if ticks[-1] == k:  # events at tick 0 replace the initial segment
+            ticks.pop(), rows.pop()
+        push(k, ps)
+    seg = {
+        name: np.ascontiguousarray(
+            np.stack([np.broadcast_to(r[name], np.shape(rows[0][name])) for r in rows]), float
+        )
+        for name in rows[0]
+    }
+    return np.array(ticks, dtype=np.int64), seg, spin, float(g)
+
+
+def _pid_rows(pid, width: int = 3) -> np.ndarray:
+    """``[kp, ki, kd, tf, sat (-1: none), kaw]`` per channel of a DiscretePID."""
+    k = {f: np.broadcast_to(np.asarray(pid._k[f], float), (width,)) for f in pid._k}
+    sat = -1.0 if pid.u_sat is None else float(pid.u_sat)
+    return np.array([[k["k_p"][i], k["k_i"][i], k["k_d"][i], k["t_f"][i], sat, float(pid.k_aw)]
+                     for i in range(width)])  # fmt: skip
+
+
+def _signal_layout(aug, kind_names) -> list[tuple[str, int, int]]:
+    """``(name, signal id, width)`` in the engine's order (plant signals, then the extras)."""
+    from adaptflight.sim import _six_dof_loop as kern
+
+    names = [("y", kern.SIG_Y, 12), ("y_meas", kern.SIG_YM, 12), ("r", kern.SIG_R, 4),
+             ("u", kern.SIG_U, 4), ("u_applied", kern.SIG_UAPP, 4), ("x", kern.SIG_X, -1),
+             ("d", kern.SIG_D, 6), ("r_f", kern.SIG_RF, 3), ("omega_ref", kern.SIG_WREF, 3),
+             ("attitude_ref", kern.SIG_ATT, 3)]  # fmt: skip
+    if aug is not None:
+        names += [("x_hat", kern.SIG_XHAT, 3), ("e", kern.SIG_E, 3)]
+        names += [(nm, kern.SIG_EST1 + j, w) for j, (nm, w) in enumerate(kind_names)]
+        names += [("u_b", kern.SIG_UB, 4), ("u_a", kern.SIG_UA, 3)]
+    return names
+
+
+def simulate_six_dof(loop, config, n_runs: int = 1, run_ids=None, seed=None, plan=None):
+    """Run ``loop`` with the compiled 6-DOF kernel (see the module docstring for what is
+    covered); ``plan`` is :func:`six_dof_plan` of the loop when the caller already has it."""
+    from adaptflight._random import run_streams
+    from adaptflight.controllers.augment._kernel import KIND_BASELINE, KIND_L1, KIND_MRAC
+    from adaptflight.controllers.augment.composition import engaged
+    from adaptflight.sim import _six_dof_loop as kern
+    from adaptflight.sim.compiled_parts import CompiledAxisWise
+    from adaptflight.sim.engine import _NOISE_BLOCK, _reference, check_memory
+
+    plan = six_dof_plan(loop) if plan is None else plan
+    if isinstance(plan, str):
+        raise ParameterError(f"loop: not covered by the compiled 6-DOF path ({plan})")
+    pos, aug = plan["position"], plan["augmented"]
+    run_ids = list(range(n_runs)) if run_ids is None else list(run_ids)
+    ts, n_ticks = config.ts, config.n_ticks
+    t = np.arange(n_ticks) * ts
+    r_all = _reference(loop, t, n_runs)
+    if r_all.shape[2] != 4:
+        raise ParameterError(describe("reference(t)", "four channels [N, E, D, psi]",
+                                      r_all.shape[2]))  # fmt: skip
+    events = event_ticks(loop.events, config.controller_rate, n_ticks)
+    plant = loop.plant
+    ps = plant.init(n_runs, ts, config.substeps)
+    seg_tick, seg, spin, g = _segments(loop, ps, events, n_runs)
+    X = np.ascontiguousarray(ps["x"], float).copy()
+    nx, m = X.shape[1], spin.size
+    om_lim = np.array([float(plant.omega_min),
+                       -1.0 if plant.omega_max is None else float(plant.omega_max)])  # fmt: skip
+    # measurement noise: each run's stream drawn in the engine's blocks
+    std = np.broadcast_to(np.asarray(loop.measurement.noise_std, float), (12,))
+    noisy = bool(np.any(std > 0))
+    noise = np.zeros((1, 1, 12))
+    if noisy:
+        if seed is None:
+            seed = int(np.random.SeedSequence().entropy % (2**63))
+        check_memory(n_runs * n_ticks * 12 * 8, "the measurement noise")
+        gens = run_streams(seed, run_ids)
+        noise = np.empty((n_runs, n_ticks, 12))
+        for k0 in range(0, n_ticks, _NOISE_BLOCK):
+            mb = min(_NOISE_BLOCK, n_ticks - k0)
+            noise[:, k0 : k0 + mb] = np.stack([gg.standard_normal((mb, 12)) for gg in gens]) * std
+    delays = np.broadcast_to(
+        np.asarray(loop.command.delay_samples)
+        + np.asarray(loop.command.extra_delay_samples, dtype=np.int64),
+        (n_runs,),
+    ).astype(np.int64)
+    sat = -1.0 if loop.command.saturation is None else float(loop.command.saturation)
+    loops = pos._loops
+    att = pos.attitude
+    outer, inner, _ = att._blocks
+    ctrl_args = (
+        np.asarray(loops.k_pos, float), _pid_rows(loops._vel), float(loops.mass),
+        float(loops.g), float(loops.tilt_max), _pid_rows(outer), _pid_rows(inner),
+        np.asarray(att.angle_index, np.int64), np.asarray(att.rate_index, np.int64),
+    )  # fmt: skip
+    on = np.ones(n_ticks)
+    am_n, am_a, am_on = 0, 0.0, False
+    if aug is None:
+        kind, kind_names = KIND_BASELINE, []
+        S = np.zeros((3, 12))
+        nil2, nil = np.zeros((3, 1, 1)), np.zeros((3, 1))
+        law = (nil, nil, nil, nil, nil, nil, np.ones((3, 1)), np.zeros(3, np.bool_))
+        z3 = np.zeros(3)
+        b3 = np.zeros(3, np.bool_)
+        ad_args = (np.ones(3, np.int64), np.full(3, ts), nil2, nil2, nil, nil2, nil, nil2, nil,
+                   z3, *law, *law, z3, z3, b3, nil2, nil, nil, b3, nil, z3, nil2, nil2)  # fmt: skip
+        p0, lam0 = np.zeros((3, 0)), np.zeros(3)
+    else:
+        cp = CompiledAxisWise(aug.adaptive)
+        p = cp._p
+        kind = p["kind"]
+        S = plan["S"]
+        if aug.engage is not None:
+            on = np.array([engaged(aug.engage, tk) for tk in t])
+        if aug.input_model is not None:
+            am_n, am_a, am_on = int(aug.input_model.delay_samples), aug.input_model._a, True
+        ad_args = (p["n_sub"], p["h"], *cp._consts)
+        p0, lam0 = p["p0"], p["lam0"]
+        if kind == KIND_L1:
+            kind_names = [("omega", 3), ("lambda", 3), ("theta", 3), ("sigma", 3)]
+        elif kind == KIND_MRAC:
+            kind_names = [("theta", 3 * p["N"]), ("lambda", 3)]
+        else:
+            kind_names = [("zeta", 3)]
+    layout = _signal_layout(aug, kind_names)
+    keep = None if config.log is None else set(config.log)
+    col = np.full(kern.N_SIG, -1, dtype=np.int64)
+    W, kept = 0, []
+    for name, sid, w in layout:
+        w = nx if w < 0 else w
+        if keep is None or name in keep:
+            col[sid] = W
+            kept.append((name, W, w))
+            W += w
+    n_log = (n_ticks + config.log_every - 1) // config.log_every if kept else 0
+    check_memory(n_runs * n_log * W * 8, f"the logs ({W} channels)")
+    log = np.zeros((n_runs, n_log, max(W, 1)))
+    status = np.zeros(n_runs, dtype=np.int64)
+    failed_at = np.full(n_runs, np.nan)
+    args = (
+        seg_tick, seg["mass"], seg["inertia"], seg["damping"], seg["kt"], seg["kq"], seg["tau"],
+        seg["xy"], np.asarray(spin, float), seg["eff"], g, seg["aero"], seg["pay"],
+        seg["chi_inv"], seg["stuck"], seg["d"], om_lim, float(ps["h"]), int(ps["substeps"]),
+        X, np.zeros_like(X), np.zeros((n_runs, m)), np.zeros((n_runs, 3)),
+        r_all, noise, noisy, delays, int(delays.max(initial=0)), sat, int(config.log_every),
+        float(config.divergence_limit), float(ts), *ctrl_args,
+        kind, S, am_n, float(am_a), am_on, on, *ad_args, p0, lam0, col, log, status, failed_at,
+    )  # fmt: skip
+    loop_fn = kern.six_dof_loop if n_runs >= _PARALLEL_MIN_RUNS else kern.six_dof_loop_serial
+    loop_fn(*kernel_args(args))  # one compiled signature; outputs filled in place
+    signals = {name: log[:, :, c : c + w] for name, c, w in kept}
+    codes = np.array([STATUS_OK, STATUS_DIVERGED, STATUS_NONFINITE])
+    meta = {
+        "config": config,
+        "seed": seed,
+        "run_ids": run_ids,
+        "n_runs": n_runs,
+        "engine": "compiled",
+        "compiled_parts": 0,
+        "versions": {"adaptflight": version("adaptflight"), "numpy": np.__version__},
+    }
+    return SimResult(
+        t=t[:: config.log_every],
+        signals=signals,
+        status=codes[status].astype(str),
+        failed_at=failed_at,
+        metrics={},
+        metadata=meta,
+    )
