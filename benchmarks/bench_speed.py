@@ -135,9 +135,6 @@ def bench_startup():
           "faster than that import")  # fmt: skip
 
 
-_PARALLEL_RUNS = 8  # sim.fused_six_dof runs batches this large on the thread pool
-
-
 def bench_six_dof_l1(n: int = 1000):
     """1,000 FS1 runs (thesis vehicle, cascade + L1, 50 % loss, 15 s, plant 1 kHz) in one batch,
     against RotorPy's per-run cost (its ``Environment.run``, hummingbird, SE3 controller, hover,
@@ -145,8 +142,7 @@ def bench_six_dof_l1(n: int = 1000):
     from adaptflight.scenarios.full_vehicle import FullVehicleScenario, run_full_vehicle
 
     sc = FullVehicleScenario()
-    run_full_vehicle(sc, n_runs=_PARALLEL_RUNS)  # warm: load both compiled loops
-    run_full_vehicle(sc)
+    run_full_vehicle(sc, n_runs=2)  # warm: load the compiled loop
     t_one, _ = best_of(lambda: run_full_vehicle(sc), repeat=3)
     with pitch_engine("numpy", "adaptflight.scenarios.full_vehicle"):
         t_one_np, _ = best_of(lambda: run_full_vehicle(sc), repeat=3)

@@ -7,7 +7,8 @@ the one compiled copy of each scheme) behind the software actuator model, comman
 saturation, measurement noise, logging and the engine's divergence rule.
 
 Runs are independent: each is simulated start to end by :func:`_run`; :func:`six_dof_loop`
-spreads them over the cores, :func:`six_dof_loop_serial` runs them on one thread (a few runs).
+spreads them over the cores (one call per simulation, so even a single run pays the thread
+pool's wake-up once, not every tick as a per-tick kernel would).
 """
 
 from __future__ import annotations
@@ -337,35 +338,6 @@ def six_dof_loop(
     ``status`` 0 ok, 1 diverged, 2 non-finite (``failed_at`` the time, s).
     """
     for run in prange(X.shape[0]):
-        _run(
-            np.int64(run), seg_tick, mass, inertia, damping, kt, kq, tau, xy, spin, eff, g,
-            aero, pay, chi_inv, stuck, dseg, om_lim, h_rk, substeps, X, XN, OM, WIND,
-            r_all, noise, noisy, delays, dmax, sat, log_every, limit, ts,
-            kpos, vel_pid, mass_n, g_n, tilt_max, outer_pid, inner_pid, ang_idx, rate_idx,
-            kind, S, am_n, am_a, am_on, on, n_sub, hh,
-            aPhi, aGam, aB, aL, aPB, aM, ac, sgn,
-            lg, lc, ltm, llo, lhi, linner, leps, lproj,
-            mg, mc, mtm, mlo, mhi, minner, meps, mproj,
-            K, a_c, mode_c, Dphi, Dgam, Dc, implicit, GB, c1, Ge, Gh,
-            p0, lam0, col, log, status, failed_at,
-        )  # fmt: skip
-
-
-@njit(cache=True, error_model="numpy")
-def six_dof_loop_serial(
-    seg_tick, mass, inertia, damping, kt, kq, tau, xy, spin, eff, g, aero, pay, chi_inv,
-    stuck, dseg, om_lim, h_rk, substeps, X, XN, OM, WIND,
-    r_all, noise, noisy, delays, dmax, sat, log_every, limit, ts,
-    kpos, vel_pid, mass_n, g_n, tilt_max, outer_pid, inner_pid, ang_idx, rate_idx,
-    kind, S, am_n, am_a, am_on, on, n_sub, hh,
-    aPhi, aGam, aB, aL, aPB, aM, ac, sgn,
-    lg, lc, ltm, llo, lhi, linner, leps, lproj,
-    mg, mc, mtm, mlo, mhi, minner, meps, mproj,
-    K, a_c, mode_c, Dphi, Dgam, Dc, implicit, GB, c1, Ge, Gh,
-    p0, lam0, col, log, status, failed_at,
-):  # fmt: skip
-    """:func:`six_dof_loop` on one thread (a few runs: no thread pool to wake)."""
-    for run in range(X.shape[0]):
         _run(
             np.int64(run), seg_tick, mass, inertia, damping, kt, kq, tau, xy, spin, eff, g,
             aero, pay, chi_inv, stuck, dseg, om_lim, h_rk, substeps, X, XN, OM, WIND,

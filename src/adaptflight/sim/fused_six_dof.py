@@ -35,9 +35,6 @@ from adaptflight.sim.result import STATUS_DIVERGED, STATUS_NONFINITE, STATUS_OK,
 
 __all__ = ["simulate_six_dof", "six_dof_plan"]
 
-_PARALLEL_MIN_RUNS = 8  # as the plant's own advance: below it the pool costs more than it saves
-
-
 def _controller_parts(ctrl):
     """``(position controller, Augmented or None)`` of a covered controller, or the reason."""
     from adaptflight.controllers import ActuatorModel, Augmented, AxisWise
@@ -290,8 +287,7 @@ def simulate_six_dof(loop, config, n_runs: int = 1, run_ids=None, seed=None, pla
         float(config.divergence_limit), float(ts), *ctrl_args,
         kind, S, am_n, float(am_a), am_on, on, *ad_args, p0, lam0, col, log, status, failed_at,
     )  # fmt: skip
-    loop_fn = kern.six_dof_loop if n_runs >= _PARALLEL_MIN_RUNS else kern.six_dof_loop_serial
-    loop_fn(*kernel_args(args))  # one compiled signature; outputs filled in place
+    kern.six_dof_loop(*kernel_args(args))  # one compiled signature; outputs filled in place
     signals = {name: log[:, :, c : c + w] for name, c, w in kept}
     codes = np.array([STATUS_OK, STATUS_DIVERGED, STATUS_NONFINITE])
     meta = {

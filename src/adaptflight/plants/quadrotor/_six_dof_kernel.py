@@ -20,7 +20,7 @@ import numpy as np
 from numba import njit, prange
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _f(x, om_ref, d, mass, I, A, kt, kq, tau, xy, spin, eff, g, aero, wind, pay, out):
     m = om_ref.size
     u, v, w = x[3], x[4], x[5]
