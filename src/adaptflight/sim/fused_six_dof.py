@@ -35,6 +35,7 @@ from adaptflight.sim.result import STATUS_DIVERGED, STATUS_NONFINITE, STATUS_OK,
 
 __all__ = ["simulate_six_dof", "six_dof_plan"]
 
+
 def _controller_parts(ctrl):
     """``(position controller, Augmented or None)`` of a covered controller, or the reason."""
     from adaptflight.controllers import ActuatorModel, Augmented, AxisWise
