@@ -71,16 +71,41 @@ def test_compiled_engine_refuses_an_uncovered_loop():
 
     with pytest.raises(ParameterError, match="engine"):
         SimConfig(t_end=1.0, engine="gpu")
-    # the backstepping baseline has no compiled kernel: 'compiled' names why, 'auto' falls back
+    # the bounded PWC law has no compiled step: 'compiled' names why, 'auto' falls back
     loop = Loop(
         plant=PitchAxisPlant(params=nominal_params()),
-        controller=pitch_controller(PitchDesign(scheme="backstepping")),
+        controller=pitch_controller(PitchDesign(scheme="l1pwc", pwc_bounds=True)),
         reference=Step(amplitude=0.1),
     )
-    with pytest.raises(ParameterError, match="not a LinearBaseline or a CascadeAxisController"):
+    with pytest.raises(ParameterError, match="PiecewiseConstant with bounds"):
         simulate(loop, SimConfig(t_end=0.1, engine="compiled"))
     auto = simulate(loop, SimConfig(t_end=0.1, engine="auto"))
     assert auto.ok.all() and "engine" not in auto.metadata
+
+
+@pytest.mark.parametrize("axis, prefilter, u_sat", [("y", False, 0.05), ("x", True, None)])
+def test_backstepping_baseline_compiled_equals_numpy(axis, prefilter, u_sat):
+    # the compiled backstepping (Eq. (13.77)-(13.78)) against its numpy step: raw or prefiltered
+    # reference, saturated or not, on the pitch axis and embedded as the roll axis; 1e-12
+    from adaptflight.controllers.baseline import SingleAxis
+    from adaptflight.plants.quadrotor import nominal_params
+    from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
+    from adaptflight.scenarios.pitch_designs import pitch_controller
+    from adaptflight.signals import Step
+    from adaptflight.sim import Loop, simulate
+
+    ctrl = pitch_controller(PitchDesign(scheme="backstepping"), prefilter=prefilter, u_sat=u_sat)
+    if axis != "y":
+        ctrl = SingleAxis(controller=ctrl.controller, axis=axis)
+    loop = Loop(plant=PitchAxisPlant(params=nominal_params()), controller=ctrl,
+                reference=Step(amplitude=0.3, t0=0.1))  # fmt: skip
+    a, b = (simulate(loop, SimConfig(t_end=3.0, engine=e)) for e in ("numpy", "compiled"))
+    assert b.metadata["engine"] == "compiled" and a.ok.all()
+    assert set(a.signals) == set(b.signals)
+    for k in a.signals:
+        assert np.max(np.abs(a[k] - b[k])) <= 1e-12 * max(1.0, np.max(np.abs(a[k]))), k
+    if u_sat is not None:  # the limit is reached at the step's edge
+        assert np.max(np.abs(a["u"])) == pytest.approx(u_sat, rel=1e-12)
 
 
 def _covered_cases():
@@ -128,8 +153,7 @@ def test_every_registered_case_same_on_both_engines(cid, monkeypatch):
     for k in ra.signals:
         x, y = ra[k][:, keep], rb[k][:, keep]
         assert np.nanmax(np.abs(x - y), initial=0.0) <= 1e-10 * max(1.0, np.nanmax(np.abs(x))), k
-    covered = "backstepping" not in cid
-    assert ("compiled" in engines) == covered, engines
+    assert "compiled" in engines, engines  # every one of these cases runs compiled
 
 
 @pytest.mark.parametrize("integrator", ["euler", "implicit"])

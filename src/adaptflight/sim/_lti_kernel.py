@@ -1,7 +1,7 @@
 """The compiled tick loop of the linear-plant family (numba): a linear plant advanced exactly
-(its parameter events precomputed as segments), a linear or cascaded-PID baseline, the augmented
-L1 or MRAC (with the software actuator model and a state selection), command delay and
-saturation, logging and the divergence rule of the engine.
+(its parameter events precomputed as segments), a linear, cascaded-PID or backstepping
+baseline, the augmented L1, MRAC or L1 PWC (with the software actuator model and a state
+selection), command delay and saturation, logging and the divergence rule of the engine.
 
 The parameters of the adaptive parts come from their explicit layouts
 (:mod:`adaptflight.codegen.blocks`, the fields the C module is generated from), so the numpy
@@ -21,9 +21,10 @@ from adaptflight.controllers.augment._kernel import (  # noqa: F401 (the kinds: 
     KIND_PWC,
     adaptive_tick,
 )
+from adaptflight.controllers.baseline._kernel import backstepping_step
 from adaptflight.controllers.baseline._kernel import pid_step as _pid
 
-BASE_LINEAR, BASE_CASCADE = 0, 1
+BASE_LINEAR, BASE_CASCADE, BASE_BACKSTEPPING = 0, 1, 2
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -41,7 +42,7 @@ def _zoh_advance(Phi, Gam, x, u, tmp):
 @njit(cache=True, error_model="numpy", parallel=True)
 def lti_loop(
     seg_tick, PhiT, GamT, dseg, dlog, x0, Cy, r_all, on, delays, sat, log_every, limit, ts,
-    base_kind, bPhi, bGam, bC, bD, bCsel, pf_on, pfPhi, pfGam, pfC, pfD, pid,
+    base_kind, bPhi, bGam, bC, bD, bCsel, pf_on, pfPhi, pfGam, pfC, pfD, pid, bs_axis, bs_p, bs_m,
     S, am_n, am_a, am_on,
     kind, n_sub, h, aPhi, aGam, aB, aL, aPB, aM, ac, sgn,
     lg, lc, ltm, llo, lhi, linner, leps, lproj,
@@ -56,7 +57,10 @@ def lti_loop(
     Plant: segment ``s`` (from tick ``seg_tick[s]``) has ``PhiT[s]`` ``(R or 1, n, n)``,
     ``GamT[s]`` ``(R or 1, 1 + q, n)``, the disturbance input ``dseg[s]`` ``(R, q)`` (with the
     plant's own offset) and the logged disturbance ``dlog[s]``.
-    Baseline: ``BASE_LINEAR`` (``u_b = C_R x_R + D_R (r - C_sel y)``) or ``BASE_CASCADE``
+    Baseline: ``BASE_LINEAR`` (``u_b = C_R x_R + D_R (r - C_sel y)``), ``BASE_BACKSTEPPING``
+    (the three-axis backstepping on axis ``bs_axis`` of ``y = [angle, rate]``, the others at 0
+    as ``SingleAxis`` embeds them; ``bs_p = [a_m1, a_m2, w_prefilter, u_sat]`` (<= 0: none),
+    ``bs_m`` rows ``K_n, A_n, H_n``) or ``BASE_CASCADE``
     (prefilter, angle PD, rate PID; ``pid`` rows ``[kp, ki, kd, tf, sat, kaw]``).
     Adaptive part (``kind``): sees ``x_a = S y`` and ``g_b`` (``u_b``, or the actuator model
     ``am``: ``am_n``-tick delay and lag ``am_a``). Law gains ``lg``/``mg`` are ``(R or 1, N)``:
@@ -130,6 +134,14 @@ def lti_loop(
             lam_log = lam0
             uas0 = 0.0
             pst0 = np.zeros((2, 2))
+            bst = np.zeros(7)  # backstepping: alpha_r, omega_r of the last tick, started
+            bst0 = np.zeros(7)
+            ang3 = np.zeros(3)
+            w3 = np.zeros(3)
+            r3 = np.zeros(3)
+            ar3 = np.zeros(3)
+            wr3 = np.zeros(3)
+            u3 = np.zeros(3)
             am_m0 = 0.0
             hp = np.zeros(na)
             hp0 = np.zeros(na)
@@ -156,6 +168,17 @@ def lti_loop(
                     ub = bD[0, 0] * err
                     for j in range(nb):
                         ub += bC[0, j] * xb[j]
+                elif base_kind == BASE_BACKSTEPPING:
+                    for i in range(7):
+                        bst0[i] = bst[i]
+                    ang3[bs_axis] = y[0]
+                    w3[bs_axis] = y[1]
+                    r3[bs_axis] = r0
+                    backstepping_step(ang3, w3, r3, bst, bs_m[0], bs_m[1], bs_m[2], bs_p[0],
+                                      bs_p[1], ts, bs_p[2], bs_p[3], ar3, wr3, u3)  # fmt: skip
+                    ub = u3[bs_axis]
+                    r_f = ar3[bs_axis]
+                    w_ref = wr3[bs_axis]
                 else:
                     if pf_on:
                         r_f = pfD[0, 0] * r0
@@ -251,7 +274,7 @@ def lti_loop(
                     for i in range(q):
                         log[run, row, c + i] = dlog[seg, run, i]
                     c += q
-                    if base_kind == BASE_CASCADE:
+                    if base_kind != BASE_LINEAR:
                         log[run, row, c] = r_f
                         log[run, row, c + 1] = w_ref
                         c += 2
@@ -293,7 +316,7 @@ def lti_loop(
                             x[i] = x_new[i]
                         if base_kind == BASE_LINEAR:
                             _zoh_advance(bPhi, bGam, xb, err, tmpb)
-                        elif pf_on:
+                        elif base_kind == BASE_CASCADE and pf_on:
                             _zoh_advance(pfPhi, pfGam, xpf, r0, tmpf)
                         if kind != KIND_BASELINE:
                             for i in range(na):
@@ -309,6 +332,9 @@ def lti_loop(
                         for i in range(2):
                             pst[i, 0] = pst0[i, 0]
                             pst[i, 1] = pst0[i, 1]
+                    elif base_kind == BASE_BACKSTEPPING:
+                        for i in range(7):
+                            bst[i] = bst0[i]
                     if kind != KIND_BASELINE:
                         for i in range(N):
                             p[i] = p_log[i]

@@ -9,8 +9,10 @@ DC-8 and pitch case).
 Covered: an :class:`~adaptflight.plants.LTIPlant` (``psi(x) = x``, one input) or a
 :class:`~adaptflight.plants.quadrotor.pitch.PitchAxisPlant`, with their events (disturbance
 steps, parameter changes, motor losses: precomputed as segments of the exact discretisation);
-a :class:`~adaptflight.controllers.LinearBaseline` or a
-:class:`~adaptflight.controllers.baseline.CascadeAxisController`, alone or ``Augmented`` with an
+a :class:`~adaptflight.controllers.LinearBaseline`, a
+:class:`~adaptflight.controllers.baseline.CascadeAxisController` or a
+:class:`~adaptflight.controllers.baseline.SingleAxis`
+:class:`~adaptflight.controllers.baseline.BacksteppingAttitude`, alone or ``Augmented`` with an
 :class:`~adaptflight.controllers.AugmentedL1` (corrected sign) or an
 :class:`~adaptflight.controllers.AugmentedMRAC` (affine regressor; constant gains; interval or no
 projection; no modification or dead zone), both with constant gains or one gain per run (a
@@ -71,7 +73,11 @@ def _parts(loop):
         AugmentedMRAC,
         LinearBaseline,
     )
-    from adaptflight.controllers.baseline import CascadeAxisController
+    from adaptflight.controllers.baseline import (
+        BacksteppingAttitude,
+        CascadeAxisController,
+        SingleAxis,
+    )
     from adaptflight.plants import LTIPlant
     from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
 
@@ -87,14 +93,17 @@ def _parts(loop):
     sat = loop.command.saturation
     if sat is not None and np.ndim(sat) != 0:
         return "the saturation is not a scalar"
-    bases = (LinearBaseline, CascadeAxisController)
+    bases = (LinearBaseline, CascadeAxisController, SingleAxis)
+    base = ctrl.baseline if isinstance(ctrl, Augmented) else ctrl
+    if isinstance(base, CascadeAxisController) and isinstance(base.outer, tuple):
+        return "the cascade has per-channel gains"
+    if isinstance(base, SingleAxis) and not isinstance(base.controller, BacksteppingAttitude):
+        return "the SingleAxis controller is not a BacksteppingAttitude"
     if isinstance(ctrl, bases):
-        if isinstance(ctrl, CascadeAxisController) and isinstance(ctrl.outer, tuple):
-            return "the cascade has per-channel gains"
         return ctrl, None, None
     if not isinstance(ctrl, Augmented) or not isinstance(ctrl.baseline, bases):
-        return "the controller is not a LinearBaseline or a CascadeAxisController, alone or " \
-            "augmented"  # fmt: skip
+        return "the controller is not a LinearBaseline, a CascadeAxisController or a " \
+            "SingleAxis backstepping, alone or augmented"  # fmt: skip
     if ctrl.channels:
         return "the augmentation has channels"
     if ctrl.deficiency_of is not None:
@@ -308,28 +317,40 @@ def _segments(loop, ps: dict, events, n_runs: int):
 
 def _baseline_args(base):
     from adaptflight.controllers import LinearBaseline
+    from adaptflight.controllers.baseline import SingleAxis
+    from adaptflight.controllers.baseline.adapter import _AX
     from adaptflight.sim import _lti_kernel as kern
 
     nil2 = np.zeros((1, 1))
     z0 = np.zeros((0, 0))
+    bs_nil = (0, np.zeros(4), np.ones((3, 3)))
     if isinstance(base, LinearBaseline):
         bPhi, bGam, bC, bD = base._f._mats
         pid = np.zeros((2, 6))
         return (kern.BASE_LINEAR, bPhi, bGam, np.atleast_2d(bC), np.atleast_2d(bD), base._C,
-                False, z0, np.zeros((0, 1)), np.zeros((1, 0)), nil2, pid)  # fmt: skip
+                False, z0, np.zeros((0, 1)), np.zeros((1, 0)), nil2, pid, *bs_nil)  # fmt: skip
+    lin = (z0, np.zeros((0, 1)), np.zeros((1, 0)), nil2, np.zeros((1, 1)))
+    pf_nil = (False, z0, np.zeros((0, 1)), np.zeros((1, 0)), nil2)
+    if isinstance(base, SingleAxis):  # the backstepping on one axis (its own prefilter)
+        bs = base.controller
+        m = bs.model
+        wb = -1.0 if bs.prefilter_bandwidth is None else float(bs.prefilter_bandwidth)
+        sat = -1.0 if bs.u_sat is None else float(bs.u_sat)
+        bs_args = (_AX[base.axis], np.array([bs.a_m1, bs.a_m2, wb, sat], float),
+                   np.stack([m.k_n, m.a_n, m.gyro]).astype(float))  # fmt: skip
+        return (kern.BASE_BACKSTEPPING, *lin, *pf_nil, np.zeros((2, 6)), *bs_args)
     outer, inner, pf = base._blocks
     pid = np.array(
         [[pidb._k[f] for f in ("k_p", "k_i", "k_d", "t_f")]
          + [-1.0 if pidb.u_sat is None else float(pidb.u_sat), float(pidb.k_aw)]
          for pidb in (outer, inner)]
     )  # fmt: skip
-    lin = (z0, np.zeros((0, 1)), np.zeros((1, 0)), nil2, np.zeros((1, 1)))
     if pf is None:
-        pfa = (False, z0, np.zeros((0, 1)), np.zeros((1, 0)), nil2)
+        pfa = pf_nil
     else:
         P, G, C, D = pf._mats
         pfa = (True, P, G, np.atleast_2d(C), np.atleast_2d(D))
-    return (kern.BASE_CASCADE, *lin, *pfa, pid)
+    return (kern.BASE_CASCADE, *lin, *pfa, pid, *bs_nil)
 
 
 def simulate_fused(loop, config, n_runs: int = 1, run_ids=None, metrics=(), plan=None) -> SimResult:
