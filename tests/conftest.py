@@ -1,4 +1,5 @@
-"""Shared, expensive results computed once per test session (issue 15, item 4).
+"""Shared, expensive results computed once per test session (issue 15, item 4), and numba's
+compile cache warmed once before the xdist workers start.
 
 ``reproduction`` runs every reproduction check once (``all_checks(include_tables=True)``); the
 CLI tests of ``reproduce`` then format that one result (``use_cached_reproduction``) instead of
@@ -8,6 +9,16 @@ recomputing it three times.
 from __future__ import annotations
 
 import pytest
+
+
+def pytest_configure(config):
+    """With xdist workers, compile numba's kernels once, before the workers start
+    (:mod:`adaptflight.sim.warm`), instead of once in every worker on a cold cache."""
+    if hasattr(config, "workerinput") or not config.getoption("numprocesses", None):
+        return  # a worker, or a plain serial session (it compiles as it goes)
+    from adaptflight.sim.warm import warm_all
+
+    warm_all()
 
 
 @pytest.fixture(scope="session")

@@ -1,0 +1,64 @@
+"""Load or compile the numba kernels ahead of their first use (issue 15: "compile caches warmed
+once per test session").
+
+On a cold cache each kernel compiles in 10-30 s. A test session on several worker processes
+would compile every kernel in every worker; ``python -m adaptflight.sim.warm`` instead compiles
+them once, split over two processes, before the workers start (``tests/conftest.py``), and the
+workers load them from numba's cache. Each group runs a tiny simulation of the loops whose
+kernels it compiles, so the compiled signatures are exactly those the library uses.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+__all__ = ["GROUPS", "warm", "warm_all"]
+
+
+def _linear():
+    from adaptflight.scenarios.cases import get_case, run_case, with_overrides
+
+    run_case(with_overrides(get_case("pitch-load-l1"), {"scenario.t_end": 7.5}))
+
+
+def _six_dof():
+    from adaptflight.scenarios.cases import get_case, run_case, with_overrides
+    from adaptflight.scenarios.full_vehicle import FullVehicleScenario, run_full_vehicle
+
+    run_full_vehicle(FullVehicleScenario(t_loss=0.1, t_end=0.2))
+    # the generic 6-DOF path: the plant's own advance and the compiled per-axis parts
+    case = with_overrides(get_case("px4-motorloss-l1"), {"scenario.t_fault": 0.1,
+                                                          "scenario.t_end": 0.2})  # fmt: skip
+    run_case(case)
+
+
+#: The kernels by group: the linear-plant loop; the full vehicle's loop and the 6-DOF pieces.
+GROUPS = {"linear": _linear, "six_dof": _six_dof}
+
+
+def warm(group: str) -> None:
+    """Compile (or load) the kernels of ``group`` (a key of :data:`GROUPS`) in this process."""
+    GROUPS[group]()
+
+
+def warm_all(timeout: float = 600.0) -> bool:
+    """Warm every group, one process each, concurrently; True if all succeeded. A failure is
+    not an error here: the kernels then compile where they are first used."""
+    procs = [subprocess.Popen([sys.executable, "-m", "adaptflight.sim.warm", g],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+             for g in GROUPS]  # fmt: skip
+    ok = True
+    for p in procs:
+        try:
+            ok &= p.wait(timeout=timeout) == 0
+        except subprocess.TimeoutExpired:
+            p.kill()
+            ok = False
+    return ok
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 2 or sys.argv[1] not in GROUPS:
+        sys.exit(f"usage: python -m adaptflight.sim.warm {{{','.join(GROUPS)}}}")
+    warm(sys.argv[1])
