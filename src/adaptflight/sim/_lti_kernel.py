@@ -7,6 +7,12 @@ The parameters of the adaptive parts come from their explicit layouts
 (:mod:`adaptflight.codegen.blocks`, the fields the C module is generated from), so the numpy
 step, the C step and this kernel read one description of each controller. Runs are
 independent: the loop is run-outer, tick-inner.
+
+The adaptive step is written out here rather than calling
+:func:`adaptflight.controllers.augment._kernel.adaptive_tick` (the copy the 6-DOF loops use):
+through that function the 10,000-run campaign ran 3.7x slower (the per-tick reference counting
+of its ~50 array arguments, which numba cannot inline as a call of more than 30 arguments).
+Both copies are held to the numpy step at round-off on every registered case (tests).
 """
 
 from __future__ import annotations
@@ -19,8 +25,9 @@ from adaptflight.controllers.augment._kernel import (  # noqa: F401 (the kinds: 
     KIND_L1,
     KIND_MRAC,
     KIND_PWC,
-    adaptive_tick,
 )
+from adaptflight.controllers.augment._kernel import predict as _predict
+from adaptflight.controllers.augment._kernel import step_law as _step_law
 from adaptflight.controllers.baseline._kernel import backstepping_step
 from adaptflight.controllers.baseline._kernel import pid_step as _pid
 
@@ -108,7 +115,7 @@ def lti_loop(
             p = p0.copy()
             lam = np.zeros(1)
             lam[0] = lam0
-            uas = np.zeros(1)  # the L1 filter's output / the PWC input, the state of u_a
+            ua_s = 0.0
             xd = np.zeros(nd)
             started = False
             buf = np.zeros(dmax + 1)
@@ -132,7 +139,7 @@ def lti_loop(
             x_new = np.zeros(max(n, na))
             drive = np.zeros(na)
             lam_log = lam0
-            uas0 = 0.0
+            ua_s0 = 0.0
             pst0 = np.zeros((2, 2))
             bst = np.zeros(7)  # backstepping: alpha_r, omega_r of the last tick, started
             bst0 = np.zeros(7)
@@ -210,21 +217,103 @@ def lti_loop(
                             am_buf[k % (am_n + 1)] = ub
                             ud = am_buf[(k - am_n) % (am_n + 1)]
                         am_m = am_a * am_m + (1.0 - am_a) * ud
+                    for i in range(na):
+                        xh0[i] = xh[i] if started else xa[i]
+                        xs[i] = xh0[i]
                     for i in range(N):
                         p_log[i] = p[i]
-                    uas0 = uas[0]
+                    ua_s0 = ua_s
                     for i in range(nd):
                         xd0[i] = xd[i]
-                    for i in range(na):
-                        hp0[i] = hp[i]
-                    ua = adaptive_tick(
-                        kind, n_sub, h, xa, gb, xh, started, p, lam, uas, xd, hp,
-                        aPhi, aGam, aB, aL, aPB, aM, ac, sgn,
-                        lgr, lc, ltm, llo, lhi, linner, leps, lproj,
-                        mgr, mc, mtm, mlo, mhi, minner, meps, mproj,
-                        K, a_c, mode_c, Dphi, Dgam, Dc, implicit, GB, c1, Ge, Gh,
-                        xh0, xs, e, zeta, reg, yv, dth, ylam, dlam, tmpd, x_new, drive,
-                    )  # fmt: skip
+                    ua = ua_s
+                    if kind == KIND_PWC:  # Eq. (13.65)-(13.72), zeta held over the tick
+                        for i in range(na):
+                            e[i] = xh0[i] - xa[i]
+                            hp0[i] = hp[i]
+                            hp[i] = hp[i] - e[i]
+                        for i in range(na):
+                            acc = 0.0
+                            for j in range(na):
+                                acc += Ge[i, j] * e[j] + Gh[i, j] * hp[j]
+                            zeta[i] = acc
+                        _predict(aPhi, aGam, aB, aL, xa, xh0, gb + ua_s + zeta[0], drive, xs)
+                        ua_s = a_c * ua_s - (1.0 - a_c) * zeta[0]
+                    for s in range(n_sub if kind != KIND_PWC else 0):
+                        ePB = 0.0
+                        for i in range(na):
+                            e_i = xs[i] - xa[i]
+                            if s == 0:
+                                e[i] = e_i
+                            ePB += e_i * aPB[i]
+                        if kind == KIND_L1:
+                            reg[0] = ua_s
+                            reg[1] = gb
+                            for i in range(na):
+                                reg[2 + i] = xa[i]
+                            reg[N - 1] = 1.0
+                            eta = 0.0
+                            for i in range(N):
+                                eta += p[i] * reg[i]
+                            p_old0 = p[0]
+                            if implicit:  # x_hat+ at the old estimates, then s at the step's end
+                                _predict(aPhi, aGam, aB, aL, xa, xs, gb + eta, drive, x_new)
+                                qg = 0.0
+                                for i in range(N):
+                                    qg += lgr[i] * reg[i] * reg[i]
+                                s0 = 0.0
+                                for i in range(na):
+                                    s0 += (x_new[i] - xa[i]) * aPB[i]
+                                ePB = s0 / (1.0 + h * qg * c1)
+                            for i in range(N):
+                                yv[i] = -reg[i] * ePB
+                            _step_law(p, yv, h, lgr, lc, ltm, llo, lhi, linner, leps[0], lproj, dth)
+                            if implicit:
+                                eta_new = 0.0
+                                for i in range(N):
+                                    eta_new += p[i] * reg[i]
+                                for i in range(na):
+                                    x_new[i] = x_new[i] + (eta_new - eta) * GB[i]
+                            if mode_c:
+                                v = -(eta - p_old0 * ua_s) / p_old0
+                                ua_s = a_c * ua_s + (1.0 - a_c) * v
+                            else:
+                                for i in range(nd):
+                                    acc = 0.0
+                                    for j in range(nd):
+                                        acc += Dphi[i, j] * xd[j]
+                                    tmpd[i] = acc - K * eta * Dgam[i]
+                                acc = 0.0
+                                for i in range(nd):
+                                    xd[i] = tmpd[i]
+                                    acc += Dc[i] * xd[i]
+                                ua_s = acc
+                            dr = gb + eta
+                        else:  # MRAC: psi = M x + c, u_a = -lambda g_b - theta^T psi
+                            ePB = ePB * sgn
+                            for i in range(N):
+                                acc = ac[i]
+                                for j in range(na):
+                                    acc += aM[i, j] * xa[j]
+                                reg[i] = acc
+                            if s == 0:
+                                acc = -lam[0] * gb
+                                for i in range(N):
+                                    acc -= p[i] * reg[i]
+                                ua = acc
+                            for i in range(N):
+                                yv[i] = -reg[i] * ePB
+                            ylam[0] = -gb * ePB
+                            _step_law(p, yv, h, lgr, lc, ltm, llo, lhi, linner, leps[0], lproj, dth)
+                            _step_law(lam, ylam, h, mgr, mc, mtm, mlo, mhi, minner, meps[0], mproj,
+                                      dlam)  # fmt: skip
+                            dr = gb
+                        if implicit and kind == KIND_L1:
+                            for i in range(na):
+                                xs[i] = x_new[i]
+                            continue
+                        _predict(aPhi, aGam, aB, aL, xa, xs, dr, drive, x_new)
+                        for i in range(na):
+                            xs[i] = x_new[i]
                 u = ub + on[k] * ua
                 if sat > 0.0:
                     u = min(max(u, -sat), sat)
@@ -339,7 +428,7 @@ def lti_loop(
                         for i in range(N):
                             p[i] = p_log[i]
                         lam[0] = lam_log
-                        uas[0] = uas0
+                        ua_s = ua_s0
                         am_m = am_m0
                         if kind == KIND_PWC:
                             for i in range(na):

@@ -47,19 +47,51 @@ def axes_tick(
     tmpd = np.zeros(nd)
     x_new = np.zeros(1)
     drive = np.zeros(1)
+    out = (xh0, xs, e, zeta)
+    work = (reg, yv, dth, ylam, dlam, tmpd, x_new, drive)
     for r in range(R):
         for a in range(k):
             xa[0] = X[r, a]
             zeta[0] = 0.0
+            state = (p[r, a], lam[r, a], uas[r, a], xd[r, a], hp[r, a])
+            prm = (
+                aPhi[a],
+                aGam[a],
+                aB[a],
+                aL[a],
+                aPB[a],
+                aM[a],
+                ac[a],
+                sgn[a],
+                K[a],
+                a_c[a],
+                mode_c[a],
+                Dphi[a],
+                Dgam[a],
+                Dc[a],
+                implicit[a],
+                GB[a],
+                c1[a],
+                Ge[a],
+                Gh[a],
+            )
+            lprm = (lg[a], lc[a], ltm[a], llo[a], lhi[a], linner[a], leps[a], lproj[a])
+            mprm = (mg[a], mc[a], mtm[a], mlo[a], mhi[a], minner[a], meps[a], mproj[a])
             ua = adaptive_tick(
-                kind, n_sub[a], h[a], xa, GBIN[r, a], xh_old[r, a], started[r], p[r, a],
-                lam[r, a], uas[r, a], xd[r, a], hp[r, a],
-                aPhi[a], aGam[a], aB[a], aL[a], aPB[a], aM[a], ac[a], sgn[a],
-                lg[a], lc[a], ltm[a], llo[a], lhi[a], linner[a], leps[a], lproj[a],
-                mg[a], mc[a], mtm[a], mlo[a], mhi[a], minner[a], meps[a], mproj[a],
-                K[a], a_c[a], mode_c[a], Dphi[a], Dgam[a], Dc[a], implicit[a], GB[a], c1[a],
-                Ge[a], Gh[a], xh0, xs, e, zeta, reg, yv, dth, ylam, dlam, tmpd, x_new, drive,
-            )  # fmt: skip
+                kind,
+                n_sub[a],
+                h[a],
+                xa,
+                GBIN[r, a],
+                xh_old[r, a],
+                started[r],
+                state,
+                prm,
+                lprm,
+                mprm,
+                out,
+                work,
+            )
             xh[r, a, 0] = xs[0]
             ua_out[r, a] = ua
             xh0_out[r, a] = xh0[0]

@@ -121,6 +121,7 @@ def _run(
     x_new = np.zeros(1)
     drive = np.zeros(1)
     rvec = np.zeros(4)
+    work_a = (reg, yv, dth, ylam, dlam, tmpd, x_new, drive)
     work = np.empty((6, nx))  # the RK4's scratch, once per run
     alive = True
     seg = 0
@@ -197,15 +198,15 @@ def _run(
                     xd0[a, i] = xd[a, i]
                 xa[0] = xa_all[a]
                 z1[0] = 0.0
-                ua[a] = adaptive_tick(
-                    kind, n_sub[a], hh[a], xa, gb[a], xh[a], started, p[a], lam[a], uas[a],
-                    xd[a], hp[a], aPhi[a], aGam[a], aB[a], aL[a], aPB[a], aM[a], ac[a], sgn[a],
-                    lg[a], lc[a], ltm[a], llo[a], lhi[a], linner[a], leps[a], lproj[a],
-                    mg[a], mc[a], mtm[a], mlo[a], mhi[a], minner[a], meps[a], mproj[a],
-                    K[a], a_c[a], mode_c[a], Dphi[a], Dgam[a], Dc[a], implicit[a], GB[a], c1[a],
-                    Ge[a], Gh[a], xh0, xs[a], e1, z1, reg, yv, dth, ylam, dlam, tmpd, x_new,
-                    drive,
-                )  # fmt: skip
+                state = (p[a], lam[a], uas[a], xd[a], hp[a])
+                prm = (aPhi[a], aGam[a], aB[a], aL[a], aPB[a], aM[a], ac[a], sgn[a], K[a],
+                       a_c[a], mode_c[a], Dphi[a], Dgam[a], Dc[a], implicit[a], GB[a], c1[a],
+                       Ge[a], Gh[a])  # fmt: skip
+                lprm = (lg[a], lc[a], ltm[a], llo[a], lhi[a], linner[a], leps[a], lproj[a])
+                mprm = (mg[a], mc[a], mtm[a], mlo[a], mhi[a], minner[a], meps[a], mproj[a])
+                out = (xh0, xs[a], e1, z1)
+                ua[a] = adaptive_tick(kind, n_sub[a], hh[a], xa, gb[a], xh[a], started, state,
+                                      prm, lprm, mprm, out, work_a)  # fmt: skip
                 xh0_all[a] = xh0[0]
                 e_all[a] = e1[0]
                 zeta_all[a] = z1[0]

@@ -52,27 +52,52 @@ def predict(aPhi, aGam, aB, aL, xa, x_from, dr, drive, out):
         out[i] = acc
 
 
-# Not inline="always": a call of more than 30 arguments compiles to a *args call in CPython
-# 3.11+, which numba's inliner refuses; LLVM still inlines it into its callers.
-@njit(cache=True, error_model="numpy")
-def adaptive_tick(
-    kind, n_sub, h, xa, gb, xh, started, p, lam, uas, xd, hp,
-    aPhi, aGam, aB, aL, aPB, aM, ac, sgn,
-    lg, lc, ltm, llo, lhi, linner, leps, lproj,
-    mg, mc, mtm, mlo, mhi, minner, meps, mproj,
-    K, a_c, mode_c, Dphi, Dgam, Dc, implicit, GB, c1, Ge, Gh,
-    xh0, xs, e, zeta, reg, yv, dth, ylam, dlam, tmpd, x_new, drive,
-):  # fmt: skip
+# Inlined into its callers (numba IR), so the arrays it reads cost no call and no reference
+# counting per tick: as a called function, the ~50 array arguments' increfs made the 10k
+# campaign 10x slower. The arguments come in tuples because a call of more than 30 arguments
+# compiles to a *args call in CPython 3.11+, which numba's inliner refuses.
+@njit(cache=True, error_model="numpy", inline="always")
+def adaptive_tick(kind, n_sub, h, xa, gb, xh, started, state, prm, lprm, mprm, out, work):
     """One controller period of the adaptive block ``kind``; returns ``u_a`` of this tick.
 
-    Inputs: the state ``xa`` ``(na,)`` and ``gb`` (the baseline command it sees). State, updated
-    in place: the estimates ``p`` ``(N,)`` and ``lam`` ``(1,)`` (MRAC), the filter output
-    ``uas`` ``(1,)`` and state ``xd`` ``(nd,)`` (L1), the integral ``hp`` ``(na,)`` (PWC). The
-    predictor state ``xh`` (read; ``started`` False: ``x_hat = x`` at the first tick) advances
-    into ``xs``; ``xh0`` gets the tick-start prediction, ``e`` the prediction error and ``zeta``
+    Inputs: the state ``xa`` ``(na,)`` and ``gb`` (the baseline command it sees).
+    ``state = (p, lam, uas, xd, hp)``, updated in place: the estimates ``p`` ``(N,)`` and
+    ``lam`` ``(1,)`` (MRAC), the filter output ``uas`` ``(1,)`` and state ``xd`` ``(nd,)``
+    (L1), the integral ``hp`` ``(na,)`` (PWC). The predictor state ``xh`` (read; ``started``
+    False: ``x_hat = x`` at the first tick) advances into ``xs`` of ``out = (xh0, xs, e,
+    zeta)``; ``xh0`` gets the tick-start prediction, ``e`` the prediction error and ``zeta``
     (PWC) the adaptive input, for the logs. The caller keeps what it needs to undo the tick.
-    ``n_sub`` sub-steps of ``h`` (law_substeps); law gains ``lg``/``mg`` ``(N,)``/``(1,)``.
+    ``prm = (aPhi, aGam, aB, aL, aPB, aM, ac, sgn, K, a_c, mode_c, Dphi, Dgam, Dc, implicit,
+    GB, c1, Ge, Gh)`` (the block's layout), ``lprm``/``mprm = (g, c, tm, lo, hi, inner, eps,
+    projected)`` of the laws (``g`` ``(N,)``/``(1,)``), ``work`` the scratch ``(reg, yv, dth,
+    ylam, dlam, tmpd, x_new, drive)``; ``n_sub`` sub-steps of ``h`` (law_substeps).
     """
+    p, lam, uas, xd, hp = state
+    (
+        aPhi,
+        aGam,
+        aB,
+        aL,
+        aPB,
+        aM,
+        ac,
+        sgn,
+        K,
+        a_c,
+        mode_c,
+        Dphi,
+        Dgam,
+        Dc,
+        implicit,
+        GB,
+        c1,
+        Ge,
+        Gh,
+    ) = prm
+    lg, lc, ltm, llo, lhi, linner, leps, lproj = lprm
+    mg, mc, mtm, mlo, mhi, minner, meps, mproj = mprm
+    xh0, xs, e, zeta = out
+    reg, yv, dth, ylam, dlam, tmpd, x_new, drive = work
     na = xa.size
     N = p.size
     nd = xd.size
