@@ -82,6 +82,35 @@ def _reference(loop: Loop, t: np.ndarray, n_runs: int) -> np.ndarray:
     return r
 
 
+def apply_tick_events(plant, ps: dict, d: np.ndarray, evs) -> tuple[dict, np.ndarray]:
+    """The events of one tick, in order: a :class:`DisturbanceStep` adds to the disturbance
+    input ``d`` ``(n_runs, q)`` (a new array), any other event goes to ``plant.apply_event``.
+    Returns the new plant state and ``d``. The engine and the compiled paths' event segments
+    both apply events through this."""
+    for ev in evs:
+        if isinstance(ev, DisturbanceStep):
+            if not 0 <= ev.channel < d.shape[1]:
+                raise ParameterError(
+                    describe("DisturbanceStep.channel", f"in [0, {d.shape[1]})", ev.channel)
+                )
+            d = d.copy()
+            d[:, ev.channel] += np.broadcast_to(np.asarray(ev.value, float), (d.shape[0],))
+        else:
+            ps = plant.apply_event(ps, ev)
+    return ps, d
+
+
+def tick_groups(events):
+    """``[(k, [events at tick k]), ...]`` of :func:`event_ticks`' sorted ``(k, event)`` list."""
+    groups = []
+    for k, ev in events:
+        if groups and groups[-1][0] == k:
+            groups[-1][1].append(ev)
+        else:
+            groups.append((k, [ev]))
+    return groups
+
+
 def _mask(new, old, keep: np.ndarray, n_runs: int):
     """Where ``keep`` is False, keep ``old`` (freezes failed runs), recursing into dicts."""
     if isinstance(new, dict):
@@ -217,22 +246,12 @@ def simulate(
     logs: dict[str, np.ndarray] = {}
     n_log = (n_ticks + config.log_every - 1) // config.log_every
     mstates = [m.init(n_runs) for m in metrics]
-    ev_i = 0
+    at_tick = dict(tick_groups(events))
     limit = config.divergence_limit
 
     for k in range(n_ticks):
-        while ev_i < len(events) and events[ev_i][0] == k:
-            ev = events[ev_i][1]
-            if isinstance(ev, DisturbanceStep):
-                if not 0 <= ev.channel < d.shape[1]:
-                    raise ParameterError(
-                        describe("DisturbanceStep.channel", f"in [0, {d.shape[1]})", ev.channel)
-                    )
-                d = d.copy()
-                d[:, ev.channel] += np.broadcast_to(np.asarray(ev.value, float), (n_runs,))
-            else:
-                ps = plant.apply_event(ps, ev)
-            ev_i += 1
+        if k in at_tick:
+            ps, d = apply_tick_events(plant, ps, d, at_tick[k])
         y = plant.output(ps)
         meas_state, y_m = meas.step(meas_state, y)
         if noisy:

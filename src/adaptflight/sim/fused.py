@@ -36,10 +36,11 @@ import numpy as np
 
 from adaptflight._kernel_args import kernel_args
 from adaptflight.errors import ParameterError
-from adaptflight.signals.events import DisturbanceStep, event_ticks
+from adaptflight.signals.events import event_ticks
+from adaptflight.sim.engine import apply_tick_events, tick_groups
 from adaptflight.sim.result import STATUS_DIVERGED, STATUS_NONFINITE, STATUS_OK, SimResult
 
-__all__ = ["fused_plan", "fused_reason", "numba_available", "simulate_fused"]
+__all__ = ["compiled_result", "fused_plan", "fused_reason", "numba_available", "simulate_fused"]
 
 
 def numba_available() -> bool:
@@ -289,20 +290,8 @@ def _segments(loop, ps: dict, events, n_runs: int):
         dlogs.append(d.copy())
 
     push(0, ps)
-    i = 0
-    while i < len(events):
-        k = events[i][0]
-        while i < len(events) and events[i][0] == k:
-            ev = events[i][1]
-            if isinstance(ev, DisturbanceStep):
-                if not 0 <= ev.channel < q:
-                    raise ParameterError(f"DisturbanceStep.channel must be in [0, {q}); got "
-                                         f"{ev.channel}")  # fmt: skip
-                d = d.copy()
-                d[:, ev.channel] += np.broadcast_to(np.asarray(ev.value, float), (n_runs,))
-            else:
-                ps = loop.plant.apply_event(ps, ev)
-            i += 1
+    for k, evs in tick_groups(events):
+        ps, d = apply_tick_events(loop.plant, ps, d, evs)
         if ticks[-1] == k:  # events at tick 0 replace the initial segment
             ticks.pop(), phis.pop(), gams.pop(), dins.pop(), dlogs.pop()
         push(k, ps)
@@ -471,20 +460,28 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None, metrics=(), plan
         results[dist.name] = dist_out[:n_m]
     if obs is not None:
         results[obs.name] = obs_out[:n_m]
+    return compiled_result(config, t, signals, status, failed_at, results, None, run_ids)
+
+
+def compiled_result(config, t, signals, status, failed_at, metrics, seed, run_ids, **meta):
+    """The :class:`SimResult` of a compiled loop: kernel ``status`` codes (0 ok, 1 diverged,
+    2 non-finite) as the engine's status strings, the engine's metadata with ``engine`` =
+    "compiled" (and ``meta``)."""
     codes = np.array([STATUS_OK, STATUS_DIVERGED, STATUS_NONFINITE])
-    meta = {
-        "config": config,
-        "seed": None,
-        "run_ids": run_ids,
-        "n_runs": n_runs,
-        "engine": "compiled",
-        "versions": {"adaptflight": version("adaptflight"), "numpy": np.__version__},
-    }
+    n_runs = status.shape[0]
     return SimResult(
         t=t[:: config.log_every],
         signals=signals,
         status=codes[status].astype(str),
         failed_at=failed_at,
-        metrics=results,
-        metadata=meta,
+        metrics=metrics,
+        metadata={
+            "config": config,
+            "seed": seed,
+            "run_ids": run_ids,
+            "n_runs": n_runs,
+            "engine": "compiled",
+            **meta,
+            "versions": {"adaptflight": version("adaptflight"), "numpy": np.__version__},
+        },
     )

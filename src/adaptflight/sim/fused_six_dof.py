@@ -24,14 +24,13 @@ compare failed runs up to ``failed_at``.
 
 from __future__ import annotations
 
-from importlib.metadata import version
-
 import numpy as np
 
 from adaptflight._kernel_args import kernel_args
 from adaptflight.errors import ParameterError, describe
-from adaptflight.signals.events import DisturbanceStep, event_ticks
-from adaptflight.sim.result import STATUS_DIVERGED, STATUS_NONFINITE, STATUS_OK, SimResult
+from adaptflight.signals.events import event_ticks
+from adaptflight.sim.engine import apply_tick_events, tick_groups
+from adaptflight.sim.fused import compiled_result
 
 __all__ = ["simulate_six_dof", "six_dof_plan"]
 
@@ -129,21 +128,8 @@ def _segments(loop, ps: dict, events, n_runs: int):
         return a[7], a[9]
 
     spin, g = push(0, ps)
-    i = 0
-    while i < len(events):
-        k = events[i][0]
-        while i < len(events) and events[i][0] == k:
-            ev = events[i][1]
-            if isinstance(ev, DisturbanceStep):
-                if not 0 <= ev.channel < d.shape[1]:
-                    raise ParameterError(
-                        describe("DisturbanceStep.channel", f"in [0, {d.shape[1]})", ev.channel)
-                    )
-                d = d.copy()
-                d[:, ev.channel] += np.broadcast_to(np.asarray(ev.value, float), (n_runs,))
-            else:
-                ps = plant.apply_event(ps, ev)
-            i += 1
+    for k, evs in tick_groups(events):
+        ps, d = apply_tick_events(plant, ps, d, evs)
         if ticks[-1] == k:  # events at tick 0 replace the initial segment
             ticks.pop(), rows.pop()
         push(k, ps)
@@ -290,21 +276,5 @@ def simulate_six_dof(loop, config, n_runs: int = 1, run_ids=None, seed=None, pla
     )  # fmt: skip
     kern.six_dof_loop(*kernel_args(args))  # one compiled signature; outputs filled in place
     signals = {name: log[:, :, c : c + w] for name, c, w in kept}
-    codes = np.array([STATUS_OK, STATUS_DIVERGED, STATUS_NONFINITE])
-    meta = {
-        "config": config,
-        "seed": seed,
-        "run_ids": run_ids,
-        "n_runs": n_runs,
-        "engine": "compiled",
-        "compiled_parts": 0,
-        "versions": {"adaptflight": version("adaptflight"), "numpy": np.__version__},
-    }
-    return SimResult(
-        t=t[:: config.log_every],
-        signals=signals,
-        status=codes[status].astype(str),
-        failed_at=failed_at,
-        metrics={},
-        metadata=meta,
-    )
+    return compiled_result(config, t, signals, status, failed_at, {}, seed, run_ids,
+                           compiled_parts=0)  # fmt: skip
