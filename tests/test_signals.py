@@ -40,6 +40,18 @@ def test_prefilter_eq_12_65():
     assert l1_norm(G) == pytest.approx(1.0, rel=1e-6)  # monotone step response
 
 
+def test_prefilter_ss_realises_the_prefilter():
+    # the controllers' realisation is python-control's own of w/(s + w), exactly
+    from adaptflight.lti import as_ss
+    from adaptflight.signals.references import prefilter_ss
+
+    for w in (2 * math.pi, 5.0):
+        for got, want in zip(prefilter_ss(w), as_ss(prefilter(w)), strict=True):
+            np.testing.assert_array_equal(got, want)
+    with pytest.raises(ParameterError, match="bandwidth must be"):
+        prefilter_ss(0.0)
+
+
 def test_bad_input():
     with pytest.raises(ParameterError, match="duty must be in"):
         PulseWave(duty=1.5)

@@ -30,3 +30,18 @@ def test_help_imports_nothing_heavy():
         "assert CliRunner().invoke(app, ['--help']).exit_code == 0"
     )
     assert not (set(HEAVY) & mods) and "adaptflight.scenarios" not in mods
+
+
+def test_a_pitch_monte_carlo_batch_imports_neither_control_nor_matplotlib():
+    # the campaign shape's peak memory (issue 15: < 300 MB): python-control pulls in
+    # matplotlib, some 80 MB, and the cascade's prefilter used to build a control.tf
+    mods = _imported_after(
+        "import numpy as np\n"
+        "from adaptflight.scenarios import get_scenario, run_pitch_batch, sample_vehicles\n"
+        "from adaptflight.scenarios.pitch_designs import PitchDesign, pitch_controller\n"
+        "sc = get_scenario('S4')\n"
+        "veh = sample_vehicles(np.random.default_rng(0), 8, sc.vehicle)\n"
+        "met = run_pitch_batch(sc, pitch_controller(PitchDesign(scheme='mrac')), veh)\n"
+        "assert (met['status'] == 'ok').all()"
+    )
+    assert not ({"control", "matplotlib"} & mods), sorted({"control", "matplotlib"} & mods)

@@ -7,7 +7,7 @@ from adaptflight.signals.events import (
     ParameterChange,
     event_ticks,
 )
-from adaptflight.signals.references import PulseWave, Step, SumOfSines, prefilter
+from adaptflight.signals.references import PulseWave, Step, SumOfSines, prefilter, prefilter_ss
 
 __all__ = [
     "DisturbanceStep",
@@ -19,4 +19,5 @@ __all__ = [
     "SumOfSines",
     "event_ticks",
     "prefilter",
+    "prefilter_ss",
 ]

@@ -14,7 +14,7 @@ import numpy as np
 from adaptflight._lazy import control
 from adaptflight.errors import DimensionError, ParameterError, describe
 
-__all__ = ["PulseWave", "Step", "SumOfSines", "prefilter"]
+__all__ = ["PulseWave", "Step", "SumOfSines", "prefilter", "prefilter_ss"]
 
 
 def _finite(name: str, v, positive: bool = False) -> float:
@@ -131,3 +131,11 @@ def prefilter(bandwidth: float = 2 * math.pi) -> control.TransferFunction:
     """Reference prefilter ``G(s) = w/(s + w)``, default ``2 pi/(s + 2 pi)`` (Eq. (12.65))."""
     w = _finite("bandwidth", bandwidth, positive=True)
     return control.tf([w], [1.0, w])
+
+
+def prefilter_ss(bandwidth: float = 2 * math.pi) -> tuple[np.ndarray, ...]:
+    """:func:`prefilter` as the realisation ``(A, B, C, D) = (-w, 1, w, 0)`` (python-control's
+    own for that transfer function), for the controllers: building it does not import
+    python-control, which with matplotlib is some 80 MB of a campaign process's memory."""
+    w = _finite("bandwidth", bandwidth, positive=True)
+    return np.array([[-w]]), np.array([[1.0]]), np.array([[w]]), np.array([[0.0]])

@@ -17,7 +17,7 @@ from adaptflight.controllers.baseline.pid import DiscretePID
 from adaptflight.errors import ParameterError, describe
 from adaptflight.lti.discrete import DiscreteLTI
 from adaptflight.rigid_body import dcm_body_from_earth
-from adaptflight.signals.references import prefilter
+from adaptflight.signals.references import prefilter_ss
 
 __all__ = ["AttitudeCascade3", "HoverController"]
 
@@ -70,7 +70,7 @@ class AttitudeCascade3:
             )
         pf = None
         if self.prefilter_bandwidth is not None:
-            pf = DiscreteLTI(prefilter(self.prefilter_bandwidth), self.ts)
+            pf = DiscreteLTI(prefilter_ss(self.prefilter_bandwidth), self.ts)
         object.__setattr__(
             self,
             "_blocks",

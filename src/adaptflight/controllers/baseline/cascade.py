@@ -14,7 +14,7 @@ import numpy as np
 from adaptflight.controllers.baseline.gains import THESIS_INNER_GAINS, THESIS_OUTER_GAINS, PIDGains
 from adaptflight.controllers.baseline.pid import DiscretePID
 from adaptflight.lti.discrete import DiscreteLTI
-from adaptflight.signals.references import prefilter
+from adaptflight.signals.references import prefilter_ss
 
 __all__ = ["CascadeAxisController"]
 
@@ -58,7 +58,7 @@ class CascadeAxisController:
     def _prefilter(self) -> DiscreteLTI | None:
         if self.prefilter_bandwidth is None:
             return None
-        return DiscreteLTI(prefilter(self.prefilter_bandwidth), self.ts)
+        return DiscreteLTI(prefilter_ss(self.prefilter_bandwidth), self.ts)
 
     def __post_init__(self):
         # build once so invalid settings fail at construction
