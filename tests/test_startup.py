@@ -5,6 +5,8 @@ fresh interpreter has imported, not by timing (timings are benchmarks, not tests
 import subprocess
 import sys
 
+import pytest
+
 HEAVY = ("control", "matplotlib", "scipy.signal", "scipy.stats", "scipy.optimize", "pyarrow",
          "distributed")  # fmt: skip
 
@@ -32,16 +34,18 @@ def test_help_imports_nothing_heavy():
     assert not (set(HEAVY) & mods) and "adaptflight.scenarios" not in mods
 
 
-def test_a_pitch_monte_carlo_batch_imports_neither_control_nor_matplotlib():
+@pytest.mark.parametrize("scheme", ["mrac", "l1"])
+def test_a_pitch_monte_carlo_batch_imports_neither_control_nor_matplotlib(scheme):
     # the campaign shape's peak memory (issue 15: < 300 MB): python-control pulls in
-    # matplotlib, some 80 MB, and the cascade's prefilter used to build a control.tf
+    # matplotlib, some 80 MB; the cascade's prefilter and the L1 filter's default D(s) = 1/s
+    # used to be built as control.tf
     mods = _imported_after(
         "import numpy as np\n"
         "from adaptflight.scenarios import get_scenario, run_pitch_batch, sample_vehicles\n"
         "from adaptflight.scenarios.pitch_designs import PitchDesign, pitch_controller\n"
         "sc = get_scenario('S4')\n"
         "veh = sample_vehicles(np.random.default_rng(0), 8, sc.vehicle)\n"
-        "met = run_pitch_batch(sc, pitch_controller(PitchDesign(scheme='mrac')), veh)\n"
+        f"met = run_pitch_batch(sc, pitch_controller(PitchDesign(scheme={scheme!r})), veh)\n"
         "assert (met['status'] == 'ok').all()"
     )
     assert not ({"control", "matplotlib"} & mods), sorted({"control", "matplotlib"} & mods)

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from adaptflight._lazy import control
 from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.laws._validate import gain_matrix, positive
 from adaptflight.lti import as_ss, lyapunov, spectral_abscissa
@@ -53,7 +52,9 @@ def _d_filter(D, K: float, omega_bounds, ts: float):
     ``C(s) = w K D/(1 + w K D)`` must be strictly proper, stable and have ``C(0) = 1`` for every
     ``w`` of the set (Eq. (10.8)-(10.9)); the set is sampled at 17 points, ends included.
     """
-    A, B, C, Dd = as_ss(1.0 / control.tf("s") if D is None else D, "D")
+    # the default D(s) = 1/s as its realisation (python-control's own), without importing it
+    default = (np.array([[-0.0]]), np.ones((1, 1)), np.ones((1, 1)), np.zeros((1, 1)))
+    A, B, C, Dd = as_ss(default if D is None else D, "D")
     if B.shape[1] != 1 or C.shape[0] != 1:
         raise DimensionError(describe("D", "SISO", (C.shape[0], B.shape[1])))
     if np.any(Dd != 0) or A.shape[0] == 0:
