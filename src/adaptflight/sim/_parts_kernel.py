@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from adaptflight.controllers.augment._kernel import adaptive_tick
+from adaptflight.controllers.augment._kernel import adaptive_tick, adaptive_work
 
 __all__ = []
 
@@ -33,22 +33,13 @@ def axes_tick(
     R, k = X.shape
     N = p.shape[2]
     nd = xd.shape[2]
-    nw = max(N, 1)
     xa = np.zeros(1)
     xh0 = np.zeros(1)
     xs = np.zeros(1)
     e = np.zeros(1)
     zeta = np.zeros(1)
-    reg = np.zeros(nw)
-    yv = np.zeros(nw)
-    dth = np.zeros(nw)
-    ylam = np.zeros(1)
-    dlam = np.zeros(1)
-    tmpd = np.zeros(nd)
-    x_new = np.zeros(1)
-    drive = np.zeros(1)
     out = (xh0, xs, e, zeta)
-    work = (reg, yv, dth, ylam, dlam, tmpd, x_new, drive)
+    work = adaptive_work(N, nd)
     for r in range(R):
         for a in range(k):
             xa[0] = X[r, a]

@@ -18,7 +18,13 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from adaptflight.controllers.augment._kernel import KIND_BASELINE, KIND_L1, KIND_MRAC, adaptive_tick
+from adaptflight.controllers.augment._kernel import (
+    KIND_BASELINE,
+    KIND_L1,
+    KIND_MRAC,
+    adaptive_tick,
+    adaptive_work,
+)
 from adaptflight.controllers.baseline._kernel import pid_step
 from adaptflight.plants.quadrotor._six_dof_kernel import rk4_steps
 
@@ -112,16 +118,8 @@ def _run(
     xh0 = np.zeros(1)
     e1 = np.zeros(1)
     z1 = np.zeros(1)
-    reg = np.zeros(nw)
-    yv = np.zeros(nw)
-    dth = np.zeros(nw)
-    ylam = np.zeros(1)
-    dlam = np.zeros(1)
-    tmpd = np.zeros(nd)
-    x_new = np.zeros(1)
-    drive = np.zeros(1)
     rvec = np.zeros(4)
-    work_a = (reg, yv, dth, ylam, dlam, tmpd, x_new, drive)
+    work_a = adaptive_work(N, nd)
     work = np.empty((6, nx))  # the RK4's scratch, once per run
     alive = True
     seg = 0

@@ -50,6 +50,12 @@ def _part_reason(part) -> str | None:
 
 def compiled_reason(axiswise) -> str | None:
     """None if :class:`CompiledAxisWise` covers ``axiswise``, else the reason it does not."""
+    got = _checked_plan(axiswise)
+    return got if isinstance(got, str) else None
+
+
+def _checked_plan(axiswise) -> dict | str:
+    """The kernel parameters of ``axiswise`` (:func:`_plan`), or the reason it is not covered."""
     from adaptflight.sim.fused import numba_available
 
     if not numba_available():
@@ -62,10 +68,9 @@ def compiled_reason(axiswise) -> str | None:
         if why:
             return why
     try:  # the parts' layouts (e.g. AugmentedMRAC with law_substeps > 1 has none yet)
-        _plan(axiswise.parts)
+        return _plan(axiswise.parts)
     except ParameterError as exc:
         return str(exc)
-    return None
 
 
 def _stack(rows):
@@ -154,11 +159,10 @@ class CompiledAxisWise:
 
         if not isinstance(self.source, AxisWise):
             raise ParameterError(describe("source", "an AxisWise", type(self.source).__name__))
-        why = compiled_reason(self.source)
-        if why:
-            raise ParameterError(describe("source", f"covered by the compiled step ({why})",
+        p = _checked_plan(self.source)
+        if isinstance(p, str):
+            raise ParameterError(describe("source", f"covered by the compiled step ({p})",
                                           type(self.source.parts[0]).__name__))  # fmt: skip
-        p = _plan(self.source.parts)
         object.__setattr__(self, "_p", p)
         # the parameters, made kernel arrays once (not every tick)
         consts = (p["aPhi"], p["aGam"], p["aB"], p["aL"], p["aPB"], p["aM"], p["ac"], p["sgn"],
@@ -233,9 +237,10 @@ def with_compiled_parts(ctrl):
     from adaptflight.controllers import AxisWise
 
     if isinstance(ctrl, AxisWise):
-        if compiled_reason(ctrl) is None:
+        try:
             return CompiledAxisWise(ctrl), 1
-        return ctrl, 0
+        except ParameterError:  # not covered: the numpy step keeps it
+            return ctrl, 0
     if not (dataclasses.is_dataclass(ctrl) and not isinstance(ctrl, type)):
         return ctrl, 0
     changes, count = {}, 0

@@ -67,7 +67,6 @@ def _linear_map(fn, n_in: int):
 def _parts(loop):
     """``(baseline, adaptive, augmented)`` of a covered loop, or the reason it is not."""
     from adaptflight.controllers import (
-        ActuatorModel,
         Augmented,
         AugmentedL1,
         AugmentedL1PiecewiseConstant,
@@ -107,11 +106,9 @@ def _parts(loop):
             "SingleAxis backstepping, alone or augmented"  # fmt: skip
     if ctrl.channels:
         return "the augmentation has channels"
-    if ctrl.deficiency_of is not None:
-        return "the augmentation reads an allocator's deficiency"
-    im = ctrl.input_model
-    if im is not None and not (isinstance(im, ActuatorModel) and im.width == 1):
-        return "the augmentation's input model is not a one-channel ActuatorModel"
+    why = _augmentation_reason(ctrl, width=1)
+    if why:
+        return why
     ad = ctrl.adaptive
     if isinstance(ad, AugmentedL1) and ad.sign != "corrected":
         return "AugmentedL1.sign is 'printed'"
@@ -123,6 +120,20 @@ def _parts(loop):
     elif not isinstance(ad, AugmentedL1 | AugmentedMRAC):
         return f"the adaptive part {type(ad).__name__} has no compiled step"
     return ctrl.baseline, ad, ctrl
+
+
+def _augmentation_reason(aug, width: int) -> str | None:
+    """Why the compiled loops cannot run ``aug``'s composition (an allocator's deficiency, an
+    input model other than a ``width``-channel ActuatorModel), or None."""
+    from adaptflight.controllers import ActuatorModel
+
+    if aug.deficiency_of is not None:
+        return "the augmentation reads an allocator's deficiency"
+    im = aug.input_model
+    if im is not None and not (isinstance(im, ActuatorModel) and im.width == width):
+        kind = {1: "one", 3: "three"}.get(width, str(width))
+        return f"the augmentation's input model is not a {kind}-channel ActuatorModel"
+    return None
 
 
 def fused_plan(loop, metrics=(), keep_state: bool = False):

@@ -37,9 +37,10 @@ __all__ = ["simulate_six_dof", "six_dof_plan"]
 
 def _controller_parts(ctrl):
     """``(position controller, Augmented or None)`` of a covered controller, or the reason."""
-    from adaptflight.controllers import ActuatorModel, Augmented, AxisWise
+    from adaptflight.controllers import Augmented, AxisWise
     from adaptflight.controllers.baseline import AttitudeCascade3, PositionController
-    from adaptflight.sim.compiled_parts import compiled_reason
+    from adaptflight.sim.compiled_parts import CompiledAxisWise
+    from adaptflight.sim.fused import _augmentation_reason
 
     aug = None
     if isinstance(ctrl, Augmented):
@@ -54,20 +55,18 @@ def _controller_parts(ctrl):
     if att.deficiency_index is not None:
         return "the attitude cascade reads an allocator's deficiency"
     if aug is None:
-        return ctrl, None
+        return ctrl, None, None
     if not isinstance(aug.adaptive, AxisWise) or len(aug.adaptive.parts) != 3:
         return "the augmentation is not an AxisWise of three parts"
     if tuple(aug.channels or ()) != (1, 2, 3):
         return "the augmentation is not on the three moments (channels (1, 2, 3))"
-    if aug.deficiency_of is not None:
-        return "the augmentation reads an allocator's deficiency"
-    im = aug.input_model
-    if im is not None and not (isinstance(im, ActuatorModel) and im.width == 3):
-        return "the augmentation's input model is not a three-channel ActuatorModel"
-    why = compiled_reason(aug.adaptive)
+    why = _augmentation_reason(aug, width=3)
     if why:
         return why
-    return ctrl, aug
+    try:
+        return ctrl, aug, CompiledAxisWise(aug.adaptive)
+    except ParameterError as exc:  # names why the parts are not covered
+        return str(exc)
 
 
 def six_dof_plan(loop, metrics=(), keep_state: bool = False):
@@ -101,8 +100,8 @@ def six_dof_plan(loop, metrics=(), keep_state: bool = False):
     got = _controller_parts(loop.controller)
     if isinstance(got, str):
         return got
-    pos, aug = got
-    plan = {"position": pos, "augmented": aug}
+    pos, aug, parts = got
+    plan = {"position": pos, "augmented": aug, "parts": parts}
     if aug is not None:
         S = _linear_map(aug.state_of, plant.n_outputs)
         if S is None or S.shape != (3, plant.n_outputs):
@@ -172,7 +171,6 @@ def simulate_six_dof(loop, config, n_runs: int = 1, run_ids=None, seed=None, pla
     from adaptflight.controllers.augment._kernel import KIND_BASELINE, KIND_L1, KIND_MRAC
     from adaptflight.controllers.augment.composition import engaged
     from adaptflight.sim import _six_dof_loop as kern
-    from adaptflight.sim.compiled_parts import CompiledAxisWise
     from adaptflight.sim.engine import _NOISE_BLOCK, _reference, check_memory
 
     plan = six_dof_plan(loop) if plan is None else plan
@@ -234,7 +232,7 @@ def simulate_six_dof(loop, config, n_runs: int = 1, run_ids=None, seed=None, pla
                    z3, *law, *law, z3, z3, b3, nil2, nil, nil, b3, nil, z3, nil2, nil2)  # fmt: skip
         p0, lam0 = np.zeros((3, 0)), np.zeros(3)
     else:
-        cp = CompiledAxisWise(aug.adaptive)
+        cp = plan["parts"]  # the CompiledAxisWise of the augmentation
         p = cp._p
         kind = p["kind"]
         S = plan["S"]

@@ -2,14 +2,16 @@
 
 One run, one adaptive block, explicit state arrays; the parameters come from the blocks'
 explicit layouts (:mod:`adaptflight.codegen.blocks`, the fields the C module is generated
-from). :func:`adaptive_tick` is the one compiled copy of the augmented L1 (Eq. (10.6)-(10.12)),
-MRAC (Eq. (9.17)-(9.20)) and L1 piecewise-constant (Eq. (13.65)-(13.72)) steps: the
-linear-plant loop (:mod:`adaptflight.sim._lti_kernel`) and the per-axis augmentation of the
-6-DOF loops (:mod:`adaptflight.sim.compiled_parts`) both call it.
+from). :func:`adaptive_tick` is the compiled augmented L1 (Eq. (10.6)-(10.12)), MRAC
+(Eq. (9.5)-(9.10), laws (9.45)/(9.46)) and L1 piecewise-constant (Eq. (13.65)-(13.72)) step of
+the 6-DOF loops (:mod:`adaptflight.sim._six_dof_loop`, :mod:`adaptflight.sim._parts_kernel`).
+The linear-plant loop (:mod:`adaptflight.sim._lti_kernel`) shares :func:`step_law` and
+:func:`predict` but writes the step out (its module docstring says why).
 """
 
 from __future__ import annotations
 
+import numpy as np
 from numba import njit
 
 KIND_BASELINE, KIND_L1, KIND_MRAC, KIND_PWC = 0, 1, 2, 3
@@ -50,6 +52,16 @@ def predict(aPhi, aGam, aB, aL, xa, x_from, dr, drive, out):
         for j in range(na):
             acc += aPhi[i, j] * x_from[j] + aGam[i, j] * drive[j]
         out[i] = acc
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def adaptive_work(N, nd):
+    """The scratch ``work`` of :func:`adaptive_tick` for a single-state block with ``N``
+    estimates and a filter of order ``nd``: ``(reg, yv, dth, ylam, dlam, tmpd, x_new,
+    drive)``."""
+    nw = max(N, 1)
+    return (np.zeros(nw), np.zeros(nw), np.zeros(nw), np.zeros(1), np.zeros(1), np.zeros(nd),
+            np.zeros(1), np.zeros(1))  # fmt: skip
 
 
 # Inlined into its callers (numba IR), so the arrays it reads cost no call and no reference
