@@ -3,16 +3,11 @@
 baseline, the augmented L1, MRAC or L1 PWC (with the software actuator model and a state
 selection), command delay and saturation, logging and the divergence rule of the engine.
 
-The parameters of the adaptive parts come from their explicit layouts
-(:mod:`adaptflight.codegen.blocks`, the fields the C module is generated from), so the numpy
-step, the C step and this kernel read one description of each controller. Runs are
-independent: the loop is run-outer, tick-inner.
-
-The adaptive step is written out here rather than calling
-:func:`adaptflight.controllers.augment._kernel.adaptive_tick` (the copy the 6-DOF loops use):
-through that function the 10,000-run campaign ran 3.7x slower (the per-tick reference counting
-of its ~50 array arguments, which numba cannot inline as a call of more than 30 arguments).
-Both copies are held to the numpy step at round-off on every registered case (tests).
+The adaptive part is the one compiled step of each scheme
+(:func:`adaptflight.controllers.augment._kernel.adaptive_tick`, inlined), on the parameter and
+state rows packed from the block's export layout (:mod:`adaptflight.sim.kernel_block`, the
+fields the C module is generated from), so the numpy step, the C step and this kernel read one
+description of each controller. Runs are independent: the loop is run-outer, tick-inner.
 """
 
 from __future__ import annotations
@@ -25,9 +20,9 @@ from adaptflight.controllers.augment._kernel import (  # noqa: F401 (the kinds: 
     KIND_L1,
     KIND_MRAC,
     KIND_PWC,
+    adaptive_tick,
+    work_size,
 )
-from adaptflight.controllers.augment._kernel import predict as _predict
-from adaptflight.controllers.augment._kernel import step_law as _step_law
 from adaptflight.controllers.baseline._kernel import backstepping_step
 from adaptflight.controllers.baseline._kernel import pid_step as _pid
 
@@ -51,10 +46,7 @@ def lti_loop(
     seg_tick, PhiT, GamT, dseg, dlog, x0, Cy, r_all, on, delays, sat, log_every, limit, ts,
     base_kind, bPhi, bGam, bC, bD, bCsel, pf_on, pfPhi, pfGam, pfC, pfD, pid, bs_axis, bs_p, bs_m,
     S, am_n, am_a, am_on,
-    kind, n_sub, h, aPhi, aGam, aB, aL, aPB, aM, ac, sgn,
-    lg, lc, ltm, llo, lhi, linner, leps, lproj,
-    mg, mc, mtm, mlo, mhi, minner, meps, mproj,
-    p0, lam0, K, a_c, mode_c, Dphi, Dgam, Dc, implicit, GB, c1, Ge, Gh,
+    kind, n_sub, h, N, nd, prm, gains, st_init,
     log, status, failed_at,
     order, gstart, m_row, m_src, m_mode, desired, k0, k1, m_t0, m_scale, m_ch, dist_out, obs_out,
 ):  # fmt: skip
@@ -69,11 +61,11 @@ def lti_loop(
     as ``SingleAxis`` embeds them; ``bs_p = [a_m1, a_m2, w_prefilter, u_sat]`` (<= 0: none),
     ``bs_m`` rows ``K_n, A_n, H_n``) or ``BASE_CASCADE``
     (prefilter, angle PD, rate PID; ``pid`` rows ``[kp, ki, kd, tf, sat, kaw]``).
-    Adaptive part (``kind``): sees ``x_a = S y`` and ``g_b`` (``u_b``, or the actuator model
-    ``am``: ``am_n``-tick delay and lag ``am_a``). Law gains ``lg``/``mg`` are ``(R or 1, N)``:
-    one row per run for a gain grid. ``implicit`` (L1): the law's error at the
-    step's end, with ``GB = Gam B`` and ``c1 = (P B) . GB``. ``KIND_PWC``: the augmented L1
-    piecewise-constant law (one input), ``zeta = Ge e + Gh h``, filter pole ``a_c``.
+    Adaptive part (``kind``, :func:`adaptive_tick`): sees ``x_a = S y`` and ``g_b`` (``u_b``,
+    or the actuator model ``am``: ``am_n``-tick delay and lag ``am_a``); ``N`` estimates, filter
+    order ``nd``, the parameter row ``prm`` ``(1, P)``, the gains ``(R or 1, N + 1)`` (one row
+    per run for a gain grid), the initial state row ``st_init`` ``(S,)``; ``n_sub`` law
+    sub-steps of ``h``.
 
     Online metrics (:class:`OnlineDisturbanceMetrics`, :class:`OnlineAbsMax` of ``e``): runs
     are simulated in ``order``, in independent groups ``order[gstart[g]:gstart[g + 1]]`` (run
@@ -90,8 +82,8 @@ def lti_loop(
     nb = bPhi.shape[0]
     npf = pfPhi.shape[0]
     q = GamT.shape[2] - 1
-    N = p0.size
-    nd = Dphi.shape[0]
+    n_st = st_init.size
+    o_p = na  # the estimates in the state row (state_layout)
     n_seg = seg_tick.size
     dmax = 0
     for i in range(delays.size):
@@ -103,43 +95,27 @@ def lti_loop(
             row_m = m_row[run]
             peak, t_peak, msum, mcount, obs = -1.0, np.nan, 0.0, 0, np.nan
             pi = run if PhiT.shape[1] > 1 else 0
-            lgr = lg[run] if lg.shape[0] > 1 else lg[0]  # per-run gains (a gain grid)
-            mgr = mg[run] if mg.shape[0] > 1 else mg[0]
             ri = run if r_all.shape[0] > 1 else 0
             dly = delays[run]
             x = x0[run].copy()
             xb = np.zeros(nb)
             xpf = np.zeros(npf)
             pst = np.zeros((2, 2))  # [outer, inner] x [I, f]
-            xh = np.zeros(na)
-            p = p0.copy()
-            lam = np.zeros(1)
-            lam[0] = lam0
-            ua_s = 0.0
-            xd = np.zeros(nd)
+            st = np.zeros((1, n_st))  # the adaptive block's state row (and its tick-start copy)
+            st[0, :] = st_init
+            st0 = np.zeros((1, n_st))
+            out = np.zeros((1, 4 * na))  # x_hat at the tick start, x_hat+, e, zeta
+            wk = np.zeros(work_size(na, N, nd))
+            gr = run if gains.shape[0] > 1 else 0  # per-run gains (a gain grid)
             started = False
             buf = np.zeros(dmax + 1)
             am_buf = np.zeros(am_n + 1)
             am_m = 0.0
             y = np.zeros(n_y)
             xa = np.zeros(na)
-            e = np.zeros(na)
-            xh0 = np.zeros(na)
-            xs = np.zeros(na)
-            reg = np.zeros(max(N, 1))
-            yv = np.zeros(max(N, 1))
-            dth = np.zeros(max(N, 1))
-            ylam = np.zeros(1)
-            dlam = np.zeros(1)
-            p_log = np.zeros(max(N, 1))
-            xd0 = np.zeros(nd)
-            tmpd = np.zeros(nd)
             tmpb = np.zeros(nb)
             tmpf = np.zeros(npf)
-            x_new = np.zeros(max(n, na))
-            drive = np.zeros(na)
-            lam_log = lam0
-            ua_s0 = 0.0
+            x_new = np.zeros(n)
             pst0 = np.zeros((2, 2))
             bst = np.zeros(7)  # backstepping: alpha_r, omega_r of the last tick, started
             bst0 = np.zeros(7)
@@ -150,9 +126,6 @@ def lti_loop(
             wr3 = np.zeros(3)
             u3 = np.zeros(3)
             am_m0 = 0.0
-            hp = np.zeros(na)
-            hp0 = np.zeros(na)
-            zeta = np.zeros(na)
             alive = True
             seg = 0
             for k in range(n_ticks):
@@ -199,7 +172,6 @@ def lti_loop(
                     ub = _pid(w_ref - y[1], pst[1], pid[1, 0], pid[1, 1], pid[1, 2], pid[1, 3],
                               ts, pid[1, 4], pid[1, 5])  # fmt: skip
                 ua = 0.0
-                lam_log = lam[0]
                 # -- the adaptive part, from the state at the tick start
                 if kind != KIND_BASELINE:
                     for i in range(na):
@@ -217,103 +189,10 @@ def lti_loop(
                             am_buf[k % (am_n + 1)] = ub
                             ud = am_buf[(k - am_n) % (am_n + 1)]
                         am_m = am_a * am_m + (1.0 - am_a) * ud
-                    for i in range(na):
-                        xh0[i] = xh[i] if started else xa[i]
-                        xs[i] = xh0[i]
-                    for i in range(N):
-                        p_log[i] = p[i]
-                    ua_s0 = ua_s
-                    for i in range(nd):
-                        xd0[i] = xd[i]
-                    ua = ua_s
-                    if kind == KIND_PWC:  # Eq. (13.65)-(13.72), zeta held over the tick
-                        for i in range(na):
-                            e[i] = xh0[i] - xa[i]
-                            hp0[i] = hp[i]
-                            hp[i] = hp[i] - e[i]
-                        for i in range(na):
-                            acc = 0.0
-                            for j in range(na):
-                                acc += Ge[i, j] * e[j] + Gh[i, j] * hp[j]
-                            zeta[i] = acc
-                        _predict(aPhi, aGam, aB, aL, xa, xh0, gb + ua_s + zeta[0], drive, xs)
-                        ua_s = a_c * ua_s - (1.0 - a_c) * zeta[0]
-                    for s in range(n_sub if kind != KIND_PWC else 0):
-                        ePB = 0.0
-                        for i in range(na):
-                            e_i = xs[i] - xa[i]
-                            if s == 0:
-                                e[i] = e_i
-                            ePB += e_i * aPB[i]
-                        if kind == KIND_L1:
-                            reg[0] = ua_s
-                            reg[1] = gb
-                            for i in range(na):
-                                reg[2 + i] = xa[i]
-                            reg[N - 1] = 1.0
-                            eta = 0.0
-                            for i in range(N):
-                                eta += p[i] * reg[i]
-                            p_old0 = p[0]
-                            if implicit:  # x_hat+ at the old estimates, then s at the step's end
-                                _predict(aPhi, aGam, aB, aL, xa, xs, gb + eta, drive, x_new)
-                                qg = 0.0
-                                for i in range(N):
-                                    qg += lgr[i] * reg[i] * reg[i]
-                                s0 = 0.0
-                                for i in range(na):
-                                    s0 += (x_new[i] - xa[i]) * aPB[i]
-                                ePB = s0 / (1.0 + h * qg * c1)
-                            for i in range(N):
-                                yv[i] = -reg[i] * ePB
-                            _step_law(p, yv, h, lgr, lc, ltm, llo, lhi, linner, leps[0], lproj, dth)
-                            if implicit:
-                                eta_new = 0.0
-                                for i in range(N):
-                                    eta_new += p[i] * reg[i]
-                                for i in range(na):
-                                    x_new[i] = x_new[i] + (eta_new - eta) * GB[i]
-                            if mode_c:
-                                v = -(eta - p_old0 * ua_s) / p_old0
-                                ua_s = a_c * ua_s + (1.0 - a_c) * v
-                            else:
-                                for i in range(nd):
-                                    acc = 0.0
-                                    for j in range(nd):
-                                        acc += Dphi[i, j] * xd[j]
-                                    tmpd[i] = acc - K * eta * Dgam[i]
-                                acc = 0.0
-                                for i in range(nd):
-                                    xd[i] = tmpd[i]
-                                    acc += Dc[i] * xd[i]
-                                ua_s = acc
-                            dr = gb + eta
-                        else:  # MRAC: psi = M x + c, u_a = -lambda g_b - theta^T psi
-                            ePB = ePB * sgn
-                            for i in range(N):
-                                acc = ac[i]
-                                for j in range(na):
-                                    acc += aM[i, j] * xa[j]
-                                reg[i] = acc
-                            if s == 0:
-                                acc = -lam[0] * gb
-                                for i in range(N):
-                                    acc -= p[i] * reg[i]
-                                ua = acc
-                            for i in range(N):
-                                yv[i] = -reg[i] * ePB
-                            ylam[0] = -gb * ePB
-                            _step_law(p, yv, h, lgr, lc, ltm, llo, lhi, linner, leps[0], lproj, dth)
-                            _step_law(lam, ylam, h, mgr, mc, mtm, mlo, mhi, minner, meps[0], mproj,
-                                      dlam)  # fmt: skip
-                            dr = gb
-                        if implicit and kind == KIND_L1:
-                            for i in range(na):
-                                xs[i] = x_new[i]
-                            continue
-                        _predict(aPhi, aGam, aB, aL, xa, xs, dr, drive, x_new)
-                        for i in range(na):
-                            xs[i] = x_new[i]
+                    for i in range(n_st):
+                        st0[0, i] = st[0, i]
+                    ua = adaptive_tick(kind, n_sub, h, na, N, nd, xa, 0, gb, started, st, 0, prm,
+                                       0, gains, gr, out, wk)  # fmt: skip
                 u = ub + on[k] * ua
                 if sat > 0.0:
                     u = min(max(u, -sat), sat)
@@ -340,7 +219,7 @@ def lti_loop(
                             mcount += 1
                     if kind != KIND_BASELINE:
                         for i in range(na):
-                            ae = abs(e[i])
+                            ae = abs(out[0, 2 * na + i])
                             if not ae <= obs:  # fmax: NaN never wins, the first value does
                                 if obs != obs or ae > obs:
                                     obs = ae
@@ -369,18 +248,18 @@ def lti_loop(
                         c += 2
                     if kind != KIND_BASELINE:
                         for i in range(na):
-                            log[run, row, c + i] = xh0[i]
-                            log[run, row, c + na + i] = e[i]
+                            log[run, row, c + i] = out[0, i]
+                            log[run, row, c + na + i] = out[0, 2 * na + i]
                         c += 2 * na
                         for i in range(N):
-                            log[run, row, c + i] = p_log[i]
+                            log[run, row, c + i] = st0[0, o_p + i]
                         c += N
                         if kind == KIND_PWC:
                             for i in range(na):
-                                log[run, row, c + i] = zeta[i]
+                                log[run, row, c + i] = out[0, 3 * na + i]
                             c += na
                         if kind == KIND_MRAC:  # theta..., lambda
-                            log[run, row, c] = lam_log
+                            log[run, row, c] = st0[0, o_p + N]
                             c += 1
                         log[run, row, c] = ub
                         log[run, row, c + 1] = ua
@@ -409,7 +288,7 @@ def lti_loop(
                             _zoh_advance(pfPhi, pfGam, xpf, r0, tmpf)
                         if kind != KIND_BASELINE:
                             for i in range(na):
-                                xh[i] = xs[i]
+                                st[0, i] = out[0, na + i]  # commit x_hat+
                             started = True
                     else:  # frozen from here on (the engine's _mask keeps the tick-start state)
                         status[run] = 2 if not finite else 1
@@ -425,16 +304,9 @@ def lti_loop(
                         for i in range(7):
                             bst[i] = bst0[i]
                     if kind != KIND_BASELINE:
-                        for i in range(N):
-                            p[i] = p_log[i]
-                        lam[0] = lam_log
-                        ua_s = ua_s0
+                        for i in range(n_st):
+                            st[0, i] = st0[0, i]
                         am_m = am_m0
-                        if kind == KIND_PWC:
-                            for i in range(na):
-                                hp[i] = hp0[i]
-                        for i in range(nd):
-                            xd[i] = xd0[i]
             if row_m >= 0:
                 dist_out[row_m, 0] = t_peak - m_t0
                 dist_out[row_m, 1] = peak

@@ -8,84 +8,28 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from adaptflight.controllers.augment._kernel import adaptive_tick, adaptive_work
+from adaptflight.controllers.augment._kernel import adaptive_tick, work_size
 
 __all__ = []
 
 
 @njit(cache=True, error_model="numpy")
-def axes_tick(
-    kind, n_sub, h, X, GBIN, xh_old, xh, started, p, lam, uas, xd, hp,
-    aPhi, aGam, aB, aL, aPB, aM, ac, sgn,
-    lg, lc, ltm, llo, lhi, linner, leps, lproj,
-    mg, mc, mtm, mlo, mhi, minner, meps, mproj,
-    K, a_c, mode_c, Dphi, Dgam, Dc, implicit, GB, c1, Ge, Gh,
-    ua_out, xh0_out, e_out, zeta_out,
-):  # fmt: skip
+def axes_tick(kind, n_sub, h, N, nd, X, GBIN, started, st, prm, gains, ua_out, out):
     """One tick of ``k`` single-state blocks of one ``kind`` for ``R`` runs.
 
-    ``X``, ``GBIN`` ``(R, k)``: each axis's state and baseline command. State ``(R, k, .)``,
-    updated in place: ``xh`` (written from ``xh_old``), ``started`` ``(R,)``, ``p``, ``lam``,
-    ``uas``, ``xd``, ``hp``. Parameters: one row per axis (``aPhi`` ``(k, 1, 1)``, law arrays
-    ``(k, N)``, scalars ``(k,)``). Out ``(R, k)``: ``u_a``, the tick-start prediction, the
-    prediction error, ``zeta`` (PWC).
+    ``X``, ``GBIN`` ``(R, k)``: each axis's state and baseline command. ``st`` ``(R k, S)``
+    the state rows (run-major), updated in place with the prediction committed, ``started``
+    ``(R,)``. Parameters: one row per axis (``prm`` ``(k, P)``, ``gains`` ``(k, N + 1)``,
+    ``n_sub``, ``h`` ``(k,)``). Out: ``ua_out`` ``(R, k)``, ``out`` ``(R k, 4)`` (the tick-start
+    prediction, the advanced one, the error, zeta).
     """
     R, k = X.shape
-    N = p.shape[2]
-    nd = xd.shape[2]
-    xa = np.zeros(1)
-    xh0 = np.zeros(1)
-    xs = np.zeros(1)
-    e = np.zeros(1)
-    zeta = np.zeros(1)
-    out = (xh0, xs, e, zeta)
-    work = adaptive_work(N, nd)
+    wk = np.zeros(work_size(1, N, nd))
     for r in range(R):
         for a in range(k):
-            xa[0] = X[r, a]
-            zeta[0] = 0.0
-            state = (p[r, a], lam[r, a], uas[r, a], xd[r, a], hp[r, a])
-            prm = (
-                aPhi[a],
-                aGam[a],
-                aB[a],
-                aL[a],
-                aPB[a],
-                aM[a],
-                ac[a],
-                sgn[a],
-                K[a],
-                a_c[a],
-                mode_c[a],
-                Dphi[a],
-                Dgam[a],
-                Dc[a],
-                implicit[a],
-                GB[a],
-                c1[a],
-                Ge[a],
-                Gh[a],
-            )
-            lprm = (lg[a], lc[a], ltm[a], llo[a], lhi[a], linner[a], leps[a], lproj[a])
-            mprm = (mg[a], mc[a], mtm[a], mlo[a], mhi[a], minner[a], meps[a], mproj[a])
-            ua = adaptive_tick(
-                kind,
-                n_sub[a],
-                h[a],
-                xa,
-                GBIN[r, a],
-                xh_old[r, a],
-                started[r],
-                state,
-                prm,
-                lprm,
-                mprm,
-                out,
-                work,
-            )
-            xh[r, a, 0] = xs[0]
-            ua_out[r, a] = ua
-            xh0_out[r, a] = xh0[0]
-            e_out[r, a] = e[0]
-            zeta_out[r, a] = zeta[0]
+            row = r * k + a
+            ua_out[r, a] = adaptive_tick(kind, n_sub[a], h[a], 1, N, nd, X[r], a, GBIN[r, a],
+                                         started[r], st, row, prm, a, gains, a, out,
+                                         wk)  # fmt: skip
+            st[row, 0] = out[row, 1]  # commit x_hat+ (the engine freezes failed runs itself)
         started[r] = True

@@ -23,7 +23,7 @@ from adaptflight.controllers.augment._kernel import (
     KIND_L1,
     KIND_MRAC,
     adaptive_tick,
-    adaptive_work,
+    work_size,
 )
 from adaptflight.controllers.baseline._kernel import pid_step
 from adaptflight.plants.quadrotor._six_dof_kernel import rk4_steps
@@ -52,12 +52,8 @@ def _run(
     stuck, dseg, om_lim, h_rk, substeps, X, XN, OM, WIND,
     r_all, noise, noisy, delays, dmax, sat, log_every, limit, ts,
     kpos, vel_pid, mass_n, g_n, tilt_max, outer_pid, inner_pid, ang_idx, rate_idx,
-    kind, S, am_n, am_a, am_on, on, n_sub, hh,
-    aPhi, aGam, aB, aL, aPB, aM, ac, sgn,
-    lg, lc, ltm, llo, lhi, linner, leps, lproj,
-    mg, mc, mtm, mlo, mhi, minner, meps, mproj,
-    K, a_c, mode_c, Dphi, Dgam, Dc, implicit, GB, c1, Ge, Gh,
-    p0, lam0, col, log, status, failed_at,
+    kind, S, am_n, am_a, am_on, on, n_sub, hh, N, nd, prm, gains, st_init,
+    col, log, status, failed_at,
 ):  # fmt: skip
     """Simulate run ``run`` over every tick (see :func:`six_dof_loop` for the arguments)."""
     n_ticks = r_all.shape[1]
@@ -65,9 +61,8 @@ def _run(
     m = spin.size
     n_seg = seg_tick.size
     ri = run if r_all.shape[0] > 1 else 0
-    k_ax = p0.shape[0]
-    N = p0.shape[1]
-    nd = Dphi.shape[1]
+    k_ax = st_init.shape[0]
+    n_st = st_init.shape[1]
     nw = max(N, 1)
     adaptive = kind != KIND_BASELINE
     dly = delays[run]
@@ -78,20 +73,10 @@ def _run(
     pv0 = np.zeros((3, 2))
     po0 = np.zeros((3, 2))
     pi0 = np.zeros((3, 2))
-    xh = np.zeros((k_ax, 1))
-    xs = np.zeros((k_ax, 1))
-    p = p0.copy()
-    p_log = p0.copy()
-    lam = np.zeros((k_ax, 1))
-    lam_log = np.zeros((k_ax, 1))
-    for a in range(k_ax):
-        lam[a, 0] = lam0[a]
-    uas = np.zeros((k_ax, 1))
-    uas0 = np.zeros((k_ax, 1))
-    xd = np.zeros((k_ax, nd))
-    xd0 = np.zeros((k_ax, nd))
-    hp = np.zeros((k_ax, 1))
-    hp0 = np.zeros((k_ax, 1))
+    ast = st_init.copy()  # each axis's state row (state_layout) and its tick-start copy
+    ast0 = st_init.copy()
+    out = np.zeros((k_ax, 4))  # x_hat at the tick start, x_hat+, e, zeta
+    wk = np.zeros(work_size(1, N, nd))
     am_m = np.zeros(k_ax)
     am_m0 = np.zeros(k_ax)
     am_buf = np.zeros((am_n + 1, k_ax))
@@ -110,16 +95,8 @@ def _run(
     gb = np.zeros(k_ax)
     xa_all = np.zeros(k_ax)
     ua = np.zeros(k_ax)
-    xh0_all = np.zeros(k_ax)
-    e_all = np.zeros(k_ax)
-    zeta_all = np.zeros(k_ax)
     est = np.zeros(max(k_ax * nw, 1))
-    xa = np.zeros(1)
-    xh0 = np.zeros(1)
-    e1 = np.zeros(1)
-    z1 = np.zeros(1)
     rvec = np.zeros(4)
-    work_a = adaptive_work(N, nd)
     work = np.empty((6, nx))  # the RK4's scratch, once per run
     alive = True
     seg = 0
@@ -187,27 +164,10 @@ def _run(
                     am_m[a] = am_a * am_m[a] + (1.0 - am_a) * ud
                     gb[a] = g_a
             for a in range(k_ax):
-                for i in range(N):
-                    p_log[a, i] = p[a, i]
-                lam_log[a, 0] = lam[a, 0]
-                uas0[a, 0] = uas[a, 0]
-                hp0[a, 0] = hp[a, 0]
-                for i in range(nd):
-                    xd0[a, i] = xd[a, i]
-                xa[0] = xa_all[a]
-                z1[0] = 0.0
-                state = (p[a], lam[a], uas[a], xd[a], hp[a])
-                prm = (aPhi[a], aGam[a], aB[a], aL[a], aPB[a], aM[a], ac[a], sgn[a], K[a],
-                       a_c[a], mode_c[a], Dphi[a], Dgam[a], Dc[a], implicit[a], GB[a], c1[a],
-                       Ge[a], Gh[a])  # fmt: skip
-                lprm = (lg[a], lc[a], ltm[a], llo[a], lhi[a], linner[a], leps[a], lproj[a])
-                mprm = (mg[a], mc[a], mtm[a], mlo[a], mhi[a], minner[a], meps[a], mproj[a])
-                out = (xh0, xs[a], e1, z1)
-                ua[a] = adaptive_tick(kind, n_sub[a], hh[a], xa, gb[a], xh[a], started, state,
-                                      prm, lprm, mprm, out, work_a)  # fmt: skip
-                xh0_all[a] = xh0[0]
-                e_all[a] = e1[0]
-                zeta_all[a] = z1[0]
+                for i in range(n_st):
+                    ast0[a, i] = ast[a, i]
+                ua[a] = adaptive_tick(kind, n_sub[a], hh[a], 1, N, nd, xa_all, a, gb[a], started,
+                                      ast, a, prm, a, gains, a, out, wk)  # fmt: skip
                 u[1 + a] = ub[1 + a] + on[k] * ua[a]
         if sat > 0.0:
             for i in range(4):
@@ -233,23 +193,27 @@ def _run(
             _put(log, run, row, col, SIG_WREF, wref, 3)
             _put(log, run, row, col, SIG_ATT, att, 3)
             if adaptive:
-                _put(log, run, row, col, SIG_XHAT, xh0_all, k_ax)
-                _put(log, run, row, col, SIG_E, e_all, k_ax)
+                for j, sig in ((0, SIG_XHAT), (2, SIG_E)):
+                    for a in range(k_ax):
+                        est[a] = out[a, j]
+                    _put(log, run, row, col, sig, est, k_ax)
                 if kind == KIND_L1:  # omega, lambda, theta, sigma (one state per axis)
                     for j in range(4):
                         for a in range(k_ax):
-                            est[a] = p_log[a, j]
+                            est[a] = ast0[a, 1 + j]
                         _put(log, run, row, col, SIG_EST1 + j, est, k_ax)
                 elif kind == KIND_MRAC:  # theta (axis-major), lambda
                     for a in range(k_ax):
                         for i in range(N):
-                            est[a * N + i] = p_log[a, i]
+                            est[a * N + i] = ast0[a, 1 + i]
                     _put(log, run, row, col, SIG_EST1, est, k_ax * N)
                     for a in range(k_ax):
-                        est[a] = lam_log[a, 0]
+                        est[a] = ast0[a, 1 + N]
                     _put(log, run, row, col, SIG_EST2, est, k_ax)
                 else:  # PWC: zeta
-                    _put(log, run, row, col, SIG_EST1, zeta_all, k_ax)
+                    for a in range(k_ax):
+                        est[a] = out[a, 3]
+                    _put(log, run, row, col, SIG_EST1, est, k_ax)
                 _put(log, run, row, col, SIG_UB, ub, 4)
                 _put(log, run, row, col, SIG_UA, ua, k_ax)
         ok = alive
@@ -282,7 +246,7 @@ def _run(
                     X[run, i] = XN[run, i]
                 if adaptive:
                     for a in range(k_ax):
-                        xh[a, 0] = xs[a, 0]
+                        ast[a, 0] = out[a, 1]  # commit x_hat+
                     started = True
             else:  # frozen from here on (the engine's _mask keeps the tick-start state)
                 status[run] = 2 if not finite else 1
@@ -296,14 +260,9 @@ def _run(
                 pi[i, 0], pi[i, 1] = pi0[i, 0], pi0[i, 1]
             if adaptive:
                 for a in range(k_ax):
-                    for i in range(N):
-                        p[a, i] = p_log[a, i]
-                    lam[a, 0] = lam_log[a, 0]
-                    uas[a, 0] = uas0[a, 0]
-                    hp[a, 0] = hp0[a, 0]
+                    for i in range(n_st):
+                        ast[a, i] = ast0[a, i]
                     am_m[a] = am_m0[a]
-                    for i in range(nd):
-                        xd[a, i] = xd0[a, i]
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
@@ -312,12 +271,8 @@ def six_dof_loop(
     stuck, dseg, om_lim, h_rk, substeps, X, XN, OM, WIND,
     r_all, noise, noisy, delays, dmax, sat, log_every, limit, ts,
     kpos, vel_pid, mass_n, g_n, tilt_max, outer_pid, inner_pid, ang_idx, rate_idx,
-    kind, S, am_n, am_a, am_on, on, n_sub, hh,
-    aPhi, aGam, aB, aL, aPB, aM, ac, sgn,
-    lg, lc, ltm, llo, lhi, linner, leps, lproj,
-    mg, mc, mtm, mlo, mhi, minner, meps, mproj,
-    K, a_c, mode_c, Dphi, Dgam, Dc, implicit, GB, c1, Ge, Gh,
-    p0, lam0, col, log, status, failed_at,
+    kind, S, am_n, am_a, am_on, on, n_sub, hh, N, nd, prm, gains, st_init,
+    col, log, status, failed_at,
 ):  # fmt: skip
     """Simulate every run, in parallel (``run`` passed as int64: the parfor index is unsigned,
     and an unsigned index mixed with 0 types as a float).
@@ -331,8 +286,9 @@ def six_dof_loop(
     Controller: the position loops (``kpos``, velocity PID rows ``[kp, ki, kd, tf, sat,
     kaw]``, nominal mass and gravity, ``tilt_max``), the attitude cascade (``outer_pid``,
     ``inner_pid``, the angle and rate indices of ``y``); the augmentation ``kind`` of the
-    moments on ``x_a = S y_meas`` with one row of parameters per axis (as
-    :func:`adaptflight.sim._parts_kernel.axes_tick`), engaged by ``on[k]``.
+    moments on ``x_a = S y_meas``, engaged by ``on[k]``: one single-state block per axis
+    (``N`` estimates, filter order ``nd``), its parameter row ``prm[a]``, gains ``gains[a]``,
+    initial state row ``st_init[a]``, ``n_sub[a]`` law sub-steps of ``hh[a]``.
     ``log`` ``(R, n_log, W)``: signal ``i`` at columns ``col[i]:`` (-1: not logged);
     ``status`` 0 ok, 1 diverged, 2 non-finite (``failed_at`` the time, s).
     """
@@ -342,10 +298,6 @@ def six_dof_loop(
             aero, pay, chi_inv, stuck, dseg, om_lim, h_rk, substeps, X, XN, OM, WIND,
             r_all, noise, noisy, delays, dmax, sat, log_every, limit, ts,
             kpos, vel_pid, mass_n, g_n, tilt_max, outer_pid, inner_pid, ang_idx, rate_idx,
-            kind, S, am_n, am_a, am_on, on, n_sub, hh,
-            aPhi, aGam, aB, aL, aPB, aM, ac, sgn,
-            lg, lc, ltm, llo, lhi, linner, leps, lproj,
-            mg, mc, mtm, mlo, mhi, minner, meps, mproj,
-            K, a_c, mode_c, Dphi, Dgam, Dc, implicit, GB, c1, Ge, Gh,
-            p0, lam0, col, log, status, failed_at,
+            kind, S, am_n, am_a, am_on, on, n_sub, hh, N, nd, prm, gains, st_init,
+            col, log, status, failed_at,
         )  # fmt: skip

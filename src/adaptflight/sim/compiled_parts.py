@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from adaptflight._kernel_args import kernel_args, kernel_array
+from adaptflight._kernel_args import kernel_array
 from adaptflight.errors import DimensionError, ParameterError, describe
 
 __all__ = ["CompiledAxisWise", "compiled_reason", "with_compiled_parts"]
@@ -73,70 +73,16 @@ def _checked_plan(axiswise) -> dict | str:
         return str(exc)
 
 
-def _stack(rows):
-    return np.ascontiguousarray(np.stack([np.asarray(r) for r in rows]))
-
-
 def _plan(parts) -> dict:
-    """Kernel parameters of the parts, stacked with the axis first (from their layouts)."""
-    from adaptflight.controllers import AugmentedL1, AugmentedL1PiecewiseConstant
-    from adaptflight.sim import _lti_kernel as kern
-    from adaptflight.sim.fused import _law_args, _law_fields
+    """The parts packed for the compiled step, one row per axis
+    (:func:`~adaptflight.sim.kernel_block.stack_blocks`)."""
+    from adaptflight.sim.kernel_block import kernel_block, stack_blocks
 
-    nil2, nil = np.zeros((1, 1)), np.zeros(1)
-    law_nil = (np.zeros(1), nil, nil, nil, nil, nil, np.ones(1), False)
-    rows = []
-    for part in parts:
-        f = _law_fields(part)
-        na = np.atleast_2d(f["Phi"]).shape[0]
-        if na != 1:
-            raise ParameterError(describe("AxisWise part", "a single-state block", na))
-        r = dict(
-            aPhi=np.atleast_2d(f["Phi"]), aGam=np.atleast_2d(f["Gam"]), aB=np.ravel(f["B"]),
-            aL=np.atleast_2d(f["L"]), aPB=np.zeros(1), aM=nil2, ac=nil, sgn=1.0,
-            l=law_nil, m=law_nil, K=0.0, a_c=0.0, mode_c=False, Dphi=nil2, Dgam=nil, Dc=nil,
-            implicit=False, GB=nil, c1=0.0, Ge=nil2, Gh=nil2, n_sub=1, h=part.ts,
-        )  # fmt: skip
-        if isinstance(part, AugmentedL1PiecewiseConstant):
-            r.update(kind=kern.KIND_PWC, p0=np.zeros(0), lam0=0.0, a_c=float(f["a"][0]),
-                     Ge=np.atleast_2d(f["Ge"]), Gh=np.atleast_2d(f["Gh"]))  # fmt: skip
-            r["l"] = (np.zeros(0),) * 6 + (np.ones(1), False)
-        elif isinstance(part, AugmentedL1):
-            GB = np.atleast_2d(f["Gam"]) @ np.ravel(f["B"])
-            r.update(
-                kind=kern.KIND_L1, p0=part._m["p0"].astype(float), lam0=0.0,
-                aPB=np.ravel(f["PB"]), l=_law_args(f, "pl_", 4), K=float(part.K),
-                a_c=float(f["a"][0]), mode_c=part.mode == "C", Dphi=np.atleast_2d(f["Dphi"]),
-                Dgam=np.ravel(f["Dgam"]), Dc=np.ravel(f["Dc"]),
-                implicit=part.law_integrator == "implicit", GB=GB,
-                c1=float(np.ravel(f["PB"]) @ GB), n_sub=part.law_substeps, h=part.law_ts,
-            )  # fmt: skip
-        else:
-            M = np.atleast_2d(f["M"])
-            r.update(
-                kind=kern.KIND_MRAC, p0=part._m["th0"][:, 0].astype(float),
-                lam0=float(part.lambda0), aPB=np.ravel(f["PB"]), aM=M, ac=np.ravel(f["c"]),
-                sgn=float(f["sgn"][0]), l=_law_args(f, "tl_", M.shape[0]),
-                m=_law_args(f, "ll_", 1), n_sub=part.law_substeps, h=part.law_ts,
-            )  # fmt: skip
-        rows.append(r)
-    shapes = {(r["p0"].size, r["Dphi"].shape[0], r["aM"].shape) for r in rows}
-    if len(shapes) != 1:
-        raise ParameterError(
-            describe("AxisWise parts", "of one layout (estimates, filter order)", shapes)
-        )
-    out = {"kind": rows[0]["kind"], "N": rows[0]["p0"].size, "nd": rows[0]["Dphi"].shape[0]}
-    for key in ("aPhi", "aGam", "aB", "aL", "aPB", "aM", "ac", "Dphi", "Dgam", "Dc", "GB",
-                "Ge", "Gh", "p0"):  # fmt: skip
-        out[key] = _stack([r[key] for r in rows])
-    for key, dt in (("sgn", float), ("K", float), ("a_c", float), ("c1", float),
-                    ("h", float), ("lam0", float), ("n_sub", np.int64), ("mode_c", np.bool_),
-                    ("implicit", np.bool_)):  # fmt: skip
-        out[key] = np.array([r[key] for r in rows], dtype=dt)
-    for key in ("l", "m"):
-        cols = list(zip(*[r[key] for r in rows], strict=True))
-        out[key] = tuple(_stack(c) for c in cols[:7]) + (np.array(cols[7], dtype=np.bool_),)
-    return out
+    blocks = [kernel_block(part) for part in parts]
+    for b in blocks:
+        if b.na != 1:
+            raise ParameterError(describe("AxisWise part", "a single-state block", b.na))
+    return stack_blocks(blocks)
 
 
 @dataclass(frozen=True)
@@ -164,28 +110,19 @@ class CompiledAxisWise:
             raise ParameterError(describe("source", f"covered by the compiled step ({p})",
                                           type(self.source.parts[0]).__name__))  # fmt: skip
         object.__setattr__(self, "_p", p)
-        # the parameters, made kernel arrays once (not every tick)
-        consts = (p["aPhi"], p["aGam"], p["aB"], p["aL"], p["aPB"], p["aM"], p["ac"], p["sgn"],
-                  *p["l"], *p["m"], p["K"], p["a_c"], p["mode_c"], p["Dphi"], p["Dgam"], p["Dc"],
-                  p["implicit"], p["GB"], p["c1"], p["Ge"], p["Gh"])  # fmt: skip
-        object.__setattr__(self, "_consts", kernel_args(consts))
 
     @property
     def parts(self) -> tuple:
         return self.source.parts
 
     def init(self, n_runs: int) -> dict:
-        p = self._p
-        k = len(self.parts)
-        lam = np.broadcast_to(p["lam0"][None, :, None], (n_runs, k, 1))
+        """``{"st": (n_runs, k, S), "started": (n_runs,)}``: each axis's state row
+        (:func:`~adaptflight.controllers.augment._kernel.state_layout`: the prediction, the
+        estimates, lambda, the filter, the PWC integral)."""
+        st0 = self._p["st0"]
         return {
-            "x_hat": np.zeros((n_runs, k, 1)),
+            "st": np.ascontiguousarray(np.broadcast_to(st0[None], (n_runs, *st0.shape))),
             "started": np.zeros(n_runs, dtype=np.bool_),
-            "p": np.ascontiguousarray(np.broadcast_to(p["p0"][None], (n_runs, k, p["N"]))),
-            "lambda": np.ascontiguousarray(lam),
-            "u_a": np.zeros((n_runs, k, 1)),
-            "x_D": np.zeros((n_runs, k, p["nd"])),
-            "h": np.zeros((n_runs, k, 1)),
         }
 
     def step(self, state: dict, u_b: np.ndarray, x: np.ndarray):
@@ -200,30 +137,26 @@ class CompiledAxisWise:
                 describe("u_b, x", f"with {k} columns (one per part)", (u_b.shape, x.shape))
             )
         p = self._p
-        n_runs = x.shape[0]
+        n_runs, N = x.shape[0], p["N"]
         # fresh copies are the new state (the engine keeps the old one to freeze failed runs)
         new = {name: kernel_array(v).copy() for name, v in state.items()}
-        p_start = state["p"]
-        lam_start = state["lambda"]
+        est = state["st"][:, :, 1 : 2 + N]  # the estimates and lambda at the tick start
         ua = np.empty((n_runs, k))
-        xh0 = np.empty((n_runs, k))
-        e = np.empty((n_runs, k))
-        zeta = np.zeros((n_runs, k))
+        out = np.zeros((n_runs * k, 4))
         axes_tick(
-            p["kind"], p["n_sub"], p["h"], kernel_array(x, np.float64),
-            kernel_array(u_b, np.float64), kernel_array(state["x_hat"]), new["x_hat"],
-            new["started"], new["p"], new["lambda"], new["u_a"], new["x_D"], new["h"],
-            *self._consts, ua, xh0, e, zeta,
+            p["kind"], p["n_sub"], p["h"], N, p["nd"], kernel_array(x, np.float64),
+            kernel_array(u_b, np.float64), new["started"], new["st"].reshape(n_runs * k, -1),
+            p["prm"], p["gains"], ua, out,
         )  # fmt: skip
+        out = out.reshape(n_runs, k, 4)
+        extras = {"x_hat": out[:, :, 0], "e": out[:, :, 2]}
         if p["kind"] == KIND_L1:
-            extras = {"x_hat": xh0, "e": e, "omega": p_start[:, :, 0],
-                      "lambda": p_start[:, :, 1], "theta": p_start[:, :, 2],
-                      "sigma": p_start[:, :, 3]}  # fmt: skip
+            extras.update(omega=est[:, :, 0], **{"lambda": est[:, :, 1]}, theta=est[:, :, 2],
+                          sigma=est[:, :, 3])  # fmt: skip
         elif p["kind"] == KIND_MRAC:
-            extras = {"x_hat": xh0, "e": e, "theta": p_start.reshape(n_runs, -1),
-                      "lambda": lam_start[:, :, 0]}  # fmt: skip
+            extras.update(theta=est[:, :, :N].reshape(n_runs, -1), **{"lambda": est[:, :, N]})
         else:
-            extras = {"x_hat": xh0, "e": e, "zeta": zeta}
+            extras["zeta"] = out[:, :, 3]
         return new, ua, extras
 
 

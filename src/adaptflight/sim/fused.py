@@ -29,7 +29,6 @@ its tick counter running): compare failed runs up to ``failed_at``.
 
 from __future__ import annotations
 
-from dataclasses import replace
 from importlib.metadata import version
 
 import numpy as np
@@ -38,6 +37,7 @@ from adaptflight._kernel_args import kernel_args
 from adaptflight.errors import ParameterError
 from adaptflight.signals.events import event_ticks
 from adaptflight.sim.engine import apply_tick_events, tick_groups
+from adaptflight.sim.kernel_block import kernel_block
 from adaptflight.sim.result import STATUS_DIVERGED, STATUS_NONFINITE, STATUS_OK, SimResult
 
 __all__ = ["compiled_result", "fused_plan", "fused_reason", "numba_available", "simulate_fused"]
@@ -138,7 +138,8 @@ def _augmentation_reason(aug, width: int) -> str | None:
 
 def fused_plan(loop, metrics=(), keep_state: bool = False):
     """What :func:`simulate_fused` needs of the loop, ``(baseline, adaptive, augmented, S,
-    fields)`` (``S`` the state selection, ``fields`` the adaptive part's parameter layout), or the
+    block)`` (``S`` the state selection, ``block`` the adaptive part's
+    :class:`~adaptflight.sim.kernel_block.KernelBlock`), or the
     reason (a string) it does not cover the loop. Computed once per simulation."""
     if not numba_available():
         return "numba is not installed"
@@ -157,10 +158,10 @@ def fused_plan(loop, metrics=(), keep_state: bool = False):
     if S is None:
         return "the augmentation's state_of is not a linear map of y"
     try:
-        fields = _law_fields(ad)
+        block = kernel_block(ad)
     except ParameterError as exc:
         return str(exc)
-    return base, ad, aug, np.ascontiguousarray(S), fields
+    return base, ad, aug, np.ascontiguousarray(S), block
 
 
 def fused_reason(loop, metrics=(), keep_state: bool = False) -> str | None:
@@ -222,60 +223,6 @@ def _metric_args(metrics, n_runs: int, n_ticks: int, ts: float):
         gstart = np.arange(n_runs + 1)
     gstart = gstart.astype(np.int64)
     return (order, gstart, row, src, mode, desired, k0, k1, t0, scale, ch), (dist, obs, n)
-
-
-def _without_run_gamma(ad):
-    """``ad`` with its laws' ``run_gamma`` removed (the kernel takes the per-run gains apart,
-    :func:`_gain_rows`; the C layout has no gain grid)."""
-    from adaptflight.controllers import AugmentedL1, AugmentedMRAC
-
-    if isinstance(ad, AugmentedL1):  # gains (arrays for a grid) become the law's run_gamma
-        if ad._m["law"].run_gamma is None:
-            return ad
-        return replace(ad, gammas=(1.0,) * len(ad.gammas))
-    if not isinstance(ad, AugmentedMRAC):
-        return ad
-    laws = {k: getattr(ad, k) for k in ("theta_law", "lambda_law")}
-    grid = {k: replace(law, run_gamma=None) for k, law in laws.items() if law.run_gamma is not None}
-    return replace(ad, **grid) if grid else ad
-
-
-def _gain_rows(law, g: np.ndarray, n_runs: int) -> np.ndarray:
-    """Adaptation gains per run ``(n_runs or 1, N)``: ``g`` once, or for a gain grid the
-    diagonal of the law's own per-run gain ``diag(run_gamma[i]) Gamma`` (its ``init`` checks
-    ``run_gamma`` against ``n_runs``)."""
-    if law is None or law.run_gamma is None:
-        return g[None, :]
-    G = law.gain_batch(law.init(n_runs, np.zeros((g.size, 1))))
-    return np.diagonal(G, axis1=1, axis2=2)
-
-
-def _law_fields(ad) -> dict:
-    """The parameter fields of the adaptive part (the layout the C module is generated from)."""
-    from adaptflight.codegen.blocks import ExportError, block_of
-
-    ad = _without_run_gamma(ad)
-    try:
-        b = block_of(ad, for_export=False)
-    except ExportError as exc:
-        raise ParameterError(str(exc)) from None
-    f = {fd.name: np.asarray(fd.values, float) for fd in b.params}
-    unsupported = [k for k in f if k.split("_", 1)[-1].startswith(("dz", "sig", "tm2"))]
-    if any(k.endswith("_G") for k in f) or unsupported:
-        raise ParameterError(
-            "the law has a modification, a dead zone, a gain matrix or a ball projection"
-        )
-    return f
-
-
-def _law_args(f: dict, pfx: str, N: int):
-    g = f[f"{pfx}g"]
-    g = np.full(N, g[0]) if g.size == 1 else g
-    if f"{pfx}c" in f:
-        return (g, f[f"{pfx}c"], f[f"{pfx}tm"], f[f"{pfx}lo"], f[f"{pfx}hi"], f[f"{pfx}inner"],
-                f[f"{pfx}eps"], True)  # fmt: skip
-    z = np.zeros(N)
-    return g, z, z, z, z, z, np.ones(1), False
 
 
 def _segments(loop, ps: dict, events, n_runs: int):
@@ -364,7 +311,7 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None, metrics=(), plan
     plan = fused_plan(loop, metrics) if plan is None else plan
     if isinstance(plan, str):
         raise ParameterError(f"loop: not covered by the compiled path ({plan})")
-    base, ad, aug, S, f = plan
+    base, ad, aug, S, blk = plan
     run_ids = list(range(n_runs)) if run_ids is None else list(run_ids)
     ts, n_ticks = config.ts, config.n_ticks
     t = np.arange(n_ticks) * ts
@@ -385,60 +332,28 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None, metrics=(), plan
     on = np.ones(n_ticks)
     if aug is not None and aug.engage is not None:
         on = np.array([engaged(aug.engage, tk) for tk in t])
-    nil, nil2 = np.zeros(1), np.zeros((1, 1))
-    law_nil = (np.zeros((1, 1)),) + (np.zeros(1),) * 5 + (np.ones(1), False)
     names = [("y", n_y), ("y_meas", n_y), ("r", r_all.shape[2]), ("u", 1), ("u_applied", 1),
              ("x", n), ("d", q)]  # fmt: skip
     if not isinstance(base, LinearBaseline):
         names += [("r_f", 1), ("omega_ref", 1)]
-    implicit, GB, c1 = False, np.zeros(1), 0.0
-    Ge = Gh = np.zeros((1, 1))
     am_n, am_a, am_on = 0, 0.0, False
     if ad is None:
         S = np.zeros((0, n_y))
-        kind, n_sub, h = kern.KIND_BASELINE, 1, ts
-        pred = (nil2, nil2, nil, nil2, nil, nil2, nil, 1.0)
-        l_args, m_args = law_nil, law_nil
-        p0, lam0, K, a_c, mode_c, Dphi, Dgam, Dc = np.zeros(0), 0.0, 0.0, 0.0, False, nil2, nil, nil
+        ad_args = (kern.KIND_BASELINE, 1, ts, 0, 0, np.zeros((1, 1)), np.zeros((1, 1)),
+                   np.zeros(0))  # fmt: skip
     else:
         na = S.shape[0]
         if aug.input_model is not None:
             am_n, am_a, am_on = int(aug.input_model.delay_samples), aug.input_model._a, True
+        ad_args = (blk.kind, blk.n_sub, blk.h, blk.N, blk.nd, blk.prm[None, :],
+                   blk.gain_rows(n_runs), blk.st0)  # fmt: skip
+        names += [("x_hat", na), ("e", na)]
         if isinstance(ad, AugmentedL1PiecewiseConstant):
-            kind, n_sub, h = kern.KIND_PWC, 1, ts
-            pred = (f["Phi"], f["Gam"], np.ravel(f["B"]), f["L"], np.zeros(na), nil2, nil, 1.0)
-            l_args, m_args = law_nil, law_nil
-            p0, lam0, K, a_c, mode_c = np.zeros(0), 0.0, 0.0, float(f["a"][0]), False
-            Dphi, Dgam, Dc = nil2, nil, nil
-            Ge, Gh = f["Ge"], f["Gh"]
-            names += [("x_hat", na), ("e", na), ("zeta", na)]
+            names += [("zeta", na)]
         elif isinstance(ad, AugmentedL1):
-            pred_f = (f["Phi"], f["Gam"], f["B"], f["L"], f["PB"])
-            N = na + 3
-            kind, n_sub, h = kern.KIND_L1, ad.law_substeps, ad.law_ts
-            pred = (*pred_f, nil2, nil, 1.0)
-            l_args, m_args = _law_args(f, "pl_", N), law_nil
-            l_args = (_gain_rows(ad._m["law"], l_args[0], n_runs), *l_args[1:])
-            p0, lam0 = ad._m["p0"].astype(float), 0.0
-            K, a_c, mode_c = float(ad.K), float(f["a"][0]), ad.mode == "C"
-            Dphi, Dgam, Dc = f["Dphi"], f["Dgam"], f["Dc"]
-            implicit = ad.law_integrator == "implicit"
-            GB = f["Gam"] @ f["B"]
-            c1 = float(f["PB"] @ GB)
-            names += [("x_hat", na), ("e", na), ("omega", 1), ("lambda", 1), ("theta", na),
-                      ("sigma", 1)]  # fmt: skip
+            names += [("omega", 1), ("lambda", 1), ("theta", na), ("sigma", 1)]
         else:
-            pred_f = (f["Phi"], f["Gam"], f["B"], f["L"], f["PB"])
-            M, c = f["M"], f["c"]
-            N = M.shape[0]
-            kind, n_sub, h = kern.KIND_MRAC, ad.law_substeps, ad.law_ts
-            pred = (*pred_f, M, c, float(f["sgn"][0]))
-            l_args, m_args = _law_args(f, "tl_", N), _law_args(f, "ll_", 1)
-            l_args = (_gain_rows(ad.theta_law, l_args[0], n_runs), *l_args[1:])
-            m_args = (_gain_rows(ad.lambda_law, m_args[0], n_runs), *m_args[1:])
-            p0, lam0 = ad._m["th0"][:, 0].astype(float), float(ad.lambda0)
-            K, a_c, mode_c, Dphi, Dgam, Dc = 0.0, 0.0, False, nil2, nil, nil
-            names += [("x_hat", na), ("e", na), ("theta", N), ("lambda", 1)]
+            names += [("theta", blk.N), ("lambda", 1)]
         names += [("u_b", 1), ("u_a", 1)]
     keep = None if config.log is None else set(config.log)
     W = sum(w for _, w in names)
@@ -455,10 +370,8 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None, metrics=(), plan
     args = (
         *seg, ps["x"], Cy, r_all, on, delays, sat,
         int(config.log_every), float(config.divergence_limit), float(ts),
-        *_baseline_args(base), S, am_n, float(am_a), am_on,
-        kind, int(n_sub), float(h), *pred, *l_args, *m_args,
-        p0, lam0, K, a_c, mode_c, np.atleast_2d(Dphi), np.ravel(Dgam), np.ravel(Dc),
-        implicit, np.ravel(GB), c1, Ge, Gh, log, status, failed_at, *margs, dist_out, obs_out,
+        *_baseline_args(base), S, am_n, float(am_a), am_on, *ad_args,
+        log, status, failed_at, *margs, dist_out, obs_out,
     )  # fmt: skip
     kern.lti_loop(*kernel_args(args))  # one compiled signature; outputs filled in place
     signals, col = {}, 0

@@ -224,13 +224,8 @@ def simulate_six_dof(loop, config, n_runs: int = 1, run_ids=None, seed=None, pla
     if aug is None:
         kind, kind_names = KIND_BASELINE, []
         S = np.zeros((3, 12))
-        nil2, nil = np.zeros((3, 1, 1)), np.zeros((3, 1))
-        law = (nil, nil, nil, nil, nil, nil, np.ones((3, 1)), np.zeros(3, np.bool_))
-        z3 = np.zeros(3)
-        b3 = np.zeros(3, np.bool_)
-        ad_args = (np.ones(3, np.int64), np.full(3, ts), nil2, nil2, nil, nil2, nil, nil2, nil,
-                   z3, *law, *law, z3, z3, b3, nil2, nil, nil, b3, nil, z3, nil2, nil2)  # fmt: skip
-        p0, lam0 = np.zeros((3, 0)), np.zeros(3)
+        ad_args = (np.ones(3, np.int64), np.full(3, ts), 0, 0, np.zeros((3, 1)),
+                   np.zeros((3, 1)), np.zeros((3, 0)))  # fmt: skip
     else:
         cp = plan["parts"]  # the CompiledAxisWise of the augmentation
         p = cp._p
@@ -240,8 +235,7 @@ def simulate_six_dof(loop, config, n_runs: int = 1, run_ids=None, seed=None, pla
             on = np.array([engaged(aug.engage, tk) for tk in t])
         if aug.input_model is not None:
             am_n, am_a, am_on = int(aug.input_model.delay_samples), aug.input_model._a, True
-        ad_args = (p["n_sub"], p["h"], *cp._consts)
-        p0, lam0 = p["p0"], p["lam0"]
+        ad_args = (p["n_sub"], p["h"], p["N"], p["nd"], p["prm"], p["gains"], p["st0"])
         if kind == KIND_L1:
             kind_names = [("omega", 3), ("lambda", 3), ("theta", 3), ("sigma", 3)]
         elif kind == KIND_MRAC:
@@ -270,7 +264,7 @@ def simulate_six_dof(loop, config, n_runs: int = 1, run_ids=None, seed=None, pla
         X, np.zeros_like(X), np.zeros((n_runs, m)), np.zeros((n_runs, 3)),
         r_all, noise, noisy, delays, int(delays.max(initial=0)), sat, int(config.log_every),
         float(config.divergence_limit), float(ts), *ctrl_args,
-        kind, S, am_n, float(am_a), am_on, on, *ad_args, p0, lam0, col, log, status, failed_at,
+        kind, S, am_n, float(am_a), am_on, on, *ad_args, col, log, status, failed_at,
     )  # fmt: skip
     kern.six_dof_loop(*kernel_args(args))  # one compiled signature; outputs filled in place
     signals = {name: log[:, :, c : c + w] for name, c, w in kept}

@@ -1,207 +1,252 @@
-"""Compiled steps of the augmented schemes (numba), shared by the compiled tick loops.
+"""The compiled step of the augmented schemes (numba), the one copy every compiled tick loop runs.
 
-One run, one adaptive block, explicit state arrays; the parameters come from the blocks'
-explicit layouts (:mod:`adaptflight.codegen.blocks`, the fields the C module is generated
-from). :func:`adaptive_tick` is the compiled augmented L1 (Eq. (10.6)-(10.12)), MRAC
-(Eq. (9.5)-(9.10), laws (9.45)/(9.46)) and L1 piecewise-constant (Eq. (13.65)-(13.72)) step of
-the 6-DOF loops (:mod:`adaptflight.sim._six_dof_loop`, :mod:`adaptflight.sim._parts_kernel`).
-The linear-plant loop (:mod:`adaptflight.sim._lti_kernel`) shares :func:`step_law` and
-:func:`predict` but writes the step out (its module docstring says why).
+:func:`adaptive_tick` is the augmented L1 (Eq. (10.6)-(10.12)), MRAC (Eq. (9.5)-(9.10), laws
+(9.45)/(9.46)) and L1 piecewise-constant (Eq. (13.65)-(13.72)) step of one block for one
+controller period, on explicit flat arrays: a parameter row (:func:`prm_layout`, packed from the
+block's export layout by :mod:`adaptflight.sim.kernel_block`, the fields the C module is
+generated from), a state row (:func:`state_layout`), an output row and one scratch vector. The
+linear-plant loop (:mod:`adaptflight.sim._lti_kernel`), the 6-DOF loop
+(:mod:`adaptflight.sim._six_dof_loop`) and the per-axis part of the generic engine
+(:mod:`adaptflight.sim._parts_kernel`) inline it.
+
+Why flat rows: numba cannot inline a call of more than 30 arguments (CPython 3.11 compiles it
+to ``*args``), and every array argument or view costs an atomic reference count per tick, which
+two threads sharing one parameter array contend for (through some fifty arrays the 10,000-run
+campaign ran 3.7-10x slower). A handful of 2-D arrays indexed by row and offset costs neither.
 """
 
 from __future__ import annotations
 
-import numpy as np
 from numba import njit
 
 KIND_BASELINE, KIND_L1, KIND_MRAC, KIND_PWC = 0, 1, 2, 3
+
+# the scalars at the end of a parameter row, in this order
+SC_SGN, SC_K, SC_AC, SC_MODE_C, SC_IMPLICIT, SC_C1, SC_LEPS, SC_LPROJ, SC_MEPS, SC_MPROJ = range(10)
+N_SCALARS = 10
 
 __all__ = []
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def step_law(th, y, h, g, c, tm, lo, hi, inner, eps, projected, dth):
-    """``th += h dth``, ``dth = g y`` with the element-wise projection of
-    :class:`IntervalProjection` (then contained in ``[lo, hi]``)."""
-    for i in range(th.size):
-        dth[i] = g[i] * y[i]
-        if projected:
-            d = th[i] - c[i]
-            if abs(d) > inner[i]:
-                tm2 = tm[i] * tm[i]
-                f = ((1.0 + eps) * d * d - tm2) / (eps * tm2)
-                if f > 0.0 and y[i] * d > 0.0:
-                    dth[i] = dth[i] * (1.0 - f)
-    for i in range(th.size):
-        th[i] = th[i] + h * dth[i]
-        if projected:
-            th[i] = min(max(th[i], lo[i]), hi[i])
+def prm_layout(na, N, nd):
+    """Offsets into a parameter row of a block with ``na`` states, ``N`` estimates and an L1
+    filter of order ``nd``: ``(Phi, Gam, B, L, PB, M, c, Dphi, Dgam, Dc, GB, Ge, Gh, law,
+    mlaw, scalars, size)``.
+
+    ``Phi``, ``Gam`` (``na x na``, row-major): the predictor's exact ZOH; ``B``, ``L``, ``PB``
+    ``= P B``; ``M`` (``N x na``), ``c`` (``N``): the MRAC regressor ``psi = M x + c``;
+    ``Dphi``, ``Dgam``, ``Dc``: the L1 filter ``D(s)``'s discrete realisation; ``GB = Gam B``;
+    ``Ge``, ``Gh``: the PWC gains; ``law``: the estimates' projection ``c, tm, lo, hi, inner``
+    (``N`` each), ``mlaw`` that of lambda (one each); the scalars ``SC_*``.
+    """
+    o_phi = 0
+    o_gam = o_phi + na * na
+    o_b = o_gam + na * na
+    o_l = o_b + na
+    o_pb = o_l + na * na
+    o_m = o_pb + na
+    o_c = o_m + N * na
+    o_dphi = o_c + N
+    o_dgam = o_dphi + nd * nd
+    o_dc = o_dgam + nd
+    o_gb = o_dc + nd
+    o_ge = o_gb + na
+    o_gh = o_ge + na * na
+    o_law = o_gh + na * na
+    o_mlaw = o_law + 5 * N
+    o_sc = o_mlaw + 5
+    size = o_sc + N_SCALARS
+    return (o_phi, o_gam, o_b, o_l, o_pb, o_m, o_c, o_dphi, o_dgam, o_dc, o_gb, o_ge, o_gh,
+            o_law, o_mlaw, o_sc, size)  # fmt: skip
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def predict(aPhi, aGam, aB, aL, xa, x_from, dr, drive, out):
-    """``out = Phi x_from + Gam (B dr - L xa)``: the exact ZOH of the predictor/observer."""
-    na = xa.size
+def state_layout(na, N, nd):
+    """Offsets into a state row: ``(x_hat, p, lam, uas, xd, hp, size)``: the predictor state
+    (``na``), the estimates (``N``), lambda (MRAC), the L1 filter's output and state (``nd``),
+    the PWC integral (``na``)."""
+    o_xh = 0
+    o_p = na
+    o_lam = o_p + N
+    o_uas = o_lam + 1
+    o_xd = o_uas + 1
+    o_hp = o_xd + nd
+    return o_xh, o_p, o_lam, o_uas, o_xd, o_hp, o_hp + na
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def work_size(na, N, nd):
+    """Length of the scratch vector of :func:`adaptive_tick`; an output row is ``4 na`` long:
+    the tick-start prediction, the advanced prediction, the error, zeta (PWC)."""
+    return 3 * N + 2 + nd + 2 * na
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _step_law(st, sr, o_th, n, wk, o_y, o_d, h, G, gr, o_g, prm, pr, o_law, eps, projected):
+    """``th += h dth``, ``dth = g y`` with the element-wise projection of
+    :class:`IntervalProjection` (then contained in ``[lo, hi]``); ``th`` is ``st[sr, o_th:]``,
+    ``y`` and ``dth`` in the scratch, the gains ``G[gr, o_g:]``, the projection at ``o_law``."""
+    for i in range(n):
+        yi = wk[o_y + i]
+        d_th = G[gr, o_g + i] * yi
+        if projected:
+            d = st[sr, o_th + i] - prm[pr, o_law + i]
+            if abs(d) > prm[pr, o_law + 4 * n + i]:
+                tm = prm[pr, o_law + n + i]
+                tm2 = tm * tm
+                f = ((1.0 + eps) * d * d - tm2) / (eps * tm2)
+                if f > 0.0 and yi * d > 0.0:
+                    d_th = d_th * (1.0 - f)
+        wk[o_d + i] = d_th
+    for i in range(n):
+        v = st[sr, o_th + i] + h * wk[o_d + i]
+        if projected:
+            v = min(max(v, prm[pr, o_law + 2 * n + i]), prm[pr, o_law + 3 * n + i])
+        st[sr, o_th + i] = v
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _predict(prm, pr, o_phi, o_gam, o_b, o_l, na, xa, xo, x_from, fr, o_from, dr, wk, o_drv, o_to):
+    """``wk[o_to:] = Phi x_from + Gam (B dr - L xa)``: the exact ZOH of the predictor/observer,
+    ``x_from`` at ``[fr, o_from:]``, ``xa`` at ``xo``."""
     for i in range(na):
-        acc = dr * aB[i]
+        acc = dr * prm[pr, o_b + i]
         for j in range(na):
-            acc -= aL[i, j] * xa[j]
-        drive[i] = acc
+            acc -= prm[pr, o_l + i * na + j] * xa[xo + j]
+        wk[o_drv + i] = acc
     for i in range(na):
         acc = 0.0
         for j in range(na):
-            acc += aPhi[i, j] * x_from[j] + aGam[i, j] * drive[j]
-        out[i] = acc
+            acc += (prm[pr, o_phi + i * na + j] * x_from[fr, o_from + j]
+                    + prm[pr, o_gam + i * na + j] * wk[o_drv + j])  # fmt: skip
+        wk[o_to + i] = acc
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def adaptive_work(N, nd):
-    """The scratch ``work`` of :func:`adaptive_tick` for a single-state block with ``N``
-    estimates and a filter of order ``nd``: ``(reg, yv, dth, ylam, dlam, tmpd, x_new,
-    drive)``."""
-    nw = max(N, 1)
-    return (np.zeros(nw), np.zeros(nw), np.zeros(nw), np.zeros(1), np.zeros(1), np.zeros(nd),
-            np.zeros(1), np.zeros(1))  # fmt: skip
-
-
-# Inlined into its callers (numba IR), so the arrays it reads cost no call and no reference
-# counting per tick: as a called function, the ~50 array arguments' increfs made the 10k
-# campaign 10x slower. The arguments come in tuples because a call of more than 30 arguments
-# compiles to a *args call in CPython 3.11+, which numba's inliner refuses.
-@njit(cache=True, error_model="numpy", inline="always")
-def adaptive_tick(kind, n_sub, h, xa, gb, xh, started, state, prm, lprm, mprm, out, work):
+def adaptive_tick(kind, n_sub, h, na, N, nd, xa, xo, gb, started, st, sr, prm, pr, G, gr, out, wk):
     """One controller period of the adaptive block ``kind``; returns ``u_a`` of this tick.
 
-    Inputs: the state ``xa`` ``(na,)`` and ``gb`` (the baseline command it sees).
-    ``state = (p, lam, uas, xd, hp)``, updated in place: the estimates ``p`` ``(N,)`` and
-    ``lam`` ``(1,)`` (MRAC), the filter output ``uas`` ``(1,)`` and state ``xd`` ``(nd,)``
-    (L1), the integral ``hp`` ``(na,)`` (PWC). The predictor state ``xh`` (read; ``started``
-    False: ``x_hat = x`` at the first tick) advances into ``xs`` of ``out = (xh0, xs, e,
-    zeta)``; ``xh0`` gets the tick-start prediction, ``e`` the prediction error and ``zeta``
-    (PWC) the adaptive input, for the logs. The caller keeps what it needs to undo the tick.
-    ``prm = (aPhi, aGam, aB, aL, aPB, aM, ac, sgn, K, a_c, mode_c, Dphi, Dgam, Dc, implicit,
-    GB, c1, Ge, Gh)`` (the block's layout), ``lprm``/``mprm = (g, c, tm, lo, hi, inner, eps,
-    projected)`` of the laws (``g`` ``(N,)``/``(1,)``), ``work`` the scratch ``(reg, yv, dth,
-    ylam, dlam, tmpd, x_new, drive)``; ``n_sub`` sub-steps of ``h`` (law_substeps).
+    ``xa[xo:xo + na]``: the block's state; ``gb``: the baseline command it sees. The state row
+    ``st[sr]`` (:func:`state_layout`) is updated in place except the predictor state, which
+    the caller commits from ``out[sr, na:2 na]`` (the advanced prediction) when the tick
+    stands; ``started`` False: ``x_hat = x`` at the first tick. ``out[sr]`` also gets the
+    tick-start prediction, the error and zeta (PWC), for the logs. The caller keeps a copy of
+    the state row to undo the tick. ``prm[pr]``: the parameter row (:func:`prm_layout`);
+    ``G[gr]``: the adaptation gains ``[g_theta (N), g_lambda]`` (one row per run for a gain
+    grid); ``n_sub`` sub-steps of ``h`` (law_substeps); ``wk``: scratch (:func:`work_size`).
     """
-    p, lam, uas, xd, hp = state
-    (
-        aPhi,
-        aGam,
-        aB,
-        aL,
-        aPB,
-        aM,
-        ac,
-        sgn,
-        K,
-        a_c,
-        mode_c,
-        Dphi,
-        Dgam,
-        Dc,
-        implicit,
-        GB,
-        c1,
-        Ge,
-        Gh,
-    ) = prm
-    lg, lc, ltm, llo, lhi, linner, leps, lproj = lprm
-    mg, mc, mtm, mlo, mhi, minner, meps, mproj = mprm
-    xh0, xs, e, zeta = out
-    reg, yv, dth, ylam, dlam, tmpd, x_new, drive = work
-    na = xa.size
-    N = p.size
-    nd = xd.size
+    (o_phi, o_gam, o_b, o_l, o_pb, o_m, o_c, o_dphi, o_dgam, o_dc, o_gb, o_ge, o_gh, o_law,
+     o_mlaw, o_sc, _) = prm_layout(na, N, nd)  # fmt: skip
+    o_xh, o_p, o_lam, o_uas, o_xd, o_hp, _ = state_layout(na, N, nd)
+    o_reg, o_yv, o_dth, o_ylam, o_dlam = 0, N, 2 * N, 3 * N, 3 * N + 1
+    o_tmpd = 3 * N + 2
+    o_xnew = o_tmpd + nd
+    o_drv = o_xnew + na
+    o_xh0, o_xs, o_e, o_z = 0, na, 2 * na, 3 * na
     for i in range(na):
-        xh0[i] = xh[i] if started else xa[i]
-        xs[i] = xh0[i]
-    ua = uas[0]
+        x0 = st[sr, o_xh + i] if started else xa[xo + i]
+        out[sr, o_xh0 + i] = x0
+        out[sr, o_xs + i] = x0
+    uas = st[sr, o_uas]
+    ua = uas
+    a_c = prm[pr, o_sc + SC_AC]
     if kind == KIND_PWC:  # Eq. (13.65)-(13.72), zeta held over the tick
         for i in range(na):
-            e[i] = xh0[i] - xa[i]
-            hp[i] = hp[i] - e[i]
+            e_i = out[sr, o_xh0 + i] - xa[xo + i]
+            out[sr, o_e + i] = e_i
+            st[sr, o_hp + i] = st[sr, o_hp + i] - e_i
         for i in range(na):
             acc = 0.0
             for j in range(na):
-                acc += Ge[i, j] * e[j] + Gh[i, j] * hp[j]
-            zeta[i] = acc
-        predict(aPhi, aGam, aB, aL, xa, xh0, gb + uas[0] + zeta[0], drive, xs)
-        uas[0] = a_c * uas[0] - (1.0 - a_c) * zeta[0]
+                acc += (prm[pr, o_ge + i * na + j] * out[sr, o_e + j]
+                        + prm[pr, o_gh + i * na + j] * st[sr, o_hp + j])  # fmt: skip
+            out[sr, o_z + i] = acc
+        z0 = out[sr, o_z]
+        _predict(prm, pr, o_phi, o_gam, o_b, o_l, na, xa, xo, out, sr, o_xh0, gb + uas + z0, wk,
+                 o_drv, o_xnew)  # fmt: skip
+        for i in range(na):
+            out[sr, o_xs + i] = wk[o_xnew + i]
+        st[sr, o_uas] = a_c * uas - (1.0 - a_c) * z0
         return ua
+    implicit = prm[pr, o_sc + SC_IMPLICIT] != 0.0
     for s in range(n_sub):
         ePB = 0.0
         for i in range(na):
-            e_i = xs[i] - xa[i]
+            e_i = out[sr, o_xs + i] - xa[xo + i]
             if s == 0:
-                e[i] = e_i
-            ePB += e_i * aPB[i]
+                out[sr, o_e + i] = e_i
+            ePB += e_i * prm[pr, o_pb + i]
         if kind == KIND_L1:
-            reg[0] = uas[0]
-            reg[1] = gb
+            uas = st[sr, o_uas]
+            wk[o_reg] = uas
+            wk[o_reg + 1] = gb
             for i in range(na):
-                reg[2 + i] = xa[i]
-            reg[N - 1] = 1.0
+                wk[o_reg + 2 + i] = xa[xo + i]
+            wk[o_reg + N - 1] = 1.0
             eta = 0.0
             for i in range(N):
-                eta += p[i] * reg[i]
-            p_old0 = p[0]
+                eta += st[sr, o_p + i] * wk[o_reg + i]
+            p_old0 = st[sr, o_p]
             if implicit:  # x_hat+ at the old estimates, then s at the step's end
-                predict(aPhi, aGam, aB, aL, xa, xs, gb + eta, drive, x_new)
+                _predict(prm, pr, o_phi, o_gam, o_b, o_l, na, xa, xo, out, sr, o_xs, gb + eta,
+                         wk, o_drv, o_xnew)  # fmt: skip
                 qg = 0.0
                 for i in range(N):
-                    qg += lg[i] * reg[i] * reg[i]
+                    qg += G[gr, i] * wk[o_reg + i] * wk[o_reg + i]
                 s0 = 0.0
                 for i in range(na):
-                    s0 += (x_new[i] - xa[i]) * aPB[i]
-                ePB = s0 / (1.0 + h * qg * c1)
+                    s0 += (wk[o_xnew + i] - xa[xo + i]) * prm[pr, o_pb + i]
+                ePB = s0 / (1.0 + h * qg * prm[pr, o_sc + SC_C1])
             for i in range(N):
-                yv[i] = -reg[i] * ePB
-            step_law(p, yv, h, lg, lc, ltm, llo, lhi, linner, leps[0], lproj, dth)
+                wk[o_yv + i] = -wk[o_reg + i] * ePB
+            _step_law(st, sr, o_p, N, wk, o_yv, o_dth, h, G, gr, 0, prm, pr, o_law,
+                      prm[pr, o_sc + SC_LEPS], prm[pr, o_sc + SC_LPROJ] != 0.0)  # fmt: skip
             if implicit:
                 eta_new = 0.0
                 for i in range(N):
-                    eta_new += p[i] * reg[i]
+                    eta_new += st[sr, o_p + i] * wk[o_reg + i]
                 for i in range(na):
-                    x_new[i] = x_new[i] + (eta_new - eta) * GB[i]
-            if mode_c:
-                v = -(eta - p_old0 * uas[0]) / p_old0
-                uas[0] = a_c * uas[0] + (1.0 - a_c) * v
+                    wk[o_xnew + i] = wk[o_xnew + i] + (eta_new - eta) * prm[pr, o_gb + i]
+            if prm[pr, o_sc + SC_MODE_C] != 0.0:
+                v = -(eta - p_old0 * uas) / p_old0
+                st[sr, o_uas] = a_c * uas + (1.0 - a_c) * v
             else:
+                K = prm[pr, o_sc + SC_K]
                 for i in range(nd):
                     acc = 0.0
                     for j in range(nd):
-                        acc += Dphi[i, j] * xd[j]
-                    tmpd[i] = acc - K * eta * Dgam[i]
+                        acc += prm[pr, o_dphi + i * nd + j] * st[sr, o_xd + j]
+                    wk[o_tmpd + i] = acc - K * eta * prm[pr, o_dgam + i]
                 acc = 0.0
                 for i in range(nd):
-                    xd[i] = tmpd[i]
-                    acc += Dc[i] * xd[i]
-                uas[0] = acc
+                    st[sr, o_xd + i] = wk[o_tmpd + i]
+                    acc += prm[pr, o_dc + i] * wk[o_tmpd + i]
+                st[sr, o_uas] = acc
             dr = gb + eta
         else:  # MRAC: psi = M x + c, u_a = -lambda g_b - theta^T psi
-            ePB = ePB * sgn
+            ePB = ePB * prm[pr, o_sc + SC_SGN]
             for i in range(N):
-                acc = ac[i]
+                acc = prm[pr, o_c + i]
                 for j in range(na):
-                    acc += aM[i, j] * xa[j]
-                reg[i] = acc
+                    acc += prm[pr, o_m + i * na + j] * xa[xo + j]
+                wk[o_reg + i] = acc
             if s == 0:
-                acc = -lam[0] * gb
+                acc = -st[sr, o_lam] * gb
                 for i in range(N):
-                    acc -= p[i] * reg[i]
+                    acc -= st[sr, o_p + i] * wk[o_reg + i]
                 ua = acc
             for i in range(N):
-                yv[i] = -reg[i] * ePB
-            ylam[0] = -gb * ePB
-            step_law(p, yv, h, lg, lc, ltm, llo, lhi, linner, leps[0], lproj, dth)
-            step_law(lam, ylam, h, mg, mc, mtm, mlo, mhi, minner, meps[0], mproj, dlam)
+                wk[o_yv + i] = -wk[o_reg + i] * ePB
+            wk[o_ylam] = -gb * ePB
+            _step_law(st, sr, o_p, N, wk, o_yv, o_dth, h, G, gr, 0, prm, pr, o_law,
+                      prm[pr, o_sc + SC_LEPS], prm[pr, o_sc + SC_LPROJ] != 0.0)  # fmt: skip
+            _step_law(st, sr, o_lam, 1, wk, o_ylam, o_dlam, h, G, gr, N, prm, pr, o_mlaw,
+                      prm[pr, o_sc + SC_MEPS], prm[pr, o_sc + SC_MPROJ] != 0.0)  # fmt: skip
             dr = gb
-        if implicit and kind == KIND_L1:
-            for i in range(na):
-                xs[i] = x_new[i]
-            continue
-        predict(aPhi, aGam, aB, aL, xa, xs, dr, drive, x_new)
+        if not (implicit and kind == KIND_L1):
+            _predict(prm, pr, o_phi, o_gam, o_b, o_l, na, xa, xo, out, sr, o_xs, dr, wk, o_drv,
+                     o_xnew)  # fmt: skip
         for i in range(na):
-            xs[i] = x_new[i]
+            out[sr, o_xs + i] = wk[o_xnew + i]
     return ua
