@@ -403,3 +403,32 @@ def test_compiled_gain_grid_checks_the_number_of_runs():
                 reference=Step(amplitude=0.1))  # fmt: skip
     with pytest.raises(DimensionError, match="run_gamma must be of shape"):
         simulate(loop, SimConfig(t_end=0.1, engine="compiled"), n_runs=3)
+
+
+def test_per_run_command_delays_same_on_both_engines():
+    # the compiled loop keeps its delay rings' slots without a division; against the engine's
+    # DelayLine: four runs with 1 + (0, 1, 3, 6) ticks of command delay behind the MRAC design's
+    # actuator model (its own one-tick delay), every signal equal to 1e-12 of its range
+    import math
+
+    from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
+    from adaptflight.scenarios.pitch import vehicle
+    from adaptflight.scenarios.pitch_designs import pitch_controller
+    from adaptflight.signals import Step
+    from adaptflight.sim import CommandPath, Loop, simulate
+
+    loop = Loop(
+        plant=PitchAxisPlant(params=vehicle("worst")),
+        controller=pitch_controller(PitchDesign(scheme="mrac")),
+        reference=Step(amplitude=math.radians(10.0)),
+        command=CommandPath(delay_samples=1, extra_delay_samples=np.array([0, 1, 3, 6])),
+    )
+    res = {e: simulate(loop, SimConfig(t_end=3.0, engine=e), n_runs=4) for e in ("numpy", "auto")}
+    assert res["auto"].metadata.get("engine") == "compiled"
+    a, b = res["numpy"], res["auto"]
+    assert list(a.status) == list(b.status)
+    for k in a.signals:
+        x = a[k]
+        assert np.max(np.abs(b[k] - x)) <= 1e-12 * max(1.0, np.max(np.abs(x))), k
+    # the delays act: the applied command of the longest-delayed run lags the shortest's
+    assert np.max(np.abs(a["u_applied"][3] - a["u_applied"][0])) > 1e-3

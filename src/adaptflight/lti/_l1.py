@@ -31,12 +31,16 @@ _MAX_STEPS = 20_000_000
 
 def _propagate(Phi: np.ndarray, x0: np.ndarray, m: int) -> np.ndarray:
     """States ``Phi^k x0`` for ``k = 0..m`` by doubling, shape ``(n, m + 1)``."""
-    X = x0[:, None]
+    X = np.empty((x0.size, m + 1))
+    X[:, 0] = x0
     P = Phi
-    while X.shape[1] < m + 1:
-        X = np.concatenate([X, P @ X], axis=1)
+    k = 1  # columns filled
+    while k < m + 1:
+        w = min(k, m + 1 - k)
+        np.matmul(P, X[:, :w], out=X[:, k : k + w])
+        k += w
         P = P @ P
-    return X[:, : m + 1]
+    return X
 
 
 def _cubic_hermite(g0, g1, d0, d1):
@@ -71,12 +75,20 @@ class _SubstepExp:
     """``e^{A tau h} x`` for many ``tau`` in [0, 1]: a sub-step table plus a short Taylor series.
 
     ``e^{A tau h} = E^j e^{A d}`` with ``E = e^{A h / M}``, ``j = floor(tau M)`` and
-    ``||A d|| <= 0.25``, so 14 Taylor terms are exact to round-off (remainder < 1e-21).
+    ``||A d|| <= r``: ``r = 1/8`` unless the table is capped, and as many Taylor terms as make
+    the remainder ``r^(K+1) / (K+1)! e^r`` below 1e-17 (10 terms at ``r = 1/8``): exact to
+    round-off.
     """
 
     def __init__(self, A: np.ndarray, h: float):
         self.A, self.h = A, h
-        self.M = int(min(4096, max(1, np.ceil(np.linalg.norm(A * h, 1) / 0.25))))
+        norm = np.linalg.norm(A * h, 1)
+        self.M = int(min(4096, max(1, np.ceil(norm / 0.125))))
+        r = norm / self.M
+        self.K, bound = 0, r * np.exp(r)  # bound: the remainder after K terms
+        while bound > 1e-17 and self.K < 60:
+            self.K += 1
+            bound *= r / (self.K + 1)
         E = sla.expm(A * (h / self.M))
         # the table E^0..E^M by doubling: E^{k + 2^i} = E^k E^{2^i}, one stacked product per i
         P = np.eye(A.shape[0])[None]
@@ -93,7 +105,7 @@ class _SubstepExp:
         term = y
         out = y.copy()
         At = self.A.T
-        for i in range(1, 15):
+        for i in range(1, self.K + 1):
             term = (term @ At) * (d[:, None] / i)
             out += term
         return out

@@ -130,7 +130,9 @@ def _marginal_margin(A: np.ndarray) -> tuple[float, np.ndarray]:
     w, vl, vr = sla.eig(Ab, left=True, right=True)
     with np.errstate(divide="ignore"):
         kappa = 1.0 / np.abs(np.sum(vl.conj() * vr, axis=0))
-    tol = 100 * np.finfo(float).eps * max(np.linalg.norm(Ab, 2), np.finfo(float).tiny)
+    # ||A||_2 <= sqrt(||A||_1 ||A||_inf): the bound instead of an SVD (a quarter of the time)
+    n2 = np.sqrt(np.abs(Ab).sum(axis=0).max() * np.abs(Ab).sum(axis=1).max())
+    tol = 100 * np.finfo(float).eps * max(n2, np.finfo(float).tiny)
     near = kappa * tol  # per eigenvalue; only the right-most matters
     i = int(np.argmax(w.real))
     return float(min(near[i], 1e-6 * max(1.0, float(np.abs(w).max())))), w

@@ -128,7 +128,10 @@ def lti_loop(
             am_m0 = 0.0
             alive = True
             seg = 0
+            wa, wb = -1, -1  # the ring slots k % (am_n + 1), k % (dmax + 1), without a division
             for k in range(n_ticks):
+                wa = wa + 1 if wa < am_n else 0
+                wb = wb + 1 if wb < dmax else 0
                 while seg + 1 < n_seg and seg_tick[seg + 1] <= k:
                     seg += 1
                 for i in range(n_y):
@@ -186,8 +189,8 @@ def lti_loop(
                         if am_n == 0:
                             ud = ub
                         else:  # the DelayLine of the engine: write at k, read k - n
-                            am_buf[k % (am_n + 1)] = ub
-                            ud = am_buf[(k - am_n) % (am_n + 1)]
+                            am_buf[wa] = ub
+                            ud = am_buf[wa + 1 if wa < am_n else 0]  # slot (k - am_n) % (am_n + 1)
                         am_m = am_a * am_m + (1.0 - am_a) * ud
                     for i in range(n_st):
                         st0[0, i] = st[0, i]
@@ -200,8 +203,8 @@ def lti_loop(
                 if dly == 0:
                     u_app = u
                 else:  # one ring of max(delays) + 1 for every run, as the engine's DelayLine
-                    buf[k % (dmax + 1)] = u
-                    u_app = buf[(k - dly) % (dmax + 1)]
+                    buf[wb] = u
+                    u_app = buf[wb - dly if wb >= dly else wb - dly + dmax + 1]  # (k - dly) % .
                 if m_mode != 0 and m_src[run]:
                     scratch[k] = y[m_ch]
                 if row_m >= 0:

@@ -100,7 +100,10 @@ def _run(
     work = np.empty((6, nx))  # the RK4's scratch, once per run
     alive = True
     seg = 0
+    wa, wb = -1, -1  # the ring slots k % (am_n + 1), k % (dmax + 1), without a division
     for k in range(n_ticks):
+        wa = wa + 1 if wa < am_n else 0
+        wb = wb + 1 if wb < dmax else 0
         while seg + 1 < n_seg and seg_tick[seg + 1] <= k:
             seg += 1
         for i in range(12):
@@ -158,8 +161,8 @@ def _run(
                     if am_n == 0:
                         ud = gb[a]
                     else:  # the DelayLine of the engine: write at k, read k - n
-                        am_buf[k % (am_n + 1), a] = gb[a]
-                        ud = am_buf[(k - am_n) % (am_n + 1), a]
+                        am_buf[wa, a] = gb[a]
+                        ud = am_buf[wa + 1 if wa < am_n else 0, a]  # slot (k - am_n) % (am_n + 1)
                     g_a = am_m[a]
                     am_m[a] = am_a * am_m[a] + (1.0 - am_a) * ud
                     gb[a] = g_a
@@ -177,8 +180,8 @@ def _run(
             if dly == 0:
                 uapp[i] = u[i]
             else:  # one ring of max(delays) + 1 for every run, as the engine's DelayLine
-                buf[k % (dmax + 1), i] = u[i]
-                uapp[i] = buf[(k - dly) % (dmax + 1), i]
+                buf[wb, i] = u[i]
+                uapp[i] = buf[wb - dly if wb >= dly else wb - dly + dmax + 1, i]  # (k - dly) % .
         # -- log (the signals of the engine, before the plant advances)
         if log.shape[1] > 0 and k % log_every == 0:
             row = k // log_every

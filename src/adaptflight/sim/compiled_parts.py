@@ -4,9 +4,10 @@ The 6-DOF loops (the thesis vehicle of Sec. 13.4, the PX4 and ArduPilot stacks) 
 engine's numpy tick loop, and their :class:`~adaptflight.controllers.AxisWise` augmentation,
 three single-state blocks stepped with some fifty numpy calls each, was most of a tick's cost.
 :func:`with_compiled_parts` puts a :class:`CompiledAxisWise` in place of every covered
-``AxisWise`` of a controller: the same explicit state, laws and extras, all axes of all runs
-in one compiled call per tick (:func:`adaptflight.controllers.augment._kernel.adaptive_tick`,
-the one compiled copy of each scheme, which the linear-plant loop runs too).
+``AxisWise`` of a controller: the same laws, state (packed as the kernel's rows) and extras,
+all axes of all runs in one compiled call per tick
+(:func:`adaptflight.controllers.augment._kernel.adaptive_tick`, the one compiled copy of each
+scheme, which the other compiled loops inline too).
 
 Covered: parts of one kind, :class:`~adaptflight.controllers.AugmentedL1` (corrected sign),
 :class:`~adaptflight.controllers.AugmentedMRAC` (affine regressor, constant gains, interval or
@@ -88,8 +89,9 @@ def _plan(parts) -> dict:
 @dataclass(frozen=True)
 class CompiledAxisWise:
     """An :class:`~adaptflight.controllers.AxisWise` stepped by the compiled kernel: the same
-    ``init``/``step`` protocol, laws, state values and extras (tested against the numpy step
-    to 1e-12), all axes of all runs in one call per tick.
+    ``init``/``step`` protocol, laws and extras (tested against the numpy step to 1e-12), its
+    explicit state packed as one row per axis and run, all axes of all runs in one call per
+    tick.
 
     Parameters
     ----------
