@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import functools
 import platform
 from importlib.metadata import PackageNotFoundError, version
 
-__all__ = ["package_versions"]
+__all__ = ["package_versions", "sim_versions"]
 
 _PACKAGES = ("adaptflight", "numpy", "scipy", "control", "pyarrow")
 
@@ -20,3 +21,16 @@ def package_versions() -> dict[str, str | None]:
             out[name] = None
     out["python"] = platform.python_version()
     return out
+
+
+@functools.cache
+def _sim_versions() -> tuple:
+    import numpy as np
+
+    return (("adaptflight", version("adaptflight")), ("numpy", np.__version__))
+
+
+def sim_versions() -> dict[str, str]:
+    """``{"adaptflight", "numpy"}`` versions of a simulation's metadata, read once per process
+    (importlib.metadata parses the installed METADATA, ~0.35 ms: a tenth of a compiled run)."""
+    return dict(_sim_versions())

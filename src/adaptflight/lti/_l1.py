@@ -75,9 +75,9 @@ class _SubstepExp:
     """``e^{A tau h} x`` for many ``tau`` in [0, 1]: a sub-step table plus a short Taylor series.
 
     ``e^{A tau h} = E^j e^{A d}`` with ``E = e^{A h / M}``, ``j = floor(tau M)`` and
-    ``||A d|| <= r``: ``r = 1/8`` unless the table is capped, and as many Taylor terms as make
-    the remainder ``r^(K+1) / (K+1)! e^r`` below 1e-17 (10 terms at ``r = 1/8``): exact to
-    round-off.
+    ``||A d|| <= r``: ``r = 1/8`` unless the table is capped (4096 sub-steps), and as many
+    Taylor terms as make the remainder ``r^(K+1) / (K+1)! e^r`` below 1e-17 (10 terms at
+    ``r = 1/8``; at most 14): exact to round-off.
     """
 
     def __init__(self, A: np.ndarray, h: float):
@@ -85,8 +85,10 @@ class _SubstepExp:
         norm = np.linalg.norm(A * h, 1)
         self.M = int(min(4096, max(1, np.ceil(norm / 0.125))))
         r = norm / self.M
-        self.K, bound = 0, r * np.exp(r)  # bound: the remainder after K terms
-        while bound > 1e-17 and self.K < 60:
+        # bound: the remainder after K terms; a capped table (||A d|| > 1/8) keeps the 14 terms
+        # it always had (its Taylor core is then not exact; only the zero refinement uses it)
+        self.K, bound = 0, r * np.exp(min(r, 50.0))
+        while bound > 1e-17 and self.K < 14:
             self.K += 1
             bound *= r / (self.K + 1)
         E = sla.expm(A * (h / self.M))

@@ -26,7 +26,7 @@ from adaptflight.controllers.augment._kernel import (
     work_size,
 )
 from adaptflight.controllers.baseline._kernel import pid_step
-from adaptflight.plants.quadrotor._six_dof_kernel import rk4_steps
+from adaptflight.plants.quadrotor._six_dof_kernel import rk4_steps, t_be
 
 __all__ = []
 
@@ -120,9 +120,7 @@ def _run(
         cf, sf = math.cos(phi), math.sin(phi)
         ct, st = math.cos(th), math.sin(th)
         cp, sp = math.cos(psi), math.sin(psi)
-        t00, t01, t02 = ct * cp, ct * sp, -st
-        t10, t11, t12 = sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct
-        t20, t21, t22 = cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct
+        t00, t01, t02, t10, t11, t12, t20, t21, t22 = t_be(cf, sf, ct, st, cp, sp)
         ve[0] = t00 * ym[3] + t10 * ym[4] + t20 * ym[5]
         ve[1] = t01 * ym[3] + t11 * ym[4] + t21 * ym[5]
         ve[2] = t02 * ym[3] + t12 * ym[4] + t22 * ym[5]

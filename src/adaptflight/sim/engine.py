@@ -17,12 +17,12 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from importlib.metadata import version
 
 import numpy as np
 
 from adaptflight._random import run_streams
 from adaptflight._threads import with_limited_blas
+from adaptflight._versions import sim_versions
 from adaptflight.errors import DimensionError, ParameterError, ResourceLimitError, describe
 from adaptflight.lti.discrete import DelayLine, saturate
 from adaptflight.signals.events import DisturbanceStep, event_ticks
@@ -311,7 +311,7 @@ def simulate(
         "run_ids": run_ids,
         "n_runs": n_runs,
         "compiled_parts": n_compiled,
-        "versions": {"adaptflight": version("adaptflight"), "numpy": np.__version__},
+        "versions": sim_versions(),
     }
     if keep_state:
         meta["final_state"] = {

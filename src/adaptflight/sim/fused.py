@@ -29,11 +29,10 @@ its tick counter running): compare failed runs up to ``failed_at``.
 
 from __future__ import annotations
 
-from importlib.metadata import version
-
 import numpy as np
 
 from adaptflight._kernel_args import kernel_args
+from adaptflight._versions import sim_versions
 from adaptflight.errors import ParameterError
 from adaptflight.signals.events import event_ticks
 from adaptflight.sim.engine import apply_tick_events, tick_groups
@@ -406,6 +405,6 @@ def compiled_result(config, t, signals, status, failed_at, metrics, seed, run_id
             "n_runs": n_runs,
             "engine": "compiled",
             **meta,
-            "versions": {"adaptflight": version("adaptflight"), "numpy": np.__version__},
+            "versions": sim_versions(),
         },
     )

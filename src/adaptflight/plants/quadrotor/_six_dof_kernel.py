@@ -20,6 +20,15 @@ import numpy as np
 from numba import njit, prange
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def t_be(cf, sf, ct, st, cp, sp):
+    """``T_BE = R_X(phi) R_Y(theta) R_Z(psi)`` (Eq. (11.1)-(11.4)), row-major, from the
+    cosines and sines of ``phi``, ``theta``, ``psi``."""
+    return (ct * cp, ct * sp, -st,
+            sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct,
+            cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct)  # fmt: skip
+
+
 @njit(cache=True, error_model="numpy")
 def _f(x, om_ref, d, mass, I, A, kt, kq, tau, xy, spin, eff, g, aero, wind, pay, out):
     m = om_ref.size
@@ -29,10 +38,8 @@ def _f(x, om_ref, d, mass, I, A, kt, kq, tau, xy, spin, eff, g, aero, wind, pay,
     cf, sf = math.cos(phi), math.sin(phi)
     ct, st = math.cos(th), math.sin(th)
     cp, sp = math.cos(psi), math.sin(psi)
-    # T_BE = R_X(phi) R_Y(theta) R_Z(psi) (Eq. (11.1)-(11.4)); P_e' = T_BE^T V_b
-    t00, t01, t02 = ct * cp, ct * sp, -st
-    t10, t11, t12 = sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct
-    t20, t21, t22 = cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct
+    t00, t01, t02, t10, t11, t12, t20, t21, t22 = t_be(cf, sf, ct, st, cp, sp)
+    # P_e' = T_BE^T V_b
     out[0] = t00 * u + t10 * v + t20 * w
     out[1] = t01 * u + t11 * v + t21 * w
     out[2] = t02 * u + t12 * v + t22 * w
