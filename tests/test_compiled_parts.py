@@ -99,18 +99,16 @@ def test_uncovered_parts_keep_the_numpy_step_and_name_the_reason():
 def _six_dof_cases():
     from adaptflight.scenarios.cases import list_cases
 
-    # every thesis-vehicle case, and the autopilot cases with an augmentation (their baselines
-    # have no compiled part)
-    ids = [c for c, _ in list_cases()]
-    return [c for c in ids if c.startswith("quad")
-            or (c.startswith(("px4", "ardupilot")) and not c.endswith("baseline"))]  # fmt: skip
+    # every thesis-vehicle case and every autopilot case
+    return [c for c, _ in list_cases() if c.startswith(("quad", "px4", "ardupilot"))]
 
 
 @pytest.mark.parametrize("cid", _six_dof_cases())
 def test_every_registered_six_dof_case_same_compiled(cid, monkeypatch):
     # issue 15 "done when": every registered 6-DOF case gives the same metrics on the compiled
     # paths as on the numpy one (1e-9 relative), and does use them: the full vehicle's own
-    # loop (sim.fused_six_dof) where it covers the case, else the compiled per-axis parts.
+    # loop (sim.fused_six_dof) where it covers the case, else the compiled parts (the PX4 or
+    # ArduPilot stack, the per-axis augmentation).
     # Shortened: the case's event at 0.5 s, 1.5 s in all (the same code runs every tick).
     import adaptflight.scenarios.autopilot as ap_mod
     import adaptflight.scenarios.full_vehicle as fv_mod
@@ -135,7 +133,9 @@ def test_every_registered_six_dof_case_same_compiled(cid, monkeypatch):
         monkeypatch.undo()
     assert {(eng, n) for e, eng, n in used if e == "numpy"} == {(None, 0)}
     auto = {(eng, n) for e, eng, n in used if e == "auto"}
-    allowed = {("compiled", 0), (None, 1)} | ({(None, 0)} if cid.endswith("baseline") else set())
+    # the compiled parts: the PX4 stack (CompiledPX4Multicopter) and the augmentation
+    n_parts = int(cid.startswith(("px4", "ardupilot"))) + int(not cid.endswith("baseline"))
+    allowed = {("compiled", 0), (None, n_parts)}
     assert auto and auto <= allowed, auto
     if cid.startswith("quad") and "gust" not in cid and "noisy" not in cid:
         assert auto == {("compiled", 0)}  # no wind model, no estimator: the fused loop
@@ -147,3 +147,60 @@ def test_every_registered_six_dof_case_same_compiled(cid, monkeypatch):
             np.testing.assert_allclose(vb, va, rtol=1e-9, atol=1e-12, err_msg=k)
         else:
             assert vb.tolist() == va.tolist(), k
+
+
+@pytest.mark.parametrize("divider", [1, 4])
+def test_compiled_px4_stack_equals_the_numpy_step(divider):
+    # CompiledPX4Multicopter against PX4Multicopter on one random sequence (400 ticks, 5 runs):
+    # attitudes up to +-1.2 rad and yaw errors up to +-3 rad (the reduced-attitude and yaw-weight
+    # branches), random saturation flags (the integrator freeze), a held rate setpoint between
+    # attitude ticks; outputs and extras equal to 1e-12 (the same operations in the same order)
+    from adaptflight.controllers.baseline.px4 import PX4Multicopter
+    from adaptflight.sim.compiled_parts import CompiledPX4Multicopter
+
+    ref = PX4Multicopter(attitude_divider=divider)
+    fast = CompiledPX4Multicopter(ref)
+    rng = np.random.default_rng(3)
+    sa, sb = ref.init(5), fast.init(5)
+    peak = 0.0
+    for k in range(400):
+        y = np.concatenate([rng.normal(0, 2.0, (5, 6)), rng.uniform(-1.2, 1.2, (5, 2)),
+                            rng.uniform(-3, 3, (5, 1)), rng.normal(0, 1.0, (5, 3)),
+                            (rng.random((5, 6)) < 0.3).astype(float)], axis=1)  # fmt: skip
+        r = rng.normal(0, 3.0, (5, 4))
+        sa, ua, ea = ref.step(sa, k * ref.ts, r, y)
+        sb, ub, eb = fast.step(sb, k * ref.ts, r, y)
+        np.testing.assert_allclose(ub, ua, rtol=0, atol=1e-12)
+        assert list(eb) == list(ea)
+        for key in ea:
+            np.testing.assert_allclose(eb[key], ea[key], rtol=0, atol=1e-12, err_msg=key)
+        peak = max(peak, np.abs(ua[:, 1:]).max())
+    assert peak > 0.05  # the torques are exercised, not all clipped to zero
+
+
+def test_compiled_ardupilot_stack_equals_the_numpy_step():
+    # CompiledArduCopter against ArduCopter on one random sequence (400 ticks, 5 runs): large
+    # tilt and heading errors (the square-root controller's both branches), random mixer limit
+    # flags (the integrator's freeze), a slew limit on (SMAX) so its modifier acts; outputs and
+    # extras equal to 1e-12 (the same operations in the same order)
+    from adaptflight.controllers.baseline.ardupilot import APRatePID, ArduCopter
+    from adaptflight.sim.compiled_parts import CompiledArduCopter
+
+    ref = ArduCopter(rate=APRatePID(smax=(5.0, 5.0, 0.0)))
+    fast = CompiledArduCopter(ref)
+    rng = np.random.default_rng(4)
+    sa, sb = ref.init(5), fast.init(5)
+    peak = 0.0
+    for k in range(400):
+        y = np.concatenate([rng.normal(0, 2.0, (5, 6)), rng.uniform(-1.2, 1.2, (5, 2)),
+                            rng.uniform(-3, 3, (5, 1)), rng.normal(0, 1.0, (5, 3)),
+                            (rng.random((5, 3)) < 0.3).astype(float)], axis=1)  # fmt: skip
+        r = rng.normal(0, 3.0, (5, 4))
+        sa, ua, ea = ref.step(sa, k * ref.ts, r, y)
+        sb, ub, eb = fast.step(sb, k * ref.ts, r, y)
+        np.testing.assert_allclose(ub, ua, rtol=0, atol=1e-12)
+        assert list(eb) == list(ea)
+        for key in ea:
+            np.testing.assert_allclose(eb[key], ea[key], rtol=0, atol=1e-12, err_msg=key)
+        peak = max(peak, np.abs(ua[:, 1:]).max())
+    assert peak > 0.05  # the outputs are exercised

@@ -25,8 +25,8 @@ from adaptflight.controllers.augment._kernel import (
     adaptive_tick,
     work_size,
 )
-from adaptflight.controllers.baseline._kernel import pid_step
-from adaptflight.plants.quadrotor._six_dof_kernel import rk4_steps, t_be
+from adaptflight.controllers.baseline._kernel import pid_step, position_loops_step
+from adaptflight.plants.quadrotor._six_dof_kernel import rk4_steps
 
 __all__ = []
 
@@ -116,25 +116,8 @@ def _run(
             po0[i, 0], po0[i, 1] = po[i, 0], po[i, 1]
             pi0[i, 0], pi0[i, 1] = pi[i, 0], pi[i, 1]
         # -- position and velocity loops (PositionLoops)
-        phi, th, psi = ym[6], ym[7], ym[8]
-        cf, sf = math.cos(phi), math.sin(phi)
-        ct, st = math.cos(th), math.sin(th)
-        cp, sp = math.cos(psi), math.sin(psi)
-        t00, t01, t02, t10, t11, t12, t20, t21, t22 = t_be(cf, sf, ct, st, cp, sp)
-        ve[0] = t00 * ym[3] + t10 * ym[4] + t20 * ym[5]
-        ve[1] = t01 * ym[3] + t11 * ym[4] + t21 * ym[5]
-        ve[2] = t02 * ym[3] + t12 * ym[4] + t22 * ym[5]
-        for i in range(3):
-            ev = kpos[i] * (rvec[i] - ym[i]) - ve[i]
-            acc3[i] = pid_step(ev, pv[i], vel_pid[i, 0], vel_pid[i, 1], vel_pid[i, 2],
-                               vel_pid[i, 3], ts, vel_pid[i, 4], vel_pid[i, 5])  # fmt: skip
-        psi_r = rvec[3]
-        c, s = math.cos(psi_r), math.sin(psi_r)
-        att[1] = min(max(-(acc3[0] * c + acc3[1] * s) / g_n, -tilt_max), tilt_max)
-        att[0] = min(max((-acc3[0] * s + acc3[1] * c) / g_n, -tilt_max), tilt_max)
-        att[2] = psi_r
-        tilt = max(math.cos(ym[6]) * math.cos(ym[7]), 0.2)
-        ub[0] = mass_n * (g_n - acc3[2]) / tilt
+        ub[0] = position_loops_step(ym, rvec, pv, kpos, vel_pid, ts, mass_n, g_n, tilt_max, att,
+                                    ve, acc3)  # fmt: skip
         # -- attitude cascade (AttitudeCascade3): angle PD -> rate PID
         for i in range(3):
             wref[i] = pid_step(att[i] - ym[ang_idx[i]], po[i], outer_pid[i, 0], outer_pid[i, 1],

@@ -1,8 +1,13 @@
-"""Compiled per-axis augmentation for the generic tick loop (issue 15).
+"""Compiled parts for the generic tick loop (issue 15): the per-axis augmentation and the
+autopilot stacks.
 
-The 6-DOF loops (the thesis vehicle of Sec. 13.4, the PX4 and ArduPilot stacks) run on the
-engine's numpy tick loop, and their :class:`~adaptflight.controllers.AxisWise` augmentation,
-three single-state blocks stepped with some fifty numpy calls each, was most of a tick's cost.
+The 6-DOF loops the full-vehicle kernel does not cover (the PX4 and ArduPilot vehicles, wind
+models, estimators) run on the engine's numpy tick loop, and their
+:class:`~adaptflight.controllers.AxisWise` augmentation (three single-state blocks stepped with
+some fifty numpy calls each) and autopilot stack (quaternions, filters, PIDs) were most of a
+tick's cost. :class:`CompiledPX4Multicopter` and :class:`CompiledArduCopter` step the whole
+position/attitude/rate stack of every run in one compiled call
+(:mod:`adaptflight.controllers.baseline._autopilot_kernel`).
 :func:`with_compiled_parts` puts a :class:`CompiledAxisWise` in place of every covered
 ``AxisWise`` of a controller: the same laws, state (packed as the kernel's rows) and extras,
 all axes of all runs in one compiled call per tick
@@ -24,10 +29,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from adaptflight._kernel_args import kernel_array
+from adaptflight._kernel_args import kernel_args, kernel_array
 from adaptflight.errors import DimensionError, ParameterError, describe
 
-__all__ = ["CompiledAxisWise", "compiled_reason", "with_compiled_parts"]
+__all__ = [
+    "CompiledArduCopter",
+    "CompiledAxisWise",
+    "CompiledPX4Multicopter",
+    "compiled_reason",
+    "with_compiled_parts",
+]
 
 
 def _part_reason(part) -> str | None:
@@ -162,20 +173,179 @@ class CompiledAxisWise:
         return new, ua, extras
 
 
+@dataclass(frozen=True)
+class CompiledPX4Multicopter:
+    """A :class:`~adaptflight.controllers.baseline.px4.PX4Multicopter` stepped by the compiled
+    kernel (:func:`adaptflight.controllers.baseline._autopilot_kernel.px4_tick`): the same outputs
+    and extras (tested against the numpy step on every registered PX4 case), its explicit state
+    as arrays, every run in one call per tick.
+
+    Parameters
+    ----------
+    source : PX4Multicopter
+    """
+
+    source: object
+
+    def __post_init__(self):
+        from adaptflight.controllers.baseline._filters import alpha_lowpass
+        from adaptflight.controllers.baseline.px4 import PX4Multicopter
+        from adaptflight.sim.fused import numba_available
+        from adaptflight.sim.fused_six_dof import _pid_rows
+
+        src = self.source
+        if not isinstance(src, PX4Multicopter):
+            raise ParameterError(describe("source", "a PX4Multicopter", type(src).__name__))
+        if not numba_available():
+            raise ParameterError("source: the compiled step needs numba (not installed)")
+        rc, at, pos = src.rate, src.attitude, src.position
+        g = rc.gains
+        consts = (
+            np.asarray(pos.k_pos, float), _pid_rows(pos._vel), float(pos.mass), float(pos.g),
+            float(pos.tilt_max), float(rc.ts), at.gains, float(at.yaw_weight),
+            np.asarray(at.rate_max, float), int(src.attitude_divider), g["P"], g["I"], g["D"],
+            g["FF"], np.asarray(rc.int_lim, float), np.asarray(rc._gyro.coefficients),
+            np.asarray(rc._dgyro.coefficients), float(alpha_lowpass(rc.yaw_torque_cutoff, rc.ts)),
+        )  # fmt: skip
+        object.__setattr__(self, "_consts", kernel_args(consts, None))
+
+    n_outputs = 4
+
+    @property
+    def ts(self) -> float:
+        return self.source.ts
+
+    def init(self, n_runs: int) -> dict:
+        z3 = np.zeros((n_runs, 3))
+        return {
+            "pv": np.zeros((n_runs, 3, 2)), "gyro": np.zeros((n_runs, 2, 3)),
+            "dgyro": np.zeros((n_runs, 2, 3)), "w_last": z3.copy(), "int": z3.copy(),
+            "yaw_tq": np.zeros(n_runs), "rate_sp": z3.copy(), "k": 0,
+        }  # fmt: skip
+
+    def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
+        """As :meth:`PX4Multicopter.step`: returns the new state, ``[thrust, tau]``
+        ``(n_runs, 4)`` and the extras ``attitude_ref``, ``rate_sp``, ``rate_integral``."""
+        from adaptflight.controllers.baseline._autopilot_kernel import px4_tick
+
+        n_runs = y.shape[0]
+        # fresh copies are the new state (the engine keeps the old one to freeze failed runs)
+        new = {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in state.items()}
+        u = np.empty((n_runs, 4))
+        att = np.empty((n_runs, 3))
+        c = self._consts
+        px4_tick(
+            kernel_array(y, np.float64), kernel_array(np.broadcast_to(r, (n_runs, 4)), np.float64),
+            c[0], c[1], c[2], c[3], c[4], c[5], new["pv"], c[6], c[7], c[8], c[9],
+            int(state["k"]), c[10], c[11], c[12], c[13], c[14], c[15], c[16], c[17],
+            new["gyro"], new["dgyro"], new["w_last"], new["int"], new["yaw_tq"], new["rate_sp"],
+            float(self.source.hover_thrust), u, att,
+        )  # fmt: skip
+        new["k"] = state["k"] + 1
+        extras = {"attitude_ref": att, "rate_sp": new["rate_sp"].copy(),
+                  "rate_integral": new["int"].copy()}  # fmt: skip
+        return new, u, extras
+
+
+@dataclass(frozen=True)
+class CompiledArduCopter:
+    """An :class:`~adaptflight.controllers.baseline.ardupilot.ArduCopter` stepped by the
+    compiled kernel (:func:`adaptflight.controllers.baseline._autopilot_kernel.ardupilot_tick`):
+    the same outputs and extras (tested against the numpy step on every registered ArduPilot
+    case), its explicit state as arrays, every run in one call per tick.
+
+    Parameters
+    ----------
+    source : ArduCopter
+    """
+
+    source: object
+
+    def __post_init__(self):
+        from adaptflight.controllers.baseline._filters import alpha_lowpass
+        from adaptflight.controllers.baseline.ardupilot import ArduCopter
+        from adaptflight.sim.fused import numba_available
+        from adaptflight.sim.fused_six_dof import _pid_rows
+
+        src = self.source
+        if not isinstance(src, ArduCopter):
+            raise ParameterError(describe("source", "an ArduCopter", type(src).__name__))
+        if not numba_available():
+            raise ParameterError("source: the compiled step needs numba (not installed)")
+        rc, at, pos = src.rate, src.attitude, src.position
+        consts = (
+            np.asarray(pos.k_pos, float), _pid_rows(pos._vel), float(pos.mass), float(pos.g),
+            float(pos.tilt_max), float(rc.ts), np.asarray(at.p, float), at.sqrt_accel,
+            np.asarray(at.rate_max, float), *(np.asarray(getattr(rc, k), float)
+                                              for k in ("p", "i", "d", "ff", "imax")),
+            rc._alphas("flt_t"), rc._alphas("flt_e"), rc._alphas("flt_d"),
+            np.asarray(rc.smax, float), float(alpha_lowpass(10.0, rc.ts)),
+            float(src.throttle_hover),
+        )  # fmt: skip
+        object.__setattr__(self, "_consts", kernel_args(consts, None))
+
+    n_outputs = 4
+
+    @property
+    def ts(self) -> float:
+        return self.source.ts
+
+    def init(self, n_runs: int) -> dict:
+        st = {
+            k: np.zeros((n_runs, 3))
+            for k in (
+                "target",
+                "error",
+                "deriv",
+                "integ",
+                "pd_last",
+                "slew_last",
+                "slew_f",
+                "slew_pos",
+                "slew_neg",
+            )
+        }
+        return {"pv": np.zeros((n_runs, 3, 2)), **st, "reset": np.ones(n_runs, np.bool_)}
+
+    def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
+        """As :meth:`ArduCopter.step`: returns the new state, ``[throttle, roll, pitch, yaw]``
+        ``(n_runs, 4)`` and the extras ``attitude_ref``, ``rate_sp``."""
+        from adaptflight.controllers.baseline._autopilot_kernel import ardupilot_tick
+
+        n_runs = y.shape[0]
+        new = {k: v.copy() for k, v in state.items()}  # the engine keeps the old state
+        u = np.empty((n_runs, 4))
+        att = np.empty((n_runs, 3))
+        w = np.empty((n_runs, 3))
+        ardupilot_tick(
+            kernel_array(y, np.float64), kernel_array(np.broadcast_to(r, (n_runs, 4)), np.float64),
+            *self._consts[:6], new["pv"], *self._consts[6:],
+            new["target"], new["error"], new["deriv"], new["integ"], new["pd_last"],
+            new["slew_last"], new["slew_f"], new["slew_pos"], new["slew_neg"], new["reset"],
+            u, att, w,
+        )  # fmt: skip
+        return new, u, {"attitude_ref": att, "rate_sp": w}
+
+
 def _is_controller(obj) -> bool:
     return callable(getattr(obj, "init", None)) and callable(getattr(obj, "step", None))
 
 
 def with_compiled_parts(ctrl):
-    """``(ctrl', n)``: ``ctrl`` with each covered ``AxisWise`` inside it (through the fields of
-    its dataclass containers) replaced by a :class:`CompiledAxisWise`, and how many were."""
+    """``(ctrl', n)``: ``ctrl`` with each covered ``AxisWise``, ``PX4Multicopter`` and
+    ``ArduCopter`` inside it (through the fields of its dataclass containers) replaced by its
+    compiled part, and how many were."""
     from adaptflight.controllers import AxisWise
+    from adaptflight.controllers.baseline.ardupilot import ArduCopter
+    from adaptflight.controllers.baseline.px4 import PX4Multicopter
 
-    if isinstance(ctrl, AxisWise):
-        try:
-            return CompiledAxisWise(ctrl), 1
-        except ParameterError:  # not covered: the numpy step keeps it
-            return ctrl, 0
+    for kind, compiled in ((AxisWise, CompiledAxisWise), (PX4Multicopter, CompiledPX4Multicopter),
+                           (ArduCopter, CompiledArduCopter)):  # fmt: skip
+        if isinstance(ctrl, kind):
+            try:
+                return compiled(ctrl), 1
+            except ParameterError:  # not covered: the numpy step keeps it
+                return ctrl, 0
     if not (dataclasses.is_dataclass(ctrl) and not isinstance(ctrl, type)):
         return ctrl, 0
     changes, count = {}, 0

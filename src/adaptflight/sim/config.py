@@ -41,7 +41,8 @@ class SimConfig:
     engine : {"auto", "numpy", "compiled"}
         ``auto`` (default): the compiled kernel of the loop's family where it covers the loop
         (:mod:`adaptflight.sim.fused`; numba installed), else the generic path with its
-        covered per-axis augmentations compiled (:mod:`adaptflight.sim.compiled_parts`);
+        covered per-axis augmentations and autopilot stacks compiled
+        (:mod:`adaptflight.sim.compiled_parts`);
         ``numpy``: the generic path, every component on numpy; ``compiled``: the kernel,
         refused (naming the reason) for a loop it does not cover.
     """

@@ -27,10 +27,11 @@ def _six_dof():
     from adaptflight.scenarios.full_vehicle import FullVehicleScenario, run_full_vehicle
 
     run_full_vehicle(FullVehicleScenario(t_loss=0.1, t_end=0.2))
-    # the generic 6-DOF path: the plant's own advance and the compiled per-axis parts
-    case = with_overrides(get_case("px4-motorloss-l1"), {"scenario.t_fault": 0.1,
-                                                          "scenario.t_end": 0.2})  # fmt: skip
-    run_case(case)
+    # the generic 6-DOF path: the plant's own advance, the compiled autopilot stacks and
+    # per-axis parts
+    for cid in ("px4-motorloss-l1", "ardupilot-motorloss-l1"):
+        case = with_overrides(get_case(cid), {"scenario.t_fault": 0.1, "scenario.t_end": 0.2})
+        run_case(case)
 
 
 #: The kernels by group: the linear-plant loop; the full vehicle's loop and the 6-DOF pieces.

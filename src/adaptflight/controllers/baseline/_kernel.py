@@ -1,5 +1,6 @@
 """Compiled steps of the baseline controllers (numba), shared by the compiled tick loops
-(:mod:`adaptflight.sim._lti_kernel`, :mod:`adaptflight.sim._six_dof_loop`)."""
+(:mod:`adaptflight.sim._lti_kernel`, :mod:`adaptflight.sim._six_dof_loop`) and the compiled
+autopilot steps (:mod:`adaptflight.controllers.baseline._autopilot_kernel`)."""
 
 from __future__ import annotations
 
@@ -7,6 +8,8 @@ import math
 
 import numpy as np
 from numba import njit
+
+from adaptflight.plants.quadrotor._six_dof_kernel import t_be
 
 __all__ = []
 
@@ -67,3 +70,29 @@ def backstepping_step(ang, w, r, st, kn, an, hn, am1, am2, ts, wb, sat, a_r, w_r
         st[i] = e * a_r[i] + (1 - e) * r[i] if wb > 0.0 else r[i]
         st[3 + i] = w_r[i]
     st[6] = 1.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def position_loops_step(y, r, pv, kpos, vel, ts, mass, g, tilt_max, att, ve, acc):
+    """One run of :class:`~adaptflight.controllers.baseline.PositionLoops`: ``y`` the 12
+    rigid-body outputs, ``r = [N, E, D, psi]``; the velocity PIDs' state ``pv`` ``(3, 2)``
+    (rows ``[kp, ki, kd, tf, sat, kaw]`` in ``vel``) updated in place. Writes the attitude
+    references ``att`` (rad; ``ve``, ``acc`` scratch: the earth velocity, the commanded
+    acceleration) and returns the collective thrust, N."""
+    cf, sf = math.cos(y[6]), math.sin(y[6])
+    ct, st = math.cos(y[7]), math.sin(y[7])
+    cp, sp = math.cos(y[8]), math.sin(y[8])
+    t00, t01, t02, t10, t11, t12, t20, t21, t22 = t_be(cf, sf, ct, st, cp, sp)
+    ve[0] = t00 * y[3] + t10 * y[4] + t20 * y[5]  # T_BE^T V_b
+    ve[1] = t01 * y[3] + t11 * y[4] + t21 * y[5]
+    ve[2] = t02 * y[3] + t12 * y[4] + t22 * y[5]
+    for i in range(3):
+        ev = kpos[i] * (r[i] - y[i]) - ve[i]
+        acc[i] = pid_step(ev, pv[i], vel[i, 0], vel[i, 1], vel[i, 2], vel[i, 3], ts, vel[i, 4],
+                          vel[i, 5])  # fmt: skip
+    c, s = math.cos(r[3]), math.sin(r[3])
+    att[1] = min(max(-(acc[0] * c + acc[1] * s) / g, -tilt_max), tilt_max)
+    att[0] = min(max((-acc[0] * s + acc[1] * c) / g, -tilt_max), tilt_max)
+    att[2] = r[3]
+    tilt = max(math.cos(y[6]) * math.cos(y[7]), 0.2)
+    return mass * (g - acc[2]) / tilt

@@ -1,0 +1,336 @@
+"""The compiled steps of the autopilot baselines (numba):
+:class:`~adaptflight.controllers.baseline.px4.PX4Multicopter` (:func:`px4_tick`: the position
+loops, PX4's quaternion attitude controller, its rate controller with the gyro filters) and
+:class:`~adaptflight.controllers.baseline.ardupilot.ArduCopter` (:func:`ardupilot_tick`: the
+position loops, ArduPilot's thrust-heading attitude error through the square-root controller,
+``AC_PID`` with its filters and slew limiter), one tick for every run on explicit state
+arrays. The same equations as the numpy classes (which cite the autopilots' sources), in the
+same order of operations; :mod:`adaptflight.sim.compiled_parts` calls them, tested against the
+numpy steps on every registered PX4 and ArduPilot case.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from adaptflight.controllers.baseline._kernel import position_loops_step
+
+__all__ = []
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _qmul(p, q, out):
+    pw, px, py, pz = p[0], p[1], p[2], p[3]
+    qw, qx, qy, qz = q[0], q[1], q[2], q[3]
+    out[0] = pw * qw - px * qx - py * qy - pz * qz
+    out[1] = pw * qx + px * qw + py * qz - pz * qy
+    out[2] = pw * qy - px * qz + py * qw + pz * qx
+    out[3] = pw * qz + px * qy - py * qx + pz * qw
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _qconj(q, out):
+    out[0] = q[0]
+    for i in range(1, 4):
+        out[i] = -q[i]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _qcanonical(q):
+    if q[0] < 0:
+        for i in range(4):
+            q[i] = -q[i]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _qrotate(q, v, out):
+    """``q v q^*`` (``quat_rotate``: ``t = 2 u x v``, ``v + w t + u x t``)."""
+    w, u0, u1, u2 = q[0], q[1], q[2], q[3]
+    t0 = 2.0 * (u1 * v[2] - u2 * v[1])
+    t1 = 2.0 * (u2 * v[0] - u0 * v[2])
+    t2 = 2.0 * (u0 * v[1] - u1 * v[0])
+    out[0] = v[0] + w * t0 + (u1 * t2 - u2 * t1)
+    out[1] = v[1] + w * t1 + (u2 * t0 - u0 * t2)
+    out[2] = v[2] + w * t2 + (u0 * t1 - u1 * t0)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _qaxis_angle(q, out):
+    """``quat_axis_angle``: the rotation vector of ``q``, angle wrapped into [-pi, pi]."""
+    s = math.sqrt(q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    ang = 2.0 * math.atan2(s, q[0])
+    if ang > math.pi:
+        ang = ang - 2 * math.pi
+    scale = ang / s if s > 1e-12 else 2.0
+    for i in range(3):
+        out[i] = q[1 + i] * scale
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _qfrom_euler(phi, theta, psi, out):
+    cr, sr = math.cos(phi / 2), math.sin(phi / 2)
+    cp, sp = math.cos(theta / 2), math.sin(theta / 2)
+    cy, sy = math.cos(psi / 2), math.sin(psi / 2)
+    out[0] = cr * cp * cy + sr * sp * sy
+    out[1] = sr * cp * cy - cr * sp * sy
+    out[2] = cr * sp * cy + sr * cp * sy
+    out[3] = cr * cp * sy - sr * sp * cy
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _qfrom_two_vectors(s, d, out):
+    """``quat_from_two_vectors``: the shortest rotation taking unit ``s`` to unit ``d``."""
+    c0 = s[1] * d[2] - s[2] * d[1]
+    c1 = s[2] * d[0] - s[0] * d[2]
+    c2 = s[0] * d[1] - s[1] * d[0]
+    dt = s[0] * d[0] + s[1] * d[1] + s[2] * d[2]
+    out[0] = dt + math.sqrt(dt * dt + (c0 * c0 + c1 * c1 + c2 * c2))
+    out[1], out[2], out[3] = c0, c1, c2
+    if math.sqrt(c0 * c0 + c1 * c1 + c2 * c2) < 1e-5 and dt < 0:
+        out[0] = 0.0
+        if abs(s[0]) < abs(s[2]):
+            out[1], out[2], out[3] = 0.0, -s[2], s[1]
+        else:
+            out[1], out[2], out[3] = s[1], -s[0], 0.0
+    nrm = math.sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2] + out[3] * out[3])
+    for i in range(4):
+        out[i] = out[i] / nrm
+
+
+@njit(cache=True, error_model="numpy")
+def px4_tick(
+    y, r, kpos, vel, mass, g, tilt_max, ts, pv, att_gain, yaw_w, rate_max, divider, k,
+    P, I, D, FF, int_lim, bg, bd, a_yaw, gyro, dgyro, w_last, integ, yaw_tq, rate_sp,
+    hover, u_out, att_out,
+):  # fmt: skip
+    """One tick of every run of ``PX4Multicopter`` (tick ``k`` of the attitude divider).
+
+    ``y`` ``(R, >= 12)`` (with the allocator's six saturation flags at 12:18 if present),
+    ``r`` ``(R, 4)``. Position loops: ``kpos``, velocity PID rows ``vel`` ``(3, 6)``, nominal
+    ``mass``, ``g``, ``tilt_max``, state ``pv`` ``(R, 3, 2)``. Attitude: ``att_gain`` (yaw
+    divided by the yaw weight), ``yaw_w``, ``rate_max``. Rate: the parallel gains ``P, I, D,
+    FF``, ``int_lim``, the Butterworth coefficients ``bg``, ``bd`` ``(b0, b1, b2, a1, a2)``,
+    the yaw torque low-pass ``a_yaw``; state ``gyro``, ``dgyro`` ``(R, 2, 3)``, ``w_last``,
+    ``integ`` ``(R, 3)``, ``yaw_tq`` ``(R,)``, the held ``rate_sp`` ``(R, 3)``: all updated in
+    place. Out: ``u_out`` ``(R, 4)`` = ``[thrust (0..1), tau]``, ``att_out`` ``(R, 3)``.
+    """
+    R = y.shape[0]
+    flags = y.shape[1] >= 18
+    att = np.zeros(3)
+    ve = np.zeros(3)
+    acc = np.zeros(3)
+    q = np.zeros(4)
+    qd = np.zeros(4)
+    qa = np.zeros(4)
+    qb = np.zeros(4)
+    qc = np.zeros(4)
+    ez = np.zeros(3)
+    ezd = np.zeros(3)
+    tau = np.zeros(3)
+    EZ = np.array([0.0, 0.0, 1.0])
+    i400 = math.radians(400.0)
+    for run in range(R):
+        yr = y[run]
+        thrust_n = position_loops_step(yr, r[run], pv[run], kpos, vel, ts, mass, g, tilt_max,
+                                       att, ve, acc)  # fmt: skip
+        for i in range(3):
+            att_out[run, i] = att[i]
+        if k % divider == 0:  # PX4AttitudeControl.rate_setpoint
+            _qfrom_euler(yr[6], yr[7], yr[8], q)
+            _qfrom_euler(att[0], att[1], att[2], qd)
+            _qrotate(q, EZ, ez)
+            _qrotate(qd, EZ, ezd)
+            _qfrom_two_vectors(ez, ezd, qa)
+            if abs(qa[1]) > 1 - 1e-5 or abs(qa[2]) > 1 - 1e-5:
+                for i in range(4):
+                    qb[i] = qd[i]
+            else:
+                _qmul(qa, q, qb)  # qd_red
+            _qconj(qb, qa)
+            _qmul(qa, qd, qc)  # q_mix
+            _qcanonical(qc)
+            c0 = min(max(qc[0], -1.0), 1.0)
+            c3 = min(max(qc[3], -1.0), 1.0)
+            qa[0], qa[1], qa[2], qa[3] = math.cos(yaw_w * math.acos(c0)), 0.0, 0.0, math.sin(
+                yaw_w * math.asin(c3))  # fmt: skip
+            _qmul(qb, qa, qd)  # the yaw-weighted setpoint
+            _qconj(q, qa)
+            _qmul(qa, qd, qc)  # q_e
+            _qcanonical(qc)
+            _qrotate(qa, EZ, ez)  # the yaw-rate feed-forward axis (feed-forward 0)
+            for i in range(3):
+                v = 2.0 * qc[1 + i] * att_gain[i]
+                v = v + ez[i] * 0.0
+                rate_sp[run, i] = min(max(v, -rate_max[i]), rate_max[i])
+        # PX4RateControl.step
+        for i in range(3):
+            w = yr[9 + i]
+            d1, d2 = gyro[run, 0, i], gyro[run, 1, i]
+            d0 = w - d1 * bg[3] - d2 * bg[4]
+            gyro[run, 0, i], gyro[run, 1, i] = d0, d1
+            w_f = bg[0] * d0 + bg[1] * d1 + bg[2] * d2
+            x = (w - w_last[run, i]) / ts
+            d1, d2 = dgyro[run, 0, i], dgyro[run, 1, i]
+            d0 = x - d1 * bd[3] - d2 * bd[4]
+            dgyro[run, 0, i], dgyro[run, 1, i] = d0, d1
+            alpha = bd[0] * d0 + bd[1] * d1 + bd[2] * d2
+            sp = rate_sp[run, i]
+            err = sp - w_f
+            tau[i] = P[i] * err + integ[run, i] - D[i] * alpha + FF[i] * sp
+            e_i = err
+            if flags and yr[12 + i] > 0.5:
+                e_i = min(e_i, 0.0)
+            if flags and yr[15 + i] > 0.5:
+                e_i = max(e_i, 0.0)
+            f = e_i / i400
+            i_factor = max(0.0, 1.0 - f * f)
+            rate_i = integ[run, i] + i_factor * I[i] * e_i * ts
+            if np.isfinite(rate_i):
+                integ[run, i] = min(max(rate_i, -int_lim[i]), int_lim[i])
+            w_last[run, i] = w
+        yaw = yaw_tq[run] + a_yaw * (tau[2] - yaw_tq[run])
+        yaw_tq[run] = yaw
+        u_out[run, 0] = min(max(thrust_n * hover / (mass * g), 0.0), 1.0)
+        u_out[run, 1] = tau[0]
+        u_out[run, 2] = tau[1]
+        u_out[run, 3] = yaw
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _sign(e):
+    """``np.sign``: 1, -1, 0, or NaN for NaN."""
+    if e > 0:
+        return 1.0
+    if e < 0:
+        return -1.0
+    return e * 0.0  # 0 stays 0, NaN stays NaN
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _sqrt_controller(e, p, a, dt):
+    """``ardupilot.sqrt_controller`` of one axis."""
+    lin = e * p
+    safe_p = p if p > 0 else 1.0
+    ld = a / (safe_p * safe_p)
+    root = _sign(e) * math.sqrt(max(2.0 * a * (abs(e) - (ld / 2 if p > 0 else 0.0)), 0.0))
+    if a <= 0:
+        out = lin
+    elif p <= 0 or abs(e) > ld:
+        out = root
+    else:
+        out = lin
+    if dt > 0:
+        out = min(max(out, -abs(e) / dt), abs(e) / dt)
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def ardupilot_tick(
+    y, r, kpos, vel, mass, g, tilt_max, ts, pv, att_p, sqrt_acc, rate_max,
+    kp, ki, kd, kff, imax, a_t, a_e, a_d, smax, a_slew, hover,
+    tgt, err, deriv, integ, pd_last, slew_last, slew_f, slew_pos, slew_neg, reset,
+    u_out, att_out, w_out,
+):  # fmt: skip
+    """One tick of every run of ``ArduCopter``.
+
+    ``y`` ``(R, >= 12)`` (the mixer's three limit flags at 12:15 if present), ``r`` ``(R, 4)``;
+    position loops as :func:`px4_tick`. Attitude: the angle gains ``att_p``, the square-root
+    controller's limits ``sqrt_acc``, ``rate_max`` (0: none). Rate PID (``AC_PID``): ``kp, ki,
+    kd, kff, imax``, the filters' smoothing factors ``a_t, a_e, a_d``, ``smax`` and the slew
+    filter's ``a_slew``; its state (``(R, 3)`` each, ``reset`` ``(R,)``) updated in place.
+    Out: ``u_out`` ``(R, 4)`` = ``[throttle, roll, pitch, yaw]`` (PID plus feed-forward),
+    ``att_out`` the attitude references, ``w_out`` the rate targets.
+    """
+    R = y.shape[0]
+    flags = y.shape[1] >= 15
+    att = np.zeros(3)
+    ve = np.zeros(3)
+    acc = np.zeros(3)
+    q = np.zeros(4)
+    qt = np.zeros(4)
+    qa = np.zeros(4)
+    qb = np.zeros(4)
+    qc = np.zeros(4)
+    b = np.zeros(3)
+    bt = np.zeros(3)
+    axis = np.zeros(3)
+    axis_b = np.zeros(3)
+    rot = np.zeros(3)
+    rh = np.zeros(3)
+    EZ = np.array([0.0, 0.0, 1.0])
+    decay = 1.0 - min(ts, 1.0) / 1.0
+    for run in range(R):
+        yr = y[run]
+        thrust_n = position_loops_step(yr, r[run], pv[run], kpos, vel, ts, mass, g, tilt_max,
+                                       att, ve, acc)  # fmt: skip
+        for i in range(3):
+            att_out[run, i] = att[i]
+        # APAttitudeControl.attitude_error (thrust_heading_rotation_angles)
+        _qfrom_euler(yr[6], yr[7], yr[8], q)
+        _qfrom_euler(att[0], att[1], att[2], qt)
+        _qrotate(q, EZ, b)
+        _qrotate(qt, EZ, bt)
+        c0 = b[1] * bt[2] - b[2] * bt[1]
+        c1 = b[2] * bt[0] - b[0] * bt[2]
+        c2 = b[0] * bt[1] - b[1] * bt[0]
+        ang = math.acos(min(max(b[0] * bt[0] + b[1] * bt[1] + b[2] * bt[2], -1.0), 1.0))
+        ln = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
+        if ln > 0 and ang > 0:
+            axis[0], axis[1], axis[2] = c0 / ln, c1 / ln, c2 / ln
+        else:
+            axis[0], axis[1], axis[2] = 0.0, 0.0, 1.0
+            ang = 0.0
+        _qconj(q, qa)
+        _qrotate(qa, axis, axis_b)
+        h = ang / 2
+        qb[0] = math.cos(h)  # corr = quat_from_axis_angle(axis_b, ang)
+        for i in range(3):
+            qb[1 + i] = math.sin(h) * axis_b[i]
+        _qaxis_angle(qb, rot)
+        _qconj(qb, qc)
+        _qmul(qc, qa, qb)  # conj(corr) conj(q)
+        _qmul(qb, qt, qc)  # ... q_t: the heading error
+        _qaxis_angle(qc, rh)
+        rot[2] = rh[2]
+        for i in range(3):  # rate_target
+            w = _sqrt_controller(rot[i], att_p[i], sqrt_acc[i], ts)
+            if rate_max[i] > 0:
+                w = min(max(w, -rate_max[i]), rate_max[i])
+            w_out[run, i] = w
+        # APRatePID.step
+        rs = reset[run]
+        for i in range(3):
+            target, meas = w_out[run, i], yr[9 + i]
+            t_new = target if rs else tgt[run, i] + a_t[i] * (target - tgt[run, i])
+            e_old = err[run, i]
+            e_new = target - meas if rs else e_old + a_e[i] * ((t_new - meas) - e_old)
+            d_new = 0.0 if rs else deriv[run, i] + a_d[i] * ((e_new - e_old) / ts - deriv[run, i])
+            it = integ[run, i]
+            if ki[i] > 0:
+                lim = flags and yr[12 + i] > 0.5
+                if (not lim) or (it > 0 and e_new < 0) or (it < 0 and e_new > 0):
+                    it = min(max(it + e_new * ki[i] * ts, -imax[i]), imax[i])
+            else:
+                it = 0.0
+            # the slew limiter's modifier of the last tick's P+D (_slew_modifier)
+            sample = pd_last[run, i]
+            rate = (sample - slew_last[run, i]) / ts
+            f = slew_f[run, i] + a_slew * (rate - slew_f[run, i])
+            pos = min(f, 10 * smax[i]) if f > slew_pos[run, i] else slew_pos[run, i] * decay
+            neg = min(-f, 10 * smax[i]) if f < -slew_neg[run, i] else slew_neg[run, i] * decay
+            amp = min(pos, neg)
+            on = smax[i] > 0
+            mod = smax[i] / max(amp, smax[i] if on else 1.0) if (on and amp > smax[i]) else 1.0
+            if on:
+                slew_last[run, i], slew_f[run, i] = sample, f
+                slew_pos[run, i], slew_neg[run, i] = pos, neg
+            P = e_new * kp[i] * mod
+            D = d_new * kd[i] * mod
+            tgt[run, i], err[run, i], deriv[run, i], integ[run, i] = t_new, e_new, d_new, it
+            pd_last[run, i] = P + D
+            u_out[run, 1 + i] = P + D + it + t_new * kff[i]
+        reset[run] = False
+        u_out[run, 0] = min(max(thrust_n / (mass * g) * hover, 0.0), 1.0)
