@@ -149,58 +149,46 @@ def test_every_registered_six_dof_case_same_compiled(cid, monkeypatch):
             assert vb.tolist() == va.tolist(), k
 
 
+def _drive_stacks(ref, fast, n_flags, seed):
+    """Step ``ref`` and ``fast`` on one random sequence (400 ticks, 5 runs): attitudes up to
+    +-1.2 rad, yaw errors up to +-3 rad, ``n_flags`` random allocator flags; every output and
+    extra equal to 1e-12 (the same operations in the same order). Returns the peak torque."""
+    rng = np.random.default_rng(seed)
+    sa, sb = ref.init(5), fast.init(5)
+    peak = 0.0
+    for k in range(400):
+        y = np.concatenate([rng.normal(0, 2.0, (5, 6)), rng.uniform(-1.2, 1.2, (5, 2)),
+                            rng.uniform(-3, 3, (5, 1)), rng.normal(0, 1.0, (5, 3)),
+                            (rng.random((5, n_flags)) < 0.3).astype(float)], axis=1)  # fmt: skip
+        r = rng.normal(0, 3.0, (5, 4))
+        sa, ua, ea = ref.step(sa, k * ref.ts, r, y)
+        sb, ub, eb = fast.step(sb, k * ref.ts, r, y)
+        np.testing.assert_allclose(ub, ua, rtol=0, atol=1e-12)
+        assert list(eb) == list(ea)
+        for key in ea:
+            np.testing.assert_allclose(eb[key], ea[key], rtol=0, atol=1e-12, err_msg=key)
+        peak = max(peak, np.abs(ua[:, 1:]).max())
+    return peak
+
+
 @pytest.mark.parametrize("divider", [1, 4])
 def test_compiled_px4_stack_equals_the_numpy_step(divider):
-    # CompiledPX4Multicopter against PX4Multicopter on one random sequence (400 ticks, 5 runs):
-    # attitudes up to +-1.2 rad and yaw errors up to +-3 rad (the reduced-attitude and yaw-weight
-    # branches), random saturation flags (the integrator freeze), a held rate setpoint between
-    # attitude ticks; outputs and extras equal to 1e-12 (the same operations in the same order)
+    # CompiledPX4Multicopter against PX4Multicopter (_drive_stacks): the reduced-attitude and
+    # yaw-weight branches, the integrator freeze of random saturation flags, a rate setpoint
+    # held between attitude ticks
     from adaptflight.controllers.baseline.px4 import PX4Multicopter
     from adaptflight.sim.compiled_parts import CompiledPX4Multicopter
 
     ref = PX4Multicopter(attitude_divider=divider)
-    fast = CompiledPX4Multicopter(ref)
-    rng = np.random.default_rng(3)
-    sa, sb = ref.init(5), fast.init(5)
-    peak = 0.0
-    for k in range(400):
-        y = np.concatenate([rng.normal(0, 2.0, (5, 6)), rng.uniform(-1.2, 1.2, (5, 2)),
-                            rng.uniform(-3, 3, (5, 1)), rng.normal(0, 1.0, (5, 3)),
-                            (rng.random((5, 6)) < 0.3).astype(float)], axis=1)  # fmt: skip
-        r = rng.normal(0, 3.0, (5, 4))
-        sa, ua, ea = ref.step(sa, k * ref.ts, r, y)
-        sb, ub, eb = fast.step(sb, k * ref.ts, r, y)
-        np.testing.assert_allclose(ub, ua, rtol=0, atol=1e-12)
-        assert list(eb) == list(ea)
-        for key in ea:
-            np.testing.assert_allclose(eb[key], ea[key], rtol=0, atol=1e-12, err_msg=key)
-        peak = max(peak, np.abs(ua[:, 1:]).max())
-    assert peak > 0.05  # the torques are exercised, not all clipped to zero
+    assert _drive_stacks(ref, CompiledPX4Multicopter(ref), 6, 3) > 0.05  # torques exercised
 
 
 def test_compiled_ardupilot_stack_equals_the_numpy_step():
-    # CompiledArduCopter against ArduCopter on one random sequence (400 ticks, 5 runs): large
-    # tilt and heading errors (the square-root controller's both branches), random mixer limit
-    # flags (the integrator's freeze), a slew limit on (SMAX) so its modifier acts; outputs and
-    # extras equal to 1e-12 (the same operations in the same order)
+    # CompiledArduCopter against ArduCopter (_drive_stacks): the square-root controller's both
+    # branches, the integrator's freeze on random mixer limit flags, a slew limit on (SMAX) so
+    # its modifier acts
     from adaptflight.controllers.baseline.ardupilot import APRatePID, ArduCopter
     from adaptflight.sim.compiled_parts import CompiledArduCopter
 
     ref = ArduCopter(rate=APRatePID(smax=(5.0, 5.0, 0.0)))
-    fast = CompiledArduCopter(ref)
-    rng = np.random.default_rng(4)
-    sa, sb = ref.init(5), fast.init(5)
-    peak = 0.0
-    for k in range(400):
-        y = np.concatenate([rng.normal(0, 2.0, (5, 6)), rng.uniform(-1.2, 1.2, (5, 2)),
-                            rng.uniform(-3, 3, (5, 1)), rng.normal(0, 1.0, (5, 3)),
-                            (rng.random((5, 3)) < 0.3).astype(float)], axis=1)  # fmt: skip
-        r = rng.normal(0, 3.0, (5, 4))
-        sa, ua, ea = ref.step(sa, k * ref.ts, r, y)
-        sb, ub, eb = fast.step(sb, k * ref.ts, r, y)
-        np.testing.assert_allclose(ub, ua, rtol=0, atol=1e-12)
-        assert list(eb) == list(ea)
-        for key in ea:
-            np.testing.assert_allclose(eb[key], ea[key], rtol=0, atol=1e-12, err_msg=key)
-        peak = max(peak, np.abs(ua[:, 1:]).max())
-    assert peak > 0.05  # the outputs are exercised
+    assert _drive_stacks(ref, CompiledArduCopter(ref), 3, 4) > 0.05  # outputs exercised

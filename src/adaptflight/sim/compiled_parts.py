@@ -173,6 +173,26 @@ class CompiledAxisWise:
         return new, ua, extras
 
 
+def _checked_stack(src, kind, what: str):
+    """``src`` if it is a ``kind`` and numba is there, else a ParameterError."""
+    from adaptflight.sim.fused import numba_available
+
+    if not isinstance(src, kind):
+        raise ParameterError(describe("source", what, type(src).__name__))
+    if not numba_available():
+        raise ParameterError("source: the compiled step needs numba (not installed)")
+    return src
+
+
+def _position_consts(src) -> tuple:
+    """The kernel arguments of an autopilot stack's position loops and its period."""
+    from adaptflight.sim.fused_six_dof import _pid_rows
+
+    pos = src.position
+    return (np.asarray(pos.k_pos, float), _pid_rows(pos._vel), float(pos.mass), float(pos.g),
+            float(pos.tilt_max), float(src.rate.ts))  # fmt: skip
+
+
 @dataclass(frozen=True)
 class CompiledPX4Multicopter:
     """A :class:`~adaptflight.controllers.baseline.px4.PX4Multicopter` stepped by the compiled
@@ -190,19 +210,12 @@ class CompiledPX4Multicopter:
     def __post_init__(self):
         from adaptflight.controllers.baseline._filters import alpha_lowpass
         from adaptflight.controllers.baseline.px4 import PX4Multicopter
-        from adaptflight.sim.fused import numba_available
-        from adaptflight.sim.fused_six_dof import _pid_rows
 
-        src = self.source
-        if not isinstance(src, PX4Multicopter):
-            raise ParameterError(describe("source", "a PX4Multicopter", type(src).__name__))
-        if not numba_available():
-            raise ParameterError("source: the compiled step needs numba (not installed)")
-        rc, at, pos = src.rate, src.attitude, src.position
+        src = _checked_stack(self.source, PX4Multicopter, "a PX4Multicopter")
+        rc, at = src.rate, src.attitude
         g = rc.gains
         consts = (
-            np.asarray(pos.k_pos, float), _pid_rows(pos._vel), float(pos.mass), float(pos.g),
-            float(pos.tilt_max), float(rc.ts), at.gains, float(at.yaw_weight),
+            *_position_consts(src), at.gains, float(at.yaw_weight),
             np.asarray(at.rate_max, float), int(src.attitude_divider), g["P"], g["I"], g["D"],
             g["FF"], np.asarray(rc.int_lim, float), np.asarray(rc._gyro.coefficients),
             np.asarray(rc._dgyro.coefficients), float(alpha_lowpass(rc.yaw_torque_cutoff, rc.ts)),
@@ -264,18 +277,11 @@ class CompiledArduCopter:
     def __post_init__(self):
         from adaptflight.controllers.baseline._filters import alpha_lowpass
         from adaptflight.controllers.baseline.ardupilot import ArduCopter
-        from adaptflight.sim.fused import numba_available
-        from adaptflight.sim.fused_six_dof import _pid_rows
 
-        src = self.source
-        if not isinstance(src, ArduCopter):
-            raise ParameterError(describe("source", "an ArduCopter", type(src).__name__))
-        if not numba_available():
-            raise ParameterError("source: the compiled step needs numba (not installed)")
-        rc, at, pos = src.rate, src.attitude, src.position
+        src = _checked_stack(self.source, ArduCopter, "an ArduCopter")
+        rc, at = src.rate, src.attitude
         consts = (
-            np.asarray(pos.k_pos, float), _pid_rows(pos._vel), float(pos.mass), float(pos.g),
-            float(pos.tilt_max), float(rc.ts), np.asarray(at.p, float), at.sqrt_accel,
+            *_position_consts(src), np.asarray(at.p, float), at.sqrt_accel,
             np.asarray(at.rate_max, float), *(np.asarray(getattr(rc, k), float)
                                               for k in ("p", "i", "d", "ff", "imax")),
             rc._alphas("flt_t"), rc._alphas("flt_e"), rc._alphas("flt_d"),
