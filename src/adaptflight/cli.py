@@ -108,6 +108,30 @@ def version() -> None:
 # figure groups this process draws after the checks (the Fig. 13.6 sweep is cached here by
 # then); a second process draws the others meanwhile: about equal halves on two cores
 _FIGURES_AFTER_CHECKS = ("pitch", "improvements", "monte_carlo", "six_dof")
+# of the others, those that simulate nothing (drawn while this process compiles its kernel)
+_FIGURES_WITHOUT_SIMULATION = ("bode", "norms")
+_LINEAR_READY = None  # the second process's event: this process's linear-plant kernel is cached
+
+
+def _init_beside(ready) -> None:
+    global _LINEAR_READY
+    _LINEAR_READY = ready
+
+
+def _draw_beside(out_dir: str, groups: list) -> dict:
+    """The second process's figure groups. On a cold numba cache the two processes would each
+    compile the linear-plant loop (a minute on two cores); instead this one compiles the full
+    vehicle's loop (which the checks use later) and draws what simulates nothing, and waits
+    for the other process's linear loop before the groups that simulate."""
+    from adaptflight.report import figures as fg
+    from adaptflight.sim.warm import warm
+
+    warm("full_vehicle")
+    first = [g for g in groups if g in _FIGURES_WITHOUT_SIMULATION]
+    parts = fg.figure_groups(out_dir, first)
+    _LINEAR_READY.wait(timeout=900)
+    parts.update(fg.figure_groups(out_dir, [g for g in groups if g not in first]))
+    return parts
 
 
 @contextlib.contextmanager
@@ -122,13 +146,20 @@ def _figures_beside(out: str | None, parallel: bool):
     import multiprocessing
 
     from adaptflight.report import figures as fg
+    from adaptflight.sim.warm import warm
 
     others = [g for g in fg.FIGURE_GROUPS if g not in _FIGURES_AFTER_CHECKS]
-    pool = multiprocessing.get_context("spawn").Pool(1)
+    ctx = multiprocessing.get_context("spawn")
+    ready = ctx.Event()
+    pool = ctx.Pool(1, initializer=_init_beside, initargs=(ready,))
     try:
-        yield pool.apply_async(fg.figure_groups, (f"{out}/figures", others))
+        pending = pool.apply_async(_draw_beside, (f"{out}/figures", others))
         pool.close()
+        warm("linear")  # this process's first kernel, then the other may load it from the cache
+        ready.set()
+        yield pending
     finally:
+        ready.set()
         pool.terminate()
         pool.join()
 

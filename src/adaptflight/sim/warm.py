@@ -22,11 +22,16 @@ def _linear():
     run_case(with_overrides(get_case("pitch-load-l1"), {"scenario.t_end": 7.5}))
 
 
-def _six_dof():
-    from adaptflight.scenarios.cases import get_case, run_case, with_overrides
+def _full_vehicle():
     from adaptflight.scenarios.full_vehicle import FullVehicleScenario, run_full_vehicle
 
     run_full_vehicle(FullVehicleScenario(t_loss=0.1, t_end=0.2))
+
+
+def _six_dof():
+    from adaptflight.scenarios.cases import get_case, run_case, with_overrides
+
+    _full_vehicle()
     # the generic 6-DOF path: the plant's own advance, the compiled autopilot stacks and
     # per-axis parts
     for cid in ("px4-motorloss-l1", "ardupilot-motorloss-l1"):
@@ -34,8 +39,9 @@ def _six_dof():
         run_case(case)
 
 
-#: The kernels by group: the linear-plant loop; the full vehicle's loop and the 6-DOF pieces.
-GROUPS = {"linear": _linear, "six_dof": _six_dof}
+#: The kernels by group: the linear-plant loop; the full vehicle's loop and the 6-DOF pieces
+#: (the autopilot stacks, the per-axis parts); the full vehicle's loop alone.
+GROUPS = {"linear": _linear, "six_dof": _six_dof, "full_vehicle": _full_vehicle}
 
 
 def warm(group: str) -> None:
