@@ -131,7 +131,8 @@ def _marginal_margin(A: np.ndarray) -> tuple[float, np.ndarray]:
     with np.errstate(divide="ignore"):
         kappa = 1.0 / np.abs(np.sum(vl.conj() * vr, axis=0))
     # ||A||_2 <= sqrt(||A||_1 ||A||_inf): the bound instead of an SVD (a quarter of the time)
-    n2 = np.sqrt(np.abs(Ab).sum(axis=0).max() * np.abs(Ab).sum(axis=1).max())
+    aa = np.abs(Ab)
+    n2 = np.sqrt(aa.sum(axis=0).max() * aa.sum(axis=1).max())
     tol = 100 * np.finfo(float).eps * max(n2, np.finfo(float).tiny)
     near = kappa * tol  # per eigenvalue; only the right-most matters
     i = int(np.argmax(w.real))

@@ -21,6 +21,8 @@ from adaptflight.controllers.augment._kernel import (  # noqa: F401 (the kinds: 
     KIND_MRAC,
     KIND_PWC,
     adaptive_tick,
+    commit_prediction,
+    state_layout,
     work_size,
 )
 from adaptflight.controllers.baseline._kernel import backstepping_step
@@ -83,7 +85,7 @@ def lti_loop(
     npf = pfPhi.shape[0]
     q = GamT.shape[2] - 1
     n_st = st_init.size
-    o_p = na  # the estimates in the state row (state_layout)
+    _, o_p, o_lam, _, _, _, _ = state_layout(na, N, nd)  # the estimates, lambda in the state row
     n_seg = seg_tick.size
     dmax = 0
     for i in range(delays.size):
@@ -262,7 +264,7 @@ def lti_loop(
                                 log[run, row, c + i] = out[0, 3 * na + i]
                             c += na
                         if kind == KIND_MRAC:  # theta..., lambda
-                            log[run, row, c] = st0[0, o_p + N]
+                            log[run, row, c] = st0[0, o_lam]
                             c += 1
                         log[run, row, c] = ub
                         log[run, row, c + 1] = ua
@@ -290,8 +292,7 @@ def lti_loop(
                         elif base_kind == BASE_CASCADE and pf_on:
                             _zoh_advance(pfPhi, pfGam, xpf, r0, tmpf)
                         if kind != KIND_BASELINE:
-                            for i in range(na):
-                                st[0, i] = out[0, na + i]  # commit x_hat+
+                            commit_prediction(na, N, nd, st, 0, out)
                             started = True
                     else:  # frozen from here on (the engine's _mask keeps the tick-start state)
                         status[run] = 2 if not finite else 1

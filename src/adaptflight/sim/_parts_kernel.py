@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from adaptflight.controllers.augment._kernel import adaptive_tick, work_size
+from adaptflight.controllers.augment._kernel import adaptive_tick, commit_prediction, work_size
 
 __all__ = []
 
@@ -31,5 +31,5 @@ def axes_tick(kind, n_sub, h, N, nd, X, GBIN, started, st, prm, gains, ua_out, o
             ua_out[r, a] = adaptive_tick(kind, n_sub[a], h[a], 1, N, nd, X[r], a, GBIN[r, a],
                                          started[r], st, row, prm, a, gains, a, out,
                                          wk)  # fmt: skip
-            st[row, 0] = out[row, 1]  # commit x_hat+ (the engine freezes failed runs itself)
+            commit_prediction(1, N, nd, st, row, out)  # the engine freezes failed runs itself
         started[r] = True

@@ -23,6 +23,8 @@ from adaptflight.controllers.augment._kernel import (
     KIND_L1,
     KIND_MRAC,
     adaptive_tick,
+    commit_prediction,
+    state_layout,
     work_size,
 )
 from adaptflight.controllers.baseline._kernel import pid_step, position_loops_step
@@ -63,6 +65,7 @@ def _run(
     ri = run if r_all.shape[0] > 1 else 0
     k_ax = st_init.shape[0]
     n_st = st_init.shape[1]
+    _, o_p, o_lam, _, _, _, _ = state_layout(1, N, nd)  # the estimates, lambda in a state row
     nw = max(N, 1)
     adaptive = kind != KIND_BASELINE
     dly = delays[run]
@@ -184,15 +187,15 @@ def _run(
                 if kind == KIND_L1:  # omega, lambda, theta, sigma (one state per axis)
                     for j in range(4):
                         for a in range(k_ax):
-                            est[a] = ast0[a, 1 + j]
+                            est[a] = ast0[a, o_p + j]
                         _put(log, run, row, col, SIG_EST1 + j, est, k_ax)
                 elif kind == KIND_MRAC:  # theta (axis-major), lambda
                     for a in range(k_ax):
                         for i in range(N):
-                            est[a * N + i] = ast0[a, 1 + i]
+                            est[a * N + i] = ast0[a, o_p + i]
                     _put(log, run, row, col, SIG_EST1, est, k_ax * N)
                     for a in range(k_ax):
-                        est[a] = ast0[a, 1 + N]
+                        est[a] = ast0[a, o_lam]
                     _put(log, run, row, col, SIG_EST2, est, k_ax)
                 else:  # PWC: zeta
                     for a in range(k_ax):
@@ -230,7 +233,7 @@ def _run(
                     X[run, i] = XN[run, i]
                 if adaptive:
                     for a in range(k_ax):
-                        ast[a, 0] = out[a, 1]  # commit x_hat+
+                        commit_prediction(1, N, nd, ast, a, out)
                     started = True
             else:  # frozen from here on (the engine's _mask keeps the tick-start state)
                 status[run] = 2 if not finite else 1

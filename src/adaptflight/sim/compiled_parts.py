@@ -141,7 +141,7 @@ class CompiledAxisWise:
     def step(self, state: dict, u_b: np.ndarray, x: np.ndarray):
         """As :meth:`AxisWise.step`: ``u_b``, ``x`` ``(n_runs, k)``; returns the new state,
         ``u_a`` ``(n_runs, k)`` and the parts' extras stacked by column."""
-        from adaptflight.controllers.augment._kernel import KIND_L1, KIND_MRAC
+        from adaptflight.controllers.augment._kernel import KIND_L1, KIND_MRAC, state_layout
         from adaptflight.sim._parts_kernel import axes_tick
 
         k = len(self.parts)
@@ -153,7 +153,8 @@ class CompiledAxisWise:
         n_runs, N = x.shape[0], p["N"]
         # fresh copies are the new state (the engine keeps the old one to freeze failed runs)
         new = {name: kernel_array(v).copy() for name, v in state.items()}
-        est = state["st"][:, :, 1 : 2 + N]  # the estimates and lambda at the tick start
+        _, o_p, o_lam, _, _, _, _ = state_layout.py_func(1, N, p["nd"])
+        est = state["st"][:, :, o_p : o_lam + 1]  # the estimates and lambda at the tick start
         ua = np.empty((n_runs, k))
         out = np.zeros((n_runs * k, 4))
         axes_tick(
@@ -219,6 +220,7 @@ class CompiledPX4Multicopter:
             np.asarray(at.rate_max, float), int(src.attitude_divider), g["P"], g["I"], g["D"],
             g["FF"], np.asarray(rc.int_lim, float), np.asarray(rc._gyro.coefficients),
             np.asarray(rc._dgyro.coefficients), float(alpha_lowpass(rc.yaw_torque_cutoff, rc.ts)),
+            float(src.hover_thrust),
         )  # fmt: skip
         object.__setattr__(self, "_consts", kernel_args(consts, None))
 
@@ -246,13 +248,11 @@ class CompiledPX4Multicopter:
         new = {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in state.items()}
         u = np.empty((n_runs, 4))
         att = np.empty((n_runs, 3))
-        c = self._consts
         px4_tick(
             kernel_array(y, np.float64), kernel_array(np.broadcast_to(r, (n_runs, 4)), np.float64),
-            c[0], c[1], c[2], c[3], c[4], c[5], new["pv"], c[6], c[7], c[8], c[9],
-            int(state["k"]), c[10], c[11], c[12], c[13], c[14], c[15], c[16], c[17],
+            *self._consts[:6], new["pv"], *self._consts[6:], int(state["k"]),
             new["gyro"], new["dgyro"], new["w_last"], new["int"], new["yaw_tq"], new["rate_sp"],
-            float(self.source.hover_thrust), u, att,
+            u, att,
         )  # fmt: skip
         new["k"] = state["k"] + 1
         extras = {"attitude_ref": att, "rate_sp": new["rate_sp"].copy(),

@@ -40,13 +40,19 @@ def _six_dof():
 
 
 #: The kernels by group: the linear-plant loop; the full vehicle's loop and the 6-DOF pieces
-#: (the autopilot stacks, the per-axis parts); the full vehicle's loop alone.
+#: (the autopilot stacks, the per-axis parts); the full vehicle's loop alone (a part of
+#: ``six_dof``, for ``reproduce``).
 GROUPS = {"linear": _linear, "six_dof": _six_dof, "full_vehicle": _full_vehicle}
+_DISJOINT = ("linear", "six_dof")  # every kernel once: what warm_all compiles
 
 
 def warm(group: str) -> None:
-    """Compile (or load) the kernels of ``group`` (a key of :data:`GROUPS`) in this process."""
-    GROUPS[group]()
+    """Compile (or load) the kernels of ``group`` (a key of :data:`GROUPS`) in this process;
+    nothing without numba (there is nothing to compile, and the runs would be numpy work)."""
+    from adaptflight.sim.fused import numba_available
+
+    if numba_available():
+        GROUPS[group]()
 
 
 def warm_all(timeout: float = 600.0) -> bool:
@@ -54,7 +60,7 @@ def warm_all(timeout: float = 600.0) -> bool:
     not an error here: the kernels then compile where they are first used."""
     procs = [subprocess.Popen([sys.executable, "-m", "adaptflight.sim.warm", g],
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-             for g in GROUPS]  # fmt: skip
+             for g in _DISJOINT]  # fmt: skip
     ok = True
     for p in procs:
         try:

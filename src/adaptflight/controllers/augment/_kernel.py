@@ -83,6 +83,15 @@ def work_size(na, N, nd):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def commit_prediction(na, N, nd, st, sr, out):
+    """Commit the advanced prediction of :func:`adaptive_tick` (``out[sr]``) into the state row
+    ``st[sr]``: the caller does it once the tick stands (the plant step did not fail)."""
+    o_xh = state_layout(na, N, nd)[0]
+    for i in range(na):
+        st[sr, o_xh + i] = out[sr, na + i]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _step_law(st, sr, o_th, n, wk, o_y, o_d, h, G, gr, o_g, prm, pr, o_law, eps, projected):
     """``th += h dth``, ``dth = g y`` with the element-wise projection of
     :class:`IntervalProjection` (then contained in ``[lo, hi]``); ``th`` is ``st[sr, o_th:]``,
@@ -129,9 +138,9 @@ def adaptive_tick(kind, n_sub, h, na, N, nd, xa, xo, gb, started, st, sr, prm, p
 
     ``xa[xo:xo + na]``: the block's state; ``gb``: the baseline command it sees. The state row
     ``st[sr]`` (:func:`state_layout`) is updated in place except the predictor state, which
-    the caller commits from ``out[sr, na:2 na]`` (the advanced prediction) when the tick
-    stands; ``started`` False: ``x_hat = x`` at the first tick. ``out[sr]`` also gets the
-    tick-start prediction, the error and zeta (PWC), for the logs. The caller keeps a copy of
+    the caller commits (:func:`commit_prediction`) when the tick stands; ``started`` False:
+    ``x_hat = x`` at the first tick. ``out[sr]`` also gets the tick-start prediction, the
+    error and zeta (PWC), for the logs. The caller keeps a copy of
     the state row to undo the tick. ``prm[pr]``: the parameter row (:func:`prm_layout`);
     ``G[gr]``: the adaptation gains ``[g_theta (N), g_lambda]`` (one row per run for a gain
     grid); ``n_sub`` sub-steps of ``h`` (law_substeps); ``wk``: scratch (:func:`work_size`).

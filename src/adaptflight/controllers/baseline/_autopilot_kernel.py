@@ -102,9 +102,9 @@ def _qfrom_two_vectors(s, d, out):
 
 @njit(cache=True, error_model="numpy")
 def px4_tick(
-    y, r, kpos, vel, mass, g, tilt_max, ts, pv, att_gain, yaw_w, rate_max, divider, k,
-    P, I, D, FF, int_lim, bg, bd, a_yaw, gyro, dgyro, w_last, integ, yaw_tq, rate_sp,
-    hover, u_out, att_out,
+    y, r, kpos, vel, mass, g, tilt_max, ts, pv, att_gain, yaw_w, rate_max, divider,
+    P, I, D, FF, int_lim, bg, bd, a_yaw, hover, k, gyro, dgyro, w_last, integ, yaw_tq, rate_sp,
+    u_out, att_out,
 ):  # fmt: skip
     """One tick of every run of ``PX4Multicopter`` (tick ``k`` of the attitude divider).
 
@@ -113,7 +113,8 @@ def px4_tick(
     ``mass``, ``g``, ``tilt_max``, state ``pv`` ``(R, 3, 2)``. Attitude: ``att_gain`` (yaw
     divided by the yaw weight), ``yaw_w``, ``rate_max``. Rate: the parallel gains ``P, I, D,
     FF``, ``int_lim``, the Butterworth coefficients ``bg``, ``bd`` ``(b0, b1, b2, a1, a2)``,
-    the yaw torque low-pass ``a_yaw``; state ``gyro``, ``dgyro`` ``(R, 2, 3)``, ``w_last``,
+    the yaw torque low-pass ``a_yaw``, ``hover`` the thrust that holds ``m g`` (0..1); state
+    ``gyro``, ``dgyro`` ``(R, 2, 3)``, ``w_last``,
     ``integ`` ``(R, 3)``, ``yaw_tq`` ``(R,)``, the held ``rate_sp`` ``(R, 3)``: all updated in
     place. Out: ``u_out`` ``(R, 4)`` = ``[thrust (0..1), tau]``, ``att_out`` ``(R, 3)``.
     """
