@@ -192,3 +192,14 @@ def test_compiled_ardupilot_stack_equals_the_numpy_step():
 
     ref = ArduCopter(rate=APRatePID(smax=(5.0, 5.0, 0.0)))
     assert _drive_stacks(ref, CompiledArduCopter(ref), 3, 4) > 0.05  # outputs exercised
+
+
+def test_compiled_stacks_refuse_another_controller_naming_it():
+    # bad input: the compiled stacks name the parameter, the rule and what they were given
+    from adaptflight.controllers.baseline.px4 import PX4Multicopter
+    from adaptflight.sim.compiled_parts import CompiledArduCopter, CompiledPX4Multicopter
+
+    with pytest.raises(ParameterError, match=r"source must be a PX4Multicopter.*AxisWise"):
+        CompiledPX4Multicopter(AxisWise(_parts("l1")))
+    with pytest.raises(ParameterError, match=r"source must be an ArduCopter.*PX4Multicopter"):
+        CompiledArduCopter(PX4Multicopter())
