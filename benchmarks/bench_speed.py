@@ -58,21 +58,28 @@ def _shape(engine: str, n: int, env=None):
 def bench_campaign_shape(n: int = 10_000):
     """The 10k campaign shape (S4 MRAC, twins, online metrics), compiled vs numpy, each in its
     own process (peak memory per process); the first small batch of each process is reported
-    apart (it loads, or on a cold cache compiles, the kernel)."""
-    with tempfile.TemporaryDirectory() as cache:  # an empty numba cache: the first compile
-        cold_first, *_ = _shape("auto", 4, {"NUMBA_CACHE_DIR": cache})
+    apart (it loads, or on a cold cache compiles, the generic kernel), and so is the first big
+    batch on an empty cache (it compiles the kernel specialised to the shape as well)."""
+    with tempfile.TemporaryDirectory() as cache:  # an empty numba cache: the first compiles
+        cold_first, cold_big, *_ = _shape("auto", n, {"NUMBA_CACHE_DIR": cache})
     c_first, c_dt, c_rss, c_ok, c_err = _shape("auto", n)
+    g_first, g_dt, *_ = _shape("auto", n, {"ADAPTFLIGHT_SPECIALISE": "never"})
     p_first, p_dt, p_rss, p_ok, p_err = _shape("numpy", n)
     record(f"{n} uncertain 20 s MRAC runs (campaign shape), warm", c_dt,
            "numpy engine, same batch", p_dt, "<= 1.5 s")  # fmt: skip
+    record("  the same on the generic kernel (not specialised)", g_dt,
+           "numpy engine, same batch", p_dt, "-")  # fmt: skip
     record("  first 4-run batch of a process, warm cache", c_first,
            "empty numba cache (compile)", cold_first, "cold make demo < 3 min")  # fmt: skip
+    record(f"  first {n}-run batch, empty cache (+ the specialised compile)", cold_big,
+           "warm cache", c_dt, "-")  # fmt: skip
     print(f"{n} uncertain 20 s MRAC runs (S4, twins + online metrics): compiled {c_dt:.2f} s "
-          f"vs numpy {p_dt:.1f} s -> {p_dt / c_dt:.1f}x (target <= 1.5 s); peak RSS "
-          f"{c_rss:.0f} MB / {p_rss:.0f} MB (target < 300 MB); first 4-run batch of the process "
-          f"{c_first:.2f} s compiled (kernel load/compile) vs {p_first:.2f} s; ok {c_ok}/{p_ok}; "
-          f"mean max error {c_err:.6f} / {p_err:.6f} deg; with an empty numba cache the first "
-          f"batch takes {cold_first:.1f} s (compile)")  # fmt: skip
+          f"(generic kernel {g_dt:.2f} s) vs numpy {p_dt:.1f} s -> {p_dt / c_dt:.1f}x (target "
+          f"<= 1.5 s); peak RSS {c_rss:.0f} MB / {p_rss:.0f} MB (target < 300 MB); first 4-run "
+          f"batch of the process {c_first:.2f} s compiled (kernel load/compile) vs "
+          f"{p_first:.2f} s; ok {c_ok}/{p_ok}; mean max error {c_err:.6f} / {p_err:.6f} deg; "
+          f"with an empty numba cache the first batch takes {cold_first:.1f} s (compile), "
+          f"the first {n}-run batch {cold_big:.1f} s (the specialised compile)")  # fmt: skip
 
 
 def bench_single_run():

@@ -29,6 +29,8 @@ its tick counter running): compare failed runs up to ``failed_at``.
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
 from adaptflight._kernel_args import kernel_args
@@ -372,7 +374,8 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None, metrics=(), plan
         *_baseline_args(base), S, am_n, float(am_a), am_on, *ad_args,
         log, status, failed_at, *margs, dist_out, obs_out,
     )  # fmt: skip
-    kern.lti_loop(*kernel_args(args))  # one compiled signature; outputs filled in place
+    args = kernel_args(args)
+    _kernel_for(kern, args, n_runs * n_ticks)(*args)  # outputs filled in place
     signals, col = {}, 0
     for name, w in names:
         if n_log and (keep is None or name in keep):
@@ -384,6 +387,28 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None, metrics=(), plan
     if obs is not None:
         results[obs.name] = obs_out[:n_m]
     return compiled_result(config, t, signals, status, failed_at, results, None, run_ids)
+
+
+#: run-ticks from which a batch runs the kernel specialised to its shape (see
+#: :func:`_kernel_for`): 1,250 runs x 20 s at 100 Hz (the 10,000-run campaign with its twins: 4e7;
+#: ``reproduce --quick``'s biggest batch: 2e6)
+SPECIALISE_RUN_TICKS = 5e6
+
+
+def _kernel_for(kern, args, run_ticks: int):
+    """The generic kernel (one signature for every loop), or for a batch of at least
+    :data:`SPECIALISE_RUN_TICKS` run-ticks the one specialised to its sizes and modes
+    (:func:`adaptflight.sim._lti_kernel.specialised`: about 2x less time per run-tick, a compile
+    of its own on first use of a shape, then cached). ``ADAPTFLIGHT_SPECIALISE`` = ``always`` /
+    ``never`` overrides the size rule."""
+    mode = os.environ.get("ADAPTFLIGHT_SPECIALISE", "auto")
+    if mode not in ("auto", "always", "never"):
+        raise ParameterError(
+            f"ADAPTFLIGHT_SPECIALISE must be one of auto, always, never; got {mode!r}"
+        )
+    if mode == "always" or (mode == "auto" and run_ticks >= SPECIALISE_RUN_TICKS):
+        return kern.specialised(kern.spec_of(args))
+    return kern.lti_loop
 
 
 def compiled_result(config, t, signals, status, failed_at, metrics, seed, run_ids, **meta):
