@@ -432,3 +432,68 @@ def test_per_run_command_delays_same_on_both_engines():
         assert np.max(np.abs(b[k] - x)) <= 1e-12 * max(1.0, np.max(np.abs(x))), k
     # the delays act: the applied command of the longest-delayed run lags the shortest's
     assert np.max(np.abs(a["u_applied"][3] - a["u_applied"][0])) > 1e-3
+
+
+@pytest.mark.parametrize("scheme", ["mrac", "l1"])
+def test_simulated_delay_margin_same_on_both_engines(scheme):
+    # the delay-margin search's online peak (OnlinePeak of y over the final window) runs in the
+    # compiled kernel and equals the numpy path: every candidate's tail error to 1e-12 of its
+    # size, the unstable ones (failed runs, inf) and the margin identical; 0..40 extra ticks of
+    # delay take the S4 worst-case loop past its margin, so frozen failed runs are covered
+    import math
+
+    from adaptflight.analysis.delay_margin import simulated_delay_margins
+    from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
+    from adaptflight.scenarios.pitch import vehicle
+    from adaptflight.scenarios.pitch_designs import pitch_controller
+    from adaptflight.signals import Step
+    from adaptflight.sim import Loop
+
+    loop = Loop(
+        plant=PitchAxisPlant(params=vehicle("worst")),
+        controller=pitch_controller(PitchDesign(scheme=scheme)),
+        reference=Step(amplitude=math.radians(10.0)),
+    )
+    out = {}
+    for engine in ("numpy", "compiled"):
+        cfg = SimConfig(t_end=6.0, engine=engine)
+        out[engine] = simulated_delay_margins(loop, cfg, 1, max_extra_samples=40, window=2.0)
+    (ma, _, sa, ea), (mb, _, sb, eb) = out["numpy"], out["compiled"]
+    assert np.array_equal(sa, sb) and np.array_equal(ma, mb)
+    assert sa.any() and not sa.all()  # stable and unstable candidates both present
+    fin = np.isfinite(ea)
+    assert np.array_equal(fin, np.isfinite(eb))
+    ok, grow = sa[0], fin[0] & ~sa[0]
+    assert np.all(np.abs(eb[0][ok] - ea[0][ok]) <= 1e-12 * np.maximum(1.0, np.abs(ea[0][ok])))
+    # the unstable candidates still finite grow from 0.17 rad to ~5e4: the two paths' round-off
+    # (1e-16 relative) grows with them, by up to ~3e5, hence 1e-9 relative there
+    assert np.all(np.abs(eb[0][grow] - ea[0][grow]) <= 1e-9 * np.abs(ea[0][grow]))
+
+
+def test_online_peak_of_a_diverging_run_same_on_both_engines():
+    # OnlinePeak's peak and its time (the frozen state of a run that failed keeps counting, as
+    # in the engine): a run with the actuator pole moved far unstable diverges at once
+    import math
+
+    from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
+    from adaptflight.scenarios.pitch import vehicle
+    from adaptflight.scenarios.pitch_designs import pitch_controller
+    from adaptflight.signals import Step
+    from adaptflight.sim import CommandPath, Loop, simulate
+    from adaptflight.sim.metrics import OnlinePeak
+
+    loop = Loop(
+        plant=PitchAxisPlant(params=vehicle("worst")),
+        controller=pitch_controller(PitchDesign(scheme="mrac")),
+        reference=Step(amplitude=math.radians(10.0)),
+        command=CommandPath(delay_samples=1, extra_delay_samples=np.array([0, 60])),
+    )
+    pk = OnlinePeak("pk", "y", channel=1, t_from=1.0, t_to=9.0, offset=0.01)
+    res = {
+        e: simulate(loop, SimConfig(t_end=10.0, engine=e), n_runs=2, metrics=[pk])
+        for e in ("numpy", "auto")
+    }
+    assert res["auto"].metadata.get("engine") == "compiled"
+    a, b = res["numpy"], res["auto"]
+    assert list(a.status) == list(b.status) and a.status[1] != "ok"
+    np.testing.assert_allclose(b.metrics["pk"], a.metrics["pk"], rtol=1e-12, atol=0)

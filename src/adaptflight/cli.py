@@ -106,8 +106,9 @@ def version() -> None:
 
 
 # figure groups this process draws after the checks (the Fig. 13.6 sweep is cached here by
-# then); a second process draws the others meanwhile: about equal halves on two cores
-_FIGURES_AFTER_CHECKS = ("pitch", "improvements", "monte_carlo", "six_dof")
+# then); a second process draws the others meanwhile: about equal halves on two cores (with
+# the delay-margin search compiled, the checks take about 11 s and the delay curves moved here)
+_FIGURES_AFTER_CHECKS = ("pitch", "improvements", "monte_carlo", "six_dof", "delay")
 # of the others, those that simulate nothing (drawn while this process compiles its kernel)
 _FIGURES_WITHOUT_SIMULATION = ("bode", "norms")
 _LINEAR_READY = None  # the second process's event: this process's linear-plant kernel is cached

@@ -85,11 +85,13 @@ def l1_reference_threshold(
     if filter_form != "K":
         raise ParameterError(describe("filter_form", "'K' (C = K/(s + K))", filter_form))
     K_grid = np.asarray(K_grid, float)
+    R_ss = as_ss(R, "R")  # converted once, not at each of the ~400 evaluations
 
     def sa(K):
-        return spectral_abscissa(
-            l1_reference_matrix(A, B, C_out, R, control.tf([K], [1, K]), lambda_t, theta_t)
-        )
+        # C(s) = K/(s + K) as the realisation control.tf2ss gives it (A = -K, B = 1, C = K),
+        # written out: the conversion cost 1 ms an evaluation, half of the sweep
+        c_ss = (np.array([[-K]]), np.array([[1.0]]), np.array([[K]]), np.array([[0.0]]))
+        return spectral_abscissa(l1_reference_matrix(A, B, C_out, R_ss, c_ss, lambda_t, theta_t))
 
     mr = np.array([sa(K) for K in K_grid])
     stable = mr < 0

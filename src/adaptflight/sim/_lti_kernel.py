@@ -74,7 +74,7 @@ def _make_lti_loop(spec):
         kind_, n_sub_, h, N_, nd_, prm, gains, st_init,
         log, status, failed_at,
         order, gstart, m_row, m_src, m_mode_, desired, k0, k1, m_t0, m_scale, m_ch, dist_out,
-        obs_out,
+        obs_out, pk_ch, pk_off, pk_win, pk_out,
     ):  # fmt: skip
         """Simulate every run; ``log`` ``(n_runs, n_log, W)`` is filled in the engine's signal
         order; ``status`` 0 ok, 1 diverged, 2 non-finite (``failed_at`` the time, s).
@@ -99,6 +99,8 @@ def _make_lti_loop(spec):
         response of the next metric run (``m_mode`` 1: the twins), or ``desired[row or 0]`` is
         used (``m_mode`` 2); run ``r`` with ``m_row[r] >= 0`` accumulates, from tick ``k0`` (mean
         up to ``k1``), into ``dist_out[row] = [t_peak - t0, peak, mean]`` and ``obs_out[row]``.
+        :class:`OnlinePeak` of ``y[pk_ch]`` (``pk_ch`` < 0: none): every run's ``max |y - pk_off|``
+        over the ticks with ``pk_win[k]`` and its time into ``pk_out[run] = [peak, t_peak]``.
         """
         n_ticks = r_all.shape[1]
         n_r = r_all.shape[2]
@@ -132,6 +134,7 @@ def _make_lti_loop(spec):
                 run = order[oi]
                 row_m = m_row[run]
                 peak, t_peak, msum, mcount, obs = -1.0, np.nan, 0.0, 0, np.nan
+                pk, pk_t = 0.0, np.nan  # OnlinePeak starts at 0, its time at NaN
                 pi = run if PhiT.shape[1] > 1 else 0
                 ri = run if r_all.shape[0] > 1 else 0
                 dly = delays[run]
@@ -245,6 +248,11 @@ def _make_lti_loop(spec):
                         u_app = buf[wb - dly if wb >= dly else wb - dly + dmax + 1]  # (k - dly) % .
                     if m_mode != 0 and m_src[run]:
                         scratch[k] = y[m_ch]
+                    if pk_ch >= 0 and pk_win[k]:
+                        v = abs(y[pk_ch] - pk_off)
+                        if v > pk:
+                            pk = v
+                            pk_t = k * ts
                     if row_m >= 0:
                         if m_mode != 0 and k >= k0:
                             if m_mode == 1:
@@ -352,6 +360,9 @@ def _make_lti_loop(spec):
                     dist_out[row_m, 1] = peak
                     dist_out[row_m, 2] = msum / max(mcount, 1)
                     obs_out[row_m] = obs
+                if pk_ch >= 0:
+                    pk_out[run, 0] = pk
+                    pk_out[run, 1] = pk_t
 
     return lti_loop
 

@@ -173,8 +173,9 @@ def fused_reason(loop, metrics=(), keep_state: bool = False) -> str | None:
 
 def _metrics_reason(metrics) -> str | None:
     """The online metrics the kernel computes: one OnlineDisturbanceMetrics (any signal
-    channel of ``y``) and one OnlineAbsMax of ``e``, each at most once."""
-    from adaptflight.sim.metrics import OnlineAbsMax, OnlineDisturbanceMetrics
+    channel of ``y``), one OnlineAbsMax of ``e`` and one OnlinePeak of ``y``, each at most
+    once."""
+    from adaptflight.sim.metrics import OnlineAbsMax, OnlineDisturbanceMetrics, OnlinePeak
 
     kinds = [type(m) for m in metrics]
     if len(set(kinds)) != len(kinds):
@@ -186,6 +187,9 @@ def _metrics_reason(metrics) -> str | None:
         elif isinstance(m, OnlineAbsMax):
             if m.signal != "e":
                 return f"OnlineAbsMax of {m.signal!r} (only e)"
+        elif isinstance(m, OnlinePeak):
+            if m.signal not in ("y", "y_meas"):
+                return f"OnlinePeak of {m.signal!r} (only y)"
         else:
             return f"the online metric {type(m).__name__} has no compiled form"
     return None
@@ -197,7 +201,7 @@ def _metric_args(metrics, n_runs: int, n_ticks: int, ts: float):
 
     dist = next((m for m in metrics if isinstance(m, OnlineDisturbanceMetrics)), None)
     obs = next((m for m in metrics if isinstance(m, OnlineAbsMax)), None)
-    n = max([m.n for m in metrics], default=0)
+    n = max([m.n for m in (dist, obs) if m is not None], default=0)
     row = np.full(n_runs, -1, dtype=np.int64)
     row[:n] = np.arange(n)
     src = np.zeros(n_runs, dtype=np.bool_)
@@ -224,6 +228,19 @@ def _metric_args(metrics, n_runs: int, n_ticks: int, ts: float):
         gstart = np.arange(n_runs + 1)
     gstart = gstart.astype(np.int64)
     return (order, gstart, row, src, mode, desired, k0, k1, t0, scale, ch), (dist, obs, n)
+
+
+def _peak_args(metrics, n_runs: int, t: np.ndarray):
+    """Kernel arguments of an :class:`~adaptflight.sim.metrics.OnlinePeak` (channel, offset, the
+    ticks of its window, the output ``(n_runs, 2)``; channel -1: none) and the metric."""
+    from adaptflight.sim.metrics import OnlinePeak, in_window
+
+    pk = next((m for m in metrics if isinstance(m, OnlinePeak)), None)
+    if pk is None:
+        return (-1, 0.0, np.zeros(t.size, dtype=np.bool_), np.zeros((1, 2))), None
+    win = np.array([in_window(tk, pk.t_from, pk.t_to) for tk in t], dtype=np.bool_)
+    out = np.zeros((n_runs, 2))
+    return (int(pk.channel), float(pk.offset), win, out), pk
 
 
 def _segments(loop, ps: dict, events, n_runs: int):
@@ -364,6 +381,7 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None, metrics=(), plan
     check_memory(n_runs * n_log * W * 8, f"the logs ({W} channels)")
     log = np.zeros((n_runs, n_log, W))
     margs, (dist, obs, n_m) = _metric_args(metrics, n_runs, n_ticks, ts)
+    pargs, peak = _peak_args(metrics, n_runs, t)
     dist_out = np.full((max(n_m, 1), 3), np.nan)
     obs_out = np.full(max(n_m, 1), np.nan)
     status = np.zeros(n_runs, dtype=np.int64)
@@ -372,7 +390,7 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None, metrics=(), plan
         *seg, ps["x"], Cy, r_all, on, delays, sat,
         int(config.log_every), float(config.divergence_limit), float(ts),
         *_baseline_args(base), S, am_n, float(am_a), am_on, *ad_args,
-        log, status, failed_at, *margs, dist_out, obs_out,
+        log, status, failed_at, *margs, dist_out, obs_out, *pargs,
     )  # fmt: skip
     args = kernel_args(args)
     _kernel_for(kern, args, n_runs * n_ticks)(*args)  # outputs filled in place
@@ -386,6 +404,8 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None, metrics=(), plan
         results[dist.name] = dist_out[:n_m]
     if obs is not None:
         results[obs.name] = obs_out[:n_m]
+    if peak is not None:
+        results[peak.name] = pargs[3]
     return compiled_result(config, t, signals, status, failed_at, results, None, run_ids)
 
 

@@ -111,7 +111,7 @@ def improvement(nominal, adaptive) -> dict[str, np.ndarray]:
     return {"ratio": n / a, "percent": 100.0 * (1.0 - a / n)}
 
 
-def _in_window(t: float, t_from: float, t_to: float) -> bool:
+def in_window(t: float, t_from: float, t_to: float) -> bool:
     """``t`` in ``[t_from, t_to)`` with ticks snapped (no float-equality surprises at the edges)."""
     return t_from - 1e-9 <= t < t_to - 1e-9
 
@@ -131,7 +131,7 @@ class OnlinePeak:
         return {"peak": np.zeros(n_runs), "t_peak": np.full(n_runs, np.nan)}
 
     def update(self, state: dict, k: int, t: float, sig: dict) -> dict:
-        if not _in_window(t, self.t_from, self.t_to):
+        if not in_window(t, self.t_from, self.t_to):
             return state
         v = np.abs(sig[self.signal][:, self.channel] - self.offset)
         better = v > state["peak"]
@@ -158,7 +158,7 @@ class OnlineMeanAbs:
         return {"sum": np.zeros(n_runs), "n": 0}
 
     def update(self, state: dict, k: int, t: float, sig: dict) -> dict:
-        if not _in_window(t, self.t_from, self.t_to):
+        if not in_window(t, self.t_from, self.t_to):
             return state
         return {
             "sum": state["sum"] + np.abs(sig[self.signal][:, self.channel]),
