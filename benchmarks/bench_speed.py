@@ -124,22 +124,30 @@ def bench_single_run():
            "python-control input_output_response, continuous loop", t_pm, ">= 10x")  # fmt: skip
 
 
-def _wall(cmd, repeat: int = 3) -> float:
+def _wall(cmd, repeat: int = 3, env=None) -> float:
     best = np.inf
     for _ in range(repeat):
         t0 = time.perf_counter()
-        subprocess.run(cmd, check=True, capture_output=True)
+        subprocess.run(cmd, check=True, capture_output=True, env=env)
         best = min(best, time.perf_counter() - t0)
     return best
 
 
 def bench_startup():
+    """``adaptflight --help`` and ``list`` as a user's second call runs them: with the modules'
+    bytecode cached (``PYTHONDONTWRITEBYTECODE`` unset for these runs; a warm-up call writes
+    it), as after a regular install; and with it unset in the peer's runs too."""
     cli = [sys.executable, "-m", "adaptflight.cli"]
-    t_help, t_list = _wall([*cli, "--help"]), _wall([*cli, "list"])
-    t_peer = _wall([sys.executable, "-c", "import control"])
-    print(f"start-up: adaptflight --help {t_help:.2f} s, list {t_list:.2f} s (target < 0.5 s); "
-          f"peer 'import control' alone {t_peer:.2f} s -> list is {t_peer / t_list:.1f}x "
-          "faster than that import")  # fmt: skip
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    for warm_up in ([*cli, "list"], [sys.executable, "-c", "import control"]):
+        subprocess.run(warm_up, check=True, capture_output=True, env=env)
+    t_help, t_list = _wall([*cli, "--help"], env=env), _wall([*cli, "list"], env=env)
+    t_peer = _wall([sys.executable, "-c", "import control"], env=env)
+    t_nopyc = _wall([*cli, "list"])
+    print(f"start-up: adaptflight --help {t_help:.2f} s, list {t_list:.2f} s (target < 0.5 s; "
+          f"{t_nopyc:.2f} s with this environment's bytecode off); peer 'import control' alone "
+          f"{t_peer:.2f} s -> list is {t_peer / t_list:.1f}x faster than that import")  # fmt: skip
+    record("adaptflight list (start-up)", t_list, "import control alone", t_peer, "< 0.5 s")
 
 
 def bench_six_dof_l1(n: int = 1000):

@@ -27,7 +27,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from adaptflight._random import run_streams
 from adaptflight.errors import ParameterError, describe
@@ -172,6 +171,8 @@ def _filters(sc: dict, V: float, ts: float):
         M[:n, :n] = -A
         M[:n, n:] = math.pi * (B @ B.T)
         M[n:, n:] = A.T
+        import scipy.linalg  # on first use: `adaptflight list` imports this module
+
         E = scipy.linalg.expm(M * ts)
         Phi = E[n:, n:].T
         Q = Phi @ E[:n, n:]
