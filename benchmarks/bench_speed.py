@@ -39,6 +39,12 @@ _SHAPE = (
     "ctrl = pitch_controller(PitchDesign(scheme='mrac'))\n"
     "small = sample_vehicles(np.random.default_rng(1), 4, sc.vehicle)\n"
     "t = time.perf_counter(); run_pitch_batch(sc, ctrl, small); first = time.perf_counter() - t\n"
+    "import os\n"
+    "mode = os.environ.get('ADAPTFLIGHT_SPECIALISE', 'auto')\n"
+    "if {warm_spec} and mode == 'auto':  # load (or compile) the shape's specialised kernel too\n"
+    "    os.environ['ADAPTFLIGHT_SPECIALISE'] = 'always'\n"
+    "    run_pitch_batch(sc, ctrl, small)\n"
+    "    os.environ['ADAPTFLIGHT_SPECIALISE'] = mode\n"
     "veh = sample_vehicles(np.random.default_rng(0), {n}, sc.vehicle)\n"
     "t = time.perf_counter(); met = run_pitch_batch(sc, ctrl, veh); dt = time.perf_counter() - t\n"
     "from benchmarks.common import own_peak_rss_mb\n"
@@ -48,9 +54,9 @@ _SHAPE = (
 )
 
 
-def _shape(engine: str, n: int, env=None):
+def _shape(engine: str, n: int, env=None, warm_spec: bool = True):
     env = None if env is None else {**os.environ, **env}
-    cmd = [sys.executable, "-c", _SHAPE.format(engine=engine, n=n)]
+    cmd = [sys.executable, "-c", _SHAPE.format(engine=engine, n=n, warm_spec=warm_spec)]
     out = subprocess.run(cmd, capture_output=True, text=True, check=True, env=env).stdout.split()
     return float(out[0]), float(out[1]), float(out[2]), int(out[3]), float(out[4])
 
@@ -61,7 +67,7 @@ def bench_campaign_shape(n: int = 10_000):
     apart (it loads, or on a cold cache compiles, the generic kernel), and so is the first big
     batch on an empty cache (it compiles the kernel specialised to the shape as well)."""
     with tempfile.TemporaryDirectory() as cache:  # an empty numba cache: the first compiles
-        cold_first, cold_big, *_ = _shape("auto", n, {"NUMBA_CACHE_DIR": cache})
+        cold_first, cold_big, *_ = _shape("auto", n, {"NUMBA_CACHE_DIR": cache}, warm_spec=False)
     c_first, c_dt, c_rss, c_ok, c_err = _shape("auto", n)
     g_first, g_dt, *_ = _shape("auto", n, {"ADAPTFLIGHT_SPECIALISE": "never"})
     p_first, p_dt, p_rss, p_ok, p_err = _shape("numpy", n)
@@ -200,7 +206,17 @@ def bench_gain_grid(n_axis: int = 18):
     ev = disturbance_evaluator("S4")
     axes = thesis_gain_axes("mrac", n=n_axis)
     n_pts = n_axis**4
-    grid_search(ev, {k: v[:2] for k, v in axes.items()}, "e_inf")  # warm: load the kernel
+    small = {k: v[:2] for k, v in axes.items()}
+    grid_search(ev, small, "e_inf")  # warm: load the kernel
+    prev = os.environ.get("ADAPTFLIGHT_SPECIALISE")
+    os.environ["ADAPTFLIGHT_SPECIALISE"] = "always"  # and the one specialised to the grid's shape
+    try:
+        grid_search(ev, small, "e_inf")
+    finally:
+        if prev is None:
+            del os.environ["ADAPTFLIGHT_SPECIALISE"]
+        else:
+            os.environ["ADAPTFLIGHT_SPECIALISE"] = prev
     t_c, res = best_of(lambda: grid_search(ev, axes, "e_inf"), repeat=1)
     with pitch_engine("numpy"):
         t_n, _ = best_of(lambda: grid_search(ev, thesis_gain_axes("mrac"), "e_inf"), repeat=1)

@@ -36,6 +36,7 @@ from adaptflight.controllers.augment._kernel import (  # noqa: F401 (the kinds: 
 )
 from adaptflight.controllers.baseline._kernel import backstepping_step
 from adaptflight.controllers.baseline._kernel import pid_step as _pid
+from adaptflight.sim._tick import next_tick
 
 BASE_LINEAR, BASE_CASCADE, BASE_BACKSTEPPING = 0, 1, 2
 
@@ -105,7 +106,6 @@ def _make_lti_loop(spec):
         n_ticks = r_all.shape[1]
         n_r = r_all.shape[2]
         n_st = st_init.size
-        n_seg = seg_tick.size
         dmax = 0
         for i in range(delays.size):
             dmax = max(dmax, delays[i])
@@ -171,10 +171,7 @@ def _make_lti_loop(spec):
                 seg = 0
                 wa, wb = -1, -1  # the ring slots k % (am_n + 1), k % (dmax + 1), without a division
                 for k in range(n_ticks):
-                    wa = wa + 1 if wa < am_n else 0
-                    wb = wb + 1 if wb < dmax else 0
-                    while seg + 1 < n_seg and seg_tick[seg + 1] <= k:
-                        seg += 1
+                    wa, wb, seg = next_tick(k, wa, am_n, wb, dmax, seg, seg_tick)
                     for i in range(n_y):
                         acc = 0.0
                         for j in range(n):

@@ -29,6 +29,7 @@ from adaptflight.controllers.augment._kernel import (
 )
 from adaptflight.controllers.baseline._kernel import pid_step, position_loops_step
 from adaptflight.plants.quadrotor._six_dof_kernel import rk4_steps
+from adaptflight.sim._tick import next_tick
 
 __all__ = []
 
@@ -61,7 +62,6 @@ def _run(
     n_ticks = r_all.shape[1]
     nx = X.shape[1]
     m = spin.size
-    n_seg = seg_tick.size
     ri = run if r_all.shape[0] > 1 else 0
     k_ax = st_init.shape[0]
     n_st = st_init.shape[1]
@@ -105,10 +105,7 @@ def _run(
     seg = 0
     wa, wb = -1, -1  # the ring slots k % (am_n + 1), k % (dmax + 1), without a division
     for k in range(n_ticks):
-        wa = wa + 1 if wa < am_n else 0
-        wb = wb + 1 if wb < dmax else 0
-        while seg + 1 < n_seg and seg_tick[seg + 1] <= k:
-            seg += 1
+        wa, wb, seg = next_tick(k, wa, am_n, wb, dmax, seg, seg_tick)
         for i in range(12):
             y[i] = X[run, i]
             ym[i] = y[i] + (noise[run, k, i] if noisy else 0.0)
