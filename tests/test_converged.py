@@ -497,3 +497,34 @@ def test_online_peak_of_a_diverging_run_same_on_both_engines():
     a, b = res["numpy"], res["auto"]
     assert list(a.status) == list(b.status) and a.status[1] != "ok"
     np.testing.assert_allclose(b.metrics["pk"], a.metrics["pk"], rtol=1e-12, atol=0)
+
+
+@pytest.mark.parametrize("design", ["cascade", "cascade+mrac", "backstepping"])
+def test_controller_at_its_own_period_same_on_both_engines(design):
+    # a controller designed for 0.01 s run by a 200 Hz engine: each block integrates with its
+    # own period on the numpy path (DiscretePID.ts, BacksteppingAttitude.ts), and so must the
+    # compiled one (it used the engine's tick: 17 mrad apart in 2 s before the fix); 1e-12
+    import math
+
+    from adaptflight.controllers.baseline import CascadeAxisController
+    from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
+    from adaptflight.scenarios.pitch import vehicle
+    from adaptflight.scenarios.pitch_designs import pitch_controller
+    from adaptflight.signals import Step
+    from adaptflight.sim import Loop, simulate
+
+    if design == "cascade":
+        ctrl = CascadeAxisController(ts=0.01, prefilter_bandwidth=2 * math.pi)
+    else:
+        ctrl = pitch_controller(PitchDesign(scheme=design.removeprefix("cascade+")))
+    loop = Loop(plant=PitchAxisPlant(params=vehicle("worst")), controller=ctrl,
+                reference=Step(amplitude=0.1, t0=0.05))  # fmt: skip
+    a, b = (simulate(loop, SimConfig(t_end=2.0, controller_rate=200, engine=e))
+            for e in ("numpy", "compiled"))  # fmt: skip
+    assert b.metadata["engine"] == "compiled" and list(a.status) == list(b.status)
+    for k in a.signals:
+        assert np.max(np.abs(a[k] - b[k])) <= 1e-12 * max(1.0, np.max(np.abs(a[k]))), k
+    if design == "cascade":  # the period matters: the cascade designed for 0.005 s differs
+        fast = dataclasses.replace(loop, controller=dataclasses.replace(ctrl, ts=0.005))
+        y_fast = simulate(fast, SimConfig(t_end=2.0, controller_rate=200))["y"]
+        assert np.max(np.abs(a["y"] - y_fast)) > 1e-3

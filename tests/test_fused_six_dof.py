@@ -120,3 +120,14 @@ def test_uncovered_loops_run_generic_and_name_the_reason():
         simulate(windy, SimConfig(t_end=1.5, plant_rate=1000, engine="compiled"))
     res = simulate(windy, SimConfig(t_end=1.5, plant_rate=1000))
     assert "engine" not in res.metadata and res.metadata["compiled_parts"] == 1
+
+
+@pytest.mark.parametrize("adaptive", [False, True])
+def test_controller_periods_kept_at_another_engine_rate(adaptive):
+    # the FS1 cascade (its PIDs at 0.01 s) run by a 200 Hz engine: the position, angle and rate
+    # PIDs integrate with their own period on both paths (the compiled loop used the engine's
+    # tick before); every signal to 1e-12 of its range
+    sc = FullVehicleScenario(t_loss=1.0, t_end=2.0, adaptive=adaptive)
+    a, b = _both(full_vehicle_loop(sc), sc.t_end, controller_rate=200)
+    assert a.ok.all()
+    _assert_same(a, b)

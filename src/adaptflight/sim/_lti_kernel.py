@@ -85,9 +85,11 @@ def _make_lti_loop(spec):
         plant's own offset) and the logged disturbance ``dlog[s]``.
         Baseline: ``BASE_LINEAR`` (``u_b = C_R x_R + D_R (r - C_sel y)``), ``BASE_BACKSTEPPING``
         (the three-axis backstepping on axis ``bs_axis`` of ``y = [angle, rate]``, the others at 0
-        as ``SingleAxis`` embeds them; ``bs_p = [a_m1, a_m2, w_prefilter, u_sat]`` (<= 0: none),
+        as ``SingleAxis`` embeds them; ``bs_p = [a_m1, a_m2, w_prefilter, u_sat, ts]`` (<= 0:
+        none; ``ts`` the controller's own period),
         ``bs_m`` rows ``K_n, A_n, H_n``) or ``BASE_CASCADE``
-        (prefilter, angle PD, rate PID; ``pid`` rows ``[kp, ki, kd, tf, sat, kaw]``).
+        (prefilter, angle PD, rate PID; ``pid`` rows ``[kp, ki, kd, tf, sat, kaw, ts]``, each PID
+        at its own period ``ts`` as its numpy step).
         Adaptive part (``kind``, :func:`adaptive_tick`): sees ``x_a = S y`` and ``g_b`` (``u_b``,
         or the actuator model ``am``: ``am_n``-tick delay and lag ``am_a``); ``N`` estimates, filter
         order ``nd``, the parameter row ``prm`` ``(1, P)``, the gains ``(R or 1, N + 1)`` (one row
@@ -196,7 +198,8 @@ def _make_lti_loop(spec):
                         w3[bs_axis] = y[1]
                         r3[bs_axis] = r0
                         backstepping_step(ang3, w3, r3, bst, bs_m[0], bs_m[1], bs_m[2], bs_p[0],
-                                          bs_p[1], ts, bs_p[2], bs_p[3], ar3, wr3, u3)  # fmt: skip
+                                          bs_p[1], bs_p[4], bs_p[2], bs_p[3], ar3, wr3,
+                                          u3)  # fmt: skip
                         ub = u3[bs_axis]
                         r_f = ar3[bs_axis]
                         w_ref = wr3[bs_axis]
@@ -209,9 +212,9 @@ def _make_lti_loop(spec):
                             pst0[i, 0] = pst[i, 0]
                             pst0[i, 1] = pst[i, 1]
                         w_ref = _pid(r_f - y[0], pst[0], pid[0, 0], pid[0, 1], pid[0, 2], pid[0, 3],
-                                     ts, pid[0, 4], pid[0, 5])  # fmt: skip
+                                     pid[0, 6], pid[0, 4], pid[0, 5])  # fmt: skip
                         ub = _pid(w_ref - y[1], pst[1], pid[1, 0], pid[1, 1], pid[1, 2], pid[1, 3],
-                                  ts, pid[1, 4], pid[1, 5])  # fmt: skip
+                                  pid[1, 6], pid[1, 4], pid[1, 5])  # fmt: skip
                     ua = 0.0
                     # -- the adaptive part, from the state at the tick start
                     if kind != KIND_BASELINE:

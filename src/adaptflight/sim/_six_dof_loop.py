@@ -116,16 +116,16 @@ def _run(
             po0[i, 0], po0[i, 1] = po[i, 0], po[i, 1]
             pi0[i, 0], pi0[i, 1] = pi[i, 0], pi[i, 1]
         # -- position and velocity loops (PositionLoops)
-        ub[0] = position_loops_step(ym, rvec, pv, kpos, vel_pid, ts, mass_n, g_n, tilt_max, att,
+        ub[0] = position_loops_step(ym, rvec, pv, kpos, vel_pid, mass_n, g_n, tilt_max, att,
                                     ve, acc3)  # fmt: skip
         # -- attitude cascade (AttitudeCascade3): angle PD -> rate PID
         for i in range(3):
             wref[i] = pid_step(att[i] - ym[ang_idx[i]], po[i], outer_pid[i, 0], outer_pid[i, 1],
-                               outer_pid[i, 2], outer_pid[i, 3], ts, outer_pid[i, 4],
-                               outer_pid[i, 5])  # fmt: skip
+                               outer_pid[i, 2], outer_pid[i, 3], outer_pid[i, 6],
+                               outer_pid[i, 4], outer_pid[i, 5])  # fmt: skip
             ub[1 + i] = pid_step(wref[i] - ym[rate_idx[i]], pi[i], inner_pid[i, 0],
-                                 inner_pid[i, 1], inner_pid[i, 2], inner_pid[i, 3], ts,
-                                 inner_pid[i, 4], inner_pid[i, 5])  # fmt: skip
+                                 inner_pid[i, 1], inner_pid[i, 2], inner_pid[i, 3],
+                                 inner_pid[i, 6], inner_pid[i, 4], inner_pid[i, 5])  # fmt: skip
         for i in range(4):
             u[i] = ub[i]
         # -- the augmentation of the three moments, from the state at the tick start
@@ -268,8 +268,9 @@ def six_dof_loop(
     the disturbance ``dseg`` ``(R, 6)``; ``om_lim`` ``[omega_min, omega_max]`` (<= 0: none).
     ``X`` ``(R, 12 + m)`` the state (advanced in place), ``XN``/``OM``/``WIND`` scratch.
     Controller: the position loops (``kpos``, velocity PID rows ``[kp, ki, kd, tf, sat,
-    kaw]``, nominal mass and gravity, ``tilt_max``), the attitude cascade (``outer_pid``,
-    ``inner_pid``, the angle and rate indices of ``y``); the augmentation ``kind`` of the
+    kaw, ts]``, nominal mass and gravity, ``tilt_max``), the attitude cascade (``outer_pid``,
+    ``inner_pid``, rows of the same form, the angle and rate indices of ``y``; each PID at its
+    own period ``ts``, as its numpy step); the augmentation ``kind`` of the
     moments on ``x_a = S y_meas``, engaged by ``on[k]``: one single-state block per axis
     (``N`` estimates, filter order ``nd``), its parameter row ``prm[a]``, gains ``gains[a]``,
     initial state row ``st_init[a]``, ``n_sub[a]`` law sub-steps of ``hh[a]``.

@@ -288,10 +288,10 @@ def _baseline_args(base):
 
     nil2 = np.zeros((1, 1))
     z0 = np.zeros((0, 0))
-    bs_nil = (0, np.zeros(4), np.ones((3, 3)))
+    bs_nil = (0, np.zeros(5), np.ones((3, 3)))
     if isinstance(base, LinearBaseline):
         bPhi, bGam, bC, bD = base._f._mats
-        pid = np.zeros((2, 6))
+        pid = np.zeros((2, 7))
         return (kern.BASE_LINEAR, bPhi, bGam, np.atleast_2d(bC), np.atleast_2d(bD), base._C,
                 False, z0, np.zeros((0, 1)), np.zeros((1, 0)), nil2, pid, *bs_nil)  # fmt: skip
     lin = (z0, np.zeros((0, 1)), np.zeros((1, 0)), nil2, np.zeros((1, 1)))
@@ -301,13 +301,13 @@ def _baseline_args(base):
         m = bs.model
         wb = -1.0 if bs.prefilter_bandwidth is None else float(bs.prefilter_bandwidth)
         sat = -1.0 if bs.u_sat is None else float(bs.u_sat)
-        bs_args = (_AX[base.axis], np.array([bs.a_m1, bs.a_m2, wb, sat], float),
+        bs_args = (_AX[base.axis], np.array([bs.a_m1, bs.a_m2, wb, sat, bs.ts], float),
                    np.stack([m.k_n, m.a_n, m.gyro]).astype(float))  # fmt: skip
-        return (kern.BASE_BACKSTEPPING, *lin, *pf_nil, np.zeros((2, 6)), *bs_args)
+        return (kern.BASE_BACKSTEPPING, *lin, *pf_nil, np.zeros((2, 7)), *bs_args)
     outer, inner, pf = base._blocks
     pid = np.array(
         [[pidb._k[f] for f in ("k_p", "k_i", "k_d", "t_f")]
-         + [-1.0 if pidb.u_sat is None else float(pidb.u_sat), float(pidb.k_aw)]
+         + [-1.0 if pidb.u_sat is None else float(pidb.u_sat), float(pidb.k_aw), float(pidb.ts)]
          for pidb in (outer, inner)]
     )  # fmt: skip
     if pf is None:

@@ -142,11 +142,12 @@ def _segments(loop, ps: dict, events, n_runs: int):
 
 
 def _pid_rows(pid, width: int = 3) -> np.ndarray:
-    """``[kp, ki, kd, tf, sat (-1: none), kaw]`` per channel of a DiscretePID."""
+    """``[kp, ki, kd, tf, sat (-1: none), kaw, ts]`` per channel of a DiscretePID (``ts`` its own
+    period, which its numpy step integrates with, not the engine's tick)."""
     k = {f: np.broadcast_to(np.asarray(pid._k[f], float), (width,)) for f in pid._k}
     sat = -1.0 if pid.u_sat is None else float(pid.u_sat)
-    return np.array([[k["k_p"][i], k["k_i"][i], k["k_d"][i], k["t_f"][i], sat, float(pid.k_aw)]
-                     for i in range(width)])  # fmt: skip
+    return np.array([[k["k_p"][i], k["k_i"][i], k["k_d"][i], k["t_f"][i], sat, float(pid.k_aw),
+                      float(pid.ts)] for i in range(width)])  # fmt: skip
 
 
 def _signal_layout(aug, kind_names) -> list[tuple[str, int, int]]:

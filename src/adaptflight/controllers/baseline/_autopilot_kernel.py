@@ -109,7 +109,7 @@ def px4_tick(
     """One tick of every run of ``PX4Multicopter`` (tick ``k`` of the attitude divider).
 
     ``y`` ``(R, >= 12)`` (with the allocator's six saturation flags at 12:18 if present),
-    ``r`` ``(R, 4)``. Position loops: ``kpos``, velocity PID rows ``vel`` ``(3, 6)``, nominal
+    ``r`` ``(R, 4)``. Position loops: ``kpos``, velocity PID rows ``vel`` ``(3, 7)``, nominal
     ``mass``, ``g``, ``tilt_max``, state ``pv`` ``(R, 3, 2)``. Attitude: ``att_gain`` (yaw
     divided by the yaw weight), ``yaw_w``, ``rate_max``. Rate: the parallel gains ``P, I, D,
     FF``, ``int_lim``, the Butterworth coefficients ``bg``, ``bd`` ``(b0, b1, b2, a1, a2)``,
@@ -135,7 +135,7 @@ def px4_tick(
     i400 = math.radians(400.0)
     for run in range(R):
         yr = y[run]
-        thrust_n = position_loops_step(yr, r[run], pv[run], kpos, vel, ts, mass, g, tilt_max,
+        thrust_n = position_loops_step(yr, r[run], pv[run], kpos, vel, mass, g, tilt_max,
                                        att, ve, acc)  # fmt: skip
         for i in range(3):
             att_out[run, i] = att[i]
@@ -265,7 +265,7 @@ def ardupilot_tick(
     decay = 1.0 - min(ts, 1.0) / 1.0
     for run in range(R):
         yr = y[run]
-        thrust_n = position_loops_step(yr, r[run], pv[run], kpos, vel, ts, mass, g, tilt_max,
+        thrust_n = position_loops_step(yr, r[run], pv[run], kpos, vel, mass, g, tilt_max,
                                        att, ve, acc)  # fmt: skip
         for i in range(3):
             att_out[run, i] = att[i]

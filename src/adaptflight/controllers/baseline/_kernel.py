@@ -73,10 +73,11 @@ def backstepping_step(ang, w, r, st, kn, an, hn, am1, am2, ts, wb, sat, a_r, w_r
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def position_loops_step(y, r, pv, kpos, vel, ts, mass, g, tilt_max, att, ve, acc):
+def position_loops_step(y, r, pv, kpos, vel, mass, g, tilt_max, att, ve, acc):
     """One run of :class:`~adaptflight.controllers.baseline.PositionLoops`: ``y`` the 12
     rigid-body outputs, ``r = [N, E, D, psi]``; the velocity PIDs' state ``pv`` ``(3, 2)``
-    (rows ``[kp, ki, kd, tf, sat, kaw]`` in ``vel``) updated in place. Writes the attitude
+    (rows ``[kp, ki, kd, tf, sat, kaw, ts]`` in ``vel``, ``ts`` the PID's own period, s)
+    updated in place. Writes the attitude
     references ``att`` (rad; ``ve``, ``acc`` scratch: the earth velocity, the commanded
     acceleration) and returns the collective thrust, N."""
     cf, sf = math.cos(y[6]), math.sin(y[6])
@@ -88,8 +89,8 @@ def position_loops_step(y, r, pv, kpos, vel, ts, mass, g, tilt_max, att, ve, acc
     ve[2] = t02 * y[3] + t12 * y[4] + t22 * y[5]
     for i in range(3):
         ev = kpos[i] * (r[i] - y[i]) - ve[i]
-        acc[i] = pid_step(ev, pv[i], vel[i, 0], vel[i, 1], vel[i, 2], vel[i, 3], ts, vel[i, 4],
-                          vel[i, 5])  # fmt: skip
+        acc[i] = pid_step(ev, pv[i], vel[i, 0], vel[i, 1], vel[i, 2], vel[i, 3], vel[i, 6],
+                          vel[i, 4], vel[i, 5])  # fmt: skip
     c, s = math.cos(r[3]), math.sin(r[3])
     att[1] = min(max(-(acc[0] * c + acc[1] * s) / g, -tilt_max), tilt_max)
     att[0] = min(max((-acc[0] * s + acc[1] * c) / g, -tilt_max), tilt_max)
