@@ -434,8 +434,8 @@ def test_per_run_command_delays_same_on_both_engines():
     assert np.max(np.abs(a["u_applied"][3] - a["u_applied"][0])) > 1e-3
 
 
-@pytest.mark.parametrize("scheme", ["mrac", "l1"])
-def test_simulated_delay_margin_same_on_both_engines(scheme):
+@pytest.mark.parametrize("scheme, subdivide", [("mrac", 1), ("l1", 1), ("mrac", 4), ("l1", 2)])
+def test_simulated_delay_margin_same_on_both_engines(scheme, subdivide):
     # the delay-margin search's online peak (OnlinePeak of y over the final window) runs in the
     # compiled kernel and equals the numpy path: every candidate's tail error to 1e-12 of its
     # size, the unstable ones (failed runs, inf) and the margin identical; 0..40 extra ticks of
@@ -457,7 +457,9 @@ def test_simulated_delay_margin_same_on_both_engines(scheme):
     out = {}
     for engine in ("numpy", "compiled"):
         cfg = SimConfig(t_end=6.0, engine=engine)
-        out[engine] = simulated_delay_margins(loop, cfg, 1, max_extra_samples=40, window=2.0)
+        out[engine] = simulated_delay_margins(
+            loop, cfg, 1, max_extra_samples=40 * subdivide, window=2.0, subdivide=subdivide
+        )  # subdivide > 1: the controller held over `subdivide` finer ticks (HeldController)
     (ma, _, sa, ea), (mb, _, sb, eb) = out["numpy"], out["compiled"]
     assert np.array_equal(sa, sb) and np.array_equal(ma, mb)
     assert sa.any() and not sa.all()  # stable and unstable candidates both present
@@ -528,3 +530,44 @@ def test_controller_at_its_own_period_same_on_both_engines(design):
         fast = dataclasses.replace(loop, controller=dataclasses.replace(ctrl, ts=0.005))
         y_fast = simulate(fast, SimConfig(t_end=2.0, controller_rate=200))["y"]
         assert np.max(np.abs(a["y"] - y_fast)) > 1e-3
+
+
+def test_held_controller_same_on_both_engines():
+    # a HeldController (factor 4) of the MRAC design on a 4x finer engine tick: every logged
+    # signal held between the controller's steps equal to the numpy path to 1e-12 of its
+    # range, per-run command delays (in fine ticks), and a run that diverges (its status and
+    # failure time equal; signals compared up to its failure)
+    import math
+
+    from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
+    from adaptflight.scenarios.pitch import vehicle
+    from adaptflight.scenarios.pitch_designs import pitch_controller
+    from adaptflight.signals import Step
+    from adaptflight.sim import CommandPath, Loop, simulate
+    from adaptflight.sim.metrics import OnlineAbsMax, OnlinePeak
+    from adaptflight.sim.multirate import HeldController
+
+    loop = Loop(
+        plant=PitchAxisPlant(params=vehicle("worst")),
+        controller=HeldController(pitch_controller(PitchDesign(scheme="mrac")), 4),
+        reference=Step(amplitude=math.radians(10.0), t0=0.02),
+        command=CommandPath(delay_samples=4, extra_delay_samples=np.array([0, 4, 150])),
+    )
+    metrics = [OnlinePeak("pk", "y", channel=0, t_from=1.0), OnlineAbsMax("obs", "e", n=3)]
+    cfg = {e: SimConfig(t_end=4.0, controller_rate=400, divergence_limit=5.0, engine=e)
+           for e in ("numpy", "compiled")}  # fmt: skip
+    a, b = (simulate(loop, cfg[e], n_runs=3, metrics=metrics) for e in ("numpy", "compiled"))
+    assert b.metadata["engine"] == "compiled"
+    assert list(a.status) == list(b.status) and a.status[2] != "ok" and a.ok[:2].all()
+    np.testing.assert_allclose(b.failed_at, a.failed_at, rtol=0, atol=1e-12)
+    upto = np.where(np.isnan(a.failed_at), np.inf, a.failed_at)
+    for k in a.signals:
+        for i in range(3):
+            rows = a.t < upto[i] - 1e-9
+            x = a[k][i, rows]
+            assert np.max(np.abs(b[k][i, rows] - x)) <= 1e-12 * max(1.0, np.max(np.abs(x))), (k, i)
+    for name in ("pk", "obs"):
+        np.testing.assert_allclose(b.metrics[name][:2], a.metrics[name][:2], rtol=1e-12, atol=0)
+    # held: u_b changes only on the controller's ticks
+    du = np.abs(np.diff(a["u_b"][0, :, 0]))
+    assert np.all(du[np.arange(du.size) % 4 != 3] == 0) and du.max() > 0

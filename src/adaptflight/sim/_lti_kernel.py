@@ -70,6 +70,7 @@ def _make_lti_loop(spec):
     @njit(cache=True, error_model="numpy", parallel=True)
     def lti_loop(
         seg_tick, PhiT, GamT, dseg, dlog, x0, Cy, r_all, on, delays, sat, log_every, limit, ts,
+        hold,
         base_kind_, bPhi, bGam, bC, bD, bCsel, pf_on_, pfPhi, pfGam, pfC, pfD, pid, bs_axis, bs_p,
         bs_m, S, am_n_, am_a, am_on_,
         kind_, n_sub_, h, N_, nd_, prm, gains, st_init,
@@ -95,6 +96,10 @@ def _make_lti_loop(spec):
         order ``nd``, the parameter row ``prm`` ``(1, P)``, the gains ``(R or 1, N + 1)`` (one row
         per run for a gain grid), the initial state row ``st_init`` ``(S,)``; ``n_sub`` law
         sub-steps of ``h``.
+
+        The controller (baseline and adaptive part) steps on ticks ``0, hold, 2 hold, ...`` and
+        its output and extras are held in between (:class:`HeldController`; a failed run's are
+        held from its failure on when ``hold > 1``, as the engine masks them).
 
         Online metrics (:class:`OnlineDisturbanceMetrics`, :class:`OnlineAbsMax` of ``e``): runs
         are simulated in ``order``, in independent groups ``order[gstart[g]:gstart[g + 1]]`` (run
@@ -172,72 +177,85 @@ def _make_lti_loop(spec):
                 alive = True
                 seg = 0
                 wa, wb = -1, -1  # the ring slots k % (am_n + 1), k % (dmax + 1), without a division
+                hc = -1  # k % hold, the same way
+                uc = 0.0  # the controller's output (held between its steps)
+                ub = 0.0
+                ua = 0.0
+                r0 = 0.0
+                r_f = 0.0
+                w_ref = 0.0
+                err = 0.0
                 for k in range(n_ticks):
-                    wa, wb, seg = next_tick(k, wa, am_n, wb, dmax, seg, seg_tick)
+                    _, wb, seg = next_tick(k, 0, 0, wb, dmax, seg, seg_tick)
+                    hc = hc + 1 if hc < hold - 1 else 0
+                    compute = hc == 0 and (alive or hold == 1)
                     for i in range(n_y):
                         acc = 0.0
                         for j in range(n):
                             acc += Cy[i, j] * x[j]
                         y[i] = acc
-                    # -- baseline
-                    r0 = r_all[ri, k, 0]
-                    r_f = r0
-                    w_ref = 0.0
-                    err = 0.0
-                    if base_kind == BASE_LINEAR:
-                        err = r0
-                        for j in range(n_y):
-                            err -= bCsel[0, j] * y[j]
-                        ub = bD[0, 0] * err
-                        for j in range(nb):
-                            ub += bC[0, j] * xb[j]
-                    elif base_kind == BASE_BACKSTEPPING:
-                        for i in range(7):
-                            bst0[i] = bst[i]
-                        ang3[bs_axis] = y[0]
-                        w3[bs_axis] = y[1]
-                        r3[bs_axis] = r0
-                        backstepping_step(ang3, w3, r3, bst, bs_m[0], bs_m[1], bs_m[2], bs_p[0],
-                                          bs_p[1], bs_p[4], bs_p[2], bs_p[3], ar3, wr3,
-                                          u3)  # fmt: skip
-                        ub = u3[bs_axis]
-                        r_f = ar3[bs_axis]
-                        w_ref = wr3[bs_axis]
-                    else:
-                        if pf_on:
-                            r_f = pfD[0, 0] * r0
-                            for j in range(npf):
-                                r_f += pfC[0, j] * xpf[j]
-                        for i in range(2):
-                            pst0[i, 0] = pst[i, 0]
-                            pst0[i, 1] = pst[i, 1]
-                        w_ref = _pid(r_f - y[0], pst[0], pid[0, 0], pid[0, 1], pid[0, 2], pid[0, 3],
-                                     pid[0, 6], pid[0, 4], pid[0, 5])  # fmt: skip
-                        ub = _pid(w_ref - y[1], pst[1], pid[1, 0], pid[1, 1], pid[1, 2], pid[1, 3],
-                                  pid[1, 6], pid[1, 4], pid[1, 5])  # fmt: skip
-                    ua = 0.0
-                    # -- the adaptive part, from the state at the tick start
-                    if kind != KIND_BASELINE:
-                        for i in range(na):
-                            acc = 0.0
+                    if compute:  # the controller steps (else its output is held)
+                        # -- baseline
+                        r0 = r_all[ri, k, 0]
+                        r_f = r0
+                        w_ref = 0.0
+                        err = 0.0
+                        if base_kind == BASE_LINEAR:
+                            err = r0
                             for j in range(n_y):
-                                acc += S[i, j] * y[j]
-                            xa[i] = acc
-                        gb = ub
-                        am_m0 = am_m
-                        if am_on:  # software actuator: g_b = m_k; m+ = a m + (1 - a) u_b(k - n)
-                            gb = am_m
-                            if am_n == 0:
-                                ud = ub
-                            else:  # the DelayLine of the engine: write at k, read k - n
-                                am_buf[wa] = ub
-                                ud = am_buf[wa + 1 if wa < am_n else 0]  # (k - am_n) % (am_n + 1)
-                            am_m = am_a * am_m + (1.0 - am_a) * ud
-                        for i in range(n_st):
-                            st0[0, i] = st[0, i]
-                        ua = adaptive_tick(kind, n_sub, h, na, N, nd, xa, 0, gb, started, st, 0,
-                                           prm, 0, gains, gr, out, wk)  # fmt: skip
-                    u = ub + on[k] * ua
+                                err -= bCsel[0, j] * y[j]
+                            ub = bD[0, 0] * err
+                            for j in range(nb):
+                                ub += bC[0, j] * xb[j]
+                        elif base_kind == BASE_BACKSTEPPING:
+                            for i in range(7):
+                                bst0[i] = bst[i]
+                            ang3[bs_axis] = y[0]
+                            w3[bs_axis] = y[1]
+                            r3[bs_axis] = r0
+                            backstepping_step(ang3, w3, r3, bst, bs_m[0], bs_m[1], bs_m[2], bs_p[0],
+                                              bs_p[1], bs_p[4], bs_p[2], bs_p[3], ar3, wr3,
+                                              u3)  # fmt: skip
+                            ub = u3[bs_axis]
+                            r_f = ar3[bs_axis]
+                            w_ref = wr3[bs_axis]
+                        else:
+                            if pf_on:
+                                r_f = pfD[0, 0] * r0
+                                for j in range(npf):
+                                    r_f += pfC[0, j] * xpf[j]
+                            for i in range(2):
+                                pst0[i, 0] = pst[i, 0]
+                                pst0[i, 1] = pst[i, 1]
+                            w_ref = _pid(r_f - y[0], pst[0], pid[0, 0], pid[0, 1], pid[0, 2],
+                                         pid[0, 3], pid[0, 6], pid[0, 4], pid[0, 5])  # fmt: skip
+                            ub = _pid(w_ref - y[1], pst[1], pid[1, 0], pid[1, 1], pid[1, 2],
+                                      pid[1, 3], pid[1, 6], pid[1, 4], pid[1, 5])  # fmt: skip
+                        ua = 0.0
+                        # -- the adaptive part, from the state at the tick start
+                        if kind != KIND_BASELINE:
+                            for i in range(na):
+                                acc = 0.0
+                                for j in range(n_y):
+                                    acc += S[i, j] * y[j]
+                                xa[i] = acc
+                            gb = ub
+                            am_m0 = am_m
+                            if am_on:  # software actuator: g_b = m_k; m+ = a m + (1 - a) u_b(k - n)
+                                gb = am_m
+                                wa = wa + 1 if wa < am_n else 0  # counts the controller's steps
+                                if am_n == 0:
+                                    ud = ub
+                                else:  # the DelayLine of the engine: write at k, read k - n
+                                    am_buf[wa] = ub
+                                    ud = am_buf[wa + 1 if wa < am_n else 0]  # (k - am_n) % .
+                                am_m = am_a * am_m + (1.0 - am_a) * ud
+                            for i in range(n_st):
+                                st0[0, i] = st[0, i]
+                            ua = adaptive_tick(kind, n_sub, h, na, N, nd, xa, 0, gb, started, st, 0,
+                                               prm, 0, gains, gr, out, wk)  # fmt: skip
+                        uc = ub + on[k] * ua
+                    u = uc
                     if sat > 0.0:
                         u = min(max(u, -sat), sat)
                     # command delay line (zero initial contents)
@@ -331,19 +349,20 @@ def _make_lti_loop(spec):
                         if finite and not big:
                             for i in range(n):
                                 x[i] = x_new[i]
-                            if base_kind == BASE_LINEAR:
-                                _zoh_advance(bPhi, bGam, xb, err, tmpb)
-                            elif base_kind == BASE_CASCADE and pf_on:
-                                _zoh_advance(pfPhi, pfGam, xpf, r0, tmpf)
-                            if kind != KIND_BASELINE:
-                                commit_prediction(na, N, nd, st, 0, out)
-                                started = True
+                            if compute:  # the controller's state stands
+                                if base_kind == BASE_LINEAR:
+                                    _zoh_advance(bPhi, bGam, xb, err, tmpb)
+                                elif base_kind == BASE_CASCADE and pf_on:
+                                    _zoh_advance(pfPhi, pfGam, xpf, r0, tmpf)
+                                if kind != KIND_BASELINE:
+                                    commit_prediction(na, N, nd, st, 0, out)
+                                    started = True
                         else:  # frozen from here on (the engine's _mask keeps the tick-start state)
                             status[run] = 2 if not finite else 1
                             failed_at[run] = (k + 1) * ts
                             alive = False
                             ok = False
-                    if not ok:  # discard this tick's controller update
+                    if not ok and compute:  # discard this tick's controller update
                         if base_kind == BASE_CASCADE:
                             for i in range(2):
                                 pst[i, 0] = pst0[i, 0]

@@ -19,9 +19,12 @@ projection; no modification or dead zone), both with constant gains or one gain 
 gain grid, ``AdaptiveLaw.run_gamma``), or a one-input
 :class:`~adaptflight.controllers.AugmentedL1PiecewiseConstant`, a linear ``state_of``, an optional
 :class:`~adaptflight.controllers.ActuatorModel`, an engage window; a command delay (per run
-allowed) and scalar saturation; no measurement delay or noise; the online metrics of the
+allowed) and scalar saturation; no measurement delay or noise; the controller run every
+``factor`` ticks by a :class:`~adaptflight.sim.multirate.HeldController` (the delay-margin
+search's ``subdivide``); the online metrics of the
 batches (:class:`~adaptflight.sim.metrics.OnlineDisturbanceMetrics` with the undisturbed twins or a
-desired array, :class:`~adaptflight.sim.metrics.OnlineAbsMax` of ``e``).
+desired array, :class:`~adaptflight.sim.metrics.OnlineAbsMax` of ``e``,
+:class:`~adaptflight.sim.metrics.OnlinePeak` of ``y``).
 Anything else runs on the generic numpy path. After a run fails its logs are those of its
 frozen state in both paths, except the software actuator model's delay line (the engine keeps
 its tick counter running): compare failed runs up to ``failed_at``.
@@ -65,6 +68,16 @@ def _linear_map(fn, n_in: int):
     return mc[0]
 
 
+def _held(ctrl):
+    """``(controller, hold)``: the controller a :class:`~adaptflight.sim.multirate.HeldController`
+    wraps and its ticks per step, or ``(ctrl, 1)``."""
+    from adaptflight.sim.multirate import HeldController
+
+    if isinstance(ctrl, HeldController):
+        return ctrl.controller, int(ctrl.factor)
+    return ctrl, 1
+
+
 def _parts(loop):
     """``(baseline, adaptive, augmented)`` of a covered loop, or the reason it is not."""
     from adaptflight.controllers import (
@@ -82,7 +95,7 @@ def _parts(loop):
     from adaptflight.plants import LTIPlant
     from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
 
-    plant, ctrl = loop.plant, loop.controller
+    plant, ctrl = loop.plant, _held(loop.controller)[0]
     if isinstance(plant, LTIPlant):
         if plant.psi is not None or plant.n_inputs != 1:
             return "the LTIPlant has a nonlinear regressor or several inputs"
@@ -388,7 +401,7 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None, metrics=(), plan
     failed_at = np.full(n_runs, np.nan)
     args = (
         *seg, ps["x"], Cy, r_all, on, delays, sat,
-        int(config.log_every), float(config.divergence_limit), float(ts),
+        int(config.log_every), float(config.divergence_limit), float(ts), _held(loop.controller)[1],
         *_baseline_args(base), S, am_n, float(am_a), am_on, *ad_args,
         log, status, failed_at, *margs, dist_out, obs_out, *pargs,
     )  # fmt: skip
