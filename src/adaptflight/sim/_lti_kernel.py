@@ -36,7 +36,7 @@ from adaptflight.controllers.augment._kernel import (  # noqa: F401 (the kinds: 
 )
 from adaptflight.controllers.baseline._kernel import backstepping_step
 from adaptflight.controllers.baseline._kernel import pid_step as _pid
-from adaptflight.sim._tick import next_tick
+from adaptflight.sim._tick import next_slot, next_tick
 
 BASE_LINEAR, BASE_CASCADE, BASE_BACKSTEPPING = 0, 1, 2
 
@@ -186,8 +186,8 @@ def _make_lti_loop(spec):
                 w_ref = 0.0
                 err = 0.0
                 for k in range(n_ticks):
-                    _, wb, seg = next_tick(k, 0, 0, wb, dmax, seg, seg_tick)
-                    hc = hc + 1 if hc < hold - 1 else 0
+                    wb, seg = next_tick(k, wb, dmax, seg, seg_tick)
+                    hc = next_slot(hc, hold - 1)
                     compute = hc == 0 and (alive or hold == 1)
                     for i in range(n_y):
                         acc = 0.0
@@ -243,12 +243,12 @@ def _make_lti_loop(spec):
                             am_m0 = am_m
                             if am_on:  # software actuator: g_b = m_k; m+ = a m + (1 - a) u_b(k - n)
                                 gb = am_m
-                                wa = wa + 1 if wa < am_n else 0  # counts the controller's steps
+                                wa = next_slot(wa, am_n)  # counts the controller's steps
                                 if am_n == 0:
                                     ud = ub
                                 else:  # the DelayLine of the engine: write at k, read k - n
                                     am_buf[wa] = ub
-                                    ud = am_buf[wa + 1 if wa < am_n else 0]  # (k - am_n) % .
+                                    ud = am_buf[next_slot(wa, am_n)]  # slot (k - am_n) % .
                                 am_m = am_a * am_m + (1.0 - am_a) * ud
                             for i in range(n_st):
                                 st0[0, i] = st[0, i]

@@ -29,7 +29,7 @@ from adaptflight.controllers.augment._kernel import (
 )
 from adaptflight.controllers.baseline._kernel import pid_step, position_loops_step
 from adaptflight.plants.quadrotor._six_dof_kernel import rk4_steps
-from adaptflight.sim._tick import next_tick
+from adaptflight.sim._tick import next_slot, next_tick
 
 __all__ = []
 
@@ -105,7 +105,8 @@ def _run(
     seg = 0
     wa, wb = -1, -1  # the ring slots k % (am_n + 1), k % (dmax + 1), without a division
     for k in range(n_ticks):
-        wa, wb, seg = next_tick(k, wa, am_n, wb, dmax, seg, seg_tick)
+        wa = next_slot(wa, am_n)
+        wb, seg = next_tick(k, wb, dmax, seg, seg_tick)
         for i in range(12):
             y[i] = X[run, i]
             ym[i] = y[i] + (noise[run, k, i] if noisy else 0.0)
@@ -143,7 +144,7 @@ def _run(
                         ud = gb[a]
                     else:  # the DelayLine of the engine: write at k, read k - n
                         am_buf[wa, a] = gb[a]
-                        ud = am_buf[wa + 1 if wa < am_n else 0, a]  # slot (k - am_n) % (am_n + 1)
+                        ud = am_buf[next_slot(wa, am_n), a]  # slot (k - am_n) % (am_n + 1)
                     g_a = am_m[a]
                     am_m[a] = am_a * am_m[a] + (1.0 - am_a) * ud
                     gb[a] = g_a
