@@ -190,3 +190,48 @@ def test_high_order_transfer_function_with_large_coefficients():
     ref = np.trapezoid(np.abs(g), t)
     assert l1_norm(control.tf(num, den)) == pytest.approx(ref, rel=1e-3)
     assert ref > 1.9
+
+
+def test_two_zeros_inside_one_grid_step():
+    # g(t) = ((t - a)^2 - d^2) e^{-t}: zeros at a -+ d = 1.05, 1.15, both inside the grid step
+    # [1.0, 1.25] (h = 0.25/|lambda| = 0.25), so only the hidden-pair test can find them.
+    # Laplace: 2/(s+1)^3 - 2a/(s+1)^2 + (a^2 - d^2)/(s+1). Exact value from the antiderivative
+    # F = -(p + p' + p'') e^{-t} of p(t) e^{-t} between the zeros (analytic, tolerance 1e-9).
+    a, d = 1.1, 0.05
+    num = np.polyadd(np.polyadd([2.0], np.polymul([-2 * a], [1, 1])),
+                     np.polymul([a * a - d * d], [1, 2, 1]))  # fmt: skip
+    G = tf(num, np.poly([-1.0, -1.0, -1.0]))
+
+    def F(t):
+        p = (t - a) ** 2 - d * d
+        return -(p + 2 * (t - a) + 2) * math.exp(-t)
+
+    z1, z2 = a - d, a + d
+    exact = (F(z1) - F(0)) - (F(z2) - F(z1)) + (0 - F(z2))
+    info = l1_norm_info(G, rtol=1e-10)
+    assert info.n_sign_changes == 2
+    assert info.value == pytest.approx(exact, rel=1e-9)
+    assert abs(info.value - exact) <= info.error_bound + 1e-13
+
+
+def test_the_grid_step_changes_when_the_fast_mode_dies():
+    # g(t) = e^{-t} - 2 e^{-10 t}: the grid step is 0.025 s until the fast mode is dead (5 s),
+    # then 0.25 s; one zero at t0 = ln 2 / 9. Antiderivative F = -e^{-t} + 0.2 e^{-10 t}, so
+    # ||g||_1 = F(0) - 2 F(t0) (analytic, tolerance 1e-10).
+    G = tf([1], [1, 1]) - tf([2], [1, 10])
+    t0 = math.log(2) / 9
+
+    def F(t):
+        return -math.exp(-t) + 0.2 * math.exp(-10 * t)
+
+    info = l1_norm_info(G, rtol=1e-11)
+    assert info.n_sign_changes == 1
+    assert info.value == pytest.approx(F(0) - 2 * F(t0), rel=1e-10)
+    assert info.t_end > 5.0  # the integration went past the fast mode's death
+
+
+def test_a_response_too_lightly_damped_to_converge_is_refused():
+    # zeta = 1e-6: the tail bound needs ~56e6 grid steps (200/zeta to the 50-time-constant
+    # horizon), beyond the 20e6 step limit; the norm must say so rather than return a guess
+    with pytest.raises(RuntimeError, match="did not converge within 20000000 steps"):
+        l1_norm(tf([1], [1, 2e-6, 1]))

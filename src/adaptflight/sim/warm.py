@@ -17,9 +17,13 @@ __all__ = ["GROUPS", "warm", "warm_all"]
 
 
 def _linear():
+    import numpy as np
+
+    from adaptflight.lti import l1_norm
     from adaptflight.scenarios.cases import get_case, run_case, with_overrides
 
     run_case(with_overrides(get_case("pitch-load-l1"), {"scenario.t_end": 7.5}))
+    l1_norm((-np.eye(1), np.ones((1, 1)), np.ones((1, 1)), np.zeros((1, 1))))
 
 
 def _full_vehicle():
@@ -39,9 +43,9 @@ def _six_dof():
         run_case(case)
 
 
-#: The kernels by group: the linear-plant loop; the full vehicle's loop and the 6-DOF pieces
-#: (the autopilot stacks, the per-axis parts); the full vehicle's loop alone (a part of
-#: ``six_dof``, for ``reproduce``).
+#: The kernels by group: the linear-plant loop and the L1 norm's chunk loop; the full
+#: vehicle's loop and the 6-DOF pieces (the autopilot stacks, the per-axis parts); the full
+#: vehicle's loop alone (a part of ``six_dof``, for ``reproduce``).
 GROUPS = {"linear": _linear, "six_dof": _six_dof, "full_vehicle": _full_vehicle}
 _DISJOINT = ("linear", "six_dof")  # every kernel once: what warm_all compiles
 
