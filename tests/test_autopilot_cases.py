@@ -239,3 +239,27 @@ def test_cli_points_a_case_at_the_users_files(tmp_path):
     r = RUNNER.invoke(app, ["run", "ardupilot-motorloss-baseline", "--set",
                             f"scenario.params_file={bad}"])  # fmt: skip
     assert r.exit_code == 2 and "ATC_RAT_RLL_P must be in" in r.output and str(bad) in r.output
+
+
+def test_an_edited_parameter_file_is_read_again(tmp_path):
+    # the scenarios share one parse of each parameter file (a memo keyed on the file's mtime and
+    # size): an edit must give the new gain, a broken edit the file's own error
+    from adaptflight.errors import ParameterError
+    from adaptflight.scenarios.autopilot import params_file
+
+    par = tmp_path / "mine.params"
+    text = params_file("px4").read_text()
+    assert "MC_ROLLRATE_P\t0.15\t" in text
+    par.write_text(text)
+    first = AutopilotScenario(autopilot="px4", params_file=str(par))
+    assert first.baseline_parts[0].rate.p[0] == 0.15  # MC_ROLLRATE_P of the shipped file
+    assert AutopilotScenario(autopilot="px4", params_file=str(par)).baseline_parts is \
+        first.baseline_parts  # fmt: skip
+    par.write_text(text.replace("MC_ROLLRATE_P\t0.15\t", "MC_ROLLRATE_P\t0.175\t"))
+    st = par.stat()
+    os.utime(par, ns=(st.st_atime_ns, st.st_mtime_ns + 10**9))  # a coarse clock still sees it
+    assert AutopilotScenario(autopilot="px4", params_file=str(par)).baseline_parts[0].rate.p[0] \
+        == 0.175  # fmt: skip
+    par.write_text(text.replace("MC_ROLLRATE_P\t0.15\t", "MC_ROLLRATE_P\tx\t"))
+    with pytest.raises(ParameterError, match="MC_ROLLRATE_P must be a number"):
+        AutopilotScenario(autopilot="px4", params_file=str(par))

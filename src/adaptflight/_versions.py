@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import functools
-import platform
-from importlib.metadata import PackageNotFoundError, version
 
 __all__ = ["package_versions", "sim_versions"]
 
@@ -13,6 +11,9 @@ _PACKAGES = ("adaptflight", "numpy", "scipy", "control", "pyarrow")
 
 def package_versions() -> dict[str, str | None]:
     """``{name: version}`` of adaptflight and its numerical dependencies, and of Python."""
+    import platform
+    from importlib.metadata import PackageNotFoundError, version  # 15 ms: not at start-up
+
     out: dict[str, str | None] = {}
     for name in _PACKAGES:
         try:
@@ -25,6 +26,8 @@ def package_versions() -> dict[str, str | None]:
 
 @functools.cache
 def _sim_versions() -> tuple:
+    from importlib.metadata import version
+
     import numpy as np
 
     return (("adaptflight", version("adaptflight")), ("numpy", np.__version__))

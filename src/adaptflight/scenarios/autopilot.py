@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from functools import cached_property
+from functools import cached_property, lru_cache
 from importlib import resources
 from pathlib import Path
 
@@ -62,6 +62,33 @@ _SHIPPED_PARAMS = {"px4": "px4_x500.params", "ardupilot": "ardupilot_x500.param"
 LAMBDA_RANGE = (0.5, 1.5)
 #: ``alpha1`` bound in the controller's units per rad/s [A] (the x500 has no rate damping).
 ALPHA1_HALF_WIDTH = 0.02
+
+
+def _stamp(ref: str) -> tuple:
+    """What identifies a file's contents for the memos below: its modification time and size
+    (``()`` for a shipped name, or a path that does not exist: the reader then raises)."""
+    try:
+        st = Path(ref).stat()
+    except (OSError, ValueError):
+        return ()
+    return (st.st_mtime_ns, st.st_size)
+
+
+# Every registered autopilot case parses the same two parameter files and vehicle: once per
+# process instead of 32 times (50 ms of 'adaptflight list'). The results are frozen objects;
+# an edited file has a new stamp, so it is read again. Errors are not cached.
+@lru_cache(maxsize=64)
+def _vehicle(ref: str, stamp: tuple):
+    return load_vehicle(ref)
+
+
+@lru_cache(maxsize=64)
+def _baseline_parts(autopilot, path, stamp, vehicle, vehicle_stamp, attitude_divider):
+    pf = read_params(path)
+    v = _vehicle(vehicle, vehicle_stamp)
+    if autopilot == "px4":
+        return px4_baseline(pf, v, attitude_divider=attitude_divider)
+    return ardupilot_baseline(pf, v)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -205,7 +232,7 @@ class AutopilotScenario:
 
     @cached_property
     def vehicle_model(self):
-        return load_vehicle(self.vehicle)
+        return _vehicle(self.vehicle, _stamp(self.vehicle))
 
     @property
     def params_path(self) -> str:
@@ -217,11 +244,9 @@ class AutopilotScenario:
     @cached_property
     def baseline_parts(self):
         """``(baseline, allocator, MappingReport)`` mapped from the parameter file."""
-        pf = read_params(self.params_path)
-        v = self.vehicle_model
-        if self.autopilot == "px4":
-            return px4_baseline(pf, v, attitude_divider=self.attitude_divider)
-        return ardupilot_baseline(pf, v)
+        path = self.params_path
+        return _baseline_parts(self.autopilot, path, _stamp(path), self.vehicle,
+                               _stamp(self.vehicle), self.attitude_divider)  # fmt: skip
 
     @property
     def rate(self) -> int:

@@ -19,7 +19,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import pydantic
 
 from adaptflight._json import jsonable
 from adaptflight.errors import ParameterError, describe
@@ -535,6 +534,8 @@ def _set_fields(obj, changes: Mapping[str, object], where: str, origin: str):
             )
         if isinstance(value, list):  # TOML arrays are lists; the dataclasses hold tuples
             value = tuple(value)
+        import pydantic  # 37 ms to import: only overrides need it, not 'adaptflight list'
+
         try:
             new[name] = pydantic.TypeAdapter(types[name]).validate_python(value, strict=True)
         except pydantic.ValidationError as exc:
