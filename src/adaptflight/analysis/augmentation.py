@@ -27,12 +27,20 @@ __all__ = [
     "L1ReferenceNorms",
     "L1ReferenceThreshold",
     "baseline_assumptions",
+    "first_order_filter_ss",
     "l1_reference_matrix",
     "l1_reference_gain",
     "l1_reference_norms",
     "l1_reference_threshold",
     "observer_l1_filter_sweep",
 ]
+
+
+def first_order_filter_ss(K: float) -> tuple:
+    """``C(s) = K/(s + K)`` (thesis Eq. (10.26)) as ``(A, B, C, D)``, the realisation
+    ``control.tf2ss`` gives (``A = -K, B = 1, C = K``), written out: a sweep over ``K`` spent
+    half its time converting the transfer function (1 ms an evaluation)."""
+    return np.array([[-K]]), np.array([[1.0]]), np.array([[K]]), np.array([[0.0]])
 
 
 def l1_reference_matrix(A, B, C_out, R, C_filter, lambda_t: float, theta_t) -> np.ndarray:
@@ -88,9 +96,7 @@ def l1_reference_threshold(
     R_ss = as_ss(R, "R")  # converted once, not at each of the ~400 evaluations
 
     def sa(K):
-        # C(s) = K/(s + K) as the realisation control.tf2ss gives it (A = -K, B = 1, C = K),
-        # written out: the conversion cost 1 ms an evaluation, half of the sweep
-        c_ss = (np.array([[-K]]), np.array([[1.0]]), np.array([[K]]), np.array([[0.0]]))
+        c_ss = first_order_filter_ss(K)
         return spectral_abscissa(l1_reference_matrix(A, B, C_out, R_ss, c_ss, lambda_t, theta_t))
 
     mr = np.array([sa(K) for K in K_grid])
@@ -179,12 +185,13 @@ def l1_reference_gain(A, B, C_out, R, C_filter, lambda_t: float, theta_t) -> flo
     from adaptflight.lti import l1_norm
 
     A, n, Bv, Co, th = _plant_arrays(A, B, C_out, theta_t)
-    _, Br, _, Dr = as_ss(R, "R")
+    R, C_filter = as_ss(R, "R"), as_ss(C_filter, "C_filter")  # once: a sweep calls this often
+    _, Br, _, Dr = R
     Acl = l1_reference_matrix(A, Bv, Co, R, C_filter, lambda_t, th)
     if spectral_abscissa(Acl) >= 0:
         return np.inf
     # r -> x of the reference system: u_b gets D_r r, x_R gets B_r r
-    _, Bc, _, _ = as_ss(C_filter, "C_filter")
+    _, Bc, _, _ = C_filter
     lam = float(lambda_t)
     Bcl = np.vstack([(1 + lam) * Bv @ Dr, Br, -lam * Bc @ Dr])
     Ccl = np.hstack([np.eye(n), np.zeros((n, Acl.shape[0] - n))])

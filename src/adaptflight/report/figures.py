@@ -17,8 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from adaptflight._lazy import control
-from adaptflight.analysis.augmentation import l1_reference_gain
+from adaptflight.analysis.augmentation import first_order_filter_ss, l1_reference_gain
 from adaptflight.plants import dc8_short_period
 from adaptflight.validate import one_of
 
@@ -55,15 +54,17 @@ def _cases() -> dict[str, tuple[float, np.ndarray]]:
 
 def reference_norm_curves(K: np.ndarray) -> dict[str, np.ndarray]:
     """``||G_d G_1||_L1`` at each ``K`` (``(n_K,)``, ``inf`` where unstable) for every case."""
+    from adaptflight.lti import as_ss
+
     sp = dc8_short_period()
-    R = sp.thesis_baseline()
+    R = as_ss(sp.thesis_baseline())  # converted once, not at each of the 600 points
     K = np.asarray(K, float)
-    out = {}
-    for label, (lam, th) in _cases().items():
-        out[label] = np.array(
-            [l1_reference_gain(sp.A, sp.B, sp.C, R, control.tf([k], [1.0, k]), lam, th) for k in K]
+    return {
+        label: np.array(
+            [l1_reference_gain(sp.A, sp.B, sp.C, R, first_order_filter_ss(k), lam, th) for k in K]
         )
-    return out
+        for label, (lam, th) in _cases().items()
+    }
 
 
 def plot_reference_norms(path: str | Path, K: np.ndarray | None = None, svg: bool = False) -> Path:
