@@ -106,9 +106,9 @@ def version() -> None:
 
 
 # figure groups this process draws after the checks (the Fig. 13.6 sweep is cached here by
-# then); a second process draws the others meanwhile: about equal halves on two cores (with
-# the delay-margin search compiled, the checks take about 11 s and the delay curves moved here)
-_FIGURES_AFTER_CHECKS = ("pitch", "improvements", "monte_carlo", "six_dof", "delay")
+# then); a second process draws the others meanwhile: about equal halves on two cores (measured
+# per group: checks 7 s + these 3.6 s here, the Bode figures 3.6 s + the law examples 7 s there)
+_FIGURES_AFTER_CHECKS = ("pitch", "improvements", "monte_carlo", "six_dof", "delay", "norms")
 # of the others, those that simulate nothing (drawn while this process compiles its kernel)
 _FIGURES_WITHOUT_SIMULATION = ("bode", "norms")
 _LINEAR_READY = None  # the second process's event: this process's linear-plant kernel is cached
@@ -128,6 +128,7 @@ def _draw_beside(out_dir: str, groups: list) -> dict:
     from adaptflight.sim.warm import warm
 
     warm("full_vehicle")
+    warm("l1_norm")  # the checks' norms load it from the cache then
     first = [g for g in groups if g in _FIGURES_WITHOUT_SIMULATION]
     parts = fg.figure_groups(out_dir, first)
     _LINEAR_READY.wait(timeout=900)

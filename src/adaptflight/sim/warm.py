@@ -16,14 +16,19 @@ import sys
 __all__ = ["GROUPS", "warm", "warm_all"]
 
 
-def _linear():
+def _l1_norm():
     import numpy as np
 
     from adaptflight.lti import l1_norm
+
+    l1_norm((-np.eye(1), np.ones((1, 1)), np.ones((1, 1)), np.zeros((1, 1))))
+
+
+def _linear():
     from adaptflight.scenarios.cases import get_case, run_case, with_overrides
 
     run_case(with_overrides(get_case("pitch-load-l1"), {"scenario.t_end": 7.5}))
-    l1_norm((-np.eye(1), np.ones((1, 1)), np.ones((1, 1)), np.zeros((1, 1))))
+    _l1_norm()
 
 
 def _full_vehicle():
@@ -45,8 +50,9 @@ def _six_dof():
 
 #: The kernels by group: the linear-plant loop and the L1 norm's chunk loop; the full
 #: vehicle's loop and the 6-DOF pieces (the autopilot stacks, the per-axis parts); the full
-#: vehicle's loop alone (a part of ``six_dof``, for ``reproduce``).
-GROUPS = {"linear": _linear, "six_dof": _six_dof, "full_vehicle": _full_vehicle}
+#: vehicle's loop alone and the L1 norm's alone (parts of the others, for ``reproduce``).
+GROUPS = {"linear": _linear, "six_dof": _six_dof, "full_vehicle": _full_vehicle,
+          "l1_norm": _l1_norm}  # fmt: skip
 _DISJOINT = ("linear", "six_dof")  # every kernel once: what warm_all compiles
 
 
