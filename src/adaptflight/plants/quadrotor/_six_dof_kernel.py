@@ -29,7 +29,8 @@ def t_be(cf, sf, ct, st, cp, sp):
             cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct)  # fmt: skip
 
 
-@njit(cache=True, error_model="numpy")
+# inlined where it is called: a call with 17 array arguments cost more than the derivative
+@njit(cache=True, error_model="numpy", inline="always")
 def _f(x, om_ref, d, mass, I, A, kt, kq, tau, xy, spin, eff, g, aero, wind, pay, out):
     m = om_ref.size
     u, v, w = x[3], x[4], x[5]
@@ -120,24 +121,22 @@ def rk4_steps(k, x, om_ref, d, mass, I, A, kt, kq, tau, xy, spin, eff, g, aero, 
     """``substeps`` classical RK4 steps of run ``k`` into ``out[k]``; ``work`` ``(6, nx)``
     scratch (a caller that steps one run many times allocates it once)."""
     nx = x.shape[1]
-    z, k1, k2, k3, k4, tmp = work[0], work[1], work[2], work[3], work[4], work[5]
+    z, tmp = work[0], work[5]
     for j in range(nx):
         z[j] = x[k, j]
     for _ in range(substeps):
-        _f(z, om_ref[k], d[k], mass[k], I[k], A[k], kt[k], kq[k], tau[k], xy[k], spin,
-           eff[k], g, aero[k], wind[k], pay[k], k1)  # fmt: skip
         for j in range(nx):
-            tmp[j] = z[j] + 0.5 * h * k1[j]
-        _f(tmp, om_ref[k], d[k], mass[k], I[k], A[k], kt[k], kq[k], tau[k], xy[k], spin,
-           eff[k], g, aero[k], wind[k], pay[k], k2)  # fmt: skip
-        for j in range(nx):
-            tmp[j] = z[j] + 0.5 * h * k2[j]
-        _f(tmp, om_ref[k], d[k], mass[k], I[k], A[k], kt[k], kq[k], tau[k], xy[k], spin,
-           eff[k], g, aero[k], wind[k], pay[k], k3)  # fmt: skip
-        for j in range(nx):
-            tmp[j] = z[j] + h * k3[j]
-        _f(tmp, om_ref[k], d[k], mass[k], I[k], A[k], kt[k], kq[k], tau[k], xy[k], spin,
-           eff[k], g, aero[k], wind[k], pay[k], k4)  # fmt: skip
+            tmp[j] = z[j]
+        # the four stages through one call site, so the inlined derivative is compiled once
+        for s in range(4):
+            ks = work[1 + s]
+            _f(tmp, om_ref[k], d[k], mass[k], I[k], A[k], kt[k], kq[k], tau[k], xy[k], spin,
+               eff[k], g, aero[k], wind[k], pay[k], ks)  # fmt: skip
+            if s < 3:
+                c = 0.5 * h if s < 2 else h
+                for j in range(nx):
+                    tmp[j] = z[j] + c * ks[j]
+        k1, k2, k3, k4 = work[1], work[2], work[3], work[4]
         for j in range(nx):
             z[j] = z[j] + (h / 6.0) * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
     for j in range(nx):
