@@ -15,7 +15,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from adaptflight._numba import njit
 
 CHUNK = 1024  # grid points per block of the doubling propagation
 MAX_STEPS = 20_000_000

@@ -22,8 +22,8 @@ alternating pairs: 36.9 against 77.6 ns at best). Each fixed shape is a compile 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
 
+from adaptflight._numba import njit, prange
 from adaptflight.controllers.augment._kernel import (  # noqa: F401 (the kinds: the callers')
     KIND_BASELINE,
     KIND_L1,

@@ -6,8 +6,8 @@ tick, through the one compiled copy of each scheme
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from adaptflight._numba import njit
 from adaptflight.controllers.augment._kernel import adaptive_tick, commit_prediction, work_size
 
 __all__ = []

@@ -16,8 +16,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
 
+from adaptflight._numba import njit, prange
 from adaptflight.controllers.augment._kernel import (
     KIND_BASELINE,
     KIND_L1,

@@ -3,7 +3,7 @@ integer division per tick) and the plant's parameter segment of the coming tick.
 
 from __future__ import annotations
 
-from numba import njit
+from adaptflight._numba import njit
 
 __all__ = []
 

@@ -17,7 +17,7 @@ campaign ran 3.7-10x slower). A handful of 2-D arrays indexed by row and offset 
 
 from __future__ import annotations
 
-from numba import njit
+from adaptflight._numba import njit
 
 KIND_BASELINE, KIND_L1, KIND_MRAC, KIND_PWC = 0, 1, 2, 3
 

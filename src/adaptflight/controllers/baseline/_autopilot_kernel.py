@@ -14,8 +14,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from adaptflight._numba import njit
 from adaptflight.controllers.baseline._kernel import position_loops_step
 
 __all__ = []

@@ -7,8 +7,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from adaptflight._numba import njit
 from adaptflight.plants.quadrotor._six_dof_kernel import t_be
 
 __all__ = []

@@ -7,7 +7,8 @@ the configuration objects in :mod:`.px4` and :mod:`.ardupilot` validate and docu
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from adaptflight._numba import njit
 
 
 @njit(cache=True, error_model="numpy", inline="always")

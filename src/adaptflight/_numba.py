@@ -1,0 +1,90 @@
+"""numba's ``njit`` and ``prange`` for adaptflight's kernels, behind a guard against stale caches.
+
+numba keys a kernel's disk cache on the kernel's own source file only: a kernel that calls (and
+inlines) a function of another module keeps its old machine code when that module is edited
+(numba issue #1833, documented under "Cache invalidation"). An upgrade rewrites every file, so
+every cache goes stale together and is rebuilt; an editable checkout does not. So every kernel
+module imports ``njit`` from here, and the first import in a process compares a digest of all
+the kernel modules with the one stored beside their caches: if any of them changed, the cache
+files of all of them are removed (they recompile on first use, as after an install).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+from numba import njit, prange
+
+__all__ = ["KERNEL_MODULES", "njit", "prange", "refresh_stale_caches"]
+
+#: The modules holding compiled kernels, relative to the package; they import only each other
+#: (tests/test_numba_cache.py checks the list against the package).
+KERNEL_MODULES = (
+    "controllers/augment/_kernel.py",
+    "controllers/baseline/_autopilot_kernel.py",
+    "controllers/baseline/_kernel.py",
+    "controllers/baseline/_mixers.py",
+    "lti/_l1_kernel.py",
+    "plants/quadrotor/_six_dof_kernel.py",
+    "sim/_lti_kernel.py",
+    "sim/_parts_kernel.py",
+    "sim/_six_dof_loop.py",
+    "sim/_tick.py",
+)
+
+_STAMP = "kernel-sources.sha1"
+
+
+def _cache_dirs(source: Path) -> list[Path]:
+    """Where numba may keep ``source``'s cache: ``__pycache__`` beside it and, with
+    ``NUMBA_CACHE_DIR``, that directory's entry for its folder (numba's own naming)."""
+    out = [source.parent / "__pycache__"]
+    user = os.environ.get("NUMBA_CACHE_DIR")
+    if user:
+        folder = os.path.dirname(os.path.abspath(source))
+        tag = hashlib.sha1(folder.encode()).hexdigest()
+        out.append(Path(user) / f"{os.path.basename(folder)}_{tag}")
+    return out
+
+
+def refresh_stale_caches(root: Path, modules: tuple[str, ...], stamp_dir: Path) -> bool:
+    """Remove the numba cache files of ``modules`` (paths under ``root``) if the digest of their
+    sources differs from the one in ``stamp_dir``; True if they were removed. An unwritable
+    location (an installed, read-only package) is left alone."""
+    h = hashlib.sha1()
+    for rel in modules:
+        h.update(rel.encode())
+        try:
+            h.update((root / rel).read_bytes())
+        except OSError:
+            h.update(b"<missing>")
+    digest = h.hexdigest()
+    stamp = stamp_dir / _STAMP
+    try:
+        if stamp.read_text() == digest:
+            return False
+    except OSError:
+        pass  # first use on this machine, or the stamp was removed
+    try:
+        for rel in modules:
+            src = root / rel
+            for d in _cache_dirs(src):
+                for f in d.glob(f"{src.stem}.*"):
+                    if f.suffix in (".nbi", ".nbc"):
+                        f.unlink(missing_ok=True)
+        stamp_dir.mkdir(parents=True, exist_ok=True)
+        stamp.write_text(digest)
+    except OSError:
+        return False
+    return True
+
+
+def _stamp_dir(root: Path) -> Path:
+    user = os.environ.get("NUMBA_CACHE_DIR")
+    return Path(user) if user else root / "__pycache__"
+
+
+_ROOT = Path(__file__).parent
+refresh_stale_caches(_ROOT, KERNEL_MODULES, _stamp_dir(_ROOT))
