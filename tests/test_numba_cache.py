@@ -80,3 +80,21 @@ def test_the_kernel_module_list_is_complete():
         for mod in re.findall(r"^\s*from (adaptflight[\w.]*) import", text, re.M):
             path = mod.removeprefix("adaptflight.").replace(".", "/") + ".py"
             assert path == "_numba.py" or path in KERNEL_MODULES, (rel, mod)
+
+
+def test_a_separate_cache_directory_leaves_the_in_tree_caches_alone(tmp_path, monkeypatch):
+    # a process with its own NUMBA_CACHE_DIR (the bench's empty-cache run) reads only that
+    # directory, so it must clean only there: the checkout's warm caches stay
+    from adaptflight._numba import refresh_stale_caches
+
+    _write_pkg(tmp_path, 1)
+    assert _run(tmp_path, guard=True) == 1
+    in_tree = sorted((tmp_path / "kp" / "__pycache__").glob("*.nb?"))
+    assert len(in_tree) == 4  # a.g and b.f: an index and a data file each
+    other = tmp_path / "other-cache"
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(other))
+    assert refresh_stale_caches(tmp_path, ("kp/a.py", "kp/b.py"), other)  # its first use
+    assert sorted((tmp_path / "kp" / "__pycache__").glob("*.nb?")) == in_tree
+    assert (other / "kernel-sources.sha1").exists()
+    monkeypatch.delenv("NUMBA_CACHE_DIR")
+    assert not refresh_stale_caches(tmp_path, ("kp/a.py", "kp/b.py"), tmp_path / "stamp")

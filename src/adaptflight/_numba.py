@@ -37,16 +37,17 @@ KERNEL_MODULES = (
 _STAMP = "kernel-sources.sha1"
 
 
-def _cache_dirs(source: Path) -> list[Path]:
-    """Where numba may keep ``source``'s cache: ``__pycache__`` beside it and, with
-    ``NUMBA_CACHE_DIR``, that directory's entry for its folder (numba's own naming)."""
-    out = [source.parent / "__pycache__"]
+def _cache_dir(source: Path) -> Path:
+    """Where numba keeps ``source``'s cache: with ``NUMBA_CACHE_DIR``, that directory's entry for
+    the source's folder (numba's own naming; nothing else is read then), else ``__pycache__``
+    beside it. Only that location is cleaned: another location's caches (a second cache
+    directory, the in-tree one) carry their own stamp."""
     user = os.environ.get("NUMBA_CACHE_DIR")
     if user:
         folder = os.path.dirname(os.path.abspath(source))
         tag = hashlib.sha1(folder.encode()).hexdigest()
-        out.append(Path(user) / f"{os.path.basename(folder)}_{tag}")
-    return out
+        return Path(user) / f"{os.path.basename(folder)}_{tag}"
+    return source.parent / "__pycache__"
 
 
 def refresh_stale_caches(root: Path, modules: tuple[str, ...], stamp_dir: Path) -> bool:
@@ -70,10 +71,9 @@ def refresh_stale_caches(root: Path, modules: tuple[str, ...], stamp_dir: Path) 
     try:
         for rel in modules:
             src = root / rel
-            for d in _cache_dirs(src):
-                for f in d.glob(f"{src.stem}.*"):
-                    if f.suffix in (".nbi", ".nbc"):
-                        f.unlink(missing_ok=True)
+            for f in _cache_dir(src).glob(f"{src.stem}.*"):
+                if f.suffix in (".nbi", ".nbc"):
+                    f.unlink(missing_ok=True)
         stamp_dir.mkdir(parents=True, exist_ok=True)
         stamp.write_text(digest)
     except OSError:
