@@ -17,7 +17,7 @@ from pathlib import Path
 
 from numba import njit, prange
 
-__all__ = ["KERNEL_MODULES", "njit", "prange", "refresh_stale_caches"]
+__all__ = ["KERNEL_MODULES", "njit", "prange", "refresh_stale_caches", "sign"]
 
 #: The modules holding compiled kernels, relative to the package; they import only each other
 #: (tests/test_numba_cache.py checks the list against the package).
@@ -35,6 +35,17 @@ KERNEL_MODULES = (
 )
 
 _STAMP = "kernel-sources.sha1"
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def sign(e):
+    """``np.sign`` for the kernels: 1, -1, or ``e`` itself times 0 (a zero keeps its sign, NaN
+    stays NaN, so NaN never equals a sign)."""
+    if e > 0:
+        return 1.0
+    if e < 0:
+        return -1.0
+    return e * 0.0
 
 
 def _cache_dir(source: Path) -> Path:
@@ -87,4 +98,5 @@ def _stamp_dir(root: Path) -> Path:
 
 
 _ROOT = Path(__file__).parent
-refresh_stale_caches(_ROOT, KERNEL_MODULES, _stamp_dir(_ROOT))
+# this module's own helpers are inlined into the kernels too
+refresh_stale_caches(_ROOT, (*KERNEL_MODULES, "_numba.py"), _stamp_dir(_ROOT))

@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from adaptflight._numba import njit
+from adaptflight._numba import njit, sign
 
 CHUNK = 1024  # grid points per block of the doubling propagation
 MAX_STEPS = 20_000_000
@@ -32,18 +32,6 @@ def _signbit(v):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _sign(v):
-    """``np.sign``: -1, 0, 1, nan for nan (so that nan never equals a sign)."""
-    if v > 0.0:
-        return 1.0
-    if v < 0.0:
-        return -1.0
-    if v == 0.0:
-        return 0.0
-    return math.nan
-
-
-@njit(cache=True, error_model="numpy", inline="always")
 def _cubic(ca, cb, cc, cd, tau):
     return ((ca * tau + cb) * tau + cc) * tau + cd
 
@@ -55,7 +43,7 @@ def _bisect(ca, cb, cc, cd, lo, hi):
     for _ in range(24):
         mid = 0.5 * (lo + hi)
         fm = _cubic(ca, cb, cc, cd, mid)
-        if _sign(fm) == _sign(flo):
+        if sign(fm) == sign(flo):
             lo = mid
             flo = fm
         else:

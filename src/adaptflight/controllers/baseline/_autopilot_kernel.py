@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from adaptflight._numba import njit
+from adaptflight._numba import njit, sign
 from adaptflight.controllers.baseline._kernel import position_loops_step
 
 __all__ = []
@@ -201,22 +201,12 @@ def px4_tick(
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _sign(e):
-    """``np.sign``: 1, -1, 0, or NaN for NaN."""
-    if e > 0:
-        return 1.0
-    if e < 0:
-        return -1.0
-    return e * 0.0  # 0 stays 0, NaN stays NaN
-
-
-@njit(cache=True, error_model="numpy", inline="always")
 def _sqrt_controller(e, p, a, dt):
     """``ardupilot.sqrt_controller`` of one axis."""
     lin = e * p
     safe_p = p if p > 0 else 1.0
     ld = a / (safe_p * safe_p)
-    root = _sign(e) * math.sqrt(max(2.0 * a * (abs(e) - (ld / 2 if p > 0 else 0.0)), 0.0))
+    root = sign(e) * math.sqrt(max(2.0 * a * (abs(e) - (ld / 2 if p > 0 else 0.0)), 0.0))
     if a <= 0:
         out = lin
     elif p <= 0 or abs(e) > ld:
