@@ -53,21 +53,7 @@ def as_ss(sys: Any, name: str = "sys") -> tuple[np.ndarray, np.ndarray, np.ndarr
         if A.size == 0:
             A = np.zeros((0, 0))
     elif isinstance(sys, control.TransferFunction):
-        _check_continuous(sys, name)
-        for i in range(sys.noutputs):
-            for j in range(sys.ninputs):
-                num = np.trim_zeros(np.atleast_1d(sys.num[i][j]), "f")
-                den = np.trim_zeros(np.atleast_1d(sys.den[i][j]), "f")
-                if not np.all(np.isfinite(num)) or not np.all(np.isfinite(den)):
-                    raise ParameterError(describe(name, "finite (no NaN or inf coefficients)", sys))
-                if len(num) > len(den):
-                    raise ParameterError(
-                        describe(
-                            name,
-                            "proper (numerator degree <= denominator degree)",
-                            f"entry ({i}, {j}) of degree {len(num) - 1}/{len(den) - 1}",
-                        )
-                    )
+        _check_tf(sys, name)
         return as_ss(_tf_to_ss(sys), name)
     elif isinstance(sys, control.StateSpace):
         _check_continuous(sys, name)
@@ -97,6 +83,25 @@ def as_ss(sys: Any, name: str = "sys") -> tuple[np.ndarray, np.ndarray, np.ndarr
             )
         )
     return A, B, C, D
+
+
+def _check_tf(sys: control.TransferFunction, name: str) -> None:
+    """A transfer function ``as_ss`` can realise: continuous time, finite coefficients, proper."""
+    _check_continuous(sys, name)
+    for i in range(sys.noutputs):
+        for j in range(sys.ninputs):
+            num = np.trim_zeros(np.atleast_1d(sys.num[i][j]), "f")
+            den = np.trim_zeros(np.atleast_1d(sys.den[i][j]), "f")
+            if not np.all(np.isfinite(num)) or not np.all(np.isfinite(den)):
+                raise ParameterError(describe(name, "finite (no NaN or inf coefficients)", sys))
+            if len(num) > len(den):
+                raise ParameterError(
+                    describe(
+                        name,
+                        "proper (numerator degree <= denominator degree)",
+                        f"entry ({i}, {j}) of degree {len(num) - 1}/{len(den) - 1}",
+                    )
+                )
 
 
 def _tf_to_ss(sys: control.TransferFunction):
@@ -139,7 +144,7 @@ def _check_continuous(sys: Any, name: str) -> None:
 def as_tf_siso(sys: Any, name: str = "sys") -> tuple[np.ndarray, np.ndarray]:
     """Return numerator and denominator coefficients (highest power first) of a SISO system."""
     if isinstance(sys, control.TransferFunction):
-        as_ss(sys, name)  # validates properness, finiteness and continuity
+        _check_tf(sys, name)  # what as_ss checks, without realising it (a tuning loop's 40 %)
         if (sys.ninputs, sys.noutputs) != (1, 1):
             raise DimensionError(describe(name, "SISO", (sys.noutputs, sys.ninputs)))
         num = np.trim_zeros(np.atleast_1d(np.asarray(sys.num[0][0], float)), "f")
