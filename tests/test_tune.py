@@ -16,7 +16,10 @@ from adaptflight.scenarios.pitch_tuning import (
 )
 
 
-def test_tpe_recovers_the_grid_optimum_with_ten_times_fewer_runs():
+def test_tpe_recovers_the_grid_optimum_with_ten_times_fewer_runs(monkeypatch):
+    # the generic kernel: the grid's 2,500-run chunks would compile a specialised one (about 50 s
+    # on a fresh machine's cache; tests/test_specialised_kernel.py covers that kernel)
+    monkeypatch.setenv("ADAPTFLIGHT_SPECIALISE", "never")
     # Sec. 13.2.4 search: 10 log-spaced values in [1e-4, 10] per MRAC gain, worst case S4,
     # minimise sup |e|. The full grid (10^4 simulated runs) gives 0.3118 rad/s at its corner
     # (10, 10, -, 10); TPE with 1,000 runs (10x fewer) must come within 2 % of it. The criterion
