@@ -296,9 +296,9 @@ def list_cmd(
     json_out: bool = typer.Option(False, "--json", help="Machine-readable output."),
 ):
     """List the registered scenarios with a one-line description each."""
-    from adaptflight.scenarios.cases import list_cases
+    from adaptflight._catalogue import case_list  # the registry's list, stored while current
 
-    rows = list_cases()
+    rows = case_list()
     if json_out:
         typer.echo(dumps([{"id": i, "description": d} for i, d in rows]))
         return
