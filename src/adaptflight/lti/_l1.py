@@ -40,7 +40,7 @@ class _SubstepExp:
     """
 
     def __init__(self, A: np.ndarray, h: float):
-        self.A, self.h = A, h
+        self.h = h
         norm = np.linalg.norm(A * h, 1)
         self.M = int(min(4096, max(1, np.ceil(norm / 0.125))))
         r = norm / self.M
@@ -126,7 +126,7 @@ def impulse_l1(A: np.ndarray, b: np.ndarray, c: np.ndarray, rtol: float, eig=Non
     x = np.array(b, dtype=float)  # advanced in place by the kernel
     acc = np.zeros(5)  # value, sign changes, steps, max |segment integral|, tail bound
     table = None
-    args = tuple(np.ascontiguousarray(v, dtype=float) for v in (A, c, cA, w, Qa))
+    Ac, cc, cAc, wc, Qc = (np.ascontiguousarray(v, dtype=float) for v in (A, c, cA, w, Qa))
     while True:
         alive = death > t
         rho = float(np.max(mag[alive])) if np.any(alive) else float(np.min(mag))
@@ -135,9 +135,8 @@ def impulse_l1(A: np.ndarray, b: np.ndarray, c: np.ndarray, rtol: float, eig=Non
         t_stop = float(np.min(death[alive])) if np.any(alive) else np.inf
         if table is None or table.h != h:
             table = _SubstepExp(A, h)
-        t, status = kern.l1_chunks(
-            args[0], table.P, table.K, h, *args[1:], a, rtol, x, t, t_stop, acc
-        )
+        t, status = kern.l1_chunks(Ac, table.P, table.K, h, cc, cAc, wc, Qc, a, rtol, x, t, t_stop,
+                                   acc)  # fmt: skip
         if status == kern.CONVERGED:
             break
         if status == kern.STEP_LIMIT:
