@@ -3,7 +3,7 @@ PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
-API_MODULES := $(addprefix adaptflight.,lti signals plants laws controllers sim analysis scenarios campaigns codegen io report validate rigid_body quaternion)
+API_MODULES := $(addprefix adaptflight.,lti signals vehicle plants laws controllers sim analysis scenarios campaigns codegen io report validate rigid_body quaternion)
 
 .PHONY: demo test bench lint docs clean
 
@@ -26,8 +26,10 @@ bench: $(STAMP)
 	$(BIN)/python -m benchmarks.run
 
 lint: $(STAMP)
-	$(BIN)/ruff check src tests benchmarks examples
-	$(BIN)/ruff format --check src tests benchmarks examples
+	$(BIN)/ruff check src tests benchmarks examples scripts
+	$(BIN)/ruff format --check src tests benchmarks examples scripts
+	$(BIN)/lint-imports
+	$(BIN)/python scripts/structure.py
 
 docs: $(STAMP)
 	$(BIN)/pdoc $(API_MODULES) -o docs/api --docformat numpy

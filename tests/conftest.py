@@ -13,10 +13,10 @@ import pytest
 
 def pytest_configure(config):
     """With xdist workers, compile numba's kernels once, before the workers start
-    (:mod:`adaptflight.sim.warm`), instead of once in every worker on a cold cache."""
+    (:mod:`adaptflight.warm`), instead of once in every worker on a cold cache."""
     if hasattr(config, "workerinput") or not config.getoption("numprocesses", None):
         return  # a worker, or a plain serial session (it compiles as it goes)
-    from adaptflight.sim.warm import warm_all
+    from adaptflight.warm import warm_all
 
     warm_all()
 

@@ -16,18 +16,18 @@ import numpy as np
 import pytest
 
 from adaptflight.controllers import Allocated
-from adaptflight.controllers.baseline._filters import Butterworth2, alpha_lowpass
 from adaptflight.controllers.baseline.ardupilot import (
     APAttitudeControl,
     APMotorsMatrix,
     APRatePID,
     sqrt_controller,
 )
+from adaptflight.controllers.baseline.filters import Butterworth2, alpha_lowpass
 from adaptflight.controllers.baseline.px4 import PX4Allocator, PX4AttitudeControl, PX4RateControl
 from adaptflight.errors import ParameterError
 from adaptflight.plants.quadrotor import Quadrotor6DOF, QuadrotorParams, mixer_matrix
-from adaptflight.plants.quadrotor.geometry import hex_x, px4_quad_x, thesis_quad_x, wrench_matrix
 from adaptflight.quaternion import quat_from_euler
+from adaptflight.vehicle.geometry import hex_x, px4_quad_x, thesis_quad_x, wrench_matrix
 
 F = np.zeros((1, 3), bool)
 

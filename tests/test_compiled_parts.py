@@ -79,7 +79,7 @@ def test_uncovered_parts_keep_the_numpy_step_and_name_the_reason():
     printed = AxisWise(tuple(dataclasses.replace(p, sign="printed") for p in _parts("l1")))
     assert "printed" in compiled_reason(printed)
     bounded = AxisWise(_parts("l1pwc", pwc_bounds=True))
-    assert "bounds" in compiled_reason(bounded)
+    assert "zeta_bound" in compiled_reason(bounded)
     grid = tuple(
         dataclasses.replace(p, theta_law=dataclasses.replace(p.theta_law, run_gamma=[1.0, 2.0]))
         for p in _parts("mrac")

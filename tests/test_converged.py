@@ -77,10 +77,10 @@ def test_compiled_engine_refuses_an_uncovered_loop():
         controller=pitch_controller(PitchDesign(scheme="l1pwc", pwc_bounds=True)),
         reference=Step(amplitude=0.1),
     )
-    with pytest.raises(ParameterError, match="PiecewiseConstant with bounds"):
+    with pytest.raises(ParameterError, match=r"PiecewiseConstant\.zeta_bound = .* not implemented"):
         simulate(loop, SimConfig(t_end=0.1, engine="compiled"))
     auto = simulate(loop, SimConfig(t_end=0.1, engine="auto"))
-    assert auto.ok.all() and "engine" not in auto.metadata
+    assert auto.ok.all() and "zeta_bound" in auto.metadata["engine_fallback"]
 
 
 @pytest.mark.parametrize("axis, prefilter, u_sat", [("y", False, 0.05), ("x", True, None)])

@@ -87,7 +87,7 @@ def test_batch_with_per_run_delays_plant_and_a_diverging_run():
 
 
 def test_hex_vehicle_with_speed_limits():
-    from adaptflight.plants.quadrotor.geometry import hex_x
+    from adaptflight.vehicle.geometry import hex_x
 
     sc = FullVehicleScenario(t_loss=1.0, t_end=2.0)
     p = nominal_params()

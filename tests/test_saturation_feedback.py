@@ -13,8 +13,8 @@ import pytest
 from adaptflight.controllers.allocation import WrenchAllocator
 from adaptflight.errors import ParameterError
 from adaptflight.plants.quadrotor import Quadrotor6DOF, nominal_params
-from adaptflight.plants.quadrotor.mixer import mixer_matrix
 from adaptflight.scenarios.full_vehicle import FullVehicleScenario, run_full_vehicle
+from adaptflight.vehicle.mixer import mixer_matrix
 
 
 def _alloc(**kw):

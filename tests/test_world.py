@@ -12,7 +12,6 @@ from scipy.signal import welch
 
 from adaptflight.plants.quadrotor import Quadrotor6DOF, QuadrotorParams
 from adaptflight.plants.quadrotor.aero import AeroParams
-from adaptflight.plants.quadrotor.geometry import hex_x, octo_x, px4_quad_x, wrench_matrix
 from adaptflight.signals import MotorLoss
 from adaptflight.signals.events import MotorStuck, PayloadAttach, PayloadRelease
 from adaptflight.signals.wind import (
@@ -23,6 +22,7 @@ from adaptflight.signals.wind import (
     WindSum,
     dryden_psd,
 )
+from adaptflight.vehicle.geometry import hex_x, octo_x, px4_quad_x, wrench_matrix
 
 P = QuadrotorParams(mass=2.0, inertia=(0.02, 0.02, 0.04), k_thrust=8.5e-6, k_torque=1.4e-7,
                     damping=(0.0, 0.0, 0.0))  # fmt: skip
@@ -33,7 +33,7 @@ def _deriv(plant, x=None, wind=(0.0, 0.0, 0.0)):
     st = plant.init(1, 0.01, 1)
     x = st["x"] if x is None else x
     args = plant._kernel_args(st["values"], np.array([wind], float), 0.0)
-    from adaptflight.plants.quadrotor import _six_dof_kernel as k
+    from adaptflight.plants.quadrotor import six_dof_kernel as k
 
     return k.derivative(np.ascontiguousarray(x), np.ascontiguousarray(x[:, 12:]),
                         np.zeros((1, 6)), *args)  # fmt: skip
@@ -155,7 +155,7 @@ def test_payload_moment_is_m_g_r():
 
 
 def _deriv_state(plant, st):
-    from adaptflight.plants.quadrotor import _six_dof_kernel as k
+    from adaptflight.plants.quadrotor import six_dof_kernel as k
 
     x = st["x"]
     return k.derivative(x, np.ascontiguousarray(x[:, 12:]), np.zeros((1, 6)),

@@ -22,16 +22,17 @@ __all__ = ["KERNEL_MODULES", "njit", "prange", "refresh_stale_caches", "sign"]
 #: The modules holding compiled kernels, relative to the package; they import only each other
 #: (tests/test_numba_cache.py checks the list against the package).
 KERNEL_MODULES = (
-    "controllers/augment/_kernel.py",
-    "controllers/baseline/_autopilot_kernel.py",
-    "controllers/baseline/_kernel.py",
+    "controllers/augment/kernel.py",
+    "controllers/baseline/autopilot_kernel.py",
+    "controllers/baseline/kernel.py",
     "controllers/baseline/_mixers.py",
     "lti/_l1_kernel.py",
-    "plants/quadrotor/_six_dof_kernel.py",
+    "plants/quadrotor/six_dof_kernel.py",
     "sim/_lti_kernel.py",
     "sim/_parts_kernel.py",
     "sim/_six_dof_loop.py",
     "sim/_tick.py",
+    "vehicle/rotation_kernel.py",
 )
 
 _STAMP = "kernel-sources.sha1"

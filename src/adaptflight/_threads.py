@@ -1,4 +1,4 @@
-"""BLAS threads: one per process for the engine, the norms and the CLI (issue 15, item 3).
+"""BLAS threads: one per process for the engine, the norms and the CLI.
 
 The work is many small matrix operations; with multi-threaded BLAS their cost depends on the
 machine's other load far more than on the work (measured: ``reproduce --quick`` 65 s with the

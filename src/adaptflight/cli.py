@@ -125,7 +125,7 @@ def _draw_beside(out_dir: str, groups: list) -> dict:
     vehicle's loop (which the checks use later) and draws what simulates nothing, and waits
     for the other process's linear loop before the groups that simulate."""
     from adaptflight.report import figures as fg
-    from adaptflight.sim.warm import warm
+    from adaptflight.warm import warm
 
     warm("full_vehicle")
     warm("l1_norm")  # the checks' norms load it from the cache then
@@ -148,7 +148,7 @@ def _figures_beside(out: str | None, parallel: bool):
     import multiprocessing
 
     from adaptflight.report import figures as fg
-    from adaptflight.sim.warm import warm
+    from adaptflight.warm import warm
 
     others = [g for g in fg.FIGURE_GROUPS if g not in _FIGURES_AFTER_CHECKS]
     ctx = multiprocessing.get_context("spawn")
@@ -365,7 +365,7 @@ def run(
 
 
 def _check_rate(case, res, quiet: bool) -> dict:
-    """``run --check-rate``: the table of the metrics at 1x, 2x, 4x and the flag (issue 13);
+    """``run --check-rate``: the table of the metrics at 1x, 2x, 4x and the flag;
     ``res`` the run just made (not run again)."""
     from adaptflight.scenarios.case_analysis import RATE_TOLERANCE, check_rate
 

@@ -4,7 +4,7 @@ They subclass builtins so that ``except ValueError`` keeps working for callers
 who do not know adaptflight (the python-control convention).
 """
 
-__all__ = ["DimensionError", "ParameterError", "ResourceLimitError", "describe"]
+__all__ = ["ConfigError", "DimensionError", "ParameterError", "ResourceLimitError", "describe"]
 
 
 class ParameterError(ValueError):
@@ -13,6 +13,11 @@ class ParameterError(ValueError):
 
 class ResourceLimitError(ParameterError):
     """A configuration whose estimated memory exceeds the limit (refused before it runs)."""
+
+
+class ConfigError(ParameterError):
+    """An invalid case, design or campaign configuration (names the file, the field, the value
+    and the rule)."""
 
 
 class DimensionError(ValueError):

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from adaptflight.controllers.baseline._filters import Butterworth2, alpha_lowpass
+from adaptflight.controllers.baseline.filters import Butterworth2, alpha_lowpass
 from adaptflight.errors import ParameterError, describe
 from adaptflight.lti import Margins, loop_margins
 

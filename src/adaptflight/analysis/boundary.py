@@ -1,4 +1,4 @@
-"""Failure boundary: the largest disturbance intensity a controller survives (issue 16).
+"""Failure boundary: the largest disturbance intensity a controller survives.
 
 :func:`failure_boundary` brackets the boundary by batched bisection: every step evaluates
 ``per_step`` intensities inside the current bracket in one batch (``evaluate`` receives them all

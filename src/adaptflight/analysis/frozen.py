@@ -1,4 +1,4 @@
-"""Frozen-estimate analysis of the sampled adaptive loop (issue 13, item 3).
+"""Frozen-estimate analysis of the sampled adaptive loop.
 
 At any instant of a run, freeze the adaptive estimates: what remains (plant, command and
 measurement delays, the baseline's and the augmentation's other states) is a discrete-time LTI

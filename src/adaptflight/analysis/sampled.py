@@ -1,4 +1,4 @@
-"""Stability of an adaptive law *as sampled* at its controller period (first part of issue 13).
+"""Stability of an adaptive law *as sampled* at its controller period.
 
 The laws are integrated by forward Euler at ``ts``; a gain that is fine in continuous time can
 make the sampled law unstable (the estimate then jumps between its projection bounds every
@@ -129,13 +129,13 @@ def _channels(part, name: str, peaks: dict | None = None):
     """(channel, gain, predictor(ts) -> (Phi, GamB, PB)) of the constant-regressor channels, and
     with ``peaks`` (regressor magnitudes seen in a run) the signal-dependent ones at them."""
     from adaptflight.controllers import AugmentedL1, AugmentedMRAC
-    from adaptflight.controllers.augment._common import _predictor, affine_coefficients
+    from adaptflight.controllers.augment.predictor import affine_coefficients, validated_predictor
 
     if isinstance(part, AugmentedL1):
         law = part._m["law"]
         N = part._m["n"] + 3
         G = np.full(N, law._g) if isinstance(law._g, float) else np.diag(law._gamma(N))
-        pred = lambda ts, p=part: _pred(_predictor(p.A, p.B, p.L, p.Q, ts))  # noqa: E731
+        pred = lambda ts, p=part: _pred(validated_predictor(p.A, p.B, p.L, p.Q, ts))  # noqa: E731
         yield "sigma", float(G[N - 1]), pred
         if peaks:  # [omega, lambda, theta..., sigma] with regressors [u_a, u_b, x..., 1]
             n = N - 3
@@ -155,7 +155,7 @@ def _channels(part, name: str, peaks: dict | None = None):
         law = part.theta_law
         N = M.shape[0]
         G = np.full(N, law._g) if isinstance(law._g, float) else np.diag(law._gamma(N))
-        pred = lambda ts, p=part: _pred(_predictor(p.A, p.B, p.L, p.Q, ts, "observer"))  # noqa: E731
+        pred = lambda ts, p=part: _pred(validated_predictor(p.A, p.B, p.L, p.Q, ts, "observer"))  # noqa: E731
         for i in range(N):
             if not M[i].any() and c[i] != 0:
                 yield f"theta[{i}] (constant regressor {c[i]:g})", float(G[i] * c[i] ** 2), pred

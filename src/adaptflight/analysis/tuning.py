@@ -168,7 +168,7 @@ def _pick(points, metrics, objective, cons, maximize) -> GridSearchResult:
     return GridSearchResult(points, metrics, feasible, best, objective)
 
 
-# -- constrained optimisation (issue 13, item 4) -------------------------------------------------
+# -- constrained optimisation -------------------------------------------------
 
 
 @dataclass(frozen=True)

@@ -67,7 +67,7 @@ class Block:
 
 def _affine(fn, n: int, what: str) -> tuple[np.ndarray, np.ndarray]:
     """``fn(x) = M x + c`` (ExportError if the map is not affine: it has no C transcription)."""
-    from adaptflight.controllers.augment._common import affine_coefficients
+    from adaptflight.controllers.augment.predictor import affine_coefficients
 
     try:
         mc = affine_coefficients(fn, n)
@@ -238,7 +238,7 @@ def _law(law, N: int, pfx: str, theta: str, psi: str, ePB: str, e: str, n_e: int
 
 
 def _predictor_params(m: dict, pfx: str, what: str) -> list[Field]:
-    """The observer/predictor of the augmented schemes (``_predictor`` of the controllers)."""
+    """The observer/predictor of the augmented schemes (``validated_predictor`` of the controllers)."""
     return [
         Field(f"{pfx}Phi", m["PhiT"].T.copy(), "exp((A + L) ts)"),
         Field(f"{pfx}Gam", m["GamT"].T.copy(), f"ZOH input matrix of the {what}"),

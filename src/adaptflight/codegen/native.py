@@ -29,7 +29,7 @@ __all__ = [
     "load_export",
 ]
 
-#: The flags every exported module must compile cleanly with (issue 11).
+#: The flags every exported module must compile cleanly with.
 WARNING_FLAGS = (
     "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Wconversion", "-Wdouble-promotion",
 )  # fmt: skip

@@ -107,7 +107,7 @@ class WrenchAllocator:
     n_feedback = 4
 
     def __post_init__(self):
-        from adaptflight.plants.quadrotor.mixer import mixer_inverse, mixer_matrix
+        from adaptflight.vehicle.mixer import mixer_inverse, mixer_matrix
 
         for name in ("k_thrust", "k_torque", "arm", "omega_max"):
             v = getattr(self, name)

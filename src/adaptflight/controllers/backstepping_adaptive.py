@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from adaptflight.errors import DimensionError, ParameterError, describe
-from adaptflight.laws._validate import gain_matrix
+from adaptflight.laws.validation import gain_matrix
 from adaptflight.validate import number
 
 __all__ = ["AdaptiveBackstepping"]

@@ -19,11 +19,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from adaptflight.controllers.mrac import DirectMRAC, _identity
+from adaptflight.controllers.mrac import DirectMRAC
 from adaptflight.errors import ParameterError, describe
 from adaptflight.laws import AdaptiveLaw, CentredDifference, ConcurrentLearning
-from adaptflight.laws._validate import positive
+from adaptflight.laws.features import identity
 from adaptflight.laws.memory import min_singular_value
+from adaptflight.laws.validation import positive
 
 __all__ = ["ConcurrentLearningMRAC", "min_singular_value"]
 
@@ -54,7 +55,7 @@ class ConcurrentLearningMRAC:
     B: object
     K_r: object
     gamma: object
-    psi: Callable = _identity
+    psi: Callable = identity
     stack_size: int = 10
     threshold: float = 0.05
     derivative: object = CentredDifference()

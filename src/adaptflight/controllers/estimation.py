@@ -1,4 +1,4 @@
-"""Sensors and attitude estimation in the loop (issue 16): an IMU model and a Mahony filter, so a
+"""Sensors and attitude estimation in the loop: an IMU model and a Mahony filter, so a
 controller sees measured rates and estimated attitude, as on a real vehicle.
 
 :class:`Estimated` wraps any controller of the 6-DOF outputs: per tick it forms the IMU's

@@ -17,8 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from adaptflight.errors import ParameterError, describe
-from adaptflight.laws._validate import positive
 from adaptflight.laws.features import ModulationFunction
+from adaptflight.laws.validation import positive
 
 __all__ = ["SlidingModeGuard"]
 

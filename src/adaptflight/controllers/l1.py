@@ -24,8 +24,8 @@ import numpy as np
 from adaptflight._lazy import control
 from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.laws import AdaptiveLaw, BallProjection, IntervalProjection
-from adaptflight.laws._validate import positive
 from adaptflight.laws.memory import memory_signals
+from adaptflight.laws.validation import positive
 from adaptflight.lti import as_ss, lyapunov, spectral_abscissa
 from adaptflight.lti.discrete import DiscreteLTI, zoh_discretize
 

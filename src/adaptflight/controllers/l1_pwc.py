@@ -26,7 +26,7 @@ import numpy as np
 from adaptflight._lazy import control
 from adaptflight._lazy import scipy_linalg as sla
 from adaptflight.errors import DimensionError, ParameterError, describe
-from adaptflight.laws._validate import positive
+from adaptflight.laws.validation import positive
 from adaptflight.lti import as_ss, spectral_abscissa
 from adaptflight.lti.discrete import DiscreteLTI, zoh_discretize
 

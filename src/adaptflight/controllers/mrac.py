@@ -15,21 +15,25 @@ import numpy as np
 
 from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.laws import AdaptiveLaw, IntervalProjection
-from adaptflight.laws._validate import gain_matrix, positive
+from adaptflight.laws.features import identity
 from adaptflight.laws.hedging import as_hedge
 from adaptflight.laws.memory import memory_signals
+from adaptflight.laws.validation import gain_matrix, positive
 from adaptflight.lti import lyapunov, spectral_abscissa
 from adaptflight.lti.discrete import zoh_discretize
 from adaptflight.validate import as_matrix
 
-__all__ = ["CompositeMRAC", "DirectMRAC", "IndirectMRAC", "SplitIndirectMRAC"]
+__all__ = [
+    "CompositeMRAC",
+    "DirectMRAC",
+    "IndirectMRAC",
+    "SplitIndirectMRAC",
+    "reference_model",
+    "siso_reference_model",
+]
 
 
-def _identity(x: np.ndarray) -> np.ndarray:
-    return x
-
-
-def _model(A_n, B, K_r, Q, ts, L=None):
+def reference_model(A_n, B, K_r, Q, ts, L=None):
     A = as_matrix("A_n", A_n)
     n = A.shape[0]
     if A.shape != (n, n):
@@ -53,9 +57,9 @@ def _model(A_n, B, K_r, Q, ts, L=None):
     return A, Bm, Kr, P, Phi, Gam, Lm
 
 
-def _siso_model(A_n, B, K_r, Q, ts, L=None):
-    """:func:`_model` for schemes with a single input."""
-    m = _model(A_n, B, K_r, Q, ts, L)
+def siso_reference_model(A_n, B, K_r, Q, ts, L=None):
+    """:func:`reference_model` for schemes with a single input."""
+    m = reference_model(A_n, B, K_r, Q, ts, L)
     if m[1].shape[1] != 1:
         raise DimensionError(describe("B", "a single column (SISO input)", m[1].shape))
     return m
@@ -112,14 +116,16 @@ class DirectMRAC:
     kr_law: AdaptiveLaw | None = None
     L: object = None
     hedge: object = None
-    psi: Callable = _identity
+    psi: Callable = identity
     Q: object = None
     theta0: object = None
     kr0: object = None
     ts: float = 0.01
 
     def __post_init__(self):
-        object.__setattr__(self, "_m", _model(self.A_n, self.B, self.K_r, self.Q, self.ts, self.L))
+        object.__setattr__(
+            self, "_m", reference_model(self.A_n, self.B, self.K_r, self.Q, self.ts, self.L)
+        )
         object.__setattr__(self, "_Bp", np.linalg.pinv(self._m[1]))
         object.__setattr__(self, "_hedge", as_hedge("hedge", self.hedge))
 
@@ -239,14 +245,14 @@ class IndirectMRAC:
     gamma_lambda: object = 1.0
     lambda_bounds: tuple[float, float] = (0.05, 20.0)
     lambda0: object = 1.0
-    psi: Callable = _identity
+    psi: Callable = identity
     Q: object = None
     theta0: object = None
     ts: float = 0.01
     eps: float = 0.1
 
     def __post_init__(self):
-        object.__setattr__(self, "_m", _model(self.A_n, self.B, self.K_r, self.Q, self.ts))
+        object.__setattr__(self, "_m", reference_model(self.A_n, self.B, self.K_r, self.Q, self.ts))
         lo, hi = self.lambda_bounds
         if not (0 < lo < hi):
             raise ParameterError(describe("lambda_bounds", "0 < low < high", self.lambda_bounds))
@@ -354,7 +360,7 @@ class CompositeMRAC:
     lambda_f: float = 10.0
     lambda_bounds: tuple[float, float] = (0.05, 20.0)
     lambda0: float = 1.0
-    psi: Callable = _identity
+    psi: Callable = identity
     Q: object = None
     theta0: object = None
     kr0: object = None
@@ -362,7 +368,7 @@ class CompositeMRAC:
     ts: float = 0.01
 
     def __post_init__(self):
-        m = _siso_model(self.A_n, self.B, self.K_r, self.Q, self.ts)
+        m = siso_reference_model(self.A_n, self.B, self.K_r, self.Q, self.ts)
         if self.sign not in ("corrected", "thesis"):
             raise ParameterError(describe("sign", "'corrected' or 'thesis'", self.sign))
         positive("lambda_f", self.lambda_f)
@@ -452,13 +458,13 @@ class SplitIndirectMRAC:
     K_r: object
     theta1_law: AdaptiveLaw
     theta2_law: AdaptiveLaw
-    psi: Callable = _identity
+    psi: Callable = identity
     Q: object = None
     solve: str = "exact"
     ts: float = 0.01
 
     def __post_init__(self):
-        m = _siso_model(self.A_n, self.B, self.K_r, self.Q, self.ts)
+        m = siso_reference_model(self.A_n, self.B, self.K_r, self.Q, self.ts)
         if self.solve not in ("exact", "previous_sample"):
             raise ParameterError(describe("solve", "'exact' or 'previous_sample'", self.solve))
         object.__setattr__(self, "_m", m)

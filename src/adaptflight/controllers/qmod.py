@@ -20,10 +20,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from adaptflight.controllers.mrac import _identity, _siso_model
+from adaptflight.controllers.mrac import siso_reference_model
 from adaptflight.laws import AdaptiveLaw, QModification
-from adaptflight.laws._validate import positive
+from adaptflight.laws.features import identity
 from adaptflight.laws.memory import memory_signals
+from adaptflight.laws.validation import positive
 
 __all__ = ["QModificationMRAC"]
 
@@ -50,13 +51,13 @@ class QModificationMRAC:
     gamma: float
     k: float
     window_samples: int
-    psi: Callable = _identity
+    psi: Callable = identity
     Q: object = None
     theta0: object = None
     ts: float = 0.01
 
     def __post_init__(self):
-        m = _siso_model(self.A_n, self.B, self.K_r, self.Q, self.ts)
+        m = siso_reference_model(self.A_n, self.B, self.K_r, self.Q, self.ts)
         positive("gamma", self.gamma)
         law = AdaptiveLaw(
             gamma=self.gamma, memory=QModification(k=self.k, window_samples=self.window_samples)

@@ -345,7 +345,7 @@ def px4_baseline(pf: ParamFile, vehicle, *, rate: int | None = None, attitude_di
         PX4Multicopter,
         PX4RateControl,
     )
-    from adaptflight.plants.quadrotor.geometry import RotorGeometry
+    from adaptflight.vehicle.geometry import RotorGeometry
 
     if pf.kind != "px4":
         raise ParamFileError(f"{pf.path}: a PX4 parameter file is needed; got an {pf.kind} file")

@@ -26,16 +26,16 @@ import numpy as np
 
 from adaptflight.errors import ParameterError
 from adaptflight.plants.quadrotor.aero import AeroParams
-from adaptflight.plants.quadrotor.geometry import (
+from adaptflight.plants.quadrotor.params import QuadrotorParams
+from adaptflight.plants.quadrotor.six_dof import Quadrotor6DOF
+from adaptflight.validate import read_toml_file
+from adaptflight.vehicle.geometry import (
     RotorGeometry,
     hex_x,
     octo_x,
     px4_quad_x,
     thesis_quad_x,
 )
-from adaptflight.plants.quadrotor.params import QuadrotorParams
-from adaptflight.plants.quadrotor.six_dof import Quadrotor6DOF
-from adaptflight.validate import read_toml_file
 
 __all__ = ["SHIPPED_VEHICLES", "Vehicle", "VehicleFileError", "load_vehicle", "vehicle_from_dict"]
 

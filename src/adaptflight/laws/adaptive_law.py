@@ -25,8 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from adaptflight.errors import DimensionError, ParameterError, describe
-from adaptflight.laws._validate import gain_matrix, positive
 from adaptflight.laws.projection import IntervalProjection
+from adaptflight.laws.validation import gain_matrix, positive
 
 __all__ = ["AdaptiveLaw", "CovarianceGain", "KalmanGain", "interval_law"]
 
@@ -211,6 +211,16 @@ class AdaptiveLaw:
                     g = np.diag(g).copy()
             self._cache[key] = g
         return g
+
+    @property
+    def scalar_gain(self) -> float | None:
+        """The gain as a float when ``gamma`` is a scalar, else None (a vector or matrix)."""
+        return self._g if isinstance(self._g, float) else None
+
+    def gain_matrix(self, N: int) -> np.ndarray:
+        """The constant gain as the ``(N, N)`` matrix ``Gamma`` (a scalar times the identity,
+        a diagonal or the matrix given); validated once per ``N``."""
+        return self._gamma(N)
 
     def _gamma(self, N: int) -> np.ndarray:
         G = self._cache.get(N)

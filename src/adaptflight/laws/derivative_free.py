@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from adaptflight.errors import DimensionError, ParameterError, describe
-from adaptflight.laws._validate import positive
+from adaptflight.laws.validation import positive
 
 __all__ = ["DerivativeFreeLaw", "pseudo_control_hedge"]
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from adaptflight.errors import DimensionError, ParameterError, describe
-from adaptflight.laws._validate import gain_matrix, positive
+from adaptflight.laws.validation import gain_matrix, positive
 
 __all__ = ["GradientEstimator", "MITRule", "RecursiveLeastSquares", "batch_least_squares"]
 

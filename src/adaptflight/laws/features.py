@@ -11,9 +11,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from adaptflight.errors import DimensionError, ParameterError, describe
-from adaptflight.laws._validate import positive
+from adaptflight.laws.validation import positive
 
-__all__ = ["ModulationFunction", "RBFNetwork", "SigmoidNN", "rbf_default_width"]
+__all__ = ["ModulationFunction", "RBFNetwork", "SigmoidNN", "identity", "rbf_default_width"]
+
+
+def identity(x):
+    """The identity regressor / input map ``x -> x`` (the schemes' default ``psi`` and ``g``)."""
+    return x
 
 
 def rbf_default_width(centers) -> float:

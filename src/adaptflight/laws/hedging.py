@@ -26,7 +26,7 @@ import numpy as np
 
 from adaptflight._limits import check_limit, limited
 from adaptflight.errors import DimensionError, ParameterError, describe
-from adaptflight.laws._validate import positive
+from adaptflight.laws.validation import positive
 
 __all__ = ["ControlDeficiencyHedge", "PseudoControlHedge", "as_hedge"]
 

@@ -40,7 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from adaptflight.errors import ParameterError, describe
-from adaptflight.laws._validate import positive
+from adaptflight.laws.validation import positive
 
 __all__ = [
     "CentredDifference",

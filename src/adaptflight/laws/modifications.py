@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from adaptflight.errors import DimensionError, ParameterError, describe
-from adaptflight.laws._validate import positive
+from adaptflight.laws.validation import positive
 from adaptflight.lti.lyapunov import lyapunov
 
 __all__ = [

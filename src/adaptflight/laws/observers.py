@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from adaptflight.errors import DimensionError, ParameterError, describe
-from adaptflight.laws._validate import positive
+from adaptflight.laws.validation import positive
 from adaptflight.lti import spectral_abscissa
 from adaptflight.lti.discrete import zoh_discretize
 

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from adaptflight.errors import DimensionError, ParameterError, describe
-from adaptflight.laws._validate import positive
+from adaptflight.laws.validation import positive
 
 __all__ = ["BallProjection", "IntervalProjection"]
 
@@ -188,6 +188,12 @@ class IntervalProjection:
             raise ParameterError(
                 describe("mode", "'estimate_in_prior' or 'truth_in_prior'", self.mode)
             )
+
+    def bounds(self, shape) -> tuple[np.ndarray, ...]:
+        """``(centre, half-width, low, high, inner half-width)`` broadcast to ``shape`` (the
+        estimate's ``(N, m)``): the numbers the numpy step, the compiled step and the C module
+        all project with."""
+        return self._cm(tuple(shape))
 
     def _cm(self, shape):
         cache = self.__dict__.setdefault("_cache", {})

@@ -1,4 +1,4 @@
-"""The report's failure-boundary section (issue 16): for the PX4- and ArduPilot-tuned x500 and
+"""The report's failure-boundary section: for the PX4- and ArduPilot-tuned x500 and
 for the thesis vehicle with the thesis's cascade (FS1), the largest loss of one motor's thrust,
 payload and 1-cosine gust each controller survives (``adaptflight boundary``), baseline beside
 its augmentations. Our results, not the thesis's.
@@ -64,7 +64,7 @@ def boundary_dict(studies: list[dict]) -> list[dict]:
 
 def boundary_html(studies: list[dict]) -> str:
     parts = [
-        "<h2 id='boundary'>Failure boundaries (our cases, issue 16)</h2>",
+        "<h2 id='boundary'>Failure boundaries (our cases)</h2>",
         "<p>The largest disturbance at which the run stays ok within the stated envelope "
         "(batched bisection; <code>adaptflight boundary</code>). px4 / ardupilot: the x500 with "
         "the shipped parameter files, 6 s runs, the disturbance at 2 s; thesis: the thesis "

@@ -1,4 +1,4 @@
-"""The report's convergence section (issue 13): every registered case at 2x and 4x its rates.
+"""The report's convergence section: every registered case at 2x and 4x its rates.
 
 A case whose metrics move by more than :data:`~adaptflight.scenarios.case_analysis.RATE_TOLERANCE`
 is flagged; cases with nothing step-dependent say why they were not rerun.
@@ -65,7 +65,7 @@ def convergence_html(checks: list[RateCheck]) -> str:
         )
     n_flag = sum(bool(rc.flagged) for rc in checks)
     return (
-        "<h2 id='convergence'>Convergence in the step (issue 13)</h2>"
+        "<h2 id='convergence'>Convergence in the step</h2>"
         f"<p>Every case rerun at 2x and 4x its rates; a metric that moves by more than {tol} is "
         f"flagged. {n_flag} of {len(checks)} cases flagged.</p>"
         "<table class='checks'><tr><th>case</th><th>refined</th><th>largest change</th>"

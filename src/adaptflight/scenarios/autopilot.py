@@ -28,9 +28,10 @@ from pathlib import Path
 import numpy as np
 
 from adaptflight.controllers import ActuatorModel, Allocated, Augmented, AxisWise
-from adaptflight.errors import ParameterError, describe
+from adaptflight.errors import ConfigError, ParameterError, describe
 from adaptflight.io import ardupilot_baseline, load_vehicle, px4_baseline, read_params
 from adaptflight.plants.quadrotor import nominal_params
+from adaptflight.scenarios.envelope import FAMILIES, ground_contact
 from adaptflight.scenarios.pitch_designs import L1_GAMMAS, MRAC_GAMMAS, PitchDesign, adaptive_part
 from adaptflight.signals import MotorLoss
 from adaptflight.signals.events import MotorStuck, PayloadAttach
@@ -136,7 +137,7 @@ class AutopilotScenario:
     estimate_bounds : bool
         Scheme l1pwc: bound each axis's piecewise-constant estimate and augmentation, with the
         anti-windup of ``h`` (:attr:`PitchDesign.pwc_bounds`), so saturated motors cannot wind
-        them up (issue 17, item 3).
+        them up.
     failure_detection : float, optional
         PX4 only: ``detection`` s after a ``motor_stop`` the allocator drops the motor from its
         effectiveness (``CA_FAILURE_MODE`` 1; an ideal detector with this latency [A]).
@@ -424,10 +425,9 @@ def autopilot_metrics(sc: AutopilotScenario, res: SimResult, run: int = 0) -> di
 def run_autopilot(sc: AutopilotScenario, controller=None, log_every: int = 1) -> AutopilotOutcome:
     """Simulate ``sc`` and compute its metrics; ``controller`` replaces its own (e.g. the same
     design compiled to C). A run that comes back to the ground is ``crashed`` (as FS1)."""
-    from adaptflight.scenarios.full_vehicle import _ground_contact
 
     loop = autopilot_loop(sc, controller)
-    res = _ground_contact(simulate(loop, sim_config(sc, log_every=log_every)))
+    res = ground_contact(simulate(loop, sim_config(sc, log_every=log_every)))
     return AutopilotOutcome(sc, res, autopilot_metrics(sc, res))
 
 
@@ -465,11 +465,10 @@ def run_autopilot_batch(sc: AutopilotScenario, vehicles: dict, n_runs: int) -> d
 def _run_batch(sc: AutopilotScenario, loop: Loop, n_runs: int) -> dict:
     """Simulate ``loop`` (``n_runs`` runs at ``sc``'s rates) with the bounded logs of
     :data:`BATCH_LOG_EVERY` and return every run's metrics and status."""
-    from adaptflight.scenarios.full_vehicle import _ground_contact
 
     every = max(1, min(BATCH_LOG_EVERY, sc.rate // 100))
     cfg = sim_config(sc, log_every=every, log=("y", "attitude_ref", "u"))
-    res = _ground_contact(simulate(loop, cfg, n_runs=n_runs))
+    res = ground_contact(simulate(loop, cfg, n_runs=n_runs))
     rows = [autopilot_metrics(sc, res, i) for i in range(n_runs)]
     out = {k: np.array([r[k] for r in rows]) for k in AUTOPILOT_METRIC_KEYS}
     out["status"] = np.asarray(res.status, dtype=str)
@@ -491,7 +490,6 @@ def load_replay_design(path) -> dict:
 
     validated (unknown keys, bad values named with the file) before anything runs.
     """
-    from adaptflight.scenarios.cases import ConfigError
     from adaptflight.validate import read_toml_file
 
     data = read_toml_file(path, ConfigError)
@@ -518,7 +516,6 @@ def replay_log(log_path, design: dict, rate: int | None = None) -> dict:
     from adaptflight.analysis.replay import identify_rate_axis, shadow_replay
     from adaptflight.analysis.sampled import check_design
     from adaptflight.io.ulog import read_rate_log
-    from adaptflight.scenarios.cases import ConfigError
 
     log = read_rate_log(log_path, rate)
     sc = AutopilotScenario(
@@ -560,21 +557,6 @@ def replay_log(log_path, design: dict, rate: int | None = None) -> dict:
 
 
 # -- failure boundary ---------------------------------------------------------------------------
-
-#: Disturbance families of :func:`autopilot_boundary`: (unit, description, integer).
-FAMILIES = {
-    "wind": ("m/s", "steady wind from t_fault (with drag)", False),
-    "gust": ("m/s", "1-cosine gust amplitude at t_fault (with drag)", False),
-    "turbulence": ("x", "Dryden turbulence intensity (1 = MIL-F-8785C sigma at w20)", False),
-    "loss": ("", "thrust fraction lost by motor `motor` at t_fault", False),
-    "payload": ("kg", "payload mass at payload_offset, attached at t_fault", False),
-    "delay": ("ticks", "extra command delay, rate-loop ticks", True),
-    "noise": (
-        "x",
-        "IMU noise and bias-walk multiplier (1 = the x500's IMU), estimator in the loop",
-        False,
-    ),
-}
 
 
 def run_family_batch(sc: AutopilotScenario, family: str, intensities, vehicles: dict | None = None):

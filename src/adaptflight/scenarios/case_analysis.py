@@ -168,7 +168,7 @@ def case_filter_design(case: Case) -> dict:
     raise ConfigError(describe_case(case, "an L1 case (pitch-*-l1 or aircraft-l1-*)"))
 
 
-#: Relative metric change above which a case is flagged as not converged in its step (issue 13).
+#: Relative metric change above which a case is flagged as not converged in its step.
 RATE_TOLERANCE = 0.02
 
 

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from adaptflight._json import jsonable
-from adaptflight.errors import ParameterError, describe
+from adaptflight.errors import ConfigError, ParameterError, describe
 from adaptflight.scenarios.autopilot import (
     AP_SCHEMES,
     AutopilotScenario,
@@ -61,10 +61,6 @@ __all__ = [
     "run_case",
     "with_overrides",
 ]
-
-
-class ConfigError(ParameterError):
-    """An invalid case configuration (names the file, the field, the value and the rule)."""
 
 
 @dataclass(frozen=True)
@@ -235,7 +231,7 @@ def _other_cases() -> dict[str, Case]:
                 + ("L1 on 3 axes" if s == "l1" else "baseline alone")
                 + " (our case)",
                 FullVehicleScenario(adaptive=s == "l1", loss=0.0, gust=8.0),
-                source="our case (issue 16; the thesis has no wind)",
+                source="our case (the thesis has no wind)",
             )
             for s in ("baseline", "l1")
         },
@@ -246,7 +242,7 @@ def _other_cases() -> dict[str, Case]:
                 + ("L1 on 3 axes" if s == "l1" else "baseline alone")
                 + " (our case)",
                 FullVehicleScenario(adaptive=s == "l1", **fields),
-                source="our case (issue 16)",
+                source="our case",
             )
             for kind, text, fields in (
                 (
@@ -314,7 +310,7 @@ def _law_cases() -> dict[str, Case]:
                 + ("saturating" if act == "saturation" else "rate-limited")
                 + " actuator, hedged (--set scenario.hedged=false: unhedged) (our case)",
                 LawExampleScenario(example="hedging", scheme=scheme, actuator=act),
-                source="our case (issue 17; the thesis has no numbers)",
+                source="our case (the thesis has no numbers)",
             )
     return out
 

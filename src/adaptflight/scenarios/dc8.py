@@ -49,7 +49,7 @@ class DC8Scenario:
         ``AugmentedL1.law_integrator``; default ``implicit`` (``euler`` with the printed sign).
         The forward-Euler law at 5 kHz is unstable per tick (Gamma_omega = 1e4) and its result
         depends on the step; the default converges to the continuous-time loop of the spec's
-        prototype (docs/reproduction.md, issue 13).
+        prototype (docs/reproduction.md).
     engine : {"numpy", "compiled", "auto"}
         Simulation path (:class:`~adaptflight.sim.SimConfig`), default ``auto`` (the compiled
         LTI kernel where numba is installed).

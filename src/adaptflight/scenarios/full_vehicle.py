@@ -23,11 +23,11 @@ from adaptflight.controllers.allocation import WrenchAllocator
 from adaptflight.controllers.baseline import AttitudeCascade3, PositionController
 from adaptflight.errors import ParameterError, describe
 from adaptflight.plants.quadrotor import Quadrotor6DOF, nominal_params
+from adaptflight.scenarios.envelope import FAMILIES, ground_contact
 from adaptflight.scenarios.pitch_designs import PitchDesign, adaptive_part
 from adaptflight.signals import MotorLoss
 from adaptflight.signals.events import PayloadAttach
 from adaptflight.sim import CommandPath, Loop, Measurement, SimConfig, SimResult, simulate
-from adaptflight.sim.result import STATUS_CRASHED
 from adaptflight.validate import integer, number, on_grid, one_of
 
 __all__ = [
@@ -244,24 +244,6 @@ def _augmented(sc: FullVehicleScenario, base, feedback: bool):
     )
 
 
-def _ground_contact(res: SimResult) -> SimResult:
-    """Mark a run that comes back to the ground (``z_NED >= 0`` after it has been airborne; it
-    takes off from ``z = 0``) as ``crashed`` from that time, unless it failed earlier: a vehicle
-    on the ground must never count as ok, however finite its state stays (at a fine plant rate a
-    crash can stay under the engine's divergence limit for the whole run)."""
-    z = res["y"][:, :, 2]
-    hit = (z >= 0.0) & (np.maximum.accumulate(z < 0.0, axis=1))
-    t_hit = np.where(hit.any(axis=1), res.t[np.argmax(hit, axis=1)], np.inf)
-    crashed = t_hit < np.where(res.ok, np.inf, res.failed_at)
-    if not crashed.any():
-        return res
-    status = res.status.astype(object)
-    failed_at = res.failed_at.copy()
-    status[crashed] = STATUS_CRASHED
-    failed_at[crashed] = t_hit[crashed]
-    return replace(res, status=status.astype(str), failed_at=failed_at)
-
-
 def _reference(sc: FullVehicleScenario):
     ref_d = -sc.altitude
 
@@ -350,7 +332,7 @@ def run_full_vehicle(
         log = tuple(dict.fromkeys((*log, *_METRIC_SIGNALS)))
     cfg = SimConfig(t_end=sc.t_end, plant_rate=sc.plant_rate, log_every=log_every, log=log)
     seed = sc.seed if (sc.noise or n_runs > 1) else None
-    res = _ground_contact(simulate(loop, cfg, n_runs=n_runs, seed=seed))
+    res = ground_contact(simulate(loop, cfg, n_runs=n_runs, seed=seed))
     after = res.t >= sc.t_loss - 1e-9
     rows = []
     for i in range(n_runs):
@@ -372,13 +354,12 @@ FULL_VEHICLE_METRIC_KEYS = ("position_error_max_m", "altitude_drop_m", "horizont
 
 def run_full_vehicle_family(sc: FullVehicleScenario, family: str, intensities) -> dict:
     """Runs of FS1 with the disturbance ``family`` (the families of
-    :data:`adaptflight.scenarios.autopilot.FAMILIES`) at ``intensities``, one run each, in one
+    :data:`adaptflight.scenarios.envelope.FAMILIES`) at ``intensities``, one run each, in one
     batch. The family replaces the scenario's fault (``loss`` 0) and gust, from ``t_loss``,
     except ``delay`` (100 Hz ticks of extra command delay), which keeps the scenario's motor loss
     as the transient it must ride out; turbulence is carried by a 2 m/s mean wind [A].
     Returns ``{metric: (n,), "status": (n,)}``; a failed run has NaN metrics (it never aborts
     the batch)."""
-    from adaptflight.scenarios.autopilot import FAMILIES
     from adaptflight.signals.wind import DrydenTurbulence, OneMinusCosineGust, WindStep
 
     one_of("family", family, tuple(FAMILIES))
@@ -406,7 +387,7 @@ def run_full_vehicle_family(sc: FullVehicleScenario, family: str, intensities) -
     if family == "delay":
         loop = replace(loop, command=replace(loop.command, extra_delay_samples=x.astype(int)))
     cfg = SimConfig(t_end=sc.t_end, plant_rate=sc.plant_rate, log_every=1, log=("y",))
-    res = _ground_contact(simulate(loop, cfg, n_runs=n, seed=sc.seed))
+    res = ground_contact(simulate(loop, cfg, n_runs=n, seed=sc.seed))
     rows = [_position_metrics(sc, res, i) for i in range(n)]
     out = {k: np.array([r[k] for r in rows]) for k in FULL_VEHICLE_METRIC_KEYS}
     out["status"] = np.asarray(res.status, dtype=str)
@@ -421,7 +402,6 @@ def full_vehicle_boundary(sc: FullVehicleScenario, family: str, metric: str, lim
     """The largest intensity of ``family`` at which FS1's controller keeps ``metric`` at or below
     ``limit`` (and the run ``ok``): :func:`~adaptflight.analysis.boundary.failure_boundary`."""
     from adaptflight.analysis.boundary import failure_boundary
-    from adaptflight.scenarios.autopilot import FAMILIES
 
     if metric not in FULL_VEHICLE_METRIC_KEYS:
         raise ParameterError(describe("metric", f"one of {FULL_VEHICLE_METRIC_KEYS}", metric))

@@ -126,8 +126,7 @@ class PitchDesign:
     pwc_bounds : bool
         Scheme l1pwc: bound the piecewise-constant estimate, ``|zeta_hat| <= sigma_limit``
         (Eq. (13.28)'s full authority), with the anti-windup of ``h``, and the augmentation,
-        ``|u_a| <= 2 u_sat`` (it can then undo any baseline command) [A] (issue 17, item 3;
-        :class:`~adaptflight.controllers.AugmentedL1PiecewiseConstant`). Off by default: the
+        ``|u_a| <= 2 u_sat`` (it can then undo any baseline command) [A]. Off by default: the
         thesis's law has no bound.
     """
 

@@ -4,7 +4,10 @@ from adaptflight.signals.events import (
     DisturbanceStep,
     Event,
     MotorLoss,
+    MotorStuck,
     ParameterChange,
+    PayloadAttach,
+    PayloadRelease,
     event_ticks,
 )
 from adaptflight.signals.references import PulseWave, Step, SumOfSines, prefilter, prefilter_ss
@@ -13,7 +16,10 @@ __all__ = [
     "DisturbanceStep",
     "Event",
     "MotorLoss",
+    "MotorStuck",
     "ParameterChange",
+    "PayloadAttach",
+    "PayloadRelease",
     "PulseWave",
     "Step",
     "SumOfSines",

@@ -4,9 +4,9 @@ baseline, the augmented L1, MRAC or L1 PWC (with the software actuator model and
 selection), command delay and saturation, logging and the divergence rule of the engine.
 
 The adaptive part is the one compiled step of each scheme
-(:func:`adaptflight.controllers.augment._kernel.adaptive_tick`, inlined), on the parameter and
-state rows packed from the block's export layout (:mod:`adaptflight.sim.kernel_block`, the
-fields the C module is generated from), so the numpy step, the C step and this kernel read one
+(:func:`adaptflight.controllers.augment.kernel.adaptive_tick`, inlined), on the parameter and
+state rows packed by :mod:`adaptflight.controllers.augment.packing` from the same validated
+numbers as the C module's fields, so the numpy step, the C step and this kernel read one
 description of each controller. Runs are independent: the loop is run-outer, tick-inner.
 
 One source, two kinds of compiled kernel: :data:`lti_loop` reads the loop's sizes and modes
@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from adaptflight._numba import njit, prange
-from adaptflight.controllers.augment._kernel import (  # noqa: F401 (the kinds: the callers')
+from adaptflight.controllers.augment.kernel import (  # noqa: F401 (the kinds: the callers')
     KIND_BASELINE,
     KIND_L1,
     KIND_MRAC,
@@ -34,8 +34,8 @@ from adaptflight.controllers.augment._kernel import (  # noqa: F401 (the kinds: 
     state_layout,
     work_size,
 )
-from adaptflight.controllers.baseline._kernel import backstepping_step
-from adaptflight.controllers.baseline._kernel import pid_step as _pid
+from adaptflight.controllers.baseline.kernel import backstepping_step
+from adaptflight.controllers.baseline.kernel import pid_step as _pid
 from adaptflight.sim._tick import next_slot, next_tick
 
 BASE_LINEAR, BASE_CASCADE, BASE_BACKSTEPPING = 0, 1, 2

@@ -1,6 +1,6 @@
 """The compiled step of a per-axis augmentation (numba): every axis of every run, one call per
 tick, through the one compiled copy of each scheme
-(:func:`adaptflight.controllers.augment._kernel.adaptive_tick`). Called by
+(:func:`adaptflight.controllers.augment.kernel.adaptive_tick`). Called by
 :class:`adaptflight.sim.compiled_parts.CompiledAxisWise`."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from adaptflight._numba import njit
-from adaptflight.controllers.augment._kernel import adaptive_tick, commit_prediction, work_size
+from adaptflight.controllers.augment.kernel import adaptive_tick, commit_prediction, work_size
 
 __all__ = []
 

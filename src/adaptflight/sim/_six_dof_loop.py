@@ -1,8 +1,8 @@
 """The compiled tick loop of the thesis's full vehicle (numba): the 6-DOF multirotor advanced by
-its compiled RK4 (:mod:`adaptflight.plants.quadrotor._six_dof_kernel`, the one implementation
+its compiled RK4 (:mod:`adaptflight.plants.quadrotor.six_dof_kernel`, the one implementation
 of its dynamics), the position/velocity loops and the attitude cascade of
 :class:`~adaptflight.controllers.baseline.PositionController`, optionally the per-axis
-augmentation of the three moments (:func:`adaptflight.controllers.augment._kernel.adaptive_tick`,
+augmentation of the three moments (:func:`adaptflight.controllers.augment.kernel.adaptive_tick`,
 the one compiled copy of each scheme) behind the software actuator model, command delay and
 saturation, measurement noise, logging and the engine's divergence rule.
 
@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 from adaptflight._numba import njit, prange
-from adaptflight.controllers.augment._kernel import (
+from adaptflight.controllers.augment.kernel import (
     KIND_BASELINE,
     KIND_L1,
     KIND_MRAC,
@@ -27,8 +27,8 @@ from adaptflight.controllers.augment._kernel import (
     state_layout,
     work_size,
 )
-from adaptflight.controllers.baseline._kernel import pid_step, position_loops_step
-from adaptflight.plants.quadrotor._six_dof_kernel import rk4_steps
+from adaptflight.controllers.baseline.kernel import pid_step, position_loops_step
+from adaptflight.plants.quadrotor.six_dof_kernel import rk4_steps
 from adaptflight.sim._tick import next_slot, next_tick
 
 __all__ = []

@@ -1,4 +1,4 @@
-"""Compiled parts for the generic tick loop (issue 15): the per-axis augmentation and the
+"""Compiled parts for the generic tick loop: the per-axis augmentation and the
 autopilot stacks.
 
 The 6-DOF loops the full-vehicle kernel does not cover (the PX4 and ArduPilot vehicles, wind
@@ -7,19 +7,17 @@ models, estimators) run on the engine's numpy tick loop, and their
 some fifty numpy calls each) and autopilot stack (quaternions, filters, PIDs) were most of a
 tick's cost. :class:`CompiledPX4Multicopter` and :class:`CompiledArduCopter` step the whole
 position/attitude/rate stack of every run in one compiled call
-(:mod:`adaptflight.controllers.baseline._autopilot_kernel`).
+(:mod:`adaptflight.controllers.baseline.autopilot_kernel`).
 :func:`with_compiled_parts` puts a :class:`CompiledAxisWise` in place of every covered
 ``AxisWise`` of a controller: the same laws, state (packed as the kernel's rows) and extras,
 all axes of all runs in one compiled call per tick
-(:func:`adaptflight.controllers.augment._kernel.adaptive_tick`, the one compiled copy of each
+(:func:`adaptflight.controllers.augment.kernel.adaptive_tick`, the one compiled copy of each
 scheme, which the other compiled loops inline too).
 
-Covered: parts of one kind, :class:`~adaptflight.controllers.AugmentedL1` (corrected sign),
-:class:`~adaptflight.controllers.AugmentedMRAC` (affine regressor, constant gains, interval or
-no projection) or :class:`~adaptflight.controllers.AugmentedL1PiecewiseConstant` (unbounded),
-without hedging, memory terms, modifications, dead zones or gain grids, and with the layout of
-the C export (so not MRAC with ``law_substeps > 1``, which the export refuses). Anything else keeps
-the numpy step; ``SimConfig(engine="numpy")`` keeps it everywhere.
+Covered: single-state parts of one kind that the compiled step implements with every option
+they hold (:func:`adaptflight.controllers.augment.packing.compiled_coverage`, an allow-list),
+without a gain grid. Anything else keeps the numpy step, and the reason is given;
+``SimConfig(engine="numpy")`` keeps it everywhere.
 """
 
 from __future__ import annotations
@@ -41,25 +39,6 @@ __all__ = [
 ]
 
 
-def _part_reason(part) -> str | None:
-    from adaptflight.controllers import AugmentedL1, AugmentedL1PiecewiseConstant, AugmentedMRAC
-
-    if isinstance(part, AugmentedL1):
-        if part.sign != "corrected":
-            return "AugmentedL1.sign is 'printed'"
-        if part._m["law"].run_gamma is not None:
-            return "a gain grid (run_gamma)"
-    elif isinstance(part, AugmentedMRAC):
-        if any(law.run_gamma is not None for law in (part.theta_law, part.lambda_law)):
-            return "a gain grid (run_gamma)"
-    elif isinstance(part, AugmentedL1PiecewiseConstant):
-        if part.bounded:
-            return "AugmentedL1PiecewiseConstant with bounds (zeta, error or u_a)"
-    else:
-        return f"the part {type(part).__name__} has no compiled step"
-    return None
-
-
 def compiled_reason(axiswise) -> str | None:
     """None if :class:`CompiledAxisWise` covers ``axiswise``, else the reason it does not."""
     got = _checked_plan(axiswise)
@@ -68,18 +47,20 @@ def compiled_reason(axiswise) -> str | None:
 
 def _checked_plan(axiswise) -> dict | str:
     """The kernel parameters of ``axiswise`` (:func:`_plan`), or the reason it is not covered."""
-    from adaptflight.sim.fused import numba_available
+    from adaptflight.sim.loop import numba_available
 
     if not numba_available():
         return "numba is not installed"
     kinds = {type(p) for p in axiswise.parts}
     if len(kinds) != 1:
         return "the parts are of different kinds"
-    for p in axiswise.parts:
-        why = _part_reason(p)
+    from adaptflight.controllers.augment.packing import compiled_coverage
+
+    for p in axiswise.parts:  # this path packs no gain grid
+        why = compiled_coverage(p, gain_grid=False)
         if why:
             return why
-    try:  # the parts' layouts (e.g. AugmentedMRAC with law_substeps > 1 has none yet)
+    try:
         return _plan(axiswise.parts)
     except ParameterError as exc:
         return str(exc)
@@ -87,8 +68,8 @@ def _checked_plan(axiswise) -> dict | str:
 
 def _plan(parts) -> dict:
     """The parts packed for the compiled step, one row per axis
-    (:func:`~adaptflight.sim.kernel_block.stack_blocks`)."""
-    from adaptflight.sim.kernel_block import kernel_block, stack_blocks
+    (:func:`~adaptflight.controllers.augment.packing.stack_blocks`)."""
+    from adaptflight.controllers.augment.packing import kernel_block, stack_blocks
 
     blocks = [kernel_block(part) for part in parts]
     for b in blocks:
@@ -130,7 +111,7 @@ class CompiledAxisWise:
 
     def init(self, n_runs: int) -> dict:
         """``{"st": (n_runs, k, S), "started": (n_runs,)}``: each axis's state row
-        (:func:`~adaptflight.controllers.augment._kernel.state_layout`: the prediction, the
+        (:func:`~adaptflight.controllers.augment.kernel.state_layout`: the prediction, the
         estimates, lambda, the filter, the PWC integral)."""
         st0 = self._p["st0"]
         return {
@@ -141,7 +122,7 @@ class CompiledAxisWise:
     def step(self, state: dict, u_b: np.ndarray, x: np.ndarray):
         """As :meth:`AxisWise.step`: ``u_b``, ``x`` ``(n_runs, k)``; returns the new state,
         ``u_a`` ``(n_runs, k)`` and the parts' extras stacked by column."""
-        from adaptflight.controllers.augment._kernel import KIND_L1, KIND_MRAC, state_layout
+        from adaptflight.controllers.augment.kernel import KIND_L1, KIND_MRAC, state_layout
         from adaptflight.sim._parts_kernel import axes_tick
 
         k = len(self.parts)
@@ -176,7 +157,7 @@ class CompiledAxisWise:
 
 def _checked_stack(src, kind, what: str):
     """``src`` if it is a ``kind`` and numba is there, else a ParameterError."""
-    from adaptflight.sim.fused import numba_available
+    from adaptflight.sim.loop import numba_available
 
     if not isinstance(src, kind):
         raise ParameterError(describe("source", what, type(src).__name__))
@@ -187,17 +168,16 @@ def _checked_stack(src, kind, what: str):
 
 def _position_consts(src) -> tuple:
     """The kernel arguments of an autopilot stack's position loops and its period."""
-    from adaptflight.sim.fused_six_dof import _pid_rows
 
     pos = src.position
-    return (np.asarray(pos.k_pos, float), _pid_rows(pos._vel), float(pos.mass), float(pos.g),
+    return (np.asarray(pos.k_pos, float), pos._vel.kernel_rows(3), float(pos.mass), float(pos.g),
             float(pos.tilt_max), float(src.rate.ts))  # fmt: skip
 
 
 @dataclass(frozen=True)
 class CompiledPX4Multicopter:
     """A :class:`~adaptflight.controllers.baseline.px4.PX4Multicopter` stepped by the compiled
-    kernel (:func:`adaptflight.controllers.baseline._autopilot_kernel.px4_tick`): the same outputs
+    kernel (:func:`adaptflight.controllers.baseline.autopilot_kernel.px4_tick`): the same outputs
     and extras (tested against the numpy step on every registered PX4 case), its explicit state
     as arrays, every run in one call per tick.
 
@@ -209,7 +189,7 @@ class CompiledPX4Multicopter:
     source: object
 
     def __post_init__(self):
-        from adaptflight.controllers.baseline._filters import alpha_lowpass
+        from adaptflight.controllers.baseline.filters import alpha_lowpass
         from adaptflight.controllers.baseline.px4 import PX4Multicopter
 
         src = _checked_stack(self.source, PX4Multicopter, "a PX4Multicopter")
@@ -241,7 +221,7 @@ class CompiledPX4Multicopter:
     def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
         """As :meth:`PX4Multicopter.step`: returns the new state, ``[thrust, tau]``
         ``(n_runs, 4)`` and the extras ``attitude_ref``, ``rate_sp``, ``rate_integral``."""
-        from adaptflight.controllers.baseline._autopilot_kernel import px4_tick
+        from adaptflight.controllers.baseline.autopilot_kernel import px4_tick
 
         n_runs = y.shape[0]
         # fresh copies are the new state (the engine keeps the old one to freeze failed runs)
@@ -263,7 +243,7 @@ class CompiledPX4Multicopter:
 @dataclass(frozen=True)
 class CompiledArduCopter:
     """An :class:`~adaptflight.controllers.baseline.ardupilot.ArduCopter` stepped by the
-    compiled kernel (:func:`adaptflight.controllers.baseline._autopilot_kernel.ardupilot_tick`):
+    compiled kernel (:func:`adaptflight.controllers.baseline.autopilot_kernel.ardupilot_tick`):
     the same outputs and extras (tested against the numpy step on every registered ArduPilot
     case), its explicit state as arrays, every run in one call per tick.
 
@@ -275,8 +255,8 @@ class CompiledArduCopter:
     source: object
 
     def __post_init__(self):
-        from adaptflight.controllers.baseline._filters import alpha_lowpass
         from adaptflight.controllers.baseline.ardupilot import ArduCopter
+        from adaptflight.controllers.baseline.filters import alpha_lowpass
 
         src = _checked_stack(self.source, ArduCopter, "an ArduCopter")
         rc, at = src.rate, src.attitude
@@ -316,7 +296,7 @@ class CompiledArduCopter:
     def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
         """As :meth:`ArduCopter.step`: returns the new state, ``[throttle, roll, pitch, yaw]``
         ``(n_runs, 4)`` and the extras ``attitude_ref``, ``rate_sp``."""
-        from adaptflight.controllers.baseline._autopilot_kernel import ardupilot_tick
+        from adaptflight.controllers.baseline.autopilot_kernel import ardupilot_tick
 
         n_runs = y.shape[0]
         new = {k: v.copy() for k, v in state.items()}  # the engine keeps the old state

@@ -15,100 +15,28 @@ Every array carries the batch axis first; one code path serves one run or ten th
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Sequence
 
 import numpy as np
 
 from adaptflight._random import run_streams
 from adaptflight._threads import with_limited_blas
 from adaptflight._versions import sim_versions
-from adaptflight.errors import DimensionError, ParameterError, ResourceLimitError, describe
+from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.lti.discrete import DelayLine, saturate
-from adaptflight.signals.events import DisturbanceStep, event_ticks
-from adaptflight.sim.config import CommandPath, Measurement, SimConfig
+from adaptflight.signals.events import event_ticks
+from adaptflight.sim.config import SimConfig
+from adaptflight.sim.loop import (
+    NOISE_BLOCK,
+    Loop,
+    apply_tick_events,
+    check_memory,
+    reference_array,
+    tick_groups,
+)
 from adaptflight.sim.result import STATUS_DIVERGED, STATUS_NONFINITE, STATUS_OK, SimResult
-from adaptflight.validate import MEMORY_LIMIT_ENV, memory_limit_bytes
 
 __all__ = ["Loop", "check_memory", "simulate"]
-
-_NOISE_BLOCK = 512
-
-
-@dataclass(frozen=True, kw_only=True)
-class Loop:
-    """A closed loop: plant, controller, reference, command and measurement paths, events.
-
-    Parameters
-    ----------
-    plant : object
-        ``init(n_runs, ts, substeps)``, ``output(state)``, ``advance(state, u, d)``,
-        ``apply_event``;
-        attributes ``n_inputs``, ``n_disturbances``, ``n_outputs``.
-    controller : object
-        ``init(n_runs)``, ``step(state, t, r, y) -> (state, u, extras)``.
-    reference : callable
-        ``r(t)`` for the array of tick times; returns shape ``(n_ticks,)``, ``(n_ticks, n_r)``
-        or per run ``(n_runs, n_ticks[, n_r])``.
-    command, measurement : CommandPath, Measurement
-    events : sequence of events
-    """
-
-    plant: object
-    controller: object
-    reference: Callable[[np.ndarray], np.ndarray]
-    command: CommandPath = field(default_factory=CommandPath)
-    measurement: Measurement = field(default_factory=Measurement)
-    events: Sequence = ()
-
-
-def _reference(loop: Loop, t: np.ndarray, n_runs: int) -> np.ndarray:
-    r = np.asarray(loop.reference(t), dtype=float)
-    n = t.size
-    if r.shape == (n,):
-        r = r[None, :, None]
-    elif r.ndim == 2 and r.shape[0] == n:
-        r = r[None]
-    elif r.shape == (n_runs, n):
-        r = r[:, :, None]
-    elif not (r.ndim == 3 and r.shape[:2] == (n_runs, n)):
-        raise DimensionError(
-            describe(
-                "reference(t)", f"of shape ({n},), ({n}, n_r) or ({n_runs}, {n}[, n_r])", r.shape
-            )
-        )
-    if not np.all(np.isfinite(r)):
-        raise ParameterError(describe("reference(t)", "finite", "NaN or inf values"))
-    return r
-
-
-def apply_tick_events(plant, ps: dict, d: np.ndarray, evs) -> tuple[dict, np.ndarray]:
-    """The events of one tick, in order: a :class:`DisturbanceStep` adds to the disturbance
-    input ``d`` ``(n_runs, q)`` (a new array), any other event goes to ``plant.apply_event``.
-    Returns the new plant state and ``d``. The engine and the compiled paths' event segments
-    both apply events through this."""
-    for ev in evs:
-        if isinstance(ev, DisturbanceStep):
-            if not 0 <= ev.channel < d.shape[1]:
-                raise ParameterError(
-                    describe("DisturbanceStep.channel", f"in [0, {d.shape[1]})", ev.channel)
-                )
-            d = d.copy()
-            d[:, ev.channel] += np.broadcast_to(np.asarray(ev.value, float), (d.shape[0],))
-        else:
-            ps = plant.apply_event(ps, ev)
-    return ps, d
-
-
-def tick_groups(events):
-    """``[(k, [events at tick k]), ...]`` of :func:`event_ticks`' sorted ``(k, event)`` list."""
-    groups = []
-    for k, ev in events:
-        if groups and groups[-1][0] == k:
-            groups[-1][1].append(ev)
-        else:
-            groups.append((k, [ev]))
-    return groups
 
 
 def _mask(new, old, keep: np.ndarray, n_runs: int):
@@ -124,21 +52,6 @@ def _mask(new, old, keep: np.ndarray, n_runs: int):
     ):
         return np.where(keep.reshape((-1,) + (1,) * (new.ndim - 1)), new, old)
     return new
-
-
-def check_memory(n_bytes: float, what: str) -> None:
-    """Refuse an allocation over :func:`~adaptflight.validate.memory_limit_bytes`.
-
-    Raises ResourceLimitError naming the estimate, the limit and how to change it, so an absurd
-    horizon or batch fails at once instead of exhausting the machine's memory.
-    """
-    limit = memory_limit_bytes()
-    if n_bytes > limit:
-        raise ResourceLimitError(
-            f"estimated memory of {what} is {n_bytes / 2**30:.3g} GiB, over the limit of "
-            f"{limit / 2**30:.3g} GiB ({MEMORY_LIMIT_ENV}); shorten t_end, log fewer signals "
-            "(SimConfig.log, log_every) or split the batch"
-        )
 
 
 @with_limited_blas
@@ -187,6 +100,7 @@ def simulate(
     ts, n_ticks = config.ts, config.n_ticks
     # refuse before allocating: the tick grid and one reference channel per run at least
     check_memory(n_runs * n_ticks * 8 + n_ticks * 16, "the horizon and batch")
+    why = None  # why no compiled loop runs the whole of it (in the metadata under engine="auto")
     if config.engine != "numpy":
         from adaptflight.sim.fused import fused_plan, simulate_fused
 
@@ -221,7 +135,7 @@ def simulate(
 
         ctrl, n_compiled = with_compiled_parts(ctrl)
     t = np.arange(n_ticks) * ts
-    r_all = _reference(loop, t, n_runs)
+    r_all = reference_array(loop, t, n_runs)
     events = event_ticks(loop.events, config.controller_rate, n_ticks)
 
     ps = plant.init(n_runs, ts, config.substeps)
@@ -255,9 +169,9 @@ def simulate(
         y = plant.output(ps)
         meas_state, y_m = meas.step(meas_state, y)
         if noisy:
-            j = k % _NOISE_BLOCK
+            j = k % NOISE_BLOCK
             if j == 0:
-                m = min(_NOISE_BLOCK, n_ticks - k)
+                m = min(NOISE_BLOCK, n_ticks - k)
                 noise = np.stack([g.standard_normal((m, n_out)) for g in gens]) * std
             y_m = y_m + noise[:, j]
         r = (
@@ -313,6 +227,8 @@ def simulate(
         "compiled_parts": n_compiled,
         "versions": sim_versions(),
     }
+    if why is not None:
+        meta["engine_fallback"] = why
     if keep_state:
         meta["final_state"] = {
             "plant": ps, "controller": cs, "command": cmd_state, "measurement": meas_state,

@@ -1,4 +1,4 @@
-"""The compiled path of the engine for the linear-plant family of loops (issue 15, first part).
+"""The compiled path of the engine for the linear-plant family of loops.
 
 :func:`fused_plan` prepares a loop for the kernel (or says why it cannot run compiled; the
 reason alone: :func:`fused_reason`);
@@ -40,24 +40,29 @@ from adaptflight._kernel_args import kernel_args
 from adaptflight._versions import sim_versions
 from adaptflight.errors import ParameterError
 from adaptflight.signals.events import event_ticks
-from adaptflight.sim.engine import apply_tick_events, tick_groups
-from adaptflight.sim.kernel_block import kernel_block
+from adaptflight.sim.loop import (
+    apply_tick_events,
+    check_memory,
+    numba_available,
+    reference_array,
+    tick_groups,
+)
 from adaptflight.sim.result import STATUS_DIVERGED, STATUS_NONFINITE, STATUS_OK, SimResult
 
-__all__ = ["compiled_result", "fused_plan", "fused_reason", "numba_available", "simulate_fused"]
+__all__ = [
+    "augmentation_reason",
+    "compiled_result",
+    "fused_plan",
+    "fused_reason",
+    "linear_map",
+    "numba_available",
+    "simulate_fused",
+]
 
 
-def numba_available() -> bool:
-    try:
-        import numba  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
-def _linear_map(fn, n_in: int):
+def linear_map(fn, n_in: int):
     """``S`` with ``fn(y) = y @ S.T`` (None if ``fn`` is not linear)."""
-    from adaptflight.controllers.augment._common import affine_coefficients
+    from adaptflight.controllers.augment.predictor import affine_coefficients
 
     try:
         mc = affine_coefficients(fn, n_in)
@@ -82,9 +87,7 @@ def _parts(loop):
     """``(baseline, adaptive, augmented)`` of a covered loop, or the reason it is not."""
     from adaptflight.controllers import (
         Augmented,
-        AugmentedL1,
         AugmentedL1PiecewiseConstant,
-        AugmentedMRAC,
         LinearBaseline,
     )
     from adaptflight.controllers.baseline import (
@@ -120,23 +123,16 @@ def _parts(loop):
             "SingleAxis backstepping, alone or augmented"  # fmt: skip
     if ctrl.channels:
         return "the augmentation has channels"
-    why = _augmentation_reason(ctrl, width=1)
+    why = augmentation_reason(ctrl, width=1)
     if why:
         return why
-    ad = ctrl.adaptive
-    if isinstance(ad, AugmentedL1) and ad.sign != "corrected":
-        return "AugmentedL1.sign is 'printed'"
-    if isinstance(ad, AugmentedL1PiecewiseConstant):
-        if ad._m["n"] != 1:
-            return "AugmentedL1PiecewiseConstant with more than one input"
-        if ad.bounded:
-            return "AugmentedL1PiecewiseConstant with bounds (zeta, error or u_a)"
-    elif not isinstance(ad, AugmentedL1 | AugmentedMRAC):
-        return f"the adaptive part {type(ad).__name__} has no compiled step"
+    ad = ctrl.adaptive  # its options: compiled_coverage in fused_plan
+    if isinstance(ad, AugmentedL1PiecewiseConstant) and ad._m["n"] != 1:
+        return "AugmentedL1PiecewiseConstant with more than one input"
     return ctrl.baseline, ad, ctrl
 
 
-def _augmentation_reason(aug, width: int) -> str | None:
+def augmentation_reason(aug, width: int) -> str | None:
     """Why the compiled loops cannot run ``aug``'s composition (an allocator's deficiency, an
     input model other than a ``width``-channel ActuatorModel), or None."""
     from adaptflight.controllers import ActuatorModel
@@ -153,7 +149,7 @@ def _augmentation_reason(aug, width: int) -> str | None:
 def fused_plan(loop, metrics=(), keep_state: bool = False):
     """What :func:`simulate_fused` needs of the loop, ``(baseline, adaptive, augmented, S,
     block)`` (``S`` the state selection, ``block`` the adaptive part's
-    :class:`~adaptflight.sim.kernel_block.KernelBlock`), or the
+    :class:`~adaptflight.controllers.augment.packing.KernelBlock`), or the
     reason (a string) it does not cover the loop. Computed once per simulation."""
     if not numba_available():
         return "numba is not installed"
@@ -168,13 +164,15 @@ def fused_plan(loop, metrics=(), keep_state: bool = False):
     base, ad, aug = got
     if ad is None:
         return base, None, None, None, None
-    S = _linear_map(aug.state_of, loop.plant.n_outputs)
+    S = linear_map(aug.state_of, loop.plant.n_outputs)
     if S is None:
         return "the augmentation's state_of is not a linear map of y"
-    try:
-        block = kernel_block(ad)
-    except ParameterError as exc:
-        return str(exc)
+    from adaptflight.controllers.augment.packing import compiled_coverage, kernel_block
+
+    why = compiled_coverage(ad, gain_grid=True)
+    if why:
+        return why
+    block = kernel_block(ad)
     return base, ad, aug, np.ascontiguousarray(S), block
 
 
@@ -296,7 +294,6 @@ def _segments(loop, ps: dict, events, n_runs: int):
 def _baseline_args(base):
     from adaptflight.controllers import LinearBaseline
     from adaptflight.controllers.baseline import SingleAxis
-    from adaptflight.controllers.baseline.adapter import _AX
     from adaptflight.sim import _lti_kernel as kern
 
     nil2 = np.zeros((1, 1))
@@ -314,15 +311,11 @@ def _baseline_args(base):
         m = bs.model
         wb = -1.0 if bs.prefilter_bandwidth is None else float(bs.prefilter_bandwidth)
         sat = -1.0 if bs.u_sat is None else float(bs.u_sat)
-        bs_args = (_AX[base.axis], np.array([bs.a_m1, bs.a_m2, wb, sat, bs.ts], float),
+        bs_args = (base.index, np.array([bs.a_m1, bs.a_m2, wb, sat, bs.ts], float),
                    np.stack([m.k_n, m.a_n, m.gyro]).astype(float))  # fmt: skip
         return (kern.BASE_BACKSTEPPING, *lin, *pf_nil, np.zeros((2, 7)), *bs_args)
     outer, inner, pf = base._blocks
-    pid = np.array(
-        [[pidb._k[f] for f in ("k_p", "k_i", "k_d", "t_f")]
-         + [-1.0 if pidb.u_sat is None else float(pidb.u_sat), float(pidb.k_aw), float(pidb.ts)]
-         for pidb in (outer, inner)]
-    )  # fmt: skip
+    pid = np.concatenate([outer.kernel_rows(1), inner.kernel_rows(1)])
     if pf is None:
         pfa = pf_nil
     else:
@@ -337,7 +330,6 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None, metrics=(), plan
     from adaptflight.controllers import AugmentedL1, AugmentedL1PiecewiseConstant, LinearBaseline
     from adaptflight.controllers.augment.composition import engaged
     from adaptflight.sim import _lti_kernel as kern
-    from adaptflight.sim.engine import _reference, check_memory
 
     plan = fused_plan(loop, metrics) if plan is None else plan
     if isinstance(plan, str):
@@ -346,7 +338,7 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None, metrics=(), plan
     run_ids = list(range(n_runs)) if run_ids is None else list(run_ids)
     ts, n_ticks = config.ts, config.n_ticks
     t = np.arange(n_ticks) * ts
-    r_all = _reference(loop, t, n_runs)
+    r_all = reference_array(loop, t, n_runs)
     events = event_ticks(loop.events, config.controller_rate, n_ticks)
     ps = loop.plant.init(n_runs, ts, config.substeps)
     seg = _segments(loop, ps, events, n_runs)

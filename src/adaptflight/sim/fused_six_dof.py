@@ -1,4 +1,4 @@
-"""The compiled path of the engine for the thesis's full vehicle (issue 15): one compiled tick
+"""The compiled path of the engine for the thesis's full vehicle: one compiled tick
 loop (:mod:`adaptflight.sim._six_dof_loop`) for the loops of Sec. 13.4.
 
 :func:`six_dof_plan` prepares a loop for the kernel or says why it does not cover it;
@@ -29,8 +29,15 @@ import numpy as np
 from adaptflight._kernel_args import kernel_args
 from adaptflight.errors import ParameterError, describe
 from adaptflight.signals.events import event_ticks
-from adaptflight.sim.engine import apply_tick_events, tick_groups
-from adaptflight.sim.fused import compiled_result
+from adaptflight.sim.fused import augmentation_reason, compiled_result, linear_map
+from adaptflight.sim.loop import (
+    NOISE_BLOCK,
+    apply_tick_events,
+    check_memory,
+    numba_available,
+    reference_array,
+    tick_groups,
+)
 
 __all__ = ["simulate_six_dof", "six_dof_plan"]
 
@@ -40,7 +47,6 @@ def _controller_parts(ctrl):
     from adaptflight.controllers import Augmented, AxisWise
     from adaptflight.controllers.baseline import AttitudeCascade3, PositionController
     from adaptflight.sim.compiled_parts import CompiledAxisWise
-    from adaptflight.sim.fused import _augmentation_reason
 
     aug = None
     if isinstance(ctrl, Augmented):
@@ -60,7 +66,7 @@ def _controller_parts(ctrl):
         return "the augmentation is not an AxisWise of three parts"
     if tuple(aug.channels or ()) != (1, 2, 3):
         return "the augmentation is not on the three moments (channels (1, 2, 3))"
-    why = _augmentation_reason(aug, width=3)
+    why = augmentation_reason(aug, width=3)
     if why:
         return why
     try:
@@ -74,7 +80,6 @@ def six_dof_plan(loop, metrics=(), keep_state: bool = False):
     does not cover it."""
     from adaptflight.plants.quadrotor import Quadrotor6DOF
     from adaptflight.signals.events import MotorStuck
-    from adaptflight.sim.fused import _linear_map, numba_available
 
     if not numba_available():
         return "numba is not installed"
@@ -103,7 +108,7 @@ def six_dof_plan(loop, metrics=(), keep_state: bool = False):
     pos, aug, parts = got
     plan = {"position": pos, "augmented": aug, "parts": parts}
     if aug is not None:
-        S = _linear_map(aug.state_of, plant.n_outputs)
+        S = linear_map(aug.state_of, plant.n_outputs)
         if S is None or S.shape != (3, plant.n_outputs):
             return "the augmentation's state_of is not a linear map of y to three states"
         plan["S"] = np.ascontiguousarray(S)
@@ -141,15 +146,6 @@ def _segments(loop, ps: dict, events, n_runs: int):
     return np.array(ticks, dtype=np.int64), seg, spin, float(g)
 
 
-def _pid_rows(pid, width: int = 3) -> np.ndarray:
-    """``[kp, ki, kd, tf, sat (-1: none), kaw, ts]`` per channel of a DiscretePID (``ts`` its own
-    period, which its numpy step integrates with, not the engine's tick)."""
-    k = {f: np.broadcast_to(np.asarray(pid._k[f], float), (width,)) for f in pid._k}
-    sat = -1.0 if pid.u_sat is None else float(pid.u_sat)
-    return np.array([[k["k_p"][i], k["k_i"][i], k["k_d"][i], k["t_f"][i], sat, float(pid.k_aw),
-                      float(pid.ts)] for i in range(width)])  # fmt: skip
-
-
 def _signal_layout(aug, kind_names) -> list[tuple[str, int, int]]:
     """``(name, signal id, width)`` in the engine's order (plant signals, then the extras)."""
     from adaptflight.sim import _six_dof_loop as kern
@@ -169,10 +165,9 @@ def simulate_six_dof(loop, config, n_runs: int = 1, run_ids=None, seed=None, pla
     """Run ``loop`` with the compiled 6-DOF kernel (see the module docstring for what is
     covered); ``plan`` is :func:`six_dof_plan` of the loop when the caller already has it."""
     from adaptflight._random import run_streams
-    from adaptflight.controllers.augment._kernel import KIND_BASELINE, KIND_L1, KIND_MRAC
     from adaptflight.controllers.augment.composition import engaged
+    from adaptflight.controllers.augment.kernel import KIND_BASELINE, KIND_L1, KIND_MRAC
     from adaptflight.sim import _six_dof_loop as kern
-    from adaptflight.sim.engine import _NOISE_BLOCK, _reference, check_memory
 
     plan = six_dof_plan(loop) if plan is None else plan
     if isinstance(plan, str):
@@ -181,7 +176,7 @@ def simulate_six_dof(loop, config, n_runs: int = 1, run_ids=None, seed=None, pla
     run_ids = list(range(n_runs)) if run_ids is None else list(run_ids)
     ts, n_ticks = config.ts, config.n_ticks
     t = np.arange(n_ticks) * ts
-    r_all = _reference(loop, t, n_runs)
+    r_all = reference_array(loop, t, n_runs)
     if r_all.shape[2] != 4:
         raise ParameterError(describe("reference(t)", "four channels [N, E, D, psi]",
                                       r_all.shape[2]))  # fmt: skip
@@ -203,8 +198,8 @@ def simulate_six_dof(loop, config, n_runs: int = 1, run_ids=None, seed=None, pla
         check_memory(n_runs * n_ticks * 12 * 8, "the measurement noise")
         gens = run_streams(seed, run_ids)
         noise = np.empty((n_runs, n_ticks, 12))
-        for k0 in range(0, n_ticks, _NOISE_BLOCK):
-            mb = min(_NOISE_BLOCK, n_ticks - k0)
+        for k0 in range(0, n_ticks, NOISE_BLOCK):
+            mb = min(NOISE_BLOCK, n_ticks - k0)
             noise[:, k0 : k0 + mb] = np.stack([gg.standard_normal((mb, 12)) for gg in gens]) * std
     delays = np.broadcast_to(
         np.asarray(loop.command.delay_samples)
@@ -216,8 +211,8 @@ def simulate_six_dof(loop, config, n_runs: int = 1, run_ids=None, seed=None, pla
     att = pos.attitude
     outer, inner, _ = att._blocks
     ctrl_args = (
-        np.asarray(loops.k_pos, float), _pid_rows(loops._vel), float(loops.mass),
-        float(loops.g), float(loops.tilt_max), _pid_rows(outer), _pid_rows(inner),
+        np.asarray(loops.k_pos, float), loops._vel.kernel_rows(3), float(loops.mass),
+        float(loops.g), float(loops.tilt_max), outer.kernel_rows(3), inner.kernel_rows(3),
         np.asarray(att.angle_index, np.int64), np.asarray(att.rate_index, np.int64),
     )  # fmt: skip
     on = np.ones(n_ticks)

@@ -9,9 +9,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from adaptflight.controllers.augment._common import _identity
 from adaptflight.errors import DimensionError, ParameterError, describe
-from adaptflight.laws._validate import positive
+from adaptflight.laws.features import identity
+from adaptflight.laws.validation import positive
 from adaptflight.lti.discrete import DelayLine, DiscreteLTI
 from adaptflight.validate import number
 
@@ -109,12 +109,12 @@ class Augmented:
         deliver (an allocator's report, e.g. :class:`~adaptflight.controllers.allocation.
         WrenchAllocator` through :class:`~adaptflight.controllers.Allocated`). The adaptive
         part then sees ``u_b - Delta``, the delivered baseline share: hedging with the measured
-        deficiency (Sec. 6.4), so motor saturation is not learnt as uncertainty (issue 16).
+        deficiency (Sec. 6.4), so motor saturation is not learnt as uncertainty.
     """
 
     baseline: object
     adaptive: object
-    state_of: Callable = _identity
+    state_of: Callable = identity
     engage: tuple[float, float] | None = None
     input_model: object = None
     channels: tuple[int, ...] | None = None

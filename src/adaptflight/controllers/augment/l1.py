@@ -6,12 +6,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from adaptflight.controllers.augment._common import _d_filter, _omega_bounds, _predictor
+from adaptflight.controllers.augment.predictor import d_filter, omega_bounds, validated_predictor
 from adaptflight.errors import ParameterError, describe
 from adaptflight.laws import interval_law
-from adaptflight.laws._validate import positive
 from adaptflight.laws.hedging import as_hedge
 from adaptflight.laws.memory import memory_signals
+from adaptflight.laws.validation import positive
 from adaptflight.lti import as_ss
 from adaptflight.lti.discrete import DiscreteLTI
 from adaptflight.validate import integer, one_of
@@ -63,7 +63,7 @@ class AugmentedL1:
         Sign of the adaptive laws (10.12).
     law_substeps : int
         Sub-steps per controller period of the predictor, the laws and the filter, with the
-        measurement ``x`` and ``u_b`` held over the period (issue 13): the fast
+        measurement ``x`` and ``u_b`` held over the period: the fast
         predictor-law loop (per-tick gain ``Gamma u_a^2 ts``, see
         :func:`adaptflight.analysis.check_design`) is then integrated at ``ts/law_substeps``
         while the output still changes once per period. 1 is the plain sampled law.
@@ -85,7 +85,7 @@ class AugmentedL1:
         (``s = P B . (x_hat+ - x)``, ``x_hat+`` containing ``B (eta + Delta eta)``, ``Delta eta =
         -ts psi^T Gamma psi s``: one scalar division); the fast predictor-law mode (per-tick gain
         ``Gamma psi^2 ts``) is then damped at any step and the loop converges at first order
-        in the step to the continuous-time system (docs/reproduction.md, issue 13).
+        in the step to the continuous-time system (docs/reproduction.md).
     """
 
     A: object
@@ -125,14 +125,14 @@ class AugmentedL1:
             )
         positive("ts", self.ts)
         h = self.law_ts
-        pred = _predictor(self.A, self.B, self.L, self.Q, h)
+        pred = validated_predictor(self.A, self.B, self.L, self.Q, h)
         n = pred["n"]
         if self.mode not in ("KD", "C"):
             raise ParameterError(describe("mode", "'KD' or 'C'", self.mode))
         if self.sign not in ("corrected", "printed"):
             raise ParameterError(describe("sign", "'corrected' or 'printed'", self.sign))
         positive("K", self.K)
-        wl, wu = _omega_bounds(self.omega_bounds)
+        wl, wu = omega_bounds(self.omega_bounds)
         g1, g2, g3, g4 = self.gammas
         law = interval_law(
             [
@@ -154,7 +154,7 @@ class AugmentedL1:
             [[w0, np.clip(self.lambda0, *self.lambda_bounds)],
              np.clip(th0, *self.theta_bounds), [0.0]]
         )  # fmt: skip
-        Dphi, Dgam, Dc = _d_filter(self.D, self.K, (wl, wu), h)
+        Dphi, Dgam, Dc = d_filter(self.D, self.K, (wl, wu), h)
         object.__setattr__(self, "_hedge", as_hedge("hedge", self.hedge))
         object.__setattr__(
             self,
@@ -312,11 +312,11 @@ class AugmentedL1Actuator:
     ts: float = 0.001
 
     def __post_init__(self):
-        pred = _predictor(self.A, self.B, self.L, self.Q, self.ts)
+        pred = validated_predictor(self.A, self.B, self.L, self.Q, self.ts)
         n = pred["n"]
         positive("K", self.K)
         positive("sigma_bound", self.sigma_bound)
-        wl, wu = _omega_bounds(self.omega_bounds)
+        wl, wu = omega_bounds(self.omega_bounds)
         if np.any(as_ss(self.F, "F")[3] != 0):
             raise ParameterError(
                 describe("F", "strictly proper (C(s) must be strictly proper, Sec. 10.5)", self.F)

@@ -7,10 +7,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from adaptflight.controllers.augment._common import _identity
 from adaptflight.controllers.l1_pwc import pwc_gains
 from adaptflight.errors import DimensionError, ParameterError, describe
-from adaptflight.laws._validate import positive
+from adaptflight.laws.features import identity
+from adaptflight.laws.validation import positive
 from adaptflight.lti import spectral_abscissa
 from adaptflight.lti.discrete import zoh_discretize
 
@@ -74,7 +74,7 @@ class AugmentedL1PiecewiseConstant:
     B: object
     K: float
     L: object
-    g: Callable = _identity
+    g: Callable = identity
     ts: float = 0.01
     zeta_bound: object = None
     error_bound: object = None

@@ -7,9 +7,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from adaptflight.controllers.augment._common import _identity, _predictor
+from adaptflight.controllers.augment.predictor import validated_predictor
 from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.laws import AdaptiveLaw
+from adaptflight.laws.features import identity
 from adaptflight.laws.hedging import as_hedge
 from adaptflight.laws.memory import memory_signals
 from adaptflight.lti.discrete import DiscreteLTI
@@ -68,7 +69,7 @@ class AugmentedMRAC:
     lambda_law: AdaptiveLaw
     L: object = None
     Q: object = None
-    psi: Callable = _identity
+    psi: Callable = identity
     theta0: object = None
     lambda0: float = 0.0
     lambda_sign: float = 1.0
@@ -86,7 +87,7 @@ class AugmentedMRAC:
         integer("law_substeps", self.law_substeps, lo=1, hi=10_000)
         positive("ts", self.ts)
         object.__setattr__(self, "_hedge", as_hedge("hedge", self.hedge))
-        m = _predictor(self.A, self.B, self.L, self.Q, self.law_ts, "observer")
+        m = validated_predictor(self.A, self.B, self.L, self.Q, self.law_ts, "observer")
         n, B = m["n"], m["B"]
         if B.shape[1] != 1:
             raise DimensionError(describe("B", f"of shape ({n}, 1)", B.shape))
@@ -191,7 +192,7 @@ class AugmentedMRACActuator:
     xi_law: AdaptiveLaw
     L: object = None
     Q: object = None
-    psi: Callable = _identity
+    psi: Callable = identity
     ts: float = 0.001
 
     def __post_init__(self):

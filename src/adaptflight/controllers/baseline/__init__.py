@@ -10,7 +10,7 @@ from adaptflight.controllers.baseline.gains import (
     PIDGains,
 )
 from adaptflight.controllers.baseline.pid import DiscretePID
-from adaptflight.controllers.baseline.position import PositionController
+from adaptflight.controllers.baseline.position import PositionController, PositionLoops
 from adaptflight.controllers.baseline.rate import RateController
 
 __all__ = [
@@ -23,6 +23,7 @@ __all__ = [
     "HoverController",
     "PIDGains",
     "PositionController",
+    "PositionLoops",
     "RateController",
     "SingleAxis",
 ]

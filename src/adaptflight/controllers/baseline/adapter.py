@@ -30,6 +30,11 @@ class SingleAxis:
         if self.axis not in _AX:
             raise ParameterError(describe("axis", "one of 'x', 'y', 'z'", self.axis))
 
+    @property
+    def index(self) -> int:
+        """The axis's channel: 0 (x, roll), 1 (y, pitch) or 2 (z, yaw)."""
+        return _AX[self.axis]
+
     def init(self, n_runs: int):
         return self.controller.init(n_runs)
 

@@ -25,10 +25,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from adaptflight.controllers.baseline._axes import EZ, vec3
-from adaptflight.controllers.baseline._filters import alpha_lowpass
+from adaptflight.controllers.baseline.filters import alpha_lowpass
 from adaptflight.controllers.baseline.position import PositionLoops
 from adaptflight.errors import ParameterError, describe
-from adaptflight.plants.quadrotor.geometry import RotorGeometry
 from adaptflight.quaternion import (
     cross3,
     quat_axis_angle,
@@ -39,6 +38,7 @@ from adaptflight.quaternion import (
     quat_rotate,
 )
 from adaptflight.validate import integer
+from adaptflight.vehicle.geometry import RotorGeometry
 
 __all__ = [
     "APAttitudeControl",

@@ -47,7 +47,7 @@ class AttitudeCascade3:
         Where the moments the motors could not deliver sit in the measurement vector (the report
         of :class:`~adaptflight.controllers.allocation.WrenchAllocator` through
         :class:`~adaptflight.controllers.Allocated`, one tick old): the rate PIDs' anti-windup
-        then acts on the delivered moments ``u - Delta`` (issue 16). Default: none, the thesis's
+        then acts on the delivered moments ``u - Delta``. Default: none, the thesis's
         loop, which sees only its own ``u_sat``.
     """
 

@@ -69,6 +69,16 @@ class DiscretePID:
         """Number of channels with their own gains (1 if shared)."""
         return int(np.size(self._k["k_p"]))
 
+    def kernel_rows(self, width: int | None = None) -> np.ndarray:
+        """The compiled loops' row per channel, ``(width, 7)``: ``[k_p, k_i, k_d, t_f, u_sat
+        (-1: none), k_aw, ts]`` (``ts`` its own period, which the step integrates with, not the
+        engine's tick); ``width`` defaults to :attr:`width`."""
+        w = self.width if width is None else int(width)
+        k = {f: np.broadcast_to(np.asarray(v, float), (w,)) for f, v in self._k.items()}
+        sat = -1.0 if self.u_sat is None else float(self.u_sat)
+        return np.array([[k["k_p"][i], k["k_i"][i], k["k_d"][i], k["t_f"][i], sat,
+                          float(self.k_aw), float(self.ts)] for i in range(w)])  # fmt: skip
+
     def init(self, n_runs: int, width: int | None = None) -> dict:
         z = np.zeros((n_runs, self.width if width is None else width))
         return {"i": z, "f": z.copy()}

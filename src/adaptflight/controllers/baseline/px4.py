@@ -24,10 +24,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from adaptflight.controllers.baseline._axes import EZ, vec3
-from adaptflight.controllers.baseline._filters import Butterworth2, alpha_lowpass
+from adaptflight.controllers.baseline.filters import Butterworth2, alpha_lowpass
 from adaptflight.controllers.baseline.position import PositionLoops
 from adaptflight.errors import ParameterError, describe
-from adaptflight.plants.quadrotor.geometry import RotorGeometry
 from adaptflight.quaternion import (
     quat_canonical,
     quat_conj,
@@ -37,6 +36,7 @@ from adaptflight.quaternion import (
     quat_rotate,
 )
 from adaptflight.validate import integer
+from adaptflight.vehicle.geometry import RotorGeometry
 
 __all__ = [
     "PX4Allocator",

@@ -1,12 +1,6 @@
 """Quadrotor plant: parameters, frames, mixer, 6-DOF body with motors, attitude and pitch models."""
 
 from adaptflight.plants.quadrotor.attitude3 import AttitudePlant3
-from adaptflight.plants.quadrotor.mixer import (
-    mixer_inverse,
-    mixer_inverse_printed,
-    mixer_matrix,
-    rotor_positions,
-)
 from adaptflight.plants.quadrotor.params import (
     QuadrotorParams,
     nominal_params,
@@ -19,6 +13,12 @@ from adaptflight.rigid_body import (
     euler_rate_matrix,
     euler_rate_matrix_inv,
     gyro_coupling,
+)
+from adaptflight.vehicle.mixer import (
+    mixer_inverse,
+    mixer_inverse_printed,
+    mixer_matrix,
+    rotor_positions,
 )
 
 __all__ = [

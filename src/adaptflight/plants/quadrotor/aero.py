@@ -12,7 +12,7 @@ the airspeed at rotor ``i``::
 
 FRD is FLU turned by 180 deg about x (a proper rotation), so the same vector equations hold with
 ``e_up = (0, 0, -1)``: ``M_flap,i = Omega_i k_flap (v_i x e_z)``. The compiled derivative of
-:mod:`._six_dof_kernel` evaluates them; this module holds the validated coefficients.
+:mod:`.six_dof_kernel` evaluates them; this module holds the validated coefficients.
 """
 
 from __future__ import annotations

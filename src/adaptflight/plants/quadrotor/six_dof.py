@@ -21,7 +21,7 @@ body moment (3, N m) and body force (3, N). Equations (Eq. (11.8)-(11.29))::
     omega_b' = I^{-1} (W[1:4] (eff_i Omega_i^2) + A omega_b - omega_b x I omega_b + M_d)
 
 with ``T_i = eff_i K_T Omega_i^2`` and ``W`` the wrench matrix of the rotor geometry
-(:func:`~adaptflight.plants.quadrotor.geometry.wrench_matrix`; for the thesis quadrotor the rows
+(:func:`~adaptflight.vehicle.geometry.wrench_matrix`; for the thesis quadrotor the rows
 of ``chi``, no leading minus: Eq. (11.25) prints one, spec part 4 erratum 1). Nonlinear: RK4
 substeps per controller period.
 """
@@ -37,8 +37,6 @@ from adaptflight._kernel_args import kernel_args, kernel_array
 from adaptflight.errors import ParameterError, describe
 from adaptflight.plants._linear import per_run
 from adaptflight.plants.quadrotor.aero import AeroParams
-from adaptflight.plants.quadrotor.geometry import RotorGeometry, wrench_matrix
-from adaptflight.plants.quadrotor.mixer import mixer_inverse, rotor_positions
 from adaptflight.plants.quadrotor.params import QuadrotorParams
 from adaptflight.signals.events import (
     MotorLoss,
@@ -47,6 +45,8 @@ from adaptflight.signals.events import (
     PayloadAttach,
     PayloadRelease,
 )
+from adaptflight.vehicle.geometry import RotorGeometry, wrench_matrix
+from adaptflight.vehicle.mixer import mixer_inverse, rotor_positions
 
 __all__ = ["Quadrotor6DOF"]
 
@@ -251,8 +251,8 @@ class Quadrotor6DOF:
 
     def derivative(self, x: np.ndarray, om_ref: np.ndarray, d: np.ndarray, v: dict) -> np.ndarray:
         """``x'`` (n_runs, 12 + n_rotors) of the equations of the module docstring (compiled:
-        :mod:`adaptflight.plants.quadrotor._six_dof_kernel`)."""
-        from adaptflight.plants.quadrotor import _six_dof_kernel as kern
+        :mod:`adaptflight.plants.quadrotor.six_dof_kernel`)."""
+        from adaptflight.plants.quadrotor import six_dof_kernel as kern
 
         f64 = np.float64
         xs = (kernel_array(x, f64), kernel_array(om_ref, f64), kernel_array(d, f64))
@@ -260,7 +260,7 @@ class Quadrotor6DOF:
 
     def advance(self, state: dict, u: np.ndarray, d: np.ndarray) -> dict:
         """RK4 substeps over one controller period with ``u`` and ``d`` held (compiled)."""
-        from adaptflight.plants.quadrotor import _six_dof_kernel as kern
+        from adaptflight.plants.quadrotor import six_dof_kernel as kern
 
         om_ref = np.ascontiguousarray(self.motor_reference(state, u), dtype=float)
         t = state.get("t", 0.0)

@@ -6,19 +6,15 @@ from __future__ import annotations
 import numpy as np
 
 from adaptflight.errors import DimensionError, ParameterError, describe
-from adaptflight.laws._validate import gain_matrix, positive
+from adaptflight.laws.validation import gain_matrix, positive
 from adaptflight.lti import as_ss, lyapunov, spectral_abscissa
 from adaptflight.lti.discrete import zoh_discretize
 from adaptflight.validate import as_matrix
 
-__all__ = []
+__all__ = ["affine_coefficients", "d_filter", "omega_bounds", "validated_predictor"]
 
 
-def _identity(x):
-    return x
-
-
-def _predictor(A, B, L, Q, ts: float, what: str = "predictor") -> dict:
+def validated_predictor(A, B, L, Q, ts: float, what: str = "predictor") -> dict:
     """Validated observer/predictor of the augmented designs: ``A + L`` Hurwitz, ``P`` of
     ``(A + L)^T P + P (A + L) = -Q``, and its exact ZOH at ``ts`` (input ``I``)."""
     A = as_matrix("A", A)
@@ -39,14 +35,14 @@ def _predictor(A, B, L, Q, ts: float, what: str = "predictor") -> dict:
     return dict(n=n, B=B, L=L, P=P, PB=P @ B, PhiT=Phi.T, GamT=Gam.T)
 
 
-def _omega_bounds(bounds) -> tuple[float, float]:
+def omega_bounds(bounds) -> tuple[float, float]:
     wl, wu = bounds
     if not 0 < wl < wu:
         raise ParameterError(describe("omega_bounds", "0 < low < high", bounds))
     return wl, wu
 
 
-def _d_filter(D, K: float, omega_bounds, ts: float):
+def d_filter(D, K: float, omega_bounds, ts: float):
     """Validated ``D(s)`` of the augmented L1 filter and its ZOH ``(Phi, Gamma, C)``.
 
     ``C(s) = w K D/(1 + w K D)`` must be strictly proper, stable and have ``C(0) = 1`` for every

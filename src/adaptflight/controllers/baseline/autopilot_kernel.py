@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from adaptflight._numba import njit, sign
-from adaptflight.controllers.baseline._kernel import position_loops_step
+from adaptflight.controllers.baseline.kernel import position_loops_step
 
 __all__ = []
 

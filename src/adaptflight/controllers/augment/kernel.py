@@ -2,9 +2,9 @@
 
 :func:`adaptive_tick` is the augmented L1 (Eq. (10.6)-(10.12)), MRAC (Eq. (9.5)-(9.10), laws
 (9.45)/(9.46)) and L1 piecewise-constant (Eq. (13.65)-(13.72)) step of one block for one
-controller period, on explicit flat arrays: a parameter row (:func:`prm_layout`, packed from the
-block's export layout by :mod:`adaptflight.sim.kernel_block`, the fields the C module is
-generated from), a state row (:func:`state_layout`), an output row and one scratch vector. The
+controller period, on explicit flat arrays: a parameter row (:func:`prm_layout`, packed by
+:mod:`adaptflight.controllers.augment.packing` from the numbers the C module's fields hold), a
+state row (:func:`state_layout`), an output row and one scratch vector. The
 linear-plant loop (:mod:`adaptflight.sim._lti_kernel`), the 6-DOF loop
 (:mod:`adaptflight.sim._six_dof_loop`) and the per-axis part of the generic engine
 (:mod:`adaptflight.sim._parts_kernel`) inline it.

@@ -1,6 +1,6 @@
 """Compiled steps of the baseline controllers (numba), shared by the compiled tick loops
 (:mod:`adaptflight.sim._lti_kernel`, :mod:`adaptflight.sim._six_dof_loop`) and the compiled
-autopilot steps (:mod:`adaptflight.controllers.baseline._autopilot_kernel`)."""
+autopilot steps (:mod:`adaptflight.controllers.baseline.autopilot_kernel`)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from adaptflight._numba import njit
-from adaptflight.plants.quadrotor._six_dof_kernel import t_be
+from adaptflight.vehicle.rotation_kernel import t_be
 
 __all__ = []
 

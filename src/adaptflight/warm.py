@@ -1,11 +1,11 @@
-"""Load or compile the numba kernels ahead of their first use (issue 15: "compile caches warmed
-once per test session").
+"""Load or compile the numba kernels ahead of their first use.
 
 On a cold cache each kernel compiles in 10-30 s. A test session on several worker processes
-would compile every kernel in every worker; ``python -m adaptflight.sim.warm`` instead compiles
+would compile every kernel in every worker; ``python -m adaptflight.warm`` instead compiles
 them once, split over two processes, before the workers start (``tests/conftest.py``), and the
 workers load them from numba's cache. Each group runs a tiny simulation of the loops whose
-kernels it compiles, so the compiled signatures are exactly those the library uses.
+kernels it compiles, so the compiled signatures are exactly those the library uses. It runs
+registered scenarios, so it sits above them (with the command line), not in the engine.
 """
 
 from __future__ import annotations
@@ -59,7 +59,7 @@ _DISJOINT = ("linear", "six_dof")  # every kernel once: what warm_all compiles
 def warm(group: str) -> None:
     """Compile (or load) the kernels of ``group`` (a key of :data:`GROUPS`) in this process;
     nothing without numba (there is nothing to compile, and the runs would be numpy work)."""
-    from adaptflight.sim.fused import numba_available
+    from adaptflight.sim.loop import numba_available
 
     if numba_available():
         GROUPS[group]()
@@ -68,7 +68,7 @@ def warm(group: str) -> None:
 def warm_all(timeout: float = 600.0) -> bool:
     """Warm every group, one process each, concurrently; True if all succeeded. A failure is
     not an error here: the kernels then compile where they are first used."""
-    procs = [subprocess.Popen([sys.executable, "-m", "adaptflight.sim.warm", g],
+    procs = [subprocess.Popen([sys.executable, "-m", "adaptflight.warm", g],
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
              for g in _DISJOINT]  # fmt: skip
     ok = True
@@ -83,5 +83,5 @@ def warm_all(timeout: float = 600.0) -> bool:
 
 if __name__ == "__main__":
     if len(sys.argv) != 2 or sys.argv[1] not in GROUPS:
-        sys.exit(f"usage: python -m adaptflight.sim.warm {{{','.join(GROUPS)}}}")
+        sys.exit(f"usage: python -m adaptflight.warm {{{','.join(GROUPS)}}}")
     warm(sys.argv[1])

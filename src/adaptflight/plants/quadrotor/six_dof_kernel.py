@@ -19,15 +19,7 @@ import math
 import numpy as np
 
 from adaptflight._numba import njit, prange
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def t_be(cf, sf, ct, st, cp, sp):
-    """``T_BE = R_X(phi) R_Y(theta) R_Z(psi)`` (Eq. (11.1)-(11.4)), row-major, from the
-    cosines and sines of ``phi``, ``theta``, ``psi``."""
-    return (ct * cp, ct * sp, -st,
-            sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct,
-            cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct)  # fmt: skip
+from adaptflight.vehicle.rotation_kernel import t_be
 
 
 # inlined where it is called: a call with 17 array arguments cost more than the derivative
