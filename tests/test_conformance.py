@@ -33,6 +33,7 @@ from adaptflight.laws import (
     BallProjection,
     CovarianceGain,
     DeadZone,
+    EModification,
     IntervalProjection,
     QModification,
     SigmaModification,
@@ -236,11 +237,12 @@ def test_covered_and_refused_options_are_the_documented_ones():
     got = {vid: compiled_coverage(b, gain_grid=False) is None for vid, b in VARIANTS}
     for vid in ("AugmentedL1.mode", "AugmentedL1.law_substeps", "AugmentedL1.law_integrator",
                 "AugmentedL1.D", "AugmentedMRAC.psi", "AugmentedMRAC.theta_law.gamma",
+                "AugmentedMRAC.theta_law.dead_zone", "AugmentedMRAC.theta_law.modifications",
+                "AugmentedMRAC.lambda_law.dead_zone", "AugmentedMRAC.lambda_law.modifications",
                 "AugmentedMRAC.theta_law.gamma=scalar, no projection"):  # fmt: skip
         assert got[vid], vid
     for vid in ("AugmentedL1.sign", "AugmentedL1.memory", "AugmentedL1.hedge",
-                "AugmentedMRAC.law_substeps", "AugmentedMRAC.theta_law.dead_zone",
-                "AugmentedMRAC.theta_law.modifications", "AugmentedMRAC.theta_law.gain",
+                "AugmentedMRAC.law_substeps", "AugmentedMRAC.theta_law.gain",
                 "AugmentedMRAC.theta_law.memory", "AugmentedMRAC.theta_law.run_gamma",
                 "AugmentedMRAC.theta_law.projection.mode",
                 "AugmentedMRAC.theta_law.projection=BallProjection",
@@ -280,22 +282,52 @@ def test_an_unknown_option_is_refused_not_ignored(monkeypatch):
     assert "MyMRAC has no compiled step" in compiled_coverage(sub)
 
 
-def test_engine_auto_falls_back_and_says_why():
-    # the linear-plant loop with a law option the compiled step refuses runs on the numpy
-    # path, and the result's metadata says why, once
+def _pitch_loop(**law_changes):
     from adaptflight.plants.quadrotor import nominal_params
     from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
     from adaptflight.scenarios.pitch_designs import pitch_controller
     from adaptflight.signals import Step
-    from adaptflight.sim import Loop, SimConfig, simulate
+    from adaptflight.sim import Loop
 
     ctrl = pitch_controller(PitchDesign(scheme="mrac"))
-    law = dataclasses.replace(
-        ctrl.adaptive.theta_law, modifications=(SigmaModification(sigma=0.1),)
-    )
+    law = dataclasses.replace(ctrl.adaptive.theta_law, **law_changes)
     ctrl = dataclasses.replace(ctrl, adaptive=dataclasses.replace(ctrl.adaptive, theta_law=law))
-    loop = Loop(plant=PitchAxisPlant(params=nominal_params()), controller=ctrl,
-                reference=Step(amplitude=0.1))  # fmt: skip
+    return Loop(plant=PitchAxisPlant(params=nominal_params()), controller=ctrl,
+                reference=Step(amplitude=0.2))  # fmt: skip
+
+
+def test_engine_auto_falls_back_and_says_why():
+    # the linear-plant loop with a law option the compiled step refuses runs on the numpy
+    # path, and the result's metadata says why, once
+    from adaptflight.sim import SimConfig, simulate
+
+    loop = _pitch_loop(projection=BallProjection(radius=0.02, eps=0.5))
     res = simulate(loop, SimConfig(t_end=0.05, engine="auto"))
-    assert "modifications" in res.metadata["engine_fallback"]
+    assert "BallProjection" in res.metadata["engine_fallback"]
     assert "engine" not in res.metadata  # the compiled loop did not run it
+
+
+@pytest.mark.parametrize(
+    "changes",
+    [
+        dict(modifications=(SigmaModification(sigma=0.5),)),
+        dict(modifications=(SigmaModification(sigma=0.2), EModification(sigma=2.0))),
+        dict(dead_zone=DeadZone(e0=0.02)),
+        dict(dead_zone=DeadZone(e0=0.02, delta=0.5), modifications=(EModification(sigma=1.0),)),
+    ],
+    ids=["sigma", "sigma+e", "dead-zone", "smooth-dead-zone+e"],
+)
+def test_law_options_in_the_compiled_linear_loop(changes):
+    # the options the compiled step gained (Eq. (6.3), (6.6), (6.9)), in the compiled
+    # linear-plant loop against the numpy engine, closed loop: 1e-12 relative
+    from adaptflight.sim import SimConfig, simulate
+
+    loop = _pitch_loop(**changes)
+    a = simulate(loop, SimConfig(t_end=3.0, engine="numpy"))
+    b = simulate(loop, SimConfig(t_end=3.0, engine="compiled"))
+    assert b.metadata["engine"] == "compiled"
+    base = simulate(_pitch_loop(), SimConfig(t_end=3.0, engine="numpy"))
+    assert np.abs(a["u"] - base["u"]).max() > 1e-6  # the option changes the loop
+    for key in ("y", "u"):
+        scale = np.abs(a[key]).max()
+        np.testing.assert_allclose(b[key], a[key], rtol=0, atol=1e-12 * scale, err_msg=key)

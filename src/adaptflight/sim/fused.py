@@ -13,12 +13,12 @@ a :class:`~adaptflight.controllers.LinearBaseline`, a
 :class:`~adaptflight.controllers.baseline.CascadeAxisController` or a
 :class:`~adaptflight.controllers.baseline.SingleAxis`
 :class:`~adaptflight.controllers.baseline.BacksteppingAttitude`, alone or ``Augmented`` with an
-:class:`~adaptflight.controllers.AugmentedL1` (corrected sign) or an
-:class:`~adaptflight.controllers.AugmentedMRAC` (affine regressor; constant gains; interval or no
-projection; no modification or dead zone), both with constant gains or one gain per run (a
-gain grid, ``AdaptiveLaw.run_gamma``), or a one-input
-:class:`~adaptflight.controllers.AugmentedL1PiecewiseConstant`, a linear ``state_of``, an optional
-:class:`~adaptflight.controllers.ActuatorModel`, an engage window; a command delay (per run
+adaptive block the compiled step implements with every option it holds
+(:func:`~adaptflight.controllers.augment.packing.compiled_coverage`: an
+:class:`~adaptflight.controllers.AugmentedL1`, an :class:`~adaptflight.controllers.AugmentedMRAC`
+or a one-input :class:`~adaptflight.controllers.AugmentedL1PiecewiseConstant`), with constant
+gains or one gain per run (a gain grid, ``AdaptiveLaw.run_gamma``), a linear ``state_of``, an
+optional :class:`~adaptflight.controllers.ActuatorModel`, an engage window; a command delay (per run
 allowed) and scalar saturation; no measurement delay or noise; the controller run every
 ``factor`` ticks by a :class:`~adaptflight.sim.multirate.HeldController` (the delay-margin
 search's ``subdivide``); the online metrics of the

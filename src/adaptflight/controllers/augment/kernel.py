@@ -17,13 +17,21 @@ campaign ran 3.7-10x slower). A handful of 2-D arrays indexed by row and offset 
 
 from __future__ import annotations
 
+import math
+
 from adaptflight._numba import njit
 
 KIND_BASELINE, KIND_L1, KIND_MRAC, KIND_PWC = 0, 1, 2, 3
 
 # the scalars at the end of a parameter row, in this order
 SC_SGN, SC_K, SC_AC, SC_MODE_C, SC_IMPLICIT, SC_C1, SC_LEPS, SC_LPROJ, SC_MEPS, SC_MPROJ = range(10)
-N_SCALARS = 10
+# then the options of each MRAC law (theta law at SC_LOPT, lambda law at SC_MOPT): a dead zone
+# (on, e0, delta; delta < 0: the hard zone) and up to MAX_MODS modifications (kind, sigma)
+SC_LOPT, SC_MOPT = 10, 17
+OPT_DZ, OPT_E0, OPT_DELTA, OPT_MODS = 0, 1, 2, 3
+MOD_NONE, MOD_SIGMA, MOD_E = 0, 1, 2
+MAX_MODS = 2
+N_SCALARS = 24
 
 __all__ = []
 
@@ -116,6 +124,31 @@ def _step_law(st, sr, o_th, n, wk, o_y, o_d, h, G, gr, o_g, prm, pr, o_law, eps,
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _law_options(st, sr, o_th, n, wk, o_y, prm, pr, o_opt, e_norm, ePB):
+    """The law's options on ``y = -psi e^T P B`` before the gain, in
+    :meth:`~adaptflight.laws.AdaptiveLaw.rate`'s order: the dead zone ``y mu(|e|)``
+    (Eq. (6.3)), then each modification, ``y - sigma theta`` (Eq. (6.6)) or
+    ``y - sigma |e^T P B| theta`` (Eq. (6.9))."""
+    if prm[pr, o_opt + OPT_DZ] != 0.0:
+        e0 = prm[pr, o_opt + OPT_E0]
+        delta = prm[pr, o_opt + OPT_DELTA]
+        if delta < 0.0:
+            mu = 1.0 if e_norm > e0 else 0.0
+        else:
+            mu = min(max((e_norm - delta * e0) / ((1.0 - delta) * e0), 0.0), 1.0)
+        for i in range(n):
+            wk[o_y + i] = wk[o_y + i] * mu
+    for k in range(MAX_MODS):
+        kind = prm[pr, o_opt + OPT_MODS + 2 * k]
+        if kind == MOD_NONE:
+            break
+        sig = prm[pr, o_opt + OPT_MODS + 2 * k + 1]
+        c = -sig if kind == MOD_SIGMA else -sig * abs(ePB)
+        for i in range(n):
+            wk[o_y + i] = wk[o_y + i] + c * st[sr, o_th + i]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _predict(prm, pr, o_phi, o_gam, o_b, o_l, na, xa, xo, x_from, fr, o_from, dr, wk, o_drv, o_to):
     """``wk[o_to:] = Phi x_from + Gam (B dr - L xa)``: the exact ZOH of the predictor/observer,
     ``x_from`` at ``[fr, o_from:]``, ``xa`` at ``xo``."""
@@ -181,11 +214,13 @@ def adaptive_tick(kind, n_sub, h, na, N, nd, xa, xo, gb, started, st, sr, prm, p
     implicit = prm[pr, o_sc + SC_IMPLICIT] != 0.0
     for s in range(n_sub):
         ePB = 0.0
+        e2 = 0.0
         for i in range(na):
             e_i = out[sr, o_xs + i] - xa[xo + i]
             if s == 0:
                 out[sr, o_e + i] = e_i
             ePB += e_i * prm[pr, o_pb + i]
+            e2 += e_i * e_i
         if kind == KIND_L1:
             uas = st[sr, o_uas]
             wk[o_reg] = uas
@@ -248,6 +283,9 @@ def adaptive_tick(kind, n_sub, h, na, N, nd, xa, xo, gb, started, st, sr, prm, p
             for i in range(N):
                 wk[o_yv + i] = -wk[o_reg + i] * ePB
             wk[o_ylam] = -gb * ePB
+            e_norm = math.sqrt(e2)
+            _law_options(st, sr, o_p, N, wk, o_yv, prm, pr, o_sc + SC_LOPT, e_norm, ePB)
+            _law_options(st, sr, o_lam, 1, wk, o_ylam, prm, pr, o_sc + SC_MOPT, e_norm, ePB)
             _step_law(st, sr, o_p, N, wk, o_yv, o_dth, h, G, gr, 0, prm, pr, o_law,
                       prm[pr, o_sc + SC_LEPS], prm[pr, o_sc + SC_LPROJ] != 0.0)  # fmt: skip
             _step_law(st, sr, o_lam, 1, wk, o_ylam, o_dlam, h, G, gr, N, prm, pr, o_mlaw,

@@ -30,7 +30,13 @@ from adaptflight.controllers.augment.l1_pwc import AugmentedL1PiecewiseConstant
 from adaptflight.controllers.augment.mrac import AugmentedMRAC
 from adaptflight.controllers.augment.predictor import affine_coefficients
 from adaptflight.errors import ParameterError, describe
-from adaptflight.laws import AdaptiveLaw, IntervalProjection
+from adaptflight.laws import (
+    AdaptiveLaw,
+    DeadZone,
+    EModification,
+    IntervalProjection,
+    SigmaModification,
+)
 
 __all__ = ["KernelBlock", "compiled_coverage", "kernel_block", "stack_blocks"]
 
@@ -90,9 +96,10 @@ def _projection_refusals(proj, name: str) -> list[str]:
     )
 
 
-def law_refusals(law, name: str, gain_grid: bool) -> list[str]:
+def law_refusals(law, name: str, gain_grid: bool, mrac_options: bool = False) -> list[str]:
     """Why the compiled step cannot run the adaptive law ``law`` (``gain_grid``: the path packs
-    a per-run gain grid, ``run_gamma``)."""
+    a per-run gain grid, ``run_gamma``; ``mrac_options``: the law is one of the MRAC's, whose
+    compiled step has the dead zone and the sigma- and e-modifications)."""
     if law is None:
         return []
     if type(law) is not AdaptiveLaw:
@@ -103,11 +110,24 @@ def law_refusals(law, name: str, gain_grid: bool) -> list[str]:
             return "a gain matrix (not a scalar) without interval projection is not implemented"
         return None
 
+    def dead_zone(dz):
+        return None if dz is None or type(dz) is DeadZone else f"{type(dz).__name__} (DeadZone)"
+
+    def modifications(mods):
+        bad = [type(m).__name__ for m in mods if type(m) not in (SigmaModification, EModification)]
+        if bad:
+            return f"{', '.join(bad)} (sigma- and e-modification are implemented)"
+        if len(mods) > kern.MAX_MODS:
+            return f"{len(mods)} modifications (at most {kern.MAX_MODS})"
+        return None
+
     implemented = {
         "gamma": gain,
         "projection": None,  # checked below, field by field
         "run_gamma": None if gain_grid else (lambda g: None if g is None else "a gain grid"),
     }
+    if mrac_options:
+        implemented |= {"dead_zone": dead_zone, "modifications": modifications}
     return _refusals(law, implemented, name) + _projection_refusals(law.projection, name)
 
 
@@ -151,8 +171,8 @@ def _block_refusals(ad, gain_grid: bool) -> list[str]:
         implemented["law_substeps"] = lambda k: None if k == 1 else f"{k} (only 1)"
         return (
             _refusals(ad, implemented, "AugmentedMRAC")
-            + law_refusals(ad.theta_law, "AugmentedMRAC.theta_law", gain_grid)
-            + law_refusals(ad.lambda_law, "AugmentedMRAC.lambda_law", gain_grid)
+            + law_refusals(ad.theta_law, "AugmentedMRAC.theta_law", gain_grid, True)
+            + law_refusals(ad.lambda_law, "AugmentedMRAC.lambda_law", gain_grid, True)
         )
     if type(ad) is AugmentedL1PiecewiseConstant:
         n = ad._m["n"]
@@ -168,6 +188,20 @@ def compiled_coverage(ad, *, gain_grid: bool = True) -> str | None:
     the asking path packs a per-run gain grid (``run_gamma``)."""
     why = _block_refusals(ad, gain_grid)
     return "; ".join(why) if why else None
+
+
+def _law_options(law, sc: np.ndarray, base: int) -> None:
+    """The dead zone and the modifications of a covered MRAC law, into the scalars at ``base``
+    (:data:`~adaptflight.controllers.augment.kernel.SC_LOPT` layout)."""
+    dz = law.dead_zone
+    if dz is not None:
+        sc[base + kern.OPT_DZ] = 1.0
+        sc[base + kern.OPT_E0] = dz.e0
+        sc[base + kern.OPT_DELTA] = -1.0 if dz.delta is None else dz.delta
+    for k, m in enumerate(law.modifications):
+        kind = kern.MOD_SIGMA if type(m) is SigmaModification else kern.MOD_E
+        sc[base + kern.OPT_MODS + 2 * k] = kind
+        sc[base + kern.OPT_MODS + 2 * k + 1] = m.sigma
 
 
 def _law_rows(law, N: int):
@@ -277,6 +311,8 @@ def kernel_block(ad) -> KernelBlock:
         laws = (ad.theta_law, ad.lambda_law)
         p0, lam0 = m["th0"][:, 0].astype(float), float(ad.lambda0)
         sc[kern.SC_SGN] = float(ad.lambda_sign)
+        _law_options(ad.theta_law, sc, kern.SC_LOPT)
+        _law_options(ad.lambda_law, sc, kern.SC_MOPT)
     o = kern.prm_layout.py_func(na, N, nd)
     prm = np.zeros(o[-1])
 
