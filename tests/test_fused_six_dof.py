@@ -108,13 +108,13 @@ def test_uncovered_loops_run_generic_and_name_the_reason():
     windy = dataclasses.replace(
         loop, plant=Quadrotor6DOF(params=nominal_params(), wind=WindStep(time=1.0, speed=2.0))
     )
-    assert six_dof_plan(windy) == "the plant has a wind model"
+    assert six_dof_plan(windy).reason == "the plant has a wind model"
     stuck = dataclasses.replace(loop, events=(MotorStuck(time=1.0, motor=1),))
-    assert "MotorStuck" in six_dof_plan(stuck)
+    assert "MotorStuck" in six_dof_plan(stuck).reason
     sensed = full_vehicle_loop(dataclasses.replace(sc, sensors=True))
-    assert "PositionController" in six_dof_plan(sensed)
+    assert "PositionController" in six_dof_plan(sensed).reason
     obs = OnlineAbsMax(name="e_max", signal="e", n=1)
-    assert six_dof_plan(loop, metrics=(obs,)) == "online metrics are requested"
+    assert six_dof_plan(loop, metrics=(obs,)).reason == "online metrics are requested"
     # 'compiled' refuses naming the reason; 'auto' runs it on the generic path
     with pytest.raises(ParameterError, match="wind model"):
         simulate(windy, SimConfig(t_end=1.5, plant_rate=1000, engine="compiled"))

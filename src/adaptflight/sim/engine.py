@@ -34,6 +34,7 @@ from adaptflight.sim.loop import (
     reference_array,
     tick_groups,
 )
+from adaptflight.sim.paths import NotCovered, execution_paths
 from adaptflight.sim.result import STATUS_DIVERGED, STATUS_NONFINITE, STATUS_OK, SimResult
 
 __all__ = ["Loop", "check_memory", "simulate"]
@@ -100,32 +101,21 @@ def simulate(
     ts, n_ticks = config.ts, config.n_ticks
     # refuse before allocating: the tick grid and one reference channel per run at least
     check_memory(n_runs * n_ticks * 8 + n_ticks * 16, "the horizon and batch")
-    why = None  # why no compiled loop runs the whole of it (in the metadata under engine="auto")
+    why = None  # why no compiled path runs the whole loop (metadata under engine="auto")
     if config.engine != "numpy":
-        from adaptflight.sim.fused import fused_plan, simulate_fused
-
-        plan = fused_plan(loop, metrics, keep_state)
-        if not isinstance(plan, str):
-            return simulate_fused(
-                loop, config, n_runs=n_runs, run_ids=run_ids, metrics=metrics, plan=plan
-            )
-        why = plan
-        from adaptflight.plants.quadrotor import Quadrotor6DOF
-
-        if isinstance(plant, Quadrotor6DOF):  # the full vehicle's own compiled loop
-            from adaptflight.sim.fused_six_dof import simulate_six_dof, six_dof_plan
-
-            plan = six_dof_plan(loop, metrics, keep_state)
-            if not isinstance(plan, str):
-                return simulate_six_dof(
-                    loop, config, n_runs=n_runs, run_ids=run_ids, seed=seed, plan=plan
-                )
-            why = plan
+        reasons = []
+        for path in execution_paths():
+            plan = path.plan(loop, metrics, keep_state)
+            if not isinstance(plan, NotCovered):
+                return path.run(loop, config, plan, n_runs=n_runs, run_ids=run_ids, seed=seed,
+                                metrics=metrics)  # fmt: skip
+            reasons.append(f"{path.name}: {plan.reason}")
+        why = "; ".join(reasons)
         if config.engine == "compiled":
             raise ParameterError(
                 describe(
                     "engine",
-                    "'numpy' or 'auto' for this loop (not compiled: " + why + ")",
+                    f"'numpy' or 'auto' for this loop (not compiled: {why})",
                     config.engine,
                 )  # fmt: skip
             )

@@ -33,6 +33,7 @@ its tick counter running): compare failed runs up to ``failed_at``.
 from __future__ import annotations
 
 import os
+from typing import NamedTuple
 
 import numpy as np
 
@@ -47,9 +48,12 @@ from adaptflight.sim.loop import (
     reference_array,
     tick_groups,
 )
+from adaptflight.sim.paths import NotCovered
 from adaptflight.sim.result import STATUS_DIVERGED, STATUS_NONFINITE, STATUS_OK, SimResult
 
 __all__ = [
+    "LINEAR_PLANT",
+    "LinearPlan",
     "augmentation_reason",
     "compiled_result",
     "fused_plan",
@@ -146,11 +150,27 @@ def augmentation_reason(aug, width: int) -> str | None:
     return None
 
 
-def fused_plan(loop, metrics=(), keep_state: bool = False):
-    """What :func:`simulate_fused` needs of the loop, ``(baseline, adaptive, augmented, S,
-    block)`` (``S`` the state selection, ``block`` the adaptive part's
-    :class:`~adaptflight.controllers.augment.packing.KernelBlock`), or the
-    reason (a string) it does not cover the loop. Computed once per simulation."""
+class LinearPlan(NamedTuple):
+    """What :func:`simulate_fused` needs of a covered loop: the baseline, the adaptive part and
+    the augmentation (None without one), the state selection ``S`` and the adaptive part's
+    :class:`~adaptflight.controllers.augment.packing.KernelBlock`."""
+
+    baseline: object
+    adaptive: object
+    augmented: object
+    S: np.ndarray | None
+    block: object
+
+
+def fused_plan(loop, metrics=(), keep_state: bool = False) -> LinearPlan | NotCovered:
+    """The :class:`LinearPlan` of ``loop``, or :class:`~adaptflight.sim.paths.NotCovered`
+    with the reason the compiled linear-plant loop does not run it. Computed once per
+    simulation."""
+    got = _plan(loop, metrics, keep_state)
+    return NotCovered(got) if isinstance(got, str) else got
+
+
+def _plan(loop, metrics, keep_state):
     if not numba_available():
         return "numba is not installed"
     why = _metrics_reason(metrics)
@@ -163,7 +183,7 @@ def fused_plan(loop, metrics=(), keep_state: bool = False):
         return got
     base, ad, aug = got
     if ad is None:
-        return base, None, None, None, None
+        return LinearPlan(base, None, None, None, None)
     S = linear_map(aug.state_of, loop.plant.n_outputs)
     if S is None:
         return "the augmentation's state_of is not a linear map of y"
@@ -172,14 +192,13 @@ def fused_plan(loop, metrics=(), keep_state: bool = False):
     why = compiled_coverage(ad, gain_grid=True)
     if why:
         return why
-    block = kernel_block(ad)
-    return base, ad, aug, np.ascontiguousarray(S), block
+    return LinearPlan(base, ad, aug, np.ascontiguousarray(S), kernel_block(ad))
 
 
 def fused_reason(loop, metrics=(), keep_state: bool = False) -> str | None:
     """``None`` if :func:`simulate_fused` covers the loop, else the reason it does not."""
     plan = fused_plan(loop, metrics, keep_state)
-    return plan if isinstance(plan, str) else None
+    return plan.reason if isinstance(plan, NotCovered) else None
 
 
 def _metrics_reason(metrics) -> str | None:
@@ -332,8 +351,8 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None, metrics=(), plan
     from adaptflight.sim import _lti_kernel as kern
 
     plan = fused_plan(loop, metrics) if plan is None else plan
-    if isinstance(plan, str):
-        raise ParameterError(f"loop: not covered by the compiled path ({plan})")
+    if isinstance(plan, NotCovered):
+        raise ParameterError(f"loop: not covered by the compiled path ({plan.reason})")
     base, ad, aug, S, blk = plan
     run_ids = list(range(n_runs)) if run_ids is None else list(run_ids)
     ts, n_ticks = config.ts, config.n_ticks
@@ -458,3 +477,20 @@ def compiled_result(config, t, signals, status, failed_at, metrics, seed, run_id
             "versions": sim_versions(),
         },
     )
+
+
+class _LinearPlantPath:
+    """The compiled linear-plant loop as an execution path (:mod:`adaptflight.sim.paths`)."""
+
+    name = "linear-plant"
+
+    def plan(self, loop, metrics=(), keep_state=False):
+        return fused_plan(loop, metrics, keep_state)
+
+    def run(self, loop, config, plan, *, n_runs, run_ids, seed, metrics):
+        return simulate_fused(loop, config, n_runs=n_runs, run_ids=run_ids, metrics=metrics,
+                              plan=plan)  # fmt: skip
+
+
+#: The path the engine asks first.
+LINEAR_PLANT = _LinearPlantPath()

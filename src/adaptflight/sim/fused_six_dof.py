@@ -38,8 +38,9 @@ from adaptflight.sim.loop import (
     reference_array,
     tick_groups,
 )
+from adaptflight.sim.paths import NotCovered
 
-__all__ = ["simulate_six_dof", "six_dof_plan"]
+__all__ = ["SIX_DOF", "simulate_six_dof", "six_dof_plan"]
 
 
 def _controller_parts(ctrl):
@@ -75,9 +76,15 @@ def _controller_parts(ctrl):
         return str(exc)
 
 
-def six_dof_plan(loop, metrics=(), keep_state: bool = False):
-    """What :func:`simulate_six_dof` needs of ``loop`` (a dict), or the reason (a string) it
-    does not cover it."""
+def six_dof_plan(loop, metrics=(), keep_state: bool = False) -> dict | NotCovered:
+    """What :func:`simulate_six_dof` needs of ``loop`` (a dict: ``position``, ``augmented``,
+    ``parts`` and ``S``), or :class:`~adaptflight.sim.paths.NotCovered` with the reason the
+    compiled 6-DOF loop does not run it."""
+    got = _plan(loop, metrics, keep_state)
+    return NotCovered(got) if isinstance(got, str) else got
+
+
+def _plan(loop, metrics, keep_state):
     from adaptflight.plants.quadrotor import Quadrotor6DOF
     from adaptflight.signals.events import MotorStuck
 
@@ -170,8 +177,8 @@ def simulate_six_dof(loop, config, n_runs: int = 1, run_ids=None, seed=None, pla
     from adaptflight.sim import _six_dof_loop as kern
 
     plan = six_dof_plan(loop) if plan is None else plan
-    if isinstance(plan, str):
-        raise ParameterError(f"loop: not covered by the compiled 6-DOF path ({plan})")
+    if isinstance(plan, NotCovered):
+        raise ParameterError(f"loop: not covered by the compiled 6-DOF path ({plan.reason})")
     pos, aug = plan["position"], plan["augmented"]
     run_ids = list(range(n_runs)) if run_ids is None else list(run_ids)
     ts, n_ticks = config.ts, config.n_ticks
@@ -266,3 +273,20 @@ def simulate_six_dof(loop, config, n_runs: int = 1, run_ids=None, seed=None, pla
     signals = {name: log[:, :, c : c + w] for name, c, w in kept}
     return compiled_result(config, t, signals, status, failed_at, {}, seed, run_ids,
                            compiled_parts=0)  # fmt: skip
+
+
+class _SixDofPath:
+    """The compiled full-vehicle loop as an execution path (:mod:`adaptflight.sim.paths`)."""
+
+    name = "six-dof"
+
+    def plan(self, loop, metrics=(), keep_state=False):
+        return six_dof_plan(loop, metrics, keep_state)
+
+    def run(self, loop, config, plan, *, n_runs, run_ids, seed, metrics):
+        return simulate_six_dof(loop, config, n_runs=n_runs, run_ids=run_ids, seed=seed,
+                                plan=plan)  # fmt: skip
+
+
+#: The path the engine asks after the linear-plant loop.
+SIX_DOF = _SixDofPath()
