@@ -203,3 +203,40 @@ def test_compiled_stacks_refuse_another_controller_naming_it():
         CompiledPX4Multicopter(AxisWise(_parts("l1")))
     with pytest.raises(ParameterError, match=r"source must be an ArduCopter.*PX4Multicopter"):
         CompiledArduCopter(PX4Multicopter())
+
+
+def _drive_held(ref, fast, n_flags, n_ticks, integ, lim):
+    """Step both stacks on a held measurement and reference (a constant attitude error, zero
+    body rates, no saturation flags): the rate integrators wind up to their bound. Returns how
+    many (run, axis) integrators sat on the bound at some tick; every output equal to 1e-12."""
+    rng = np.random.default_rng(0)
+    n = 4
+    y = np.concatenate([rng.normal(0, 0.5, (n, 6)), rng.uniform(-0.3, 0.3, (n, 3)),
+                        np.zeros((n, 3)), np.zeros((n, n_flags))], axis=1)  # fmt: skip
+    r = rng.normal(0, 1.0, (n, 4))
+    sa, sb = ref.init(n), fast.init(n)
+    hit = np.zeros((n, 3), bool)
+    for k in range(n_ticks):
+        sa, ua, _ = ref.step(sa, k * ref.ts, r, y)
+        sb, ub, _ = fast.step(sb, k * ref.ts, r, y)
+        np.testing.assert_allclose(ub, ua, rtol=0, atol=1e-12)
+        hit |= np.abs(np.abs(integ(sa)) - lim) <= 1e-15
+    return int(hit.sum())
+
+
+def test_compiled_stacks_equal_numpy_with_the_integrator_on_its_bound():
+    # the rate integrators' clamps active (PX4 RateControl: |I| <= MC_*_INT_LIM; ArduPilot
+    # AC_PID: |I| <= IMAX) for several ticks of several runs: deleting either clamp from the
+    # compiled step makes the outputs differ (0.46 for PX4's, measured)
+    from adaptflight.controllers.baseline.ardupilot import ArduCopter
+    from adaptflight.controllers.baseline.px4 import PX4Multicopter
+    from adaptflight.sim.compiled_parts import CompiledArduCopter, CompiledPX4Multicopter
+
+    px4 = PX4Multicopter()
+    on = _drive_held(px4, CompiledPX4Multicopter(px4), 6, 3000, lambda s: s["rate"]["int"],
+                     np.asarray(px4.rate.int_lim))  # fmt: skip
+    assert on >= 3
+    ap = ArduCopter()
+    on = _drive_held(ap, CompiledArduCopter(ap), 3, 6000, lambda s: s["rate"]["integ"],
+                     np.asarray(ap.rate.imax))  # fmt: skip
+    assert on >= 3
