@@ -1,4 +1,4 @@
-"""The batched sampled-data engine (docs/architecture.md, "The simulation engine").
+"""The batched sampled-data engine: the generic tick loop and the dispatch over execution paths.
 
 Per controller tick ``k`` (``t_k = k / controller_rate``, integer counters throughout):
 
