@@ -275,11 +275,19 @@ def test_an_unknown_option_is_refused_not_ignored(monkeypatch):
     grown = dataclasses.replace(base, theta_law=grow(base.theta_law, new_option=1.0))
     why = compiled_coverage(grown)
     assert why is not None and "new_option" in why
+    # the C export's allow-list refuses it too, naming it
+    from adaptflight.codegen import ExportError
+    from adaptflight.codegen.blocks import block_of
+
+    with pytest.raises(ExportError, match="new_option = 1.0 is not implemented by the C export"):
+        block_of(grown, "")
     # a subclass of a block (it may override the step) is not the block: refused
     Sub = dataclasses.make_dataclass("MyMRAC", [], bases=(AugmentedMRAC,), frozen=True,
                                      kw_only=True)  # fmt: skip
     sub = Sub(**{f.name: getattr(base, f.name) for f in dataclasses.fields(AugmentedMRAC)})
     assert "MyMRAC has no compiled step" in compiled_coverage(sub)
+    with pytest.raises(ExportError, match="MyMRAC: not covered by the C export"):
+        block_of(sub, "")
 
 
 def _pitch_loop(**law_changes):

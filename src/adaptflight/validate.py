@@ -17,11 +17,13 @@ from adaptflight.errors import DimensionError, ParameterError, describe
 __all__ = [
     "MEMORY_LIMIT_ENV",
     "integer",
+    "is_default",
     "memory_limit_bytes",
     "number",
     "on_grid",
     "one_of",
     "positive",
+    "unimplemented_options",
 ]
 
 #: Environment variable overriding the memory a single simulation may allocate, GiB.
@@ -190,3 +192,64 @@ def as_matrix(name: str, v, *, rows: int | None = None, cols: int | None = None)
     if not np.all(np.isfinite(a)):
         raise ParameterError(describe(name, "finite (no NaN or inf entries)", a.tolist()))
     return a
+
+
+def is_default(f, value) -> bool:
+    """Whether ``value`` is the default of the dataclass field ``f`` (a required field has none)."""
+    import dataclasses
+
+    if f.default is not dataclasses.MISSING:
+        default = f.default
+    elif f.default_factory is not dataclasses.MISSING:
+        default = f.default_factory()
+    else:
+        return False
+    if value is default:
+        return True
+    try:
+        return bool(np.array_equal(np.asarray(value, dtype=object), np.asarray(default, object)))
+    except Exception:  # noqa: BLE001 - values that do not compare are not the default
+        return False
+
+
+def unimplemented_options(obj, spec: dict, name: str, what: str) -> list[str]:
+    """What an implementation (``what``, e.g. "the compiled step") does not implement of the
+    dataclass ``obj``, by allow-list: one message per field outside ``spec`` that is not at its
+    default, and per field whose ``spec`` entry refuses its value.
+
+    ``spec`` maps a field name to ``None`` (every valid value is implemented), to a function of
+    the value returning the reason it is not implemented (or None), or to ``{type: sub-spec}``:
+    the value (or each element of a tuple value) must be exactly one of those types (None stays
+    allowed where it is the field's default), and its own fields are checked against the
+    sub-spec (``None``: all of them implemented). A new field, a new option type or a subclass
+    is therefore refused, never ignored.
+    """
+    import dataclasses
+
+    out = []
+    for f in dataclasses.fields(obj):
+        v = getattr(obj, f.name)
+        where = f"{name}.{f.name}"
+        if f.name not in spec:
+            if not is_default(f, v):
+                out.append(f"{where} = {v!r} is not implemented by {what}")
+            continue
+        rule = spec[f.name]
+        if rule is None:
+            continue
+        if isinstance(rule, dict):
+            if v is None and is_default(f, v):
+                continue
+            items = v if isinstance(v, tuple) else (v,)
+            for item in items:
+                if type(item) not in rule:
+                    kinds = ", ".join(t.__name__ for t in rule)
+                    out.append(f"{where}: {type(item).__name__} is not implemented by {what} "
+                               f"({kinds})")  # fmt: skip
+                elif rule[type(item)] is not None and dataclasses.is_dataclass(item):
+                    out += unimplemented_options(item, rule[type(item)], where, what)
+            continue
+        why = rule(v)
+        if why:
+            out.append(f"{where}: {why}")
+    return out

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from adaptflight.errors import ParameterError
+from adaptflight.validate import unimplemented_options
 
 __all__ = ["Block", "ExportError", "Field", "block_of"]
 
@@ -117,6 +118,7 @@ def _law(law, N: int, pfx: str, theta: str, psi: str, ePB: str, e: str, n_e: int
         raise ExportError(f"{name}: projection {type(proj).__name__} is not covered")
     if proj is not None and getattr(proj, "mode", "") != "estimate_in_prior":
         raise ExportError(f"{name}: projection mode {proj.mode!r} is not covered")
+    _refuse_unimplemented(law, _c_law_spec(), name)
     P = []
     g = law._g
     scalar_gain = isinstance(g, float)
@@ -726,6 +728,67 @@ def _axiswise(ctrl, pfx: str) -> list[Block]:
     return blocks
 
 
+def _refuse_unimplemented(obj, spec: dict, name: str) -> None:
+    """ExportError naming every option of ``obj`` the C export does not implement (the
+    allow-list of :func:`adaptflight.validate.unimplemented_options`: a field the export was
+    never taught about is refused, never ignored)."""
+    why = unimplemented_options(obj, spec, name, "the C export")
+    if why:
+        raise ExportError("; ".join(why))
+
+
+def _c_law_spec() -> dict:
+    """The options of ``AdaptiveLaw`` the C law step implements (a constant gain; the interval
+    and ball projections; the dead zone; sigma- and e-modification)."""
+    from adaptflight.laws import (
+        BallProjection,
+        DeadZone,
+        EModification,
+        IntervalProjection,
+        SigmaModification,
+    )
+
+    fields = dict.fromkeys
+    return {
+        "gamma": None,
+        "projection": {IntervalProjection: fields(("low", "high", "eps", "mode")),
+                       BallProjection: fields(("radius", "center", "eps", "mode"))},
+        "dead_zone": {DeadZone: fields(("e0", "delta"))},
+        "modifications": {SigmaModification: fields(("sigma",)),
+                          EModification: fields(("sigma",))},
+    }  # fmt: skip
+
+
+def _c_block_spec(ctrl) -> dict | None:
+    """The fields of each exported block kind that its C transcription implements (their
+    values are checked where the block is transcribed; the laws by :func:`_c_law_spec`); None
+    for a kind the export does not cover. ``hedge`` and ``memory`` are absent: not covered."""
+    from adaptflight.controllers import (
+        AugmentedL1,
+        AugmentedL1PiecewiseConstant,
+        AugmentedMRAC,
+        AugmentedMRACActuator,
+        DirectMRAC,
+        L1PiecewiseConstant,
+    )
+
+    kinds = {
+        AugmentedL1: ("A", "B", "K", "gammas", "omega_bounds", "lambda_bounds", "theta_bounds",
+                      "sigma_bound", "L", "Q", "eps", "omega0", "ts", "mode", "sign", "D",
+                      "law_substeps", "law_integrator", "lambda0", "theta0"),
+        AugmentedMRAC: ("A", "B", "theta_law", "lambda_law", "L", "Q", "psi", "theta0",
+                        "lambda0", "lambda_sign", "P", "ts", "law_substeps"),
+        AugmentedMRACActuator: ("A", "B", "F", "theta_law", "xi_law", "L", "Q", "psi", "ts"),
+        AugmentedL1PiecewiseConstant: ("A", "B", "K", "L", "g", "ts", "zeta_bound",
+                                       "error_bound", "u_a_bound"),
+        DirectMRAC: ("A_n", "B", "K_r", "theta_law", "kr_law", "L", "psi", "Q", "theta0", "kr0",
+                     "ts"),
+        L1PiecewiseConstant: ("A_n", "B_m", "C", "K", "B_um", "omega0", "L", "K_g", "law", "ts"),
+    }  # fmt: skip
+    names = kinds.get(type(ctrl))
+    return None if names is None else dict.fromkeys(names)
+
+
 def block_of(ctrl, pfx: str = "", *, for_export: bool = True) -> Block:
     """The :class:`Block` of an adaptive part (ExportError for an uncovered component).
 
@@ -741,17 +804,20 @@ def block_of(ctrl, pfx: str = "", *, for_export: bool = True) -> Block:
 
     if getattr(ctrl, "hedge", None) is not None:
         raise ExportError(f"{type(ctrl).__name__}.hedge: hedging is not covered by the C export")
-    if isinstance(ctrl, AugmentedMRACActuator):
+    spec = _c_block_spec(ctrl)
+    if spec is not None:
+        _refuse_unimplemented(ctrl, spec, type(ctrl).__name__)
+    if type(ctrl) is AugmentedMRACActuator:
         return _mrac_actuator(ctrl, pfx)
-    if isinstance(ctrl, DirectMRAC):
+    if type(ctrl) is DirectMRAC:
         return _direct_mrac(ctrl, pfx)
-    if isinstance(ctrl, L1PiecewiseConstant):
+    if type(ctrl) is L1PiecewiseConstant:
         return _l1pwc_standalone(ctrl, pfx)
-    if isinstance(ctrl, AugmentedMRAC):
+    if type(ctrl) is AugmentedMRAC:
         return _mrac(ctrl, pfx)
-    if isinstance(ctrl, AugmentedL1):
+    if type(ctrl) is AugmentedL1:
         return _l1(ctrl, pfx)
-    if isinstance(ctrl, AugmentedL1PiecewiseConstant):
+    if type(ctrl) is AugmentedL1PiecewiseConstant:
         return _pwc(ctrl, pfx)
     raise ExportError(
         f"{type(ctrl).__name__}: not covered by the C export (covered: AugmentedMRAC, "

@@ -19,7 +19,6 @@ numbers the numpy step uses (the C module's fields are built from them too, and
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,63 +36,25 @@ from adaptflight.laws import (
     IntervalProjection,
     SigmaModification,
 )
+from adaptflight.validate import unimplemented_options
 
 __all__ = ["KernelBlock", "compiled_coverage", "kernel_block", "stack_blocks"]
 
-#: A field's check: None (every valid value is implemented) or a function of the value that
-#: returns the reason it is not implemented, or None.
-Check = Callable[[object], str | None] | None
+_WHAT = "the compiled step"
+
+#: The projection the compiled step implements, field by field.
+_INTERVAL = {
+    IntervalProjection: {
+        "low": None,
+        "high": None,
+        "eps": None,
+        "mode": lambda m: None if m == "estimate_in_prior" else f"{m!r} is not implemented",
+    }
+}
 
 
-def _is_default(f: dataclasses.Field, value) -> bool:
-    if f.default is not dataclasses.MISSING:
-        default = f.default
-    elif f.default_factory is not dataclasses.MISSING:
-        default = f.default_factory()
-    else:
-        return False  # a required field is never "left at its default"
-    if value is default:
-        return True
-    try:
-        return bool(np.array_equal(np.asarray(value, dtype=object), np.asarray(default, object)))
-    except Exception:  # noqa: BLE001 - values that do not compare are not the default
-        return False
-
-
-def _refusals(obj, implemented: Mapping[str, Check], name: str) -> list[str]:
-    """Why the compiled step cannot run ``obj``: each field outside ``implemented`` that is not
-    at its default, and each implemented field whose check fails."""
-    out = []
-    for f in dataclasses.fields(obj):
-        v = getattr(obj, f.name)
-        if f.name in implemented:
-            check = implemented[f.name]
-            why = check(v) if check is not None else None
-            if why:
-                out.append(f"{name}.{f.name}: {why}")
-        elif not _is_default(f, v):
-            out.append(f"{name}.{f.name} = {v!r} is not implemented by the compiled step")
-    return out
-
-
-def _projection_refusals(proj, name: str) -> list[str]:
-    if proj is None:
-        return []
-    if type(proj) is not IntervalProjection:
-        return [f"{name}: the projection {type(proj).__name__} is not implemented by the compiled "
-                "step (interval projection or none)"]  # fmt: skip
-    return _refusals(
-        proj,
-        {
-            "low": None,
-            "high": None,
-            "eps": None,
-            "mode": lambda m: (
-                None if m == "estimate_in_prior" else f"mode {m!r} is not implemented"
-            ),
-        },
-        f"{name}.projection",
-    )
+def _refusals(obj, spec, name: str) -> list[str]:
+    return unimplemented_options(obj, spec, name, _WHAT)
 
 
 def law_refusals(law, name: str, gain_grid: bool, mrac_options: bool = False) -> list[str]:
@@ -110,25 +71,19 @@ def law_refusals(law, name: str, gain_grid: bool, mrac_options: bool = False) ->
             return "a gain matrix (not a scalar) without interval projection is not implemented"
         return None
 
-    def dead_zone(dz):
-        return None if dz is None or type(dz) is DeadZone else f"{type(dz).__name__} (DeadZone)"
-
-    def modifications(mods):
-        bad = [type(m).__name__ for m in mods if type(m) not in (SigmaModification, EModification)]
-        if bad:
-            return f"{', '.join(bad)} (sigma- and e-modification are implemented)"
-        if len(mods) > kern.MAX_MODS:
-            return f"{len(mods)} modifications (at most {kern.MAX_MODS})"
-        return None
-
-    implemented = {
+    spec = {
         "gamma": gain,
-        "projection": None,  # checked below, field by field
+        "projection": _INTERVAL,
         "run_gamma": None if gain_grid else (lambda g: None if g is None else "a gain grid"),
     }
+    out = []
     if mrac_options:
-        implemented |= {"dead_zone": dead_zone, "modifications": modifications}
-    return _refusals(law, implemented, name) + _projection_refusals(law.projection, name)
+        spec["dead_zone"] = {DeadZone: {"e0": None, "delta": None}}
+        spec["modifications"] = {SigmaModification: {"sigma": None}, EModification: {"sigma": None}}
+        if len(law.modifications) > kern.MAX_MODS:
+            out.append(f"{name}.modifications: {len(law.modifications)} modifications (at most "
+                       f"{kern.MAX_MODS})")  # fmt: skip
+    return _refusals(law, spec, name) + out
 
 
 def _affine_reason(fn, n: int) -> str | None:
