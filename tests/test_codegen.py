@@ -402,7 +402,7 @@ def test_cli_export_then_cc(tmp_path):
 def test_memory_of_the_pitch_pwc_module(exported):
     # parameters + state of the pitch L1 PWC export: well under 1 KiB (issue 11)
     comp = load_export(exported["l1pwc"])
-    params = sum(f.size for f in exported["l1pwc"].augmentation._params()) * 8
+    params = sum(f.size for f in exported["l1pwc"].augmentation.params()) * 8
     assert comp.state_size + params < 1024
 
 

@@ -120,15 +120,15 @@ def _law(law, N: int, pfx: str, theta: str, psi: str, ePB: str, e: str, n_e: int
         raise ExportError(f"{name}: projection mode {proj.mode!r} is not covered")
     _refuse_unimplemented(law, _c_law_spec(), name)
     P = []
-    g = law._g
-    scalar_gain = isinstance(g, float)
+    g = law.scalar_gain
+    scalar_gain = g is not None
     if isinstance(proj, IntervalProjection):
-        gd = np.full(N, g) if scalar_gain else np.diag(law._gamma(N)).copy()
+        gd = np.full(N, g) if scalar_gain else np.diag(law.gain_matrix(N)).copy()
         P.append(Field(f"{pfx}g", gd, "adaptation gain (diagonal)"))
     elif scalar_gain:
         P.append(Field(f"{pfx}g", np.array([g]), "adaptation gain (scalar)"))
     else:
-        P.append(Field(f"{pfx}G", law._gamma(N), "adaptation gain matrix (row-major)"))
+        P.append(Field(f"{pfx}G", law.gain_matrix(N), "adaptation gain matrix (row-major)"))
     lines = [f"{{ real y[{N}], dth[{N}]; int i;"]
     lines.append(f"  for (i = 0; i < {N}; ++i) y[i] = -({psi})[i] * ({ePB});")
     if law.dead_zone is not None:
@@ -171,7 +171,9 @@ def _law(law, N: int, pfx: str, theta: str, psi: str, ePB: str, e: str, n_e: int
         lines.append(gain_times("y", "dth"))
         contain = ""
     elif isinstance(proj, IntervalProjection):
-        c, tm, lo, hi, inner = (np.broadcast_to(a, (N, 1))[:, 0].copy() for a in proj._cm((N, 1)))
+        c, tm, lo, hi, inner = (
+            np.broadcast_to(a, (N, 1))[:, 0].copy() for a in proj.bounds((N, 1))
+        )
         P += [
             Field(f"{pfx}c", c, "projection centre"),
             Field(f"{pfx}tm", tm, "projection half-width theta_max"),
@@ -197,7 +199,7 @@ def _law(law, N: int, pfx: str, theta: str, psi: str, ePB: str, e: str, n_e: int
             f"(({theta})[i] <= P->{pfx}lo[i] || ({theta})[i] >= P->{pfx}hi[i]);"
         )
     else:  # ball, one column
-        cb, tm, tm2 = proj._geometry((N, 1))
+        cb, tm, tm2 = proj.geometry((N, 1))
         P += [
             Field(f"{pfx}c", cb[:, 0].copy(), "ball centre"),
             Field(f"{pfx}tm", tm.copy(), "ball radius theta_max"),
@@ -527,7 +529,7 @@ def _pwc(ctrl, pfx: str) -> Block:
 def _lti_fields(pfx: str, dlti, doc: str):
     """Parameters of a :class:`~adaptflight.lti.discrete.DiscreteLTI` (``x' = Phi x + Gam u``,
     ``y = C x + D u``), SISO, and the C of one step from ``uin`` to ``yout``."""
-    Phi, Gam, C, D = dlti._mats
+    Phi, Gam, C, D = dlti.matrices
     if Gam.shape[1] != 1 or C.shape[0] != 1:
         raise ExportError(f"{doc}: only SISO filters are covered")
     nf = Phi.shape[0]

@@ -70,14 +70,14 @@ class Augmentation:
         """SHA-256 of the design: component kinds, channels, rate and every parameter value."""
         h = hashlib.sha256()
         h.update(repr((self.channels, self.n_ub, float(self.ts))).encode())
-        for f in self._params():
+        for f in self.params():
             h.update(f.name.encode())
             h.update(np.ascontiguousarray(np.asarray(f.values, float)).tobytes())
         for b in self.blocks:
             h.update(b.kind.encode())
         return h.hexdigest()
 
-    def _params(self):
+    def params(self):
         from adaptflight.codegen.blocks import Field
 
         out = [
@@ -85,12 +85,12 @@ class Augmentation:
             Field("dt_tol", np.array([0.05]), "accepted relative deviation of dt from ts"),
         ]
         if self.actuator is not None:
-            out += [Field("act_a", np.array([self.actuator._a]), "exp(-ts/tau) of the lag")]
+            out += [Field("act_a", np.array([self.actuator.lag_factor]), "exp(-ts/tau) of the lag")]
         for b in self.blocks:
             out += b.params
         return out  # fmt: skip
 
-    def _state(self):
+    def state(self):
         from adaptflight.codegen.blocks import Field
 
         out = []
@@ -314,7 +314,7 @@ def render(aug: Augmentation, name: str, real: str = "double") -> tuple[str, str
         return _render_standalone(aug, name, real)
     N = name
     U = name.upper()
-    params, state = aug._params(), aug._state()
+    params, state = aug.params(), aug.state()
     digest = aug.digest()
     eqs = "; ".join(sorted({b.equations for b in aug.blocks}))
     kinds = ", ".join(b.kind for b in aug.blocks)
@@ -516,7 +516,7 @@ def _render_standalone(aug: Augmentation, name: str, real: str) -> tuple[str, st
     output ``u`` and the diagnostics. Same rules as the augmentation modules."""
     N, U = name, name.upper()
     b = aug.blocks[0]
-    params, state = aug._params(), aug._state()
+    params, state = aug.params(), aug.state()
     nu, nr, nx, ne = b.n_out, b.n_r, b.n_x, b.n_est
     head = f"""/* {N}: adaptive controller exported by adaptflight {__version__}.
  *

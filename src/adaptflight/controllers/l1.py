@@ -163,7 +163,7 @@ class L1InputGain:
                 BGamT=B.T @ Gam.T,
                 LGamT=Lm.T @ Gam.T,
                 has_L=bool(np.any(Lm)),
-                filt_mats=(filt._mats[0].T.copy(), filt._mats[1].T.copy()),
+                filt_mats=(filt.matrices[0].T.copy(), filt.matrices[1].T.copy()),
             ),
         )
 

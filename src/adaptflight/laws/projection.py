@@ -87,6 +87,11 @@ class BallProjection:
         r = np.atleast_1d(np.asarray(self.radius, float))
         return r * np.sqrt(1 + self.eps) if self.mode == "truth_in_prior" else r
 
+    def geometry(self, shape) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Centre ``(N, m)``, ``theta_max`` and ``theta_max^2`` per column for an estimate of
+        ``shape`` (the numbers the numpy step and the C module project with)."""
+        return self._geometry(tuple(shape))
+
     def _geometry(self, shape: tuple[int, int]):
         """Centre ``(N, m)``, ``theta_max`` and ``theta_max^2`` per column, cached per shape."""
         cache = self.__dict__.setdefault("_cache", {})

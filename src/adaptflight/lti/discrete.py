@@ -162,6 +162,12 @@ class DiscreteLTI:
         Phi, Gam = zoh_discretize(A, B, self.ts)
         object.__setattr__(self, "_mats", (Phi, Gam, C, D))
 
+    @property
+    def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(Phi, Gam, C, D)``: the exact ZOH at ``ts`` and the output map (what every path that
+        steps this block reads)."""
+        return self._mats
+
     def init(self, n_runs: int, u0: np.ndarray | None = None) -> np.ndarray:
         """State ``(n_runs, n)``; with ``u0`` the filter starts in steady state for ``u0``."""
         Phi, Gam, _, _ = self._mats

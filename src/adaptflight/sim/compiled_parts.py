@@ -106,6 +106,11 @@ class CompiledAxisWise:
         object.__setattr__(self, "_p", p)
 
     @property
+    def packed(self) -> dict:
+        """The parts packed for the compiled step (:func:`_plan`: kind, sizes, rows)."""
+        return self._p
+
+    @property
     def parts(self) -> tuple:
         return self.source.parts
 
@@ -170,7 +175,8 @@ def _position_consts(src) -> tuple:
     """The kernel arguments of an autopilot stack's position loops and its period."""
 
     pos = src.position
-    return (np.asarray(pos.k_pos, float), pos._vel.kernel_rows(3), float(pos.mass), float(pos.g),
+    vel = pos.velocity_pid.kernel_rows(3)
+    return (np.asarray(pos.k_pos, float), vel, float(pos.mass), float(pos.g),
             float(pos.tilt_max), float(src.rate.ts))  # fmt: skip
 
 
@@ -198,8 +204,9 @@ class CompiledPX4Multicopter:
         consts = (
             *_position_consts(src), at.gains, float(at.yaw_weight),
             np.asarray(at.rate_max, float), int(src.attitude_divider), g["P"], g["I"], g["D"],
-            g["FF"], np.asarray(rc.int_lim, float), np.asarray(rc._gyro.coefficients),
-            np.asarray(rc._dgyro.coefficients), float(alpha_lowpass(rc.yaw_torque_cutoff, rc.ts)),
+            g["FF"], np.asarray(rc.int_lim, float), np.asarray(rc.gyro_filter.coefficients),
+            np.asarray(rc.dgyro_filter.coefficients),
+            float(alpha_lowpass(rc.yaw_torque_cutoff, rc.ts)),
             float(src.hover_thrust),
         )  # fmt: skip
         object.__setattr__(self, "_consts", kernel_args(consts, None))
@@ -264,7 +271,7 @@ class CompiledArduCopter:
             *_position_consts(src), np.asarray(at.p, float), at.sqrt_accel,
             np.asarray(at.rate_max, float), *(np.asarray(getattr(rc, k), float)
                                               for k in ("p", "i", "d", "ff", "imax")),
-            rc._alphas("flt_t"), rc._alphas("flt_e"), rc._alphas("flt_d"),
+            rc.filter_alphas("flt_t"), rc.filter_alphas("flt_e"), rc.filter_alphas("flt_d"),
             np.asarray(rc.smax, float), float(alpha_lowpass(10.0, rc.ts)),
             float(src.throttle_hover),
         )  # fmt: skip

@@ -319,9 +319,9 @@ def _baseline_args(base):
     z0 = np.zeros((0, 0))
     bs_nil = (0, np.zeros(5), np.ones((3, 3)))
     if isinstance(base, LinearBaseline):
-        bPhi, bGam, bC, bD = base._f._mats
+        bPhi, bGam, bC, bD = base.filter.matrices
         pid = np.zeros((2, 7))
-        return (kern.BASE_LINEAR, bPhi, bGam, np.atleast_2d(bC), np.atleast_2d(bD), base._C,
+        return (kern.BASE_LINEAR, bPhi, bGam, np.atleast_2d(bC), np.atleast_2d(bD), base.output_map,
                 False, z0, np.zeros((0, 1)), np.zeros((1, 0)), nil2, pid, *bs_nil)  # fmt: skip
     lin = (z0, np.zeros((0, 1)), np.zeros((1, 0)), nil2, np.zeros((1, 1)))
     pf_nil = (False, z0, np.zeros((0, 1)), np.zeros((1, 0)), nil2)
@@ -333,12 +333,12 @@ def _baseline_args(base):
         bs_args = (base.index, np.array([bs.a_m1, bs.a_m2, wb, sat, bs.ts], float),
                    np.stack([m.k_n, m.a_n, m.gyro]).astype(float))  # fmt: skip
         return (kern.BASE_BACKSTEPPING, *lin, *pf_nil, np.zeros((2, 7)), *bs_args)
-    outer, inner, pf = base._blocks
+    outer, inner, pf = base.blocks
     pid = np.concatenate([outer.kernel_rows(1), inner.kernel_rows(1)])
     if pf is None:
         pfa = pf_nil
     else:
-        P, G, C, D = pf._mats
+        P, G, C, D = pf.matrices
         pfa = (True, P, G, np.atleast_2d(C), np.atleast_2d(D))
     return (kern.BASE_CASCADE, *lin, *pfa, pid, *bs_nil)
 
@@ -386,7 +386,7 @@ def simulate_fused(loop, config, n_runs: int = 1, run_ids=None, metrics=(), plan
     else:
         na = S.shape[0]
         if aug.input_model is not None:
-            am_n, am_a, am_on = int(aug.input_model.delay_samples), aug.input_model._a, True
+            am_n, am_a, am_on = int(aug.input_model.delay_samples), aug.input_model.lag_factor, True
         ad_args = (blk.kind, blk.n_sub, blk.h, blk.N, blk.nd, blk.prm[None, :],
                    blk.gain_rows(n_runs), blk.st0)  # fmt: skip
         names += [("x_hat", na), ("e", na)]

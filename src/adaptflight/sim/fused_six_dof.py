@@ -130,7 +130,7 @@ def _segments(loop, ps: dict, events, n_runs: int):
     ticks, rows = [], []
 
     def push(k, st):
-        a = plant._kernel_args(st["values"])
+        a = plant.kernel_args(st["values"])
         # mass, inertia, damping, kt, kq, tau, xy, spin, eff, g, aero, wind, pay
         rows.append(dict(mass=a[0], inertia=a[1], damping=a[2], kt=a[3], kq=a[4], tau=a[5],
                          xy=a[6], eff=a[8], aero=a[10], pay=a[12], chi_inv=st["chi_inv"],
@@ -214,11 +214,11 @@ def simulate_six_dof(loop, config, n_runs: int = 1, run_ids=None, seed=None, pla
         (n_runs,),
     ).astype(np.int64)
     sat = -1.0 if loop.command.saturation is None else float(loop.command.saturation)
-    loops = pos._loops
+    loops = pos.loops
     att = pos.attitude
-    outer, inner, _ = att._blocks
+    outer, inner, _ = att.blocks
     ctrl_args = (
-        np.asarray(loops.k_pos, float), loops._vel.kernel_rows(3), float(loops.mass),
+        np.asarray(loops.k_pos, float), loops.velocity_pid.kernel_rows(3), float(loops.mass),
         float(loops.g), float(loops.tilt_max), outer.kernel_rows(3), inner.kernel_rows(3),
         np.asarray(att.angle_index, np.int64), np.asarray(att.rate_index, np.int64),
     )  # fmt: skip
@@ -231,13 +231,13 @@ def simulate_six_dof(loop, config, n_runs: int = 1, run_ids=None, seed=None, pla
                    np.zeros((3, 1)), np.zeros((3, 0)))  # fmt: skip
     else:
         cp = plan["parts"]  # the CompiledAxisWise of the augmentation
-        p = cp._p
+        p = cp.packed
         kind = p["kind"]
         S = plan["S"]
         if aug.engage is not None:
             on = np.array([engaged(aug.engage, tk) for tk in t])
         if aug.input_model is not None:
-            am_n, am_a, am_on = int(aug.input_model.delay_samples), aug.input_model._a, True
+            am_n, am_a, am_on = int(aug.input_model.delay_samples), aug.input_model.lag_factor, True
         ad_args = (p["n_sub"], p["h"], p["N"], p["nd"], p["prm"], p["gains"], p["st0"])
         if kind == KIND_L1:
             kind_names = [("omega", 3), ("lambda", 3), ("theta", 3), ("sigma", 3)]

@@ -46,6 +46,11 @@ class ActuatorModel:
         object.__setattr__(self, "_line", DelayLine(self.delay_samples, self.width))
         object.__setattr__(self, "_a", float(np.exp(-self.ts / self.tau)))
 
+    @property
+    def lag_factor(self) -> float:
+        """``exp(-ts / tau)``: the exact ZOH of the first-order lag over one period."""
+        return self._a
+
     def init(self, n_runs: int) -> dict:
         return {"line": self._line.init(n_runs), "m": np.zeros((n_runs, self.width))}
 
@@ -72,6 +77,16 @@ class LinearBaseline:
         object.__setattr__(self, "_C", np.atleast_2d(np.asarray(self.C, float)))
 
     n_outputs = 1
+
+    @property
+    def filter(self):
+        """The baseline ``R(s)`` at ``ts`` (a :class:`~adaptflight.lti.discrete.DiscreteLTI`)."""
+        return self._f
+
+    @property
+    def output_map(self) -> np.ndarray:
+        """``C`` as a ``(1, n)`` matrix: the tracked output ``C y``."""
+        return self._C
 
     def init(self, n_runs: int):
         return {"x": self._f.init(n_runs)}

@@ -136,8 +136,13 @@ class APRatePID:
     def ts(self) -> float:
         return 1.0 / self.rate
 
-    def _alphas(self, name: str) -> np.ndarray:
+    def filter_alphas(self, name: str) -> np.ndarray:
+        """The smoothing factors ``(3,)`` of the filter cut-offs ``name`` (``flt_t``, ``flt_e``
+        or ``flt_d``, Hz) at the loop rate (``AC_PID``'s ``calc_lowpass_alpha_dt``)."""
         return np.array([alpha_lowpass(f, self.ts) for f in getattr(self, name)])
+
+    def _alphas(self, name: str) -> np.ndarray:
+        return self.filter_alphas(name)
 
     def init(self, n_runs: int) -> dict:
         z = np.zeros((n_runs, 3))

@@ -81,6 +81,11 @@ class AttitudeCascade3:
             ),
         )
 
+    @property
+    def blocks(self) -> tuple:
+        """``(outer PID, inner PID, prefilter DiscreteLTI or None)``, as the step runs them."""
+        return self._blocks
+
     def init(self, n_runs: int) -> dict:
         outer, inner, pf = self._blocks
         st = {"outer": outer.init(n_runs), "inner": inner.init(n_runs)}

@@ -64,6 +64,11 @@ class CascadeAxisController:
         # build once so invalid settings fail at construction
         object.__setattr__(self, "_blocks", (self._outer_pid, self._inner_pid, self._prefilter))
 
+    @property
+    def blocks(self) -> tuple:
+        """``(outer PID, inner PID, prefilter DiscreteLTI or None)``, as the step runs them."""
+        return self._blocks
+
     def init(self, n_runs: int) -> dict:
         outer, inner, pf = self._blocks
         st = {"outer": outer.init(n_runs), "inner": inner.init(n_runs)}

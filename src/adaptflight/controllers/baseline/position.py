@@ -63,6 +63,11 @@ class PositionLoops:
             raise ParameterError(describe("k_pos", "three gains >= 0", self.k_pos))
         object.__setattr__(self, "_vel", DiscretePID(gains=tuple(self.velocity), ts=self.ts))
 
+    @property
+    def velocity_pid(self):
+        """The velocity loop's :class:`~adaptflight.controllers.baseline.DiscretePID`."""
+        return self._vel
+
     def init(self, n_runs: int) -> dict:
         return self._vel.init(n_runs)
 
@@ -119,6 +124,11 @@ class PositionController:
             tilt_max=self.tilt_max, ts=self.ts,
         )  # fmt: skip
         object.__setattr__(self, "_loops", loops)
+
+    @property
+    def loops(self) -> PositionLoops:
+        """The position and velocity loops this controller runs before its attitude cascade."""
+        return self._loops
 
     def init(self, n_runs: int) -> dict:
         return {"vel": self._loops.init(n_runs), "attitude": self.attitude.init(n_runs)}

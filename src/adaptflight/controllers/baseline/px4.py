@@ -106,6 +106,16 @@ class PX4RateControl:
         object.__setattr__(self, "_dgyro", Butterworth2(self.rate, self.dgyro_cutoff))
 
     @property
+    def gyro_filter(self) -> Butterworth2:
+        """The rate loop's filter of the measured rate (``gyro_cutoff``)."""
+        return self._gyro
+
+    @property
+    def dgyro_filter(self) -> Butterworth2:
+        """The filter of the D term's rate derivative (``dgyro_cutoff``)."""
+        return self._dgyro
+
+    @property
     def ts(self) -> float:
         return 1.0 / self.rate
 

@@ -233,6 +233,12 @@ class Quadrotor6DOF:
         stuck = state["values"]["stuck"]
         return np.where(np.isnan(stuck), om, stuck)
 
+    def kernel_args(self, v: dict, wind=None, t: float = 0.0) -> tuple:
+        """The compiled derivative's per-run arguments (the module docstring of
+        :mod:`adaptflight.plants.quadrotor.six_dof_kernel`) from the parameter values ``v`` of a
+        state, the wind at ``t``: what the plant's own advance and the compiled 6-DOF loop pass."""
+        return self._kernel_args(v, wind, t)
+
     def _kernel_args(self, v: dict, wind=None, t: float = 0.0) -> tuple:
         xy, spin = self._geometry(v["arm"])
         kt = (

@@ -1,0 +1,51 @@
+"""The scenario protocol: what every scenario kind answers, so that the case runner, the memory
+estimate and the command line call the scenario instead of switching on its type.
+
+A scenario kind (``PitchScenario``, ``DC8Scenario``, ``RigScenario``, ``FullVehicleScenario``,
+``AutopilotScenario``, ``LawExampleScenario``, or a user's own) is a validated, frozen dataclass
+with:
+
+* ``log_channels`` (class attribute) and ``log_ticks()``: an upper bound of what one case run
+  logs, for the memory check before it runs;
+* ``case_controller(design=None)``: the controller a case flies (the baseline without a
+  design);
+* ``case_run(design=None) -> CaseRun``: run it to one outcome shape, the metrics (units in the
+  keys), the result and the status of every loop of the run (its twin or nominal loop too).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+from adaptflight.sim import SimResult
+
+__all__ = ["CaseRun", "CaseScenario"]
+
+
+@dataclass(frozen=True)
+class CaseRun:
+    """One case run: ``metrics`` (name with unit -> value), the main ``result`` and the status
+    arrays of every loop it ran (``statuses``: the run, its undisturbed twin or nominal loop)."""
+
+    metrics: dict
+    result: SimResult
+    statuses: tuple
+
+    @property
+    def status(self) -> str:
+        """``ok``, or the first status of a run that is not (a failed run has no metrics)."""
+        return next((str(s) for st in self.statuses for s in st if s != "ok"), "ok")
+
+
+@runtime_checkable
+class CaseScenario(Protocol):
+    """What a scenario kind implements (see the module docstring)."""
+
+    log_channels: int
+
+    def log_ticks(self) -> float: ...
+
+    def case_controller(self, design=None): ...
+
+    def case_run(self, design=None) -> CaseRun: ...
