@@ -142,9 +142,9 @@ def test_an_exception_in_one_shard_is_recorded_not_fatal(tmp_path, monkeypatch):
     # an "error: ..." status; the other shards complete and the campaign is complete
     import numpy as np
 
-    import adaptflight.campaigns.runner as runner
+    import adaptflight.scenarios.pitch as pitch  # the scenario's batch (PitchScenario.run_batch)
 
-    real = runner.run_pitch_batch
+    real = pitch.run_pitch_batch
     calls = {"n": 0}
 
     def flaky(sc, ctrl, veh):
@@ -153,7 +153,7 @@ def test_an_exception_in_one_shard_is_recorded_not_fatal(tmp_path, monkeypatch):
             raise np.linalg.LinAlgError("singular matrix (injected)")
         return real(sc, ctrl, veh)
 
-    monkeypatch.setattr(runner, "run_pitch_batch", flaky)
+    monkeypatch.setattr(pitch, "run_pitch_batch", flaky)
     res = run_campaign(load_campaign(_file(tmp_path, MC)), tmp_path / "e")
     st = res.table().column("status").to_pylist()
     assert res.complete and st[:20] == ["ok"] * 20 and st[40:] == ["ok"] * 20

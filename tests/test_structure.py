@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 CEILINGS = {
     "private_imports": 0,  # from M import _name across modules
     "private_reads": 22,  # obj._name of another object (see scripts/structure.py -v)
-    "concrete_isinstance": 27,  # isinstance on controller/scenario classes in sim, campaigns, cli
+    "concrete_isinstance": 18,  # isinstance on controller/scenario classes in sim, campaigns, cli
 }
 
 

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import contextlib
 import os
-from dataclasses import replace
 
 import typer
 
@@ -571,18 +570,17 @@ def boundary(
     ok with METRIC <= LIMIT (batched bisection, all candidates of a step in one batch); with
     --mc N, the intensity 95 % of N sampled vehicles survive."""
     from adaptflight.errors import ParameterError
-    from adaptflight.scenarios.autopilot import FAMILIES, AutopilotScenario, autopilot_boundary
     from adaptflight.scenarios.cases import load_case
-    from adaptflight.scenarios.full_vehicle import FullVehicleScenario, full_vehicle_boundary
+    from adaptflight.scenarios.envelope import FAMILIES
 
     case = load_case(scenario, set_)
     sc = case.scenario
-    if not isinstance(sc, AutopilotScenario | FullVehicleScenario):
+    if not hasattr(sc, "boundary"):  # the scenario kinds with a failure boundary
         raise ParameterError(
             f"scenario: value {case.id!r} is invalid (an autopilot case: px4-*, ardupilot-*, or "
             "a thesis-vehicle 6-DOF case: quad-*)"
         )
-    if isinstance(sc, FullVehicleScenario) and mc:
+    if mc and not sc.boundary_monte_carlo:
         raise ParameterError(f"--mc: value {mc!r} is invalid (0 for the quad-* cases)")
     if family not in FAMILIES:
         raise ParameterError(f"--family: value {family!r} is invalid (one of {sorted(FAMILIES)})")
@@ -591,7 +589,7 @@ def boundary(
     bad = [x for x in names if x not in ("baseline", "l1", "l1pwc", "mrac")]
     if bad or not names:
         raise ParameterError(f"--schemes: value {schemes!r} is invalid (baseline, l1, l1pwc, mrac)")
-    rate = sc.rate if isinstance(sc, AutopilotScenario) else 100
+    rate = sc.loop_rate
     default_hi = {"wind": 20.0, "gust": 25.0, "turbulence": 5.0, "loss": 1.0, "payload": 2.0,
                   "noise": 50.0, "delay": 0.1 * rate}  # fmt: skip
     top = default_hi[family] if hi is None else hi
@@ -600,15 +598,8 @@ def boundary(
     with Progress("boundary") as bar:
         for i, sname in enumerate(names):
             bar.update(f"{sname}: bisecting", i, len(names))
-            if isinstance(sc, FullVehicleScenario):
-                one = replace(sc, adaptive=sname != "baseline",
-                              scheme=sc.scheme if sname == "baseline" else sname)  # fmt: skip
-                results[sname] = full_vehicle_boundary(one, family, metric, limit, lo, top,
-                                                       steps=steps)  # fmt: skip
-                continue
-            results[sname] = autopilot_boundary(
-                sc.with_(scheme=sname), family, metric, limit, lo, top, n_mc=mc, steps=steps,
-            )  # fmt: skip
+            results[sname] = sc.boundary(sname, family, metric, limit, lo, top, n_mc=mc,
+                                         steps=steps)  # fmt: skip
     if plot is not None:
         from adaptflight.report.figures import plot_boundary
 
@@ -862,7 +853,7 @@ def export(
     --allow-unstable-law)."""
     from adaptflight.analysis.sampled import check_design
     from adaptflight.codegen import export_c
-    from adaptflight.controllers import Allocated, Augmented
+    from adaptflight.controllers import augmentation_of
     from adaptflight.errors import ParameterError
     from adaptflight.scenarios.cases import case_controller, load_case
 
@@ -870,10 +861,8 @@ def export(
         raise ParameterError(f"--real: value {real!r} is invalid (double or float)")
     case = load_case(scenario, set_)
     out_dir = check_out_dir(out)
-    ctrl = case_controller(case)
-    if isinstance(ctrl, Allocated):  # an autopilot case: the augmentation before the allocation
-        ctrl = ctrl.controller
-    if not isinstance(ctrl, Augmented):
+    ctrl = augmentation_of(case_controller(case))
+    if ctrl is None:
         raise ParameterError(
             f"scenario: case {case.id!r} runs the baseline alone; there is no augmentation to "
             "export (pick an adaptive case, e.g. pitch-loss-l1pwc)"

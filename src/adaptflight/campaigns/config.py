@@ -32,7 +32,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from adaptflight.errors import ResourceLimitError
-from adaptflight.scenarios.autopilot import AutopilotScenario
 from adaptflight.scenarios.cases import (
     Case,
     ConfigError,
@@ -40,7 +39,7 @@ from adaptflight.scenarios.cases import (
     get_case,
     with_overrides,
 )
-from adaptflight.scenarios.pitch import PitchScenario
+from adaptflight.scenarios.outcome import monte_carlo_reason
 from adaptflight.sim.engine import check_memory
 from adaptflight.validate import read_toml_file
 
@@ -89,11 +88,11 @@ class CampaignConfig:
             bad("seed", "an integer >= 0", self.seed)
         base = self.base_case()  # the case exists and the overrides are valid
         if self.kind == "monte_carlo":
-            sc = base.scenario
-            pitch = isinstance(sc, PitchScenario) and sc.disturbance in ("load", "loss")
-            if not (pitch or isinstance(sc, AutopilotScenario)):
+            why = monte_carlo_reason(base.scenario)
+            if why is not None:
                 bad("case", "a pitch disturbance case (pitch-load-*, pitch-loss-*) or an "
-                    "autopilot case (px4-*, ardupilot-*) for Monte Carlo", self.case)  # fmt: skip
+                    f"autopilot case (px4-*, ardupilot-*) for Monte Carlo; it needs {why}",
+                    self.case)  # fmt: skip
             if self.sweep:
                 bad("sweep", "empty for kind = 'monte_carlo'", self.sweep)
         else:

@@ -36,14 +36,7 @@ from filelock import FileLock, Timeout
 from adaptflight._versions import package_versions
 from adaptflight.campaigns.config import CampaignConfig
 from adaptflight.errors import ResourceLimitError
-from adaptflight.scenarios.autopilot import (
-    AUTOPILOT_METRIC_KEYS,
-    AutopilotScenario,
-    run_autopilot_batch,
-)
-from adaptflight.scenarios.cases import PITCH_METRIC_KEYS, ConfigError, run_case, with_overrides
-from adaptflight.scenarios.pitch import run_pitch_batch, sample_vehicles
-from adaptflight.scenarios.pitch_designs import pitch_controller
+from adaptflight.scenarios.cases import ConfigError, run_case, with_overrides
 
 __all__ = [
     "CampaignError",
@@ -53,8 +46,6 @@ __all__ = [
     "run_campaign",
     "run_shard",
 ]
-
-_METRICS = PITCH_METRIC_KEYS[:4]  # the disturbance metrics of run_pitch_batch
 
 
 # numerical failures a run may raise outside the engine's per-run status (e.g. a singular
@@ -78,16 +69,17 @@ def run_shard(cfg: CampaignConfig, shard: int) -> pa.Table:
         "run_id": np.arange(start, stop, dtype=np.int64),
         "shard": np.full(stop - start, shard, dtype=np.int64),
     }
-    if cfg.kind == "monte_carlo" and isinstance(case.scenario, AutopilotScenario):
+    if cfg.kind == "monte_carlo":  # the scenario's own sampling and batch (scenarios.outcome)
         n = stop - start
         sc = case.scenario
-        veh = sc.vehicle_model.sample(n, _shard_rng(cfg, shard))
+        keys = tuple(sc.batch_metric_keys)
+        veh = sc.sample(n, _shard_rng(cfg, shard))
         try:
-            met = run_autopilot_batch(sc, veh, n)
+            met = sc.run_batch(case.design, veh)
         except ResourceLimitError:
             raise
         except _RUN_ERRORS as exc:  # the shard's rows record the failure; the campaign goes on
-            met = {k: np.full(n, np.nan) for k in AUTOPILOT_METRIC_KEYS}
+            met = {k: np.full(n, np.nan) for k in keys}
             met["status"] = np.full(n, f"error: {type(exc).__name__}: {exc}"[:200])
         for k, v in veh.items():
             v = np.asarray(v)
@@ -96,22 +88,7 @@ def run_shard(cfg: CampaignConfig, shard: int) -> pa.Table:
                     cols[f"vehicle_{k}_{ax}"] = v[:, j]
             else:
                 cols[f"vehicle_{k}"] = v
-        cols.update({k: met[k] for k in AUTOPILOT_METRIC_KEYS})
-        cols["status"] = met["status"]
-    elif cfg.kind == "monte_carlo":
-        n = stop - start
-        veh = sample_vehicles(_shard_rng(cfg, shard), n, case.scenario.vehicle)
-        ctrl = pitch_controller(case.design, prefilter=case.scenario.prefilter,
-                                u_sat=case.scenario.u_sat)  # fmt: skip
-        try:
-            met = run_pitch_batch(case.scenario, ctrl, veh)
-        except ResourceLimitError:
-            raise
-        except _RUN_ERRORS as exc:  # the shard's rows record the failure; the campaign goes on
-            met = {k: np.full(n, np.nan) for k in _METRICS}
-            met["status"] = np.full(n, f"error: {type(exc).__name__}: {exc}"[:200])
-        cols.update({f"vehicle_{k}": v for k, v in veh.items()})
-        cols.update({k: met[k] for k in _METRICS})
+        cols.update({k: met[k] for k in keys})
         cols["status"] = met["status"]
     else:
         points = cfg.points()[start:stop]

@@ -1,6 +1,6 @@
 """Controllers: baselines, classical MRAC and L1, and the augmentation of a black-box baseline."""
 
-from adaptflight.controllers.allocation import Allocated
+from adaptflight.controllers.allocation import Allocated, augmentation_of
 from adaptflight.controllers.augment import (
     ActuatorModel,
     Augmented,
@@ -29,6 +29,7 @@ from adaptflight.controllers.qmod import QModificationMRAC
 __all__ = [
     "ActuatorModel",
     "Allocated",
+    "augmentation_of",
     "AdaptiveBackstepping",
     "AdaptivePosicast",
     "Augmented",

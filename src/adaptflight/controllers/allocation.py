@@ -17,7 +17,7 @@ import numpy as np
 
 from adaptflight.errors import ParameterError, describe
 
-__all__ = ["Allocated", "WrenchAllocator"]
+__all__ = ["Allocated", "WrenchAllocator", "augmentation_of"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -135,3 +135,13 @@ class WrenchAllocator:
             s = (-(1.0 - f) + np.sqrt((1.0 - f) ** 2 + 4.0 * f * w)) / (2.0 * f)
         achieved = sq @ chiT
         return v - achieved, s, {"achieved": achieved}
+
+
+def augmentation_of(controller):
+    """The :class:`~adaptflight.controllers.Augmented` a controller flies (itself, or the one an
+    :class:`Allocated` runs before its allocation), or None for a baseline alone."""
+    from adaptflight.controllers.augment.composition import Augmented
+
+    if isinstance(controller, Allocated):
+        controller = controller.controller
+    return controller if isinstance(controller, Augmented) else None

@@ -32,6 +32,7 @@ from adaptflight.errors import ConfigError, ParameterError, describe
 from adaptflight.io import ardupilot_baseline, load_vehicle, px4_baseline, read_params
 from adaptflight.plants.quadrotor import nominal_params
 from adaptflight.scenarios.envelope import FAMILIES, ground_contact
+from adaptflight.scenarios.outcome import CaseRun
 from adaptflight.scenarios.pitch_designs import L1_GAMMAS, MRAC_GAMMAS, PitchDesign, adaptive_part
 from adaptflight.signals import MotorLoss
 from adaptflight.signals.events import MotorStuck, PayloadAttach
@@ -265,6 +266,48 @@ class AutopilotScenario:
 
     def with_(self, **changes) -> AutopilotScenario:
         return replace(self, **changes)
+
+    # -- the scenario protocol (adaptflight.scenarios.outcome.CaseScenario) --------------------
+
+    log_channels = 128
+
+    def log_ticks(self) -> float:
+        return self.t_end * self.rate
+
+    def case_controller(self, design=None):
+        return autopilot_controller(self)
+
+    def case_run(self, design=None) -> CaseRun:
+        out = run_autopilot(self)
+        return CaseRun(dict(out.metrics), out.result, (out.result.status,))
+
+    def monte_carlo_reason(self) -> str | None:
+        return None
+
+    boundary_monte_carlo = True
+
+    @property
+    def loop_rate(self) -> int:
+        """The rate loop's rate, Hz (the unit of the ``delay`` family)."""
+        return self.rate
+
+    def boundary(self, scheme: str, family: str, metric: str, limit: float, lo: float,
+                 hi: float, *, n_mc: int = 0, steps: int = 3):  # fmt: skip
+        """The failure boundary of ``scheme`` for ``family`` (:func:`autopilot_boundary`)."""
+        return autopilot_boundary(self.with_(scheme=scheme), family, metric, limit, lo, hi,
+                                  n_mc=n_mc, steps=steps)  # fmt: skip
+
+    @property
+    def batch_metric_keys(self) -> tuple:
+        return AUTOPILOT_METRIC_KEYS
+
+    def sample(self, n: int, rng: np.random.Generator) -> dict:
+        """``n`` vehicles of the scenario's vehicle model (``Vehicle.sample``)."""
+        return self.vehicle_model.sample(n, rng)
+
+    def run_batch(self, design, vehicles: dict) -> dict:
+        n = len(np.asarray(next(iter(vehicles.values()))))
+        return run_autopilot_batch(self, vehicles, n)
 
 
 def axis_design(sc: AutopilotScenario, axis: str, scheme: str | None = None) -> PitchDesign:

@@ -18,30 +18,23 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
 from adaptflight._json import jsonable
 from adaptflight.errors import ConfigError, ParameterError, describe
 from adaptflight.scenarios.autopilot import (
     AP_SCHEMES,
     AutopilotScenario,
-    autopilot_controller,
-    run_autopilot,
 )
-from adaptflight.scenarios.dc8 import DC8Scenario, dc8_controller, run_dc8
+from adaptflight.scenarios.dc8 import DC8Scenario
 from adaptflight.scenarios.full_vehicle import (
     FullVehicleScenario,
-    full_vehicle_controller,
-    run_full_vehicle,
 )
 from adaptflight.scenarios.law_examples import (
     LawExampleScenario,
-    law_example_controller,
-    run_law_example,
 )
-from adaptflight.scenarios.pitch import PitchScenario, run_pitch
+from adaptflight.scenarios.outcome import CaseScenario
+from adaptflight.scenarios.pitch import PitchScenario
 from adaptflight.scenarios.pitch_designs import PitchDesign, pitch_controller
-from adaptflight.scenarios.rig import RIG_L1, RigScenario, run_rig
+from adaptflight.scenarios.rig import RigScenario
 from adaptflight.sim.engine import check_memory
 from adaptflight.validate import read_toml_file
 
@@ -411,48 +404,24 @@ PITCH_METRIC_KEYS = (
 )
 
 
-#: Logged channels per run of each scenario type, an upper bound for the memory estimate.
-_LOG_CHANNELS = {
-    PitchScenario: 24, DC8Scenario: 24, FullVehicleScenario: 96, RigScenario: 24,
-    AutopilotScenario: 128, LawExampleScenario: 24,
-}  # fmt: skip
+def _kind(case: Case):
+    sc = case.scenario
+    if not isinstance(sc, CaseScenario):
+        rule = "a scenario kind (log_ticks, case_controller, case_run: scenarios.outcome)"
+        raise ConfigError(describe("scenario", rule, type(sc).__name__))
+    return sc
 
 
 def case_memory_bytes(case: Case) -> float:
     """An upper estimate of the memory :func:`run_case` allocates for its logs, bytes."""
-    sc = case.scenario
-    if isinstance(sc, DC8Scenario):  # two loops, logged every 10th tick
-        ticks = 2 * sc.t_end * sc.hz / 10
-    elif isinstance(sc, RigScenario):
-        ticks = sc.times[2] * 100
-    elif isinstance(sc, AutopilotScenario):
-        ticks = sc.t_end * sc.rate
-    elif isinstance(sc, LawExampleScenario):
-        ticks = sc.duration * sc.rate
-    else:  # pitch: the disturbed run and its twin
-        ticks = 2 * sc.t_end * 100
-    return ticks * _LOG_CHANNELS[type(sc)] * 8
+    sc = _kind(case)
+    return sc.log_ticks() * sc.log_channels * 8
 
 
 def case_controller(case: Case):
     """The controller :func:`run_case` flies for ``case`` (an ``Augmented`` for the adaptive
     cases, the baseline alone otherwise)."""
-    sc = case.scenario
-    if isinstance(sc, PitchScenario):
-        d = case.design or PitchDesign(scheme="baseline")
-        return pitch_controller(d, prefilter=sc.prefilter, u_sat=sc.u_sat)
-    if isinstance(sc, DC8Scenario):
-        return dc8_controller(sc)
-    if isinstance(sc, FullVehicleScenario):
-        return full_vehicle_controller(sc)
-    if isinstance(sc, RigScenario):
-        design = RIG_L1 if sc.adaptive else PitchDesign(scheme="baseline")
-        return pitch_controller(design, prefilter=sc.experiment == "pulse")
-    if isinstance(sc, AutopilotScenario):
-        return autopilot_controller(sc)
-    if isinstance(sc, LawExampleScenario):
-        return law_example_controller(sc)
-    raise ConfigError(describe("scenario", "a known scenario type", type(sc).__name__))
+    return _kind(case).case_controller(case.design)
 
 
 def run_case(case: Case) -> CaseResult:
@@ -462,47 +431,13 @@ def run_case(case: Case) -> CaseResult:
     non-finite) has NaN metrics and that status. A case whose estimated memory exceeds the
     limit is refused before it runs (ResourceLimitError).
     """
-    sc = case.scenario
+    sc = _kind(case)
     check_memory(case_memory_bytes(case), f"case {case.id!r}")
-    if isinstance(sc, PitchScenario):
-        d = case.design or PitchDesign(scheme="baseline")
-        desired = None
-        if d.scheme.startswith("backstepping") and sc.desired == "nominal":
-            desired = pitch_controller(d.with_(scheme="backstepping"), prefilter=sc.prefilter)
-        out = run_pitch(
-            sc, pitch_controller(d, prefilter=sc.prefilter, u_sat=sc.u_sat), desired=desired
-        )
-        met = {k: float(np.ravel(v)[0]) for k, v in out.metrics.items()}
-        res = out.result
-    elif isinstance(sc, DC8Scenario):
-        out = run_dc8(sc)
-        res = out.result
-        met = {"max_error_deg": out.window_max(0.0, sc.t_end)}
-        for k, v in out.final_estimates().items():
-            met[f"final_{k}"] = np.ravel(v).tolist()
-    elif isinstance(sc, FullVehicleScenario):
-        out = run_full_vehicle(sc)
-        res = out.result
-        met = {k: v for k, v in out.metrics.items() if k != "status"}
-    elif isinstance(sc, RigScenario):
-        out = run_rig(sc)
-        res = out.result
-        met = {"mse_deg2": out.metrics["mse_deg2"], "control_l2": out.metrics["control_l2"]}
-    elif isinstance(sc, AutopilotScenario):
-        out = run_autopilot(sc)
-        res = out.result
-        met = dict(out.metrics)
-    elif isinstance(sc, LawExampleScenario):
-        out = run_law_example(sc)
-        res = out.result
-        met = dict(out.metrics)
-    else:  # pragma: no cover - the registry holds only the types above
-        raise ConfigError(describe("scenario", "a known scenario type", type(sc).__name__))
-    runs = [res.status, getattr(out, "nominal", res).status]  # with the twins / nominal loop
-    status = next((str(s) for st in runs for s in st if s != "ok"), "ok")
+    run = sc.case_run(case.design)
+    met, status = run.metrics, run.status
     if status != "ok":  # a failed run has no metrics: it must never look good
         met = {k: _nan_like(v) for k, v in met.items()}
-    return CaseResult(case, status, met, res)
+    return CaseResult(case, status, met, run.result)
 
 
 def _nan_like(v):

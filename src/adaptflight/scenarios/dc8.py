@@ -18,6 +18,7 @@ from adaptflight.controllers import Augmented, AugmentedL1, AugmentedMRAC, Linea
 from adaptflight.errors import ParameterError, describe
 from adaptflight.laws import AdaptiveLaw, IntervalProjection
 from adaptflight.plants import LTIPlant, dc8_short_period
+from adaptflight.scenarios.outcome import CaseRun
 from adaptflight.signals import PulseWave, SumOfSines
 from adaptflight.sim import CommandPath, Loop, SimConfig, SimResult, simulate
 from adaptflight.validate import integer, number, one_of
@@ -107,6 +108,25 @@ class DC8Scenario:
         if self.law_integrator is not None:
             return self.law_integrator
         return "euler" if self.sign == "printed" else "implicit"
+
+    # -- the scenario protocol (adaptflight.scenarios.outcome.CaseScenario) --------------------
+
+    log_channels = 24
+
+    def log_ticks(self) -> float:
+        """Logged ticks of a case run: two loops, logged every 10th tick."""
+        return 2 * self.t_end * self.hz / 10
+
+    def case_controller(self, design=None):
+        return dc8_controller(self)
+
+    def case_run(self, design=None) -> CaseRun:
+        """The largest tracking error (deg) and the final estimates."""
+        out = run_dc8(self)
+        met = {"max_error_deg": out.window_max(0.0, self.t_end)}
+        for k, v in out.final_estimates().items():
+            met[f"final_{k}"] = np.ravel(v).tolist()
+        return CaseRun(met, out.result, (out.result.status, out.nominal.status))
 
 
 @dataclass(frozen=True)

@@ -24,6 +24,7 @@ from adaptflight.controllers.baseline import AttitudeCascade3, PositionControlle
 from adaptflight.errors import ParameterError, describe
 from adaptflight.plants.quadrotor import Quadrotor6DOF, nominal_params
 from adaptflight.scenarios.envelope import FAMILIES, ground_contact
+from adaptflight.scenarios.outcome import CaseRun
 from adaptflight.scenarios.pitch_designs import PitchDesign, adaptive_part
 from adaptflight.signals import MotorLoss
 from adaptflight.signals.events import PayloadAttach
@@ -171,6 +172,37 @@ class FullVehicleScenario:
         integer("seed", self.seed, lo=0)
         for name in ("t_loss", "t_end"):  # the 100 Hz tick grid
             on_grid(name, getattr(self, name), 0.01)
+
+    # -- the scenario protocol (adaptflight.scenarios.outcome.CaseScenario) --------------------
+
+    log_channels = 96
+
+    def log_ticks(self) -> float:
+        return 2 * self.t_end * 100
+
+    def case_controller(self, design=None):
+        return full_vehicle_controller(self)
+
+    def case_run(self, design=None) -> CaseRun:
+        """The fault's metrics (peak attitude error, altitude drop, drift...)."""
+        out = run_full_vehicle(self)
+        met = {k: v for k, v in out.metrics.items() if k != "status"}
+        return CaseRun(met, out.result, (out.result.status,))
+
+    #: The controller's loop rate, Hz (the unit of the ``delay`` family), and whether a failure
+    #: boundary may sample vehicles (``n_mc``): the thesis vehicle has no uncertainty model.
+    loop_rate = 100
+    boundary_monte_carlo = False
+
+    def boundary(self, scheme: str, family: str, metric: str, limit: float, lo: float,
+                 hi: float, *, n_mc: int = 0, steps: int = 3):  # fmt: skip
+        """The failure boundary of ``scheme`` (``baseline`` or an adaptive scheme) for
+        ``family`` (:func:`full_vehicle_boundary`); ``n_mc`` must be 0."""
+        if n_mc:
+            raise ParameterError(describe("n_mc", "0 for the thesis vehicle's cases", n_mc))
+        one = replace(self, adaptive=scheme != "baseline",
+                      scheme=self.scheme if scheme == "baseline" else scheme)  # fmt: skip
+        return full_vehicle_boundary(one, family, metric, limit, lo, hi, steps=steps)
 
 
 @dataclass(frozen=True)

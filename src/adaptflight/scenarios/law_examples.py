@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from adaptflight.errors import ParameterError, describe
+from adaptflight.scenarios.outcome import CaseRun
 from adaptflight.validate import integer, number, one_of
 
 __all__ = [
@@ -105,6 +106,20 @@ class LawExampleScenario:
         if self.gamma is not None:
             return self.gamma
         return 0.1 if self.example == "drift" else 5.0
+
+    # -- the scenario protocol (adaptflight.scenarios.outcome.CaseScenario) --------------------
+
+    log_channels = 24
+
+    def log_ticks(self) -> float:
+        return self.duration * self.rate
+
+    def case_controller(self, design=None):
+        return law_example_controller(self)
+
+    def case_run(self, design=None) -> CaseRun:
+        out = run_law_example(self)
+        return CaseRun(dict(out.metrics), out.result, (out.result.status,))
 
 
 @dataclass(frozen=True)

@@ -11,6 +11,11 @@ with:
   design);
 * ``case_run(design=None) -> CaseRun``: run it to one outcome shape, the metrics (units in the
   keys), the result and the status of every loop of the run (its twin or nominal loop too).
+
+A kind that defines a Monte Carlo adds ``monte_carlo_reason()`` (None), ``batch_metric_keys``,
+``sample(n, rng) -> vehicles`` (one signature for every kind: per-run parameters, arrays of
+length ``n`` or ``(n, 3)``) and ``run_batch(design, vehicles) -> {metric: (n,), "status":
+(n,)}``; :func:`monte_carlo_reason` answers for any scenario.
 """
 
 from __future__ import annotations
@@ -20,7 +25,7 @@ from typing import Protocol, runtime_checkable
 
 from adaptflight.sim import SimResult
 
-__all__ = ["CaseRun", "CaseScenario"]
+__all__ = ["CaseRun", "CaseScenario", "monte_carlo_reason"]
 
 
 @dataclass(frozen=True)
@@ -49,3 +54,11 @@ class CaseScenario(Protocol):
     def case_controller(self, design=None): ...
 
     def case_run(self, design=None) -> CaseRun: ...
+
+
+def monte_carlo_reason(scenario) -> str | None:
+    """None if ``scenario`` defines a Monte Carlo (``sample`` and ``run_batch``), else why not."""
+    ask = getattr(scenario, "monte_carlo_reason", None)
+    if ask is None:
+        return f"a scenario kind with a Monte Carlo ({type(scenario).__name__} has none)"
+    return ask()

@@ -25,6 +25,7 @@ from adaptflight.controllers.baseline import CascadeAxisController
 from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.plants.quadrotor import QuadrotorParams, nominal_params, worst_case_params
 from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
+from adaptflight.scenarios.outcome import CaseRun
 from adaptflight.signals import DisturbanceStep, MotorLoss, PulseWave, Step
 from adaptflight.sim import CommandPath, Loop, SimConfig, SimResult, simulate
 from adaptflight.sim.metrics import (
@@ -147,6 +148,54 @@ class PitchScenario:
 
     def with_(self, **changes) -> PitchScenario:
         return replace(self, **changes)
+
+    # -- the scenario protocol (adaptflight.scenarios.outcome.CaseScenario) --------------------
+
+    #: Logged channels per run, an upper bound for the memory estimate.
+    log_channels = 24
+
+    def log_ticks(self) -> float:
+        """Logged ticks of a case run: the disturbed run and its twin at 100 Hz."""
+        return 2 * self.t_end * 100
+
+    def case_controller(self, design=None):
+        """The controller a case of this scenario flies (the baseline without a design)."""
+        from adaptflight.scenarios.pitch_designs import PitchDesign, pitch_controller
+
+        d = design or PitchDesign(scheme="baseline")
+        return pitch_controller(d, prefilter=self.prefilter, u_sat=self.u_sat)
+
+    def case_run(self, design=None) -> CaseRun:
+        """Run the scenario with ``design``: the thesis metrics (Table 13.2) of the run."""
+        from adaptflight.scenarios.pitch_designs import PitchDesign, pitch_controller
+
+        d = design or PitchDesign(scheme="baseline")
+        desired = None
+        if d.scheme.startswith("backstepping") and self.desired == "nominal":
+            desired = pitch_controller(d.with_(scheme="backstepping"), prefilter=self.prefilter)
+        out = run_pitch(self, self.case_controller(d), desired=desired)
+        met = {k: float(np.ravel(v)[0]) for k, v in out.metrics.items()}
+        return CaseRun(met, out.result, (out.result.status,))
+
+    #: The metrics of :meth:`run_batch` (the disturbance metrics of Table 13.2).
+    batch_metric_keys = (
+        "reaction_time_s", "max_error_deg", "mean_error_deg", "observer_error_max_rad_s",
+    )  # fmt: skip
+
+    def monte_carlo_reason(self) -> str | None:
+        """None if a Monte Carlo of this scenario is defined, else why not."""
+        if self.disturbance in ("load", "loss"):
+            return None
+        return f"a disturbance case (load or loss; this one is {self.disturbance!r})"
+
+    def sample(self, n: int, rng: np.random.Generator) -> dict:
+        """``n`` uncertain vehicles (:func:`sample_vehicles` of the scenario's vehicle)."""
+        return sample_vehicles(rng, n, self.vehicle)
+
+    def run_batch(self, design, vehicles: dict) -> dict:
+        """The batch of ``vehicles`` (:meth:`sample`) with ``design``: ``{metric: (n,),
+        "status": (n,)}``."""
+        return run_pitch_batch(self, self.case_controller(design), vehicles)
 
 
 @dataclass(frozen=True)

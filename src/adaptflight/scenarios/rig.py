@@ -30,6 +30,7 @@ from adaptflight.controllers import AugmentedL1
 from adaptflight.errors import ParameterError, describe
 from adaptflight.plants.quadrotor import nominal_params
 from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
+from adaptflight.scenarios.outcome import CaseRun
 from adaptflight.scenarios.pitch_designs import PitchDesign, adaptive_part, pitch_controller
 from adaptflight.signals import DisturbanceStep, ParameterChange, PulseWave, Step
 from adaptflight.sim import CommandPath, Loop, SimConfig, SimResult, simulate
@@ -135,6 +136,23 @@ class RigScenario:
                 describe("t_on, t_off, t_end", "0 <= t_on < t_off <= t_end", (t_on, t_off, t_end))
             )
         return t_on, t_off, t_end
+
+    # -- the scenario protocol (adaptflight.scenarios.outcome.CaseScenario) --------------------
+
+    log_channels = 24
+
+    def log_ticks(self) -> float:
+        return self.times[2] * 100
+
+    def case_controller(self, design=None):
+        d = RIG_L1 if self.adaptive else PitchDesign(scheme="baseline")
+        return pitch_controller(d, prefilter=self.experiment == "pulse")
+
+    def case_run(self, design=None) -> CaseRun:
+        """The experiment's MSE (deg^2) and control effort (Sec. 14.3)."""
+        out = run_rig(self)
+        met = {"mse_deg2": out.metrics["mse_deg2"], "control_l2": out.metrics["control_l2"]}
+        return CaseRun(met, out.result, (out.result.status,))
 
 
 @dataclass(frozen=True)
