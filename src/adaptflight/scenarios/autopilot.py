@@ -277,6 +277,15 @@ class AutopilotScenario:
     def case_controller(self, design=None):
         return autopilot_controller(self)
 
+    def refinements(self, design, factor: int) -> dict | None:
+        """Overrides that run a case ``factor`` times finer (``run --check-rate``), or None
+        when nothing in it depends on a step."""
+        # the firmware's rates are fixed; the plant's integration rate is not
+        out = {"scenario.plant_rate_factor": self.plant_rate_factor * factor}
+        if self.scheme in ("mrac", "l1"):
+            out["scenario.law_substeps"] = self.law_substeps * factor
+        return out
+
     def case_run(self, design=None) -> CaseRun:
         out = run_autopilot(self)
         return CaseRun(dict(out.metrics), out.result, (out.result.status,))

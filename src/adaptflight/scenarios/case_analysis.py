@@ -18,11 +18,8 @@ from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
 from adaptflight.scenarios.autopilot import AutopilotScenario, autopilot_loop, sim_config
 from adaptflight.scenarios.cases import Case, ConfigError
 from adaptflight.scenarios.dc8 import DC8Scenario
-from adaptflight.scenarios.full_vehicle import FullVehicleScenario
-from adaptflight.scenarios.law_examples import LawExampleScenario
 from adaptflight.scenarios.pitch import PitchScenario, vehicle
 from adaptflight.scenarios.pitch_designs import PitchDesign, l1_filter_design, pitch_controller
-from adaptflight.scenarios.rig import RigScenario
 from adaptflight.signals import DisturbanceStep, Step
 from adaptflight.sim import Loop, SimConfig
 
@@ -177,29 +174,8 @@ def _refinements(case: Case, factor: int) -> dict[str, object] | None:
     (DC-8: controller and plant), else the law's sub-steps and the plant's integration rate;
     None when nothing in the case depends on a step (exact plant, exact law, fixed 100 Hz
     controller of the thesis)."""
-    sc = case.scenario
-    if isinstance(sc, DC8Scenario):  # compiled where covered: 4x of 5 kHz is 20 kHz
-        return {"scenario.rate": sc.hz * factor, "scenario.engine": "auto"}
-    if isinstance(sc, PitchScenario):
-        d = case.design
-        if d is None or d.scheme not in ("mrac", "l1"):
-            return None
-        return {"design.law_substeps": d.law_substeps * factor}
-    if isinstance(sc, FullVehicleScenario):
-        out = {"scenario.plant_rate": sc.plant_rate * factor}
-        if sc.adaptive and sc.scheme in ("mrac", "l1"):
-            out["scenario.law_substeps"] = sc.law_substeps * factor
-        return out
-    if isinstance(sc, RigScenario):
-        return {"scenario.law_substeps": sc.law_substeps * factor} if sc.adaptive else None
-    if isinstance(sc, LawExampleScenario):  # the library's example: one rate for the whole loop
-        return {"scenario.rate": sc.rate * factor}
-    if isinstance(sc, AutopilotScenario):  # the firmware's rates are fixed; the plant's is not
-        out = {"scenario.plant_rate_factor": sc.plant_rate_factor * factor}
-        if sc.scheme in ("mrac", "l1"):
-            out["scenario.law_substeps"] = sc.law_substeps * factor
-        return out
-    return None
+    ask = getattr(case.scenario, "refinements", None)
+    return None if ask is None else ask(case.design, factor)
 
 
 @dataclass(frozen=True)

@@ -120,6 +120,12 @@ class DC8Scenario:
     def case_controller(self, design=None):
         return dc8_controller(self)
 
+    def refinements(self, design, factor: int) -> dict | None:
+        """Overrides that run a case ``factor`` times finer (``run --check-rate``), or None
+        when nothing in it depends on a step."""
+        # controller and plant together; compiled where covered (4x of 5 kHz is 20 kHz)
+        return {"scenario.rate": self.hz * factor, "scenario.engine": "auto"}
+
     def case_run(self, design=None) -> CaseRun:
         """The largest tracking error (deg) and the final estimates."""
         out = run_dc8(self)

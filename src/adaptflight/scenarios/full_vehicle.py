@@ -183,6 +183,14 @@ class FullVehicleScenario:
     def case_controller(self, design=None):
         return full_vehicle_controller(self)
 
+    def refinements(self, design, factor: int) -> dict | None:
+        """Overrides that run a case ``factor`` times finer (``run --check-rate``), or None
+        when nothing in it depends on a step."""
+        out = {"scenario.plant_rate": self.plant_rate * factor}
+        if self.adaptive and self.scheme in ("mrac", "l1"):
+            out["scenario.law_substeps"] = self.law_substeps * factor
+        return out
+
     def case_run(self, design=None) -> CaseRun:
         """The fault's metrics (peak attitude error, altitude drop, drift...)."""
         out = run_full_vehicle(self)

@@ -117,6 +117,11 @@ class LawExampleScenario:
     def case_controller(self, design=None):
         return law_example_controller(self)
 
+    def refinements(self, design, factor: int) -> dict | None:
+        """Overrides that run a case ``factor`` times finer (``run --check-rate``), or None
+        when nothing in it depends on a step."""
+        return {"scenario.rate": self.rate * factor}  # one rate for the whole loop
+
     def case_run(self, design=None) -> CaseRun:
         out = run_law_example(self)
         return CaseRun(dict(out.metrics), out.result, (out.result.status,))

@@ -12,6 +12,9 @@ with:
 * ``case_run(design=None) -> CaseRun``: run it to one outcome shape, the metrics (units in the
   keys), the result and the status of every loop of the run (its twin or nominal loop too).
 
+``refinements(design, factor)`` gives the overrides that run a case ``factor`` times finer in
+its step (``run --check-rate``), or None when nothing in it depends on a step.
+
 A kind that defines a Monte Carlo adds ``monte_carlo_reason()`` (None), ``batch_metric_keys``,
 ``sample(n, rng) -> vehicles`` (one signature for every kind: per-run parameters, arrays of
 length ``n`` or ``(n, 3)``) and ``run_batch(design, vehicles) -> {metric: (n,), "status":

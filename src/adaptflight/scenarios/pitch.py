@@ -165,6 +165,14 @@ class PitchScenario:
         d = design or PitchDesign(scheme="baseline")
         return pitch_controller(d, prefilter=self.prefilter, u_sat=self.u_sat)
 
+    def refinements(self, design, factor: int) -> dict | None:
+        """Overrides that run a case ``factor`` times finer (``run --check-rate``), or None
+        when nothing in it depends on a step."""
+        # the exact plant and the thesis's fixed 100 Hz controller: only the laws' sub-steps
+        if design is None or design.scheme not in ("mrac", "l1"):
+            return None
+        return {"design.law_substeps": design.law_substeps * factor}
+
     def case_run(self, design=None) -> CaseRun:
         """Run the scenario with ``design``: the thesis metrics (Table 13.2) of the run."""
         from adaptflight.scenarios.pitch_designs import PitchDesign, pitch_controller

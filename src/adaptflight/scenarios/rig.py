@@ -144,6 +144,11 @@ class RigScenario:
     def log_ticks(self) -> float:
         return self.times[2] * 100
 
+    def refinements(self, design, factor: int) -> dict | None:
+        """Overrides that run a case ``factor`` times finer (``run --check-rate``), or None
+        when nothing in it depends on a step."""
+        return {"scenario.law_substeps": self.law_substeps * factor} if self.adaptive else None
+
     def case_controller(self, design=None):
         d = RIG_L1 if self.adaptive else PitchDesign(scheme="baseline")
         return pitch_controller(d, prefilter=self.experiment == "pulse")
