@@ -185,3 +185,44 @@ def test_a_full_disk_while_writing_a_run_result_exits_2(tmp_path, monkeypatch):
     res = CliRunner().invoke(app, ["run", "pitch-step-nominal", "--out", str(tmp_path / "r")])
     assert res.exit_code == 2 and "No space left on device" in res.output
     assert "Traceback" not in res.output
+
+
+@pytest.mark.parametrize(
+    "damage",
+    [
+        lambda m: m["shards"][1].pop("state"),  # a shard without its state
+        lambda m: m.__setitem__("shards", [0, 1, 2]),  # shards that are integers
+        lambda m: m.__setitem__("shards", []),  # no shard at all
+        lambda m: m["shards"].pop(),  # one shard fewer than the configuration has
+        lambda m: m["shards"][0].__setitem__("state", "finished"),  # an unknown state
+        lambda m: m.__setitem__("n_runs", "six"),
+    ],
+    ids=["no-state", "integer-shards", "zero-shards", "missing-entry", "bad-state", "n_runs"],
+)
+def test_a_hand_damaged_manifest_is_healed_from_the_shards(reference, tmp_path, damage):
+    # the guide says a campaign directory is safe to damage: a manifest that fails its schema
+    # is rebuilt from the configuration on --resume and the intact shards are adopted, so the
+    # table is the uninterrupted campaign's; reading it before that is a clear error
+    cfg, table, _ = reference
+    out = tmp_path / "h"
+    run_campaign(cfg, out)
+    man = json.loads((out / "manifest.json").read_text())
+    damage(man)
+    (out / "manifest.json").write_text(json.dumps(man))
+    with pytest.raises(CampaignError, match="damaged; run the campaign again with --resume"):
+        campaign_runner.load_results(out)
+    res = run_campaign(cfg, out, resume=True)
+    assert any("rebuilt" in r for r in res.repaired)
+    assert not any("recomputed" in r for r in res.repaired)  # every shard was intact: adopted
+    assert res.complete and res.table().equals(table)
+
+
+def test_complete_means_every_run_is_in_the_table(reference, tmp_path):
+    # all shards "done" but their rows short of n_runs (a manifest edited by hand to say so)
+    cfg, _, _ = reference
+    out = tmp_path / "c"
+    run_campaign(cfg, out)
+    res = campaign_runner.CampaignResult(out)
+    assert res.complete
+    res.manifest["n_runs"] = 8
+    assert not res.complete

@@ -140,7 +140,10 @@ class CampaignResult:
 
     @property
     def complete(self) -> bool:
-        return all(s["state"] == "done" for s in self.manifest["shards"])
+        """Every shard done and their rows cover every run of the campaign."""
+        shards = self.manifest["shards"]
+        rows = sum(s.get("rows", 0) for s in shards if s["state"] == "done")
+        return all(s["state"] == "done" for s in shards) and rows == self.manifest["n_runs"]
 
     def summary(self) -> dict:
         """Per metric, mean and max over the runs whose status is ``ok`` only, with the counts:
@@ -170,7 +173,10 @@ def load_results(out: str | Path) -> pa.Table:
     out = Path(out)
     man = _read_manifest(out)
     if man is None:
-        raise CampaignError(f"{out}: no readable manifest.json")
+        raise CampaignError(
+            f"{out}: no readable manifest.json (missing or damaged; run the campaign again with "
+            "--resume to rebuild it from its shards)"
+        )
     parts = [pq.read_table(out / s["file"]) for s in man["shards"] if s["state"] == "done"]
     if not parts:
         raise ConfigError(f"{out}: no complete shard yet")
@@ -202,15 +208,44 @@ def _write_manifest(out: Path, man: dict) -> None:
     _atomic_write(out / "manifest.json", lambda p: p.write_text(json.dumps(man, indent=2)))
 
 
+def _manifest_problem(man) -> str | None:
+    """Why ``man`` is not a campaign manifest (its schema: ``n_runs`` an integer >= 1;
+    ``shards`` a non-empty list of tables, entry ``i`` with ``index`` i, ``file`` a name,
+    ``state`` pending or done, and a done shard's ``rows``, ``sha256`` and ``failed``), or None."""
+    if not isinstance(man, dict):
+        return "it is not a JSON table"
+    n = man.get("n_runs")
+    if not (isinstance(n, int) and not isinstance(n, bool) and n >= 1):
+        return f"n_runs must be an integer >= 1; got {n!r}"
+    shards = man.get("shards")
+    if not (isinstance(shards, list) and shards):
+        return f"shards must be a non-empty list; got {shards!r}"[:200]
+    size = man.get("config", {}).get("shard_size") if isinstance(man.get("config"), dict) else None
+    if isinstance(size, int) and size >= 1 and len(shards) != -(-n // size):
+        return f"shards must have {-(-n // size)} entries ({n} runs of {size}); got {len(shards)}"
+    for i, e in enumerate(shards):
+        if not isinstance(e, dict):
+            return f"shards[{i}] must be a table; got {e!r}"[:200]
+        if e.get("index") != i or not isinstance(e.get("file"), str):
+            return f"shards[{i}] must have index {i} and a file name"
+        if e.get("state") not in ("pending", "done"):
+            return f"shards[{i}].state must be 'pending' or 'done'; got {e.get('state')!r}"
+        if e["state"] == "done" and not (
+            isinstance(e.get("rows"), int) and isinstance(e.get("sha256"), str)
+            and isinstance(e.get("failed"), int)
+        ):  # fmt: skip
+            return f"shards[{i}] is done but lacks rows, sha256 or failed"
+    return None
+
+
 def _read_manifest(out: Path) -> dict | None:
-    """The manifest, or None if it is missing, truncated or not a campaign manifest."""
+    """The manifest, or None if it is missing, truncated or not a campaign manifest (checked
+    against its schema, :func:`_manifest_problem`: a hand-damaged one is healed on --resume)."""
     try:
         man = json.loads((out / "manifest.json").read_text())
     except (OSError, ValueError):
         return None
-    if not (isinstance(man, dict) and isinstance(man.get("shards"), list)):
-        return None
-    return man
+    return None if _manifest_problem(man) is not None else man
 
 
 def _write_shard(out: Path, shard: int, table: pa.Table) -> tuple[str, str]:
@@ -279,6 +314,8 @@ def _prepare(cfg: CampaignConfig, out: Path, resume: bool) -> tuple[dict, list[s
             raise CampaignError(
                 f"{out}: holds a campaign already; pass --resume to continue it (nothing was run)"
             )
+        if man is not None and len(man["shards"]) != cfg.n_shards:
+            man = None  # a manifest of another shape than this configuration: rebuild it
         if man is None:  # truncated or damaged: rebuild it, then adopt the intact shards
             man = _new_manifest(cfg)
             repaired.append("manifest.json was unreadable: rebuilt from the configuration")
