@@ -15,7 +15,11 @@ import hashlib
 import os
 from pathlib import Path
 
-from numba import njit, prange
+from adaptflight._env import RULES
+
+RULES["NUMBA_NUM_THREADS"]()  # numba's own check at import is a bare ValueError (or silence)
+
+from numba import njit, prange  # noqa: E402
 
 __all__ = ["KERNEL_MODULES", "njit", "prange", "refresh_stale_caches", "sign"]
 

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import contextlib
 import functools
-import os
 
 __all__ = ["blas_threads", "limited_blas"]
 
@@ -23,12 +22,11 @@ def _controller():
 
 
 def blas_threads() -> int:
-    """The BLAS threads adaptflight uses (``ADAPTFLIGHT_BLAS_THREADS``, default 1; 0 = all)."""
-    raw = os.environ.get("ADAPTFLIGHT_BLAS_THREADS", "1")
-    try:
-        return max(0, int(raw))
-    except ValueError:
-        return 1
+    """The BLAS threads adaptflight uses (``ADAPTFLIGHT_BLAS_THREADS``, default 1; 0 = all); a
+    value that is not an integer in [0, 1024] is a ParameterError naming it."""
+    from adaptflight._env import RULES
+
+    return RULES["ADAPTFLIGHT_BLAS_THREADS"]()
 
 
 @contextlib.contextmanager

@@ -39,14 +39,17 @@ def _show_version(value: bool) -> None:
 
 
 @app.callback()
+@user_errors
 def _main(
     version: bool = typer.Option(
         False, "--version", callback=_show_version, is_eager=True, help="Print the version."
     ),
 ) -> None:
     """adaptflight command line."""
+    from adaptflight._env import check_environment
     from adaptflight._threads import blas_threads
 
+    check_environment()  # every variable, before any work (exit 2 naming it)
     if blas_threads():  # one process, many small matrices: BLAS threads only add contention
         from threadpoolctl import threadpool_limits
 

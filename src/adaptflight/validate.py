@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import math
 import numbers
-import os
 
 import numpy as np
 
@@ -104,16 +103,9 @@ def memory_limit_bytes() -> float:
 
     Default 4 GiB; ``ADAPTFLIGHT_MEMORY_LIMIT_GB`` overrides it.
     """
-    raw = os.environ.get(MEMORY_LIMIT_ENV)
-    if raw is None:
-        return _DEFAULT_MEMORY_GB * 2**30
-    try:
-        gb = float(raw)
-    except ValueError:
-        gb = float("nan")
-    if not (math.isfinite(gb) and gb > 0):
-        raise ParameterError(describe(MEMORY_LIMIT_ENV, "a number of GiB > 0", raw))
-    return gb * 2**30
+    from adaptflight._env import memory_limit_gb
+
+    return memory_limit_gb(MEMORY_LIMIT_ENV, _DEFAULT_MEMORY_GB) * 2**30
 
 
 def finite_array(name: str, v) -> np.ndarray:

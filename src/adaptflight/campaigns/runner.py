@@ -389,6 +389,9 @@ def run_campaign(
         ``out`` is locked by another campaign, holds a different one, a write failed (e.g. a
         full disk: the shards done so far stay done; resume continues), or a bad address.
     """
+    from adaptflight._env import check_environment
+
+    check_environment()  # a bad variable is the campaign's error, not every run's
     if max_shards is not None and not (
         isinstance(max_shards, int) and not isinstance(max_shards, bool) and max_shards >= 1
     ):
