@@ -525,7 +525,10 @@ def replay(
         "identification": [f.as_dict() for f in out["fits"]],
         "design_gain_rad_s2_per_unit": out["design_gain"],
         "law_substeps": out["law_substeps"], "stable_as_sampled": out["sampled_check"].passed,
+        "log_notes": list(lg.notes),
     }  # fmt: skip
+    for note in lg.notes:  # what was cut out of the log, on stderr (stdout stays the output)
+        typer.echo(f"warning: {lg.path}: {note}", err=True)
     if json_out:
         typer.echo(dumps(doc))
         return

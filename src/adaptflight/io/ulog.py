@@ -11,6 +11,11 @@ Topics read (the first found of each; multi-instance 0):
 The grid runs at ``rate`` Hz (default: the torque setpoint's median logging rate, rounded)
 over the span all topics cover; each signal is held at its latest sample (zero-order hold, as
 the controller sees it).
+
+The contents are checked before anything is computed from them: a sample whose timestamp does
+not increase (a repeated or decreasing time, as a damaged or concatenated log has) or whose
+value is not finite is cut out and counted in :attr:`RateLog.notes`; a topic left with fewer
+than 10 samples, or a span shorter than 10 grid steps, refuses the log with the reason.
 """
 
 from __future__ import annotations
@@ -22,13 +27,14 @@ import numpy as np
 
 from adaptflight.io.params import ParamFileError, open_ulog
 
-__all__ = ["RateLog", "read_rate_log"]
+__all__ = ["RateLog", "clean_samples", "rate_log_of", "read_rate_log"]
 
 
 @dataclass(frozen=True)
 class RateLog:
     """``t`` (n,) s from the grid start; ``rates`` (n, 3) rad/s; ``torque_sp`` (n, 3)
-    normalised; ``thrust`` (n,); ``rate`` Hz; ``topics`` used; ``path``."""
+    normalised; ``thrust`` (n,); ``rate`` Hz; ``topics`` used; ``path``; ``notes``: what was
+    cut out of the log's samples, one line each (empty for a clean log)."""
 
     path: str
     rate: int
@@ -37,6 +43,7 @@ class RateLog:
     torque_sp: np.ndarray
     thrust: np.ndarray
     topics: dict
+    notes: tuple = ()
 
     @property
     def duration(self) -> float:
@@ -55,6 +62,29 @@ def _hold(t_src, v_src, t):
     return v_src[np.clip(idx, 0, len(t_src) - 1)]
 
 
+#: The longest span of a log read (us) and the most grid samples it is resampled to.
+_MAX_SPAN_US = 24 * 3600 * 1e6
+_MAX_SAMPLES = 20_000_000
+
+
+def clean_samples(t, v, what: str, notes: list) -> tuple[np.ndarray, np.ndarray]:
+    """``(t, v)`` of one topic with the samples cut whose timestamp (us, any integer type) does
+    not exceed every earlier one or whose value (a row of ``v``) is not finite; each cut is a
+    line in ``notes``. ``t`` comes back as float64 (an unsigned difference cannot wrap)."""
+    t = np.asarray(t).astype(np.float64)
+    v = np.asarray(v, dtype=float)
+    prior = np.concatenate([[-np.inf], np.maximum.accumulate(t)[:-1]]) if t.size else t
+    rising = t > prior
+    finite = np.isfinite(v).all(axis=tuple(range(1, v.ndim))) & np.isfinite(t)
+    keep = rising & finite
+    if (~rising).any():
+        notes.append(f"{what}: {int((~rising).sum())} samples with a repeated or decreasing "
+                     "timestamp cut out")  # fmt: skip
+    if (rising & ~finite).any():
+        notes.append(f"{what}: {int((rising & ~finite).sum())} non-finite samples cut out")
+    return t[keep], v[keep]
+
+
 def read_rate_log(path: str | Path, rate: int | None = None) -> RateLog:
     """Read and resample a ULog's rate-loop signals (module docstring)."""
     p = Path(path)
@@ -67,6 +97,12 @@ def read_rate_log(path: str | Path, rate: int | None = None) -> RateLog:
         raise
     except Exception as exc:  # pyulog raises bare exceptions on corrupt data
         raise ParamFileError(f"{p}: not a readable ULog ({type(exc).__name__}: {exc})") from None
+    return rate_log_of(ulog, p, rate)
+
+
+def rate_log_of(ulog, p: Path, rate: int | None = None) -> RateLog:
+    """:func:`read_rate_log` of a parsed log (``ulog.data_list`` of pyulog's ``Data``: ``name``,
+    ``multi_id`` and the ``data`` dict of field arrays)."""
     topics = {}
     av = _first(ulog, "vehicle_angular_velocity")
     if av is not None:
@@ -96,20 +132,37 @@ def read_rate_log(path: str | Path, rate: int | None = None) -> RateLog:
         raise ParamFileError(
             f"{p}: no torque setpoint (vehicle_torque_setpoint, actuator_controls_0)"
         )
-    if len(t_u) < 10 or len(t_w) < 10:
-        raise ParamFileError(f"{p}: fewer than 10 samples of the rates or the torque setpoint")
+    notes: list[str] = []
+    t_w, w = clean_samples(t_w, w, topics["rates"], notes)
+    t_u, u = clean_samples(t_u, u, topics["torque_sp"], notes)
+    t_th, thr = clean_samples(t_th, thr, topics["thrust"], notes)
+    if len(t_u) < 10 or len(t_w) < 10 or len(t_th) < 10:
+        why = f" ({'; '.join(notes)})" if notes else ""
+        raise ParamFileError(
+            f"{p}: fewer than 10 usable samples of the rates, the torque or the thrust setpoint"
+            + why
+        )
     if rate is None:
         rate = max(1, round(1e6 / float(np.median(np.diff(t_u)))))
     if not (isinstance(rate, int) and 1 <= rate <= 10_000):
         raise ParamFileError(f"rate must be an integer in [1, 10000] Hz; got {rate!r}")
     start = max(t_w[0], t_u[0], t_th[0])
     stop = min(t_w[-1], t_u[-1], t_th[-1])
+    if stop - start > _MAX_SPAN_US:  # a timestamp jump of a damaged log: refuse, do not allocate
+        raise ParamFileError(
+            f"{p}: the topics' timestamps span {(stop - start) * 1e-6 / 3600:.3g} h (at most "
+            f"{_MAX_SPAN_US * 1e-6 / 3600:g} h: a damaged log or one of concatenated flights)"
+        )
     n = int((stop - start) * 1e-6 * rate)
+    if n > _MAX_SAMPLES:
+        raise ParamFileError(
+            f"{p}: {n} grid samples at {rate} Hz (at most {_MAX_SAMPLES}); pass a lower --rate"
+        )
     if n < 10:
         raise ParamFileError(f"{p}: the topics overlap for less than 10 samples at {rate} Hz")
     t_us = start + np.arange(n) * 1e6 / rate
     return RateLog(
         path=str(p), rate=int(rate), t=(t_us - start) * 1e-6,
         rates=_hold(t_w, w.astype(float), t_us), torque_sp=_hold(t_u, u.astype(float), t_us),
-        thrust=_hold(t_th, np.asarray(thr, float), t_us), topics=topics,
+        thrust=_hold(t_th, np.asarray(thr, float), t_us), topics=topics, notes=tuple(notes),
     )  # fmt: skip
