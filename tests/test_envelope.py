@@ -77,3 +77,20 @@ def test_a_flight_that_fails_from_the_start_is_crashed(cid, overrides):
     assert all(np.all(np.isnan(v)) for v in res.metrics.values() if np.ndim(v) == 0)
     # the same case as registered, shortened, stays ok
     assert run_case(with_overrides(get_case(cid), {"scenario.t_end": 8.0})).status == "ok"
+
+
+def test_a_batch_stops_once_every_run_has_failed():
+    # the printed-sign L1 DC-8 loop (positive feedback, Sec. 10.3 erratum) diverges at 0.51 s:
+    # the batch stops there instead of simulating the 20 s horizon (73 s -> about 3 s here),
+    # its later log rows are NaN and the metadata says when it stopped
+    from adaptflight.scenarios import DC8Scenario, run_dc8
+
+    out = run_dc8(DC8Scenario(design="l1", sign="printed", t_end=20.0))
+    res = out.result
+    assert list(res.status) == ["diverged"]
+    assert res.metadata["stopped_at"] == pytest.approx(res.failed_at[0])
+    y = res["y"][0, :, 0]
+    after = res.t > res.failed_at[0] + 0.01
+    assert np.isnan(y[after]).all() and np.isfinite(y[~after][: int(0.4 * y.size / 20)]).all()
+    # a batch with a run still flying simulates to the end
+    assert "stopped_at" not in out.nominal.metadata

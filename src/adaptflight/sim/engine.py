@@ -8,7 +8,9 @@ Per controller tick ``k`` (``t_k = k / controller_rate``, integer counters throu
 4. command path: saturation -> ``n``-sample delay line -> plant input, held over the period (ZOH);
 5. signals are logged (every ``log_every`` ticks) and online metrics updated;
 6. the plant advances one period (exactly if linear, RK4 substeps if not);
-7. runs whose state is not finite or exceeds ``divergence_limit`` are marked and frozen.
+7. runs whose state is not finite or exceeds ``divergence_limit`` are marked and frozen; once
+   every run of the batch has failed it stops (the later log rows stay NaN, and
+   ``metadata["stopped_at"]`` says when), so a diverged run never costs its whole horizon.
 
 Every array carries the batch axis first; one code path serves one run or ten thousand.
 """
@@ -152,6 +154,7 @@ def simulate(
     mstates = [m.init(n_runs) for m in metrics]
     at_tick = dict(tick_groups(events))
     limit = config.divergence_limit
+    stopped_at = None
 
     for k in range(n_ticks):
         if k in at_tick:
@@ -207,6 +210,9 @@ def simulate(
         if not active.all():
             ps_new = _mask(ps_new, ps, active, n_runs)
             cs_new = _mask(cs_new, cs, active, n_runs)
+            if not active.any():  # every run has failed: nothing left to simulate
+                stopped_at = float(t[k] + ts)
+                break
         ps, cs = ps_new, cs_new
 
     meta = {
@@ -219,6 +225,8 @@ def simulate(
     }
     if why is not None:
         meta["engine_fallback"] = why
+    if stopped_at is not None:  # the later log rows stay NaN
+        meta["stopped_at"] = stopped_at
     if keep_state:
         meta["final_state"] = {
             "plant": ps, "controller": cs, "command": cmd_state, "measurement": meas_state,
