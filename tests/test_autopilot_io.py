@@ -5,6 +5,7 @@
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -194,3 +195,35 @@ def test_vehicle_sample_is_within_its_ranges():
     s = v.sample(500, np.random.default_rng(0))
     assert np.all(np.abs(s["mass"] / v.mass - 1) <= 0.1)
     assert s["inertia"].shape == (500, 3) and np.all(np.abs(s["inertia"] / v.inertia - 1) <= 0.15)
+
+
+def test_degenerate_rotor_geometry_is_refused_naming_the_file_and_fields(tmp_path):
+    # every hub at the centre: no roll or pitch authority (the allocator would invert a rank-2
+    # matrix); the parameter file and the CA_ROTORi fields are named
+    text = params_file("px4").read_text()
+    for i in range(4):
+        for k in ("PX", "PY"):
+            text = re.sub(rf"(CA_ROTOR{i}_{k}\t)[-0-9.e]+", r"\g<1>0.0", text)
+    p = tmp_path / "flat.params"
+    p.write_text(text)
+    with pytest.raises(ParamFileError) as exc:
+        px4_baseline(read_params(p), load_vehicle("x500"))
+    msg = str(exc.value)
+    assert str(p) in msg and "CA_ROTORi_PX/PY/KM" in msg and "rank 2" in msg
+
+
+@pytest.mark.parametrize(
+    "positions, directions, rank",
+    [
+        (((0.0, 0.0),) * 4, (1, -1, 1, -1), 2),  # one point: thrust and yaw only
+        (((0.2, 0.0), (-0.2, 0.0), (0.1, 0.0), (-0.1, 0.0)), (1, -1, 1, -1), 3),  # one line
+        (((0.2, 0.2), (-0.2, -0.2), (0.2, -0.2), (-0.2, 0.2)), (1, 1, 1, 1), 3),  # no yaw
+    ],
+)
+def test_rotor_geometry_needs_four_independent_axes(positions, directions, rank):
+    from adaptflight.errors import ParameterError
+    from adaptflight.vehicle import RotorGeometry, px4_quad_x
+
+    with pytest.raises(ParameterError, match=f"rank 4; this one has rank {rank}"):
+        RotorGeometry(positions=positions, directions=directions)
+    assert px4_quad_x(0.25).n_rotors == 4  # a real frame passes

@@ -372,11 +372,16 @@ def px4_baseline(pf: ParamFile, vehicle, *, rate: int | None = None, attitude_di
                 f"{vehicle.n_rotors} rotors; got {n}"
             )
         km = [r.get(f"CA_ROTOR{i}_KM") for i in range(n)]
-        geom = RotorGeometry(
-            positions=[(r.get(f"CA_ROTOR{i}_PX"), r.get(f"CA_ROTOR{i}_PY")) for i in range(n)],
-            directions=[1 if k > 0 else -1 for k in km],
-            name="CA_ROTOR*",
-        )
+        try:
+            geom = RotorGeometry(
+                positions=[(r.get(f"CA_ROTOR{i}_PX"), r.get(f"CA_ROTOR{i}_PY")) for i in range(n)],
+                directions=[1 if k > 0 else -1 for k in km],
+                name="CA_ROTOR*",
+            )
+        except ParameterError as exc:  # name the file and its fields, not only the rule
+            raise ParamFileError(
+                f"{pf.where('CA_ROTOR0_PX')}: CA_ROTORi_PX/PY/KM (i < {n}): {exc}"
+            ) from None
         ct = [r.get(f"CA_ROTOR{i}_CT") for i in range(n)]
         km = [abs(k) for k in km]
     else:

@@ -192,7 +192,11 @@ def vehicle_from_dict(data: dict, origin: str = "") -> Vehicle:
             )
         if "positions" in rot or "directions" in rot:
             raise VehicleFileError(f"{origin}rotors: give frame + arm or positions + directions")
-        geom = _FRAMES[rot["frame"]](_number(origin, "rotors.arm", rot.get("arm"), 0, 10, True))
+        arm = _number(origin, "rotors.arm", rot.get("arm"), 0, 10, True)
+        try:
+            geom = _FRAMES[rot["frame"]](arm)
+        except ParameterError as exc:
+            raise VehicleFileError(f"{origin}rotors.arm: {exc}") from None
     else:
         try:
             geom = RotorGeometry(

@@ -54,6 +54,22 @@ class RotorGeometry:
                     self.directions,
                 )  # fmt: skip
             )
+        # thrust, roll, pitch and yaw must be independent (the allocation inverts them): rows
+        # [1, -y, x, d] of the wrench matrix without its constants, rank 4
+        W = np.stack([np.ones(len(pos)), -pos[:, 1], pos[:, 0], np.asarray(self.directions)])
+        scale = max(1.0, float(np.abs(pos).max()))
+        rank = int(np.linalg.matrix_rank(W / np.array([[1.0], [scale], [scale], [1.0]]),
+                                         tol=1e-9))  # fmt: skip
+        if rank < 4:
+            raise ParameterError(
+                describe(
+                    "positions, directions",
+                    "hubs and spins giving independent thrust, roll, pitch and yaw (a wrench "
+                    f"matrix of rank 4; this one has rank {rank}: hubs all at one point or on "
+                    "one line, or spins that give no yaw)",
+                    (self.positions, self.directions),
+                )
+            )
         object.__setattr__(self, "positions", tuple(tuple(map(float, p)) for p in pos))
         object.__setattr__(self, "directions", tuple(int(d) for d in self.directions))
 
