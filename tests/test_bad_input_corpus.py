@@ -483,3 +483,36 @@ def test_counts_by_class_are_reported(capsys):
     print(counts, sum(counts.values()))
     assert all(v > 0 for v in counts.values())
     assert np.sum(list(counts.values())) >= 200
+
+
+@pytest.mark.parametrize("name", ["_", "___", "__x", "int", "while", "math", "string", "stddef"])
+def test_export_names_that_would_not_compile_are_refused(tmp_path, name):
+    # a name the module's identifiers and header are built from: only underscores (``__real``,
+    # a GCC keyword), reserved (``__x``), a C keyword or a standard header it would shadow
+    from adaptflight.codegen import ExportError, export_c
+    from adaptflight.scenarios.pitch_designs import PitchDesign, pitch_controller
+
+    with pytest.raises(ExportError, match="must be a C identifier"):
+        export_c(pitch_controller(PitchDesign(scheme="mrac")), tmp_path, name=name)
+    assert not list(tmp_path.iterdir())
+
+
+def test_values_are_checked_not_coerced(tmp_path):
+    # a parameter value with a digit separator (float() reads 0.1_5 as 0.15) and a tuning flag
+    # written as a string (bool("no") is True) are refused, naming the field
+    from adaptflight.io import read_params
+    from adaptflight.io.params import ParamFileError
+    from adaptflight.scenarios.autopilot import params_file
+    from adaptflight.scenarios.pitch_tuning import load_tune_file
+
+    text = params_file("px4").read_text().replace("MC_ROLLRATE_P\t0.15", "MC_ROLLRATE_P\t0.1_5")
+    p = tmp_path / "sep.params"
+    p.write_text(text)
+    with pytest.raises(ParamFileError, match="MC_ROLLRATE_P must be a number; got '0.1_5'"):
+        read_params(p)
+    t = tmp_path / "t.toml"
+    t.write_text('case = "pitch-loss-mrac"\n[space]\ng1 = {low = 0.1, high = 10, log = "no"}\n')
+    with pytest.raises(
+        ParameterError, match=r"space.g1.log: value 'no' is invalid \(true or false\)"
+    ):
+        load_tune_file(t)

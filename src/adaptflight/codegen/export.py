@@ -17,6 +17,15 @@ from adaptflight.codegen.templates import ardupilot_backend, px4_module, readme
 __all__ = ["ExportResult", "export_c", "python_replay"]
 
 _NAME = re.compile(r"[a-z_][a-z0-9_]{0,39}")
+#: C keywords and the standard headers' names a module prefix would collide with (its header
+#: and functions are named after it: ``{name}.h``, ``{name}_step``).
+_RESERVED_NAMES = frozenset(
+    """auto break case char const continue default do double else enum
+extern float for goto if inline int long register restrict return short signed sizeof static
+struct switch typedef union unsigned void volatile while assert complex ctype errno fenv float
+inttypes iso646 limits locale math setjmp signal stdalign stdarg stdatomic stdbool stddef
+stdint stdio stdlib stdnoreturn string tgmath threads time uchar wchar wctype""".split()
+)
 #: The Python extras that make up each block's estimate vector, in the C module's order.
 ESTIMATE_KEYS = {
     "AugmentedMRAC": ("theta", "lambda"),
@@ -263,9 +272,15 @@ def export_c(
     -------
     ExportResult
     """
-    if not (isinstance(name, str) and _NAME.fullmatch(name)):
+    if (
+        not (isinstance(name, str) and _NAME.fullmatch(name))
+        or name.strip("_") == ""
+        or (name in _RESERVED_NAMES or name.startswith("__"))
+    ):
         raise ExportError(
-            f"name: {name!r} must be a C identifier in lower case ([a-z_][a-z0-9_]*, <= 40)"
+            f"name: {name!r} must be a C identifier in lower case ([a-z_][a-z0-9_]*, <= 40), not "
+            "only underscores, not starting with '__' (reserved to the compiler) and not a C "
+            "keyword or a standard header's name"
         )
     if real not in ("double", "float"):
         raise ExportError(f"real: {real!r} must be 'double' or 'float'")

@@ -174,6 +174,8 @@ def _text(path: Path) -> str:
 
 def _value(path, lineno, name, text) -> float:
     try:
+        if "_" in text:  # Python's float() reads 0.1_5 as 0.15; no autopilot writes that
+            raise ValueError(text)
         v = float(text)
     except ValueError:
         raise ParamFileError(f"{path}:{lineno}: {name} must be a number; got {text!r}") from None

@@ -264,6 +264,9 @@ def load_tune_file(path) -> TuneConfig:
             bad(f"space.{name}", f"a field among {allowed}", spec)
         if not isinstance(spec, dict) or set(spec) - {"low", "high", "log", "integer"}:
             bad(f"space.{name}", "a table {low, high[, log][, integer]}", spec)
+        for flag in ("log", "integer"):  # a TOML boolean, not a truthy string such as "no"
+            if not isinstance(spec.get(flag, False), bool):
+                bad(f"space.{name}.{flag}", "true or false", spec[flag])
         try:
             space.append(
                 Dimension(
@@ -277,7 +280,11 @@ def load_tune_file(path) -> TuneConfig:
         except ParameterError as exc:  # fmt: skip
             raise ConfigError(f"{p}: {exc}") from None
     cons = {}
-    for name, spec in (data.get("constraints") or {}).items():
+    cons_t = data.get("constraints") or {}
+    if not isinstance(cons_t, dict):
+        bad("constraints", 'a table of metric = [op, bound], e.g. max_error_deg = ["<=", 5.0]',
+            cons_t)  # fmt: skip
+    for name, spec in cons_t.items():
         if name not in _METRICS:
             bad(f"constraints.{name}", f"a metric among {list(_METRICS)}", spec)
         ok = (isinstance(spec, list) and len(spec) == 2 and spec[0] in ("<=", ">=", "<", ">")
