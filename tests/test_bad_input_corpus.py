@@ -516,3 +516,39 @@ def test_values_are_checked_not_coerced(tmp_path):
         ParameterError, match=r"space.g1.log: value 'no' is invalid \(true or false\)"
     ):
         load_tune_file(t)
+
+
+@pytest.mark.parametrize(
+    "section, value, needle",
+    [
+        ("sources", "from the datasheet", "[sources] must be a table; got 'from the datasheet'"),
+        ("uncertainty", 0.1, "[uncertainty] must be a table; got 0.1"),
+        ("name", 5, "name must be a string; got 5"),
+    ],
+)
+def test_a_vehicle_section_of_the_wrong_type_is_named(tmp_path, section, value, needle):
+    # was AttributeError: 'str' object has no attribute 'items' (file, API and CLI alike)
+    import tomllib
+    from importlib import resources
+
+    from adaptflight.io.vehicle import VehicleFileError, load_vehicle, vehicle_from_dict
+
+    data = tomllib.loads(
+        resources.files("adaptflight").joinpath("data/vehicles/x500.toml").read_text()
+    )
+    data[section] = value
+    with pytest.raises(VehicleFileError, match=re.escape(needle)):
+        vehicle_from_dict(data)
+    f = tmp_path / "v.toml"
+    text = resources.files("adaptflight").joinpath("data/vehicles/x500.toml").read_text()
+    head = f"{section} = {value!r}\n".replace("'", '"')
+    lines = [ln for ln in text.splitlines() if not ln.startswith(f"{section} =")]
+    cut = next((i for i, ln in enumerate(lines) if ln.split("#")[0].strip() == f"[{section}]"),
+               None)  # fmt: skip
+    if cut is not None:  # drop the real table of that name
+        end = next((j for j in range(cut + 1, len(lines)) if lines[j].startswith("[")),
+                   len(lines))  # fmt: skip
+        lines = lines[:cut] + lines[end:]
+    f.write_text(head + "\n".join(lines) + "\n")
+    with pytest.raises(VehicleFileError, match=re.escape(needle)):
+        load_vehicle(f)

@@ -168,7 +168,14 @@ def _known(origin: str, table: dict, where: str, names: tuple[str, ...]) -> None
 
 def vehicle_from_dict(data: dict, origin: str = "") -> Vehicle:
     """Validate the parsed TOML of a vehicle file (``origin``: ``"path: "`` for messages)."""
+    if not isinstance(data, dict):
+        raise VehicleFileError(f"{origin}a vehicle must be a table; got {type(data).__name__}")
     _known(origin, data, "top", ("name", "body", "rotors", "aero", "uncertainty", "sources"))
+    for sec in ("uncertainty", "sources"):  # optional tables: a string or a number is refused
+        if sec in data and not isinstance(data[sec], dict):
+            raise VehicleFileError(f"{origin}[{sec}] must be a table; got {data[sec]!r}")
+    if "name" in data and not isinstance(data["name"], str):
+        raise VehicleFileError(f"{origin}name must be a string; got {data['name']!r}")
     for sec in ("body", "rotors"):
         if not isinstance(data.get(sec), dict):
             raise VehicleFileError(f"{origin}[{sec}] is required (a table)")
