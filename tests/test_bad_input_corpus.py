@@ -552,3 +552,24 @@ def test_a_vehicle_section_of_the_wrong_type_is_named(tmp_path, section, value, 
     f.write_text(head + "\n".join(lines) + "\n")
     with pytest.raises(VehicleFileError, match=re.escape(needle)):
         load_vehicle(f)
+
+
+def test_work_bounds_are_checked_before_any_work(tmp_path):
+    # a bisection of a million steps, a DC-8 run at 1 MHz (2e7 ticks), and a sweep of 8.1e8
+    # points: each refused at once, naming the parameter, the bound and the value
+    from adaptflight.analysis.boundary import failure_boundary
+    from adaptflight.campaigns import load_campaign
+    from adaptflight.scenarios import DC8Scenario
+
+    with pytest.raises(ParameterError, match=r"steps must be an integer in \[0, 30\]"):
+        failure_boundary(lambda x: np.ones(np.size(x), bool), 0.0, 1.0, steps=1_000_000)
+    with pytest.raises(ParameterError, match=r"t_end \* rate must be at most 2e\+06 ticks"):
+        DC8Scenario(design="l1", rate=1_000_000, t_end=20.0)
+    values = ", ".join(str(0.1 * (i + 1)) for i in range(900))
+    f = tmp_path / "big.toml"
+    f.write_text(f'name = "big"\ncase = "pitch-loss-mrac"\nkind = "sweep"\n[sweep]\n'
+                 f'"design.gammas" = [[1.0, 1.0]]\n"scenario.t_end" = [{values}]\n'
+                 f'"design.L" = [{values}]\n"design.K" = [{values}]\n')  # fmt: skip
+    # refused from the sizes (the grid of 7.3e8 dicts is never built)
+    with pytest.raises(ParameterError, match=r"value 729000000 is invalid \(a grid of at most"):
+        load_campaign(f)

@@ -75,9 +75,10 @@ def failure_boundary(
     """
     if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
         raise ParameterError(describe("lo, hi", "finite with lo < hi", (lo, hi)))
-    for name, v, lo_ in (("steps", steps, 0), ("per_step", per_step, 1)):
-        if not (isinstance(v, int) and v >= lo_):
-            raise ParameterError(describe(name, f"an integer >= {lo_}", v))
+    # work bounds: 30 steps of 1 point already narrow the bracket 2^30-fold
+    for name, v, lo_, hi_ in (("steps", steps, 0, 30), ("per_step", per_step, 1, 64)):
+        if not (isinstance(v, int) and not isinstance(v, bool) and lo_ <= v <= hi_):
+            raise ParameterError(describe(name, f"an integer in [{lo_}, {hi_}]", v))
     if not 0 < quantile <= 1:
         raise ParameterError(describe("quantile", "in (0, 1]", quantile))
     tried: dict[float, float] = {}

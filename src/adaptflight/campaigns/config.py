@@ -27,6 +27,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
+import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -101,8 +102,9 @@ class CampaignConfig:
             for path, values in self.sweep.items():
                 if not isinstance(values, list) or not values:
                     bad(f"sweep.{path}", "a non-empty list of values", values)
-            if len(self.points()) > _MAX_RUNS:
-                bad("sweep", f"a grid of at most {_MAX_RUNS} points", len(self.points()))
+            size = math.prod(len(v) for v in self.sweep.values())  # before building the grid
+            if size > _MAX_RUNS:
+                bad("sweep", f"a grid of at most {_MAX_RUNS} points", size)
             # every grid point must be a valid case (built once, also for the memory estimate)
             cases = [with_overrides(base, point) for point in self.points()]
         self._check_memory(base, cases if self.kind == "sweep" else ())

@@ -28,6 +28,10 @@ __all__ = ["DC8Outcome", "DC8Scenario", "dc8_continuous", "dc8_controller", "run
 _RATES = {"baseline": 2000, "mrac": 2000, "l1": 5000}
 
 
+#: The most controller ticks one DC-8 run may ask for (the loop and its nominal twin each).
+_MAX_TICKS = 2_000_000
+
+
 @dataclass(frozen=True, kw_only=True)
 class DC8Scenario:
     """Parameters
@@ -86,6 +90,14 @@ class DC8Scenario:
         if self.rate is not None:
             integer("rate", self.rate, lo=1, hi=1_000_000)
         ticks = self.t_end * self.hz
+        if ticks > _MAX_TICKS:  # a work bound, checked before anything runs
+            raise ParameterError(
+                describe(
+                    "t_end * rate",
+                    f"at most {_MAX_TICKS:.0e} ticks (e.g. 20 s at 100 kHz)",
+                    f"{self.t_end} s at {self.hz} Hz = {ticks:.3g} ticks",
+                )  # fmt: skip
+            )
         if abs(ticks - round(ticks)) > 1e-6:
             raise ParameterError(
                 describe("t_end", f"a multiple of the period 1/{self.hz} s", self.t_end)
