@@ -269,3 +269,47 @@ def test_run_gamma_validation():
         AdaptiveLaw(gamma=1.0, projection=BallProjection(radius=1.0), run_gamma=[1.0, 2.0])
     with pytest.raises(DimensionError, match="run_gamma must be of shape \\(3,\\)"):
         AdaptiveLaw(gamma=1.0, run_gamma=[1.0, 2.0]).init(3, [0.0])
+
+
+def test_projection_operators_before_any_clipping():
+    # Proj itself (apply), not the step that contains the estimate afterwards: with
+    # f = ((1 + eps)|theta - c|^2 - R^2) / (eps R^2) written out here (thesis Sec. 5.2, the
+    # projection operator), (a) on the outer boundary f = 1 with an outward y the update is
+    # tangent: grad f^T Proj = 0; (b) inside the band 0 < f < 1 the ball's Proj is
+    # Gamma y - Gamma g g^T Gamma y f / (g^T Gamma g), g = grad f; (c) the interval's scalar
+    # Proj is gamma y (1 - f) exactly, with f of each element's own half-width
+    from adaptflight.laws import BallProjection, IntervalProjection
+
+    rng = np.random.default_rng(3)
+    R, eps, c = 2.0, 0.2, np.array([0.5, -0.3, 0.1])
+    ball = BallProjection(radius=R, eps=eps, center=c)
+    A = rng.normal(size=(3, 3))
+    G = A @ A.T + 3 * np.eye(3)  # an SPD gain
+    for frac in (1.0, 0.9, 0.75):  # f = 1 and two points inside the band
+        u = rng.normal(size=3)
+        u /= np.linalg.norm(u)
+        r = R * np.sqrt((1 + eps * (frac if frac < 1 else 1.0)) / (1 + eps))
+        theta = (c + r * u)[None, :, None]
+        y = (2.0 * u + 0.3 * rng.normal(size=3))[None, :, None]  # outward: u . y > 0
+        d = theta[0, :, 0] - c
+        f = ((1 + eps) * d @ d - R**2) / (eps * R**2)
+        g = 2 * (1 + eps) * d / (eps * R**2)
+        gy = G @ y[0, :, 0]
+        expect = gy - (G @ g) * (g @ gy) * f / (g @ G @ g)
+        got = ball.apply(theta, y, G)[0, :, 0]
+        np.testing.assert_allclose(got, expect, rtol=1e-12, atol=1e-12)
+        if frac == 1.0:
+            assert f == pytest.approx(1.0, abs=1e-12)
+            assert abs(g @ got) <= 1e-12 * np.linalg.norm(g) * np.linalg.norm(gy)
+    lo, hi = np.array([-1.0, 0.0]), np.array([1.0, 4.0])
+    box = IntervalProjection(low=lo, high=hi, eps=eps)
+    cm, tm = (lo + hi) / 2, (hi - lo) / 2
+    dd = np.array([0.985, -0.99]) * tm  # both inside the band, one outward per sign
+    theta = (cm + dd)[None, :, None]
+    y = np.array([0.4, -0.7])[None, :, None]  # y d > 0 for both
+    fe = ((1 + eps) * dd**2 - tm**2) / (eps * tm**2)
+    assert np.all((fe > 0) & (fe < 1))
+    got = box.apply(theta, y, 2.5)[0, :, 0]
+    np.testing.assert_allclose(got, 2.5 * y[0, :, 0] * (1 - fe), rtol=1e-14, atol=0)
+    # inward y: unchanged
+    np.testing.assert_array_equal(box.apply(theta, -y, 2.5)[0, :, 0], -2.5 * y[0, :, 0])

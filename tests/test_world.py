@@ -280,3 +280,26 @@ def test_thesis_vehicle_payload_case():
     a = run_case(get_case("quad-payload-l1")).metrics
     # the L1 trims the payload's moment: a third of the baseline's drift or less
     assert a["horizontal_drift_m"] < b["horizontal_drift_m"] / 3
+
+
+def test_six_dof_kernel_rk4_is_fourth_order():
+    # the compiled RK4 of Quadrotor6DOF.advance (the only implementation of the dynamics): on a
+    # tilted, spinning, translating state with a constant wrench, halving the sub-step cuts the
+    # error against a 256-sub-step solution by 2^4 = 16 (asymptotic; accepted 13-19, measured
+    # 17.3 / 16.6 / 16.3); a second-order rule would give about 4
+    from adaptflight.plants.quadrotor import nominal_params
+
+    plant = Quadrotor6DOF(params=nominal_params())
+
+    def run(substeps, ts=0.01, t_end=0.5):
+        st = plant.init(1, ts, substeps)
+        st["x"][0, 3:12] = [1.0, 0.5, -0.3, 0.3, -0.2, 0.5, 1.0, -0.5, 0.8]
+        u = np.array([[9.81, 0.02, -0.01, 0.005]])
+        for _ in range(round(t_end / ts)):
+            st = plant.advance(st, u, np.zeros((1, plant.n_disturbances)))
+        return st["x"][0].copy()
+
+    ref = run(256)
+    err = [np.abs(run(s) - ref).max() for s in (1, 2, 4, 8)]
+    ratios = [err[i] / err[i + 1] for i in range(3)]
+    assert all(13.0 < r < 19.0 for r in ratios), ratios
