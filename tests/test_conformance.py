@@ -13,11 +13,13 @@ The option list is not a hand-kept table of what is covered: it is every field o
 from __future__ import annotations
 
 import dataclasses
+import os
 import re
 
 import control
 import numpy as np
 import pytest
+from test_compiled_parts import _drive as _drive_parts
 
 from adaptflight.controllers import (
     AugmentedL1,
@@ -178,16 +180,8 @@ def test_every_declared_option_has_a_sample():
 
 
 def _drive(ctrl, n_runs=3, n_ticks=400, seed=1):
-    rng = np.random.default_rng(seed)
-    st = ctrl.init(n_runs)
-    us, ex = [], []
-    for _ in range(n_ticks):
-        u_b = rng.normal(0.0, 0.05, (n_runs, 3))
-        x = rng.normal(0.0, 0.3, (n_runs, 3))
-        st, u_a, extras = ctrl.step(st, u_b, x)
-        us.append(u_a)
-        ex.append(extras)
-    return np.stack(us), {k: np.stack([e[k] for e in ex]) for k in ex[0]}
+    """u_a and the extras of ``ctrl`` on a random input sequence (test_compiled_parts's drive)."""
+    return _drive_parts(ctrl, n_runs, n_ticks, seed)
 
 
 def _option(vid: str) -> str:
@@ -339,3 +333,85 @@ def test_law_options_in_the_compiled_linear_loop(changes):
     for key in ("y", "u"):
         scale = np.abs(a[key]).max()
         np.testing.assert_allclose(b[key], a[key], rtol=0, atol=1e-12 * scale, err_msg=key)
+
+
+# -- the C column: the exported module's step against the numpy step ---------------------------
+
+C_OPTION_WORDS = {  # how the C export names an option it refuses, where not by its field name
+    "sign": "printed",
+    "gain": "time-varying gain",
+    "g": ".g",
+    "mode": "mode",
+    "BallProjection": "Ball",
+}
+
+
+def _cc_available() -> bool:
+    from adaptflight.codegen.native import find_cc
+
+    if find_cc() is not None:
+        return True
+    if os.environ.get("ADAPTFLIGHT_REQUIRE_CC") == "1":
+        pytest.fail("ADAPTFLIGHT_REQUIRE_CC=1 but no C compiler")
+    return False
+
+
+@pytest.mark.parametrize("vid, block", VARIANTS, ids=[v[0] for v in VARIANTS])
+def test_c_step_equals_numpy_or_is_refused(vid, block, tmp_path):
+    # the double module, stepped on the same inputs as the numpy block: 1e-9 relative (the
+    # module's own check tolerance in double), or an ExportError that names the option
+    from adaptflight.codegen import ExportError, export_c
+    from adaptflight.codegen.native import load_export
+
+    parts = AxisWise((block, block, block))
+    try:
+        res = export_c(parts, tmp_path, name="conf", n_vectors=1, templates=False)
+    except ExportError as exc:
+        opt = _option(vid)
+        assert C_OPTION_WORDS.get(opt, opt) in str(exc), (vid, str(exc))
+        return
+    if not _cc_available():
+        pytest.skip("no C compiler (CI installs gcc)")
+    mod = load_export(res)
+    rng = np.random.default_rng(1)
+    n_runs, n_ticks = 3, 300
+    st_py, st_c = parts.init(n_runs), mod.init_states(n_runs)
+    worst, scale = 0.0, 0.0
+    for _ in range(n_ticks):
+        u_b = rng.normal(0.0, 0.05, (n_runs, 3))
+        x = rng.normal(0.0, 0.3, (n_runs, 3))
+        st_py, u_a, _ = parts.step(st_py, u_b, x)
+        out = mod.step(st_c, u_b, x, float(block.ts), 1)
+        assert not out["fault"].any(), vid
+        worst = max(worst, float(np.abs(out["u_a"] - u_a).max()))
+        scale = max(scale, float(np.abs(u_a).max()))
+    assert scale > 1e-5, vid
+    assert worst <= 1e-9 * scale, (vid, worst, scale)
+
+
+@pytest.mark.parametrize("vid, block", VARIANTS, ids=[v[0] for v in VARIANTS])
+def test_compiled_and_c_layouts_hold_the_same_numbers(vid, block):
+    # where both paths run a block, the compiled step's parameter row holds the C module's
+    # parameter values, exactly (one set of validated numbers, two layouts)
+    from adaptflight.codegen import ExportError
+    from adaptflight.codegen.blocks import block_of
+    from adaptflight.controllers.augment import kernel as kern
+
+    if compiled_coverage(block) is not None:
+        pytest.skip("not run by the compiled step (refused, with its reason, above)")
+    try:
+        b = block_of(block, "")
+    except ExportError:
+        pytest.skip("not exported (refused, with its reason, above)")
+    kb = packing.kernel_block(block)
+    o = kern.prm_layout.py_func(kb.na, kb.N, kb.nd)
+    f = {fd.name: np.ravel(np.asarray(fd.values, float)) for fd in b.params}
+    slots = {"Phi": 0, "Gam": 1, "B": 2, "L": 3, "PB": 4, "M": 5, "c": 6, "Dphi": 7, "Dgam": 8,
+             "Dc": 9, "Ge": 11, "Gh": 12}  # fmt: skip
+    checked = 0
+    for name, i in slots.items():
+        if name in f:
+            got = kb.prm[o[i] : o[i] + f[name].size]
+            np.testing.assert_array_equal(got, f[name], err_msg=f"{vid}: {name}")
+            checked += 1
+    assert checked >= 4, vid

@@ -48,7 +48,7 @@ from adaptflight.sim.loop import (
     reference_array,
     tick_groups,
 )
-from adaptflight.sim.paths import NotCovered
+from adaptflight.sim.paths import FunctionPath, NotCovered
 from adaptflight.sim.result import STATUS_DIVERGED, STATUS_NONFINITE, STATUS_OK, SimResult
 
 __all__ = [
@@ -479,18 +479,9 @@ def compiled_result(config, t, signals, status, failed_at, metrics, seed, run_id
     )
 
 
-class _LinearPlantPath:
-    """The compiled linear-plant loop as an execution path (:mod:`adaptflight.sim.paths`)."""
-
-    name = "linear-plant"
-
-    def plan(self, loop, metrics=(), keep_state=False):
-        return fused_plan(loop, metrics, keep_state)
-
-    def run(self, loop, config, plan, *, n_runs, run_ids, seed, metrics):
-        return simulate_fused(loop, config, n_runs=n_runs, run_ids=run_ids, metrics=metrics,
-                              plan=plan)  # fmt: skip
+def _run(loop, config, plan, *, n_runs, run_ids, seed, metrics):
+    return simulate_fused(loop, config, n_runs=n_runs, run_ids=run_ids, metrics=metrics, plan=plan)
 
 
-#: The path the engine asks first.
-LINEAR_PLANT = _LinearPlantPath()
+#: The compiled linear-plant loop as the execution path the engine asks first.
+LINEAR_PLANT = FunctionPath("linear-plant", fused_plan, _run)

@@ -38,7 +38,7 @@ from adaptflight.sim.loop import (
     reference_array,
     tick_groups,
 )
-from adaptflight.sim.paths import NotCovered
+from adaptflight.sim.paths import FunctionPath, NotCovered
 
 __all__ = ["SIX_DOF", "simulate_six_dof", "six_dof_plan"]
 
@@ -275,18 +275,9 @@ def simulate_six_dof(loop, config, n_runs: int = 1, run_ids=None, seed=None, pla
                            compiled_parts=0)  # fmt: skip
 
 
-class _SixDofPath:
-    """The compiled full-vehicle loop as an execution path (:mod:`adaptflight.sim.paths`)."""
-
-    name = "six-dof"
-
-    def plan(self, loop, metrics=(), keep_state=False):
-        return six_dof_plan(loop, metrics, keep_state)
-
-    def run(self, loop, config, plan, *, n_runs, run_ids, seed, metrics):
-        return simulate_six_dof(loop, config, n_runs=n_runs, run_ids=run_ids, seed=seed,
-                                plan=plan)  # fmt: skip
+def _run(loop, config, plan, *, n_runs, run_ids, seed, metrics):
+    return simulate_six_dof(loop, config, n_runs=n_runs, run_ids=run_ids, seed=seed, plan=plan)
 
 
-#: The path the engine asks after the linear-plant loop.
-SIX_DOF = _SixDofPath()
+#: The compiled full-vehicle loop as the execution path the engine asks after the linear one.
+SIX_DOF = FunctionPath("six-dof", six_dof_plan, _run)

@@ -18,7 +18,7 @@ from __future__ import annotations
 import importlib
 from dataclasses import dataclass
 
-__all__ = ["NotCovered", "execution_paths", "register_path"]
+__all__ = ["FunctionPath", "NotCovered", "execution_paths", "register_path"]
 
 
 @dataclass(frozen=True)
@@ -26,6 +26,23 @@ class NotCovered:
     """A path's answer for a loop it does not run: the reason, in words."""
 
     reason: str
+
+
+@dataclass(frozen=True)
+class FunctionPath:
+    """An execution path made of two functions: ``plan_fn(loop, metrics, keep_state)`` (a plan
+    or :class:`NotCovered`) and ``run_fn(loop, config, plan, *, n_runs, run_ids, seed,
+    metrics)``."""
+
+    name: str
+    plan_fn: object
+    run_fn: object
+
+    def plan(self, loop, metrics=(), keep_state=False):
+        return self.plan_fn(loop, metrics, keep_state)
+
+    def run(self, loop, config, plan, **kw):
+        return self.run_fn(loop, config, plan, **kw)
 
 
 #: The built-in compiled paths, in the order they are asked: "module:attribute".
