@@ -111,3 +111,48 @@ def test_tune_cli_and_bad_files(tmp_path):
         assert out.exit_code == 2 and needle in out.output and "Traceback" not in out.output, (
             text, out.output,
         )  # fmt: skip
+
+
+def test_a_resumed_study_must_have_its_configuration(tmp_path):
+    # a study is keyed on its search space, objective, direction and constraints: resumed with
+    # another one it is refused before any trial is stored (was: a KeyError after storing 4
+    # trials of the new space, or a minimising study silently continued to maximise)
+    import optuna
+
+    from adaptflight.errors import ParameterError
+
+    db = f"sqlite:///{tmp_path / 's.db'}"
+    ev = design_evaluator("S3", "mrac")
+    space = [Dimension("g4", 0.1, 50.0, log=True)]
+    optimize(ev, space, "e_inf", n_trials=5, batch=5, storage=db)
+    for kw, field in (
+        (dict(space=[Dimension("g4", 0.1, 60.0, log=True)]), "space"),
+        (dict(space=[Dimension("g1", 0.1, 50.0, log=True)]), "space"),
+        (dict(space=[Dimension("g4", 1.0, 50.0, integer=True)]), "space"),
+        (dict(objective="max_error_deg"), "objective"),
+        (dict(maximize=True), "direction"),
+        (dict(constraints={"max_error_deg": ("<=", 5.0)}), "constraints"),
+    ):
+        args = {"space": space, "objective": "e_inf", **kw}
+        sp, obj = args.pop("space"), args.pop("objective")
+        with pytest.raises(ParameterError, match=f"started with another {field}"):
+            optimize(ev, sp, obj, n_trials=10, batch=5, storage=db, **args)
+    study = optuna.load_study(study_name="adaptflight", storage=db)
+    assert len(study.get_trials()) == 5  # nothing was stored by the refused runs
+
+
+def test_a_bad_storage_is_refused_with_the_remedy(tmp_path):
+    from adaptflight.scenarios.pitch_tuning import load_tune_file
+
+    text = ('case = "pitch-load-mrac"\ntrials = 5\nbatch = 5\nstorage = "{s}"\n[space]\n'
+            "g4 = {{low = 0.1, high = 20.0, log = true}}\n")  # fmt: skip
+    (tmp_path / "adir").mkdir()
+    (tmp_path / "notsqlite.db").write_text("hello, not a database\n")
+    for storage, needle in (("adir", "is a directory"), ("notsqlite.db", "is not an SQLite file"),
+                            ("missing/dir/s.db", "cannot create")):  # fmt: skip
+        f = tmp_path / "t.toml"
+        f.write_text(text.format(s=storage))
+        out = CliRunner().invoke(app, ["tune", str(f)])
+        assert out.exit_code == 2 and needle in out.output, (storage, out.output)
+        assert "Traceback" not in out.output
+    assert load_tune_file(f).storage == "missing/dir/s.db"

@@ -268,10 +268,18 @@ def optimize(
             raise ParameterError(describe(name, "an integer >= 1", v))
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     sampler = optuna.samplers.TPESampler(seed=seed, n_startup_trials=min(batch, 20))
-    study = optuna.create_study(
-        study_name=study_name, storage=storage, load_if_exists=storage is not None,
-        direction="maximize" if maximize else "minimize", sampler=sampler,
-    )  # fmt: skip
+    direction = "maximize" if maximize else "minimize"
+    try:
+        study = optuna.create_study(
+            study_name=study_name, storage=storage, load_if_exists=storage is not None,
+            direction=direction, sampler=sampler,
+        )  # fmt: skip
+    except Exception as exc:  # noqa: BLE001 - SQLAlchemy's and Optuna's errors, at the boundary
+        raise ParameterError(
+            f"storage: {storage!r} cannot hold an Optuna study ({type(exc).__name__}: "
+            f"{str(exc).splitlines()[0][:200]}); give a new file name, or remove the file"
+        ) from None
+    _check_resumed(study, _study_key(space, objective, direction, cons), storage)
     bar = task = None
     done = len(study.get_trials(states=(optuna.trial.TrialState.COMPLETE,)))
     if progress:
@@ -311,6 +319,41 @@ def optimize(
         if bar is not None:
             bar.stop()
     return _result(study, space, objective, maximize, cons)
+
+
+def _study_key(space, objective: str, direction: str, cons: dict) -> dict:
+    """What a stored study must have been started with to be resumed by this call."""
+    return {
+        "space": [
+            [d.name, float(d.low), float(d.high), bool(d.log), bool(d.integer)] for d in space
+        ],  # fmt: skip
+        "objective": objective,
+        "direction": direction,
+        "constraints": sorted([k, op, float(b)] for k, (op, b) in cons.items()),
+    }
+
+
+def _check_resumed(study, key: dict, storage) -> None:
+    """Refuse, before any trial is asked, to resume a stored study started with another search
+    space, objective, direction or constraints (naming the difference); a new study records its
+    key. Optuna would otherwise continue a minimising study when asked to maximise, or fail with
+    a KeyError after storing trials of the new space."""
+    stored = study.user_attrs.get("adaptflight_study")
+    if stored is None:
+        if study.get_trials():  # a study another program (or an older adaptflight) wrote
+            raise ParameterError(
+                f"storage: {storage!r} holds a study {study.study_name!r} without its "
+                "configuration; resume it only with the program that wrote it, or use a new file"
+            )
+        study.set_user_attr("adaptflight_study", key)
+        return
+    for field_name in ("space", "objective", "direction", "constraints"):
+        if stored.get(field_name) != key[field_name]:
+            raise ParameterError(
+                f"storage: {storage!r} holds study {study.study_name!r} started with another "
+                f"{field_name} ({stored.get(field_name)!r}, now {key[field_name]!r}); nothing "
+                "was run: use a new storage file for the new study"
+            )
 
 
 def _result(study, space, objective, maximize, cons) -> GridSearchResult:

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from adaptflight.analysis.delay_margin import simulated_delay_margins
-from adaptflight.errors import ParameterError, describe
+from adaptflight.errors import ConfigError, ParameterError, describe
 from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
 from adaptflight.scenarios.pitch import run_pitch_batch, vehicle
 from adaptflight.scenarios.pitch_designs import PitchDesign, pitch_controller
@@ -220,7 +220,7 @@ def load_tune_file(path) -> TuneConfig:
     from pathlib import Path
 
     from adaptflight.analysis.tuning import Dimension
-    from adaptflight.scenarios.cases import ConfigError, get_case
+    from adaptflight.scenarios.cases import get_case
     from adaptflight.validate import read_toml_file
 
     p = Path(path)
@@ -301,6 +301,30 @@ def load_tune_file(path) -> TuneConfig:
     )  # fmt: skip
 
 
+def _check_storage_file(db) -> None:
+    """The study file: an SQLite database or a new file in a writable directory (a directory,
+    an unwritable place or another kind of file is refused here, with the remedy, instead of
+    as SQLAlchemy's OperationalError or DatabaseError)."""
+    import os
+
+    if db.is_dir():
+        raise ConfigError(f"storage: {str(db)!r} is a directory; give a file name for the study")
+    if db.exists():
+        try:
+            head = db.read_bytes()[:16]
+        except OSError as exc:
+            raise ConfigError(f"storage: {str(db)!r} cannot be read ({exc.strerror})") from None
+        if head and head != b"SQLite format 3\x00":
+            raise ConfigError(
+                f"storage: {str(db)!r} is not an SQLite file; give a new file name for the study"
+            )
+        if not os.access(db, os.W_OK):
+            raise ConfigError(f"storage: {str(db)!r} is not writable")
+    elif not (db.parent.is_dir() and os.access(db.parent, os.W_OK)):
+        raise ConfigError(f"storage: cannot create {str(db)!r} (its directory is missing or not "
+                          "writable)")  # fmt: skip
+
+
 def run_tune(cfg: TuneConfig, *, progress: bool = False, base_dir=None):
     """Run (or resume, with ``storage``) the study of ``cfg``; returns an ``OptimizeResult``."""
     from pathlib import Path
@@ -313,6 +337,7 @@ def run_tune(cfg: TuneConfig, *, progress: bool = False, base_dir=None):
     storage = None
     if cfg.storage is not None:
         db = Path(base_dir or ".") / cfg.storage
+        _check_storage_file(db)
         storage = f"sqlite:///{db}"
     return optimize(
         ev, list(cfg.space), cfg.objective, maximize=cfg.maximize,
