@@ -1,0 +1,5 @@
+"""``python -m adaptflight.cli``."""
+
+from adaptflight.cli import app
+
+app()
