@@ -69,9 +69,19 @@ def test_killed_campaign_resumes_to_the_same_result(tmp_path):
     out = tmp_path / "k"
     cmd = [sys.executable, "-m", "adaptflight.cli", "campaign", str(f), "--out", str(out)]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+    def done_shards():
+        try:  # the manifest is replaced atomically: a read sees the old or the new one
+            man = json.loads((out / "manifest.json").read_text())
+        except (OSError, ValueError):
+            return 0
+        return sum(s.get("state") == "done" for s in man.get("shards", []))
+
+    # kill once the manifest records a first shard (waiting for the shard's file alone raced
+    # the manifest update under load: killed in between, no shard was done yet)
     deadline = time.time() + 120
-    while time.time() < deadline and not (out / "shard-00000.parquet").exists():
-        time.sleep(0.05)
+    while time.time() < deadline and done_shards() < 1:
+        time.sleep(0.02)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     man = json.loads((out / "manifest.json").read_text())
