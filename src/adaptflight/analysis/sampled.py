@@ -134,11 +134,7 @@ def _channels(part, name: str, peaks: dict | None = None):
     if isinstance(part, AugmentedL1):
         law = part._m["law"]
         N = part._m["n"] + 3
-        G = (
-            np.full(N, law.scalar_gain)
-            if law.scalar_gain is not None
-            else np.diag(law.gain_matrix(N))
-        )
+        G = law.gain_diagonal(N)
         pred = lambda ts, p=part: _pred(validated_predictor(p.A, p.B, p.L, p.Q, ts))  # noqa: E731
         yield "sigma", float(G[N - 1]), pred
         if peaks:  # [omega, lambda, theta..., sigma] with regressors [u_a, u_b, x..., 1]
@@ -158,11 +154,7 @@ def _channels(part, name: str, peaks: dict | None = None):
         M, c = mc
         law = part.theta_law
         N = M.shape[0]
-        G = (
-            np.full(N, law.scalar_gain)
-            if law.scalar_gain is not None
-            else np.diag(law.gain_matrix(N))
-        )
+        G = law.gain_diagonal(N)
         pred = lambda ts, p=part: _pred(validated_predictor(p.A, p.B, p.L, p.Q, ts, "observer"))  # noqa: E731
         for i in range(N):
             if not M[i].any() and c[i] != 0:
@@ -175,11 +167,7 @@ def _channels(part, name: str, peaks: dict | None = None):
         lam = part.lambda_law
         ub = float(np.max(np.atleast_1d(peaks.get("u_b", [0.0])))) if peaks else 0.0
         if ub > 0 and lam.gain is None and lam.run_gamma is None:
-            g = (
-                lam.scalar_gain
-                if lam.scalar_gain is not None
-                else float(np.ravel(lam.gain_matrix(1))[0])
-            )
+            g = float(lam.gain_diagonal(1)[0])
             yield f"lambda at |u_b| = {ub:.3g}", float(g * ub**2), pred
 
 

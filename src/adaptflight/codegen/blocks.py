@@ -91,9 +91,6 @@ def _law(law, N: int, pfx: str, theta: str, psi: str, ePB: str, e: str, n_e: int
     zone, sigma- and e-modification. Returns (params, code, bound-flag code).
     """
     from adaptflight.laws import (
-        BallProjection,
-        DeadZone,
-        EModification,
         IntervalProjection,
         SigmaModification,
     )
@@ -108,23 +105,14 @@ def _law(law, N: int, pfx: str, theta: str, psi: str, ePB: str, e: str, n_e: int
             f"{name}: run_gamma (a gain grid, one gain per run) cannot be exported; build the "
             "design with the gains of the one run to fly"
         )
-    for m in law.modifications:
-        if not isinstance(m, SigmaModification | EModification):
-            raise ExportError(f"{name}: modification {type(m).__name__} is not covered")
-    if law.dead_zone is not None and not isinstance(law.dead_zone, DeadZone):
-        raise ExportError(f"{name}: dead zone {type(law.dead_zone).__name__} is not covered")
-    proj = law.projection
-    if proj is not None and not isinstance(proj, IntervalProjection | BallProjection):
-        raise ExportError(f"{name}: projection {type(proj).__name__} is not covered")
-    if proj is not None and getattr(proj, "mode", "") != "estimate_in_prior":
-        raise ExportError(f"{name}: projection mode {proj.mode!r} is not covered")
+    # the modification, dead-zone and projection kinds and the projection's mode: the allow-list
     _refuse_unimplemented(law, _c_law_spec(), name)
+    proj = law.projection
     P = []
     g = law.scalar_gain
     scalar_gain = g is not None
     if isinstance(proj, IntervalProjection):
-        gd = np.full(N, g) if scalar_gain else np.diag(law.gain_matrix(N)).copy()
-        P.append(Field(f"{pfx}g", gd, "adaptation gain (diagonal)"))
+        P.append(Field(f"{pfx}g", law.gain_diagonal(N), "adaptation gain (diagonal)"))
     elif scalar_gain:
         P.append(Field(f"{pfx}g", np.array([g]), "adaptation gain (scalar)"))
     else:
@@ -751,20 +739,25 @@ def _c_law_spec() -> dict:
     )
 
     fields = dict.fromkeys
+
+    def mode(m):
+        return None if m == "estimate_in_prior" else f"{m!r} is not covered"
+
     return {
         "gamma": None,
-        "projection": {IntervalProjection: fields(("low", "high", "eps", "mode")),
-                       BallProjection: fields(("radius", "center", "eps", "mode"))},
+        "projection": {IntervalProjection: {**fields(("low", "high", "eps")), "mode": mode},
+                       BallProjection: {**fields(("radius", "center", "eps")), "mode": mode}},
         "dead_zone": {DeadZone: fields(("e0", "delta"))},
         "modifications": {SigmaModification: fields(("sigma",)),
                           EModification: fields(("sigma",))},
     }  # fmt: skip
 
 
-def _c_block_spec(ctrl) -> dict | None:
-    """The fields of each exported block kind that its C transcription implements (their
-    values are checked where the block is transcribed; the laws by :func:`_c_law_spec`); None
-    for a kind the export does not cover. ``hedge`` and ``memory`` are absent: not covered."""
+def _c_kinds() -> dict:
+    """Each exported block kind: the fields its C transcription implements (their values are
+    checked where the block is transcribed; the laws by :func:`_c_law_spec`; ``hedge`` and
+    ``memory`` are absent: not covered) and its transcription. Exact types: a subclass may
+    override the step."""
     from adaptflight.controllers import (
         AugmentedL1,
         AugmentedL1PiecewiseConstant,
@@ -774,53 +767,34 @@ def _c_block_spec(ctrl) -> dict | None:
         L1PiecewiseConstant,
     )
 
-    kinds = {
-        AugmentedL1: ("A", "B", "K", "gammas", "omega_bounds", "lambda_bounds", "theta_bounds",
-                      "sigma_bound", "L", "Q", "eps", "omega0", "ts", "mode", "sign", "D",
-                      "law_substeps", "law_integrator", "lambda0", "theta0"),
-        AugmentedMRAC: ("A", "B", "theta_law", "lambda_law", "L", "Q", "psi", "theta0",
-                        "lambda0", "lambda_sign", "P", "ts", "law_substeps"),
-        AugmentedMRACActuator: ("A", "B", "F", "theta_law", "xi_law", "L", "Q", "psi", "ts"),
-        AugmentedL1PiecewiseConstant: ("A", "B", "K", "L", "g", "ts", "zeta_bound",
-                                       "error_bound", "u_a_bound"),
-        DirectMRAC: ("A_n", "B", "K_r", "theta_law", "kr_law", "L", "psi", "Q", "theta0", "kr0",
-                     "ts"),
-        L1PiecewiseConstant: ("A_n", "B_m", "C", "K", "B_um", "omega0", "L", "K_g", "law", "ts"),
+    return {
+        AugmentedL1: (("A", "B", "K", "gammas", "omega_bounds", "lambda_bounds", "theta_bounds",
+                       "sigma_bound", "L", "Q", "eps", "omega0", "ts", "mode", "sign", "D",
+                       "law_substeps", "law_integrator", "lambda0", "theta0"), _l1),
+        AugmentedMRAC: (("A", "B", "theta_law", "lambda_law", "L", "Q", "psi", "theta0",
+                         "lambda0", "lambda_sign", "P", "ts", "law_substeps"), _mrac),
+        AugmentedMRACActuator: (("A", "B", "F", "theta_law", "xi_law", "L", "Q", "psi", "ts"),
+                                _mrac_actuator),
+        AugmentedL1PiecewiseConstant: (("A", "B", "K", "L", "g", "ts", "zeta_bound",
+                                        "error_bound", "u_a_bound"), _pwc),
+        DirectMRAC: (("A_n", "B", "K_r", "theta_law", "kr_law", "L", "psi", "Q", "theta0",
+                      "kr0", "ts"), _direct_mrac),
+        L1PiecewiseConstant: (("A_n", "B_m", "C", "K", "B_um", "omega0", "L", "K_g", "law",
+                               "ts"), _l1pwc_standalone),
     }  # fmt: skip
-    names = kinds.get(type(ctrl))
-    return None if names is None else dict.fromkeys(names)
 
 
 def block_of(ctrl, pfx: str = "", *, for_export: bool = True) -> Block:
     """The :class:`Block` of an adaptive part (ExportError for an uncovered component).
 
     ``for_export`` is kept for callers that only read the layout (the compiled simulation)."""
-    from adaptflight.controllers import (
-        AugmentedL1,
-        AugmentedL1PiecewiseConstant,
-        AugmentedMRAC,
-        AugmentedMRACActuator,
-        DirectMRAC,
-        L1PiecewiseConstant,
-    )
-
     if getattr(ctrl, "hedge", None) is not None:
         raise ExportError(f"{type(ctrl).__name__}.hedge: hedging is not covered by the C export")
-    spec = _c_block_spec(ctrl)
-    if spec is not None:
-        _refuse_unimplemented(ctrl, spec, type(ctrl).__name__)
-    if type(ctrl) is AugmentedMRACActuator:
-        return _mrac_actuator(ctrl, pfx)
-    if type(ctrl) is DirectMRAC:
-        return _direct_mrac(ctrl, pfx)
-    if type(ctrl) is L1PiecewiseConstant:
-        return _l1pwc_standalone(ctrl, pfx)
-    if type(ctrl) is AugmentedMRAC:
-        return _mrac(ctrl, pfx)
-    if type(ctrl) is AugmentedL1:
-        return _l1(ctrl, pfx)
-    if type(ctrl) is AugmentedL1PiecewiseConstant:
-        return _pwc(ctrl, pfx)
+    kind = _c_kinds().get(type(ctrl))
+    if kind is not None:
+        fields, transcribe = kind
+        _refuse_unimplemented(ctrl, dict.fromkeys(fields), type(ctrl).__name__)
+        return transcribe(ctrl, pfx)
     raise ExportError(
         f"{type(ctrl).__name__}: not covered by the C export (covered: AugmentedMRAC, "
         "AugmentedMRACActuator, AugmentedL1, AugmentedL1PiecewiseConstant, AxisWise of those, "

@@ -217,6 +217,13 @@ class AdaptiveLaw:
         """The gain as a float when ``gamma`` is a scalar, else None (a vector or matrix)."""
         return self._g if isinstance(self._g, float) else None
 
+    def gain_diagonal(self, N: int) -> np.ndarray:
+        """The diagonal ``(N,)`` of the constant gain: the scalar ``N`` times, or the diagonal of
+        :meth:`gain_matrix` (what the element-wise projection and the per-estimate compiled and
+        C laws use)."""
+        g = self.scalar_gain
+        return np.full(N, g) if g is not None else np.diag(self.gain_matrix(N)).copy()
+
     def gain_matrix(self, N: int) -> np.ndarray:
         """The constant gain as the ``(N, N)`` matrix ``Gamma`` (a scalar times the identity,
         a diagonal or the matrix given); validated once per ``N``."""

@@ -86,22 +86,17 @@ def law_refusals(law, name: str, gain_grid: bool, mrac_options: bool = False) ->
     return _refusals(law, spec, name) + out
 
 
-def _affine_reason(fn, n: int) -> str | None:
+def _affine_reason(fn, n: int, identity: bool = False) -> str | None:
+    """Why the map ``fn`` of ``n`` inputs is not affine (``identity``: not the identity)."""
     try:
         mc = affine_coefficients(fn, n)
     except Exception as exc:  # noqa: BLE001 - a user map that fails on probe inputs
         return f"could not be evaluated ({exc})"
+    if identity:
+        if mc is None or not (np.array_equal(mc[0], np.eye(n)) and not mc[1].any()):
+            return "only the identity g_n(u_b) = u_b is implemented"
+        return None
     return None if mc is not None else "not affine in its argument (M x + c)"
-
-
-def _identity_reason(fn, n: int) -> str | None:
-    try:
-        mc = affine_coefficients(fn, n)
-    except Exception as exc:  # noqa: BLE001
-        return f"could not be evaluated ({exc})"
-    if mc is None or not (np.array_equal(mc[0], np.eye(n)) and not mc[1].any()):
-        return "only the identity g_n(u_b) = u_b is implemented"
-    return None
 
 
 def _block_refusals(ad, gain_grid: bool) -> list[str]:
@@ -132,7 +127,7 @@ def _block_refusals(ad, gain_grid: bool) -> list[str]:
     if type(ad) is AugmentedL1PiecewiseConstant:
         n = ad._m["n"]
         implemented = dict.fromkeys(("A", "B", "K", "L", "ts"))
-        implemented["g"] = lambda fn: _identity_reason(fn, n)
+        implemented["g"] = lambda fn: _affine_reason(fn, n, identity=True)
         return _refusals(ad, implemented, "AugmentedL1PiecewiseConstant")
     return [f"the adaptive part {type(ad).__name__} has no compiled step"]
 
@@ -162,12 +157,10 @@ def _law_options(law, sc: np.ndarray, base: int) -> None:
 def _law_rows(law, N: int):
     """``(g (N,), projection (5, N) or None, eps)`` of a covered law."""
     proj = law.projection
-    g = law.scalar_gain
     if type(proj) is IntervalProjection:
-        gd = np.full(N, g) if g is not None else np.diag(law.gain_matrix(N)).copy()
         rows = [np.broadcast_to(a, (N, 1))[:, 0] for a in proj.bounds((N, 1))]
-        return gd, np.stack(rows), float(proj.eps)
-    return np.full(N, g), None, 1.0
+        return law.gain_diagonal(N), np.stack(rows), float(proj.eps)
+    return law.gain_diagonal(N), None, 1.0  # a scalar gain here (compiled_coverage)
 
 
 @dataclass(frozen=True)
