@@ -11,6 +11,8 @@ from __future__ import annotations
 import contextlib
 import functools
 
+from adaptflight._env import RULES
+
 __all__ = ["blas_threads", "limited_blas"]
 
 
@@ -24,8 +26,6 @@ def _controller():
 def blas_threads() -> int:
     """The BLAS threads adaptflight uses (``ADAPTFLIGHT_BLAS_THREADS``, default 1; 0 = all); a
     value that is not an integer in [0, 1024] is a ParameterError naming it."""
-    from adaptflight._env import RULES
-
     return RULES["ADAPTFLIGHT_BLAS_THREADS"]()
 
 

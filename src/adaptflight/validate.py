@@ -11,6 +11,7 @@ import numbers
 
 import numpy as np
 
+from adaptflight._env import memory_limit_gb
 from adaptflight.errors import DimensionError, ParameterError, describe
 
 __all__ = [
@@ -103,8 +104,6 @@ def memory_limit_bytes() -> float:
 
     Default 4 GiB; ``ADAPTFLIGHT_MEMORY_LIMIT_GB`` overrides it.
     """
-    from adaptflight._env import memory_limit_gb
-
     return memory_limit_gb(MEMORY_LIMIT_ENV, _DEFAULT_MEMORY_GB) * 2**30
 
 
