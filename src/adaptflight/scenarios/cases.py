@@ -394,14 +394,8 @@ def list_cases() -> list[tuple[str, str]]:
 # -- running ---------------------------------------------------------------------------------
 
 #: The unit-keyed names of the pitch metrics (run_pitch / run_pitch_batch use them too).
-PITCH_METRIC_KEYS = (
-    "reaction_time_s",
-    "max_error_deg",
-    "mean_error_deg",
-    "observer_error_max_rad_s",
-    "settling_time_s",
-    "overshoot_pct",
-)
+#: The pitch cases' metrics: the disturbance metrics of a batch, then the step response's.
+PITCH_METRIC_KEYS = (*PitchScenario.batch_metric_keys, "settling_time_s", "overshoot_pct")
 
 
 def _kind(case: Case):
