@@ -71,10 +71,11 @@ def test_strict_flags_and_replay(exported, key, real, tmp_path):
     # compiles cleanly with the strict flags (warnings are errors, the float build must not
     # promote) and the generated check program replays the Python test vectors
     res = exported[key]
+    if real == "float":  # the precision is the export's (fixed by its header)
+        res = export_c(res.augmentation.source, tmp_path / "f", name=res.name, real="float")
     d = res.files[0].parent
     exe = tmp_path / "check"
-    flag = "-DADAPTFLIGHT_FLOAT" if real == "float" else "-DADAPTFLIGHT_DOUBLE"
-    cmd = [find_cc(), *WARNING_FLAGS, "-O2", flag, str(d / f"check_{res.name}.c"),
+    cmd = [find_cc(), *WARNING_FLAGS, "-O2", str(d / f"check_{res.name}.c"),
            str(d / f"{res.name}.c"), "-lm", "-o", str(exe)]  # fmt: skip
     subprocess.run(cmd, check=True, capture_output=True, text=True)
     run = subprocess.run([str(exe)], capture_output=True, text=True)

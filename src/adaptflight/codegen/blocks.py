@@ -117,7 +117,7 @@ def _law(law, N: int, pfx: str, theta: str, psi: str, ePB: str, e: str, n_e: int
         P.append(Field(f"{pfx}g", np.array([g]), "adaptation gain (scalar)"))
     else:
         P.append(Field(f"{pfx}G", law.gain_matrix(N), "adaptation gain matrix (row-major)"))
-    lines = [f"{{ real y[{N}], dth[{N}]; int i;"]
+    lines = [f"{{ real y[{N}], dth[{N}];"]  # the block's own i
     lines.append(f"  for (i = 0; i < {N}; ++i) y[i] = -({psi})[i] * ({ePB});")
     if law.dead_zone is not None:
         dz = law.dead_zone

@@ -8,9 +8,15 @@ state ``x`` the adaptive part uses, the time step and the engage flag); its outp
 ``u = u_b + u_a`` (engaged channels), ``u_a`` and the diagnostics.
 
 Embedded rules: no heap, no recursion, no global mutable state (all of it is in the state struct,
-so several instances may run), only ``sqrt`` and ``fabs``/``fmin``/``fmax`` from libm;
-non-finite inputs give ``u_a = 0``, the baseline command passed through and a fault flag, and
-leave the state untouched. ``ADAPTFLIGHT_FLOAT`` selects the ``float`` build.
+so several instances may run), only ``sqrt`` and ``fabs``/``fmin``/``fmax`` from libm. The input
+guard of :mod:`~adaptflight.controllers.augment.input_guard` (non-finite or out-of-envelope input,
+non-finite state, reset after ``reset_after`` state faults in a row) is the Python controller's.
+
+Each module is self-contained: its real type is fixed by its own header (float and double modules
+link into one program, and into one translation unit), every file-scope name and macro carries its
+prefix or is ``#undef``-ed at the end of the ``.c`` (unity builds), its literals are exact
+hexadecimal constants that ``-fsingle-precision-constant`` cannot shorten, and its non-finite test
+reads the exponent bits, so ``-ffast-math`` / ``-ffinite-math-only`` cannot remove it.
 """
 
 from __future__ import annotations
@@ -21,11 +27,20 @@ from dataclasses import dataclass
 import numpy as np
 
 from adaptflight import __version__
-from adaptflight.codegen.blocks import Block, ExportError, block_of
+from adaptflight.codegen.blocks import Block, ExportError, Field, block_of
+from adaptflight.controllers.augment.input_guard import (
+    FAULT_ENVELOPE,
+    FAULT_INPUT,
+    FAULT_RATE,
+    FAULT_RESET,
+    FAULT_STATE,
+    InputGuard,
+)
 
-__all__ = ["Augmentation", "augmentation_of", "render"]
+__all__ = ["Augmentation", "augmentation_of", "c_literal", "render"]
 
-FAULT_INPUT, FAULT_RATE, FAULT_STATE = 1, 2, 4
+#: The guard of a design exported without one: finiteness only, recovery after 10 state faults.
+NO_ENVELOPE = InputGuard(reset_after=10, origin="none given: only finiteness is checked")
 
 
 @dataclass
@@ -38,6 +53,7 @@ class Augmentation:
     n_ub: int
     ts: float
     source: object
+    guard: InputGuard = NO_ENVELOPE
 
     @property
     def n_ua(self) -> int:
@@ -78,12 +94,16 @@ class Augmentation:
         return h.hexdigest()
 
     def params(self):
-        from adaptflight.codegen.blocks import Field
-
+        n_in = self.n_r if self.standalone else self.n_ub
         out = [
             Field("ts", np.array([self.ts]), "controller period, s"),
             Field("dt_tol", np.array([0.05]), "accepted relative deviation of dt from ts"),
-        ]
+            Field("env_in", self.guard.bound("u_b", n_in),
+                  f"envelope: largest accepted |{'r' if self.standalone else 'u_b'}[i]|"),
+            Field("env_x", self.guard.bound("x", self.n_x), "envelope: largest accepted |x[j]|"),
+            Field("reset_after", np.array([self.guard.reset_after]),
+                  "state faults in a row that re-initialise the state", integer=True),
+        ]  # fmt: skip
         if self.actuator is not None:
             out += [Field("act_a", np.array([self.actuator.lag_factor]), "exp(-ts/tau) of the lag")]
         for b in self.blocks:
@@ -91,9 +111,7 @@ class Augmentation:
         return out  # fmt: skip
 
     def state(self):
-        from adaptflight.codegen.blocks import Field
-
-        out = []
+        out = [Field("faults_in_a_row", np.array([0]), "consecutive state faults", integer=True)]
         if self.actuator is not None:
             d = int(self.actuator.delay_samples)
             w = self.n_ua
@@ -112,9 +130,10 @@ def augmentation_of(ctrl) -> Augmentation:
     ``AxisWise`` or a single adaptive part. ExportError names anything not covered."""
     from adaptflight.controllers import ActuatorModel, Augmented, AxisWise
 
-    actuator, channels, n_ub, adaptive = None, None, None, ctrl
+    actuator, channels, n_ub, adaptive, guard = None, None, None, ctrl, NO_ENVELOPE
     if isinstance(ctrl, Augmented):
         adaptive = ctrl.adaptive
+        guard = ctrl.guard if ctrl.guard is not None else NO_ENVELOPE
         if ctrl.deficiency_of is not None:
             raise ExportError(
                 "Augmented.deficiency_of: the measured-deficiency hedge is not covered by the "
@@ -168,26 +187,43 @@ def augmentation_of(ctrl) -> Augmentation:
             raise ExportError(f"ActuatorModel.width: {actuator.width} must be {n_ua}")
     if len(ts) != 1:
         raise ExportError(f"ts: the parts run at different periods {sorted(ts)}")
-    return Augmentation(blocks, actuator, channels, n_ub, ts.pop(), ctrl)
+    aug = Augmentation(blocks, actuator, channels, n_ub, ts.pop(), ctrl, guard)
+    guard.bound("u_b", n_ub)  # one bound per baseline output and per state, or a clear error
+    guard.bound("x", aug.n_x)
+    return aug
 
 
 # -- rendering ----------------------------------------------------------------------------------
 
-
-def _lit(v: float) -> str:
-    s = repr(float(v))
-    if "inf" in s or "nan" in s:
-        raise ExportError(f"parameter value {s} is not finite")
-    if "e" not in s and "." not in s:
-        s += ".0"
-    return f"R_({s})"
+#: Largest finite value of each real type: an infinite bound is written as it (``|v| <= max``
+#: then only says ``v`` is finite, which the guard has already checked).
+_MAX = {"double": float(np.finfo(np.float64).max), "float": float(np.finfo(np.float32).max)}
 
 
-def _array(values, integer: bool) -> str:
+def c_literal(v: float, real: str) -> str:
+    """An exact constant: integers and halves in decimal, the rest as the hexadecimal value of
+    the double (``R_`` gives it the type; ``-fsingle-precision-constant`` cannot shorten it)."""
+    v = float(v)
+    if v != v:
+        raise ExportError(f"parameter value {v!r} is not finite")
+    if abs(v) == np.inf:
+        v = float(np.copysign(_MAX[real], v))
+    if abs(v) < 2**20 and (2 * v) == int(2 * v):  # exact in float and double alike
+        s = repr(v)
+        return f"R_({s if ('.' in s or 'e' in s) else s + '.0'})"
+    if real == "float":  # the float the compiler would round the double to, exactly
+        with np.errstate(over="ignore"):
+            v = float(np.float32(v))
+        if abs(v) == np.inf:
+            raise ExportError(f"parameter value {v!r} does not fit a float (export as double)")
+    return f"R_({v.hex().replace('0x1.0000000000000p', '0x1p')})"
+
+
+def _array(values, integer: bool, real: str) -> str:
     flat = np.asarray(values, float).ravel()
     if integer:
         return "{" + ", ".join(str(int(v)) for v in flat) + "}"
-    items = [_lit(v) for v in flat]
+    items = [c_literal(v, real) for v in flat]
     lines, cur = [], []
     for it in items:
         cur.append(it)
@@ -199,33 +235,59 @@ def _array(values, integer: bool) -> str:
     return "{" + ",\n      ".join(lines) + "}"
 
 
-_RUNTIME = r"""
-#ifdef ADAPTFLIGHT_FLOAT
-#define R_(x) x##f
-#define AF_SQRT sqrtf
-#define AF_FABS fabsf
-#define AF_FMIN fminf
-#define AF_FMAX fmaxf
-#else
-#define R_(x) x
-#define AF_SQRT sqrt
-#define AF_FABS fabs
-#define AF_FMIN fmin
-#define AF_FMAX fmax
-#endif
+#: File-scope helpers of every module, renamed to ``<name>_<helper>`` by a macro and ``#undef``-ed
+#: at the end of the file, so that two modules can share a translation unit.
+_HELPER_NAMES = ("af_finite", "af_all_finite", "af_within", "af_mv", "af_dot", "af_norm")
+_MACROS = ("real", "R_", "AF_SQRT", "AF_FABS", "AF_FMIN", "AF_FMAX", "AF_BITS", "AF_EXP_MASK")
 
-/* finite without isfinite(): NaN and inf give NaN for v - v */
-static int af_finite(real v) { return (v - v) == R_(0.0); }
+
+def _runtime(N: str, real: str) -> str:
+    """The precision's macros and the guard's helpers (non-finite test on the exponent bits)."""
+    f = real == "float"
+    names = "\n".join(f"#define {h} {N}_{h}" for h in _HELPER_NAMES)
+    return f"""
+#define real {N}_real
+{"#define R_(x) (x##f)" if f else "#define R_(x) ((double)(x##L)) /* exact under -fsingle-precision-constant */"}
+#define AF_SQRT {"sqrtf" if f else "sqrt"}
+#define AF_FABS {"fabsf" if f else "fabs"}
+#define AF_FMIN {"fminf" if f else "fmin"}
+#define AF_FMAX {"fmaxf" if f else "fmax"}
+#define AF_BITS {"uint32_t" if f else "uint64_t"}
+#define AF_EXP_MASK {"UINT32_C(0x7f800000)" if f else "UINT64_C(0x7ff0000000000000)"}
+{names}
+
+/* finite: the exponent bits are not all ones. An integer test, so that no floating-point
+   optimisation (-ffast-math, -ffinite-math-only) can assume it away. */
+static int af_finite(real v)
+{{
+  union {{ real r; AF_BITS b; }} bits;
+  bits.r = v;
+  return (bits.b & AF_EXP_MASK) != AF_EXP_MASK;
+}}
 
 static int af_all_finite(int n, const real *v)
-{
+{{
   int i;
   for (i = 0; i < n; ++i)
     if (!af_finite(v[i])) return 0;
   return 1;
-}
+}}
 
+/* every |v[i]| <= bound[i] (v finite) */
+static int af_within(int n, const real *v, const real *bound)
+{{
+  int i;
+  for (i = 0; i < n; ++i)
+    if (AF_FABS(v[i]) > bound[i]) return 0;
+  return 1;
+}}
 """
+
+
+def _epilogue() -> str:
+    names = "\n".join(f"#undef {m}" for m in (*_MACROS, *_HELPER_NAMES))
+    return f"\n/* this file's macros end here (unity builds) */\n{names}\n"
+
 
 _HELPERS = {
     "af_mv": r"""
@@ -264,20 +326,19 @@ def _fields(fs, N: str) -> str:
 
 
 def _prologue(N: str, real: str) -> str:
-    """The include guard and the real type (float by default when exported so)."""
-    float_default = (
-        "/* exported as float: -DADAPTFLIGHT_DOUBLE builds the double variant */\n"
-        "#ifndef ADAPTFLIGHT_DOUBLE\n#ifndef ADAPTFLIGHT_FLOAT\n#define ADAPTFLIGHT_FLOAT 1\n"
-        "#endif\n#endif\n\n"
-        if real == "float"
-        else ""
-    )
+    """The include guard, the C++ guard and the module's own real type."""
     U = N.upper()
     return (
-        f"#ifndef {U}_H\n#define {U}_H\n\n#include <stddef.h>\n\n{float_default}"
-        f"#ifdef ADAPTFLIGHT_FLOAT\ntypedef float {N}_real;\n#else\ntypedef double {N}_real;\n"
-        "#endif\n"
+        f"#ifndef {U}_H\n#define {U}_H\n\n#include <stddef.h>\n\n"
+        '#ifdef __cplusplus\nextern "C" {\n#endif\n\n'
+        f"/* this module's precision, fixed at export (another module may use the other one) */\n"
+        f"#define {U}_REAL_IS_FLOAT {1 if real == 'float' else 0}\n"
+        f"typedef {real} {N}_real;\n"
     )
+
+
+def _closing(U: str) -> str:
+    return f'\n#ifdef __cplusplus\n}} /* extern "C" */\n#endif\n\n#endif /* {U}_H */\n'
 
 
 def _structs(params, state, N: str) -> str:
@@ -291,10 +352,10 @@ def _structs(params, state, N: str) -> str:
     )
 
 
-def _tables(params, state) -> tuple[str, str]:
+def _tables(params, state, real: str) -> tuple[str, str]:
     """Initialisers of the parameter struct and of the initial state."""
-    pinit = ",\n".join(f"  /* {f.name} */ {_array(f.values, f.integer)}" for f in params)
-    sinit = ",\n".join(f"  /* {f.name} */ {_array(f.values, f.integer)}" for f in state)
+    pinit = ",\n".join(f"  /* {f.name} */ {_array(f.values, f.integer, real)}" for f in params)
+    sinit = ",\n".join(f"  /* {f.name} */ {_array(f.values, f.integer, real)}" for f in state)
     return pinit, sinit
 
 
@@ -306,10 +367,80 @@ def _used_helpers(code: str) -> str:
     return "".join(_HELPERS[k] for k in ("af_mv", "af_dot", "af_norm") if k in used)
 
 
-def render(aug: Augmentation, name: str, real: str = "double") -> tuple[str, str]:
-    """``(header, source)`` of the C module ``name``."""
+def _fault_doc() -> str:
+    return (
+        f"fault: 0, or {FAULT_INPUT} input not finite, {FAULT_RATE} dt off the design rate, "
+        f"{FAULT_ENVELOPE} input outside the envelope, {FAULT_STATE} state would not be finite "
+        f"(then u = u_b, u_a = 0, state unchanged); {FAULT_STATE | FAULT_RESET} = "
+        f"{FAULT_STATE} + {FAULT_RESET}: the reset_after-th state fault in a row, the state was "
+        "re-initialised"
+    )
+
+
+def _fault_macros(U: str) -> str:
+    return "\n".join(
+        f"#define {U}_FAULT_{k} {v}"
+        for k, v in (("INPUT", FAULT_INPUT), ("RATE", FAULT_RATE), ("STATE", FAULT_STATE),
+                     ("ENVELOPE", FAULT_ENVELOPE), ("RESET", FAULT_RESET))
+    )  # fmt: skip
+
+
+def _guard_code(U: str, n_in: int, n_x: int, in_name: str, pass_through: str) -> str:
+    """The input half of the guard: non-finite, then out-of-envelope, then the rate."""
+    return f"""  if (!af_all_finite({n_in}, in->{in_name}) || !af_all_finite({n_x}, in->x) ||
+      !af_finite(in->dt)) {{
+{pass_through}    out->fault = {U}_FAULT_INPUT;
+    return out->fault;
+  }}
+  if (!af_within({n_in}, in->{in_name}, P->env_in) || !af_within({n_x}, in->x, P->env_x)) {{
+{pass_through}    out->fault = {U}_FAULT_ENVELOPE;
+    return out->fault;
+  }}
+  if (AF_FABS(in->dt - P->ts[0]) > P->dt_tol[0] * P->ts[0]) {{
+{pass_through}    out->fault = {U}_FAULT_RATE;
+    return out->fault;
+  }}
+"""
+
+
+def _state_fault(U: str, N: str, pass_through: str) -> str:
+    """The state half of the guard: count, and re-initialise at ``reset_after`` in a row."""
+    return f"""    memset(out, 0, sizeof(*out));
+{pass_through}    state->faults_in_a_row[0] += 1;
+    out->fault = {U}_FAULT_STATE;
+    if (state->faults_in_a_row[0] >= P->reset_after[0]) {{
+      {N}_init(state);
+      out->fault = {U}_FAULT_STATE | {U}_FAULT_RESET;
+    }}
+    return out->fault;
+"""
+
+
+def _block_function(N: str, j: int, b, standalone: bool) -> str:
+    """One block's step as a static function of its own (no name of one block can shadow
+    another's)."""
+    first = "const real *r, " if standalone else "const real *ub, "
+    args = ["S", "P", "r" if standalone else "ub", "x", "ua", "est", "onb", "err", "xh"]
+    unused = " ".join(f"(void){a};" for a in args)
+    return f"""
+/* {b.kind} */
+static void {N}_block{j}({N}_state *S, const {N}_params *P, {first}const real *x, real *ua,
+                  real *est, unsigned char *onb, real *err, real *xh)
+{{
+  {unused}
+  {{{b.code}  }}
+}}
+"""
+
+
+def _check_real(real: str) -> None:
     if real not in ("double", "float"):
         raise ExportError(f"real: {real!r} must be 'double' or 'float'")
+
+
+def render(aug: Augmentation, name: str, real: str = "double") -> tuple[str, str]:
+    """``(header, source)`` of the C module ``name`` in precision ``real``."""
+    _check_real(real)
     if aug.standalone:
         return _render_standalone(aug, name, real)
     N = name
@@ -319,7 +450,7 @@ def render(aug: Augmentation, name: str, real: str = "double") -> tuple[str, str
     eqs = "; ".join(sorted({b.equations for b in aug.blocks}))
     kinds = ", ".join(b.kind for b in aug.blocks)
     est_doc = ", ".join(aug.est_names)
-    head = f"""/* {N}: adaptive augmentation exported by adaptflight {__version__}.
+    head = f"""/* {N}: adaptive augmentation exported by adaptflight {__version__} ({real}).
  *
  * Design content hash (SHA-256): {digest}
  * Components: {kinds}{", ActuatorModel" if aug.actuator is not None else ""}
@@ -328,8 +459,8 @@ def render(aug: Augmentation, name: str, real: str = "double") -> tuple[str, str
  * Inputs: u_b[{aug.n_ub}] baseline command, x[{aug.n_x}] state seen by the adaptive part,
  *         dt (s), engage (0/1).  Outputs: u[{aug.n_ub}] = u_b + engage * u_a on channels
  *         {list(aug.channels)}, u_a[{aug.n_ua}], estimates[{aug.n_est}] ({est_doc}),
- *         e / x_hat[{aug.n_x}], on_bound[{aug.n_est}], fault (bit 1 input not finite, 2 dt off
- *         the design rate, 4 state not finite: then u = u_b, u_a = 0, state unchanged).
+ *         e / x_hat[{aug.n_x}], on_bound[{aug.n_est}], {_fault_doc()}.
+ * Envelope: {aug.guard.origin}.
  * Generated file: do not edit; regenerate with `adaptflight export`.
  */"""
     header = f"""{head}
@@ -338,9 +469,7 @@ def render(aug: Augmentation, name: str, real: str = "double") -> tuple[str, str
 #define {U}_N_UA {aug.n_ua}
 #define {U}_N_X {aug.n_x}
 #define {U}_N_EST {aug.n_est}
-#define {U}_FAULT_INPUT {FAULT_INPUT}
-#define {U}_FAULT_RATE {FAULT_RATE}
-#define {U}_FAULT_STATE {FAULT_STATE}
+{_fault_macros(U)}
 
 {_structs(params, state, N)}
 typedef struct {{
@@ -372,33 +501,25 @@ int {N}_step_flat(void *state, const {N}_real *u_b, const {N}_real *x, {N}_real 
                   {N}_real *u, {N}_real *u_a, {N}_real *est, {N}_real *e, {N}_real *x_hat,
                   unsigned char *on_bound);
 #endif
-
-#endif /* {U}_H */
-"""
-    pinit, sinit = _tables(params, state)
+{_closing(U)}"""
+    pinit, sinit = _tables(params, state, real)
     real_state = [f for f in state if not f.integer]
     finite_checks = (
         " &&\n      ".join(f"af_all_finite({max(f.size, 1)}, w.{f.name})" for f in real_state)
         or "1"
     )
-    # the step: channel selection, actuator model, blocks
-    parts = []
+    blocks, calls = [], []
     off_in = off_x = off_est = 0
-    for b in aug.blocks:
-        parts.append(
-            f"""  {{ /* {b.kind} */
-    const real *ub = gb + {off_in};
-    const real *x = in->x + {off_x};
-    real *ua = uall + {off_in};
-    real *est = out->estimates + {off_est};
-    unsigned char *onb = out->on_bound + {off_est};
-    real *err = out->e + {off_x};
-    real *xh = out->x_hat + {off_x};{b.code}  }}"""
+    for j, b in enumerate(aug.blocks):
+        blocks.append(_block_function(N, j, b, standalone=False))
+        calls.append(
+            f"  {N}_block{j}(S, P, gb + {off_in}, in->x + {off_x}, uall + {off_in}, "
+            f"out->estimates + {off_est},\n          out->on_bound + {off_est}, out->e + "
+            f"{off_x}, out->x_hat + {off_x});"
         )
         off_in += b.n_out
         off_x += b.n_x
         off_est += b.n_est
-    parts_code = "\n".join(parts)
     ch = ", ".join(str(c) for c in aug.channels)
     helpers = _used_helpers("".join(b.code for b in aug.blocks))
     actuator = ""
@@ -406,11 +527,12 @@ int {N}_step_flat(void *state, const {N}_real *u_b, const {N}_real *x, {N}_real 
         d = int(aug.actuator.delay_samples)
         w = aug.n_ua
         size = d + 1
+        delayed = f"S->act_buf[((k + {size - d}) % {size}) * {w} + i]" if d else "gb[i]"
         actuator = f"""  {{ /* ActuatorModel: delay {d} samples, then the lag (Eq. (13.6)) */
     real ud[{w}], m0;
-    int i, k = S->act_idx[0];
+    int k = S->act_idx[0];
     for (i = 0; i < {w}; ++i) S->act_buf[k * {w} + i] = gb[i];
-    for (i = 0; i < {w}; ++i) ud[i] = S->act_buf[((k + {size - d}) % {size}) * {w} + i];
+    for (i = 0; i < {w}; ++i) ud[i] = {delayed};
     S->act_idx[0] = (k + 1) % {size};
     for (i = 0; i < {w}; ++i) {{
       m0 = S->act_m[i];
@@ -419,20 +541,17 @@ int {N}_step_flat(void *state, const {N}_real *u_b, const {N}_real *x, {N}_real 
     }}
   }}
 """
-        if d == 0:
-            actuator = actuator.replace(
-                f"for (i = 0; i < {w}; ++i) ud[i] = S->act_buf[((k + {size - d}) % {size}) * "
-                f"{w} + i];",
-                f"for (i = 0; i < {w}; ++i) ud[i] = gb[i];",
-            )
+    pass_in = (f"    for (i = 0; i < {aug.n_ub}; ++i) out->u[i] = af_finite(in->u_b[i]) ? "
+               "in->u_b[i] : R_(0.0);\n")  # fmt: skip
+    pass_state = f"    for (i = 0; i < {aug.n_ub}; ++i) out->u[i] = in->u_b[i];\n"
+    calls_code = "\n".join(calls)
     source = f"""{head}
 #include <math.h>
+#include <stdint.h>
 #include <string.h>
 
 #include "{N}.h"
-
-typedef {N}_real real;
-{_RUNTIME}{helpers}
+{_runtime(N, real)}{helpers}
 const {N}_params {N}_PARAMS = {{
 {pinit}
 }};
@@ -442,7 +561,7 @@ static const {N}_state {U}_STATE0 = {{
 }};
 
 static const int {U}_CHANNELS[{aug.n_ua}] = {{{ch}}};
-
+{"".join(blocks)}
 void {N}_init({N}_state *state) {{ *state = {U}_STATE0; }}
 
 void {N}_reset({N}_state *state) {{ *state = {U}_STATE0; }}
@@ -453,28 +572,14 @@ int {N}_step({N}_state *state, const {N}_inputs *in, {N}_outputs *out)
   {N}_state w = *state; /* the step works on a copy: committed only if it stays finite */
   {N}_state *S = &w;
   real gb[{aug.n_ua}], uall[{aug.n_ua}];
-  int i, fault = 0;
+  int i;
   memset(out, 0, sizeof(*out));
-  for (i = 0; i < {aug.n_ub}; ++i) out->u[i] = in->u_b[i];
-  if (!af_all_finite({aug.n_ub}, in->u_b) || !af_all_finite({aug.n_x}, in->x) ||
-      !af_finite(in->dt)) {{
-    for (i = 0; i < {aug.n_ub}; ++i) out->u[i] = af_finite(in->u_b[i]) ? in->u_b[i] : R_(0.0);
-    out->fault = {U}_FAULT_INPUT;
-    return out->fault;
-  }}
-  if (AF_FABS(in->dt - P->ts[0]) > P->dt_tol[0] * P->ts[0]) {{
-    out->fault = {U}_FAULT_RATE;
-    return out->fault;
-  }}
+{_guard_code(U, aug.n_ub, aug.n_x, "u_b", pass_in)}  for (i = 0; i < {aug.n_ub}; ++i) out->u[i] = in->u_b[i];
   for (i = 0; i < {aug.n_ua}; ++i) gb[i] = in->u_b[{U}_CHANNELS[i]];
-{actuator}{parts_code}
+{actuator}{calls_code}
   if (!({finite_checks}) || !af_all_finite({aug.n_ua}, uall)) {{
-    memset(out, 0, sizeof(*out));
-    for (i = 0; i < {aug.n_ub}; ++i) out->u[i] = in->u_b[i];
-    fault = {U}_FAULT_STATE;
-    out->fault = fault;
-    return fault;
-  }}
+{_state_fault(U, N, pass_state)}  }}
+  w.faults_in_a_row[0] = 0;
   *state = w;
   for (i = 0; i < {aug.n_ua}; ++i) {{
     out->u_a[i] = uall[i];
@@ -507,26 +612,28 @@ int {N}_step_flat(void *state, const real *u_b, const real *x, real dt, int enga
   return r;
 }}
 #endif
-"""
+{_epilogue()}"""
     return header, source
 
 
 def _render_standalone(aug: Augmentation, name: str, real: str) -> tuple[str, str]:
     """A standalone controller (DirectMRAC, L1PiecewiseConstant): inputs ``r``, ``x``, ``dt``;
-    output ``u`` and the diagnostics. Same rules as the augmentation modules."""
+    output ``u`` and the diagnostics. Same rules as the augmentation modules (on a fault
+    ``u = 0``: there is no baseline to pass through)."""
     N, U = name, name.upper()
     b = aug.blocks[0]
     params, state = aug.params(), aug.state()
     nu, nr, nx, ne = b.n_out, b.n_r, b.n_x, b.n_est
-    head = f"""/* {N}: adaptive controller exported by adaptflight {__version__}.
+    head = f"""/* {N}: adaptive controller exported by adaptflight {__version__} ({real}).
  *
  * Design content hash (SHA-256): {aug.digest()}
  * Component: {b.kind}; thesis equations: {b.equations}
  * Rate: {1.0 / aug.ts:.10g} Hz (ts = {aug.ts!r} s); call {N}_step once per period.
  * Inputs: r[{nr}] reference, x[{nx}] measured state, dt (s). Outputs: u[{nu}] command,
- *         estimates[{ne}] ({", ".join(b.est_names)}), e / x_hat[{nx}], on_bound[{ne}], fault
- *         (1 input not finite, 2 dt off the design rate, 4 state not finite: then u = 0 and
- *         the state is unchanged). Generated file: do not edit.
+ *         estimates[{ne}] ({", ".join(b.est_names)}), e / x_hat[{nx}], on_bound[{ne}],
+ *         {_fault_doc().replace("u = u_b", "u = 0")}.
+ * Envelope: {aug.guard.origin}.
+ * Generated file: do not edit.
  */"""
     header = f"""{head}
 {_prologue(N, real)}
@@ -534,6 +641,7 @@ def _render_standalone(aug: Augmentation, name: str, real: str) -> tuple[str, st
 #define {U}_N_U {nu}
 #define {U}_N_X {nx}
 #define {U}_N_EST {ne}
+{_fault_macros(U)}
 
 {_structs(params, state, N)}
 typedef struct {{
@@ -562,22 +670,19 @@ size_t {N}_state_size(void);
 int {N}_step_flat(void *state, const {N}_real *r, const {N}_real *x, {N}_real dt, {N}_real *u,
                   {N}_real *est, {N}_real *e, {N}_real *x_hat, unsigned char *on_bound);
 #endif
-
-#endif /* {U}_H */
-"""
-    pinit, sinit = _tables(params, state)
+{_closing(U)}"""
+    pinit, sinit = _tables(params, state, real)
     finite = " &&\n      ".join(
         f"af_all_finite({max(f.size, 1)}, w.{f.name})" for f in state if not f.integer
     )
     helpers = _used_helpers(b.code)
     source = f"""{head}
 #include <math.h>
+#include <stdint.h>
 #include <string.h>
 
 #include "{N}.h"
-
-typedef {N}_real real;
-{_RUNTIME}{helpers}
+{_runtime(N, real)}{helpers}
 const {N}_params {N}_PARAMS = {{
 {pinit}
 }};
@@ -585,7 +690,7 @@ const {N}_params {N}_PARAMS = {{
 static const {N}_state {U}_STATE0 = {{
 {sinit}
 }};
-
+{_block_function(N, 0, b, standalone=True)}
 void {N}_init({N}_state *state) {{ *state = {U}_STATE0; }}
 
 void {N}_reset({N}_state *state) {{ *state = {U}_STATE0; }}
@@ -597,27 +702,10 @@ int {N}_step({N}_state *state, const {N}_inputs *in, {N}_outputs *out)
   {N}_state *S = &w;
   real uall[{nu}];
   memset(out, 0, sizeof(*out));
-  if (!af_all_finite({nr}, in->r) || !af_all_finite({nx}, in->x) || !af_finite(in->dt)) {{
-    out->fault = {FAULT_INPUT};
-    return out->fault;
-  }}
-  if (AF_FABS(in->dt - P->ts[0]) > P->dt_tol[0] * P->ts[0]) {{
-    out->fault = {FAULT_RATE};
-    return out->fault;
-  }}
-  {{ /* {b.kind} */
-    const real *r = in->r;
-    const real *x = in->x;
-    real *ua = uall;
-    real *est = out->estimates;
-    unsigned char *onb = out->on_bound;
-    real *err = out->e;
-    real *xh = out->x_hat;{b.code}  }}
+{_guard_code(U, nr, nx, "r", "")}  {N}_block0(S, P, in->r, in->x, uall, out->estimates, out->on_bound, out->e, out->x_hat);
   if (!({finite}) || !af_all_finite({nu}, uall)) {{
-    memset(out, 0, sizeof(*out));
-    out->fault = {FAULT_STATE};
-    return out->fault;
-  }}
+{_state_fault(U, N, "")}  }}
+  w.faults_in_a_row[0] = 0;
   *state = w;
   memcpy(out->u, uall, sizeof(uall));
   return 0;
@@ -644,5 +732,5 @@ int {N}_step_flat(void *state, const real *r, const real *x, real dt, real *u, r
   return res;
 }}
 #endif
-"""
+{_epilogue()}"""
     return header, source

@@ -11,7 +11,7 @@ import numpy as np
 
 from adaptflight import __version__
 from adaptflight.codegen.blocks import ExportError
-from adaptflight.codegen.c_module import Augmentation, augmentation_of, render
+from adaptflight.codegen.c_module import Augmentation, augmentation_of, c_literal, render
 from adaptflight.codegen.templates import ardupilot_backend, px4_module, readme
 
 __all__ = ["ExportResult", "export_c", "python_replay"]
@@ -124,10 +124,11 @@ def _estimates(aug: Augmentation, ex: dict) -> np.ndarray:
     return np.concatenate([np.concatenate([p[i] for p in per]) for i in range(len(aug.blocks))])
 
 
-def _c_rows(name: str, a: np.ndarray, ctype: str, macro: str | None) -> str:
+def _c_rows(name: str, a: np.ndarray, ctype: str, macro: str, real: str) -> str:
+    """A 2-D table of exact constants (``macro`` gives each its type, see ``_lit``)."""
     rows = []
     for r in np.atleast_2d(a):
-        vals = ", ".join(f"{macro}({float(v)!r})" if macro else repr(float(v)) for v in r)
+        vals = ", ".join(c_literal(v, real).replace("R_(", f"{macro}(", 1) for v in r)
         rows.append("{" + vals + "}")
     return (
         f"static const {ctype} {name}[{a.shape[0]}][{np.atleast_2d(a).shape[1]}] = {{\n  "
@@ -144,30 +145,31 @@ def _vectors_header(aug: Augmentation, name: str, n: int, real: str) -> tuple[st
         if not np.all(np.isfinite(v)):
             raise ExportError(f"the Python controller gave non-finite {k} on the replay inputs")
     U = name.upper()
-    ua_rows = "" if aug.standalone else _c_rows(f"{U}_VEC_UA", ref["u_a"], "double", None)
+    VR, VD = f"{U}_VR", f"{U}_VD"
+    exp = lambda key, a: _c_rows(f"{U}_VEC_{key}", a, "double", VD, "double")  # noqa: E731
+    ua_rows = "" if aug.standalone else exp("UA", ref["u_a"])
+    vr = "(x##f)" if real == "float" else "((double)(x##L))"
     text = f"""/* Test vectors of {name}: the Python controller (adaptflight {__version__}) driven by
- * recorded inputs; the expected values are double. Generated file. */
+ * recorded inputs; the expected values are double, every constant exact. Generated file. */
 #ifndef {U}_VECTORS_H
 #define {U}_VECTORS_H
 
-#ifdef ADAPTFLIGHT_FLOAT
-#define V_(x) x##f
-#else
-#define V_(x) x
-#endif
+#define {VR}(x) {vr}
+#define {VD}(x) ((double)(x##L))
 
 #define {U}_N_VEC {n}
-#define {U}_VEC_DT V_({aug.ts!r})
+static const {name}_real {U}_VEC_DT = {c_literal(aug.ts, real).replace("R_(", f"{VR}(", 1)};
 static const int {U}_VEC_ENGAGE[{n}] = {{{", ".join(str(int(v)) for v in engage)}}};
-{_c_rows(f"{U}_VEC_UB", ub, f"{name}_real", "V_")}{_c_rows(f"{U}_VEC_X", x, f"{name}_real", "V_")}\
-{_c_rows(f"{U}_VEC_U", ref["u"], "double", None)}{ua_rows}\
-{_c_rows(f"{U}_VEC_EST", ref["estimates"], "double", None)}
+{_c_rows(f"{U}_VEC_UB", ub, f"{name}_real", VR, real)}{_c_rows(f"{U}_VEC_X", x, f"{name}_real", VR, real)}\
+{exp("U", ref["u"])}{ua_rows}{exp("EST", ref["estimates"])}
+#undef {VR}
+#undef {VD}
 #endif
 """
     return text, n
 
 
-def _check_program(aug: Augmentation, name: str) -> str:
+def _check_program(aug: Augmentation, name: str, real: str, tol: float, tol_origin: str) -> str:
     U = name.upper()
     if aug.standalone:
         loop_in = (
@@ -175,9 +177,7 @@ def _check_program(aug: Augmentation, name: str) -> str:
             f"    for (i = 0; i < {U}_N_X; ++i) in.x[i] = {U}_VEC_X[k][i];\n"
             f"    (void){U}_VEC_ENGAGE;"
         )
-        loop_out = (
-            f'    for (i = 0; i < {U}_N_U; ++i) cmp("u", k, i, (double)out.u[i], {U}_VEC_U[k][i]);'
-        )
+        loop_out = f'    for (i = 0; i < {U}_N_U; ++i) {name}_cmp("u", k, i, (double)out.u[i], {U}_VEC_U[k][i]);'
     else:
         loop_in = (
             f"    for (i = 0; i < {U}_N_UB; ++i) in.u_b[i] = {U}_VEC_UB[k][i];\n"
@@ -185,39 +185,40 @@ def _check_program(aug: Augmentation, name: str) -> str:
             f"    in.engage = {U}_VEC_ENGAGE[k];"
         )
         loop_out = (
-            f'    for (i = 0; i < {U}_N_UB; ++i) cmp("u", k, i, (double)out.u[i], {U}_VEC_U[k][i]);\n'
-            f'    for (i = 0; i < {U}_N_UA; ++i) cmp("u_a", k, i, (double)out.u_a[i], {U}_VEC_UA[k][i]);'
+            f'    for (i = 0; i < {U}_N_UB; ++i) {name}_cmp("u", k, i, (double)out.u[i], {U}_VEC_U[k][i]);\n'
+            f'    for (i = 0; i < {U}_N_UA; ++i) {name}_cmp("u_a", k, i, (double)out.u_a[i], {U}_VEC_UA[k][i]);'
         )
     return f"""/* check_{name}: replays the test vectors recorded from the Python controller and exits
- * non-zero on a mismatch. Build: cc -std=c99 -O2 check_{name}.c {name}.c -lm [-DADAPTFLIGHT_FLOAT]
- * Tolerance per value: |c - python| <= tol (1 + |python|), tol {REPLAY_TOL["double"]:g} (double),
- * {REPLAY_TOL["float"]:g} (float). Generated file. */
+ * non-zero on a mismatch. Build: cc -std=c99 -O2 check_{name}.c {name}.c -lm
+ * Tolerance per value: |c - python| <= tol (1 + |python|), tol {tol:.3g} ({real}: {tol_origin}).
+ * Generated file. */
 #include <math.h>
 #include <stdio.h>
 
 #include "{name}.h"
 #include "{name}_vectors.h"
 
-#ifdef ADAPTFLIGHT_FLOAT
-#define TOL {REPLAY_TOL["float"]!r}
-#else
-#define TOL {REPLAY_TOL["double"]!r}
+#define {U}_TOL ((double)({c_literal(tol, "double")[3:-1]}L))
+/* a unity build with several check programs renames their main: -D{U}_CHECK_MAIN=... */
+#ifndef {U}_CHECK_MAIN
+#define {U}_CHECK_MAIN main
 #endif
 
-static double worst = 0.0;
-static long bad = 0;
+static double {name}_worst = 0;
+static long {name}_bad = 0;
 
-static void cmp(const char *what, int k, int i, double c, double py)
+static void {name}_cmp(const char *what, int k, int i, double c, double py)
 {{
-  double d = fabs(c - py) / (1.0 + fabs(py));
-  if (d > worst) worst = d;
-  if (!(d <= TOL)) {{
-    if (bad < 10) printf("mismatch %s[%d][%d]: c %.17g python %.17g\\n", what, k, i, c, py);
-    ++bad;
+  double d = fabs(c - py) / ((double)1 + fabs(py));
+  if (d > {name}_worst) {name}_worst = d;
+  if (!(d <= {U}_TOL)) {{
+    if ({name}_bad < 10)
+      printf("mismatch %s[%d][%d]: c %.17g python %.17g\\n", what, k, i, c, py);
+    ++{name}_bad;
   }}
 }}
 
-int main(void)
+int {U}_CHECK_MAIN(void)
 {{
   {name}_state s;
   {name}_inputs in;
@@ -228,16 +229,16 @@ int main(void)
 {loop_in}
     in.dt = {U}_VEC_DT;
     if ({name}_step(&s, &in, &out) != 0) {{
-      printf("fault %d at tick %d\\n", out.fault, k);
+      printf("{name}: fault %d at tick %d\\n", out.fault, k);
       return 1;
     }}
 {loop_out}
     for (i = 0; i < {U}_N_EST; ++i)
-      cmp("estimates", k, i, (double)out.estimates[i], {U}_VEC_EST[k][i]);
+      {name}_cmp("estimates", k, i, (double)out.estimates[i], {U}_VEC_EST[k][i]);
   }}
   printf("{name}: %d ticks, worst relative deviation %.3g (tolerance %.3g): %s\\n",
-         {U}_N_VEC, worst, (double)TOL, bad ? "MISMATCH" : "ok");
-  return bad ? 1 : 0;
+         {U}_N_VEC, {name}_worst, {U}_TOL, {name}_bad ? "MISMATCH" : "ok");
+  return {name}_bad ? 1 : 0;
 }}
 """
 
@@ -295,7 +296,7 @@ def export_c(
         f"{name}.h": header,
         f"{name}.c": source,
         f"{name}_vectors.h": vectors,
-        f"check_{name}.c": _check_program(aug, name),
+        f"check_{name}.c": _check_program(aug, name, real, REPLAY_TOL[real], "the default"),
         "README.md": readme(aug, name, real),
     }
     if templates and not aug.standalone:  # the templates augment an autopilot's controller

@@ -44,16 +44,14 @@ def find_cc() -> str | None:
     return None
 
 
-def build(
-    source: str | Path, out: str | Path, *, real: str = "double", extra: tuple[str, ...] = ()
-) -> Path:
-    """Compile ``source`` (an exported ``<name>.c``) into the shared library ``out`` with the
-    flat API, the warning flags of :data:`WARNING_FLAGS` and ``-O2``."""
+def build(source: str | Path, out: str | Path, *, extra: tuple[str, ...] = ()) -> Path:
+    """Compile ``source`` (an exported ``<name>.c``, its precision fixed by its header) into
+    the shared library ``out`` with the flat API, the warning flags of :data:`WARNING_FLAGS`
+    and ``-O2``."""
     cc = find_cc()
     if cc is None:
         raise ExportError("no C compiler found (install gcc: apt-get install gcc)")
     flags = [*WARNING_FLAGS, "-O2", "-fPIC", "-shared", "-DADAPTFLIGHT_FLAT_API"]
-    flags.append("-DADAPTFLIGHT_FLOAT" if real == "float" else "-DADAPTFLIGHT_DOUBLE")
     cmd = [cc, *flags, *extra, str(source), "-o", str(out), "-lm"]
     res = subprocess.run(cmd, capture_output=True, text=True)
     if res.returncode:
@@ -181,9 +179,18 @@ def load_export(result, real: str | None = None, workdir: str | Path | None = No
     real = result.real if real is None else real
     src = next(p for p in result.files if p.name == f"{result.name}.c")
     work = Path(workdir) if workdir is not None else src.parent
+    if real != result.real:  # the module's precision is its header's: render the other one
+        from adaptflight.codegen.c_module import render
+
+        other = work / f"_{real}"
+        other.mkdir(exist_ok=True)
+        header, source = render(result.augmentation, result.name, real)
+        (other / f"{result.name}.h").write_text(header)
+        (other / f"{result.name}.c").write_text(source)
+        src, work = other / f"{result.name}.c", other
     lib = work / f"lib{result.name}_{result.digest[:12]}_{real}.so"
     if not lib.exists():
-        build(src, lib, real=real)
+        build(src, lib)
     aug = result.augmentation
     return CompiledAugmentation(lib, result.name, aug.n_ub, aug.n_ua, aug.n_x, aug.n_est, real,
                                 aug.standalone, aug.n_r)  # fmt: skip

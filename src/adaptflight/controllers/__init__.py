@@ -10,6 +10,7 @@ from adaptflight.controllers.augment import (
     AugmentedMRAC,
     AugmentedMRACActuator,
     AxisWise,
+    InputGuard,
     LinearBaseline,
 )
 from adaptflight.controllers.backstepping_adaptive import AdaptiveBackstepping
@@ -44,6 +45,7 @@ __all__ = [
     "DirectMRAC",
     "FiniteSpectrumAssignment",
     "IndirectMRAC",
+    "InputGuard",
     "L1InputGain",
     "L1PiecewiseConstant",
     "LinearBaseline",

@@ -16,6 +16,7 @@ from adaptflight.controllers.augment.composition import (
     AxisWise,
     LinearBaseline,
 )
+from adaptflight.controllers.augment.input_guard import InputGuard
 from adaptflight.controllers.augment.l1 import AugmentedL1, AugmentedL1Actuator
 from adaptflight.controllers.augment.l1_pwc import AugmentedL1PiecewiseConstant
 from adaptflight.controllers.augment.mrac import AugmentedMRAC, AugmentedMRACActuator
@@ -29,5 +30,6 @@ __all__ = [
     "AugmentedMRAC",
     "AugmentedMRACActuator",
     "AxisWise",
+    "InputGuard",
     "LinearBaseline",
 ]

@@ -9,6 +9,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from adaptflight.controllers.augment.input_guard import (
+    FAULT_RESET,
+    FAULT_STATE,
+    InputGuard,
+    all_finite_rows,
+    select_rows,
+)
 from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.laws.features import identity
 from adaptflight.laws.validation import positive
@@ -125,6 +132,12 @@ class Augmented:
         WrenchAllocator` through :class:`~adaptflight.controllers.Allocated`). The adaptive
         part then sees ``u_b - Delta``, the delivered baseline share: hedging with the measured
         deficiency (Sec. 6.4), so motor saturation is not learnt as uncertainty.
+    guard : InputGuard, optional
+        The flight code's input guard (:mod:`~adaptflight.controllers.augment.input_guard`): a run
+        whose ``u_b`` or ``x`` is not finite or outside the envelope, or whose new adaptive state
+        would not be finite, gets ``u = u_b`` and ``u_a = 0`` with its adaptive state untouched,
+        and a ``fault`` code (extras); the state is re-initialised after ``reset_after``
+        consecutive state faults. The exported C module does exactly the same. Default: none.
     """
 
     baseline: object
@@ -134,8 +147,11 @@ class Augmented:
     input_model: object = None
     channels: tuple[int, ...] | None = None
     deficiency_of: Callable | None = None
+    guard: InputGuard | None = None
 
     def __post_init__(self):
+        if self.guard is not None and not isinstance(self.guard, InputGuard):
+            raise ParameterError(describe("guard", "an InputGuard or None", self.guard))
         for name in ("baseline", "adaptive"):
             part = getattr(self, name)
             if not (
@@ -176,25 +192,78 @@ class Augmented:
         st = {"baseline": self.baseline.init(n_runs), "adaptive": self.adaptive.init(n_runs)}
         if self.input_model is not None:
             st["input"] = self.input_model.init(n_runs)
+        if self.guard is not None:
+            st["faults_in_a_row"] = np.zeros(n_runs, np.int64)
         return st
 
     def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
         sb, u_b, eb = self.baseline.step(state["baseline"], t, r, y)
+        x = self.state_of(y)
+        code = None
+        if self.guard is not None:  # refused rows run on zeros, then keep their old state
+            code = self.guard.input_fault(u_b, x)
+            bad = code != 0
+            if bad.any():
+                u_b_in = np.where(bad[:, None], 0.0, u_b)
+                x = np.where(bad.reshape((-1,) + (1,) * (x.ndim - 1)), 0.0, x)
+            else:
+                u_b_in = u_b
+        else:
+            u_b_in = u_b
         new = {"baseline": sb}
         ch = None if self.channels is None else list(self.channels)
-        g_b = u_b if ch is None else u_b[:, ch]
+        g_b = u_b_in if ch is None else u_b_in[:, ch]
         if self.deficiency_of is not None:
             g_b = g_b - self.deficiency_of(y)
         if self.input_model is not None:
             new["input"], g_b = self.input_model.step(state["input"], g_b)
-        new["adaptive"], u_a, ea = self.adaptive.step(state["adaptive"], g_b, self.state_of(y))
+        new["adaptive"], u_a, ea = self.adaptive.step(state["adaptive"], g_b, x)
+        if code is not None:
+            new, u_a, ea, code = self._guarded(state, new, u_a, ea, code)
         on = engaged(self.engage, t)
         if ch is None:
             u = u_b + on * u_a
         else:
             u = u_b.copy()
             u[:, ch] += on * u_a
-        return new, u, {**eb, **ea, "u_b": u_b, "u_a": u_a}
+        extras = {**eb, **ea, "u_b": u_b, "u_a": u_a}
+        if code is not None:
+            u = np.where(np.isfinite(u), u, 0.0)  # a non-finite u_b entry is passed on as 0
+            extras["fault"] = code[:, None].astype(float)
+        return new, u, extras
+
+    def _guarded(self, old: dict, new: dict, u_a, ea: dict, code):
+        """The guard's decision per run (see :mod:`~adaptflight.controllers.augment.input_guard`):
+        refused runs keep their adaptive state and get ``u_a = 0``; a state fault counts, and the
+        ``reset_after``-th in a row re-initialises the adaptive state."""
+        n = u_a.shape[0]
+        parts = ("adaptive", "input") if self.input_model is not None else ("adaptive",)
+        cand = {k: new[k] for k in parts}
+        finite = all_finite_rows(cand, n) & np.isfinite(u_a).all(axis=1)
+        code = np.where((code == 0) & ~finite, FAULT_STATE, code)
+        count = np.where(code == FAULT_STATE, old["faults_in_a_row"] + 1, 0)
+        count = np.where((code != 0) & (code != FAULT_STATE), old["faults_in_a_row"], count)
+        reset = count >= self.guard.reset_after
+        ok = code == 0
+        out = dict(new)
+        for k in parts:
+            out[k] = select_rows(ok, new[k], old[k])
+        if reset.any():
+            fresh = {"adaptive": self.adaptive.init(n)}
+            if self.input_model is not None:
+                fresh["input"] = self.input_model.init(n)
+            for k in parts:
+                out[k] = select_rows(reset, fresh[k], out[k])
+            code = np.where(reset, FAULT_STATE | FAULT_RESET, code)
+            count = np.where(reset, 0, count)
+        out["faults_in_a_row"] = count
+        u_a = np.where(ok[:, None], u_a, 0.0)
+        ea = {
+            k: (np.where(ok.reshape((-1,) + (1,) * (v.ndim - 1)), v, 0.0)
+                if isinstance(v, np.ndarray) and v.ndim >= 1 and v.shape[0] == n else v)
+            for k, v in ea.items()
+        }  # fmt: skip
+        return out, u_a, ea, code
 
 
 @dataclass(frozen=True)
