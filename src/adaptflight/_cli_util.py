@@ -61,14 +61,24 @@ def _probe_dir(d: Path, option: str) -> None:
         raise UsageError(f"{option}: cannot write in {str(d)!r} ({exc.strerror})") from None
 
 
-def check_out_dir(path: str | None, option: str = "--out") -> Path | None:
-    """``path`` as a directory that exists (created) and can be written, checked before any
-    work; else UsageError naming the option."""
+def check_out_dir(path: str | None, option: str = "--out", create: bool = True) -> Path | None:
+    """``path`` as a directory that exists (created, unless ``create`` is False: then only
+    checked that it can be) and can be written, checked before any work; else UsageError
+    naming the option. An empty path is refused (it would write into the working directory)."""
     if path is None:
         return None
+    if not str(path).strip():
+        raise UsageError(f"{option}: an empty path; give a directory (e.g. {option} out)")
     d = Path(path)
     if d.exists() and not d.is_dir():
         raise UsageError(f"{option}: {str(d)!r} exists and is not a directory")
+    if not create and not d.exists():
+        parent = next(p for p in d.absolute().parents if p.exists())
+        if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+            raise UsageError(
+                f"{option}: cannot create {str(d)!r} ({str(parent)!r} is not writable)"
+            )
+        return d
     try:
         d.mkdir(parents=True, exist_ok=True)
     except OSError as exc:

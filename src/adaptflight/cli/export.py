@@ -24,6 +24,11 @@ def export(
     allow_unstable_law: bool = typer.Option(
         False, "--allow-unstable-law", help="Export even if a sampled law is unstable at its rate."
     ),
+    envelope_factor: float = typer.Option(
+        None,
+        "--envelope-factor",
+        help="Margin of the input envelope over the case's own flight (default 10).",
+    ),
     json_out: bool = typer.Option(False, "--json", help="Machine-readable output."),
 ):
     """Export the scenario's augmentation as embeddable C99 (<name>.h/.c), with test vectors
@@ -33,21 +38,29 @@ def export(
     or a design whose sampled adaptive law is unstable at its rate (unless
     --allow-unstable-law)."""
     from adaptflight.analysis.sampled import check_design
-    from adaptflight.codegen import export_c
+    from adaptflight.codegen.c_module import augmentation_of as exportable_unit
+    from adaptflight.codegen.export import check_name
+    from adaptflight.codegen.from_case import ENVELOPE_FACTOR, export_case
     from adaptflight.controllers import augmentation_of
     from adaptflight.errors import ParameterError
     from adaptflight.scenarios.cases import case_controller, load_case
 
     if real not in ("double", "float"):
         raise ParameterError(f"--real: value {real!r} is invalid (double or float)")
+    factor = ENVELOPE_FACTOR if envelope_factor is None else envelope_factor
     case = load_case(scenario, set_)
-    out_dir = check_out_dir(out)
-    ctrl = augmentation_of(case_controller(case))
-    if ctrl is None:
-        raise ParameterError(
-            f"scenario: case {case.id!r} runs the baseline alone; there is no augmentation to "
-            "export (pick an adaptive case, e.g. pitch-loss-l1pwc)"
-        )
+    cname = check_name(name or case.id.replace("-", "_").replace(".", "_").lower())
+    out_dir = check_out_dir(out, create=False)  # created only when everything is written
+    flown = case_controller(case)
+    ctrl = augmentation_of(flown)
+    if ctrl is None:  # a standalone adaptive controller exports as it is; a baseline does not
+        unit = exportable_unit(flown) if _is_adaptive_standalone(flown) else None
+        if unit is None:
+            raise ParameterError(
+                f"scenario: case {case.id!r} runs the baseline alone; there is no augmentation "
+                "to export (pick an adaptive case, e.g. pitch-loss-l1pwc)"
+            )
+        ctrl = flown
     check = check_design(ctrl)
     if not check.passed and not allow_unstable_law:
         raise ParameterError(
@@ -55,8 +68,7 @@ def export(
             + check.describe()
             + "\nlower the gain, raise the rate, or pass --allow-unstable-law"
         )
-    cname = name or case.id.replace("-", "_").lower()
-    res = export_c(ctrl, out_dir, name=cname, real=real)
+    res, acc = export_case(case, out_dir, name=cname, real=real, envelope_factor=factor)
     doc = {
         "scenario": case.id,
         "name": res.name,
@@ -65,7 +77,10 @@ def export(
         "rate_hz": 1.0 / res.augmentation.ts,
         "files": [str(p) for p in res.files],
         "sampled_law_check": {"passed": check.passed, "text": check.describe()},
-    }
+        "envelope": {"origin": res.augmentation.guard.origin,
+                     "reset_after_ticks": res.augmentation.guard.reset_after},
+        "float_accuracy": None if acc is None else acc.as_dict(),
+    }  # fmt: skip
     if json_out:
         typer.echo(dumps(doc))
         return
@@ -74,5 +89,22 @@ def export(
     for p in res.files:
         typer.echo(f"  wrote {p}")
     typer.echo(check.describe())
+    typer.echo(f"envelope: {res.augmentation.guard.origin}")
+    if acc is not None:
+        cl = "-" if acc.closed_loop is None else f"{acc.closed_loop:.2g}"
+        typer.echo(f"float build: {acc.replay:.2g} on the test vectors, {cl} in closed loop")
+        if acc.note:
+            typer.echo(f"warning: {acc.note}", err=True)
     if not check.passed:
         typer.echo("warning: exported although a sampled law is unstable at its rate", err=True)
+
+
+def _is_adaptive_standalone(ctrl) -> bool:
+    """A controller the C export runs on its own (DirectMRAC, L1PiecewiseConstant)."""
+    from adaptflight.codegen.blocks import ExportError
+    from adaptflight.codegen.c_module import augmentation_of as exportable_unit
+
+    try:
+        return exportable_unit(ctrl).standalone
+    except ExportError:
+        return False

@@ -630,6 +630,7 @@ def _direct_mrac(ctrl, pfx: str) -> Block:
   for (i = 0; i < {N}; ++i) psi[i] = psi[i] + P->{pfx}c[i];
   u0 = -af_dot({N}, psi, S->{pfx}th) + af_dot({nr}, r, S->{pfx}kr);
   for (i = 0; i < {nr}; ++i) mr[i] = -r[i];
+  (void)mr; /* the regressor of the k_r law, when there is one */
   for (i = 0; i < {N}; ++i) est[i] = S->{pfx}th[i];
   for (i = 0; i < {nr}; ++i) est[{N} + i] = S->{pfx}kr[i];
   {b_theta}

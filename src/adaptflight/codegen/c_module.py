@@ -83,7 +83,8 @@ class Augmentation:
         return [f"axis{i}.{n}" for i, b in enumerate(self.blocks) for n in b.est_names]
 
     def digest(self) -> str:
-        """SHA-256 of the design: component kinds, channels, rate and every parameter value."""
+        """SHA-256 of the design: component kinds and their step code (two laws with the same
+        numbers but another modification differ), channels, rate, guard and every parameter."""
         h = hashlib.sha256()
         h.update(repr((self.channels, self.n_ub, float(self.ts))).encode())
         for f in self.params():
@@ -91,6 +92,7 @@ class Augmentation:
             h.update(np.ascontiguousarray(np.asarray(f.values, float)).tobytes())
         for b in self.blocks:
             h.update(b.kind.encode())
+            h.update(b.code.encode())
         return h.hexdigest()
 
     def params(self):

@@ -14,7 +14,14 @@ from adaptflight.codegen.blocks import ExportError
 from adaptflight.codegen.c_module import Augmentation, augmentation_of, c_literal, render
 from adaptflight.codegen.templates import ardupilot_backend, px4_module, readme
 
-__all__ = ["ExportResult", "export_c", "python_replay"]
+__all__ = [
+    "ExportResult",
+    "check_name",
+    "export_c",
+    "float_check_tolerance",
+    "python_replay",
+    "replay_inputs",
+]
 
 _NAME = re.compile(r"[a-z_][a-z0-9_]{0,39}")
 #: C keywords and the standard headers' names a module prefix would collide with (its header
@@ -137,13 +144,36 @@ def _c_rows(name: str, a: np.ndarray, ctype: str, macro: str, real: str) -> str:
     )
 
 
-def _vectors_header(aug: Augmentation, name: str, n: int, real: str) -> tuple[str, int]:
+def replay_inputs(aug: Augmentation, n: int):
+    """``(u_b, x, engage, reference)`` of the test vectors: the recorded inputs and the Python
+    controller's outputs on them (engaged for the first three quarters)."""
     ub, x = _signals(aug, n)
     engage = (np.arange(n) < (3 * n) // 4).astype(int)
     ref = python_replay(aug, ub, x, engage)
     for k, v in ref.items():
         if not np.all(np.isfinite(v)):
             raise ExportError(f"the Python controller gave non-finite {k} on the replay inputs")
+    return ub, x, engage, ref
+
+
+def float_check_tolerance(accuracy) -> float:
+    """The float check program's tolerance from a measured accuracy: 10 x the replay deviation,
+    at least 1e-6 (the default :data:`REPLAY_TOL` when nothing was measured)."""
+    if accuracy is None:
+        return REPLAY_TOL["float"]
+    return max(10.0 * accuracy.replay, 1e-6)
+
+
+def _tolerance(real: str, accuracy) -> tuple[float, str]:
+    if real == "double":
+        return REPLAY_TOL["double"], "the double rule"
+    if accuracy is None:
+        return REPLAY_TOL["float"], "not measured at export: no C compiler"
+    return float_check_tolerance(accuracy), f"10 x the measured {accuracy.replay:.2g}"
+
+
+def _vectors_header(aug: Augmentation, name: str, n: int, real: str) -> tuple[str, int]:
+    ub, x, engage, ref = replay_inputs(aug, n)
     U = name.upper()
     VR, VD = f"{U}_VR", f"{U}_VD"
     exp = lambda key, a: _c_rows(f"{U}_VEC_{key}", a, "double", VD, "double")  # noqa: E731
@@ -243,6 +273,22 @@ int {U}_CHECK_MAIN(void)
 """
 
 
+def check_name(name) -> str:
+    """``name`` if it can prefix a module (header ``{name}.h``, functions ``{name}_step``...),
+    else ExportError with the rule."""
+    if (
+        not (isinstance(name, str) and _NAME.fullmatch(name))
+        or name.strip("_") == ""
+        or (name in _RESERVED_NAMES or name.startswith("__"))
+    ):
+        raise ExportError(
+            f"name: {name!r} must be a C identifier in lower case ([a-z_][a-z0-9_]*, <= 40), not "
+            "only underscores, not starting with '__' (reserved to the compiler) and not a C "
+            "keyword or a standard header's name"
+        )
+    return name
+
+
 def export_c(
     controller,
     out_dir: str | Path,
@@ -251,6 +297,8 @@ def export_c(
     real: str = "double",
     n_vectors: int = 400,
     templates: bool = True,
+    accuracy=None,
+    signals: dict | None = None,
 ) -> ExportResult:
     """Write the C module of ``controller``'s augmentation into ``out_dir``.
 
@@ -268,21 +316,18 @@ def export_c(
         Ticks of recorded test vectors.
     templates : bool
         Also write ``px4/`` and ``ardupilot/`` integration templates.
+    accuracy : FloatAccuracy, optional
+        The float build's measured accuracy (:func:`~adaptflight.codegen.from_case.
+        float_accuracy`): written into the README, and the float check program's tolerance.
+    signals : dict, optional
+        What ``u_b``/``r`` and ``x`` are, in their order and units (a scenario kind's
+        ``export_signals()``), for the README.
 
     Returns
     -------
     ExportResult
     """
-    if (
-        not (isinstance(name, str) and _NAME.fullmatch(name))
-        or name.strip("_") == ""
-        or (name in _RESERVED_NAMES or name.startswith("__"))
-    ):
-        raise ExportError(
-            f"name: {name!r} must be a C identifier in lower case ([a-z_][a-z0-9_]*, <= 40), not "
-            "only underscores, not starting with '__' (reserved to the compiler) and not a C "
-            "keyword or a standard header's name"
-        )
+    check_name(name)
     if real not in ("double", "float"):
         raise ExportError(f"real: {real!r} must be 'double' or 'float'")
     if not (isinstance(n_vectors, int) and 1 <= n_vectors <= 100_000):
@@ -296,8 +341,8 @@ def export_c(
         f"{name}.h": header,
         f"{name}.c": source,
         f"{name}_vectors.h": vectors,
-        f"check_{name}.c": _check_program(aug, name, real, REPLAY_TOL[real], "the default"),
-        "README.md": readme(aug, name, real),
+        f"check_{name}.c": _check_program(aug, name, real, *_tolerance(real, accuracy)),
+        "README.md": readme(aug, name, real, accuracy, signals),
     }
     if templates and not aug.standalone:  # the templates augment an autopilot's controller
         files.update(px4_module(aug, name))

@@ -1,6 +1,6 @@
 """Controllers: baselines, classical MRAC and L1, and the augmentation of a black-box baseline."""
 
-from adaptflight.controllers.allocation import Allocated, augmentation_of
+from adaptflight.controllers.allocation import Allocated, augmentation_of, replace_augmentation
 from adaptflight.controllers.augment import (
     ActuatorModel,
     Augmented,
@@ -50,6 +50,7 @@ __all__ = [
     "L1PiecewiseConstant",
     "LinearBaseline",
     "QModificationMRAC",
+    "replace_augmentation",
     "SlidingModeGuard",
     "SplitIndirectMRAC",
 ]

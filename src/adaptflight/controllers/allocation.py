@@ -11,13 +11,15 @@ custom-controller hooks inject it.
 
 from __future__ import annotations
 
+import dataclasses
+
 from dataclasses import dataclass
 
 import numpy as np
 
 from adaptflight.errors import ParameterError, describe
 
-__all__ = ["Allocated", "WrenchAllocator", "augmentation_of"]
+__all__ = ["Allocated", "WrenchAllocator", "augmentation_of", "replace_augmentation"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -137,11 +139,40 @@ class WrenchAllocator:
         return v - achieved, s, {"achieved": achieved}
 
 
+def _wrapped(controller):
+    """The controller a wrapper flies (an :class:`Allocated` before its allocation, an
+    ``Estimated`` on its estimates), or None for a controller that wraps none."""
+    from adaptflight.controllers.estimation import Estimated
+
+    if isinstance(controller, Allocated | Estimated):
+        return controller.controller
+    return None
+
+
 def augmentation_of(controller):
-    """The :class:`~adaptflight.controllers.Augmented` a controller flies (itself, or the one an
-    :class:`Allocated` runs before its allocation), or None for a baseline alone."""
+    """The :class:`~adaptflight.controllers.Augmented` a controller flies (itself, or the one
+    inside its wrappers: :class:`Allocated`, ``Estimated``), or None for a baseline alone."""
     from adaptflight.controllers.augment.composition import Augmented
 
-    if isinstance(controller, Allocated):
-        controller = controller.controller
-    return controller if isinstance(controller, Augmented) else None
+    while not isinstance(controller, Augmented):
+        controller = _wrapped(controller)
+        if controller is None:
+            return None
+    return controller
+
+
+def replace_augmentation(controller, new):
+    """``controller`` with the ``Augmented`` it flies (see :func:`augmentation_of`) replaced by
+    ``new`` (any controller of the engine protocol: e.g. the same design compiled to C)."""
+    from adaptflight.controllers.augment.composition import Augmented
+
+    if isinstance(controller, Augmented):
+        return new
+    inner = _wrapped(controller)
+    if inner is None:
+        raise ParameterError(
+            describe(
+                "controller", "a controller that flies an augmentation", type(controller).__name__
+            )
+        )
+    return dataclasses.replace(controller, controller=replace_augmentation(inner, new))

@@ -286,8 +286,28 @@ class AutopilotScenario:
             out["scenario.law_substeps"] = self.law_substeps * factor
         return out
 
-    def case_run(self, design=None) -> CaseRun:
-        out = run_autopilot(self)
+    def export_signals(self) -> dict:
+        """What the exported augmentation's inputs are, in this kind's units: the firmware's
+        normalised setpoints (one unit of torque is ``torque_per_unit`` N m)."""
+        alloc = self.baseline_parts[1]
+        per = getattr(alloc, "torque_per_unit", None)
+        per = per if isinstance(per, np.ndarray) else None  # ArduPilot's needs the motor model
+        unit = (
+            ""
+            if per is None
+            else " (1 unit = " + " / ".join(f"{v:.4g}" for v in per) + " N m on this vehicle)"
+        )
+        fw = (
+            "PX4's vehicle_thrust/torque_setpoint"
+            if self.autopilot == "px4"
+            else "ArduPilot's motors roll/pitch/yaw/throttle"
+        )
+        return {"u_b": f"[T, L, M, N]: {fw}, normalised: thrust 0..1, torques -1..1{unit}; "
+                       "T is passed through",
+                "x": "[p, q, r]: body rates, rad/s (FRD), the rate loop's own input"}  # fmt: skip
+
+    def case_run(self, design=None, controller=None) -> CaseRun:
+        out = run_autopilot(self, controller)
         return CaseRun(dict(out.metrics), out.result, (out.result.status,))
 
     def monte_carlo_reason(self) -> str | None:

@@ -138,9 +138,14 @@ class DC8Scenario:
         # controller and plant together; compiled where covered (4x of 5 kHz is 20 kHz)
         return {"scenario.rate": self.hz * factor, "scenario.engine": "auto"}
 
-    def case_run(self, design=None) -> CaseRun:
+    def export_signals(self) -> dict:
+        """What the exported augmentation's inputs are, in this kind's units."""
+        return {"u_b": "[delta_e]: the baseline's elevator command, deg (Sec. 9.5)",
+                "x": "[alpha, q]: angle of attack, deg, and pitch rate, deg/s (Sec. 9.5)"}  # fmt: skip
+
+    def case_run(self, design=None, controller=None) -> CaseRun:
         """The largest tracking error (deg) and the final estimates."""
-        out = run_dc8(self)
+        out = run_dc8(self, controller=controller)
         met = {"max_error_deg": out.window_max(0.0, self.t_end)}
         for k, v in out.final_estimates().items():
             met[f"final_{k}"] = np.ravel(v).tolist()

@@ -191,9 +191,15 @@ class FullVehicleScenario:
             out["scenario.law_substeps"] = self.law_substeps * factor
         return out
 
-    def case_run(self, design=None) -> CaseRun:
+    def export_signals(self) -> dict:
+        """What the exported augmentation's inputs are, in this kind's units."""
+        return {"u_b": "[T, L, M, N]: the cascade's thrust, N, and roll, pitch, yaw moments, "
+                       "N m (FRD body axes); T is passed through",
+                "x": "[p, q, r]: body rates, rad/s (FRD)"}  # fmt: skip
+
+    def case_run(self, design=None, controller=None) -> CaseRun:
         """The fault's metrics (peak attitude error, altitude drop, drift...)."""
-        out = run_full_vehicle(self)
+        out = run_full_vehicle(self, controller=controller)
         met = {k: v for k, v in out.metrics.items() if k != "status"}
         return CaseRun(met, out.result, (out.result.status,))
 

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from adaptflight.errors import ParameterError, describe
-from adaptflight.scenarios.outcome import CaseRun
+from adaptflight.scenarios.outcome import CaseRun, refuse_controller
 from adaptflight.validate import integer, number, one_of
 
 __all__ = [
@@ -122,7 +122,8 @@ class LawExampleScenario:
         when nothing in it depends on a step."""
         return {"scenario.rate": self.rate * factor}  # one rate for the whole loop
 
-    def case_run(self, design=None) -> CaseRun:
+    def case_run(self, design=None, controller=None) -> CaseRun:
+        refuse_controller(controller, "a law example")
         out = run_law_example(self)
         return CaseRun(dict(out.metrics), out.result, (out.result.status,))
 

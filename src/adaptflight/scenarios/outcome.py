@@ -9,8 +9,10 @@ with:
   logs, for the memory check before it runs;
 * ``case_controller(design=None)``: the controller a case flies (the baseline without a
   design);
-* ``case_run(design=None) -> CaseRun``: run it to one outcome shape, the metrics (units in the
-  keys), the result and the status of every loop of the run (its twin or nominal loop too).
+* ``case_run(design=None, controller=None) -> CaseRun``: run it to one outcome shape, the
+  metrics (units in the keys), the result and the status of every loop of the run (its twin or
+  nominal loop too). ``controller`` flies in place of ``case_controller(design)`` (e.g. the same
+  design compiled to C); a kind that cannot swap its controller refuses one (ParameterError).
 
 ``refinements(design, factor)`` gives the overrides that run a case ``factor`` times finer in
 its step (``run --check-rate``), or None when nothing in it depends on a step.
@@ -26,9 +28,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
+from adaptflight.errors import ParameterError, describe
 from adaptflight.sim import SimResult
 
-__all__ = ["CaseRun", "CaseScenario", "monte_carlo_reason"]
+__all__ = ["CaseRun", "CaseScenario", "monte_carlo_reason", "refuse_controller"]
 
 
 @dataclass(frozen=True)
@@ -56,7 +59,7 @@ class CaseScenario(Protocol):
 
     def case_controller(self, design=None): ...
 
-    def case_run(self, design=None) -> CaseRun: ...
+    def case_run(self, design=None, controller=None) -> CaseRun: ...
 
 
 def monte_carlo_reason(scenario) -> str | None:
@@ -65,3 +68,14 @@ def monte_carlo_reason(scenario) -> str | None:
     if ask is None:
         return f"a scenario kind with a Monte Carlo ({type(scenario).__name__} has none)"
     return ask()
+
+
+def refuse_controller(controller, kind: str) -> None:
+    """For a kind whose loop builds its own controller: a ``controller`` given to ``case_run``
+    is refused, never ignored."""
+    if controller is not None:
+        raise ParameterError(
+            describe(
+                "controller", f"None: {kind} flies its own controller", type(controller).__name__
+            )
+        )

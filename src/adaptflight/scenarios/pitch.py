@@ -173,7 +173,12 @@ class PitchScenario:
             return None
         return {"design.law_substeps": design.law_substeps * factor}
 
-    def case_run(self, design=None) -> CaseRun:
+    def export_signals(self) -> dict:
+        """What the exported augmentation's inputs are, in this kind's units."""
+        return {"u_b": "[M]: the baseline's pitch moment, N m",
+                "x": "[q]: the pitch rate, rad/s (body axis, nose up positive)"}  # fmt: skip
+
+    def case_run(self, design=None, controller=None) -> CaseRun:
         """Run the scenario with ``design``: the thesis metrics (Table 13.2) of the run."""
         from adaptflight.scenarios.pitch_designs import PitchDesign, pitch_controller
 
@@ -181,7 +186,8 @@ class PitchScenario:
         desired = None
         if d.scheme.startswith("backstepping") and self.desired == "nominal":
             desired = pitch_controller(d.with_(scheme="backstepping"), prefilter=self.prefilter)
-        out = run_pitch(self, self.case_controller(d), desired=desired)
+        ctrl = self.case_controller(d) if controller is None else controller
+        out = run_pitch(self, ctrl, desired=desired)
         met = {k: float(np.ravel(v)[0]) for k, v in out.metrics.items()}
         return CaseRun(met, out.result, (out.result.status,))
 

@@ -30,7 +30,7 @@ from adaptflight.controllers import AugmentedL1
 from adaptflight.errors import ParameterError, describe
 from adaptflight.plants.quadrotor import nominal_params
 from adaptflight.plants.quadrotor.pitch import PitchAxisPlant
-from adaptflight.scenarios.outcome import CaseRun
+from adaptflight.scenarios.outcome import CaseRun, refuse_controller
 from adaptflight.scenarios.pitch_designs import PitchDesign, adaptive_part, pitch_controller
 from adaptflight.signals import DisturbanceStep, ParameterChange, PulseWave, Step
 from adaptflight.sim import CommandPath, Loop, SimConfig, SimResult, simulate
@@ -153,8 +153,14 @@ class RigScenario:
         d = RIG_L1 if self.adaptive else PitchDesign(scheme="baseline")
         return pitch_controller(d, prefilter=self.experiment == "pulse")
 
-    def case_run(self, design=None) -> CaseRun:
+    def export_signals(self) -> dict:
+        """What the exported augmentation's inputs are, in this kind's units."""
+        return {"u_b": "[M]: the baseline's moment about the rig's axis, N m",
+                "x": "[q]: the rig's angular rate, rad/s"}  # fmt: skip
+
+    def case_run(self, design=None, controller=None) -> CaseRun:
         """The experiment's MSE (deg^2) and control effort (Sec. 14.3)."""
+        refuse_controller(controller, "a rig experiment")
         out = run_rig(self)
         met = {"mse_deg2": out.metrics["mse_deg2"], "control_l2": out.metrics["control_l2"]}
         return CaseRun(met, out.result, (out.result.status,))
