@@ -18,7 +18,6 @@ from pathlib import Path
 
 import numpy as np
 
-
 from adaptflight.codegen.blocks import ExportError
 from adaptflight.codegen.c_module import augmentation_of as unit_of
 from adaptflight.codegen.export import ExportResult, export_c, replay_inputs

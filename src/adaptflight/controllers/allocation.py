@@ -12,7 +12,6 @@ custom-controller hooks inject it.
 from __future__ import annotations
 
 import dataclasses
-
 from dataclasses import dataclass
 
 import numpy as np

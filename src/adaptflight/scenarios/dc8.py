@@ -140,8 +140,10 @@ class DC8Scenario:
 
     def export_signals(self) -> dict:
         """What the exported augmentation's inputs are, in this kind's units."""
-        return {"u_b": "[delta_e]: the baseline's elevator command, deg (Sec. 9.5)",
-                "x": "[alpha, q]: angle of attack, deg, and pitch rate, deg/s (Sec. 9.5)"}  # fmt: skip
+        return {
+            "u_b": "[delta_e]: the baseline's elevator command, deg (Sec. 9.5)",
+            "x": "[alpha, q]: angle of attack, deg, and pitch rate, deg/s (Sec. 9.5)",
+        }
 
     def case_run(self, design=None, controller=None) -> CaseRun:
         """The largest tracking error (deg) and the final estimates."""
