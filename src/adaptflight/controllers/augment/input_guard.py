@@ -117,10 +117,15 @@ def all_finite_rows(tree, n_runs: int) -> np.ndarray:
 
 def select_rows(mask: np.ndarray, a, b):
     """Run by run, ``a`` where ``mask`` else ``b``, through nested dicts of arrays with the runs
-    first (other leaves are taken from ``b``)."""
-    if isinstance(b, dict):
-        return {k: select_rows(mask, a[k], v) for k, v in b.items()}
-    if isinstance(b, np.ndarray) and b.ndim >= 1 and b.shape[0] == mask.shape[0]:
+    first. A leaf that is not per run (e.g. ``None``: a predictor not started yet) is taken from
+    ``a`` if any run is selected, else from ``b`` (exact for one run, as in the flight code; in
+    a batch, a run refused on the very first tick then starts with the others)."""
+    if isinstance(b, dict) and isinstance(a, dict):
+        return {k: select_rows(mask, a[k], b[k]) if k in b else a[k] for k in a}
+    if (
+        isinstance(a, np.ndarray) and isinstance(b, np.ndarray) and a.shape == b.shape
+        and a.ndim >= 1 and b.shape[0] == mask.shape[0]
+    ):  # fmt: skip
         m = mask.reshape((-1,) + (1,) * (b.ndim - 1))
         return np.where(m, a, b)
-    return b
+    return a if mask.any() else b
