@@ -84,8 +84,8 @@ def test_guard_validates_its_configuration():
     with pytest.raises(ParameterError, match="u_b_max: 2 bounds for 3 components"):
         g.bound("u_b", 3)
     with pytest.raises(ParameterError, match="guard"):
-        Augmented(baseline=_Replay(np.zeros((1, 1)), 0.01), adaptive=_design("pitch-load-l1").adaptive,
-                  guard="yes")  # fmt: skip
+        ad = _design("pitch-load-l1").adaptive
+        Augmented(baseline=_Replay(np.zeros((1, 1)), 0.01), adaptive=ad, guard="yes")
 
 
 def test_python_guard_codes_and_untouched_state():
