@@ -321,7 +321,9 @@ def export_c(
         float_accuracy`): written into the README, and the float check program's tolerance.
     signals : dict, optional
         What ``u_b``/``r`` and ``x`` are, in their order and units (a scenario kind's
-        ``export_signals()``), for the README.
+        ``export_signals()``), for the README; ``normalised`` (the design is on the autopilot's
+        normalised loop: the templates' scales default to 1, else to 0, refusing to start until
+        set) and ``templates`` (False: no autopilot templates, e.g. the DC-8).
 
     Returns
     -------
@@ -345,8 +347,11 @@ def export_c(
         "README.md": readme(aug, name, real, accuracy, signals),
     }
     if templates and not aug.standalone:  # the templates augment an autopilot's controller
-        files.update(px4_module(aug, name))
-        files.update(ardupilot_backend(aug, name))
+        sig = signals or {}
+        if sig.get("templates", True):  # a multirotor's rate loop (not the DC-8's)
+            scale = 1.0 if sig.get("normalised") else 0.0  # 0: the integrator must set it
+            files.update(px4_module(aug, name, scale))
+            files.update(ardupilot_backend(aug, name, scale))
     written = []
     for rel, text in files.items():
         p = out / rel

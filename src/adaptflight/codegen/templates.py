@@ -1,13 +1,25 @@
 """Integration templates written beside an exported module: the integrator's README, a PX4
 module and an ArduPilot ``AC_CustomControl`` backend.
 
-The templates follow the public interfaces of PX4 (``src/modules/mc_rate_control``: the rate
-controller publishes ``vehicle_torque_setpoint`` from ``vehicle_angular_velocity``; uORB
-``SubscriptionCallbackWorkItem``, ``ModuleBase``, ``px4_add_module``; PX4-Autopilot main, read
-2026) and ArduPilot (``libraries/AC_CustomControl``: ``AC_CustomControl_Backend::update()``
-returns the roll/pitch/yaw outputs, ``reset()`` at the switch, the frontend's ``CC_AXIS_MASK``;
-ardupilot master, read 2026). They are written for this project; they are *not* compiled
-against the autopilot trees here (see docs/flight-code.md for what is and is not tested).
+The templates are written for this project from the autopilots' public interfaces (read in the
+PX4-Autopilot and ardupilot trees, 2026):
+
+* PX4: ``ModuleBase`` and ``print_usage`` (``platforms/common/include/px4_platform_common/
+  module.h``), ``px4::WorkItem`` and the ``rate_ctrl`` work queue, uORB
+  ``SubscriptionCallbackWorkItem``/``Subscription``/``Publication``, ``ModuleParams`` with
+  ``DEFINE_PARAMETERS`` and parameters declared in ``module.yaml``, ``events::send``
+  (``px4_platform_common/events.h``), ``perf_counter``, ``param_find``/``param_get``; the topics
+  ``vehicle_angular_velocity``, ``vehicle_torque_setpoint`` (and ``_virtual_mc`` on a VTOL),
+  ``actuator_armed``, ``parameter_update``; ``px4_add_module(... DEPENDS px4_work_queue)``.
+* ArduPilot: ``AC_CustomControl_Backend`` (``libraries/AC_CustomControl``: ``update()`` returns
+  roll/pitch/yaw, ``reset()`` at the switch-on, called only while active), the frontend's
+  ``CustomControlType`` enum, ``CUSTOMCONTROL_MAX_TYPES`` and ``AP_SUBGROUPVARPTR``
+  registration, ``AP_Param::GroupInfo`` parameters, ``AP_Motors::get_spool_state()`` and the
+  ``get_*_ff()`` feed-forward parts, ``AP_HAL::micros64()``, ``GCS_SEND_TEXT``.
+
+The tests compile them against stub headers written from those signatures
+(``tests/autopilot_stubs``) under each autopilot's C++ flags; they are not built inside the real
+trees here (docs/flight-code.md says what that leaves to the integrator).
 """
 
 from __future__ import annotations
@@ -151,82 +163,131 @@ no recursion and no global mutable state. Templates for PX4 (`px4/`) and ArduPil
 """
 
 
-def px4_module(aug, name: str) -> dict[str, str]:
-    """A PX4 work-queue module: subscribes to the rate controller's torque setpoint and the
-    angular velocity, runs the step, publishes the augmented torque setpoint."""
+def _cfloat(v: float) -> str:
+    """A C/C++ float literal of ``v`` (``1000.0f``, ``0.001f``)."""
+    r = repr(float(v))
+    return (r if ("." in r or "e" in r) else r + ".0") + "f"
+
+
+def _per_axis(aug) -> tuple[bool, list[int]]:
+    """Whether the design is a 3-axis one (``u_b = [T, L, M, N]``, the torques augmented) and
+    the torque axes (0 roll, 1 pitch, 2 yaw) it reads, in the order of ``x``."""
+    three = aug.n_ub == 4 and aug.n_ua == 3 and tuple(aug.channels) == (1, 2, 3)
+    return three, ([0, 1, 2] if three else [1])
+
+
+def px4_module(aug, name: str, scale_default: float = 1.0) -> dict[str, str]:
+    """A PX4 work-queue module between ``mc_rate_control`` and the control allocator: on every
+    baseline torque sample it runs the step with the angular velocity of the same
+    ``timestamp_sample`` and publishes the augmented torque setpoint.
+
+    ``scale_default``: design units per unit of PX4's normalised torque (1 for the designs made on
+    PX4's own normalised loop; 0, which refuses to start until set, for designs in N m)."""
     cls = f"{_camel(name)}Augmentation"
     mod = f"{name}_aug"
-    n_ua = aug.n_ua
-    channels = list(aug.channels)
-    three_axis = aug.n_ub == 4 and n_ua == 3
-    # map PX4 torque axes (roll, pitch, yaw) to the design's u_b and x
-    if three_axis:
-        fill_ub = (
-            "\tin.u_b[0] = 0.f; /* thrust is not adapted */\n"
-            "\tfor (int i = 0; i < 3; i++) { in.u_b[1 + i] = baseline.xyz[i] * _torque_scale[i]; }"
+    three, axes = _per_axis(aug)
+    hz = 1.0 / aug.ts
+    if three:
+        fill = (
+            "\tin.u_b[0] = 0; /* the thrust is not adapted (passed through) */\n"
+            "\tfor (int i = 0; i < 3; i++) {\n"
+            f"\t\tin.u_b[1 + i] = static_cast<{name}_real>(baseline.xyz[i] * scale[i]);\n"
+            f"\t\tin.x[i] = static_cast<{name}_real>(rates.xyz[i]);\n"
+            "\t}"
         )
-        fill_x = "\tfor (int i = 0; i < 3; i++) { in.x[i] = rates.xyz[i]; }"
         publish = (
-            "\tfor (int i = 0; i < 3; i++) { out_sp.xyz[i] = out.u[1 + i] / _torque_scale[i]; }"
+            "\tfor (int i = 0; i < 3; i++) {\n"
+            "\t\tout_sp.xyz[i] = static_cast<float>(out.u[1 + i]) / scale[i];\n"
+            "\t}"
         )
     else:
-        fill_ub = "\tin.u_b[0] = baseline.xyz[AXIS] * _torque_scale[AXIS];"
-        fill_x = "\tin.x[0] = rates.xyz[AXIS];"
-        publish = "\tout_sp.xyz[AXIS] = out.u[0] / _torque_scale[AXIS];  /* the other axes pass through */"
+        fill = (
+            f"\tin.u_b[0] = static_cast<{name}_real>(baseline.xyz[AXIS] * scale[AXIS]);\n"
+            f"\tin.x[0] = static_cast<{name}_real>(rates.xyz[AXIS]);"
+        )
+        publish = (
+            "\tout_sp.xyz[AXIS] = static_cast<float>(out.u[0]) / scale[AXIS]; /* others pass */"
+        )
     hpp = f"""/* {cls}: adaptflight augmentation of the PX4 multicopter rate controller.
- * Template generated by adaptflight for the module {name}.c (design rate {1 / aug.ts:g} Hz).
+ * Generated by adaptflight for the module {name}.c (design rate {hz:g} Hz).
  *
- * Data flow: mc_rate_control publishes its torque on `vehicle_torque_setpoint_baseline` (a
- * second topic of the VehicleTorqueSetpoint message: add it to the "# TOPICS" line of
- * msg/VehicleTorqueSetpoint.msg and change the rate controller's publication to it); this
- * module runs on every `vehicle_angular_velocity` sample, calls {name}_step and publishes the
- * augmented `vehicle_torque_setpoint` that the control allocator reads. Channels augmented:
- * {channels}. NOT compiled against a PX4 tree by adaptflight: adapt and test it in SITL first.
+ * Data flow: mc_rate_control publishes its torque on `vehicle_torque_setpoint_baseline` (add the
+ * topic to the "# TOPICS" line of msg/VehicleTorqueSetpoint.msg and point the rate controller's
+ * publication at it, see README.md); on every such sample this module takes the
+ * `vehicle_angular_velocity` of the same timestamp_sample, calls {name}_step and publishes the
+ * augmented `vehicle_torque_setpoint` (`vehicle_torque_setpoint_virtual_mc` with AFA_VTOL = 1)
+ * that the control allocator (the VTOL attitude controller) reads.
  */
 #pragma once
 
+#include <drivers/drv_hrt.h>
+#include <lib/perf/perf_counter.h>
+#include <parameters/param.h>
+#include <px4_platform_common/events.h>
+#include <px4_platform_common/log.h>
 #include <px4_platform_common/module.h>
 #include <px4_platform_common/module_params.h>
 #include <px4_platform_common/px4_work_queue/WorkItem.hpp>
 #include <uORB/Publication.hpp>
 #include <uORB/Subscription.hpp>
 #include <uORB/SubscriptionCallback.hpp>
+#include <uORB/topics/actuator_armed.h>
+#include <uORB/topics/parameter_update.h>
 #include <uORB/topics/vehicle_angular_velocity.h>
 #include <uORB/topics/vehicle_torque_setpoint.h>
 
-extern "C" {{
-#include "{name}.h"
-}}
+#include "{name}.h" /* C, with its own extern "C" guard */
 
 class {cls} : public ModuleBase<{cls}>, public ModuleParams, public px4::WorkItem
 {{
 public:
 \t{cls}();
-\t~{cls}() override = default;
+\t~{cls}() override;
+
 \tstatic int task_spawn(int argc, char *argv[]);
 \tstatic int custom_command(int argc, char *argv[]);
 \tstatic int print_usage(const char *reason = nullptr);
+
 \tbool init();
+\tint print_status() override;
 
 private:
 \tvoid Run() override;
+\tvoid publish(const vehicle_torque_setpoint_s &sp);
+\tvoid report(int fault);
 
-\tuORB::SubscriptionCallbackWorkItem _rates_sub{{this, ORB_ID(vehicle_angular_velocity)}};
-\tuORB::Subscription _baseline_sub{{ORB_ID(vehicle_torque_setpoint_baseline)}};
+\tuORB::SubscriptionCallbackWorkItem _baseline_sub{{this, ORB_ID(vehicle_torque_setpoint_baseline)}};
+\tuORB::Subscription _rates_sub{{ORB_ID(vehicle_angular_velocity)}};
+\tuORB::Subscription _armed_sub{{ORB_ID(actuator_armed)}};
+\tuORB::Subscription _parameter_update_sub{{ORB_ID(parameter_update)}};
 \tuORB::Publication<vehicle_torque_setpoint_s> _torque_pub{{ORB_ID(vehicle_torque_setpoint)}};
+\tuORB::Publication<vehicle_torque_setpoint_s> _torque_vtol_pub{{ORB_ID(vehicle_torque_setpoint_virtual_mc)}};
 
 \t{name}_state _state{{}};
 \thrt_abstime _last_sample{{0}};
-\t/* N m per unit of PX4's normalised torque, per axis: set from your vehicle (see the docs) */
-\tfloat _torque_scale[3] {{1.f, 1.f, 1.f}};
-\tbool _engaged{{false}};
+\tint _last_fault{{0}};
+\tbool _armed{{false}};
+
+\tperf_counter_t _cycle_perf{{perf_alloc(PC_ELAPSED, MODULE_NAME": cycle")}};
+\tperf_counter_t _fault_perf{{perf_alloc(PC_COUNT, MODULE_NAME": faulted steps")}};
+\tperf_counter_t _mismatch_perf{{perf_alloc(PC_COUNT, MODULE_NAME": no rate sample for the baseline's")}};
+
+\tDEFINE_PARAMETERS(
+\t\t(ParamBool<px4::params::AFA_EN>) _param_afa_en,
+\t\t(ParamBool<px4::params::AFA_ENGAGE>) _param_afa_engage,
+\t\t(ParamBool<px4::params::AFA_VTOL>) _param_afa_vtol,
+\t\t(ParamFloat<px4::params::AFA_SC_R>) _param_afa_sc_r,
+\t\t(ParamFloat<px4::params::AFA_SC_P>) _param_afa_sc_p,
+\t\t(ParamFloat<px4::params::AFA_SC_Y>) _param_afa_sc_y
+\t)
 }};
 """
-    axis_line = "" if three_axis else "static constexpr int AXIS = 1; /* pitch */\n"
-    cpp = f"""/* {cls}: see {cls}.hpp. Template generated by adaptflight; adapt, then test in SITL. */
+    axis_line = "" if three else "static constexpr int AXIS = 1; /* the design's axis: pitch */\n"
+    cpp = f"""/* {cls}: see {cls}.hpp. Generated by adaptflight; test in SITL before flight. */
 #include "{cls}.hpp"
 
-{axis_line}
+{axis_line}static constexpr float DESIGN_RATE_HZ = {_cfloat(hz)};
+
 {cls}::{cls}() :
 \tModuleParams(nullptr),
 \tWorkItem(MODULE_NAME, px4::wq_configurations::rate_ctrl)
@@ -234,52 +295,147 @@ private:
 \t{name}_init(&_state);
 }}
 
+{cls}::~{cls}()
+{{
+\tperf_free(_cycle_perf);
+\tperf_free(_fault_perf);
+\tperf_free(_mismatch_perf);
+}}
+
 bool {cls}::init()
 {{
-\treturn _rates_sub.registerCallback();
+\t/* the module is exact at its design rate only: refuse to start at another one */
+\tint32_t rate_max = 0;
+\tconst param_t h = param_find("IMU_GYRO_RATEMAX");
+
+\tif (h == PARAM_INVALID || param_get(h, &rate_max) != 0
+\t    || rate_max < static_cast<int32_t>(0.95f * DESIGN_RATE_HZ)
+\t    || rate_max > static_cast<int32_t>(1.05f * DESIGN_RATE_HZ + 1.f)) {{
+\t\tPX4_ERR("IMU_GYRO_RATEMAX is %d Hz but the design runs at %d Hz: set IMU_GYRO_RATEMAX %d "
+\t\t\t"(and reboot), or re-export the design at %d Hz", static_cast<int>(rate_max),
+\t\t\tstatic_cast<int>(DESIGN_RATE_HZ), static_cast<int>(DESIGN_RATE_HZ), static_cast<int>(rate_max));
+\t\treturn false;
+\t}}
+
+\tif (_param_afa_sc_r.get() <= 0.f || _param_afa_sc_p.get() <= 0.f || _param_afa_sc_y.get() <= 0.f) {{
+\t\tPX4_ERR("set AFA_SC_R/P/Y: the design's units per unit of PX4's normalised torque");
+\t\treturn false;
+\t}}
+
+\treturn _baseline_sub.registerCallback();
+}}
+
+void {cls}::publish(const vehicle_torque_setpoint_s &sp)
+{{
+\tif (_param_afa_vtol.get()) {{
+\t\t_torque_vtol_pub.publish(sp);
+
+\t}} else {{
+\t\t_torque_pub.publish(sp);
+\t}}
+}}
+
+void {cls}::report(int fault)
+{{
+\tif (fault != 0) {{
+\t\tperf_count(_fault_perf);
+\t}}
+
+\tif (fault != _last_fault) {{ /* on every change, not every tick */
+\t\tevents::send<int32_t>(events::ID("adaptflight_aug_fault"), events::Log::Warning,
+\t\t\t\t      "adaptflight augmentation: fault code {{1}} (0: cleared)", static_cast<int32_t>(fault));
+\t\t_last_fault = fault;
+\t}}
 }}
 
 void {cls}::Run()
 {{
 \tif (should_exit()) {{
-\t\t_rates_sub.unregisterCallback();
+\t\t_baseline_sub.unregisterCallback();
 \t\texit_and_cleanup();
 \t\treturn;
 \t}}
 
-\tvehicle_angular_velocity_s rates;
-\tvehicle_torque_setpoint_s baseline;
+\tperf_begin(_cycle_perf);
 
-\tif (!_rates_sub.update(&rates) || !_baseline_sub.copy(&baseline)) {{
+\tif (_parameter_update_sub.updated()) {{
+\t\tparameter_update_s update{{}};
+\t\t_parameter_update_sub.copy(&update);
+\t\tupdateParams();
+\t}}
+
+\tactuator_armed_s armed{{}};
+
+\tif (_armed_sub.update(&armed)) {{
+\t\tif (!armed.armed && _armed) {{
+\t\t\t{name}_reset(&_state); /* landed and disarmed: the next flight starts from the design */
+\t\t\t_last_sample = 0;
+\t\t}}
+
+\t\t_armed = armed.armed;
+\t}}
+
+\tvehicle_torque_setpoint_s baseline{{}};
+
+\tif (!_baseline_sub.update(&baseline)) {{
+\t\tperf_end(_cycle_perf);
 \t\treturn;
 \t}}
 
-\tconst float dt = (_last_sample == 0) ? {aug.ts!r}f : (rates.timestamp_sample - _last_sample) * 1e-6f;
-\t_last_sample = rates.timestamp_sample;
+\tvehicle_torque_setpoint_s out_sp = baseline; /* the baseline unless the step succeeds */
+\tvehicle_angular_velocity_s rates{{}};
+\tconst bool matched = _rates_sub.copy(&rates) && rates.timestamp_sample == baseline.timestamp_sample;
 
-\t{name}_inputs in{{}};
-\t{name}_outputs out{{}};
-{fill_ub}
-{fill_x}
-\tin.dt = dt;
-\tin.engage = _engaged ? 1 : 0;   /* e.g. from a parameter or an RC switch */
+\tif (!matched) {{
+\t\tperf_count(_mismatch_perf);
+\t}}
 
-\t{name}_step(&_state, &in, &out); /* out.fault != 0: out.u is the baseline itself */
+\tif (_param_afa_en.get() && _armed && matched) {{
+\t\tconst float scale[3] = {{_param_afa_sc_r.get(), _param_afa_sc_p.get(), _param_afa_sc_y.get()}};
+\t\tconst float dt = (_last_sample == 0) ? 1.f / DESIGN_RATE_HZ
+\t\t\t\t : static_cast<float>(rates.timestamp_sample - _last_sample) * 1e-6f;
+\t\t_last_sample = rates.timestamp_sample;
 
-\tvehicle_torque_setpoint_s out_sp = baseline;
+\t\t{name}_inputs in{{}};
+\t\t{name}_outputs out{{}};
+{fill}
+\t\tin.dt = static_cast<{name}_real>(dt);
+\t\tin.engage = _param_afa_engage.get() ? 1 : 0; /* runs either way: engaging is bumpless */
+
+\t\tconst int fault = {name}_step(&_state, &in, &out); /* fault: out.u is the baseline */
+\t\treport(fault);
 {publish}
+\t}}
+
 \tout_sp.timestamp = hrt_absolute_time();
-\t_torque_pub.publish(out_sp);
+\tpublish(out_sp);
+\tperf_end(_cycle_perf);
+}}
+
+int {cls}::print_status()
+{{
+\tPX4_INFO("design rate %d Hz, engaged %d, last fault %d", static_cast<int>(DESIGN_RATE_HZ),
+\t\t static_cast<int>(_param_afa_engage.get()), _last_fault);
+\tperf_print_counter(_cycle_perf);
+\tperf_print_counter(_fault_perf);
+\tperf_print_counter(_mismatch_perf);
+\treturn 0;
 }}
 
 int {cls}::task_spawn(int argc, char *argv[])
 {{
 \t{cls} *instance = new {cls}();
 
-\tif (instance && instance->init()) {{
+\tif (instance) {{
 \t\t_object.store(instance);
 \t\t_task_id = task_id_is_work_queue;
-\t\treturn PX4_OK;
+
+\t\tif (instance->init()) {{
+\t\t\treturn PX4_OK;
+\t\t}}
+
+\t}} else {{
+\t\tPX4_ERR("alloc failed");
 \t}}
 
 \tdelete instance;
@@ -299,20 +455,24 @@ int {cls}::print_usage(const char *reason)
 \t\tPX4_WARN("%s\\n", reason);
 \t}}
 
-\tPRINT_MODULE_DESCRIPTION("adaptflight augmentation of the rate controller ({name})");
+\tPRINT_MODULE_DESCRIPTION("adaptflight augmentation ({name}) of the multicopter rate controller: "
+\t\t\t\t "u = u_b + u_a on the torque setpoint (AFA_EN runs it, AFA_ENGAGE adds u_a).");
 \tPRINT_MODULE_USAGE_NAME("{mod}", "controller");
 \tPRINT_MODULE_USAGE_COMMAND("start");
 \tPRINT_MODULE_USAGE_DEFAULT_COMMANDS();
 \treturn 0;
 }}
 
-extern "C" __EXPORT int {mod}_main(int argc, char *argv[])
+extern "C" __EXPORT int {mod}_main(int argc, char *argv[]);
+
+int {mod}_main(int argc, char *argv[])
 {{
 \treturn {cls}::main(argc, argv);
 }}
 """
-    cmake = f"""# adaptflight augmentation module (template): copy this directory and {name}.c/.h into
-# src/modules/{mod}/ of your PX4 tree.
+    cmake = f"""# adaptflight augmentation module: copy this directory and {name}.c/.h into
+# src/modules/{mod}/ of your PX4 tree, enable CONFIG_MODULES_{mod.upper()} in the board's
+# .px4board and start it after mc_rate_control ({mod} start).
 px4_add_module(
 \tMODULE modules__{mod}
 \tMAIN {mod}
@@ -321,6 +481,10 @@ px4_add_module(
 \t\t{cls}.hpp
 \t\t{name}.c
 \t\t{name}.h
+\tMODULE_CONFIG
+\t\tmodule.yaml
+\tDEPENDS
+\t\tpx4_work_queue
 )
 """
     kconfig = f"""menuconfig MODULES_{mod.upper()}
@@ -329,91 +493,244 @@ px4_add_module(
 \t---help---
 \t\tEnable the adaptflight augmentation {name} of the multicopter rate controller
 """
+    yaml = f"""module_name: {mod}
+parameters:
+  - group: adaptflight augmentation
+    definitions:
+      AFA_EN:
+        description:
+          short: Run the augmentation ({name})
+          long: 0 publishes the baseline torque unchanged; 1 runs the module (its observer and laws track the loop).
+        type: boolean
+        default: 0
+      AFA_ENGAGE:
+        description:
+          short: Add u_a to the baseline torque
+          long: The module runs either way while AFA_EN is set, so engaging only adds or removes u_a.
+        type: boolean
+        default: 0
+      AFA_VTOL:
+        description:
+          short: Publish on vehicle_torque_setpoint_virtual_mc (VTOL)
+        type: boolean
+        default: 0
+""" + "".join(
+        f"""      AFA_SC_{ax}:
+        description:
+          short: Design units per unit of normalised {label} torque
+          long: 1 for designs made on PX4's normalised rate loop; N m per unit for designs in N m (0 refuses to start).
+        type: float
+        default: {scale_default:g}
+        min: 0.0
+        max: 1000.0
+        decimal: 4
+"""
+        for ax, label in (("R", "roll"), ("P", "pitch"), ("Y", "yaw"))
+    )
     base = f"px4/{mod}"
     return {
         f"{base}/{cls}.hpp": hpp,
         f"{base}/{cls}.cpp": cpp,
         f"{base}/CMakeLists.txt": cmake,
         f"{base}/Kconfig": kconfig,
+        f"{base}/module.yaml": yaml,
     }
 
 
-def ardupilot_backend(aug, name: str) -> dict[str, str]:
-    """An ``AC_CustomControl`` backend that returns ``u_b + u_a`` on its axes."""
+def ardupilot_backend(aug, name: str, scale_default: float = 1.0) -> dict[str, str]:
+    """An ``AC_CustomControl`` backend that returns ``u_b + u_a`` on its axes, with its
+    parameters, measured ``dt``, the reset on the ground, the feed-forward in ``u_b``, and the
+    registration edits of the frontend (``ardupilot/REGISTER.md``)."""
     cls = f"AC_CustomControl_{_camel(name)}"
-    three_axis = aug.n_ub == 4 and aug.n_ua == 3
-    if three_axis:
+    three, axes = _per_axis(aug)
+    hz = 1.0 / aug.ts
+    ts = aug.ts
+    if three:
         fill = (
-            "    in.u_b[0] = 0.0f; // thrust is not adapted\n"
-            "    in.u_b[1] = _motors->get_roll() * _scale[0];\n"
-            "    in.u_b[2] = _motors->get_pitch() * _scale[1];\n"
-            "    in.u_b[3] = _motors->get_yaw() * _scale[2];\n"
-            "    for (uint8_t i = 0; i < 3; i++) { in.x[i] = gyro[i]; }"
+            "    in.u_b[0] = 0; // the thrust is not adapted (passed through)\n"
+            f"    in.u_b[1] = static_cast<{name}_real>(ub.x * _scale_roll);\n"
+            f"    in.u_b[2] = static_cast<{name}_real>(ub.y * _scale_pitch);\n"
+            f"    in.u_b[3] = static_cast<{name}_real>(ub.z * _scale_yaw);\n"
+            f"    in.x[0] = static_cast<{name}_real>(gyro.x);\n"
+            f"    in.x[1] = static_cast<{name}_real>(gyro.y);\n"
+            f"    in.x[2] = static_cast<{name}_real>(gyro.z);"
         )
         ret = (
-            "    return Vector3f(out.u[1] / _scale[0], out.u[2] / _scale[1], out.u[3] / _scale[2]);"
+            "    const Vector3f u(static_cast<float>(out.u[1]) / _scale_roll,\n"
+            "                     static_cast<float>(out.u[2]) / _scale_pitch,\n"
+            "                     static_cast<float>(out.u[3]) / _scale_yaw);"
         )
     else:
-        fill = "    in.u_b[0] = _motors->get_pitch() * _scale[1];\n    in.x[0] = gyro[1];"
-        ret = "    return Vector3f(_motors->get_roll(), out.u[0] / _scale[1], _motors->get_yaw());"
-    h = f"""// {cls}: adaptflight augmentation ({name}.c) as an ArduPilot custom controller backend.
-// Template generated by adaptflight; NOT compiled against an ArduPilot tree here.
+        fill = (
+            f"    in.u_b[0] = static_cast<{name}_real>(ub.y * _scale_pitch);\n"
+            f"    in.x[0] = static_cast<{name}_real>(gyro.y);"
+        )
+        ret = "    const Vector3f u(ub.x, static_cast<float>(out.u[0]) / _scale_pitch, ub.z);"
+    h = f"""// {cls}: adaptflight augmentation ({name}.c, {hz:g} Hz) as an ArduPilot custom
+// controller backend. Generated by adaptflight; register it as REGISTER.md says.
 //
-// The main attitude controller still runs: its rate-controller output is what the motors hold
-// when the custom controller is called, so update() reads it as u_b, adds u_a and returns it.
-// Set CC_AXIS_MASK to the axes of the design ({list(aug.channels)} of [T, roll, pitch, yaw] for a
-// 3-axis design, pitch only for a pitch design).
-// Caution (AC_CustomControl::motor_set): the frontend zeroes the main rate PID integrator on the
-// masked axes every cycle; for an augmentation the baseline must stay untouched, so remove that
-// reset for this backend (docs/flight-code.md) before flying.
+// ArduCopter runs the main rate controller, then the custom controller: the motors then hold
+// the baseline command u_b (get_roll() + get_roll_ff(), ...), update() adds u_a and returns the
+// non-feed-forward part that AC_CustomControl::motor_set() writes back with set_roll().
 #pragma once
 
+#include <AP_Param/AP_Param.h>
 #include "AC_CustomControl_Backend.h"
 
-extern "C" {{
-#include "{name}.h"
-}}
+#include "{name}.h"  // C, with its own extern "C" guard
 
 class {cls} : public AC_CustomControl_Backend {{
 public:
     {cls}(AC_CustomControl& frontend, AP_AHRS_View*& ahrs, AC_AttitudeControl*& att_control,
           AP_MotorsMulticopter*& motors, float dt);
+
     Vector3f update(void) override;
     void reset(void) override;
 
+    static const struct AP_Param::GroupInfo var_info[];
+
 private:
+    void report(int fault);
+
     {name}_state _state;
-    float _dt;
-    float _scale[3] {{1.0f, 1.0f, 1.0f}};  // N m per unit of normalised roll/pitch/yaw
+    uint64_t _last_us;
+    int _last_fault;
+
+    AP_Float _scale_roll;   // design units per unit of normalised roll
+    AP_Float _scale_pitch;
+    AP_Float _scale_yaw;
+    AP_Int8 _engage;        // 1: add u_a; 0: run (observer and laws) with u = u_b
 }};
 """
-    cpp = f"""// {cls}: see the header. Template generated by adaptflight.
+    cpp = f"""// {cls}: see the header. Generated by adaptflight.
 #include "{cls}.h"
+
+#include <AP_HAL/AP_HAL.h>
+#include <GCS_MAVLink/GCS.h>
+
+static constexpr float DESIGN_PERIOD_S = {_cfloat(ts)};
+
+// table of user settable parameters (CC4_*: the "4_" of the frontend's AP_SUBGROUPVARPTR)
+const AP_Param::GroupInfo {cls}::var_info[] = {{
+    // @Param: SCL_R
+    // @DisplayName: adaptflight roll scale
+    // @Description: Design units per unit of normalised roll (1 for designs on ArduPilot's normalised loop)
+    // @User: Advanced
+    AP_GROUPINFO("SCL_R", 1, {cls}, _scale_roll, {_cfloat(scale_default)}),
+    // @Param: SCL_P
+    // @DisplayName: adaptflight pitch scale
+    // @User: Advanced
+    AP_GROUPINFO("SCL_P", 2, {cls}, _scale_pitch, {_cfloat(scale_default)}),
+    // @Param: SCL_Y
+    // @DisplayName: adaptflight yaw scale
+    // @User: Advanced
+    AP_GROUPINFO("SCL_Y", 3, {cls}, _scale_yaw, {_cfloat(scale_default)}),
+    // @Param: ENG
+    // @DisplayName: adaptflight engage
+    // @Description: 1 adds u_a to the baseline; 0 runs the module with u = u_b
+    // @Values: 0:Run only,1:Engaged
+    // @User: Advanced
+    AP_GROUPINFO("ENG", 4, {cls}, _engage, 1),
+    AP_GROUPEND
+}};
 
 {cls}::{cls}(AC_CustomControl& frontend, AP_AHRS_View*& ahrs,
         AC_AttitudeControl*& att_control, AP_MotorsMulticopter*& motors, float dt) :
     AC_CustomControl_Backend(frontend, ahrs, att_control, motors, dt),
-    _dt(dt)
+    _last_us(0),
+    _last_fault(0)
 {{
+    AP_Param::setup_object_defaults(this, var_info);
     {name}_init(&_state);
+    // the module is exact at its design rate only: SCHED_LOOP_RATE must be {hz:g} Hz
+    if (dt < 0.95f * DESIGN_PERIOD_S || dt > 1.05f * DESIGN_PERIOD_S) {{
+        GCS_SEND_TEXT(MAV_SEVERITY_ERROR, "adaptflight: loop period %.5f s, design %.5f s: set SCHED_LOOP_RATE",
+                      static_cast<double>(dt), static_cast<double>(DESIGN_PERIOD_S));
+    }}
+}}
+
+void {cls}::report(int fault)
+{{
+    if (fault != _last_fault) {{  // on every change, not every tick
+        GCS_SEND_TEXT(fault ? MAV_SEVERITY_WARNING : MAV_SEVERITY_INFO,
+                      "adaptflight: fault code %d (0: cleared)", fault);
+        _last_fault = fault;
+    }}
 }}
 
 Vector3f {cls}::update(void)
 {{
+    // u_b: what the main rate controller left in the motors, feed-forward included
+    const Vector3f ub(_motors->get_roll() + _motors->get_roll_ff(),
+                      _motors->get_pitch() + _motors->get_pitch_ff(),
+                      _motors->get_yaw() + _motors->get_yaw_ff());
+    const Vector3f ff(_motors->get_roll_ff(), _motors->get_pitch_ff(), _motors->get_yaw_ff());
+
+    // on the ground the adaptation must not learn the ground contact (as the PID backend)
+    const AP_Motors::SpoolState spool = _motors->get_spool_state();
+    if (spool == AP_Motors::SpoolState::SHUT_DOWN || spool == AP_Motors::SpoolState::GROUND_IDLE) {{
+        reset();
+        return ub - ff;
+    }}
+
+    const uint64_t now_us = AP_HAL::micros64();
+    const float dt = (_last_us == 0) ? DESIGN_PERIOD_S : static_cast<float>(now_us - _last_us) * 1.0e-6f;
+    _last_us = now_us;
+
     const Vector3f gyro = _ahrs->get_gyro_latest();
     {name}_inputs in {{}};
     {name}_outputs out {{}};
 {fill}
-    in.dt = _dt;          // must be the design rate, {1 / aug.ts:g} Hz (fault 2 otherwise)
-    in.engage = 1;        // the frontend's switch engages; the state keeps tracking when off
-    {name}_step(&_state, &in, &out);  // on a fault out.u is the baseline command itself
+    in.dt = static_cast<{name}_real>(dt);   // measured: a late or early call is fault 2
+    in.engage = _engage ? 1 : 0;
+    report({name}_step(&_state, &in, &out));  // on a fault out.u is u_b itself
 {ret}
+    return u - ff;  // motor_set() writes set_roll(u - ff); the motors add ff back
 }}
 
-// switch-over: restart the augmentation from its design state; u = u_b at the first step
+// AC_CustomControl calls reset() at every switch-on and calls update() only while the custom
+// controller is on: the module starts from the design's initial estimates at each engage (u_a
+// starts at 0: the command is continuous, but nothing learnt before is kept)
 void {cls}::reset(void)
 {{
     {name}_reset(&_state);
+    _last_us = 0;
 }}
 """
-    return {f"ardupilot/{cls}.h": h, f"ardupilot/{cls}.cpp": cpp}
+    reg = f"""# Registering {cls} in ArduPilot
+
+`AC_CustomControl` knows its backends by an enum and a parameter table. In
+`libraries/AC_CustomControl/`:
+
+1. Copy `{cls}.h/.cpp`, `{name}.h` and `{name}.c` here (waf builds the `.c` as C with
+   ArduPilot's CFLAGS, including `-fsingle-precision-constant`: the module is written for it).
+2. `AC_CustomControl.h`: add `CONT_ADAPTFLIGHT = 4,` to `enum class CustomControlType`.
+3. Build with `CUSTOMCONTROL_MAX_TYPES` at least 4 (`is_safe_to_run()` and
+   `set_custom_controller()` reject a type above it; the default is 2): e.g. `define
+   CUSTOMCONTROL_MAX_TYPES 4` in the board's `hwdef.dat`, or `-DCUSTOMCONTROL_MAX_TYPES=4`.
+4. `AC_CustomControl.cpp`: `#include "{cls}.h"`; in `var_info[]` add
+   `AP_SUBGROUPVARPTR(_backend, "4_", 9, AC_CustomControl, _backend_var_info[3]),`; in `init()`
+   add the case
+   ```cpp
+   case CustomControlType::CONT_ADAPTFLIGHT:
+       _backend = NEW_NOTHROW {cls}(*this, _ahrs, _att_control, _motors, _dt);
+       _backend_var_info[get_type()] = {cls}::var_info;
+       break;
+   ```
+5. `./waf configure --board <board> --enable-custom-controller && ./waf copter`; set
+   `CC_TYPE = 4` (reboot), `CC_AXIS_MASK` = {"7 (roll, pitch, yaw)" if three else "2 (pitch)"},
+   `SCHED_LOOP_RATE = {hz:g}`, an RC switch to option 109 (custom controller); `CC4_SCL_*` and
+   `CC4_ENG` are this backend's parameters.
+
+What engaging means here: the frontend calls `update()` only while the switch is on and
+`reset()` at each switch-on, so the augmentation restarts from the design's initial estimates at
+every engage (its `u_a` starts at 0, the command is continuous; nothing learnt is kept). On the
+ground (`SHUT_DOWN`, `GROUND_IDLE`) the backend resets and passes the baseline.
+
+**Before flying:** `AC_CustomControl::motor_set()` zeroes the main rate PID's integrator on the
+masked axes every cycle (`set_integrator(0.0)`), because its own backends replace the rate
+controller. An augmentation keeps the baseline: guard those three lines with
+`if (CustomControlType(_controller_type) != CustomControlType::CONT_ADAPTFLIGHT)`, or the baseline
+flies without its integrator while the augmentation is engaged.
+"""
+    return {f"ardupilot/{cls}.h": h, f"ardupilot/{cls}.cpp": cpp, "ardupilot/REGISTER.md": reg}

@@ -304,7 +304,8 @@ class AutopilotScenario:
         )
         return {"u_b": f"[T, L, M, N]: {fw}, normalised: thrust 0..1, torques -1..1{unit}; "
                        "T is passed through",
-                "x": "[p, q, r]: body rates, rad/s (FRD), the rate loop's own input"}  # fmt: skip
+                "x": "[p, q, r]: body rates, rad/s (FRD), the rate loop's own input",
+                "normalised": True}  # fmt: skip
 
     def case_run(self, design=None, controller=None) -> CaseRun:
         out = run_autopilot(self, controller)

@@ -143,6 +143,7 @@ class DC8Scenario:
         return {
             "u_b": "[delta_e]: the baseline's elevator command, deg (Sec. 9.5)",
             "x": "[alpha, q]: angle of attack, deg, and pitch rate, deg/s (Sec. 9.5)",
+            "templates": False,  # an aircraft's pitch loop, not a multirotor's rate loop
         }
 
     def case_run(self, design=None, controller=None) -> CaseRun:

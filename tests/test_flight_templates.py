@@ -1,0 +1,130 @@
+"""The PX4 module and the ArduPilot backend written beside an export compile against the
+autopilots' APIs under their own C++ flags.
+
+The APIs are stub headers written from the real signatures (``tests/autopilot_stubs``, each
+file citing the header and version it stands for); the flags are PX4's and ArduPilot's C++ sets
+of ``codegen.flags`` (their build files, cited there). The content checks are the review points
+of the flight-code issue: PX4 -- ``DEPENDS px4_work_queue``, parameters in ``module.yaml``, the
+design rate checked against ``IMU_GYRO_RATEMAX``, the baseline matched on ``timestamp_sample``,
+faults sent as events, the VTOL topic, a reset when disarmed; ArduPilot -- the measured ``dt``,
+the reset on the ground, the feed-forward in ``u_b``, ``var_info`` and the registration steps.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from adaptflight.codegen import export_c
+from adaptflight.codegen.flags import COMPILERS, FLAG_SETS, PX4_VISIBILITY_H
+
+STUBS = Path(__file__).resolve().parent / "autopilot_stubs"
+REQUIRE = os.environ.get("ADAPTFLIGHT_REQUIRE_CC") == "1"
+pytestmark = pytest.mark.skipif(
+    shutil.which("g++") is None and not REQUIRE, reason="no C++ compiler (CI installs g++)"
+)
+
+
+def _need(compiler):
+    c = COMPILERS[compiler]
+    if not c.available():
+        if REQUIRE and compiler in ("gcc", "clang", "arm-cortex-m4f"):
+            pytest.fail(f"{c.cxx} is not installed (CI installs it)")
+        pytest.skip(f"{c.cxx} is not installed")
+    return c
+
+
+@pytest.fixture(scope="module")
+def exports(tmp_path_factory):
+    """A 3-axis design on PX4's normalised loop (float) and a single-axis one in N m (double),
+    exported through the case path (their signals, scales and envelopes)."""
+    from adaptflight.codegen.from_case import export_case
+    from adaptflight.scenarios.cases import get_case
+
+    root = tmp_path_factory.mktemp("tpl")
+    out = {}
+    for cid, real in (("px4-motorloss-l1", "float"), ("pitch-load-l1pwc", "double")):
+        name = cid.replace("-", "_")
+        res, _ = export_case(get_case(cid), root / name, name=name, real=real,
+                             measure_float=False)  # fmt: skip
+        out[cid] = res
+    return out
+
+
+def _files(res, sub):
+    return {p.name: p for p in res.files if sub in p.parts}
+
+
+def _px4_params(module_yaml: str) -> str:
+    names = re.findall(r"^      (AFA_\w+):", module_yaml, re.M)
+    body = ",\n\t".join(names)
+    return f"#pragma once\nnamespace px4\n{{\nenum class params : int {{\n\t{body}\n}};\n}}\n"
+
+
+@pytest.mark.parametrize("compiler", ["gcc", "clang", "arm-cortex-m4f"])
+@pytest.mark.parametrize("cid", ["px4-motorloss-l1", "pitch-load-l1pwc"])
+def test_px4_module_compiles(exports, cid, compiler, tmp_path):
+    comp = _need(compiler)
+    res = exports[cid]
+    f = _files(res, "px4")
+    gen = tmp_path / "gen"
+    gen.mkdir()
+    (gen / "px4_params_generated.hpp").write_text(_px4_params(f["module.yaml"].read_text()))
+    (gen / "visibility.h").write_text(PX4_VISIBILITY_H)
+    cpp = next(p for n, p in f.items() if n.endswith(".cpp"))
+    flags = [*comp.target, *FLAG_SETS["px4-c++"].for_compiler(comp.family), "-O2",
+             "-include", str(gen / "visibility.h"), f"-I{gen}", f"-I{STUBS / 'px4'}",
+             f"-I{res.files[0].parent}", '-DMODULE_NAME="af_aug"']  # fmt: skip
+    r = subprocess.run([comp.cxx, *flags, "-c", str(cpp), "-o", str(tmp_path / "m.o")],
+                       capture_output=True, text=True)  # fmt: skip
+    assert r.returncode == 0, r.stderr[:4000]
+
+
+@pytest.mark.parametrize("compiler", ["gcc", "clang", "arm-cortex-m4f"])
+@pytest.mark.parametrize("cid", ["px4-motorloss-l1", "pitch-load-l1pwc"])
+def test_ardupilot_backend_compiles(exports, cid, compiler, tmp_path):
+    comp = _need(compiler)
+    res = exports[cid]
+    f = _files(res, "ardupilot")
+    cpp = next(p for n, p in f.items() if n.endswith(".cpp"))
+    flags = [*comp.target, *FLAG_SETS["ardupilot-c++"].for_compiler(comp.family), "-O2",
+             f"-I{STUBS / 'ardupilot'}", f"-I{STUBS / 'ardupilot' / 'AC_CustomControl'}",
+             f"-I{res.files[0].parent}", f"-I{cpp.parent}"]  # fmt: skip
+    r = subprocess.run([comp.cxx, *flags, "-c", str(cpp), "-o", str(tmp_path / "b.o")],
+                       capture_output=True, text=True)  # fmt: skip
+    assert r.returncode == 0, r.stderr[:4000]
+
+
+def test_px4_template_review_points(exports):
+    f = _files(exports["px4-motorloss-l1"], "px4")
+    cmake, yaml = f["CMakeLists.txt"].read_text(), f["module.yaml"].read_text()
+    cpp = next(p for n, p in f.items() if n.endswith(".cpp")).read_text()
+    hpp = next(p for n, p in f.items() if n.endswith(".hpp")).read_text()
+    assert re.search(r"DEPENDS\s+px4_work_queue", cmake)
+    for p in ("AFA_EN", "AFA_ENGAGE", "AFA_VTOL", "AFA_SC_R", "AFA_SC_P", "AFA_SC_Y"):
+        assert f"      {p}:" in yaml and f"px4::params::{p}" in hpp
+    assert 'param_find("IMU_GYRO_RATEMAX")' in cpp and "DESIGN_RATE_HZ = 1000.0f" in cpp
+    assert "rates.timestamp_sample == baseline.timestamp_sample" in cpp
+    assert "events::send<int32_t>" in cpp and "vehicle_torque_setpoint_virtual_mc" in hpp
+    assert "_reset(&_state)" in cpp and "armed.armed" in cpp
+    # the normalised design's scales default to 1; a design in N m must be given them (0)
+    assert "default: 1\n" in yaml
+    yaml_nm = _files(exports["pitch-load-l1pwc"], "px4")["module.yaml"].read_text()
+    assert "default: 0\n        min: 0.0" in yaml_nm
+
+
+def test_ardupilot_template_review_points(exports):
+    f = _files(exports["px4-motorloss-l1"], "ardupilot")
+    cpp = next(p for n, p in f.items() if n.endswith(".cpp")).read_text()
+    reg = f["REGISTER.md"].read_text()
+    assert "AP_HAL::micros64()" in cpp and "in.dt = static_cast" in cpp
+    assert "SpoolState::GROUND_IDLE" in cpp and "SpoolState::SHUT_DOWN" in cpp
+    assert "get_roll_ff()" in cpp and "return u - ff;" in cpp
+    assert 'AP_GROUPINFO("SCL_R"' in cpp and "AP_GROUPEND" in cpp
+    assert "CUSTOMCONTROL_MAX_TYPES" in reg and "AP_SUBGROUPVARPTR" in reg
+    assert "set_integrator(0.0)" in reg  # the frontend's integrator reset is named
