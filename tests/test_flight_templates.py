@@ -20,7 +20,6 @@ from pathlib import Path
 
 import pytest
 
-from adaptflight.codegen import export_c
 from adaptflight.codegen.flags import COMPILERS, FLAG_SETS, PX4_VISIBILITY_H
 
 STUBS = Path(__file__).resolve().parent / "autopilot_stubs"
