@@ -213,39 +213,63 @@ def test_single_precision_constant_would_break_a_decimal_constant(designs, tmp_p
     assert run.returncode == 1 and "MISMATCH" in run.stdout
 
 
+_FAST_MATH_DRIVER = r"""
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include "NAME.h"
+/* each case: u_b, x, dt, expected fault; the state must be unchanged by a fault */
+int main(void)
+{
+  static const double cases[][4] = {
+    {0.1, 0.2, 0.01, 0}, {0.1, NAN, 0.01, 1}, {INFINITY, 0.2, 0.01, 1},
+    {0.1, 0.2, INFINITY, 1}, {0.1, 0.2, NAN, 1}, {0.1, 2e6, 0.01, 8}, {0.1, 0.2, 0.02, 2}};
+  NAME_state s, before;
+  NAME_inputs in;
+  NAME_outputs out;
+  unsigned k;
+  int bad = 0;
+  NAME_init(&s);
+  for (k = 0; k < sizeof(cases) / sizeof(cases[0]); ++k) {
+    memset(&in, 0, sizeof(in));
+    in.u_b[0] = (NAME_real)cases[k][0];
+    in.x[0] = (NAME_real)cases[k][1];
+    in.dt = (NAME_real)cases[k][2];
+    in.engage = 1;
+    before = s;
+    NAME_step(&s, &in, &out);
+    if (out.fault != (int)cases[k][3]) { printf("case %u: fault %d\n", k, out.fault); bad = 1; }
+    if (out.fault && (memcmp(&s, &before, sizeof(s)) != 0 || out.u_a[0] != 0)) {
+      printf("case %u: state or u_a changed\n", k); bad = 1;
+    }
+  }
+  printf(bad ? "FAIL\n" : "ok\n");
+  return bad;
+}
+"""
+
+
 @pytest.mark.parametrize("compiler", ["gcc", "clang"])
 @pytest.mark.parametrize("flags", [("-ffast-math",), ("-ffinite-math-only",),
                                    ("-Ofast",)])  # fmt: skip
 def test_fast_math_keeps_the_guard(designs, compiler, flags, tmp_path):
     # -ffast-math / -ffinite-math-only let the compiler assume no NaN or inf: the guard's
-    # exponent-bit test survives them (issue: a NaN x returned fault 0 and poisoned the state)
-    from adaptflight.codegen.native import CompiledAugmentation
-
+    # exponent-bit test survives them (issue: a NaN x returned fault 0 and poisoned the state).
+    # A program of its own: a fast-math library loaded here would set flush-to-zero for the
+    # whole test process
     comp = _need(compiler)
     root, ds = designs
-    out = []
     for name in ("pitch_load_l1", "pitch_load_l1_f"):
         d = dict(ds)[name]
-        lib = tmp_path / f"lib{name}.so"
-        r = subprocess.run([comp.c, "-std=c99", "-O2", *flags, "-fPIC", "-shared",
-                            "-DADAPTFLIGHT_FLAT_API", str(d / f"{name}.c"), "-o", str(lib), "-lm"],
+        drv = tmp_path / f"drv_{name}.c"
+        drv.write_text(_FAST_MATH_DRIVER.replace("NAME", name))
+        exe = tmp_path / f"drv_{name}"
+        r = subprocess.run([comp.c, "-std=c99", "-O2", *flags, f"-I{d}", str(drv),
+                            str(d / f"{name}.c"), "-o", str(exe), "-lm"],
                            capture_output=True, text=True)  # fmt: skip
         assert r.returncode == 0, r.stderr
-        real = "float" if name.endswith("_f") else "double"
-        c = CompiledAugmentation(lib, name, 1, 1, 1, 4, real)
-        st = c.init_states(1)
-        good = c.step(st.copy(), [[0.1]], [[0.2]], 0.01, 1)
-        assert good["fault"][0] == 0
-        for ub, x, dt, code in (([0.1], [np.nan], 0.01, 1), ([np.inf], [0.2], 0.01, 1),
-                                ([0.1], [0.2], np.inf, 1), ([0.1], [0.2], np.nan, 1),
-                                ([0.1], [2e6], 0.01, 8), ([0.1], [0.2], 0.02, 2)):  # fmt: skip
-            before = st.copy()
-            o = c.step(st, [ub], [x], dt, 1)
-            assert o["fault"][0] == code, (name, ub, x, dt)
-            assert np.array_equal(st, before)  # the state is untouched
-            assert o["u_a"][0, 0] == 0.0
-        out.append(name)
-    assert out == ["pitch_load_l1", "pitch_load_l1_f"]
+        run = subprocess.run([str(exe)], capture_output=True, text=True)
+        assert run.returncode == 0 and run.stdout.strip().endswith("ok"), (name, run.stdout)
 
 
 def test_every_flag_set_is_documented():

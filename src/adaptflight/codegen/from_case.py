@@ -136,11 +136,15 @@ def float_accuracy(
         from adaptflight.scenarios.cases import case_controller
 
         sc = case.scenario
-        py = sc.case_run(case.design)
         ctrl = replace_augmentation(case_controller(case), compiled_controller(res, "float"))
-        cf = sc.case_run(case.design, controller=ctrl)
-        if "u" in py.result.signals and "u" in cf.result.signals:
-            closed = _rel(cf.result.signals["u"], py.result.signals["u"])
+        try:
+            cf = sc.case_run(case.design, controller=ctrl)
+        except ParameterError:  # a kind that flies its own controller (the rig): no closed loop
+            cf = None
+        if cf is not None:
+            py = sc.case_run(case.design)
+            if "u" in py.result.signals and "u" in cf.result.signals:
+                closed = _rel(cf.result.signals["u"], py.result.signals["u"])
     note = ""
     if closed is not None and closed > FLOAT_NOTE_ABOVE:
         note = (
