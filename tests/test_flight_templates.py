@@ -18,6 +18,7 @@ import shutil
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from adaptflight.codegen.flags import COMPILERS, FLAG_SETS, PX4_VISIBILITY_H
@@ -127,3 +128,48 @@ def test_ardupilot_template_review_points(exports):
     assert 'AP_GROUPINFO("SCL_R"' in cpp and "AP_GROUPEND" in cpp
     assert "CUSTOMCONTROL_MAX_TYPES" in reg and "AP_SUBGROUPVARPTR" in reg
     assert "set_integrator(0.0)" in reg  # the frontend's integrator reset is named
+
+
+def test_measured_float_bound_is_written_and_met(tmp_path):
+    # export_case measures the float build (test vectors and closed loop), writes the figures
+    # into the README and 10 x the replay figure as the float check program's tolerance, which
+    # the float build then meets
+    from adaptflight.codegen.from_case import export_case
+    from adaptflight.scenarios.cases import get_case
+
+    res, acc = export_case(get_case("pitch-load-l1pwc"), tmp_path, name="p", real="float")
+    assert acc is not None and 0 < acc.replay < 1e-4 and acc.closed_loop is not None
+    readme = (tmp_path / "README.md").read_text()
+    assert f"{acc.replay:.2g}" in readme and f"{acc.closed_loop:.2g}" in readme
+    check = (tmp_path / "check_p.c").read_text()
+    assert f"tol {max(10 * acc.replay, 1e-6):.3g} (float: 10 x the measured" in check
+    exe = tmp_path / "c"
+    subprocess.run([shutil.which("gcc") or "cc", "-std=c99", "-O2", str(tmp_path / "check_p.c"),
+                    str(tmp_path / "p.c"), "-o", str(exe), "-lm"], check=True)  # fmt: skip
+    run = subprocess.run([str(exe)], capture_output=True, text=True)
+    assert run.returncode == 0 and ": ok" in run.stdout, run.stdout
+    # the envelope came from the case's own flight and is in the module and the README
+    g = res.augmentation.guard
+    assert np.all(np.isfinite(g.u_b_max)) and "case pitch-load-l1pwc's own flight" in g.origin
+    assert g.origin in readme
+
+
+def test_cli_export_refusals_write_nothing(tmp_path, monkeypatch):
+    # --out "" is refused (it wrote into the working directory); a refused export creates no
+    # directory; the name is checked before any work; a standalone design exports
+    from typer.testing import CliRunner
+
+    from adaptflight.cli import app
+
+    monkeypatch.chdir(tmp_path)
+    r = CliRunner().invoke(app, ["export", "pitch-loss-l1pwc", "--out", ""])
+    assert r.exit_code == 2 and "empty path" in r.output and not list(tmp_path.iterdir())
+    for args in (["pitch-loss-baseline"], ["rig-steady-l1"], ["pitch-loss-l1", "--name", "int"],
+                 ["pitch-loss-l1", "--name", "math"], ["pitch-loss-l1", "--name", "__x"]):
+        r = CliRunner().invoke(app, ["export", *args, "--out", str(tmp_path / "o")])
+        assert r.exit_code == 2, r.output
+        assert not (tmp_path / "o").exists()
+    r = CliRunner().invoke(app, ["export", "law-drift-g40", "--out", str(tmp_path / "d")])
+    assert r.exit_code == 0, r.output
+    assert (tmp_path / "d" / "law_drift_g40.c").exists()
+    assert not (tmp_path / "d" / "px4").exists()  # a standalone controller has no templates
