@@ -164,8 +164,13 @@ def test_cli_export_refusals_write_nothing(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     r = CliRunner().invoke(app, ["export", "pitch-loss-l1pwc", "--out", ""])
     assert r.exit_code == 2 and "empty path" in r.output and not list(tmp_path.iterdir())
-    for args in (["pitch-loss-baseline"], ["rig-steady-l1"], ["pitch-loss-l1", "--name", "int"],
-                 ["pitch-loss-l1", "--name", "math"], ["pitch-loss-l1", "--name", "__x"]):
+    for args in (
+        ["pitch-loss-baseline"],
+        ["rig-steady-l1"],
+        ["pitch-loss-l1", "--name", "int"],
+        ["pitch-loss-l1", "--name", "math"],
+        ["pitch-loss-l1", "--name", "__x"],
+    ):
         r = CliRunner().invoke(app, ["export", *args, "--out", str(tmp_path / "o")])
         assert r.exit_code == 2, r.output
         assert not (tmp_path / "o").exists()

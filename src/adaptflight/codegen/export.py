@@ -68,6 +68,11 @@ def _signals(aug: Augmentation, n: int) -> tuple[np.ndarray, np.ndarray]:
                    for j in range(n_in)], 1)  # fmt: skip
     x = np.stack([0.3 * np.sin((5 + 2 * j) * w * t + 0.5 * j) + 0.1 * np.cos(11 * w * t)
                   for j in range(aug.n_x)], 1)  # fmt: skip
+    # inside the design's envelope (half of it at most): the vectors test the laws, not the guard
+    for sig, which in ((ub, "u_b"), (x, "x")):
+        limit = 0.5 * aug.guard.bound(which, sig.shape[1])
+        peak = np.max(np.abs(sig), axis=0)
+        sig *= np.minimum(1.0, limit / np.maximum(peak, 1e-300))
     return ub, x
 
 
@@ -110,6 +115,7 @@ def python_replay(aug: Augmentation, ub: np.ndarray, x: np.ndarray, engage: np.n
         input_model=input_model,
         channels=aug.channels,
         engage=window,
+        guard=src.guard if isinstance(src, Augmented) else None,
     )
     st = rep.init(1)
     out = {"u": [], "u_a": [], "estimates": []}
@@ -158,10 +164,11 @@ def replay_inputs(aug: Augmentation, n: int):
 
 def float_check_tolerance(accuracy) -> float:
     """The float check program's tolerance from a measured accuracy: 10 x the replay deviation,
-    at least 1e-6 (the default :data:`REPLAY_TOL` when nothing was measured)."""
+    at least 1e-6 and at most the default :data:`REPLAY_TOL` (also used when nothing was
+    measured): a float build further off than that fails its check, on purpose."""
     if accuracy is None:
         return REPLAY_TOL["float"]
-    return max(10.0 * accuracy.replay, 1e-6)
+    return min(max(10.0 * accuracy.replay, 1e-6), REPLAY_TOL["float"])
 
 
 def _tolerance(real: str, accuracy) -> tuple[float, str]:
@@ -169,7 +176,7 @@ def _tolerance(real: str, accuracy) -> tuple[float, str]:
         return REPLAY_TOL["double"], "the double rule"
     if accuracy is None:
         return REPLAY_TOL["float"], "not measured at export: no C compiler"
-    return float_check_tolerance(accuracy), f"10 x the measured {accuracy.replay:.2g}"
+    return float_check_tolerance(accuracy), f"10 x the measured {accuracy.replay:.2g}, capped"
 
 
 def _vectors_header(aug: Augmentation, name: str, n: int, real: str) -> tuple[str, int]:

@@ -93,7 +93,7 @@ def case_envelope(case, factor: float = ENVELOPE_FACTOR, reset_after_s: float = 
 class FloatAccuracy:
     """The float build against the Python controller (double), relative normwise deviations:
     ``replay`` on the recorded test vectors (what the check program sees), ``closed_loop`` of
-    the command ``u`` in the case's loop, ``worst_estimate`` the estimate that deviates most in
+    the augmentation ``u_a`` (the part the module computes) in the case's loop, ``worst_estimate`` the estimate that deviates most in
     the replay and ``note`` why, where ``closed_loop`` exceeds :data:`FLOAT_NOTE_ABOVE`."""
 
     replay: float
@@ -143,12 +143,12 @@ def float_accuracy(
             cf = None
         if cf is not None:
             py = sc.case_run(case.design)
-            if "u" in py.result.signals and "u" in cf.result.signals:
-                closed = _rel(cf.result.signals["u"], py.result.signals["u"])
+            key = "u_a" if "u_a" in py.result.signals and "u_a" in cf.result.signals else "u"
+            closed = _rel(cf.result.signals[key], py.result.signals[key])
     note = ""
     if closed is not None and closed > FLOAT_NOTE_ABOVE:
         note = (
-            f"the float build's command deviates {closed:.2g} (relative) from the double "
+            f"the float build's u_a deviates {closed:.2g} (relative) from the double "
             f"controller in closed loop, while the module alone, on the test vectors, is within "
             f"{replay:.2g} (its most sensitive estimate: {worst}): the loop, not one state of the "
             "module, amplifies the single-precision rounding it feeds back (a fast, high-gain "

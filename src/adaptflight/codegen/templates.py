@@ -55,7 +55,7 @@ def _accuracy_doc(real: str, accuracy) -> str:
     text = (
         f"Measured at export: the float build deviates from the double Python controller by "
         f"{accuracy.replay:.2g} (relative, worst output or estimate) on the test vectors and by "
-        f"{cl} on the command in the design's own closed loop. The float check program's "
+        f"{cl} on u_a in the design's own closed loop. The float check program's "
         f"tolerance is 10 x the replay figure."
     )
     if accuracy.note:
