@@ -178,3 +178,62 @@ def test_cli_export_refusals_write_nothing(tmp_path, monkeypatch):
     assert r.exit_code == 0, r.output
     assert (tmp_path / "d" / "law_drift_g40.c").exists()
     assert not (tmp_path / "d" / "px4").exists()  # a standalone controller has no templates
+
+
+@pytest.mark.parametrize(("period_us", "idle_from", "expect"), [
+    (None, 150, "tracks"),      # at the design rate: u - ff of the module, then the ground reset
+    ("half", 999, "rate"),      # the loop at another rate: fault 2 on every measured tick
+])  # fmt: skip
+def test_ardupilot_backend_runs_its_loop(tmp_path, period_us, idle_from, expect):
+    # the backend's glue run on the host against the module called directly (harness.cpp):
+    # u_b = get_roll() + get_roll_ff() (and pitch, yaw), update() returns u - ff, dt is
+    # measured (a loop at half the design period is fault 2, the baseline passed through and
+    # reported once), and on the ground the backend resets and passes the baseline
+    from adaptflight.codegen.from_case import export_case
+    from adaptflight.scenarios.cases import get_case
+
+    comp = _need("gcc")
+    res, _ = export_case(get_case("ardupilot-motorloss-l1"), tmp_path / "e", name="apm",
+                         real="float", measure_float=False)  # fmt: skip
+    d = res.files[0].parent
+    cls = "AC_CustomControl_Apm"
+    ts_us = round(res.augmentation.ts * 1e6)
+    period = ts_us if period_us is None else ts_us // 2
+    (tmp_path / "prelude.h").write_text(
+        f'#define BACKEND_HEADER "{cls}.h"\n#define BACKEND {cls}\n'
+        f"#define DESIGN_DT {res.augmentation.ts!r}f\n"
+        "#define MODULE_state apm_state\n#define MODULE_inputs apm_inputs\n"
+        "#define MODULE_outputs apm_outputs\n#define MODULE_real apm_real\n"
+        "#define MODULE_init apm_init\n#define MODULE_step apm_step\n"
+        "#define IN_FILL in.u_b[1] = r + rf; in.u_b[2] = p + pf; in.u_b[3] = y + yf; "
+        "in.x[0] = g_gyro.x; in.x[1] = g_gyro.y; in.x[2] = g_gyro.z;\n"
+        "#define OUT_EXPR Vector3f(static_cast<float>(out.u[1]) - rf, "
+        "static_cast<float>(out.u[2]) - pf, static_cast<float>(out.u[3]) - yf)\n"
+    )
+    inc = [f"-I{STUBS / 'ardupilot'}", f"-I{STUBS / 'ardupilot' / 'AC_CustomControl'}", f"-I{d}",
+           f"-I{d / 'ardupilot'}"]  # fmt: skip
+    objs = []
+    for src, cc, lang in ((d / "apm.c", comp.c, ["-std=c99"]),
+                          (d / "ardupilot" / f"{cls}.cpp", comp.cxx, ["-std=gnu++11"]),
+                          (STUBS / "ardupilot" / "harness.cpp", comp.cxx,
+                           ["-std=gnu++11", "-include", str(tmp_path / "prelude.h")])):  # fmt: skip
+        o = tmp_path / (src.stem + ".o")
+        r = subprocess.run([cc, *lang, "-O1", *inc, "-c", str(src), "-o", str(o)],
+                           capture_output=True, text=True)  # fmt: skip
+        assert r.returncode == 0, r.stderr[:3000]
+        objs.append(str(o))
+    exe = tmp_path / "h"
+    subprocess.run([comp.cxx, *objs, "-o", str(exe), "-lm"], check=True)
+    out = subprocess.run([str(exe), str(period), str(idle_from)], capture_output=True, text=True,
+                         check=True).stdout.splitlines()  # fmt: skip
+    rows = [list(map(float, line.split())) for line in out[:-1]]
+    texts = int(out[-1].split()[1])
+    for k, fault, *v in rows:
+        assert v[:3] == v[3:], (k, v)  # the backend's output is the module's u - ff, exactly
+    faults = [int(r[1]) for r in rows]
+    if expect == "tracks":
+        assert set(faults) == {0} and texts == 0
+        moved = [abs(r[2] - 0.02 * np.sin(0.05 * r[0])) for r in rows[20:150]]
+        assert max(moved) > 1e-6  # u_a is really added while flying
+    else:
+        assert faults[0] == 0 and set(faults[1:]) == {2} and texts == 1
