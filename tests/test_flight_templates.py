@@ -228,7 +228,7 @@ def test_ardupilot_backend_runs_its_loop(tmp_path, period_us, idle_from, expect)
                          check=True).stdout.splitlines()  # fmt: skip
     rows = [list(map(float, line.split())) for line in out[:-1]]
     texts = int(out[-1].split()[1])
-    for k, fault, *v in rows:
+    for k, _fault, *v in rows:
         assert v[:3] == v[3:], (k, v)  # the backend's output is the module's u - ff, exactly
     faults = [int(r[1]) for r in rows]
     if expect == "tracks":
