@@ -105,7 +105,6 @@ def _line_of(p: Path, needle: str) -> int:
         ),
         ("MC_ROLLRATE_P\t", "MC_ROLRATE_P\t", "did you mean MC_ROLLRATE_P", "MC_ROLRATE_P"),
         ("MC_PITCH_P\t", "MC_PITCH_X\t", "did you mean MC_PITCH_P", "MC_PITCH_X"),
-        ("1\t1\tMC_PITCH_P", "# removed MC_PITCH_P", "MC_PITCH_P is missing", None),
         ("MC_AIRMODE\t0\t6", "MC_AIRMODE\t0.5\t6", "integer parameter", "MC_AIRMODE"),
         ("1\t1\tMC_YAW_P", "1\tMC_YAW_P", "5 fields", "1\tMC_YAW_P"),
         ("MC_YAW_WEIGHT", "MC_YAW_P", "set twice (first at line", "MC_YAW_P\t0.4"),
@@ -130,7 +129,6 @@ def test_broken_px4_params_are_named(tmp_path, old, new, needle, line_of):
         ("ATC_RAT_PIT_IMAX", "ATC_RAT_PIT_IMAZ", "did you mean ATC_RAT_PIT_IMAX"),
         ("FRAME_CLASS,1", "FRAME_CLASS,2", "FRAME_CLASS must match"),
         ("MOT_THST_EXPO,1", "MOT_THST_EXPO 1 2", "NAME,VALUE"),
-        ("ATC_ANG_YAW_P,4.5", "# removed", "ATC_ANG_YAW_P is missing"),
         ("ATC_ANG_YAW_P,4.5", "ATC_ANG_YAWP,4.5", "did you mean ATC_ANG_YAW_P"),
     ],
 )

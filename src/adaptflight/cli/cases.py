@@ -72,6 +72,12 @@ def run(
     if res.status == "ok":
         warn_sampled(case, res.result)
     doc = res.as_dict(versions())
+    ask = getattr(case.scenario, "parameter_report", None)  # a kind mapped from a user's file
+    if ask is not None:
+        rep = ask()
+        doc["parameters"] = rep.as_dict()
+        for w in rep.warnings:
+            typer.echo(f"warning: parameters: {w}", err=True)
     if rate_doc is not None:
         doc["check_rate"] = rate_doc
     if out_dir is not None:

@@ -7,21 +7,27 @@ file, the line, the parameter, the value and the rule):
   ``vehicle-id <TAB> component-id <TAB> NAME <TAB> value <TAB> type``, type 6 int32, 9 float);
 * :func:`read_ulog_params` — the initial parameters of a PX4 ULog (``pyulog``);
 * :func:`read_ardupilot_params` — an ArduPilot ``.param`` (``NAME,VALUE``, Mission Planner) or
-  ``.parm`` (``NAME VALUE``, MAVProxy) file;
-* :func:`read_params` — by extension.
+  ``.parm`` (``NAME VALUE``, MAVProxy) file, e.g. a ``Tools/Frame_params`` delta;
+* :func:`read_px4_airframe` — a PX4 airframe file (``ROMFS/.../airframes/4001_gz_x500``: its
+  ``param set-default NAME VALUE`` lines);
+* :func:`read_params` — by extension (a file without one is read as an airframe file when it
+  has ``param set`` lines).
 
 Mappings: :func:`px4_baseline` and :func:`ardupilot_baseline` build the baseline and its
 allocator from a file and a :class:`~adaptflight.io.vehicle.Vehicle`. Each parameter the mapping
 uses is checked against the range of its firmware documentation (PX4 ``*_params.yaml``;
-ArduPilot ``@Range``); a name that is not one of them but is within 0.9 (difflib ratio) of one
-is refused as a likely misspelling; a required parameter the file lacks is refused; an optional
-one (introduced by later firmware) takes its default and is listed in the report.
+ArduPilot ``@Range``). Every parameter of the file is accounted for in the
+:class:`MappingReport`: used, read but not modelled (with why, and a warning where the value
+changes the controller), outside the modelled loops, or refused -- an unknown name of a modelled
+family, with the nearest known one. What the file does not set comes from the defaults of the
+stated firmware version (partial files: airframe files, frame deltas, subsets) and is listed.
 """
 
 from __future__ import annotations
 
 import difflib
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -37,6 +43,7 @@ __all__ = [
     "px4_baseline",
     "read_ardupilot_params",
     "read_params",
+    "read_px4_airframe",
     "read_px4_params",
     "read_ulog_params",
 ]
@@ -50,13 +57,17 @@ class ParamFileError(ParameterError):
 
 @dataclass(frozen=True)
 class Spec:
-    """One parameter the mapping reads: default, documented range, required or optional."""
+    """One parameter the mapping reads: default, documented range; ``required``: every
+    firmware version the mapping reads has it (an optional one came with a later version)."""
 
     default: float
     lo: float
     hi: float
     required: bool = True
     integer: bool = False
+    #: ArduPilot does not enforce ``@Range`` (autotune goes beyond it): outside [lo, hi] but
+    #: within [hard_lo, hard_hi] is flown with a warning; None: the range is a hard one
+    hard: tuple[float, float] | None = None
 
 
 def _px4_schema() -> dict[str, Spec]:
@@ -97,16 +108,17 @@ def _ap_schema() -> dict[str, Spec]:
     s: dict[str, Spec] = {}
     for ax in ("RLL", "PIT", "YAW"):
         yaw = ax == "YAW"
-        s[f"ATC_RAT_{ax}_P"] = Spec(0.18 if yaw else 0.135, 0.0, 2.5 if yaw else 0.5)
-        s[f"ATC_RAT_{ax}_I"] = Spec(0.018 if yaw else 0.135, 0.0, 2.0)
-        s[f"ATC_RAT_{ax}_D"] = Spec(0.0 if yaw else 0.0036, 0.0, 0.05)
-        s[f"ATC_RAT_{ax}_FF"] = Spec(0.0, 0.0, 0.5)
+        soft = (0.0, 100.0)  # ArduPilot does not enforce @Range: autotune goes beyond it
+        s[f"ATC_RAT_{ax}_P"] = Spec(0.18 if yaw else 0.135, 0.0, 2.5 if yaw else 0.5, hard=soft)
+        s[f"ATC_RAT_{ax}_I"] = Spec(0.018 if yaw else 0.135, 0.0, 2.0, hard=soft)
+        s[f"ATC_RAT_{ax}_D"] = Spec(0.0 if yaw else 0.0036, 0.0, 0.05, hard=soft)
+        s[f"ATC_RAT_{ax}_FF"] = Spec(0.0, 0.0, 0.5, hard=soft)
         s[f"ATC_RAT_{ax}_IMAX"] = Spec(0.5, 0.0, 1.0)
         s[f"ATC_RAT_{ax}_FLTT"] = Spec(20.0, 0.0, 100.0, required=False)  # Copter >= 4.0
         s[f"ATC_RAT_{ax}_FLTE"] = Spec(2.5 if yaw else 0.0, 0.0, 100.0, required=False)
         s[f"ATC_RAT_{ax}_FLTD"] = Spec(0.0 if yaw else 20.0, 0.0, 100.0, required=False)
         s[f"ATC_RAT_{ax}_SMAX"] = Spec(0.0, 0.0, 200.0, required=False)
-        s[f"ATC_ANG_{ax}_P"] = Spec(4.5, 0.0, 12.0)
+        s[f"ATC_ANG_{ax}_P"] = Spec(4.5, 3.0, 12.0, hard=(0.0, 100.0))
     s["ATC_ACCEL_R_MAX"] = Spec(110000.0, 0.0, 180000.0)
     s["ATC_ACCEL_P_MAX"] = Spec(110000.0, 0.0, 180000.0)
     s["ATC_ACCEL_Y_MAX"] = Spec(27000.0, 0.0, 72000.0)
@@ -123,11 +135,187 @@ def _ap_schema() -> dict[str, Spec]:
     return s
 
 
-#: Real parameters near the mapped names that the mapping does not use (not misspellings).
-_PX4_UNUSED = {f"CA_ROTOR{i}_{k}" for i in range(12) for k in ("AX", "AY", "AZ", "PZ", "TILT")}
-_AP_UNUSED = {
-    f"ATC_RAT_{a}_{k}" for a in ("RLL", "PIT", "YAW") for k in ("NEF", "NTF", "PDMX", "D_FF")
+@dataclass(frozen=True)
+class Known:
+    """A family of real parameters the model does not use: ``pattern`` (a full-match regex),
+    why it does not matter, and ``warn(value)`` -> the warning where a value does matter."""
+
+    pattern: str
+    why: str
+    warn: object = None
+
+    def matches(self, name: str) -> bool:
+        return re.fullmatch(self.pattern, name) is not None
+
+
+def _nonzero(msg):
+    return lambda v: msg if v != 0 else None
+
+
+#: PX4 parameters of the modelled families that are real but not modelled (read in the PX4 tree:
+#: mc_rate_control/mc_rate_control_params.yaml, mc_acro_params.yaml, mc_att_control_params.yaml,
+#: control_allocator, sensors/vehicle_angular_velocity; older names from PX4 1.8-1.13 logs).
+PX4_KNOWN = (
+    Known(r"MC_ACRO_\w+", "acro-mode stick mapping (no pilot in the model)"),
+    Known(r"MC_AT_\w+", "the autotuner (not run)"),
+    Known(
+        r"MC_SLOW_\w+|MC_MAN_TILT_TAU|MC_ORBIT_RAD_MAX|MC_YAWRAUTO_MAX|MC_RATT_TH",
+        "flight-task and manual-mode limits (no pilot, no flight task in the model)",
+    ),
+    Known(
+        r"MC_BAT_SCALE_EN",
+        "battery-voltage scaling of the rate loop (no battery model)",
+        _nonzero(
+            "MC_BAT_SCALE_EN = 1 scales the rate loop's output with the battery voltage; "
+            "the model flies a full battery"
+        ),
+    ),
+    Known(
+        r"MC_TPA_BREAK_\w",
+        "thrust PID attenuation break (PX4 < 1.12; 1: off)",
+        lambda v: (
+            None
+            if v >= 1
+            else "thrust PID attenuation (MC_TPA_*, PX4 < 1.12) lowers the rate gains above the break "
+            "thrust; not modelled"
+        ),
+    ),
+    Known(r"MC_TPA_\w+", "thrust PID attenuation (PX4 < 1.12)"),
+    Known(
+        r"MC_(ROLL|PITCH)_TC",
+        "attitude time constants (PX4 < 1.11; 0.2 s leaves the gains)",
+        lambda v: (
+            None
+            if abs(v - 0.2) < 1e-6
+            else f"an attitude time constant of {v:g} s (not 0.2) scales PX4 < 1.11's gains; the model "
+            "uses the gains as written"
+        ),
+    ),
+    Known(
+        r"MC_YAW_FF",
+        "yaw feed-forward of PX4 < 1.11",
+        _nonzero("MC_YAW_FF feeds the yaw setpoint rate forward in PX4 < 1.11; not modelled"),
+    ),
+    Known(
+        r"MC_REF_\w+",
+        "the attitude reference model",
+        lambda v: (
+            "PX4's attitude reference model (MC_REF_*) smooths the attitude setpoint and "
+            "feeds its rate forward; the model's attitude loop acts on the raw setpoint"
+        ),
+    ),
+    Known(r"CA_ROTOR\d+_(AX|AY|AZ|PZ|TILT)", "rotor axes and heights (vertical rotors assumed)"),
+    Known(
+        r"CA_(AIRFRAME|METHOD|FAILURE_MODE|R_REV|MAX_SVO_THROW)",
+        "the allocator's configuration (a multirotor, pseudo-inverse)",
+    ),
+    Known(
+        r"CA_(R|SV)\d+_SLEW",
+        "actuator slew limits (0: off)",
+        _nonzero("an actuator slew limit (CA_*_SLEW) is set; the model's motors have none"),
+    ),
+    Known(
+        r"IMU_GYRO_NF\d?_(FRQ|FREQ)",
+        "static notch filters (0 Hz: off)",
+        _nonzero("a notch filter in the rate loop (IMU_GYRO_NF*) is set; not modelled"),
+    ),
+    Known(r"IMU_GYRO_NF\d?_BW", "the static notches' bandwidths"),
+    Known(
+        r"IMU_GYRO_DNF_EN|IMU_GYRO_FFT_EN",
+        "dynamic notches (0: off)",
+        _nonzero(
+            "a dynamic notch (IMU_GYRO_DNF_EN / IMU_GYRO_FFT_EN) filters the rate loop's "
+            "gyro; not modelled"
+        ),
+    ),
+    Known(r"IMU_GYRO_DNF_\w+|IMU_GYRO_FFT_\w+", "the dynamic notches' settings"),
+    Known(
+        r"IMU_ACCEL_CUTOFF|IMU_GYRO_CAL_EN|IMU_INTEG_RATE|IMU_\w+",
+        "sensor processing outside the rate loop's gyro and D-term filters",
+    ),
+    Known(r"MPC_\w+", "the position controller: the model flies adaptflight's own position loops"),
+)
+#: ArduPilot parameters of the modelled families that are real but not modelled
+#: (AC_AttitudeControl, AC_AttitudeControl_Multi, AP_MotorsMulticopter var_info; Copter 4.x).
+AP_KNOWN = (
+    Known(
+        r"ATC_RAT_(RLL|PIT|YAW)_(NEF|NTF)",
+        "the rate PID's notch filters (0: off)",
+        _nonzero("a notch filter on a rate PID (ATC_RAT_*_NEF/NTF) is set; not modelled"),
+    ),
+    Known(
+        r"ATC_RAT_(RLL|PIT|YAW)_PDMX",
+        "the P+D output limit (0: off)",
+        _nonzero("the rate PID's P+D limit (ATC_RAT_*_PDMX) is set; not modelled"),
+    ),
+    Known(
+        r"ATC_RAT_(RLL|PIT|YAW)_D_FF",
+        "the derivative feed-forward (0: off)",
+        _nonzero("the rate PID's derivative feed-forward (ATC_RAT_*_D_FF) is set; not modelled"),
+    ),
+    Known(
+        r"ATC_RATE_FF_ENAB",
+        "the attitude controller's input shaping (0 in the model)",
+        _nonzero(
+            "ATC_RATE_FF_ENAB = 1 (the Copter default): the firmware shapes the "
+            "attitude target with ATC_ACCEL_*_MAX and feeds its rate forward; the model "
+            "flies ATC_RATE_FF_ENAB = 0"
+        ),
+    ),
+    Known(
+        r"ATC_(SLEW_YAW|ANG_LIM_TC|INPUT_TC|THR_MIX_MIN|THR_MIX_MAN|THR_G_BOOST|HOVR_ROL_TRM|"
+        r"LAND_[RPY]_MULT|RATE_WPY_MAX|ANGLE_BOOST)",
+        "pilot-input shaping, landing and throttle-mix limits outside the modelled loops",
+    ),
+    Known(
+        r"MOT_(PWM_TYPE|PWM_MIN|PWM_MAX|SAFE_DISARM|SAFE_TIME|SPOOL_TIME|SPOOL_TIM_DN|SPIN_ARM|"
+        r"BAT_\w+|HOVER_LEARN|BOOST_SCALE|YAW_SV_ANGLE|OPTIONS|THST_LIN|SPIN_MIN_DN)",
+        "the ESC protocol, arming, spool-up and battery compensation (outside the flight)",
+    ),
+    Known(
+        r"MOT_SLEW_(UP|DN)_TIME",
+        "motor slew limits (0: off)",
+        _nonzero("a motor slew limit (MOT_SLEW_*) is set; the model's motors have none"),
+    ),
+    Known(
+        r"INS_GYRO_FILTER",
+        "the gyro low-pass filter",
+        lambda v: (
+            None
+            if v == 0
+            else f"INS_GYRO_FILTER = {v:g} Hz filters the gyro the rate PID reads; the model's rate "
+            "loop reads it unfiltered"
+        ),
+    ),
+    Known(
+        r"INS_(HNTCH|HNTC2|NOTCH)_ENABLE",
+        "harmonic and static notches (0: off)",
+        _nonzero("a notch filter on the gyro (INS_*NTCH*_ENABLE = 1) is on; not modelled"),
+    ),
+    Known(r"INS_\w+", "sensor configuration and calibration outside the rate loop"),
+    Known(r"PSC_\w+", "the position controller: the model flies adaptflight's own position loops"),
+    Known(r"SCHED_\w+", "the scheduler's other settings"),
+)
+
+#: Firmware defaults of parameters the model does not use but that change the controller:
+#: a file that does not set them flies them (and gets their warning).
+AP_UNSET_DEFAULTS = {"ATC_RATE_FF_ENAB": 1.0, "INS_GYRO_FILTER": 20.0}
+PX4_UNSET_DEFAULTS: dict[str, float] = {}
+
+#: Both spellings of a parameter across firmware versions: the new name -> (the old one, the
+#: factor from the new units to the old). Copter 4.6 renamed ATC_ACCEL_*_MAX (centidegrees/s^2)
+#: to ATC_ACC_*_MAX (degrees/s^2), e.g. Tools/Frame_params/Holybro-X500v2-bdshot.param.
+AP_ALIASES = {f"ATC_ACC_{a}_MAX": (f"ATC_ACCEL_{a}_MAX", 100.0) for a in "RPY"}
+
+#: Defaults that changed between firmware versions: name -> [(first version, default), ...];
+#: the schema's default applies before the first entry.
+PX4_VERSION_DEFAULTS = {
+    "IMU_DGYRO_CUTOFF": [((1, 16), 20.0)],  # 30 Hz up to 1.15
+    "MC_YAW_TQ_CUTOFF": [((1, 14), 2.0)],  # the filter came in 1.14
 }
+#: The firmware whose defaults fill what a file does not set.
+PX4_CURRENT, AP_CURRENT = "1.16", "4.6"
+
 
 #: The PX4 parameters the mapping reads, with their defaults and ranges (PX4 ``*_params.yaml``:
 #: mc_rate_control @e87d6af, mc_att_control @4f0eb72, control_allocator, sensors).
@@ -279,66 +467,211 @@ def read_ardupilot_params(path: str | Path) -> ParamFile:
     return ParamFile(str(p), "ardupilot", values, lines)
 
 
+_AIRFRAME_LINE = re.compile(r"\s*param\s+(set-default|set)\s+(\S+)\s+(\S+)\s*(#.*)?$")
+
+
+def read_px4_airframe(path: str | Path) -> ParamFile:
+    """A PX4 airframe file: its ``param set-default NAME VALUE`` (and ``param set``) lines; the
+    rest of the shell script is not parameters."""
+    p = Path(path)
+    values: dict[str, float] = {}
+    lines: dict[str, int] = {}
+    for n, raw in enumerate(_text(p).splitlines(), 1):
+        m = _AIRFRAME_LINE.match(raw)
+        if m is None:
+            if re.match(r"\s*param\s+set", raw):
+                raise ParamFileError(f"{p}:{n}: a param line must be 'param set-default NAME "
+                                     f"VALUE'; got {raw.strip()[:60]!r}")  # fmt: skip
+            continue
+        _store(p, values, lines, n, m.group(2), _value(p, n, m.group(2), m.group(3)))
+    if not values:
+        raise ParamFileError(f"{p}: no 'param set-default' lines (is this a PX4 airframe file?)")
+    return ParamFile(str(p), "px4", values, lines)
+
+
 def read_params(path: str | Path) -> ParamFile:
-    """By extension: ``.params`` (PX4/QGC), ``.ulg`` (ULog), ``.param``/``.parm`` (ArduPilot)."""
+    """By extension: ``.params`` (PX4/QGC), ``.ulg`` (ULog), ``.param``/``.parm`` (ArduPilot);
+    a file without an extension (a PX4 airframe file) by its ``param set-default`` lines."""
     suffix = Path(path).suffix.lower()
     readers = {".params": read_px4_params, ".ulg": read_ulog_params,
                ".param": read_ardupilot_params, ".parm": read_ardupilot_params}  # fmt: skip
     if suffix not in readers:
-        raise ParamFileError(f"{path}: extension must be one of {sorted(readers)}; got {suffix!r}")
+        if suffix == "" or suffix.lstrip(".").isdigit() or "_" in suffix:  # 4001_gz_x500
+            return read_px4_airframe(path)
+        raise ParamFileError(
+            f"{path}: extension must be one of {sorted(readers)} (or none: a PX4 airframe "
+            f"file); got {suffix!r}"
+        )
     return readers[suffix](path)
 
 
 @dataclass
 class MappingReport:
-    """What a mapping did: parameters taken from the file, defaulted, or from the vehicle."""
+    """Every parameter of a file, accounted for: used by the mapping (``from_file``, range
+    checked), absent from the file and taken from the firmware defaults of ``firmware``
+    (``defaults``), read but not modelled (``not_modelled``: name -> (value, why)), outside the
+    loops the model covers (``outside``: other subsystems, by name), or from the vehicle file
+    (``from_vehicle``); ``warnings`` where a value changes the controller the model flies."""
 
-    used: dict[str, float] = field(default_factory=dict)
-    defaulted: dict[str, float] = field(default_factory=dict)
+    firmware: str = ""
+    from_file: dict[str, float] = field(default_factory=dict)
+    defaults: dict[str, float] = field(default_factory=dict)
+    not_modelled: dict[str, tuple[float, str]] = field(default_factory=dict)
+    outside: list[str] = field(default_factory=list)
     from_vehicle: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def used(self) -> dict[str, float]:
+        """The parameters the mapping took from the file (``from_file``)."""
+        return self.from_file
+
+    @property
+    def defaulted(self) -> dict[str, float]:
+        """The parameters the mapping took from the firmware defaults (``defaults``)."""
+        return self.defaults
+
+    def as_dict(self) -> dict:
+        return {
+            "firmware": self.firmware,
+            "from_file": dict(self.from_file),
+            "defaults": dict(self.defaults),
+            "not_modelled": {k: {"value": v, "why": w} for k, (v, w) in self.not_modelled.items()},
+            "outside": list(self.outside),
+            "from_vehicle": list(self.from_vehicle),
+            "warnings": list(self.warnings),
+        }
+
+    def describe(self) -> str:
+        """The report as text: counts, the defaulted names, the warnings."""
+        lines = [
+            f"{len(self.from_file)} parameters from the file, {len(self.defaults)} from the "
+            f"{self.firmware} defaults, {len(self.not_modelled)} read but not modelled, "
+            f"{len(self.outside)} outside the modelled loops"
+        ]
+        if self.defaults:
+            lines.append("defaults: " + ", ".join(f"{k}={v:g}" for k, v in self.defaults.items()))
+        if self.from_vehicle:
+            lines.append("from the vehicle: " + ", ".join(self.from_vehicle))
+        lines += [f"warning: {w}" for w in self.warnings]
+        return "\n".join(lines)
+
+
+def _version(text: str, what: str) -> tuple[int, ...]:
+    try:
+        return tuple(int(x) for x in str(text).lstrip("v").split(".")[:2])
+    except ValueError:
+        raise ParamFileError(
+            f"firmware: {text!r} must be a version such as 1.15 ({what})"
+        ) from None
 
 
 class _Reader:
-    def __init__(self, pf: ParamFile, schema: dict[str, Spec], families: tuple[str, ...], unused):
-        self.pf, self.schema, self.report = pf, schema, MappingReport()
-        known = list(schema)
-        for name in pf.values:
-            if name in schema or name in unused or not name.startswith(families):
+    """Accounts for every parameter of ``pf`` (see :class:`MappingReport`) and reads the
+    mapping's parameters, merging the firmware defaults for what the file does not set."""
+
+    def __init__(self, pf: ParamFile, schema: dict[str, Spec], refuse: tuple[str, ...],
+                 known: tuple, firmware: str, *, aliases=None, version_defaults=None,
+                 unset=None):  # fmt: skip
+        self.pf, self.schema = pf, schema
+        self.report = MappingReport(firmware=firmware)
+        self.version = _version(firmware.split()[-1], firmware)
+        self.version_defaults = version_defaults or {}
+        values, self.lines = dict(pf.values), dict(pf.lines)
+        for new, (old, factor) in (aliases or {}).items():
+            if new in values:
+                v = values.pop(new) * factor
+                if old in values and abs(values[old] - v) > 1e-9 * max(1.0, abs(v)):
+                    raise ParamFileError(
+                        f"{pf.where(new)}: {new} = {v / factor:g} and {old} = {values[old]:g} "
+                        f"are one parameter (two firmware spellings, {old} = {factor:g} x {new}); "
+                        "give one, or equal values"
+                    )
+                values[old] = v
+                self.lines[old] = pf.lines.get(new, 0)
+                self.report.not_modelled[new] = (v / factor, f"read as {old} = {v:g}")
+        self.values = values
+        for name, v in values.items():
+            if name in schema:
                 continue
-            close = difflib.get_close_matches(name, known, n=1, cutoff=0.9)
-            if close and abs(len(close[0]) - len(name)) <= 1:
+            k = next((k for k in known if k.matches(name)), None)
+            if k is not None:
+                self.report.not_modelled[name] = (v, k.why)
+                msg = k.warn(v) if k.warn is not None else None
+                if msg:
+                    self.report.warnings.append(f"{name} = {v:g}: {msg}")
+                continue
+            if name.startswith(refuse):
+                close = difflib.get_close_matches(name, list(schema), n=1, cutoff=0.6)
+                hint = f" (did you mean {close[0]}?)" if close else ""
                 raise ParamFileError(
-                    f"{pf.where(name)}: {name} is not a parameter this mapping knows "
-                    f"(did you mean {close[0]}?)"
+                    f"{pf.where(name)}: {name} is not a parameter of the loops this mapping "
+                    f"models{hint}; remove it or correct its name"
                 )
+            self.report.outside.append(name)
+        for name, v in (unset or {}).items():  # the firmware flies its default of these
+            if name not in values:
+                k = next(k for k in known if k.matches(name))
+                msg = k.warn(v)
+                if msg:
+                    self.report.warnings.append(f"{name} (not set; the default {v:g}): {msg}")
+
+    def where(self, name: str) -> str:
+        line = self.lines.get(name, 0)
+        return f"{self.pf.path}:{line}" if line else f"{self.pf.path}"
+
+    def default(self, name: str) -> float:
+        """The firmware default of ``name`` for the report's firmware version."""
+        d = self.schema[name].default
+        for first, value in self.version_defaults.get(name, ()):
+            if self.version >= first:
+                d = value
+        return d
 
     def get(self, name: str) -> float:
         spec = self.schema[name]
-        if name not in self.pf:
-            if spec.required:
-                raise ParamFileError(f"{self.pf.path}: {name} is missing (the mapping needs it)")
-            self.report.defaulted[name] = spec.default
-            return spec.default
-        v = self.pf.values[name]
-        if not spec.lo <= v <= spec.hi or (spec.integer and v != int(v)):
+        if name not in self.values:  # a partial file merges onto the firmware defaults
+            d = self.default(name)
+            self.report.defaults[name] = d
+            return d
+        v = self.values[name]
+        lo, hi = spec.hard if spec.hard is not None else (spec.lo, spec.hi)
+        if not lo <= v <= hi or (spec.integer and v != int(v)):
             kind = "an integer " if spec.integer else ""
-            raise ParamFileError(
-                f"{self.pf.where(name)}: {name} must be {kind}in [{spec.lo:g}, {spec.hi:g}] "
-                f"(its documented range); got {v:g}"
+            which = (
+                "the range the firmware flies" if spec.hard is not None else "its documented range"
             )
-        self.report.used[name] = v
+            raise ParamFileError(
+                f"{self.where(name)}: {name} must be {kind}in [{lo:g}, {hi:g}] ({which}); got {v:g}"
+            )
+        if not spec.lo <= v <= spec.hi:
+            self.report.warnings.append(
+                f"{name} = {v:g} is outside its documented range [{spec.lo:g}, {spec.hi:g}] "
+                "(the firmware accepts it; flown as given)"
+            )
+        self.report.from_file[name] = v
         return v
 
     def triple(self, fmt: str, axes=("ROLL", "PITCH", "YAW")) -> tuple[float, float, float]:
         return tuple(self.get(fmt.format(a)) for a in axes)  # type: ignore[return-value]
 
 
-def px4_baseline(pf: ParamFile, vehicle, *, rate: int | None = None, attitude_divider: int = 4):
+def px4_baseline(
+    pf: ParamFile,
+    vehicle,
+    *,
+    rate: int | None = None,
+    attitude_divider: int = 4,
+    firmware: str = PX4_CURRENT,
+):
     """PX4's multicopter baseline and allocator from ``pf`` for ``vehicle``.
 
     Returns ``(PX4Multicopter, PX4Allocator, MappingReport)``. ``rate`` (Hz) overrides
     ``IMU_GYRO_RATEMAX``. Without ``CA_ROTOR*`` parameters (PX4 before control allocation,
-    1.13) the allocator's geometry, ``CT`` and ``KM`` come from the vehicle.
+    1.13) the allocator's geometry, ``CT`` and ``KM`` come from the vehicle. A partial file
+    (an airframe's ``param set-default`` lines, a subset) merges onto the defaults of PX4
+    ``firmware``; every parameter is accounted for in the report, an unknown one of the modelled
+    families (``MC_``, ``CA_``, ``IMU_``) is refused with the nearest known name.
     """
     from adaptflight.controllers.baseline.position import PositionLoops
     from adaptflight.controllers.baseline.px4 import (
@@ -351,8 +684,24 @@ def px4_baseline(pf: ParamFile, vehicle, *, rate: int | None = None, attitude_di
 
     if pf.kind != "px4":
         raise ParamFileError(f"{pf.path}: a PX4 parameter file is needed; got an {pf.kind} file")
-    r = _Reader(pf, PX4_SCHEMA, ("MC_", "CA_ROTOR", "IMU_", "MPC_THR", "THR_MDL"), _PX4_UNUSED)
+    r = _Reader(
+        pf,
+        PX4_SCHEMA,
+        ("MC_", "CA_", "THR_MDL"),
+        PX4_KNOWN,
+        f"PX4 {firmware}",
+        version_defaults=PX4_VERSION_DEFAULTS,
+        unset=PX4_UNSET_DEFAULTS,
+    )
     hz = int(r.get("IMU_GYRO_RATEMAX")) if rate is None else rate
+    for name in ("IMU_GYRO_CUTOFF", "IMU_DGYRO_CUTOFF"):
+        f = r.get(name)
+        if f > 0.45 * hz:
+            r.report.warnings.append(
+                f"{name} = {f:g} Hz is above 0.45 x the {hz} Hz loop: the model filters at the "
+                f"loop rate with the cutoff clamped to {0.45 * hz:g} Hz (the firmware filters at "
+                "the gyro's own sample rate, and disables a filter at half of it)"
+            )
     rc = PX4RateControl(
         p=r.triple("MC_{}RATE_P"), i=r.triple("MC_{}RATE_I"), d=r.triple("MC_{}RATE_D"),
         ff=r.triple("MC_{}RATE_FF"), k=r.triple("MC_{}RATE_K"),
@@ -370,7 +719,7 @@ def px4_baseline(pf: ParamFile, vehicle, *, rate: int | None = None, attitude_di
     if n:
         if n != vehicle.n_rotors:
             raise ParamFileError(
-                f"{pf.where('CA_ROTOR_COUNT')}: CA_ROTOR_COUNT must match the vehicle's "
+                f"{r.where('CA_ROTOR_COUNT')}: CA_ROTOR_COUNT must match the vehicle's "
                 f"{vehicle.n_rotors} rotors; got {n}"
             )
         km = [r.get(f"CA_ROTOR{i}_KM") for i in range(n)]
@@ -382,7 +731,7 @@ def px4_baseline(pf: ParamFile, vehicle, *, rate: int | None = None, attitude_di
             )
         except ParameterError as exc:  # name the file and its fields, not only the rule
             raise ParamFileError(
-                f"{pf.where('CA_ROTOR0_PX')}: CA_ROTORi_PX/PY/KM (i < {n}): {exc}"
+                f"{r.where('CA_ROTOR0_PX')}: CA_ROTORi_PX/PY/KM (i < {n}): {exc}"
             ) from None
         ct = [r.get(f"CA_ROTOR{i}_CT") for i in range(n)]
         km = [abs(k) for k in km]
@@ -401,10 +750,16 @@ def px4_baseline(pf: ParamFile, vehicle, *, rate: int | None = None, attitude_di
     return base, alloc, r.report
 
 
-def ardupilot_baseline(pf: ParamFile, vehicle, *, rate: int | None = None):
+def ardupilot_baseline(
+    pf: ParamFile, vehicle, *, rate: int | None = None, firmware: str = AP_CURRENT
+):
     """ArduCopter's baseline and mixer from ``pf`` for ``vehicle``: ``(ArduCopter,
     APMotorsMatrix, MappingReport)``; the frame geometry comes from the vehicle (``FRAME_CLASS``
-    must agree: 1 quad, 2 hexa). ``rate`` (Hz) overrides ``SCHED_LOOP_RATE``."""
+    must agree: 1 quad, 2 hexa). ``rate`` (Hz) overrides ``SCHED_LOOP_RATE``. A partial file
+    (``Tools/Frame_params`` deltas, a subset) merges onto the Copter ``firmware`` defaults;
+    ``ATC_ACC_*_MAX`` and ``ATC_ACCEL_*_MAX`` are the same parameters; every parameter is
+    accounted for in the report, an unknown ``ATC_``/``MOT_`` one is refused with the nearest
+    known name."""
     from adaptflight.controllers.baseline.ardupilot import (
         APAttitudeControl,
         APMotorsMatrix,
@@ -417,13 +772,21 @@ def ardupilot_baseline(pf: ParamFile, vehicle, *, rate: int | None = None):
         raise ParamFileError(
             f"{pf.path}: an ArduPilot parameter file is needed; got a {pf.kind} file"
         )
-    r = _Reader(pf, AP_SCHEMA, ("ATC_", "MOT_", "SCHED_"), _AP_UNUSED)
+    r = _Reader(
+        pf,
+        AP_SCHEMA,
+        ("ATC_", "MOT_"),
+        AP_KNOWN,
+        f"ArduCopter {firmware}",
+        aliases=AP_ALIASES,
+        unset=AP_UNSET_DEFAULTS,
+    )
     hz = int(r.get("SCHED_LOOP_RATE")) if rate is None else rate
     frame = int(r.get("FRAME_CLASS"))
     rotors = {1: 4, 2: 6, 3: 8}.get(frame)
     if rotors != vehicle.n_rotors:
         raise ParamFileError(
-            f"{pf.where('FRAME_CLASS')}: FRAME_CLASS must match the vehicle's {vehicle.n_rotors} "
+            f"{r.where('FRAME_CLASS')}: FRAME_CLASS must match the vehicle's {vehicle.n_rotors} "
             f"rotors (1 quad, 2 hexa, 3 octa); got {frame}"
         )
     axes = ("RLL", "PIT", "YAW")

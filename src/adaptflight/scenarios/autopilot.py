@@ -250,6 +250,11 @@ class AutopilotScenario:
         return _baseline_parts(self.autopilot, path, _stamp(path), self.vehicle,
                                _stamp(self.vehicle), self.attitude_divider)  # fmt: skip
 
+    def parameter_report(self):
+        """The :class:`~adaptflight.io.MappingReport` of the parameter file: every parameter
+        used, defaulted, read but not modelled, outside the loops, and the warnings."""
+        return self.baseline_parts[2]
+
     @property
     def rate(self) -> int:
         """The rate loop's rate, Hz."""
