@@ -176,7 +176,8 @@ PX4_KNOWN = (
         lambda v: (
             None
             if v >= 1
-            else "thrust PID attenuation (MC_TPA_*, PX4 < 1.12) lowers the rate gains above the break "
+            else "thrust PID attenuation (MC_TPA_*, PX4 < 1.12) lowers the rate gains above the "
+            "break "
             "thrust; not modelled"
         ),
     ),
@@ -187,7 +188,8 @@ PX4_KNOWN = (
         lambda v: (
             None
             if abs(v - 0.2) < 1e-6
-            else f"an attitude time constant of {v:g} s (not 0.2) scales PX4 < 1.11's gains; the model "
+            else f"an attitude time constant of {v:g} s (not 0.2) scales PX4 < 1.11's gains; "
+            "the model "
             "uses the gains as written"
         ),
     ),
@@ -283,7 +285,8 @@ AP_KNOWN = (
         lambda v: (
             None
             if v == 0
-            else f"INS_GYRO_FILTER = {v:g} Hz filters the gyro the rate PID reads; the model's rate "
+            else f"INS_GYRO_FILTER = {v:g} Hz filters the gyro the rate PID reads; the model's "
+            "rate "
             "loop reads it unfiltered"
         ),
     ),
