@@ -23,6 +23,7 @@ from adaptflight.analysis.autopilot_loops import rate_loop_margins
 from adaptflight.analysis.replay import identify_rate_axis
 from adaptflight.cli import app
 from adaptflight.controllers.baseline.px4 import PX4Multicopter, PX4RateControl
+from adaptflight.io.params import ParamFileError
 from adaptflight.scenarios.autopilot import (
     AutopilotScenario,
     load_replay_design,
@@ -167,11 +168,18 @@ def _ulog(name):
 def test_shadow_replay_on_the_shipped_logs(tmp_path, name):
     design = tmp_path / "d.toml"
     design.write_text('scheme = "l1"\nautopilot = "px4"\nvehicle = "x500"\n')
+    if name in ("sample.ulg", "sample_logging_tagged_and_default_params.ulg"):
+        # a bench log (never armed) and a log that stays landed: nothing to replay
+        with pytest.raises(ParamFileError, match="does not fly in this log"):
+            replay_log(_ulog(name), load_replay_design(design))
+        return
     out = replay_log(_ulog(name), load_replay_design(design))
     rep = out["replay"]
     assert out["sampled_check"].passed  # sub-stepped until stable at the log's rate
     assert np.all(np.isfinite(rep.u_a)) and np.all(np.isfinite(rep.e))
     assert rep.u_a.shape == out["log"].rates.shape
+    seg = out["segment"]  # only the longest flying segment is replayed
+    assert out["log"].flying.all() and seg["duration_s"] < seg["log_duration_s"]
     # the README's warning holds: these hover/bench logs do not excite the axes enough
     for f in out["fits"]:
         assert not f.trustworthy and f.reason
@@ -235,7 +243,8 @@ def test_cli_points_a_case_at_the_users_files(tmp_path):
     assert r.exit_code == 0, r.output
     assert json.loads(r.output)["status"] == "ok"
     bad = tmp_path / "bad.param"
-    bad.write_text(par.read_text().replace("ATC_RAT_RLL_P,0.2", "ATC_RAT_RLL_P,9"))
+    # outside the range the firmware flies (a gain beyond @Range alone is flown, with a warning)
+    bad.write_text(par.read_text().replace("ATC_RAT_RLL_P,0.2", "ATC_RAT_RLL_P,-1"))
     r = RUNNER.invoke(app, ["run", "ardupilot-motorloss-baseline", "--set",
                             f"scenario.params_file={bad}"])  # fmt: skip
     assert r.exit_code == 2 and "ATC_RAT_RLL_P must be in" in r.output and str(bad) in r.output

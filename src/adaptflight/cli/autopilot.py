@@ -45,14 +45,20 @@ def replay(
         "identification": [f.as_dict() for f in out["fits"]],
         "design_gain_rad_s2_per_unit": out["design_gain"],
         "law_substeps": out["law_substeps"], "stable_as_sampled": out["sampled_check"].passed,
-        "log_notes": list(lg.notes),
+        "log_notes": list(lg.notes), "flying_segment": out["segment"],
     }  # fmt: skip
     for note in lg.notes:  # what was cut out of the log, on stderr (stdout stays the output)
         typer.echo(f"warning: {lg.path}: {note}", err=True)
     if json_out:
         typer.echo(dumps(doc))
         return
+    seg = out["segment"]
     typer.echo(f"{lg.path}: {lg.duration:.1f} s at {lg.rate} Hz ({', '.join(lg.topics.values())})")
+    typer.echo(
+        f"  replayed the longest flying segment: {seg['start_s']:.1f} s + {seg['duration_s']:.1f}"
+        f" s of {seg['log_duration_s']:.1f} s (flying {100 * seg['flying_fraction']:.0f} %, "
+        f"{seg['source']})"
+    )
     chk = out["sampled_check"]
     typer.echo(
         f"  {spec['scheme']} design at {lg.rate} Hz x {out['law_substeps']} law sub-steps: "

@@ -76,7 +76,7 @@ def run(
     if ask is not None:
         rep = ask()
         doc["parameters"] = rep.as_dict()
-        for w in rep.warnings:
+        for w in [] if json_out else rep.warnings:  # --json: in the document
             typer.echo(f"warning: parameters: {w}", err=True)
     if rate_doc is not None:
         doc["check_rate"] = rate_doc

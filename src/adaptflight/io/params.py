@@ -335,6 +335,8 @@ class ParamFile:
     kind: str
     values: dict[str, float]
     lines: dict[str, int] = field(default_factory=dict)
+    #: defects of the file the values survived (a truncated or corrupt log), one line each
+    notes: tuple = ()
 
     def where(self, name: str) -> str:
         line = self.lines.get(name, 0)
@@ -434,6 +436,8 @@ def open_ulog(p: Path):
 
 def read_ulog_params(path: str | Path) -> ParamFile:
     """The initial parameters of a PX4 ULog."""
+    from adaptflight.io.ulog_integrity import ulog_integrity
+
     p = Path(path)
     try:
         from pyulog import ULog
@@ -443,11 +447,16 @@ def read_ulog_params(path: str | Path) -> ParamFile:
     except ParamFileError:
         raise
     except Exception as exc:  # pyulog raises bare exceptions on a corrupt header
-        raise ParamFileError(f"{p}: not a readable ULog ({type(exc).__name__}: {exc})") from None
+        why = "; ".join(ulog_integrity(p).notes())
+        raise ParamFileError(
+            f"{p}: not a readable ULog ({type(exc).__name__}: {exc}){'; ' + why if why else ''}"
+        ) from None
+    notes = tuple(n for n in ulog_integrity(p).notes() if "dropped" not in n)
     values = {k: float(v) for k, v in ulog.initial_parameters.items()}
     if not values:
-        raise ParamFileError(f"{p}: the ULog has no initial parameters")
-    return ParamFile(str(p), "px4", values, {})
+        why = f" ({'; '.join(notes)})" if notes else ""
+        raise ParamFileError(f"{p}: the ULog has no initial parameters{why}")
+    return ParamFile(str(p), "px4", values, {}, notes)
 
 
 def read_ardupilot_params(path: str | Path) -> ParamFile:
@@ -696,6 +705,7 @@ def px4_baseline(
         version_defaults=PX4_VERSION_DEFAULTS,
         unset=PX4_UNSET_DEFAULTS,
     )
+    r.report.warnings += [f"{pf.path}: {n}; its parameters may be incomplete" for n in pf.notes]
     hz = int(r.get("IMU_GYRO_RATEMAX")) if rate is None else rate
     for name in ("IMU_GYRO_CUTOFF", "IMU_DGYRO_CUTOFF"):
         f = r.get(name)

@@ -12,15 +12,22 @@ The grid runs at ``rate`` Hz (default: the torque setpoint's median logging rate
 over the span all topics cover; each signal is held at its latest sample (zero-order hold, as
 the controller sees it).
 
-The contents are checked before anything is computed from them: a sample whose timestamp does
-not increase (a repeated or decreasing time, as a damaged or concatenated log has) or whose
-value is not finite is cut out and counted in :attr:`RateLog.notes`; a topic left with fewer
-than 10 samples, or a span shorter than 10 grid steps, refuses the log with the reason.
+The contents are checked before anything is computed from them: the file's framing
+(:func:`~adaptflight.io.ulog_integrity.ulog_integrity`: a truncated or corrupt log, the
+logger's dropouts) and every sample -- one whose timestamp does not increase (a repeated or
+decreasing time, as a damaged or concatenated log has) or whose value is not finite is cut out;
+each finding is a line of :attr:`RateLog.notes`. A topic left with fewer than 10 samples, or a
+span shorter than 10 grid steps, refuses the log with the reason.
+
+Whether the vehicle flew, per grid sample (:attr:`RateLog.flying`): armed
+(``actuator_armed.armed``, else ``vehicle_status.arming_state == 2``) and not landed
+(``vehicle_land_detected.landed``); a log with neither topic falls back to a collective thrust
+above 0.1, and says so in :attr:`RateLog.flying_source`.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -44,10 +51,26 @@ class RateLog:
     thrust: np.ndarray
     topics: dict
     notes: tuple = ()
+    flying: np.ndarray | None = None
+    flying_source: str = ""
 
     @property
     def duration(self) -> float:
         return float(self.t[-1] - self.t[0]) if self.t.size else 0.0
+
+    def flying_segments(self) -> list[tuple[int, int]]:
+        """``[(i0, i1), ...]``: the grid index ranges ``[i0, i1)`` where the vehicle flew."""
+        f = np.ones(self.t.size, bool) if self.flying is None else np.asarray(self.flying, bool)
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], f.astype(int), [0]])))
+        return [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+
+    def segment(self, i0: int, i1: int) -> RateLog:
+        """The samples ``[i0, i1)``, their time from the segment's start."""
+        cut = slice(i0, i1)
+        return replace(
+            self, t=self.t[cut] - self.t[i0], rates=self.rates[cut], torque_sp=self.torque_sp[cut],
+            thrust=self.thrust[cut], flying=None if self.flying is None else self.flying[cut],
+        )  # fmt: skip
 
 
 def _first(ulog, name):
@@ -87,6 +110,8 @@ def clean_samples(t, v, what: str, notes: list) -> tuple[np.ndarray, np.ndarray]
 
 def read_rate_log(path: str | Path, rate: int | None = None) -> RateLog:
     """Read and resample a ULog's rate-loop signals (module docstring)."""
+    from adaptflight.io.ulog_integrity import ulog_integrity
+
     p = Path(path)
     try:
         from pyulog import ULog
@@ -96,11 +121,39 @@ def read_rate_log(path: str | Path, rate: int | None = None) -> RateLog:
     except ParamFileError:
         raise
     except Exception as exc:  # pyulog raises bare exceptions on corrupt data
-        raise ParamFileError(f"{p}: not a readable ULog ({type(exc).__name__}: {exc})") from None
-    return rate_log_of(ulog, p, rate)
+        why = "; ".join(ulog_integrity(p).notes())
+        raise ParamFileError(
+            f"{p}: not a readable ULog ({type(exc).__name__}: {exc}){'; ' + why if why else ''}"
+        ) from None
+    return rate_log_of(ulog, p, rate, tuple(ulog_integrity(p).notes()))
 
 
-def rate_log_of(ulog, p: Path, rate: int | None = None) -> RateLog:
+def _flying(ulog, t_us, thrust) -> tuple[np.ndarray, str]:
+    """Armed and not landed on the grid ``t_us`` (module docstring), and from which topics."""
+    armed, src = None, []
+    aa, vs = _first(ulog, "actuator_armed"), _first(ulog, "vehicle_status")
+    if aa is not None and "armed" in aa.data:
+        armed = _hold(aa.data["timestamp"].astype(float), aa.data["armed"] > 0, t_us)
+        src.append("actuator_armed.armed")
+    elif vs is not None and "arming_state" in vs.data:
+        armed = _hold(vs.data["timestamp"].astype(float), vs.data["arming_state"] == 2, t_us)
+        src.append("vehicle_status.arming_state")
+    ld = _first(ulog, "vehicle_land_detected")
+    landed = None
+    if ld is not None and "landed" in ld.data:
+        landed = _hold(ld.data["timestamp"].astype(float), ld.data["landed"] > 0, t_us)
+        src.append("vehicle_land_detected.landed")
+    if armed is None and landed is None:
+        return thrust > 0.1, "collective thrust > 0.1 (no armed or landed topic in the log)"
+    f = np.ones(t_us.size, bool)
+    if armed is not None:
+        f &= armed
+    if landed is not None:
+        f &= ~landed
+    return f, " and not ".join(src) if len(src) == 2 and landed is not None else ", ".join(src)
+
+
+def rate_log_of(ulog, p: Path, rate: int | None = None, integrity: tuple = ()) -> RateLog:
     """:func:`read_rate_log` of a parsed log (``ulog.data_list`` of pyulog's ``Data``: ``name``,
     ``multi_id`` and the ``data`` dict of field arrays)."""
     topics = {}
@@ -132,7 +185,7 @@ def rate_log_of(ulog, p: Path, rate: int | None = None) -> RateLog:
         raise ParamFileError(
             f"{p}: no torque setpoint (vehicle_torque_setpoint, actuator_controls_0)"
         )
-    notes: list[str] = []
+    notes: list[str] = list(integrity)
     t_w, w = clean_samples(t_w, w, topics["rates"], notes)
     t_u, u = clean_samples(t_u, u, topics["torque_sp"], notes)
     t_th, thr = clean_samples(t_th, thr, topics["thrust"], notes)
@@ -161,8 +214,12 @@ def rate_log_of(ulog, p: Path, rate: int | None = None) -> RateLog:
     if n < 10:
         raise ParamFileError(f"{p}: the topics overlap for less than 10 samples at {rate} Hz")
     t_us = start + np.arange(n) * 1e6 / rate
+    thrust = _hold(t_th, np.asarray(thr, float), t_us)
+    flying, source = _flying(ulog, t_us, thrust)
+    if any("truncated" in x or "corrupt" in x for x in notes):
+        notes.append(f"usable span: {n / rate:.1f} s at {rate} Hz")
     return RateLog(
         path=str(p), rate=int(rate), t=(t_us - start) * 1e-6,
         rates=_hold(t_w, w.astype(float), t_us), torque_sp=_hold(t_u, u.astype(float), t_us),
-        thrust=_hold(t_th, np.asarray(thr, float), t_us), topics=topics, notes=tuple(notes),
+        thrust=thrust, topics=topics, notes=tuple(notes), flying=flying, flying_source=source,
     )  # fmt: skip

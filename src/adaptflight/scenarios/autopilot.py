@@ -30,6 +30,7 @@ import numpy as np
 from adaptflight.controllers import ActuatorModel, Allocated, Augmented, AxisWise
 from adaptflight.errors import ConfigError, ParameterError, describe
 from adaptflight.io import ardupilot_baseline, load_vehicle, px4_baseline, read_params
+from adaptflight.io.params import ParamFileError
 from adaptflight.plants.quadrotor import nominal_params
 from adaptflight.scenarios.envelope import FAMILIES, ground_contact
 from adaptflight.scenarios.outcome import CaseRun
@@ -590,12 +591,25 @@ def load_replay_design(path) -> dict:
 def replay_log(log_path, design: dict, rate: int | None = None) -> dict:
     """Shadow replay of ``design`` (:func:`load_replay_design`) over a PX4 ULog and the rate-axis
     identification of the same signals. The torque scale comes from the log's own parameters
-    (``CA_ROTOR*``, or the vehicle file for logs before control allocation)."""
+    (``CA_ROTOR*``, or the vehicle file for logs before control allocation).
+
+    Only where the vehicle flew (:attr:`RateLog.flying`: armed and not landed): the longest
+    flying segment is replayed and identified (``"segment"``: its start, s, and length); a log
+    where it never flew is refused -- a shadow ``u_a`` on the ground would be meaningless."""
     from adaptflight.analysis.replay import identify_rate_axis, shadow_replay
     from adaptflight.analysis.sampled import check_design
     from adaptflight.io.ulog import read_rate_log
 
-    log = read_rate_log(log_path, rate)
+    whole = read_rate_log(log_path, rate)
+    segs = whole.flying_segments()
+    if not segs or max(b - a for a, b in segs) < 10:
+        raise ParamFileError(
+            f"{log_path}: the vehicle does not fly in this log for 10 samples or more "
+            f"({whole.flying_source}: flying {100 * float(np.mean(whole.flying)):.0f} % of "
+            f"{whole.duration:.1f} s): nothing to replay"
+        )
+    i0, i1 = max(segs, key=lambda s: s[1] - s[0])
+    log = whole.segment(i0, i1)
     sc = AutopilotScenario(
         autopilot="px4",
         scheme=design["scheme"],
@@ -628,9 +642,12 @@ def replay_log(log_path, design: dict, rate: int | None = None) -> dict:
     ]
     v = sc.vehicle_model
     design_gain = [float(sc.torque_per_unit[k]) / v.inertia[k] for k in range(3)]
+    segment = {"start_s": float(whole.t[i0]), "duration_s": log.duration,
+               "flying_fraction": float(np.mean(whole.flying)), "source": whole.flying_source,
+               "segments": len(segs), "log_duration_s": whole.duration}  # fmt: skip
     return {
         "log": log, "replay": rep, "fits": fits, "design_gain": design_gain, "scenario": sc,
-        "law_substeps": m, "sampled_check": check,
+        "law_substeps": m, "sampled_check": check, "segment": segment,
     }  # fmt: skip
 
 
