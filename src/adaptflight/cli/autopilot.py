@@ -17,7 +17,7 @@ from adaptflight.cli._common import SET_HELP
 @app.command()
 @user_errors
 def replay(
-    log: str = typer.Argument(..., help="A PX4 ULog (.ulg)."),
+    log: str = typer.Argument(..., help="A PX4 ULog (.ulg) or an ArduPilot DataFlash log (.bin)."),
     design: str = typer.Option(..., "--design", help="Replay design file (TOML)."),
     rate: int = typer.Option(None, help="Replay rate, Hz (default: the torque setpoint's)."),
     plot: str = typer.Option(None, "--plot", help="Write the replay figure to this file."),

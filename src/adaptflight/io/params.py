@@ -501,12 +501,20 @@ def read_px4_airframe(path: str | Path) -> ParamFile:
     return ParamFile(str(p), "px4", values, lines)
 
 
+def _read_bin(path) -> ParamFile:
+    from adaptflight.io.dataflash import read_dataflash_params
+
+    return read_dataflash_params(path)
+
+
 def read_params(path: str | Path) -> ParamFile:
-    """By extension: ``.params`` (PX4/QGC), ``.ulg`` (ULog), ``.param``/``.parm`` (ArduPilot);
-    a file without an extension (a PX4 airframe file) by its ``param set-default`` lines."""
+    """By extension: ``.params`` (PX4/QGC), ``.ulg`` (ULog), ``.param``/``.parm`` (ArduPilot),
+    ``.bin`` (an ArduPilot DataFlash log); a file without an extension (a PX4 airframe file) by
+    its ``param set-default`` lines."""
     suffix = Path(path).suffix.lower()
     readers = {".params": read_px4_params, ".ulg": read_ulog_params,
-               ".param": read_ardupilot_params, ".parm": read_ardupilot_params}  # fmt: skip
+               ".param": read_ardupilot_params, ".parm": read_ardupilot_params,
+               ".bin": _read_bin}  # fmt: skip
     if suffix not in readers:
         if suffix == "" or suffix.lstrip(".").isdigit() or "_" in suffix:  # 4001_gz_x500
             return read_px4_airframe(path)

@@ -578,19 +578,21 @@ def load_replay_design(path) -> dict:
     scheme = data.get("scheme", "l1")
     if scheme not in ("l1", "l1pwc", "mrac"):
         raise ConfigError(f"{path}: scheme must be 'l1', 'l1pwc' or 'mrac'; got {scheme!r}")
-    if data.get("autopilot", "px4") != "px4":
+    if data.get("autopilot", None) not in (None, "px4", "ardupilot"):
         raise ConfigError(
-            f"{path}: autopilot must be 'px4' (ULog replay); got {data['autopilot']!r}"
+            f"{path}: autopilot must be 'px4' (a ULog) or 'ardupilot' (a DataFlash log); got "
+            f"{data['autopilot']!r}"
         )
     design = data.get("design", {})
     if not isinstance(design, dict):
         raise ConfigError(f"{path}: design must be a table; got {design!r}")
-    return {"scheme": scheme, "vehicle": str(data.get("vehicle", "x500")), "design": design}
+    return {"scheme": scheme, "vehicle": str(data.get("vehicle", "x500")), "design": design,
+            "autopilot": data.get("autopilot")}  # fmt: skip
 
 
 def replay_log(log_path, design: dict, rate: int | None = None) -> dict:
-    """Shadow replay of ``design`` (:func:`load_replay_design`) over a PX4 ULog and the rate-axis
-    identification of the same signals. The torque scale comes from the log's own parameters
+    """Shadow replay of ``design`` (:func:`load_replay_design`) over a PX4 ULog or an ArduPilot
+    DataFlash log and the rate-axis identification of the same signals. The torque scale comes from the log's own parameters
     (``CA_ROTOR*``, or the vehicle file for logs before control allocation).
 
     Only where the vehicle flew (:attr:`RateLog.flying`: armed and not landed): the longest
@@ -598,9 +600,13 @@ def replay_log(log_path, design: dict, rate: int | None = None) -> dict:
     where it never flew is refused -- a shadow ``u_a`` on the ground would be meaningless."""
     from adaptflight.analysis.replay import identify_rate_axis, shadow_replay
     from adaptflight.analysis.sampled import check_design
-    from adaptflight.io.ulog import read_rate_log
+    from adaptflight.io.ulog import read_flight_log
 
-    whole = read_rate_log(log_path, rate)
+    whole, autopilot = read_flight_log(log_path, rate)
+    if design.get("autopilot") not in (None, autopilot):
+        raise ConfigError(
+            f"design: autopilot {design['autopilot']!r}, but {log_path} is a {autopilot} log"
+        )
     segs = whole.flying_segments()
     if not segs or max(b - a for a, b in segs) < 10:
         raise ParamFileError(
@@ -611,7 +617,7 @@ def replay_log(log_path, design: dict, rate: int | None = None) -> dict:
     i0, i1 = max(segs, key=lambda s: s[1] - s[0])
     log = whole.segment(i0, i1)
     sc = AutopilotScenario(
-        autopilot="px4",
+        autopilot=autopilot,
         scheme=design["scheme"],
         vehicle=design["vehicle"],
         params_file=str(log_path),
