@@ -163,7 +163,7 @@ def write_ulog(path: str | Path, flight: Flight, *, sys_name: str = "adaptflight
     for msg_id, name in enumerate(topics):
         out += _msg("A", struct.pack("<BH", 0, msg_id) + name.encode())
     streams = []
-    for msg_id, (name, (spec, rows)) in enumerate(topics.items()):
+    for msg_id, (spec, rows) in enumerate(topics.values()):
         fmt = "<" + "".join(_CTYPES[typ] * count for typ, _, count in _fields(spec))
         for row in rows:
             streams.append((row[0], msg_id, struct.pack(fmt, *row)))

@@ -592,8 +592,9 @@ def load_replay_design(path) -> dict:
 
 def replay_log(log_path, design: dict, rate: int | None = None) -> dict:
     """Shadow replay of ``design`` (:func:`load_replay_design`) over a PX4 ULog or an ArduPilot
-    DataFlash log and the rate-axis identification of the same signals. The torque scale comes from the log's own parameters
-    (``CA_ROTOR*``, or the vehicle file for logs before control allocation).
+    DataFlash log and the rate-axis identification of the same signals. The torque scale comes
+    from the log's own parameters (``CA_ROTOR*``, or the vehicle file for logs before control
+    allocation).
 
     Only where the vehicle flew (:attr:`RateLog.flying`: armed and not landed): the longest
     flying segment is replayed and identified (``"segment"``: its start, s, and length); a log
