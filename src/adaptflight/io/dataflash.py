@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from adaptflight.io.params import ParamFile, ParamFileError
+from adaptflight.io.files import ParamFile, ParamFileError
 from adaptflight.io.ulog import RateLog, clean_samples
 
 __all__ = ["read_dataflash_params", "read_dataflash_rate_log"]

@@ -62,7 +62,8 @@ class Flight:
     def timestamps_us(self) -> np.ndarray:
         return (self.start_us + np.round(np.asarray(self.t) * 1e6)).astype(np.uint64)
 
-    def _flag(self, name: str, default: bool) -> np.ndarray:
+    def flag(self, name: str, default: bool) -> np.ndarray:
+        """``armed`` or ``landed`` per sample (``default`` where the flight does not say)."""
         v = getattr(self, name)
         return np.full(len(self.t), default) if v is None else np.asarray(v, bool)
 
@@ -95,7 +96,7 @@ def _topics(f: Flight) -> dict[str, tuple[str, list]]:
     """``name -> (format spec, rows)``: each row the field values in the spec's order."""
     ts = f.timestamps_us
     n = len(ts)
-    armed, landed = f._flag("armed", True), f._flag("landed", False)
+    armed, landed = f.flag("armed", True), f.flag("landed", False)
     sp = np.zeros((n, 3)) if f.rates_sp is None else np.asarray(f.rates_sp, float)
     out = {
         "vehicle_angular_velocity": (
@@ -222,7 +223,7 @@ def write_dataflash(path: str | Path, flight: Flight) -> Path:
 
     for name, value in sorted(flight.params.items()):
         put("PARM", int(ts[0]), name.encode()[:16], float(value))
-    armed = flight._flag("armed", True)
+    armed = flight.flag("armed", True)
     deg = 180.0 / math.pi
     sp = np.zeros_like(flight.rates) if flight.rates_sp is None else np.asarray(flight.rates_sp)
     for k in range(len(ts)):

@@ -32,9 +32,9 @@ from pathlib import Path
 
 import numpy as np
 
-from adaptflight.io.params import ParamFileError, open_ulog
+from adaptflight.io.files import ParamFileError, open_ulog
 
-__all__ = ["RateLog", "clean_samples", "rate_log_of", "read_flight_log", "read_rate_log"]
+__all__ = ["RateLog", "clean_samples", "rate_log_of", "read_rate_log"]
 
 
 @dataclass(frozen=True)
@@ -223,17 +223,3 @@ def rate_log_of(ulog, p: Path, rate: int | None = None, integrity: tuple = ()) -
         rates=_hold(t_w, w.astype(float), t_us), torque_sp=_hold(t_u, u.astype(float), t_us),
         thrust=thrust, topics=topics, notes=tuple(notes), flying=flying, flying_source=source,
     )  # fmt: skip
-
-
-def read_flight_log(path: str | Path, rate: int | None = None) -> tuple[RateLog, str]:
-    """``(RateLog, autopilot)`` of a PX4 ULog (``.ulg``) or an ArduPilot DataFlash log
-    (``.bin``), by extension."""
-    suffix = Path(path).suffix.lower()
-    if suffix == ".bin":
-        from adaptflight.io.dataflash import read_dataflash_rate_log
-
-        return read_dataflash_rate_log(path, rate), "ardupilot"
-    if suffix != ".ulg":
-        raise ParamFileError(f"{path}: a flight log is a .ulg (PX4) or .bin (ArduPilot); got "
-                             f"{suffix!r}")  # fmt: skip
-    return read_rate_log(path, rate), "px4"

@@ -601,7 +601,7 @@ def replay_log(log_path, design: dict, rate: int | None = None) -> dict:
     where it never flew is refused -- a shadow ``u_a`` on the ground would be meaningless."""
     from adaptflight.analysis.replay import identify_rate_axis, shadow_replay
     from adaptflight.analysis.sampled import check_design
-    from adaptflight.io.ulog import read_flight_log
+    from adaptflight.io.flight_logs import read_flight_log
 
     whole, autopilot = read_flight_log(log_path, rate)
     if design.get("autopilot") not in (None, autopilot):
