@@ -91,13 +91,14 @@ def test_ardupilot_frame_delta_is_merged_and_listed(tmp_path):
     # the new spelling is read as the old parameter: 1760.25 deg/s^2 = 176025 cdeg/s^2
     assert rep.from_file["ATC_ACCEL_R_MAX"] == pytest.approx(176025.0)
     assert base.attitude.accel_max[0] == pytest.approx(math.radians(1760.25))
-    # not modelled, with the reason; the notch and the unset gyro filter and rate feed-forward
-    # (Copter defaults 20 Hz and 1) are warned; the autotuned angle gain is flown with a warning
+    # not modelled, with the reason; the notch and the unset rate feed-forward (Copter default 1)
+    # are warned; the gyro filter takes its default (20 Hz, modelled); the autotuned angle gain is
+    # flown with a warning
     assert rep.not_modelled["MOT_BAT_VOLT_MAX"][0] == 16.8
     assert "PSC_D_ACC_P" in rep.not_modelled
     text = "\n".join(rep.warnings)
     assert "INS_HNTCH_ENABLE = 1" in text and "notch" in text
-    assert "INS_GYRO_FILTER (not set; the default 20)" in text
+    assert rep.defaults["INS_GYRO_FILTER"] == 20.0 and base.rate.gyro_filter == 20.0
     assert "ATC_RATE_FF_ENAB (not set; the default 1)" in text
     assert "ATC_ANG_RLL_P = 26.25 is outside its documented range [3, 12]" in text
     assert base.attitude.p[0] == 26.25

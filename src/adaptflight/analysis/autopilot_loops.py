@@ -57,10 +57,13 @@ def _controller(baseline, k: int):
 
         return C, T
 
-    def C(zi):  # APRatePID
+    fgyro = rate.gyro_lowpass  # INS_GYRO_FILTER on the measured rate (passes when 0)
+
+    def C(zi):  # APRatePID on the filtered gyro
         fe = _first_order(rate.flt_e[k], T, zi)
         fd = _first_order(rate.flt_d[k], T, zi)
-        return fe * (rate.p[k] + rate.i[k] * T / (1 - zi) + rate.d[k] * fd * (1 - zi) / T)
+        pid = rate.p[k] + rate.i[k] * T / (1 - zi) + rate.d[k] * fd * (1 - zi) / T
+        return _biquad(fgyro, zi) * fe * pid
 
     return C, T
 

@@ -128,6 +128,7 @@ def _ap_schema() -> dict[str, Spec]:
     s["MOT_THST_HOVER"] = Spec(0.35, 0.125, 0.6875)
     s["MOT_YAW_HEADROOM"] = Spec(200, 0, 500, required=False, integer=True)
     s["SCHED_LOOP_RATE"] = Spec(400, 50, 2000, required=False, integer=True)
+    s["INS_GYRO_FILTER"] = Spec(20.0, 0.0, 256.0, required=False)  # AP_InertialSensor
     s["FRAME_CLASS"] = Spec(1, 0, 20, required=False, integer=True)
     return s
 
@@ -277,17 +278,6 @@ AP_KNOWN = (
         _nonzero("a motor slew limit (MOT_SLEW_*) is set; the model's motors have none"),
     ),
     Known(
-        r"INS_GYRO_FILTER",
-        "the gyro low-pass filter",
-        lambda v: (
-            None
-            if v == 0
-            else f"INS_GYRO_FILTER = {v:g} Hz filters the gyro the rate PID reads; the model's "
-            "rate "
-            "loop reads it unfiltered"
-        ),
-    ),
-    Known(
         r"INS_(HNTCH|HNTC2|NOTCH)_ENABLE",
         "harmonic and static notches (0: off)",
         _nonzero("a notch filter on the gyro (INS_*NTCH*_ENABLE = 1) is on; not modelled"),
@@ -299,7 +289,7 @@ AP_KNOWN = (
 
 #: Firmware defaults of parameters the model does not use but that change the controller:
 #: a file that does not set them flies them (and gets their warning).
-AP_UNSET_DEFAULTS = {"ATC_RATE_FF_ENAB": 1.0, "INS_GYRO_FILTER": 20.0}
+AP_UNSET_DEFAULTS = {"ATC_RATE_FF_ENAB": 1.0}
 PX4_UNSET_DEFAULTS: dict[str, float] = {}
 
 #: Both spellings of a parameter across firmware versions: the new name -> (the old one, the
@@ -770,12 +760,20 @@ def ardupilot_baseline(
             f"rotors (1 quad, 2 hexa, 3 octa); got {frame}"
         )
     axes = ("RLL", "PIT", "YAW")
+    gyro_filter = r.get("INS_GYRO_FILTER")
+    if gyro_filter > 0.45 * hz:
+        r.report.warnings.append(
+            f"INS_GYRO_FILTER = {gyro_filter:g} Hz is above 0.45 x the {hz} Hz loop: the model "
+            f"filters at the loop rate with the cutoff clamped to {0.45 * hz:g} Hz (the firmware "
+            "filters at the gyro's own sample rate)"
+        )
+        gyro_filter = 0.45 * hz
     pid = APRatePID(
         p=r.triple("ATC_RAT_{}_P", axes), i=r.triple("ATC_RAT_{}_I", axes),
         d=r.triple("ATC_RAT_{}_D", axes), ff=r.triple("ATC_RAT_{}_FF", axes),
         imax=r.triple("ATC_RAT_{}_IMAX", axes), flt_t=r.triple("ATC_RAT_{}_FLTT", axes),
         flt_e=r.triple("ATC_RAT_{}_FLTE", axes), flt_d=r.triple("ATC_RAT_{}_FLTD", axes),
-        smax=r.triple("ATC_RAT_{}_SMAX", axes), rate=hz,
+        smax=r.triple("ATC_RAT_{}_SMAX", axes), rate=hz, gyro_filter=gyro_filter,
     )  # fmt: skip
     att = APAttitudeControl(
         p=r.triple("ATC_ANG_{}_P", axes),

@@ -273,7 +273,7 @@ class CompiledArduCopter:
                                               for k in ("p", "i", "d", "ff", "imax")),
             rc.filter_alphas("flt_t"), rc.filter_alphas("flt_e"), rc.filter_alphas("flt_d"),
             np.asarray(rc.smax, float), float(alpha_lowpass(10.0, rc.ts)),
-            float(src.throttle_hover),
+            float(src.throttle_hover), np.asarray(rc.gyro_lowpass.coefficients, float),
         )  # fmt: skip
         object.__setattr__(self, "_consts", kernel_args(consts, None))
 
@@ -298,7 +298,8 @@ class CompiledArduCopter:
                 "slew_neg",
             )
         }
-        return {"pv": np.zeros((n_runs, 3, 2)), **st, "reset": np.ones(n_runs, np.bool_)}
+        return {"pv": np.zeros((n_runs, 3, 2)), **st, "reset": np.ones(n_runs, np.bool_),
+                "gyro": np.zeros((n_runs, 2, 3))}  # fmt: skip
 
     def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
         """As :meth:`ArduCopter.step`: returns the new state, ``[throttle, roll, pitch, yaw]``
@@ -315,7 +316,7 @@ class CompiledArduCopter:
             *self._consts[:6], new["pv"], *self._consts[6:],
             new["target"], new["error"], new["deriv"], new["integ"], new["pd_last"],
             new["slew_last"], new["slew_f"], new["slew_pos"], new["slew_neg"], new["reset"],
-            u, att, w,
+            new["gyro"], u, att, w,
         )  # fmt: skip
         return new, u, {"attitude_ref": att, "rate_sp": w}
 

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from adaptflight.controllers.baseline._axes import EZ, vec3
-from adaptflight.controllers.baseline.filters import alpha_lowpass
+from adaptflight.controllers.baseline.filters import Butterworth2, alpha_lowpass
 from adaptflight.controllers.baseline.position import PositionLoops
 from adaptflight.errors import ParameterError, describe
 from adaptflight.quaternion import (
@@ -37,7 +37,7 @@ from adaptflight.quaternion import (
     quat_mul,
     quat_rotate,
 )
-from adaptflight.validate import integer
+from adaptflight.validate import integer, number
 from adaptflight.vehicle.geometry import RotorGeometry
 
 __all__ = [
@@ -96,6 +96,12 @@ class APRatePID:
         ``SMAX`` slew-rate limit of the P+D output, 1/s (0 = off, the default).
     rate : int
         Loop rate, Hz (``SCHED_LOOP_RATE``, default 400).
+    gyro_filter : float
+        ``INS_GYRO_FILTER``, Hz (0 = off, the default here; the firmware's default is 20): the
+        second-order low-pass AP_InertialSensor applies to the gyro before the rate PID reads it
+        (``get_gyro_latest()``; ``DigitalBiquadFilter``, the same biquad as PX4's
+        ``LowPassFilter2p``). The firmware runs it at the gyro's sample rate; the model at the
+        loop rate, which is what the rate PID samples.
 
     Notes
     -----
@@ -117,11 +123,13 @@ class APRatePID:
     flt_d: tuple[float, float, float] = (20.0, 20.0, 0.0)
     smax: tuple[float, float, float] = (0.0, 0.0, 0.0)
     rate: int = 400
+    gyro_filter: float = 0.0
 
     def __post_init__(self):
         for name in ("p", "i", "d", "ff", "imax", "flt_t", "flt_e", "flt_d", "smax"):
             object.__setattr__(self, name, vec3(name, getattr(self, name)))
         integer("rate", self.rate, lo=1, hi=100_000)
+        number("gyro_filter", self.gyro_filter, lo=0.0, hi=self.rate / 2, hi_open=True, unit="Hz")
         for name in ("flt_t", "flt_e", "flt_d"):
             if max(getattr(self, name)) >= self.rate / 2:
                 raise ParameterError(
@@ -144,12 +152,18 @@ class APRatePID:
     def _alphas(self, name: str) -> np.ndarray:
         return self.filter_alphas(name)
 
+    @property
+    def gyro_lowpass(self) -> Butterworth2:
+        """The ``INS_GYRO_FILTER`` biquad at the loop rate (passes when 0)."""
+        return Butterworth2(self.rate, self.gyro_filter)
+
     def init(self, n_runs: int) -> dict:
         z = np.zeros((n_runs, 3))
         return {
             "target": z.copy(), "error": z.copy(), "deriv": z.copy(), "integ": z.copy(),
             "pd_last": z.copy(), "slew_last": z.copy(), "slew_f": z.copy(), "slew_pos": z.copy(),
             "slew_neg": z.copy(), "reset": np.ones((n_runs, 1), bool),
+            "gyro": np.zeros((n_runs, 2, 3)),
         }  # fmt: skip
 
     def _slew_modifier(self, st: dict, sample: np.ndarray):
@@ -177,6 +191,7 @@ class APRatePID:
         ``limit.roll/pitch/yaw``). Returns ``(state, out (n_runs, 3), ff (n_runs, 3))``."""
         dt = self.ts
         reset = state["reset"]
+        gyro, measurement = self.gyro_lowpass.step(state["gyro"], measurement)
         tgt = np.where(
             reset, target, state["target"] + self._alphas("flt_t") * (target - state["target"])
         )
@@ -196,7 +211,7 @@ class APRatePID:
         D = deriv * np.asarray(self.d) * mod
         new = {
             "target": tgt, "error": err, "deriv": deriv, "integ": integ, "pd_last": P + D,
-            "reset": np.zeros_like(reset), **slew,
+            "reset": np.zeros_like(reset), "gyro": gyro, **slew,
         }  # fmt: skip
         return new, P + D + integ, tgt * np.asarray(self.ff)
 

@@ -221,8 +221,8 @@ def _sqrt_controller(e, p, a, dt):
 @njit(cache=True, error_model="numpy")
 def ardupilot_tick(
     y, r, kpos, vel, mass, g, tilt_max, ts, pv, att_p, sqrt_acc, rate_max,
-    kp, ki, kd, kff, imax, a_t, a_e, a_d, smax, a_slew, hover,
-    tgt, err, deriv, integ, pd_last, slew_last, slew_f, slew_pos, slew_neg, reset,
+    kp, ki, kd, kff, imax, a_t, a_e, a_d, smax, a_slew, hover, gyro_b,
+    tgt, err, deriv, integ, pd_last, slew_last, slew_f, slew_pos, slew_neg, reset, gyro,
     u_out, att_out, w_out,
 ):  # fmt: skip
     """One tick of every run of ``ArduCopter``.
@@ -231,7 +231,9 @@ def ardupilot_tick(
     position loops as :func:`px4_tick`. Attitude: the angle gains ``att_p``, the square-root
     controller's limits ``sqrt_acc``, ``rate_max`` (0: none). Rate PID (``AC_PID``): ``kp, ki,
     kd, kff, imax``, the filters' smoothing factors ``a_t, a_e, a_d``, ``smax`` and the slew
-    filter's ``a_slew``; its state (``(R, 3)`` each, ``reset`` ``(R,)``) updated in place.
+    filter's ``a_slew``; its state (``(R, 3)`` each, ``reset`` ``(R,)``) updated in place. The gyro
+    low-pass (``INS_GYRO_FILTER``): ``gyro_b`` = ``(b0, b1, b2, a1, a2)``, its delay elements
+    ``gyro`` ``(R, 2, 3)``.
     Out: ``u_out`` ``(R, 4)`` = ``[throttle, roll, pitch, yaw]`` (PID plus feed-forward),
     ``att_out`` the attitude references, ``w_out`` the rate targets.
     """
@@ -294,7 +296,11 @@ def ardupilot_tick(
         # APRatePID.step
         rs = reset[run]
         for i in range(3):
-            target, meas = w_out[run, i], yr[9 + i]
+            target = w_out[run, i]
+            d0 = yr[9 + i] - gyro[run, 0, i] * gyro_b[3] - gyro[run, 1, i] * gyro_b[4]
+            meas = d0 * gyro_b[0] + gyro[run, 0, i] * gyro_b[1] + gyro[run, 1, i] * gyro_b[2]
+            gyro[run, 1, i] = gyro[run, 0, i]
+            gyro[run, 0, i] = d0
             t_new = target if rs else tgt[run, i] + a_t[i] * (target - tgt[run, i])
             e_old = err[run, i]
             e_new = target - meas if rs else e_old + a_e[i] * ((t_new - meas) - e_old)
