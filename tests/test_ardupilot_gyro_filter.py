@@ -41,8 +41,9 @@ def _firmware_filtered(x, fs, fc):
 
 def test_the_rate_pid_acts_on_the_filtered_gyro():
     # P only (no I, D, filters on the error): output = P (0 - filtered gyro), tick by tick
-    pid = APRatePID(p=(1.0, 1.0, 1.0), i=(0, 0, 0), d=(0, 0, 0), ff=(0, 0, 0),
-                    flt_t=(0, 0, 0), flt_e=(0, 0, 0), flt_d=(0, 0, 0), gyro_filter=20.0)  # fmt: skip
+    zero = (0, 0, 0)
+    pid = APRatePID(p=(1.0, 1.0, 1.0), i=zero, d=zero, ff=zero, flt_t=zero, flt_e=zero,
+                    flt_d=zero, gyro_filter=20.0)  # fmt: skip
     gyro = np.concatenate([np.zeros(5), np.ones(60), 0.3 * np.sin(np.arange(60) / 3)])
     st = pid.init(1)
     out = []
