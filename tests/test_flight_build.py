@@ -12,30 +12,20 @@ Cortex-M4F and M7. Sources of the flags: the docstring of ``adaptflight.codegen.
 
 from __future__ import annotations
 
-import os
 import re
 import shutil
 import subprocess
 
 import numpy as np
 import pytest
+from compilers import REQUIRE, need
 
 from adaptflight.codegen import export_c
-from adaptflight.codegen.flags import COMPILERS, FLAG_SETS, PX4_VISIBILITY_H
+from adaptflight.codegen.flags import FLAG_SETS, PX4_VISIBILITY_H
 
-REQUIRE = os.environ.get("ADAPTFLIGHT_REQUIRE_CC") == "1"
 pytestmark = pytest.mark.skipif(
     shutil.which("gcc") is None and not REQUIRE, reason="no C compiler (CI installs gcc)"
 )
-
-
-def _need(compiler):
-    c = COMPILERS[compiler]
-    if not c.available():
-        if REQUIRE and compiler in ("gcc", "clang", "arm-cortex-m4f"):
-            pytest.fail(f"{c.c} is not installed (CI installs it)")
-        pytest.skip(f"{c.c} is not installed")
-    return c
 
 
 @pytest.fixture(scope="module")
@@ -110,7 +100,7 @@ def test_unity_build_runs_every_check(designs, compiler, flagset, tmp_path):
     # all designs, both precisions, one translation unit, the autopilot's flags: compiles with
     # -Werror and every check program passes (double within 1e-9 even under ArduPilot's
     # -fsingle-precision-constant: every constant of the module and its vectors is exact)
-    comp = _need(compiler)
+    comp = need(compiler)
     root, ds = designs
     src = _unity(root, ds, with_checks=True)
     exe = tmp_path / "unity"
@@ -130,7 +120,7 @@ ARM = [(c, f) for c in ("arm-cortex-m4f", "arm-cortex-m7") for f in
 @pytest.mark.parametrize(("compiler", "flagset"), ARM)
 def test_arm_builds(designs, compiler, flagset, tmp_path):
     # the flight controllers' compiler: every module, both precisions, one unit, -Werror
-    comp = _need(compiler)
+    comp = need(compiler)
     root, ds = designs
     src = _unity(root, ds, with_checks=False)
     cmd = [comp.c, *_flags(comp, FLAG_SETS[flagset], root), "-c", str(src), "-o",
@@ -143,7 +133,7 @@ def test_arm_builds(designs, compiler, flagset, tmp_path):
 @pytest.mark.parametrize("flagset", ["px4-c++", "ardupilot-c++"])
 def test_headers_compile_as_cxx(designs, compiler, flagset, tmp_path):
     # the headers are what the C++ templates include: every one, under the C++ flags
-    comp = _need(compiler)
+    comp = need(compiler)
     root, ds = designs
     src = tmp_path / "h.cpp"
     src.write_text(
@@ -159,7 +149,7 @@ def test_mixed_precision_and_two_designs_under_sanitizers(designs, tmp_path):
     # float and double modules of several designs in one program, each in its own translation
     # unit, and the same in one unit: AddressSanitizer and UBSan report nothing (the issue's
     # stack-buffer-overflow came from a header read in the other precision)
-    comp = _need("gcc")
+    comp = need("gcc")
     root, ds = designs
     pick = [d for d in ds if d[0].startswith(("pitch_load_l1pwc", "quad_gust_l1"))]
     assert len(pick) == 4
@@ -193,7 +183,7 @@ def test_single_precision_constant_would_break_a_decimal_constant(designs, tmp_p
     # the negative control of the unity test above: the same double module with one of its
     # constants written as plain decimal (as before) fails its check under gcc's
     # -fsingle-precision-constant -- the flag does shorten what is not written exactly
-    comp = _need("gcc")
+    comp = need("gcc")
     root, ds = designs
     name, d = next(x for x in ds if x[0] == "pitch_load_l1pwc")
     work = tmp_path / "m"
@@ -257,7 +247,7 @@ def test_fast_math_keeps_the_guard(designs, compiler, flags, tmp_path):
     # exponent-bit test survives them (issue: a NaN x returned fault 0 and poisoned the state).
     # A program of its own: a fast-math library loaded here would set flush-to-zero for the
     # whole test process
-    comp = _need(compiler)
+    comp = need(compiler)
     root, ds = designs
     for name in ("pitch_load_l1", "pitch_load_l1_f"):
         d = dict(ds)[name]

@@ -12,7 +12,6 @@ the reset on the ground, the feed-forward in ``u_b``, ``var_info`` and the regis
 
 from __future__ import annotations
 
-import os
 import re
 import shutil
 import subprocess
@@ -20,23 +19,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from compilers import REQUIRE, need
 
-from adaptflight.codegen.flags import COMPILERS, FLAG_SETS, PX4_VISIBILITY_H
+from adaptflight.codegen.flags import FLAG_SETS, PX4_VISIBILITY_H
 
 STUBS = Path(__file__).resolve().parent / "autopilot_stubs"
-REQUIRE = os.environ.get("ADAPTFLIGHT_REQUIRE_CC") == "1"
 pytestmark = pytest.mark.skipif(
     shutil.which("g++") is None and not REQUIRE, reason="no C++ compiler (CI installs g++)"
 )
-
-
-def _need(compiler):
-    c = COMPILERS[compiler]
-    if not c.available():
-        if REQUIRE and compiler in ("gcc", "clang", "arm-cortex-m4f"):
-            pytest.fail(f"{c.cxx} is not installed (CI installs it)")
-        pytest.skip(f"{c.cxx} is not installed")
-    return c
 
 
 @pytest.fixture(scope="module")
@@ -69,7 +59,7 @@ def _px4_params(module_yaml: str) -> str:
 @pytest.mark.parametrize("compiler", ["gcc", "clang", "arm-cortex-m4f"])
 @pytest.mark.parametrize("cid", ["px4-motorloss-l1", "pitch-load-l1pwc"])
 def test_px4_module_compiles(exports, cid, compiler, tmp_path):
-    comp = _need(compiler)
+    comp = need(compiler)
     res = exports[cid]
     f = _files(res, "px4")
     gen = tmp_path / "gen"
@@ -88,7 +78,7 @@ def test_px4_module_compiles(exports, cid, compiler, tmp_path):
 @pytest.mark.parametrize("compiler", ["gcc", "clang", "arm-cortex-m4f"])
 @pytest.mark.parametrize("cid", ["px4-motorloss-l1", "pitch-load-l1pwc"])
 def test_ardupilot_backend_compiles(exports, cid, compiler, tmp_path):
-    comp = _need(compiler)
+    comp = need(compiler)
     res = exports[cid]
     f = _files(res, "ardupilot")
     cpp = next(p for n, p in f.items() if n.endswith(".cpp"))
@@ -192,7 +182,7 @@ def test_ardupilot_backend_runs_its_loop(tmp_path, period_us, idle_from, expect)
     from adaptflight.codegen.from_case import export_case
     from adaptflight.scenarios.cases import get_case
 
-    comp = _need("gcc")
+    comp = need("gcc")
     res, _ = export_case(get_case("ardupilot-motorloss-l1"), tmp_path / "e", name="apm",
                          real="float", measure_float=False)  # fmt: skip
     d = res.files[0].parent
