@@ -222,6 +222,24 @@ class PX4AttitudeControl:
         return np.clip(rate_sp, -lim, lim)
 
 
+def _allocation_scale(mix: np.ndarray) -> np.ndarray:
+    """``_control_allocation_scale`` of a pseudo-inverse ``mix`` (n x 6): PX4
+    ``ControlAllocationPseudoInverse::updateControlAllocationMatrixScale`` -- roll and pitch by
+    ``sqrt(|col|^2 / (m / 2))`` over the ``m`` actuators with a non-zero entry (the larger of
+    the two), yaw by its largest entry, each thrust axis by ``sum |col| / m``."""
+    scale = np.ones(6)
+    rp = []
+    for k in (0, 1):
+        m = int(np.sum(np.abs(mix[:, k]) > 1e-3))
+        rp.append(math.sqrt(np.sum(mix[:, k] ** 2) / (m / 2.0)) if m else 1.0)
+    scale[:2] = max(rp)
+    scale[2] = mix[:, 2].max()
+    for k in (5, 4, 3):  # z first: an axis with no actuator takes z's scale
+        m = int(np.sum(np.abs(mix[:, k]) > _FLT_EPSILON))
+        scale[k] = np.abs(mix[:, k]).sum() / m if m else scale[5]
+    return np.where(scale > _FLT_EPSILON, scale, 1.0)
+
+
 @dataclass(frozen=True, kw_only=True)
 class PX4Allocator:
     """PX4's multirotor control allocation: effectiveness from the rotor geometry, normalised
@@ -242,13 +260,16 @@ class PX4Allocator:
     failed : tuple of int
         Motors (1-based) removed from the effectiveness before the pseudo-inverse, as PX4 does
         once its failure detector reports them (``CA_FAILURE_MODE`` 1,
-        ``ControlAllocator::update_effectiveness_matrix_if_needed``); their command is 0.
+        ``ControlAllocator::update_effectiveness_matrix_if_needed``); their command is 0. The
+        normalisation keeps the healthy matrix's scale (PX4 main,
+        ``ControlAllocationPseudoInverse::updatePseudoInverse``).
 
     Notes
     -----
     ``E`` (6 x n): column ``i`` is ``[ct (p_i x a) - ct km_i a ; ct a]`` with ``a = (0, 0, -1)``.
-    ``mix = pinv(E)``, normalised (roll and pitch columns by ``sqrt(max |col|^2 / (n/2))``, yaw by
-    its largest entry, z thrust by ``-sum/n``); entries below 1e-3 are zeroed. The allocation of
+    ``mix = pinv(E)``, normalised by the healthy matrix's scale (:func:`_allocation_scale`: roll
+    and pitch columns by ``sqrt(max |col|^2 / (m/2))``, yaw by its largest entry, thrust by
+    ``sum |col| / m``, ``m`` the actuators with a non-zero entry); entries below 1e-3 are zeroed. The allocation of
     ``c = [tau_x, tau_y, tau_z, 0, 0, -thrust]`` desaturates along thrust, roll, pitch and yaw in
     PX4's order for the air mode, then clips to [0, 1]; ``unallocated = c - (E u) * scale``
     feeds the rate controller's integrator freeze (the ``control_allocator_status`` message:
@@ -285,22 +306,13 @@ class PX4Allocator:
         # p x (0, 0, -1) = (-p_y, p_x, 0); -ct km a = (0, 0, ct km)
         E0 = np.stack([-ct * xy[:, 1], ct * xy[:, 0], ct * km, 0 * ct, 0 * ct, -ct], axis=0)
         object.__setattr__(self, "_E", E0)
+        # the normalisation scale is the healthy matrix's: PX4 keeps it after an actuator
+        # failure (ControlAllocationPseudoInverse::updatePseudoInverse, `!_had_actuator_failure`),
+        # so a unit setpoint keeps its physical meaning; the failed motors' columns are zeroed
+        scale = _allocation_scale(np.linalg.pinv(E0))
         E = E0.copy()
         E[:, [i - 1 for i in self.failed]] = 0.0
-        mix = np.linalg.pinv(E)
-        scale = np.ones(6)
-        rp = math.sqrt(max(np.sum(mix[:, 0] ** 2), np.sum(mix[:, 1] ** 2)) / (n / 2.0))
-        if rp > _FLT_EPSILON:
-            scale[:2] = rp
-        if mix[:, 2].max() > _FLT_EPSILON:
-            scale[2] = mix[:, 2].max()
-        xy = max(mix[:, 3].max(), mix[:, 4].max())
-        if xy > _FLT_EPSILON:
-            scale[3:5] = xy
-        zs = -mix[:, 5].sum()
-        if zs > _FLT_EPSILON:
-            scale[5] = zs / n
-        mix = mix / scale
+        mix = np.linalg.pinv(E) / scale
         mix[np.abs(mix) < 1e-3] = 0.0
         object.__setattr__(self, "_mix", mix)
         object.__setattr__(self, "_scale", scale)
