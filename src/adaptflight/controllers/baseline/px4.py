@@ -267,13 +267,14 @@ class PX4Allocator:
     Notes
     -----
     ``E`` (6 x n): column ``i`` is ``[ct (p_i x a) - ct km_i a ; ct a]`` with ``a = (0, 0, -1)``.
-    ``mix = pinv(E)``, normalised by the healthy matrix's scale (:func:`_allocation_scale`: roll
-    and pitch columns by ``sqrt(max |col|^2 / (m/2))``, yaw by its largest entry, thrust by
-    ``sum |col| / m``, ``m`` the actuators with a non-zero entry); entries below 1e-3 are
+    ``mix = pinv(E)``, normalised by the healthy matrix's scale (:func:`_allocation_scale`:
+    roll and pitch columns by ``sqrt(max |col|^2 / (m/2))``, yaw by its largest entry, thrust
+    by ``sum |col| / m``, ``m`` the actuators with a non-zero entry); entries below 1e-3 are
     zeroed. The allocation of ``c = [tau_x, tau_y, tau_z, 0, 0, -thrust]`` desaturates along
     thrust, roll, pitch and yaw in PX4's order for the air mode, then clips to [0, 1];
-    ``unallocated = c - (E u) * scale`` feeds the rate controller's integrator freeze (the ``control_allocator_status`` message:
-    saturated unless ``|unallocated torque|^2 < 1e-6``). Motor outputs invert the thrust curve.
+    ``unallocated = c - (E u) * scale`` feeds the rate controller's integrator freeze (the
+    ``control_allocator_status`` message: saturated unless ``|unallocated torque|^2 < 1e-6``).
+    Motor outputs invert the thrust curve.
     """
 
     rotors: RotorGeometry
