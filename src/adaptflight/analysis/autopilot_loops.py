@@ -46,11 +46,11 @@ def _controller(baseline, k: int):
     if hasattr(rate, "gains"):  # PX4RateControl
         g = rate.gains
         fg = Butterworth2(rate.rate, rate.gyro_cutoff)
-        fd = Butterworth2(rate.rate, rate.dgyro_cutoff)
 
-        def C(zi):
-            c = _biquad(fg, zi) * (g["P"][k] + g["I"][k] * T * zi / (1 - zi))
-            c = c + g["D"][k] * _biquad(fd, zi) * (1 - zi) / T
+        def C(zi):  # P, I and D all act on the filtered rate; D through its first-order filter
+            fd = _first_order(rate.dgyro_cutoff, T, zi)
+            c = _biquad(fg, zi) * (g["P"][k] + g["I"][k] * T * zi / (1 - zi)
+                                   + g["D"][k] * fd * (1 - zi) / T)  # fmt: skip
             if k == 2:
                 c = c * _first_order(rate.yaw_torque_cutoff, T, zi)
             return c

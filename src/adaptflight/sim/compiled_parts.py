@@ -205,7 +205,7 @@ class CompiledPX4Multicopter:
             *_position_consts(src), at.gains, float(at.yaw_weight),
             np.asarray(at.rate_max, float), int(src.attitude_divider), g["P"], g["I"], g["D"],
             g["FF"], np.asarray(rc.int_lim, float), np.asarray(rc.gyro_filter.coefficients),
-            np.asarray(rc.dgyro_filter.coefficients),
+            np.asarray([rc.dgyro_alpha], float),
             float(alpha_lowpass(rc.yaw_torque_cutoff, rc.ts)),
             float(src.hover_thrust),
         )  # fmt: skip
@@ -221,7 +221,7 @@ class CompiledPX4Multicopter:
         z3 = np.zeros((n_runs, 3))
         return {
             "pv": np.zeros((n_runs, 3, 2)), "gyro": np.zeros((n_runs, 2, 3)),
-            "dgyro": np.zeros((n_runs, 2, 3)), "w_last": z3.copy(), "int": z3.copy(),
+            "dgyro": z3.copy(), "w_last": z3.copy(), "int": z3.copy(),
             "yaw_tq": np.zeros(n_runs), "rate_sp": z3.copy(), "k": 0,
         }  # fmt: skip
 

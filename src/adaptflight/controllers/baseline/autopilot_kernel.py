@@ -112,9 +112,10 @@ def px4_tick(
     ``r`` ``(R, 4)``. Position loops: ``kpos``, velocity PID rows ``vel`` ``(3, 7)``, nominal
     ``mass``, ``g``, ``tilt_max``, state ``pv`` ``(R, 3, 2)``. Attitude: ``att_gain`` (yaw
     divided by the yaw weight), ``yaw_w``, ``rate_max``. Rate: the parallel gains ``P, I, D,
-    FF``, ``int_lim``, the Butterworth coefficients ``bg``, ``bd`` ``(b0, b1, b2, a1, a2)``,
+    FF``, ``int_lim``, the gyro Butterworth's coefficients ``bg`` ``(b0, b1, b2, a1, a2)``, the
+    D term's first-order smoothing factor ``bd`` ``(alpha,)``,
     the yaw torque low-pass ``a_yaw``, ``hover`` the thrust that holds ``m g`` (0..1); state
-    ``gyro``, ``dgyro`` ``(R, 2, 3)``, ``w_last``,
+    ``gyro`` ``(R, 2, 3)``, ``dgyro`` ``(R, 3)``, ``w_last`` (the last filtered rate),
     ``integ`` ``(R, 3)``, ``yaw_tq`` ``(R,)``, the held ``rate_sp`` ``(R, 3)``: all updated in
     place. Out: ``u_out`` ``(R, 4)`` = ``[thrust (0..1), tau]``, ``att_out`` ``(R, 3)``.
     """
@@ -173,11 +174,9 @@ def px4_tick(
             d0 = w - d1 * bg[3] - d2 * bg[4]
             gyro[run, 0, i], gyro[run, 1, i] = d0, d1
             w_f = bg[0] * d0 + bg[1] * d1 + bg[2] * d2
-            x = (w - w_last[run, i]) / ts
-            d1, d2 = dgyro[run, 0, i], dgyro[run, 1, i]
-            d0 = x - d1 * bd[3] - d2 * bd[4]
-            dgyro[run, 0, i], dgyro[run, 1, i] = d0, d1
-            alpha = bd[0] * d0 + bd[1] * d1 + bd[2] * d2
+            x = (w_f - w_last[run, i]) / ts  # the filtered rate's difference
+            alpha = dgyro[run, i] + bd[0] * (x - dgyro[run, i])
+            dgyro[run, i] = alpha
             sp = rate_sp[run, i]
             err = sp - w_f
             tau[i] = P[i] * err + integ[run, i] - D[i] * alpha + FF[i] * sp
@@ -191,7 +190,7 @@ def px4_tick(
             rate_i = integ[run, i] + i_factor * I[i] * e_i * ts
             if np.isfinite(rate_i):
                 integ[run, i] = min(max(rate_i, -int_lim[i]), int_lim[i])
-            w_last[run, i] = w
+            w_last[run, i] = w_f
         yaw = yaw_tq[run] + a_yaw * (tau[2] - yaw_tq[run])
         yaw_tq[run] = yaw
         u_out[run, 0] = min(max(thrust_n * hover / (mass * g), 0.0), 1.0)

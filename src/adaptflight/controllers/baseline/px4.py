@@ -61,8 +61,11 @@ class PX4RateControl:
     int_lim : (float, float, float)
         ``MC_RR/PR/YR_INT_LIM``, the integrator's bound (default 0.3).
     gyro_cutoff, dgyro_cutoff : float
-        ``IMU_GYRO_CUTOFF`` (40 Hz) and ``IMU_DGYRO_CUTOFF`` (30 Hz): 2nd-order Butterworth on
-        the rate and on its finite difference; 0 disables.
+        ``IMU_GYRO_CUTOFF`` (40 Hz): 2nd-order Butterworth (``LowPassFilter2p``) on the rate;
+        ``IMU_DGYRO_CUTOFF`` (30 Hz up to PX4 1.15, 20 Hz since): first-order ``AlphaFilter`` on
+        the finite difference of that *filtered* rate, the D term's angular acceleration
+        (``VehicleAngularVelocity::FilterAngularAcceleration``: ``FilterAngularVelocity`` filters
+        the samples in place before they are differentiated); 0 disables.
     yaw_torque_cutoff : float
         ``MC_YAW_TQ_CUTOFF`` (2 Hz): first-order low-pass of the yaw torque; 0 disables.
     rate : int
@@ -70,8 +73,8 @@ class PX4RateControl:
 
     Notes
     -----
-    With ``e = omega_sp - omega_f`` (``omega_f`` the filtered rate) and ``alpha`` the filtered
-    derivative of the measured rate::
+    With ``e = omega_sp - omega_f`` (``omega_f`` the filtered rate) and ``alpha`` the low-passed
+    difference ``(omega_f[k] - omega_f[k-1]) / dt``::
 
         tau = K P e + I_int - K D alpha + FF omega_sp
         I_int += i_f K I e' dt,   i_f = max(0, 1 - (e'/400 deg/s)^2),   |I_int| <= int_lim
@@ -103,7 +106,7 @@ class PX4RateControl:
                     describe(name, f"in [0, {self.rate / 2:g}) Hz (0 disables)", v)
                 )
         object.__setattr__(self, "_gyro", Butterworth2(self.rate, self.gyro_cutoff))
-        object.__setattr__(self, "_dgyro", Butterworth2(self.rate, self.dgyro_cutoff))
+        object.__setattr__(self, "_dgyro_alpha", alpha_lowpass(self.dgyro_cutoff, self.ts))
 
     @property
     def gyro_filter(self) -> Butterworth2:
@@ -111,9 +114,9 @@ class PX4RateControl:
         return self._gyro
 
     @property
-    def dgyro_filter(self) -> Butterworth2:
-        """The filter of the D term's rate derivative (``dgyro_cutoff``)."""
-        return self._dgyro
+    def dgyro_alpha(self) -> float:
+        """The smoothing factor of the D term's first-order filter (``dgyro_cutoff``; 1: none)."""
+        return self._dgyro_alpha
 
     @property
     def ts(self) -> float:
@@ -130,7 +133,7 @@ class PX4RateControl:
         return {
             "int": z.copy(),
             "gyro": self._gyro.init(n_runs, 3),
-            "dgyro": self._dgyro.init(n_runs, 3),
+            "dgyro": z.copy(),
             "w_last": z.copy(),
             "yaw_tq": np.zeros(n_runs),
         }
@@ -142,7 +145,7 @@ class PX4RateControl:
         g = self.gains
         dt = self.ts
         gyro, w_f = self._gyro.step(state["gyro"], rates)
-        dgyro, acc = self._dgyro.step(state["dgyro"], (rates - state["w_last"]) / dt)
+        acc = state["dgyro"] + self._dgyro_alpha * ((w_f - state["w_last"]) / dt - state["dgyro"])
         err = rate_sp - w_f
         tau = g["P"] * err + state["int"] - g["D"] * acc + g["FF"] * rate_sp
         e_i = np.where(sat_pos, np.minimum(err, 0.0), err)
@@ -154,7 +157,7 @@ class PX4RateControl:
         a = alpha_lowpass(self.yaw_torque_cutoff, dt)
         yaw = state["yaw_tq"] + a * (tau[:, 2] - state["yaw_tq"])
         tau = np.concatenate([tau[:, :2], yaw[:, None]], axis=1)
-        new = {"int": integ, "gyro": gyro, "dgyro": dgyro, "w_last": rates, "yaw_tq": yaw}
+        new = {"int": integ, "gyro": gyro, "dgyro": acc, "w_last": w_f, "yaw_tq": yaw}
         return new, tau, {"rate_integral": integ}
 
 
