@@ -2,11 +2,14 @@
 
 The same equations as PX4's public sources, written anew (PX4-Autopilot, the versions read for
 this module: ``src/lib/rate_control/rate_control.cpp`` @c9ecd08, ``src/modules/mc_rate_control/
-MulticopterRateControl.cpp`` @8ab295e, ``mc_rate_control_params.yaml`` @e87d6af (defaults),
-``src/modules/mc_att_control/AttitudeControl/AttitudeControl.cpp``, ``src/modules/
+MulticopterRateControl.cpp`` @8ab295e, ``mc_rate_control_params.yaml`` @0227117 (defaults,
+with ``MC_YAW_TQ_CUTOFF`` 2 Hz), ``src/modules/mc_att_control/AttitudeControl/
+AttitudeControl.cpp``, ``src/modules/sensors/vehicle_angular_velocity/
+VehicleAngularVelocity.cpp`` @4201200 (the gyro and D-term filters), ``src/modules/
 control_allocator/ActuatorEffectiveness/ActuatorEffectivenessRotors.cpp`` @f929353,
-``ControlAllocation/ControlAllocationPseudoInverse.cpp`` @3e1c9d7,
-``ControlAllocationSequentialDesaturation.cpp`` @1bdcb16, ``ControlAllocation.cpp`` @30f7a2c).
+``ControlAllocation/ControlAllocationPseudoInverse.cpp`` @0de3396 (the normalisation, kept
+after a failure), ``ControlAllocationSequentialDesaturation.cpp`` @1bdcb16,
+``ControlAllocation.cpp`` @30f7a2c).
 
 Signals are PX4's normalised units: torque setpoint ``tau`` in [-1, 1] per axis, collective
 thrust in [0, 1], motor commands in [0, 1]. What PX4 computes elsewhere is modelled as stated:
