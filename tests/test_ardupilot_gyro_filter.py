@@ -15,28 +15,9 @@ import math
 
 import numpy as np
 import pytest
+from firmware_filters import lp2p, lp2p_coefficients
 
 from adaptflight.controllers.baseline.ardupilot import APRatePID
-
-
-def _firmware_biquad(fs: float, fc: float):
-    fr = fs / fc
-    ohm = math.tan(math.pi / fr)
-    c = 1 + 2 * math.cos(math.pi / 4) * ohm + ohm * ohm
-    b0 = ohm * ohm / c
-    return (b0, 2 * b0, b0, 2 * (ohm * ohm - 1) / c,
-            (1 - 2 * math.cos(math.pi / 4) * ohm + ohm * ohm) / c)  # fmt: skip
-
-
-def _firmware_filtered(x, fs, fc):
-    b0, b1, b2, a1, a2 = _firmware_biquad(fs, fc)
-    d1 = d2 = 0.0
-    out = []
-    for v in x:
-        d0 = v - d1 * a1 - d2 * a2
-        out.append(b0 * d0 + b1 * d1 + b2 * d2)
-        d2, d1 = d1, d0
-    return np.array(out)
 
 
 def test_the_rate_pid_acts_on_the_filtered_gyro():
@@ -50,7 +31,7 @@ def test_the_rate_pid_acts_on_the_filtered_gyro():
     for g in gyro:
         st, u, _ = pid.step(st, np.zeros((1, 3)), np.full((1, 3), g), np.zeros((1, 3), bool))
         out.append(u[0, 0])
-    np.testing.assert_allclose(out, -_firmware_filtered(gyro, 400, 20.0), rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(out, -lp2p(gyro, 400, 20.0), rtol=1e-12, atol=1e-15)
 
 
 def test_the_compiled_kernel_filters_the_same():
@@ -80,7 +61,7 @@ def test_the_margins_include_the_filter():
               damping=np.zeros(3), tau_motor=0.03, axis=0)  # fmt: skip
     with_f = rate_loop(ArduCopter(rate=APRatePID(gyro_filter=20.0)), **kw)
     without = rate_loop(ArduCopter(rate=APRatePID(gyro_filter=0.0)), **kw)
-    b0, b1, b2, a1, a2 = _firmware_biquad(400, 20.0)
+    b0, b1, b2, a1, a2 = lp2p_coefficients(400, 20.0)
     for w in (1.0, 20.0, 120.0, 600.0):
         zi = np.exp(-1j * w / 400)
         h = (b0 + b1 * zi + b2 * zi**2) / (1 + a1 * zi + a2 * zi**2)

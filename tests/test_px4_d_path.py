@@ -15,23 +15,9 @@ import math
 
 import numpy as np
 import pytest
+from firmware_filters import lp2p, lp2p_coefficients
 
 from adaptflight.controllers.baseline.px4 import PX4RateControl
-
-
-def _lp2p(x, fs, fc):
-    ohm = math.tan(math.pi * fc / fs)
-    c = 1 + 2 * math.cos(math.pi / 4) * ohm + ohm * ohm
-    b0 = ohm * ohm / c
-    b1, b2 = 2 * b0, b0
-    a1, a2 = 2 * (ohm * ohm - 1) / c, (1 - 2 * math.cos(math.pi / 4) * ohm + ohm * ohm) / c
-    d1 = d2 = 0.0
-    out = []
-    for v in x:
-        d0 = v - d1 * a1 - d2 * a2
-        out.append(b0 * d0 + b1 * d1 + b2 * d2)
-        d2, d1 = d1, d0
-    return np.array(out)
 
 
 def _alpha(x, fs, fc):
@@ -55,7 +41,7 @@ def test_the_d_term_differentiates_the_filtered_rate():
     for v in w:
         st, t, _ = rc.step(st, np.zeros((1, 3)), np.full((1, 3), v), no, no)
         tau.append(t[0, 0])
-    wf = _lp2p(w, 1000, 40.0)
+    wf = lp2p(w, 1000, 40.0)
     acc = _alpha(np.diff(np.concatenate([[0.0], wf])) * 1000, 1000, 20.0)
     np.testing.assert_allclose(tau, -0.01 * acc, rtol=1e-10, atol=1e-14)
 
@@ -70,16 +56,13 @@ def test_the_margins_use_the_same_d_path():
               damping=np.zeros(3), tau_motor=0.03, axis=0)  # fmt: skip
     L = rate_loop(PX4Multicopter(rate=rc), **kw)
     T, g = rc.ts, rc.gains
-    ohm = math.tan(math.pi * 40.0 / 1000)
-    c = 1 + 2 * math.cos(math.pi / 4) * ohm + ohm * ohm
-    b0 = ohm * ohm / c
-    a1, a2 = 2 * (ohm * ohm - 1) / c, (1 - 2 * math.cos(math.pi / 4) * ohm + ohm * ohm) / c
+    b0, b1, b2, a1, a2 = lp2p_coefficients(1000, 40.0)
     a = T / (T + 1 / (2 * math.pi * 20.0))
     b, p = 4.0 / 0.03, 0.0
     for w in (2.0, 30.0, 300.0):
         s = 1j * w
         zi = np.exp(-s * T)
-        lp = b0 * (1 + 2 * zi + zi**2) / (1 + a1 * zi + a2 * zi**2)
+        lp = (b0 + b1 * zi + b2 * zi**2) / (1 + a1 * zi + a2 * zi**2)
         f1 = a / (1 - (1 - a) * zi)
         ctrl = lp * (g["P"][0] + g["I"][0] * T * zi / (1 - zi) + g["D"][0] * f1 * (1 - zi) / T)
         zoh = (1 - zi) / (s * T)
