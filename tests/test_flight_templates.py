@@ -56,6 +56,14 @@ def _px4_params(module_yaml: str) -> str:
     return f"#pragma once\nnamespace px4\n{{\nenum class params : int {{\n\t{body}\n}};\n}}\n"
 
 
+def _compile_cxx(comp, flagset: str, cpp, obj, *extra) -> None:
+    """Compile ``cpp`` to ``obj`` under the autopilot's C++ flags for ``comp`` (-Werror)."""
+    flags = [*comp.target, *FLAG_SETS[flagset].for_compiler(comp.family), "-O2", *extra]
+    r = subprocess.run([comp.cxx, *flags, "-c", str(cpp), "-o", str(obj)],
+                       capture_output=True, text=True)  # fmt: skip
+    assert r.returncode == 0, r.stderr[:4000]
+
+
 @pytest.mark.parametrize("compiler", ["gcc", "clang", "arm-cortex-m4f"])
 @pytest.mark.parametrize("cid", ["px4-motorloss-l1", "pitch-load-l1pwc"])
 def test_px4_module_compiles(exports, cid, compiler, tmp_path):
@@ -67,12 +75,9 @@ def test_px4_module_compiles(exports, cid, compiler, tmp_path):
     (gen / "px4_params_generated.hpp").write_text(_px4_params(f["module.yaml"].read_text()))
     (gen / "visibility.h").write_text(PX4_VISIBILITY_H)
     cpp = next(p for n, p in f.items() if n.endswith(".cpp"))
-    flags = [*comp.target, *FLAG_SETS["px4-c++"].for_compiler(comp.family), "-O2",
-             "-include", str(gen / "visibility.h"), f"-I{gen}", f"-I{STUBS / 'px4'}",
-             f"-I{res.files[0].parent}", '-DMODULE_NAME="af_aug"']  # fmt: skip
-    r = subprocess.run([comp.cxx, *flags, "-c", str(cpp), "-o", str(tmp_path / "m.o")],
-                       capture_output=True, text=True)  # fmt: skip
-    assert r.returncode == 0, r.stderr[:4000]
+    _compile_cxx(comp, "px4-c++", cpp, tmp_path / "m.o", "-include", str(gen / "visibility.h"),
+                 f"-I{gen}", f"-I{STUBS / 'px4'}", f"-I{res.files[0].parent}",
+                 '-DMODULE_NAME="af_aug"')  # fmt: skip
 
 
 @pytest.mark.parametrize("compiler", ["gcc", "clang", "arm-cortex-m4f"])
@@ -82,12 +87,9 @@ def test_ardupilot_backend_compiles(exports, cid, compiler, tmp_path):
     res = exports[cid]
     f = _files(res, "ardupilot")
     cpp = next(p for n, p in f.items() if n.endswith(".cpp"))
-    flags = [*comp.target, *FLAG_SETS["ardupilot-c++"].for_compiler(comp.family), "-O2",
-             f"-I{STUBS / 'ardupilot'}", f"-I{STUBS / 'ardupilot' / 'AC_CustomControl'}",
-             f"-I{res.files[0].parent}", f"-I{cpp.parent}"]  # fmt: skip
-    r = subprocess.run([comp.cxx, *flags, "-c", str(cpp), "-o", str(tmp_path / "b.o")],
-                       capture_output=True, text=True)  # fmt: skip
-    assert r.returncode == 0, r.stderr[:4000]
+    _compile_cxx(comp, "ardupilot-c++", cpp, tmp_path / "b.o", f"-I{STUBS / 'ardupilot'}",
+                 f"-I{STUBS / 'ardupilot' / 'AC_CustomControl'}", f"-I{res.files[0].parent}",
+                 f"-I{cpp.parent}")  # fmt: skip
 
 
 def test_px4_template_review_points(exports):

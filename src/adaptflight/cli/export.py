@@ -38,10 +38,8 @@ def export(
     or a design whose sampled adaptive law is unstable at its rate (unless
     --allow-unstable-law)."""
     from adaptflight.analysis.sampled import check_design
-    from adaptflight.codegen.c_module import augmentation_of as exportable_unit
     from adaptflight.codegen.export import check_name
-    from adaptflight.codegen.from_case import ENVELOPE_FACTOR, export_case
-    from adaptflight.controllers import augmentation_of
+    from adaptflight.codegen.from_case import ENVELOPE_FACTOR, design_of, export_case
     from adaptflight.errors import ParameterError
     from adaptflight.scenarios.cases import case_controller, load_case
 
@@ -51,16 +49,12 @@ def export(
     case = load_case(scenario, set_)
     cname = check_name(name or case.id.replace("-", "_").replace(".", "_").lower())
     out_dir = check_out_dir(out, create=False)  # created only when everything is written
-    flown = case_controller(case)
-    ctrl = augmentation_of(flown)
-    if ctrl is None:  # a standalone adaptive controller exports as it is; a baseline does not
-        unit = exportable_unit(flown) if _is_adaptive_standalone(flown) else None
-        if unit is None:
-            raise ParameterError(
-                f"scenario: case {case.id!r} runs the baseline alone; there is no augmentation "
-                "to export (pick an adaptive case, e.g. pitch-loss-l1pwc)"
-            )
-        ctrl = flown
+    ctrl = design_of(case_controller(case))
+    if ctrl is None:
+        raise ParameterError(
+            f"scenario: case {case.id!r} runs the baseline alone; there is no augmentation to "
+            "export (pick an adaptive case, e.g. pitch-loss-l1pwc)"
+        )
     check = check_design(ctrl)
     if not check.passed and not allow_unstable_law:
         raise ParameterError(
@@ -97,14 +91,3 @@ def export(
             typer.echo(f"warning: {acc.note}", err=True)
     if not check.passed:
         typer.echo("warning: exported although a sampled law is unstable at its rate", err=True)
-
-
-def _is_adaptive_standalone(ctrl) -> bool:
-    """A controller the C export runs on its own (DirectMRAC, L1PiecewiseConstant)."""
-    from adaptflight.codegen.blocks import ExportError
-    from adaptflight.codegen.c_module import augmentation_of as exportable_unit
-
-    try:
-        return exportable_unit(ctrl).standalone
-    except ExportError:
-        return False

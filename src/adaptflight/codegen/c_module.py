@@ -37,7 +37,7 @@ from adaptflight.controllers.augment.input_guard import (
     InputGuard,
 )
 
-__all__ = ["Augmentation", "augmentation_of", "c_literal", "render"]
+__all__ = ["Augmentation", "augmentation_of", "c_literal", "c_number", "render"]
 
 #: The guard of a design exported without one: finiteness only, recovery after 10 state faults.
 NO_ENVELOPE = InputGuard(reset_after=10, origin="none given: only finiteness is checked")
@@ -202,9 +202,15 @@ def augmentation_of(ctrl) -> Augmentation:
 _MAX = {"double": float(np.finfo(np.float64).max), "float": float(np.finfo(np.float32).max)}
 
 
-def c_literal(v: float, real: str) -> str:
-    """An exact constant: integers and halves in decimal, the rest as the hexadecimal value of
-    the double (``R_`` gives it the type; ``-fsingle-precision-constant`` cannot shorten it)."""
+def c_literal(v: float, real: str, macro: str = "R_") -> str:
+    """:func:`c_number` of ``v`` wrapped in ``macro`` (``R_`` gives it the module's type)."""
+    return f"{macro}({c_number(v, real)})"
+
+
+def c_number(v: float, real: str) -> str:
+    """An exact constant, without a type: integers and halves in decimal, the rest as the
+    hexadecimal value of the double (written with a suffix by the caller's macro, so that
+    ``-fsingle-precision-constant`` cannot shorten it); an infinite value as the type's largest."""
     v = float(v)
     if v != v:
         raise ExportError(f"parameter value {v!r} is not finite")
@@ -212,13 +218,13 @@ def c_literal(v: float, real: str) -> str:
         v = float(np.copysign(_MAX[real], v))
     if abs(v) < 2**20 and (2 * v) == int(2 * v):  # exact in float and double alike
         s = repr(v)
-        return f"R_({s if ('.' in s or 'e' in s) else s + '.0'})"
+        return s if ("." in s or "e" in s) else s + ".0"
     if real == "float":  # the float the compiler would round the double to, exactly
         with np.errstate(over="ignore"):
             v = float(np.float32(v))
         if abs(v) == np.inf:
             raise ExportError(f"parameter value {v!r} does not fit a float (export as double)")
-    return f"R_({v.hex().replace('0x1.0000000000000p', '0x1p')})"
+    return v.hex().replace("0x1.0000000000000p", "0x1p")
 
 
 def _array(values, integer: bool, real: str) -> str:

@@ -11,7 +11,13 @@ import numpy as np
 
 from adaptflight import __version__
 from adaptflight.codegen.blocks import ExportError
-from adaptflight.codegen.c_module import Augmentation, augmentation_of, c_literal, render
+from adaptflight.codegen.c_module import (
+    Augmentation,
+    augmentation_of,
+    c_literal,
+    c_number,
+    render,
+)
 from adaptflight.codegen.templates import ardupilot_backend, px4_module, readme
 
 __all__ = [
@@ -141,7 +147,7 @@ def _c_rows(name: str, a: np.ndarray, ctype: str, macro: str, real: str) -> str:
     """A 2-D table of exact constants (``macro`` gives each its type, see ``_lit``)."""
     rows = []
     for r in np.atleast_2d(a):
-        vals = ", ".join(c_literal(v, real).replace("R_(", f"{macro}(", 1) for v in r)
+        vals = ", ".join(c_literal(v, real, macro) for v in r)
         rows.append("{" + vals + "}")
     return (
         f"static const {ctype} {name}[{a.shape[0]}][{np.atleast_2d(a).shape[1]}] = {{\n  "
@@ -195,7 +201,7 @@ def _vectors_header(aug: Augmentation, name: str, n: int, real: str) -> tuple[st
 #define {VD}(x) ((double)(x##L))
 
 #define {U}_N_VEC {n}
-static const {name}_real {U}_VEC_DT = {c_literal(aug.ts, real).replace("R_(", f"{VR}(", 1)};
+static const {name}_real {U}_VEC_DT = {c_literal(aug.ts, real, VR)};
 static const int {U}_VEC_ENGAGE[{n}] = {{{", ".join(str(int(v)) for v in engage)}}};
 {_c_rows(f"{U}_VEC_UB", ub, f"{name}_real", VR, real)}{_c_rows(f"{U}_VEC_X", x, f"{name}_real", VR, real)}\
 {exp("U", ref["u"])}{ua_rows}{exp("EST", ref["estimates"])}
@@ -235,7 +241,7 @@ def _check_program(aug: Augmentation, name: str, real: str, tol: float, tol_orig
 #include "{name}.h"
 #include "{name}_vectors.h"
 
-#define {U}_TOL ((double)({c_literal(tol, "double")[3:-1]}L))
+#define {U}_TOL ((double)({c_number(tol, "double")}L))
 /* a unity build with several check programs renames their main: -D{U}_CHECK_MAIN=... */
 #ifndef {U}_CHECK_MAIN
 #define {U}_CHECK_MAIN main

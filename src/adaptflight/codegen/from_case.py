@@ -24,7 +24,14 @@ from adaptflight.codegen.export import ExportResult, export_c, replay_inputs
 from adaptflight.controllers import InputGuard, augmentation_of, replace_augmentation
 from adaptflight.errors import ParameterError, describe
 
-__all__ = ["FloatAccuracy", "case_envelope", "exportable_cases", "export_case", "float_accuracy"]
+__all__ = [
+    "FloatAccuracy",
+    "case_envelope",
+    "design_of",
+    "export_case",
+    "exportable_cases",
+    "float_accuracy",
+]
 
 #: The envelope's margin over the case's own flight, and each component's floor as a fraction
 #: of the largest component (a channel the flight never excites still gets a usable range).
@@ -48,7 +55,9 @@ def _bounds(peaks: np.ndarray, factor: float) -> np.ndarray:
     return factor * np.maximum(peaks, ENVELOPE_FLOOR * top)
 
 
-def case_envelope(case, factor: float = ENVELOPE_FACTOR, reset_after_s: float = 0.1) -> InputGuard:
+def case_envelope(
+    case, factor: float = ENVELOPE_FACTOR, reset_after_s: float = 0.1, flight=None
+) -> InputGuard:
     """The input envelope of ``case``'s augmentation: ``factor`` times the largest ``|u_b|`` and
     ``|x|`` of the case's own flight (all its runs, its disturbance included), per component and
     at least ``ENVELOPE_FLOOR`` of the largest component; recovery after ``reset_after_s`` of
@@ -62,6 +71,8 @@ def case_envelope(case, factor: float = ENVELOPE_FACTOR, reset_after_s: float = 
         Margin over the flown range (> 1).
     reset_after_s : float
         Time of consecutive state faults before the adaptive state is re-initialised, s.
+    flight : SimResult, optional
+        The case's own run, if already made (default: run it).
     """
     from adaptflight.scenarios.cases import case_controller, run_case
 
@@ -70,8 +81,7 @@ def case_envelope(case, factor: float = ENVELOPE_FACTOR, reset_after_s: float = 
     aug = augmentation_of(case_controller(case))
     if aug is None:
         raise ParameterError(f"case {case.id!r} flies no augmentation: it has no input envelope")
-    res = run_case(case)
-    sig = res.result.signals
+    sig = (run_case(case).result if flight is None else flight).signals
     if "u_b" not in sig or "y_meas" not in sig:
         raise ExportError(f"case {case.id!r}: its run logs no u_b / y_meas to size an envelope")
     y = sig["y_meas"]
@@ -111,10 +121,11 @@ def _rel(a, b) -> float:
 
 
 def float_accuracy(
-    res: ExportResult, case=None, workdir: str | Path | None = None
+    res: ExportResult, case=None, workdir: str | Path | None = None, reference=None
 ) -> FloatAccuracy:
     """Measure the float build of ``res`` (compiled here): on the test vectors, and in ``case``'s
-    closed loop when given (the kind must accept a controller in ``case_run``)."""
+    closed loop when given (the kind must accept a controller in ``case_run``), against
+    ``reference``, the case's own (Python) run if already made (default: run it)."""
     from adaptflight.codegen.native import compiled_controller, load_export
 
     aug = res.augmentation
@@ -142,9 +153,9 @@ def float_accuracy(
         except ParameterError:  # a kind that flies its own controller (the rig): no closed loop
             cf = None
         if cf is not None:
-            py = sc.case_run(case.design)
-            key = "u_a" if "u_a" in py.result.signals and "u_a" in cf.result.signals else "u"
-            closed = _rel(cf.result.signals[key], py.result.signals[key])
+            py = (sc.case_run(case.design).result if reference is None else reference).signals
+            key = "u_a" if "u_a" in py and "u_a" in cf.result.signals else "u"
+            closed = _rel(cf.result.signals[key], py[key])
     note = ""
     if closed is not None and closed > FLOAT_NOTE_ABOVE:
         note = (
@@ -176,21 +187,36 @@ def export_case(
     (ExportResult, FloatAccuracy or None)
     """
     from adaptflight.codegen.native import find_cc
-    from adaptflight.scenarios.cases import case_controller
+    from adaptflight.scenarios.cases import case_controller, run_case
 
     ctrl = case_controller(case)
     aug = augmentation_of(ctrl)
-    if aug is not None:
-        ctrl = dataclasses.replace(aug, guard=case_envelope(case, envelope_factor))
+    flight = None
+    if aug is not None:  # one run of the case sizes the envelope and is the float reference
+        flight = run_case(case).result
+        ctrl = dataclasses.replace(aug, guard=case_envelope(case, envelope_factor, flight=flight))
     acc = None
     if measure_float and find_cc() is not None:
         with tempfile.TemporaryDirectory(prefix="adaptflight-float-") as tmp:
             probe = export_c(ctrl, tmp, name=name, real="float", templates=False)
-            acc = float_accuracy(probe, case if aug is not None else None)
+            acc = float_accuracy(probe, case if aug is not None else None, reference=flight)
     ask = getattr(case.scenario, "export_signals", None)
     res = export_c(ctrl, out_dir, name=name, real=real, accuracy=acc,
                    signals=ask() if ask is not None else None)  # fmt: skip
     return res, acc
+
+
+def design_of(flown):
+    """What ``adaptflight export`` writes of a case's flown controller: the augmentation it flies,
+    or the flown controller itself when it is a standalone adaptive one the export covers;
+    None for a baseline alone."""
+    aug = augmentation_of(flown)
+    if aug is not None:
+        return aug
+    try:
+        return flown if unit_of(flown).standalone else None
+    except ExportError:
+        return None
 
 
 def exportable_cases() -> list[str]:
@@ -202,14 +228,14 @@ def exportable_cases() -> list[str]:
 
     out = []
     for cid in sorted(CASES):
-        flown = case_controller(get_case(cid))
-        aug = augmentation_of(flown)
-        ctrl = flown if aug is None else aug
+        ctrl = design_of(case_controller(get_case(cid)))
+        if ctrl is None:
+            continue
         try:
-            unit = unit_of(ctrl)
+            unit_of(ctrl)
         except ExportError:
             continue
-        if (aug is None and not unit.standalone) or not check_design(ctrl).passed:
+        if not check_design(ctrl).passed:
             continue
         out.append(cid)
     return out

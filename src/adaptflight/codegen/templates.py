@@ -169,11 +169,10 @@ def _cfloat(v: float) -> str:
     return (r if ("." in r or "e" in r) else r + ".0") + "f"
 
 
-def _per_axis(aug) -> tuple[bool, list[int]]:
-    """Whether the design is a 3-axis one (``u_b = [T, L, M, N]``, the torques augmented) and
-    the torque axes (0 roll, 1 pitch, 2 yaw) it reads, in the order of ``x``."""
-    three = aug.n_ub == 4 and aug.n_ua == 3 and tuple(aug.channels) == (1, 2, 3)
-    return three, ([0, 1, 2] if three else [1])
+def _three_axis(aug) -> bool:
+    """Whether the design is a 3-axis one (``u_b = [T, L, M, N]``, the torques augmented); else
+    it is a single-axis (pitch) one."""
+    return aug.n_ub == 4 and aug.n_ua == 3 and tuple(aug.channels) == (1, 2, 3)
 
 
 def px4_module(aug, name: str, scale_default: float = 1.0) -> dict[str, str]:
@@ -185,7 +184,7 @@ def px4_module(aug, name: str, scale_default: float = 1.0) -> dict[str, str]:
     PX4's own normalised loop; 0, which refuses to start until set, for designs in N m)."""
     cls = f"{_camel(name)}Augmentation"
     mod = f"{name}_aug"
-    three, axes = _per_axis(aug)
+    three = _three_axis(aug)
     hz = 1.0 / aug.ts
     if three:
         fill = (
@@ -542,7 +541,7 @@ def ardupilot_backend(aug, name: str, scale_default: float = 1.0) -> dict[str, s
     parameters, measured ``dt``, the reset on the ground, the feed-forward in ``u_b``, and the
     registration edits of the frontend (``ardupilot/REGISTER.md``)."""
     cls = f"AC_CustomControl_{_camel(name)}"
-    three, axes = _per_axis(aug)
+    three = _three_axis(aug)
     hz = 1.0 / aug.ts
     ts = aug.ts
     if three:

@@ -28,7 +28,8 @@ _MAGIC = b"\xa3\x95"
 def _open(path):
     p = Path(path)
     try:
-        head = p.read_bytes()[:3]
+        with open(p, "rb") as fh:  # the header only: a log is megabytes
+            head = fh.read(3)
     except FileNotFoundError:
         raise ParamFileError(f"{p}: no such file") from None
     except OSError as exc:

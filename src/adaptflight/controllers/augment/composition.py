@@ -199,17 +199,13 @@ class Augmented:
     def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
         sb, u_b, eb = self.baseline.step(state["baseline"], t, r, y)
         x = self.state_of(y)
-        code = None
+        code, u_b_in = None, u_b
         if self.guard is not None:  # refused rows run on zeros, then keep their old state
             code = self.guard.input_fault(u_b, x)
             bad = code != 0
             if bad.any():
                 u_b_in = np.where(bad[:, None], 0.0, u_b)
                 x = np.where(bad.reshape((-1,) + (1,) * (x.ndim - 1)), 0.0, x)
-            else:
-                u_b_in = u_b
-        else:
-            u_b_in = u_b
         new = {"baseline": sb}
         ch = None if self.channels is None else list(self.channels)
         g_b = u_b_in if ch is None else u_b_in[:, ch]
