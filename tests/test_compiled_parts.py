@@ -5,6 +5,7 @@ covered variant."""
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -186,12 +187,21 @@ def test_compiled_px4_stack_equals_the_numpy_step(divider):
 def test_compiled_ardupilot_stack_equals_the_numpy_step():
     # CompiledArduCopter against ArduCopter (_drive_stacks): the square-root controller's both
     # branches, the integrator's freeze on random mixer limit flags, a slew limit on (SMAX) so
-    # its modifier acts
-    from adaptflight.controllers.baseline.ardupilot import APRatePID, ArduCopter
+    # its modifier acts; then the P+D limit, the derivative and yaw feed-forwards, the
+    # elliptical rate limit and the heading limit (random attitudes reach the 30/60 deg yaw
+    # override too)
+    from adaptflight.controllers.baseline.ardupilot import APAttitudeControl, APRatePID, ArduCopter
     from adaptflight.sim.compiled_parts import CompiledArduCopter
 
     ref = ArduCopter(rate=APRatePID(smax=(5.0, 5.0, 0.0)))
     assert _drive_stacks(ref, CompiledArduCopter(ref), 3, 4) > 0.05  # outputs exercised
+    ref = ArduCopter(
+        rate=APRatePID(smax=(5.0, 0.0, 2.0), pdmax=(0.2, 0.0, 0.1), d_ff=(0.01, 0.0, 0.02),
+                       ff=(0.05, 0.05, 0.1)),
+        attitude=APAttitudeControl(rate_max=(2.0, 3.0, 1.0)),
+    )  # fmt: skip
+    assert math.isfinite(ref.attitude.heading_error_max(ref.rate.p[2]))
+    assert _drive_stacks(ref, CompiledArduCopter(ref), 3, 5) > 0.05
 
 
 def test_compiled_stacks_refuse_another_controller_naming_it():

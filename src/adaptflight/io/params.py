@@ -113,8 +113,10 @@ def _ap_schema() -> dict[str, Spec]:
         s[f"ATC_RAT_{ax}_IMAX"] = Spec(0.5, 0.0, 1.0)
         s[f"ATC_RAT_{ax}_FLTT"] = Spec(20.0, 0.0, 100.0, required=False)  # Copter >= 4.0
         s[f"ATC_RAT_{ax}_FLTE"] = Spec(2.5 if yaw else 0.0, 0.0, 100.0, required=False)
-        s[f"ATC_RAT_{ax}_FLTD"] = Spec(0.0 if yaw else 20.0, 0.0, 100.0, required=False)
+        s[f"ATC_RAT_{ax}_FLTD"] = Spec(20.0, 0.0, 100.0, required=False)
         s[f"ATC_RAT_{ax}_SMAX"] = Spec(0.0, 0.0, 200.0, required=False)
+        s[f"ATC_RAT_{ax}_PDMX"] = Spec(0.0, 0.0, 1.0, required=False, hard=(0.0, 100.0))
+        s[f"ATC_RAT_{ax}_D_FF"] = Spec(0.0, 0.0, 0.02, required=False, hard=(0.0, 100.0))
         s[f"ATC_ANG_{ax}_P"] = Spec(4.5, 3.0, 12.0, hard=(0.0, 100.0))
     s["ATC_ACCEL_R_MAX"] = Spec(110000.0, 0.0, 180000.0)
     s["ATC_ACCEL_P_MAX"] = Spec(110000.0, 0.0, 180000.0)
@@ -242,16 +244,6 @@ AP_KNOWN = (
         r"ATC_RAT_(RLL|PIT|YAW)_(NEF|NTF)",
         "the rate PID's notch filters (0: off)",
         _nonzero("a notch filter on a rate PID (ATC_RAT_*_NEF/NTF) is set; not modelled"),
-    ),
-    Known(
-        r"ATC_RAT_(RLL|PIT|YAW)_PDMX",
-        "the P+D output limit (0: off)",
-        _nonzero("the rate PID's P+D limit (ATC_RAT_*_PDMX) is set; not modelled"),
-    ),
-    Known(
-        r"ATC_RAT_(RLL|PIT|YAW)_D_FF",
-        "the derivative feed-forward (0: off)",
-        _nonzero("the rate PID's derivative feed-forward (ATC_RAT_*_D_FF) is set; not modelled"),
     ),
     Known(
         r"ATC_RATE_FF_ENAB",
@@ -773,7 +765,8 @@ def ardupilot_baseline(
         d=r.triple("ATC_RAT_{}_D", axes), ff=r.triple("ATC_RAT_{}_FF", axes),
         imax=r.triple("ATC_RAT_{}_IMAX", axes), flt_t=r.triple("ATC_RAT_{}_FLTT", axes),
         flt_e=r.triple("ATC_RAT_{}_FLTE", axes), flt_d=r.triple("ATC_RAT_{}_FLTD", axes),
-        smax=r.triple("ATC_RAT_{}_SMAX", axes), rate=hz, gyro_filter=gyro_filter,
+        smax=r.triple("ATC_RAT_{}_SMAX", axes), pdmax=r.triple("ATC_RAT_{}_PDMX", axes),
+        d_ff=r.triple("ATC_RAT_{}_D_FF", axes), rate=hz, gyro_filter=gyro_filter,
     )  # fmt: skip
     att = APAttitudeControl(
         p=r.triple("ATC_ANG_{}_P", axes),

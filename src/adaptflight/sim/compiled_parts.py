@@ -263,17 +263,17 @@ class CompiledArduCopter:
 
     def __post_init__(self):
         from adaptflight.controllers.baseline.ardupilot import ArduCopter
-        from adaptflight.controllers.baseline.filters import alpha_lowpass
 
         src = _checked_stack(self.source, ArduCopter, "an ArduCopter")
         rc, at = src.rate, src.attitude
         consts = (
             *_position_consts(src), np.asarray(at.p, float), at.sqrt_accel,
-            np.asarray(at.rate_max, float), *(np.asarray(getattr(rc, k), float)
-                                              for k in ("p", "i", "d", "ff", "imax")),
+            np.asarray(at.rate_max, float), float(at.heading_error_max(float(rc.p[2]))),
+            *(np.asarray(getattr(rc, k), float) for k in ("p", "i", "d", "ff", "imax")),
             rc.filter_alphas("flt_t"), rc.filter_alphas("flt_e"), rc.filter_alphas("flt_d"),
-            np.asarray(rc.smax, float), float(alpha_lowpass(10.0, rc.ts)),
-            float(src.throttle_hover), np.asarray(rc.gyro_lowpass.coefficients, float),
+            *(np.asarray(getattr(rc, k), float) for k in ("smax", "pdmax", "d_ff")),
+            float(rc.slew_alpha), float(rc.slew_tau), float(src.throttle_hover),
+            np.asarray(rc.gyro_lowpass.coefficients, float),
         )  # fmt: skip
         object.__setattr__(self, "_consts", kernel_args(consts, None))
 
@@ -284,22 +284,15 @@ class CompiledArduCopter:
         return self.source.ts
 
     def init(self, n_runs: int) -> dict:
-        st = {
-            k: np.zeros((n_runs, 3))
-            for k in (
-                "target",
-                "error",
-                "deriv",
-                "integ",
-                "pd_last",
-                "slew_last",
-                "slew_f",
-                "slew_pos",
-                "slew_neg",
-            )
-        }
-        return {"pv": np.zeros((n_runs, 3, 2)), **st, "reset": np.ones(n_runs, np.bool_),
-                "gyro": np.zeros((n_runs, 2, 3))}  # fmt: skip
+        st = self.source.init(n_runs)
+        rate = st["rate"]
+        return {
+            "pv": np.zeros((n_runs, 3, 2)),
+            **{k: rate[k] for k in ("target", "error", "deriv", "integ", "pd_last", "slew",
+                                    "gyro", "tick")},
+            "reset": np.ones(n_runs, np.bool_),
+            **{k: st[k] for k in ("rate_sp", "attitude_ref", "throttle", "ff_scale")},
+        }  # fmt: skip
 
     def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
         """As :meth:`ArduCopter.step`: returns the new state, ``[throttle, roll, pitch, yaw]``
@@ -315,8 +308,8 @@ class CompiledArduCopter:
             kernel_array(y, np.float64), kernel_array(np.broadcast_to(r, (n_runs, 4)), np.float64),
             *self._consts[:6], new["pv"], *self._consts[6:],
             new["target"], new["error"], new["deriv"], new["integ"], new["pd_last"],
-            new["slew_last"], new["slew_f"], new["slew_pos"], new["slew_neg"], new["reset"],
-            new["gyro"], u, att, w,
+            new["slew"], new["reset"], new["gyro"], new["tick"], new["rate_sp"],
+            new["attitude_ref"], new["throttle"], new["ff_scale"], u, att, w,
         )  # fmt: skip
         return new, u, {"attitude_ref": att, "rate_sp": w}
 

@@ -18,7 +18,19 @@ import numpy as np
 from adaptflight._numba import njit, sign
 from adaptflight.controllers.baseline.kernel import position_loops_step
 
-__all__ = []
+__all__ = ["N_SLEW", "NEVER_MS", "slew_modifier", "slew_modifiers"]
+
+#: Per axis, the slew limiter's state (``SlewLimiter``'s members, ArduPilot
+#: ``libraries/Filter/SlewLimiter.cpp`` @0057b570, ``N_EVENTS = 2``, ``WINDOW_MS = 300`` of
+#: ``SlewLimiter.h``): 0 last sample, 1 filtered slew rate, 2/3 peak positive/negative slew rate,
+#: 4/5 the times (ms) of those peaks, 6 oscillation slew rate, 7-8 / 9-10 the two positive /
+#: negative exceedance times (ms), 11/12 their ring indices, 13/14 the "stored" flags.
+N_SLEW = 15
+#: The initial event and peak times: long before the run (the firmware's zeroed times with
+#: ``millis()`` minutes after boot), so no old exceedance counts.
+NEVER_MS = -1.0e9
+_N_EVENTS = 2
+_WINDOW_MS = 300.0
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -199,6 +211,77 @@ def px4_tick(
         u_out[run, 3] = yaw
 
 
+@njit(cache=True, error_model="numpy")
+def slew_modifier(s, sample, dt, smax, tau, a_f, now_ms):
+    """``SlewLimiter::modifier(sample, dt)``: the gain multiplier in [0.1, 1] that holds the
+    P+D output's oscillation slew rate to ``smax`` (1/s; <= 0: off, state untouched). ``s`` is
+    one axis's state ``(N_SLEW,)`` (updated in place), ``tau`` the decay time constant (s,
+    ``srtau`` = 1), ``a_f`` the 10 Hz slew-rate filter's smoothing factor, ``now_ms`` the time
+    (integer ms, as ``AP_HAL::millis()``)."""
+    if smax <= 0:
+        return 1.0
+    f = s[1] + a_f * ((sample - s[0]) / dt - s[1])
+    s[1] = f
+    s[0] = sample
+    decay = min(dt, tau) / tau
+    if s[13] == 0.0 and f > smax:  # a positive exceedance event
+        k = int(s[11])
+        k = 0 if k >= _N_EVENTS else k
+        s[7 + k] = now_ms
+        s[11] = k + 1
+        s[13], s[14] = 1.0, 0.0
+    if s[14] == 0.0 and f < -smax:  # a negative one
+        k = int(s[12])
+        k = 0 if k >= _N_EVENTS else k
+        s[9 + k] = now_ms
+        s[12] = k + 1
+        s[14], s[13] = 1.0, 0.0
+    oldest = min(now_ms, min(min(s[7], s[8]), min(s[9], s[10])))
+    if f > s[2]:
+        s[2] = min(f, 10.0 * smax)
+        s[4] = now_ms
+    elif now_ms - s[4] > _WINDOW_MS:
+        s[2] *= 1.0 - decay
+    if f < -s[3]:
+        s[3] = min(-f, 10.0 * smax)
+        s[5] = now_ms
+    elif now_ms - s[5] > _WINDOW_MS:
+        s[3] *= 1.0 - decay
+    decayed = 0.5 * (s[2] + s[3])
+    if now_ms - oldest > (_N_EVENTS + 1) * _WINDOW_MS:  # too few recent events: fade out
+        decayed *= math.exp(-0.001 * (now_ms - oldest - (_N_EVENTS + 1) * _WINDOW_MS) / tau)
+    attack = min(2.0 * decay, 1.0)
+    osc = min((1.0 - attack) * s[6] + attack * decayed, decayed)
+    s[6] = osc
+    return smax / osc if osc > smax else 1.0
+
+
+@njit(cache=True, error_model="numpy")
+def slew_modifiers(state, samples, dt, smax, tau, a_f, now_ms):
+    """:func:`slew_modifier` of every run and axis: ``state`` ``(R, 3, N_SLEW)`` in place,
+    ``samples`` ``(R, 3)``, ``smax`` ``(3,)``, ``now_ms`` ``(R,)``; returns ``(R, 3)``."""
+    out = np.ones(samples.shape)
+    for run in range(samples.shape[0]):
+        for i in range(3):
+            out[run, i] = slew_modifier(state[run, i], samples[run, i], dt, smax[i], tau, a_f,
+                                        now_ms[run])  # fmt: skip
+    return out
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def inv_sqrt_controller(output, p, d_max):
+    """ArduPilot's ``inv_sqrt_controller`` (``AP_Math/control.cpp``): the error at which the
+    square-root controller of gain ``p`` and limit ``d_max`` outputs ``output``."""
+    if d_max > 0 and p == 0:
+        return output * output / (2.0 * d_max)
+    if d_max <= 0:
+        return output / p if p != 0 else 0.0
+    if abs(output) < d_max / p:
+        return output / p
+    stop = 0.5 * d_max / (p * p) + output * output / (2.0 * d_max)
+    return stop if output > 0 else -stop
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def _sqrt_controller(e, p, a, dt):
     """``ardupilot.sqrt_controller`` of one axis."""
@@ -219,22 +302,25 @@ def _sqrt_controller(e, p, a, dt):
 
 @njit(cache=True, error_model="numpy")
 def ardupilot_tick(
-    y, r, kpos, vel, mass, g, tilt_max, ts, pv, att_p, sqrt_acc, rate_max,
-    kp, ki, kd, kff, imax, a_t, a_e, a_d, smax, a_slew, hover, gyro_b,
-    tgt, err, deriv, integ, pd_last, slew_last, slew_f, slew_pos, slew_neg, reset, gyro,
-    u_out, att_out, w_out,
+    y, r, kpos, vel, mass, g, tilt_max, ts, pv, att_p, sqrt_acc, rate_max, heading_max,
+    kp, ki, kd, kff, imax, a_t, a_e, a_d, smax, pdmax, kdff, a_slew, slew_tau, hover, gyro_b,
+    tgt, err, deriv, integ, pd_last, slew, reset, gyro, tick, w_prev, att_prev, thr_prev,
+    ffs_prev, u_out, att_out, w_out,
 ):  # fmt: skip
-    """One tick of every run of ``ArduCopter``.
+    """One tick of every run of ``ArduCopter`` (its ``step``, in Copter's ``fast_loop`` order).
 
     ``y`` ``(R, >= 12)`` (the mixer's three limit flags at 12:15 if present), ``r`` ``(R, 4)``;
     position loops as :func:`px4_tick`. Attitude: the angle gains ``att_p``, the square-root
-    controller's limits ``sqrt_acc``, ``rate_max`` (0: none). Rate PID (``AC_PID``): ``kp, ki,
-    kd, kff, imax``, the filters' smoothing factors ``a_t, a_e, a_d``, ``smax`` and the slew
-    filter's ``a_slew``; its state (``(R, 3)`` each, ``reset`` ``(R,)``) updated in place. The gyro
-    low-pass (``INS_GYRO_FILTER``): ``gyro_b`` = ``(b0, b1, b2, a1, a2)``, its delay elements
-    ``gyro`` ``(R, 2, 3)``.
+    controller's limits ``sqrt_acc``, ``rate_max`` (0: none), the heading error limit
+    ``heading_max`` (inf: none). Rate PID (``AC_PID``): ``kp, ki, kd, kff, imax``, the filters'
+    smoothing factors ``a_t, a_e, a_d``, ``smax``, ``pdmax``, ``kdff``, the slew filter's
+    ``a_slew`` and ``slew_tau``; its state (``(R, 3)`` each, ``slew`` ``(R, 3, N_SLEW)``,
+    ``reset`` and ``tick`` ``(R,)``) updated in place. The gyro low-pass (``INS_GYRO_FILTER``):
+    ``gyro_b`` = ``(b0, b1, b2, a1, a2)``, its delay elements ``gyro`` ``(R, 2, 3)``. The
+    targets of the previous pass: ``w_prev``, ``att_prev`` ``(R, 3)``, ``thr_prev``,
+    ``ffs_prev`` ``(R,)``, replaced by this pass's.
     Out: ``u_out`` ``(R, 4)`` = ``[throttle, roll, pitch, yaw]`` (PID plus feed-forward),
-    ``att_out`` the attitude references, ``w_out`` the rate targets.
+    ``att_out`` the attitude references, ``w_out`` the rate targets the PIDs tracked.
     """
     R = y.shape[0]
     flags = y.shape[1] >= 15
@@ -252,15 +338,20 @@ def ardupilot_tick(
     axis_b = np.zeros(3)
     rot = np.zeros(3)
     rh = np.zeros(3)
+    meas = np.zeros(3)
+    wt = np.zeros(3)
     EZ = np.array([0.0, 0.0, 1.0])
-    decay = 1.0 - min(ts, 1.0) / 1.0
+    T30 = math.radians(30.0)  # APAttitudeControl: THRUST_ERROR_ANGLE
     for run in range(R):
         yr = y[run]
+        for i in range(3):  # the INS_GYRO_FILTER biquad
+            d0 = yr[9 + i] - gyro[run, 0, i] * gyro_b[3] - gyro[run, 1, i] * gyro_b[4]
+            meas[i] = d0 * gyro_b[0] + gyro[run, 0, i] * gyro_b[1] + gyro[run, 1, i] * gyro_b[2]
+            gyro[run, 1, i] = gyro[run, 0, i]
+            gyro[run, 0, i] = d0
         thrust_n = position_loops_step(yr, r[run], pv[run], kpos, vel, mass, g, tilt_max,
                                        att, ve, acc)  # fmt: skip
-        for i in range(3):
-            att_out[run, i] = att[i]
-        # APAttitudeControl.attitude_error (thrust_heading_rotation_angles)
+        # APAttitudeControl.rotation_angles (thrust_vector_rotation_angles)
         _qfrom_euler(yr[6], yr[7], yr[8], q)
         _qfrom_euler(att[0], att[1], att[2], qt)
         _qrotate(q, EZ, b)
@@ -269,6 +360,7 @@ def ardupilot_tick(
         c1 = b[2] * bt[0] - b[0] * bt[2]
         c2 = b[0] * bt[1] - b[1] * bt[0]
         ang = math.acos(min(max(b[0] * bt[0] + b[1] * bt[1] + b[2] * bt[2], -1.0), 1.0))
+        tilt = ang
         ln = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
         if ln > 0 and ang > 0:
             axis[0], axis[1], axis[2] = c0 / ln, c1 / ln, c2 / ln
@@ -286,24 +378,46 @@ def ardupilot_tick(
         _qmul(qc, qa, qb)  # conj(corr) conj(q)
         _qmul(qb, qt, qc)  # ... q_t: the heading error
         _qaxis_angle(qc, rh)
-        rot[2] = rh[2]
-        for i in range(3):  # rate_target
-            w = _sqrt_controller(rot[i], att_p[i], sqrt_acc[i], ts)
-            if rate_max[i] > 0:
-                w = min(max(w, -rate_max[i]), rate_max[i])
-            w_out[run, i] = w
-        # APRatePID.step
+        rot[2] = min(max(rh[2], -heading_max), heading_max)
+        for i in range(3):  # APAttitudeControl.command
+            wt[i] = _sqrt_controller(rot[i], att_p[i], sqrt_acc[i], ts)
+        if rate_max[0] > 0 and rate_max[1] > 0:  # ang_vel_limit
+            n = math.sqrt((wt[0] / rate_max[0]) ** 2 + (wt[1] / rate_max[1]) ** 2)
+            if n > 1.0:
+                wt[0] /= n
+                wt[1] /= n
+        else:
+            for i in range(2):
+                if rate_max[i] > 0:
+                    wt[i] = min(max(wt[i], -rate_max[i]), rate_max[i])
+        if rate_max[2] > 0:
+            wt[2] = min(max(wt[2], -rate_max[2]), rate_max[2])
+        ffs = 1.0
+        if tilt > 2 * T30:
+            wt[2] = meas[2]
+        elif tilt > T30:
+            ffs = 1.0 - (tilt - T30) / T30
+            wt[2] = meas[2] * (1.0 - ffs) + wt[2] * ffs
+        thr = min(max(thrust_n / (mass * g) * hover, 0.0), 1.0)
         rs = reset[run]
+        if rs:  # the first pass: the targets are this pass's
+            for i in range(3):
+                w_prev[run, i] = wt[i]
+                att_prev[run, i] = att[i]
+            thr_prev[run] = thr
+            ffs_prev[run] = ffs
+        # APRatePID.update_all on the previous pass's targets
+        now_ms = math.floor(tick[run] * ts * 1000.0 + 1e-9)
         for i in range(3):
-            target = w_out[run, i]
-            d0 = yr[9 + i] - gyro[run, 0, i] * gyro_b[3] - gyro[run, 1, i] * gyro_b[4]
-            meas = d0 * gyro_b[0] + gyro[run, 0, i] * gyro_b[1] + gyro[run, 1, i] * gyro_b[2]
-            gyro[run, 1, i] = gyro[run, 0, i]
-            gyro[run, 0, i] = d0
-            t_new = target if rs else tgt[run, i] + a_t[i] * (target - tgt[run, i])
+            target = w_prev[run, i]
+            w_out[run, i] = target
+            att_out[run, i] = att_prev[run, i]
+            t_old = tgt[run, i]
+            t_new = target if rs else t_old + a_t[i] * (target - t_old)
             e_old = err[run, i]
-            e_new = target - meas if rs else e_old + a_e[i] * ((t_new - meas) - e_old)
+            e_new = target - meas[i] if rs else e_old + a_e[i] * ((t_new - meas[i]) - e_old)
             d_new = 0.0 if rs else deriv[run, i] + a_d[i] * ((e_new - e_old) / ts - deriv[run, i])
+            t_rate = 0.0 if rs else (t_new - t_old) / ts
             it = integ[run, i]
             if ki[i] > 0:
                 lim = flags and yr[12 + i] > 0.5
@@ -311,22 +425,23 @@ def ardupilot_tick(
                     it = min(max(it + e_new * ki[i] * ts, -imax[i]), imax[i])
             else:
                 it = 0.0
-            # the slew limiter's modifier of the last tick's P+D (_slew_modifier)
-            sample = pd_last[run, i]
-            rate = (sample - slew_last[run, i]) / ts
-            f = slew_f[run, i] + a_slew * (rate - slew_f[run, i])
-            pos = min(f, 10 * smax[i]) if f > slew_pos[run, i] else slew_pos[run, i] * decay
-            neg = min(-f, 10 * smax[i]) if f < -slew_neg[run, i] else slew_neg[run, i] * decay
-            amp = min(pos, neg)
-            on = smax[i] > 0
-            mod = smax[i] / max(amp, smax[i] if on else 1.0) if (on and amp > smax[i]) else 1.0
-            if on:
-                slew_last[run, i], slew_f[run, i] = sample, f
-                slew_pos[run, i], slew_neg[run, i] = pos, neg
+            mod = slew_modifier(slew[run, i], pd_last[run, i], ts, smax[i], slew_tau, a_slew,
+                                now_ms)  # fmt: skip
             P = e_new * kp[i] * mod
             D = d_new * kd[i] * mod
+            pd = abs(P + D)
+            if pdmax[i] > 0 and pd > pdmax[i]:  # PDMX
+                P *= pdmax[i] / pd
+                D *= pdmax[i] / pd
             tgt[run, i], err[run, i], deriv[run, i], integ[run, i] = t_new, e_new, d_new, it
             pd_last[run, i] = P + D
-            u_out[run, 1 + i] = P + D + it + t_new * kff[i]
+            fsc = ffs_prev[run] if i == 2 else 1.0
+            u_out[run, 1 + i] = P + D + it + (t_new * kff[i] + t_rate * kdff[i]) * fsc
+        u_out[run, 0] = thr_prev[run]
         reset[run] = False
-        u_out[run, 0] = min(max(thrust_n / (mass * g) * hover, 0.0), 1.0)
+        tick[run] += 1.0
+        for i in range(3):  # this pass's targets, for the next
+            w_prev[run, i] = wt[i]
+            att_prev[run, i] = att[i]
+        thr_prev[run] = thr
+        ffs_prev[run] = ffs
