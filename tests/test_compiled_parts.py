@@ -242,7 +242,7 @@ def test_compiled_stacks_equal_numpy_with_the_integrator_on_its_bound():
     from adaptflight.controllers.baseline.px4 import PX4Multicopter
     from adaptflight.sim.compiled_parts import CompiledArduCopter, CompiledPX4Multicopter
 
-    px4 = PX4Multicopter()
+    px4 = PX4Multicopter(land_detector=None)  # held outputs would read as landed: the gate
     on = _drive_held(px4, CompiledPX4Multicopter(px4), 6, 3000, lambda s: s["rate"]["int"],
                      np.asarray(px4.rate.int_lim))  # fmt: skip
     assert on >= 3

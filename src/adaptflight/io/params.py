@@ -90,6 +90,14 @@ def _px4_schema() -> dict[str, Spec]:
     s["IMU_DGYRO_CUTOFF"] = Spec(30.0, 0.0, 1000.0, required=False)
     s["IMU_GYRO_RATEMAX"] = Spec(400, 100, 2000, required=False, integer=True)
     s["MPC_THR_HOVER"] = Spec(0.5, 0.1, 0.8)
+    # the land detector's gate on the rate integrator (px4_land.PX4LandDetector)
+    s["MPC_THR_MIN"] = Spec(0.12, 0.05, 1.0, required=False)
+    # @min 0.6 in current PX4; older logs carry 0.5, and the detector floors it at 0.1
+    s["MPC_LAND_SPEED"] = Spec(0.7, 0.1, 10.0, required=False)
+    s["LNDMC_Z_VEL_MAX"] = Spec(0.25, 0.0, 10.0, required=False)
+    s["LNDMC_XY_VEL_MAX"] = Spec(1.5, 0.0, 10.0, required=False)
+    s["LNDMC_ROT_MAX"] = Spec(20.0, 0.0, 360.0, required=False)
+    s["LNDMC_TRIG_TIME"] = Spec(1.0, 0.1, 10.0, required=False)
     s["THR_MDL_FAC"] = Spec(0.0, 0.0, 1.0, required=False)  # PX4 >= 1.7
     s["CA_ROTOR_COUNT"] = Spec(0, 0, 12, required=False, integer=True)
     for i in range(12):
@@ -236,6 +244,7 @@ PX4_KNOWN = (
         "sensor processing outside the rate loop's gyro and D-term filters",
     ),
     Known(r"MPC_\w+", "the position controller: the model flies adaptflight's own position loops"),
+    Known(r"LNDMC_\w+", "the land detector's other settings (altitude limits, free-fall test)"),
 )
 #: ArduPilot parameters of the modelled families that are real but not modelled
 #: (AC_AttitudeControl, AC_AttitudeControl_Multi, AP_MotorsMulticopter var_info; Copter 4.x).
@@ -641,6 +650,7 @@ def px4_baseline(
         PX4Multicopter,
         PX4RateControl,
     )
+    from adaptflight.controllers.baseline.px4_land import PX4LandDetector
     from adaptflight.vehicle.geometry import RotorGeometry
 
     if pf.kind != "px4":
@@ -704,10 +714,15 @@ def px4_baseline(
         rotors=geom, ct=ct, km=km, thrust_curve=r.get("THR_MDL_FAC"),
         airmode=int(r.get("MC_AIRMODE")),
     )  # fmt: skip
+    land = PX4LandDetector(
+        z_vel_max=r.get("LNDMC_Z_VEL_MAX"), xy_vel_max=r.get("LNDMC_XY_VEL_MAX"),
+        rot_max=r.get("LNDMC_ROT_MAX"), trig_time=r.get("LNDMC_TRIG_TIME"),
+        land_speed=r.get("MPC_LAND_SPEED"), thr_min=r.get("MPC_THR_MIN"), g=vehicle.g,
+    )  # fmt: skip
     base = PX4Multicopter(
         rate=rc, attitude=att, attitude_divider=attitude_divider,
         position=PositionLoops(mass=vehicle.mass, g=vehicle.g, ts=1.0 / hz),
-        hover_thrust=r.get("MPC_THR_HOVER"),
+        hover_thrust=r.get("MPC_THR_HOVER"), land_detector=land,
     )  # fmt: skip
     return base, alloc, r.report
 

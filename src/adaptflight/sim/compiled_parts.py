@@ -219,10 +219,13 @@ class CompiledPX4Multicopter:
 
     def init(self, n_runs: int) -> dict:
         z3 = np.zeros((n_runs, 3))
+        src = self.source.init(n_runs)  # the land detector and thrust memory stay numpy
         return {
             "pv": np.zeros((n_runs, 3, 2)), "gyro": np.zeros((n_runs, 2, 3)),
             "dgyro": z3.copy(), "w_last": z3.copy(), "int": z3.copy(),
             "yaw_tq": np.zeros(n_runs), "rate_sp": z3.copy(), "k": 0,
+            "reset": np.ones(n_runs, np.bool_), "thrust": src["thrust"],
+            **({"land": src["land"]} if "land" in src else {}),
         }  # fmt: skip
 
     def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
@@ -233,15 +236,21 @@ class CompiledPX4Multicopter:
         n_runs = y.shape[0]
         # fresh copies are the new state (the engine keeps the old one to freeze failed runs)
         new = {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in state.items()}
+        r = np.broadcast_to(r, (n_runs, 4))
+        land, gate = self.source.land_step(state, r, y)  # numpy, one pass per 20 ms
+        landed = np.zeros(n_runs, np.bool_) if gate is None else np.ascontiguousarray(gate)
         u = np.empty((n_runs, 4))
         att = np.empty((n_runs, 3))
         px4_tick(
-            kernel_array(y, np.float64), kernel_array(np.broadcast_to(r, (n_runs, 4)), np.float64),
+            kernel_array(y, np.float64), kernel_array(r, np.float64),
             *self._consts[:6], new["pv"], *self._consts[6:], int(state["k"]),
             new["gyro"], new["dgyro"], new["w_last"], new["int"], new["yaw_tq"], new["rate_sp"],
-            u, att,
+            new["reset"], landed, u, att,
         )  # fmt: skip
         new["k"] = state["k"] + 1
+        new["thrust"] = u[:, 0].copy()
+        if land is not None:
+            new["land"] = land
         extras = {"attitude_ref": att, "rate_sp": new["rate_sp"].copy(),
                   "rate_integral": new["int"].copy()}  # fmt: skip
         return new, u, extras

@@ -116,7 +116,7 @@ def _qfrom_two_vectors(s, d, out):
 def px4_tick(
     y, r, kpos, vel, mass, g, tilt_max, ts, pv, att_gain, yaw_w, rate_max, divider,
     P, I, D, FF, int_lim, bg, bd, a_yaw, hover, k, gyro, dgyro, w_last, integ, yaw_tq, rate_sp,
-    u_out, att_out,
+    reset, landed, u_out, att_out,
 ):  # fmt: skip
     """One tick of every run of ``PX4Multicopter`` (tick ``k`` of the attitude divider).
 
@@ -128,8 +128,10 @@ def px4_tick(
     D term's first-order smoothing factor ``bd`` ``(alpha,)``,
     the yaw torque low-pass ``a_yaw``, ``hover`` the thrust that holds ``m g`` (0..1); state
     ``gyro`` ``(R, 2, 3)``, ``dgyro`` ``(R, 3)``, ``w_last`` (the last filtered rate),
-    ``integ`` ``(R, 3)``, ``yaw_tq`` ``(R,)``, the held ``rate_sp`` ``(R, 3)``: all updated in
-    place. Out: ``u_out`` ``(R, 4)`` = ``[thrust (0..1), tau]``, ``att_out`` ``(R, 3)``.
+    ``integ`` ``(R, 3)``, ``yaw_tq`` ``(R,)``, the held ``rate_sp`` ``(R, 3)``, ``reset``
+    ``(R,)`` (the filters start at this tick's sample): all updated in place; ``landed``
+    ``(R,)`` holds the integrator (the land detector's gate). Out: ``u_out`` ``(R, 4)`` =
+    ``[thrust (0..1), tau]``, ``att_out`` ``(R, 3)``.
     """
     R = y.shape[0]
     flags = y.shape[1] >= 18
@@ -180,12 +182,21 @@ def px4_tick(
                 v = v + ez[i] * 0.0
                 rate_sp[run, i] = min(max(v, -rate_max[i]), rate_max[i])
         # PX4RateControl.step
+        first = reset[run]
+        if first:  # VehicleAngularVelocity::ResetFilters
+            for i in range(3):
+                seed = yr[9 + i] / (bg[0] + bg[1] + bg[2])
+                gyro[run, 0, i], gyro[run, 1, i] = seed, seed
+            reset[run] = False
         for i in range(3):
             w = yr[9 + i]
             d1, d2 = gyro[run, 0, i], gyro[run, 1, i]
             d0 = w - d1 * bg[3] - d2 * bg[4]
             gyro[run, 0, i], gyro[run, 1, i] = d0, d1
             w_f = bg[0] * d0 + bg[1] * d1 + bg[2] * d2
+            if first:
+                w_last[run, i] = w_f
+                dgyro[run, i] = 0.0
             x = (w_f - w_last[run, i]) / ts  # the filtered rate's difference
             alpha = dgyro[run, i] + bd[0] * (x - dgyro[run, i])
             dgyro[run, i] = alpha
@@ -200,7 +211,7 @@ def px4_tick(
             f = e_i / i400
             i_factor = max(0.0, 1.0 - f * f)
             rate_i = integ[run, i] + i_factor * I[i] * e_i * ts
-            if np.isfinite(rate_i):
+            if np.isfinite(rate_i) and not landed[run]:
                 integ[run, i] = min(max(rate_i, -int_lim[i]), int_lim[i])
             w_last[run, i] = w_f
         yaw = yaw_tq[run] + a_yaw * (tau[2] - yaw_tq[run])

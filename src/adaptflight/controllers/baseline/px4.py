@@ -29,6 +29,7 @@ import numpy as np
 from adaptflight.controllers.baseline._axes import EZ, vec3
 from adaptflight.controllers.baseline.filters import Butterworth2, alpha_lowpass
 from adaptflight.controllers.baseline.position import PositionLoops
+from adaptflight.controllers.baseline.px4_land import PX4LandDetector
 from adaptflight.errors import ParameterError, describe
 from adaptflight.quaternion import (
     quat_canonical,
@@ -38,6 +39,7 @@ from adaptflight.quaternion import (
     quat_mul,
     quat_rotate,
 )
+from adaptflight.rigid_body import dcm_body_from_earth
 from adaptflight.validate import integer
 from adaptflight.vehicle.geometry import RotorGeometry
 
@@ -139,16 +141,26 @@ class PX4RateControl:
             "dgyro": z.copy(),
             "w_last": z.copy(),
             "yaw_tq": np.zeros(n_runs),
+            "reset": np.ones(n_runs, bool),
         }
 
-    def step(self, state: dict, rate_sp, rates, sat_pos, sat_neg):
+    def step(self, state: dict, rate_sp, rates, sat_pos, sat_neg, landed=None):
         """One tick. ``rate_sp``, ``rates`` (n_runs, 3) rad/s; ``sat_pos``/``sat_neg`` (n_runs, 3)
-        bool, the allocator's saturation of the previous tick. Returns ``(state, tau (n_runs, 3),
-        extras)``."""
+        bool, the allocator's saturation of the previous tick; ``landed`` (n_runs,) bool, the
+        land detector's ``maybe_landed or landed`` (None: flying): the integrator holds
+        (``RateControl::update``: ``if (!landed) updateIntegral``). On a run's first tick the
+        gyro filters start at that sample (``VehicleAngularVelocity::ResetFilters``: the
+        Butterworth at ``x / (b0 + b1 + b2)`` so it outputs ``x``, the derivative at 0). Returns
+        ``(state, tau (n_runs, 3), extras)``."""
         g = self.gains
         dt = self.ts
-        gyro, w_f = self._gyro.step(state["gyro"], rates)
-        acc = state["dgyro"] + self._dgyro_alpha * ((w_f - state["w_last"]) / dt - state["dgyro"])
+        first = state["reset"][:, None, None]
+        b = self._gyro.coefficients
+        seed = np.repeat((rates / (b[0] + b[1] + b[2]))[:, None, :], 2, axis=1)
+        gyro, w_f = self._gyro.step(np.where(first, seed, state["gyro"]), rates)
+        w_last = np.where(first[:, 0], w_f, state["w_last"])
+        d_last = np.where(first[:, 0], 0.0, state["dgyro"])
+        acc = d_last + self._dgyro_alpha * ((w_f - w_last) / dt - d_last)
         err = rate_sp - w_f
         tau = g["P"] * err + state["int"] - g["D"] * acc + g["FF"] * rate_sp
         e_i = np.where(sat_pos, np.minimum(err, 0.0), err)
@@ -157,10 +169,13 @@ class PX4RateControl:
         rate_i = state["int"] + i_factor * g["I"] * e_i * dt
         lim = np.asarray(self.int_lim)
         integ = np.where(np.isfinite(rate_i), np.clip(rate_i, -lim, lim), state["int"])
+        if landed is not None:
+            integ = np.where(np.asarray(landed, bool)[:, None], state["int"], integ)
         a = alpha_lowpass(self.yaw_torque_cutoff, dt)
         yaw = state["yaw_tq"] + a * (tau[:, 2] - state["yaw_tq"])
         tau = np.concatenate([tau[:, :2], yaw[:, None]], axis=1)
-        new = {"int": integ, "gyro": gyro, "dgyro": acc, "w_last": w_f, "yaw_tq": yaw}
+        new = {"int": integ, "gyro": gyro, "dgyro": acc, "w_last": w_f, "yaw_tq": yaw,
+               "reset": np.zeros_like(state["reset"])}  # fmt: skip
         return new, tau, {"rate_integral": integ}
 
 
@@ -396,6 +411,8 @@ class PX4Multicopter:
         Outer loops (their ``ts`` must be the rate loop's period).
     hover_thrust : float
         ``MPC_THR_HOVER``: normalised thrust that holds ``m g`` (default 0.5).
+    land_detector : PX4LandDetector or None
+        Its ``maybe_landed or landed`` holds the rate integrator (None: always flying).
     """
 
     rate: PX4RateControl = field(default_factory=PX4RateControl)
@@ -403,6 +420,7 @@ class PX4Multicopter:
     attitude_divider: int = 4
     position: PositionLoops = field(default_factory=lambda: PositionLoops(ts=0.001))
     hover_thrust: float = 0.5
+    land_detector: PX4LandDetector | None = field(default_factory=PX4LandDetector)
 
     n_outputs = 4
 
@@ -427,13 +445,45 @@ class PX4Multicopter:
         return self.rate.ts
 
     def init(self, n_runs: int) -> dict:
-        return {
+        st = {
             "pos": self.position.init(n_runs), "rate": self.rate.init(n_runs),
             "rate_sp": np.zeros((n_runs, 3)), "k": 0,
+            "thrust": np.full(n_runs, float(self.hover_thrust)),  # the run starts in flight
         }  # fmt: skip
+        if self.land_detector is not None:
+            st["land"] = self.land_detector.init(n_runs)
+        return st
+
+    @property
+    def land_divider(self) -> int:
+        """Rate-loop ticks per land-detector pass (its 20 ms period, at least 1)."""
+        ld = self.land_detector
+        return 1 if ld is None else max(1, round(ld.period / self.rate.ts))
+
+    def land_step(self, state: dict, r: np.ndarray, y: np.ndarray):
+        """``(land state, gate (n_runs,) bool or None)`` of this tick: the detector runs on its
+        own period (on the vehicle's earth velocity, the position loops' velocity setpoint and
+        the collective thrust of the previous tick, the hover thrust before the first) and its
+        flags hold in between."""
+        ld = self.land_detector
+        if ld is None:
+            return None, None
+        st = state["land"]
+        if state["k"] % self.land_divider == 0:
+            ang = y[:, 6:9]
+            T = dcm_body_from_earth(ang[:, 0], ang[:, 1], ang[:, 2])
+            v_e = np.einsum("rji,rj->ri", T, y[:, 3:6])
+            vz_sp = self.position.k_pos[2] * (r[:, 2] - y[:, 2])
+            st = ld.update(st, state["k"] * self.rate.ts, v_e, vz_sp, state["thrust"], y[:, 9:11],
+                           self.hover_thrust)  # fmt: skip
+        return st, ld.gate(st)
 
     def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
         pos, att_ref, thrust_n = self.position.step(state["pos"], r, y)
+        thrust = np.clip(
+            thrust_n * self.hover_thrust / (self.position.mass * self.position.g), 0.0, 1.0
+        )
+        land, gate = self.land_step(state, r, y)
         ang = y[:, 6:9]
         if state["k"] % self.attitude_divider == 0:
             q = quat_from_euler(ang[:, 0], ang[:, 1], ang[:, 2])
@@ -442,10 +492,11 @@ class PX4Multicopter:
         else:
             rate_sp = state["rate_sp"]
         flags = y[:, 12:18] > 0.5 if y.shape[1] >= 18 else np.zeros((y.shape[0], 6), bool)
-        rs, tau, ex = self.rate.step(state["rate"], rate_sp, y[:, 9:12], flags[:, :3], flags[:, 3:])
-        thrust = np.clip(
-            thrust_n * self.hover_thrust / (self.position.mass * self.position.g), 0.0, 1.0
+        rs, tau, ex = self.rate.step(
+            state["rate"], rate_sp, y[:, 9:12], flags[:, :3], flags[:, 3:], landed=gate
         )
         u = np.concatenate([thrust[:, None], tau], axis=1)
-        new = {"pos": pos, "rate": rs, "rate_sp": rate_sp, "k": state["k"] + 1}
+        new = {"pos": pos, "rate": rs, "rate_sp": rate_sp, "k": state["k"] + 1, "thrust": thrust}
+        if land is not None:
+            new["land"] = land
         return new, u, {"attitude_ref": att_ref, "rate_sp": rate_sp, **ex}
