@@ -95,3 +95,46 @@ def test_an_independent_reader_sees_the_same_signals(tmp_path):
         assert r.params["ATC_RAT_RLL_P"] == pytest.approx(0.135)
     finally:
         r.close()
+
+
+def test_a_flight_of_the_wrong_shape_is_refused_naming_the_field():
+    # bad input: the writers' Flight names the field, the rule and what it was given
+    from adaptflight.errors import ParameterError
+
+    t = np.arange(5) * 0.01
+    ok = dict(t=t, rates=np.zeros((5, 3)), torque_sp=np.zeros((5, 3)), thrust=np.zeros(5))
+    Flight(**ok)  # the well-formed flight is accepted
+    for bad, match in (
+        (dict(t=t[::-1]), r"t must be at least 2 increasing times"),
+        (dict(t=t[:1], rates=np.zeros((1, 3)), torque_sp=np.zeros((1, 3)), thrust=np.zeros(1)),
+         r"t must be at least 2"),
+        (dict(rates=np.zeros((5, 2))), r"rates must be shape \(5, 3\).*\(5, 2\)"),
+        (dict(rates_sp=np.zeros((4, 3))), r"rates_sp must be shape \(5, 3\)"),
+        (dict(thrust=np.zeros((5, 1))), r"thrust must be shape \(5,\)"),
+    ):  # fmt: skip
+        with pytest.raises(ParameterError, match=match):
+            Flight(**{**ok, **bad})
+
+
+def test_a_file_that_is_not_a_dataflash_log_is_refused(tmp_path):
+    # bad input: a ULog, random bytes and a missing file are named and refused before any
+    # reading (the header is checked first); a header with garbage after it is refused as
+    # unreadable or as having no rate messages, never read half-way
+    from adaptflight.io.dataflash import read_dataflash_params, read_dataflash_rate_log
+    from adaptflight.io.files import ParamFileError
+
+    ulog = tmp_path / "a.bin"
+    ulog.write_bytes(b"ULog\x01\x12\x35" + bytes(64))
+    noise = tmp_path / "b.bin"
+    noise.write_bytes(np.random.default_rng(0).bytes(4096))
+    for p in (ulog, noise):
+        for read in (read_dataflash_params, read_dataflash_rate_log):
+            with pytest.raises(ParamFileError, match=r"not an ArduPilot DataFlash log"):
+                read(p)
+    with pytest.raises(ParamFileError, match="no such file"):
+        read_dataflash_params(tmp_path / "missing.bin")
+    torn = tmp_path / "c.bin"
+    torn.write_bytes(b"\xa3\x95\x80" + np.random.default_rng(1).bytes(2048))
+    with pytest.raises(ParamFileError, match=r"c\.bin: (not a readable DataFlash log|"
+                                             r"the DataFlash log has no parameters)"):  # fmt: skip
+        read_dataflash_params(torn)

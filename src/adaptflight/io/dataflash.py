@@ -12,6 +12,8 @@ cut and noted; where the vehicle flew comes from ``ARM`` (``ArmState``) and a th
 
 from __future__ import annotations
 
+import contextlib
+import io
 import math
 from pathlib import Path
 
@@ -38,23 +40,40 @@ def _open(path):
         raise ParamFileError(f"{p}: not an ArduPilot DataFlash log (no FMT header)")
     from pymavlink import DFReader
 
+    # built in two steps so that a damaged log's file and map are closed: DFReader_binary opens
+    # them first and raises bare exceptions while indexing, leaving them to the collector
+    reader = DFReader.DFReader_binary.__new__(DFReader.DFReader_binary)
     try:
-        return p, DFReader.DFReader_binary(str(p), zero_time_base=False)
-    except Exception as exc:  # pymavlink raises bare exceptions on a damaged log
+        with contextlib.redirect_stdout(io.StringIO()):
+            reader.__init__(str(p), zero_time_base=False)
+    except Exception as exc:
+        for attr in ("data_map", "filehandle"):
+            handle = getattr(reader, attr, None)
+            if handle is not None:
+                with contextlib.suppress(BufferError, OSError):  # the map may be exported
+                    handle.close()
         raise ParamFileError(
             f"{p}: not a readable DataFlash log ({type(exc).__name__}: {exc})"
         ) from None
+    return p, reader
 
 
-def _messages(reader, kinds):
-    """Every message of ``kinds``, then the reader closed (pymavlink keeps the file mapped)."""
+def _messages(p, reader, kinds):
+    """Every message of ``kinds``, then the reader closed (pymavlink keeps the file mapped). A
+    message pymavlink cannot decode (a damaged log) is a :class:`ParamFileError` naming the
+    file; pymavlink's own "bad header" lines are kept off stdout."""
     out = {k: [] for k in kinds}
     try:
-        while True:
-            m = reader.recv_match(type=list(kinds))
-            if m is None:
-                return out
-            out[m.get_type()].append(m)
+        with contextlib.redirect_stdout(io.StringIO()):
+            while True:
+                m = reader.recv_match(type=list(kinds))
+                if m is None:
+                    return out
+                out[m.get_type()].append(m)
+    except Exception as exc:  # pymavlink raises bare exceptions on a damaged message
+        raise ParamFileError(
+            f"{p}: not a readable DataFlash log ({type(exc).__name__}: {exc})"[:300]
+        ) from None
     finally:
         close = getattr(reader, "close", None)
         if close is not None:
@@ -65,7 +84,7 @@ def read_dataflash_params(path: str | Path) -> ParamFile:
     """The ``PARM`` messages of a DataFlash log (the last value of each name)."""
     p, reader = _open(path)
     values = {}
-    for m in _messages(reader, ["PARM"])["PARM"]:
+    for m in _messages(p, reader, ["PARM"])["PARM"]:
         name = m.Name if isinstance(m.Name, str) else m.Name.decode(errors="replace")
         v = float(m.Value)
         if math.isfinite(v):
@@ -79,7 +98,7 @@ def read_dataflash_rate_log(path: str | Path, rate: int | None = None) -> RateLo
     """The rate loop of a DataFlash log on a uniform grid at ``rate`` Hz (default: the ``RATE``
     messages' median rate), zero-order held."""
     p, reader = _open(path)
-    msgs = _messages(reader, ["RATE", "ARM"])
+    msgs = _messages(p, reader, ["RATE", "ARM"])
     rows = msgs["RATE"]
     if len(rows) < 10:
         raise ParamFileError(f"{p}: fewer than 10 RATE messages (is the rate log on? LOG_BITMASK)")
