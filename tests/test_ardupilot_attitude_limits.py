@@ -249,3 +249,27 @@ def test_the_rate_pids_track_the_previous_passs_targets():
     for k in range(1, 6):
         assert outs[k] == pytest.approx(targets[k - 1], rel=1e-12)  # one pass late
         assert thr[k][0] == thr[k - 1][1]
+
+
+def test_the_yaw_feed_forward_is_scaled_between_30_and_60_deg():
+    # rate_controller_run: set_yaw_ff(get_ff() * _feedforward_scalar). Yaw FF only (P, I, D 0),
+    # no target filter; the vehicle rolled 45 deg from a level target and yawing at 0.4 rad/s:
+    # the yaw target is 0.5 x 0.4 (the blend) and its feed-forward 0.5 x FF x target
+    zero = (0.0, 0.0, 0.0)
+    ac = ArduCopter(rate=APRatePID(p=zero, i=zero, d=zero, ff=(0.0, 0.0, 0.1), flt_t=zero,
+                                   flt_e=zero, flt_d=zero))  # fmt: skip
+    y = np.zeros((1, 12))
+    y[0, 6] = R(45.0)
+    y[0, 11] = 0.4
+    st = ac.init(1)
+    _, u, ex = ac.step(st, 0.0, np.zeros((1, 4)), y)
+    assert ex["rate_sp"][0, 2] == pytest.approx(0.2, rel=1e-9)
+    assert u[0, 3] == pytest.approx(0.1 * 0.2 * 0.5, rel=1e-9)
+
+
+def test_the_yaw_d_filter_defaults_to_20_hz():
+    # AC_AttitudeControl_Multi.h @0074fbc9: _pid_rate_yaw's filt_D_hz is RPY_FILT_HZ (20)
+    assert APRatePID().flt_d == (20.0, 20.0, 20.0)
+    from adaptflight.io.params import AP_SCHEMA
+
+    assert AP_SCHEMA["ATC_RAT_YAW_FLTD"].default == 20.0
