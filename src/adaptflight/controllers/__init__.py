@@ -3,6 +3,7 @@
 from adaptflight.controllers.allocation import Allocated, augmentation_of, replace_augmentation
 from adaptflight.controllers.augment import (
     ActuatorModel,
+    Assurance,
     Augmented,
     AugmentedL1,
     AugmentedL1Actuator,
@@ -29,6 +30,7 @@ from adaptflight.controllers.qmod import QModificationMRAC
 
 __all__ = [
     "ActuatorModel",
+    "Assurance",
     "Allocated",
     "augmentation_of",
     "AdaptiveBackstepping",

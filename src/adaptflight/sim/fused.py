@@ -145,6 +145,8 @@ def augmentation_reason(aug, width: int) -> str | None:
         return "the augmentation reads an allocator's deficiency"
     if aug.guard is not None:
         return "the augmentation's input guard (envelope, fault recovery) is not compiled"
+    if getattr(aug, "assurance", None) is not None:
+        return "the augmentation's runtime assurance (monitors, fallback) is not compiled"
     im = aug.input_model
     if im is not None and not (isinstance(im, ActuatorModel) and im.width == width):
         kind = {1: "one", 3: "three"}.get(width, str(width))

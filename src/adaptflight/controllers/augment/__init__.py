@@ -10,6 +10,7 @@ observer-like reference model; :class:`LinearBaseline` a transfer-function basel
 ``u_b = R(s) (r - C x)`` discretised exactly (e.g. the DC-8 baseline of Sec. 9.5).
 """
 
+from adaptflight.controllers.augment.assurance import Assurance
 from adaptflight.controllers.augment.composition import (
     ActuatorModel,
     Augmented,
@@ -23,6 +24,7 @@ from adaptflight.controllers.augment.mrac import AugmentedMRAC, AugmentedMRACAct
 
 __all__ = [
     "ActuatorModel",
+    "Assurance",
     "Augmented",
     "AugmentedL1",
     "AugmentedL1Actuator",

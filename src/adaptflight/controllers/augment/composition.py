@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from adaptflight.controllers.augment.assurance import Assurance
 from adaptflight.controllers.augment.input_guard import (
     FAULT_RESET,
     FAULT_STATE,
@@ -138,6 +139,12 @@ class Augmented:
         would not be finite, gets ``u = u_b`` and ``u_a = 0`` with its adaptive state untouched,
         and a ``fault`` code (extras); the state is re-initialised after ``reset_after``
         consecutive state faults. The exported C module does exactly the same. Default: none.
+    assurance : Assurance, optional
+        Runtime assurance (:mod:`~adaptflight.controllers.augment.assurance`): its monitors
+        and fallback policy scale ``u_a`` by a gain in [0, 1] per run, ramping it out on a trip
+        and back after a dwell, and reset or freeze the adaptive state while disengaged; the
+        extras ``ra_gain``, ``ra_mode``, ``ra_event``, ``ra_reason`` log every transition.
+        Default: none.
     """
 
     baseline: object
@@ -148,10 +155,13 @@ class Augmented:
     channels: tuple[int, ...] | None = None
     deficiency_of: Callable | None = None
     guard: InputGuard | None = None
+    assurance: Assurance | None = None
 
     def __post_init__(self):
         if self.guard is not None and not isinstance(self.guard, InputGuard):
             raise ParameterError(describe("guard", "an InputGuard or None", self.guard))
+        if self.assurance is not None and not isinstance(self.assurance, Assurance):
+            raise ParameterError(describe("assurance", "an Assurance or None", self.assurance))
         for name in ("baseline", "adaptive"):
             part = getattr(self, name)
             if not (
@@ -194,6 +204,8 @@ class Augmented:
             st["input"] = self.input_model.init(n_runs)
         if self.guard is not None:
             st["faults_in_a_row"] = np.zeros(n_runs, np.int64)
+        if self.assurance is not None:
+            st["assurance"] = self.assurance.init(n_runs)
         return st
 
     def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
@@ -217,16 +229,41 @@ class Augmented:
         if code is not None:
             new, u_a, ea, code = self._guarded(state, new, u_a, ea, code)
         on = engaged(self.engage, t)
+        ra = None
+        if self.assurance is not None:
+            new, on, ra = self._assured(state, new, u_a, ea, code, u_b, ch, on)
         if ch is None:
             u = u_b + on * u_a
         else:
             u = u_b.copy()
             u[:, ch] += on * u_a
         extras = {**eb, **ea, "u_b": u_b, "u_a": u_a}
+        if ra is not None:
+            extras.update(ra)
         if code is not None:
             u = np.where(np.isfinite(u), u, 0.0)  # a non-finite u_b entry is passed on as 0
             extras["fault"] = code[:, None].astype(float)
         return new, u, extras
+
+    def _assured(self, old: dict, new: dict, u_a, ea: dict, code, u_b, ch, on):
+        """The assurance policy's gain ``(n_runs, 1)`` times ``on``, its state and extras; the
+        adaptive state of runs it disengages is re-initialised (``while_off = "reset"``) or held
+        (``"freeze"``)."""
+        asr = self.assurance
+        sa = old["assurance"]
+        u_ch = (u_b if ch is None else u_b[:, ch]) + sa["gain"][:, None] * u_a  # what is sent
+        ra, gain, info = asr.step(sa, u_a, ea, code, u_ch)
+        out = dict(new)
+        out["assurance"] = ra
+        n = u_a.shape[0]
+        if info["freeze"].any():
+            out["adaptive"] = select_rows(~info["freeze"], new["adaptive"], old["adaptive"])
+        if info["reset"].any():
+            out["adaptive"] = select_rows(info["reset"], self.adaptive.init(n), out["adaptive"])
+            ra["fresh"] = info["reset"]
+        extras = {f"ra_{k}": info[k][:, None].astype(float) for k in ("mode", "event", "reason")}
+        extras["ra_gain"] = gain[:, None]
+        return out, on * gain[:, None], extras
 
     def _guarded(self, old: dict, new: dict, u_a, ea: dict, code):
         """The guard's decision per run (see :mod:`~adaptflight.controllers.augment.input_guard`):

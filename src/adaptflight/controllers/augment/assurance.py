@@ -1,0 +1,285 @@
+"""Runtime assurance of an augmentation (simplex): monitors that decide when ``u_a`` must go, and
+a policy that takes it out and brings it back without a step in the command.
+
+The case for augmenting a baseline (thesis Part III) is that the baseline stays: ``u = u_b +
+g u_a`` with the gain ``g`` in [0, 1]. Per run and per tick the monitors compare
+
+* the predictor / observer error ``|e_i|`` (the adaptive part's ``e``) with ``error_max[i]``,
+* ``|u_a[j]|`` with the authority ``ua_max[j]``,
+* the rate of change of the estimates (``omega``, ``theta``, ``sigma``, ``lambda``, ``zeta``
+  where the scheme has them) with ``estimate_rate_max``,
+* the share of recent ticks with a command at the actuators' limit (an exponential average
+  over ``saturation_window``) with ``saturation_max``,
+* the input guard's verdict (:mod:`~adaptflight.controllers.augment.input_guard`): any fault,
+
+and the policy acts on them:
+
+1. a condition that holds for ``trip_time`` trips: ``g`` ramps from its value to 0 over
+   ``ramp_time`` (``EVENT_TRIP``; never a step in ``u``), then the run is disengaged
+   (``EVENT_OFF``) and, with ``while_off = "reset"``, its adaptive state restarts from the
+   design's initial estimates; with ``"freeze"`` it is held; with ``"run"`` it keeps adapting;
+2. once every monitored quantity stays below ``clear_ratio`` times its threshold (hysteresis)
+   for ``reengage_time`` (dwell), ``g`` ramps back to 1 (``EVENT_REENGAGE``, ``EVENT_ON``); a
+   trip during the ramp-in ramps out again from where ``g`` is;
+3. the ``max_trips``-th trip latches the run disengaged for the rest of the flight
+   (``EVENT_LATCH``): an augmentation that keeps failing is not re-engaged, so it never chatters.
+
+Every transition is reported with the reason bits of the conditions that tripped it. With
+``while_off = "freeze"`` the error and estimate monitors are not evaluated while disengaged (the
+predictor is held); re-engagement then rests on the guard, the authority and the dwell.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from adaptflight.errors import ParameterError, describe
+from adaptflight.validate import integer, number
+
+__all__ = [
+    "ESTIMATE_KEYS",
+    "EVENT_LATCH",
+    "EVENT_OFF",
+    "EVENT_ON",
+    "EVENT_REENGAGE",
+    "EVENT_TRIP",
+    "MODE_DISENGAGED",
+    "MODE_ENGAGED",
+    "MODE_LATCHED",
+    "MODE_RAMP_IN",
+    "MODE_RAMP_OUT",
+    "REASON_AUTHORITY",
+    "REASON_ERROR",
+    "REASON_ESTIMATE_RATE",
+    "REASON_GUARD",
+    "REASON_SATURATION",
+    "Assurance",
+    "reason_names",
+]
+
+#: Modes (the C module's ``<NAME>_MODE_*``).
+MODE_ENGAGED, MODE_RAMP_OUT, MODE_DISENGAGED, MODE_RAMP_IN, MODE_LATCHED = 0, 1, 2, 3, 4
+#: Reasons (bits).
+REASON_ERROR, REASON_AUTHORITY, REASON_ESTIMATE_RATE, REASON_GUARD, REASON_SATURATION = (
+    1, 2, 4, 8, 16,
+)  # fmt: skip
+#: Transitions, one per tick at most (0: none).
+EVENT_TRIP, EVENT_OFF, EVENT_REENGAGE, EVENT_ON, EVENT_LATCH = 1, 2, 3, 4, 5
+#: The adaptive parts' estimate extras whose rate of change is monitored.
+ESTIMATE_KEYS = ("omega", "theta", "sigma", "lambda", "zeta")
+_REASONS = {
+    REASON_ERROR: "prediction error",
+    REASON_AUTHORITY: "u_a beyond authority",
+    REASON_ESTIMATE_RATE: "estimate rate",
+    REASON_GUARD: "input guard",
+    REASON_SATURATION: "saturation",
+}
+_WHILE_OFF = ("run", "freeze", "reset")
+
+
+def reason_names(bits: int) -> str:
+    """``"prediction error + saturation"`` for the reason bits (``"none"`` for 0)."""
+    names = [v for k, v in _REASONS.items() if int(bits) & k]
+    return " + ".join(names) if names else "none"
+
+
+def _thresholds(name: str, v) -> np.ndarray:
+    a = np.atleast_1d(np.asarray(v, dtype=float))
+    if a.ndim != 1 or a.size == 0 or np.isnan(a).any() or (a <= 0).any():
+        raise ParameterError(
+            describe(name, "a positive bound or a 1-D array of them (inf: off)", v)
+        )
+    return a
+
+
+@dataclass(frozen=True, kw_only=True)
+class Assurance:
+    """Monitors and fallback policy of an augmentation (validated configuration); the state is
+    per run: ``mode``, ``gain``, the trip and clear timers, the trip count, the last estimates
+    and the saturation average.
+
+    Parameters
+    ----------
+    ts : float
+        The controller period, s.
+    error_max : float or array (n_e,)
+        Bound of ``|e|`` per predictor-error component (the adaptive part's ``e`` extra, x's
+        units); ``inf``: not monitored.
+    ua_max : float or array (n_ch,)
+        Authority: bound of ``|u_a|`` per augmented channel (u's units).
+    estimate_rate_max : float
+        Bound of the fastest estimate's ``|d/dt|`` (1/s in the estimates' units); inf: off.
+    saturation_level : float or array (n_ch,)
+        ``|u|`` per augmented channel at which the actuators are at their limit; inf: off.
+    saturation_max : float
+        Largest share of saturated ticks (exponential average over ``saturation_window``).
+    saturation_window : float
+        s.
+    trip_time, reengage_time, ramp_time : float
+        Persistence before a trip, dwell before re-engaging, length of either ramp, s.
+    clear_ratio : float
+        In (0, 1]: a quantity is clear below ``clear_ratio`` times its threshold.
+    while_off : str
+        ``"run"``, ``"freeze"`` or ``"reset"``: the adaptive state while disengaged.
+    max_trips : int
+        The trip that latches the run disengaged (>= 1).
+    origin : str
+        Where the thresholds come from (a bound of the design, a calibration), for the reports
+        and the export's README.
+    """
+
+    ts: float
+    error_max: object = np.inf
+    ua_max: object = np.inf
+    estimate_rate_max: float = math.inf
+    saturation_level: object = np.inf
+    saturation_max: float = 1.0
+    saturation_window: float = 0.5
+    trip_time: float = 0.02
+    clear_ratio: float = 0.5
+    reengage_time: float = 2.0
+    ramp_time: float = 0.2
+    while_off: str = "reset"
+    max_trips: int = 3
+    origin: str = "set by the user"
+
+    def __post_init__(self):
+        number("ts", self.ts, lo=0.0, lo_open=True, unit="s")
+        for name in ("error_max", "ua_max", "saturation_level"):
+            object.__setattr__(self, name, _thresholds(name, getattr(self, name)))
+        if not (isinstance(self.estimate_rate_max, int | float) and self.estimate_rate_max > 0):
+            raise ParameterError(
+                describe("estimate_rate_max", "> 0 (inf: off)", self.estimate_rate_max)
+            )
+        number("saturation_max", self.saturation_max, lo=0.0, lo_open=True, hi=1.0)
+        number("saturation_window", self.saturation_window, lo=self.ts, unit="s")
+        number("trip_time", self.trip_time, lo=0.0, hi=60.0, unit="s")
+        number("reengage_time", self.reengage_time, lo=0.0, hi=3600.0, unit="s")
+        number("ramp_time", self.ramp_time, lo=self.ts, hi=60.0, unit="s")
+        number("clear_ratio", self.clear_ratio, lo=0.0, lo_open=True, hi=1.0)
+        if self.while_off not in _WHILE_OFF:
+            raise ParameterError(describe("while_off", f"one of {_WHILE_OFF}", self.while_off))
+        integer("max_trips", self.max_trips, lo=1, hi=10**6)
+        if not isinstance(self.origin, str):
+            raise ParameterError(describe("origin", "a string", self.origin))
+
+    def init(self, n_runs: int) -> dict:
+        z = np.zeros(n_runs)
+        return {
+            "mode": np.zeros(n_runs, np.int64), "gain": np.ones(n_runs), "t_trip": z.copy(),
+            "t_clear": z.copy(), "trips": np.zeros(n_runs, np.int64), "sat": z.copy(),
+            "est": None, "reason": np.zeros(n_runs, np.int64),
+            "fresh": np.zeros(n_runs, bool),  # restarted estimates: no rate on the next tick
+        }  # fmt: skip
+
+    def _estimates(self, extras: dict, n: int) -> np.ndarray | None:
+        parts = [np.reshape(extras[k], (n, -1)) for k in ESTIMATE_KEYS
+                 if isinstance(extras.get(k), np.ndarray)]  # fmt: skip
+        return np.concatenate(parts, axis=1) if parts else None
+
+    @staticmethod
+    def _over(v: np.ndarray, bound: np.ndarray, scale: float, name: str) -> np.ndarray:
+        a = np.abs(np.reshape(v, (v.shape[0], -1)))
+        if bound.size not in (1, a.shape[1]):
+            raise ParameterError(
+                describe(name, f"one bound or {a.shape[1]} (one per component)", bound)
+            )
+        return np.any(~(a <= scale * bound), axis=1)  # NaN is over
+
+    def conditions(self, state: dict, u_a, extras: dict, guard_code, u) -> tuple:
+        """``(trip bits, clear bits, estimates, saturation average)``: the reason bits whose
+        condition holds at the threshold and at ``clear_ratio`` of it, this tick."""
+        n = u_a.shape[0]
+        trip = np.zeros(n, np.int64)
+        clear = np.zeros(n, np.int64)
+        e = extras.get("e")
+        if isinstance(e, np.ndarray) and np.isfinite(self.error_max).any():
+            trip |= np.where(self._over(e, self.error_max, 1.0, "error_max"), REASON_ERROR, 0)
+            clear |= np.where(self._over(e, self.error_max, self.clear_ratio, "error_max"),
+                              REASON_ERROR, 0)  # fmt: skip
+        trip |= np.where(self._over(u_a, self.ua_max, 1.0, "ua_max"), REASON_AUTHORITY, 0)
+        clear |= np.where(self._over(u_a, self.ua_max, self.clear_ratio, "ua_max"),
+                          REASON_AUTHORITY, 0)  # fmt: skip
+        est = self._estimates(extras, n)
+        if est is not None and math.isfinite(self.estimate_rate_max):
+            prev = est if state["est"] is None else np.where(state["fresh"][:, None], est,
+                                                             state["est"])  # fmt: skip
+            rate = np.max(np.abs(est - prev), axis=1) / self.ts
+            rate = np.where(np.isfinite(rate), rate, np.inf)
+            trip |= np.where(rate > self.estimate_rate_max, REASON_ESTIMATE_RATE, 0)
+            clear |= np.where(rate > self.clear_ratio * self.estimate_rate_max,
+                              REASON_ESTIMATE_RATE, 0)  # fmt: skip
+        sat = state["sat"]
+        if np.isfinite(self.saturation_level).any():
+            hit = self._over(u, self.saturation_level, 1.0 - 1e-9, "saturation_level")
+            sat = sat + (self.ts / self.saturation_window) * (hit - sat)
+            trip |= np.where(sat > self.saturation_max, REASON_SATURATION, 0)
+            clear |= np.where(sat > self.clear_ratio * self.saturation_max, REASON_SATURATION, 0)
+        if guard_code is not None:
+            g = np.where(np.asarray(guard_code) != 0, REASON_GUARD, 0)
+            trip |= g
+            clear |= g
+        return trip, clear, est, sat
+
+    def step(self, state: dict, u_a, extras: dict, guard_code=None, u=None):
+        """One tick. ``u_a`` (n_runs, n_ch) the augmentation's command, ``extras`` the adaptive
+        part's (``e`` and the estimates), ``guard_code`` (n_runs,) the input guard's fault code
+        or None, ``u`` (n_runs, n_ch) the augmented channels' total command (for the saturation
+        monitor; default ``u_a``). Returns ``(state, gain (n_runs,), info)``: the gain applied to
+        ``u_a`` this tick and, per run, ``mode``, ``event``, ``reason`` (the bits of the trip or
+        of the conditions now), ``reset``/``freeze`` (what to do with the adaptive state)."""
+        n = u_a.shape[0]
+        trip_bits, clear_bits, est, sat = self.conditions(
+            state, u_a, extras, guard_code, u_a if u is None else u
+        )
+        mode, gain, trips = state["mode"], state["gain"], state["trips"]
+        t_trip, t_clear, reason = state["t_trip"], state["t_clear"], state["reason"]
+        event = np.zeros(n, np.int64)
+        eps = 1e-9 * self.ts
+        step = self.ts / self.ramp_time
+        if self.while_off == "freeze":  # the held predictor says nothing while off
+            idle = (mode == MODE_DISENGAGED) | (mode == MODE_LATCHED)
+            keep = ~(REASON_ERROR | REASON_ESTIMATE_RATE)
+            clear_bits = np.where(idle, clear_bits & keep, clear_bits)
+        watching = (mode == MODE_ENGAGED) | (mode == MODE_RAMP_IN)
+        t_trip = np.where(watching & (trip_bits != 0), t_trip + self.ts, 0.0)
+        tripped = watching & (trip_bits != 0) & (t_trip >= self.trip_time - eps)
+        trips = np.where(tripped, trips + 1, trips)
+        reason = np.where(tripped, trip_bits, reason)
+        event = np.where(tripped, EVENT_TRIP, event)
+        mode = np.where(tripped, MODE_RAMP_OUT, mode)
+        # the ramps
+        out = mode == MODE_RAMP_OUT
+        down = gain - step
+        gain = np.where(out, np.where(down <= 1e-12, 0.0, down), gain)  # no rounding residue
+        done_out = out & (gain <= 0.0) & ~tripped
+        latch = done_out & (trips >= self.max_trips)
+        mode = np.where(done_out, np.where(latch, MODE_LATCHED, MODE_DISENGAGED), mode)
+        event = np.where(done_out, np.where(latch, EVENT_LATCH, EVENT_OFF), event)
+        ramp_in = (mode == MODE_RAMP_IN) & ~tripped
+        up = gain + step
+        gain = np.where(ramp_in, np.where(up >= 1.0 - 1e-12, 1.0, up), gain)
+        done_in = ramp_in & (gain >= 1.0)
+        mode = np.where(done_in, MODE_ENGAGED, mode)
+        event = np.where(done_in, EVENT_ON, event)
+        # the dwell before re-engaging
+        off = (mode == MODE_DISENGAGED) & ~done_out
+        t_clear = np.where(off & (clear_bits == 0), t_clear + self.ts, 0.0)
+        back = off & (t_clear >= self.reengage_time - eps)
+        mode = np.where(back, MODE_RAMP_IN, mode)
+        event = np.where(back, EVENT_REENGAGE, event)
+        t_clear = np.where(back, 0.0, t_clear)
+        reason = np.where((event == 0) & (mode == MODE_ENGAGED), trip_bits, reason)
+        new = {"mode": mode, "gain": gain, "t_trip": t_trip, "t_clear": t_clear,
+               "trips": trips, "sat": sat, "est": est, "reason": reason,
+               "fresh": np.zeros(n, bool)}  # fmt: skip
+        idle = (mode == MODE_DISENGAGED) | (mode == MODE_LATCHED)
+        info = {
+            "mode": mode, "event": event, "reason": reason,
+            "reset": done_out & (self.while_off == "reset"),
+            "freeze": idle & ~done_out & (self.while_off == "freeze"),
+        }  # fmt: skip
+        return new, gain, info
