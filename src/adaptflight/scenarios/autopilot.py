@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from adaptflight.controllers import ActuatorModel, Allocated, Augmented, AxisWise
+from adaptflight.controllers.sensor_faults import FaultedSensors, SensorFault
 from adaptflight.errors import ConfigError, ParameterError, describe
 from adaptflight.io import ardupilot_baseline, load_vehicle, px4_baseline, read_params
 from adaptflight.io.params import ParamFileError
@@ -59,6 +60,14 @@ __all__ = [
 AUTOPILOTS = ("px4", "ardupilot")
 AP_SCHEMES = ("baseline", "l1", "l1pwc", "mrac")
 FAULTS = ("motor_loss", "motor_stop", "motor_stuck", "payload", "none")
+#: The sensor faults of :class:`AutopilotScenario` and their default sizes: (kind, default).
+SENSOR_FAULT_DEFAULTS = {
+    "gyro_stuck": ("stuck", 0.0),
+    "gyro_bias": ("bias", 0.2),  # rad/s
+    "gyro_scale": ("scale", 2.0),
+    "gyro_dropout": ("dropout", 0.1),  # s of every 0.5 s
+    "attitude_drift": ("drift", 0.05),  # rad/s
+}
 _SHIPPED_PARAMS = {"px4": "px4_x500.params", "ardupilot": "ardupilot_x500.param"}
 #: Input-effectiveness range the augmentation's projection bounds are built on (Eq. (13.11):
 #: ``alpha2 = 1 - 1/lambda``) [A]: half to 1.5 times the nominal torque per unit.
@@ -143,6 +152,24 @@ class AutopilotScenario:
     failure_detection : float, optional
         PX4 only: ``detection`` s after a ``motor_stop`` the allocator drops the motor from its
         effectiveness (``CA_FAILURE_MODE`` 1; an ideal detector with this latency [A]).
+    sensor_fault : {"none", "gyro_stuck", "gyro_bias", "gyro_scale", "gyro_dropout",
+        "attitude_drift"}
+        From ``t_fault`` the controllers' measurement of axis ``sensor_fault_axis`` goes wrong
+        (:class:`~adaptflight.controllers.sensor_faults.FaultedSensors`): the gyro holds its
+        value, gains a bias (rad/s), a scale factor, stops updating in bursts (s of every 0.5 s),
+        or the attitude estimate drifts (rad/s: an estimator diverging).
+    sensor_fault_value : float, optional
+        The fault's size (default :data:`SENSOR_FAULT_DEFAULTS`).
+    sensor_fault_axis : {"x", "y", "z"}
+    design_b_factor : float
+        The augmentation's design assumes ``design_b_factor`` times the vehicle's input gain
+        (a design mismatched to the vehicle; 1: matched).
+    extra_delay : int
+        Extra command delay, rate-loop ticks (e.g. beyond the delay margin).
+    assurance : bool
+        Runtime assurance on the augmentation: monitors and fallback
+        (:func:`~adaptflight.scenarios.assurance.scenario_assurance`, thresholds calibrated on
+        the scenario's own nominal and design-fault flights).
 
     Notes
     -----
@@ -174,8 +201,25 @@ class AutopilotScenario:
     failure_detection: float | None = None
     sensors: bool = False
     estimate_bounds: bool = False
+    sensor_fault: str = "none"
+    sensor_fault_value: float | None = None
+    sensor_fault_axis: str = "x"
+    design_b_factor: float = 1.0
+    extra_delay: int = 0
+    assurance: bool = False
 
     def __post_init__(self):
+        one_of("sensor_fault", self.sensor_fault, ("none", *SENSOR_FAULT_DEFAULTS))
+        one_of("sensor_fault_axis", self.sensor_fault_axis, ("x", "y", "z"))
+        if self.sensor_fault_value is not None:
+            number("sensor_fault_value", self.sensor_fault_value, lo=-100.0, hi=100.0)
+        number("design_b_factor", self.design_b_factor, lo=0.01, hi=100.0)
+        integer("extra_delay", self.extra_delay, lo=0, hi=10_000)
+        one_of("assurance", self.assurance, (True, False))
+        if self.assurance and self.scheme == "baseline":
+            raise ParameterError(
+                describe("assurance", "false for scheme 'baseline' (nothing to supervise)", True)
+            )
         one_of("autopilot", self.autopilot, AUTOPILOTS)
         one_of("scheme", self.scheme, AP_SCHEMES)
         one_of("fault", self.fault, FAULTS)
@@ -365,18 +409,24 @@ def axis_design(sc: AutopilotScenario, axis: str, scheme: str | None = None) -> 
     return PitchDesign(
         gammas=None if base is None else tuple(g * scale for g in base),
         scheme=s, axis=axis, params=sc.vehicle_model.params,
-        ts=1.0 / sc.rate, input_scale=float(sc.torque_per_unit[k]), u_sat=1.0,
+        ts=1.0 / sc.rate, input_scale=float(sc.torque_per_unit[k]) * sc.design_b_factor,
+        u_sat=1.0,
         alpha1_bounds=(-ALPHA1_HALF_WIDTH, ALPHA1_HALF_WIDTH),
         alpha2_bounds=(1 - 1 / lo, 1 - 1 / hi), law_substeps=sc.law_substeps,
         pwc_bounds=sc.estimate_bounds and s == "l1pwc",
     )  # fmt: skip
 
 
-def autopilot_controller(sc: AutopilotScenario, scheme: str | None = None, imu_scale=1.0):
+def autopilot_controller(sc: AutopilotScenario, scheme: str | None = None, imu_scale=1.0,
+                         assurance=None):  # fmt: skip
     """``Allocated(baseline [+ augmentation], allocator)`` of ``sc`` (``imu_scale``: the
-    sensors' noise multiplier, scalar or one per run, with ``sensors``)."""
+    sensors' noise multiplier, scalar or one per run, with ``sensors``; ``assurance``: an
+    :class:`~adaptflight.controllers.Assurance` on the augmentation, default the scenario's
+    calibrated one when ``sc.assurance``)."""
     base, alloc, _ = sc.baseline_parts
     scheme = scheme or sc.scheme
+    if assurance is None and sc.assurance and scheme != "baseline":
+        assurance = scenario_assurance(sc.with_(scheme=scheme))
     inner = base
     if scheme != "baseline":
         parts = tuple(adaptive_part(axis_design(sc, a, scheme)) for a in "xyz")
@@ -388,6 +438,7 @@ def autopilot_controller(sc: AutopilotScenario, scheme: str | None = None, imu_s
                 tau=sc.vehicle_model.tau_motor, delay_samples=1, ts=1.0 / sc.rate, width=3
             ),
             channels=(1, 2, 3),
+            assurance=assurance,
         )
     if sc.sensors:
         from adaptflight.controllers.estimation import Estimated, IMUModel, MahonyFilter
@@ -397,11 +448,87 @@ def autopilot_controller(sc: AutopilotScenario, scheme: str | None = None, imu_s
                        gyro_bias_walk=1e-4, accel_bias_walk=1e-3, heading_noise=0.02,
                        scale=imu_scale)  # fmt: skip
         inner = Estimated(controller=inner, imu=imu, estimator=MahonyFilter(), ts=1.0 / sc.rate)
+    if sc.sensor_fault != "none":
+        inner = FaultedSensors(controller=inner, faults=(sensor_fault_of(sc),))
     reconf = None
     if sc.failure_detection is not None:
         t = sc.t_fault + sc.failure_detection
         reconf = (round(t * sc.rate) / sc.rate, replace(alloc, failed=(sc.motor,)))
     return Allocated(controller=inner, allocator=alloc, reconfigure=reconf)
+
+
+#: Runtime assurance of the autopilot cases: the monitors at this multiple of the calibration
+#: flights' peaks (:func:`scenario_assurance`).
+ASSURANCE_MARGIN = 2.0
+#: IMU noise streams per calibration flight.
+CALIBRATION_RUNS = 4
+
+
+def calibration_flights(sc: AutopilotScenario) -> tuple[AutopilotScenario, ...]:
+    """The flights the design must fly, on which the monitors are calibrated: ``sc``'s vehicle
+    hovering in Dryden turbulence with the x500's IMU noise and estimator, without a fault,
+    with its 30 % motor loss and with its 0.5 kg payload (the faults the augmentation is for)."""
+    quiet = sc.with_(fault="none", sensor_fault="none", design_b_factor=1.0, extra_delay=0,
+                     assurance=False, wind="turbulence", sensors=True, loss=0.3,
+                     payload_mass=0.5)  # fmt: skip
+    return (quiet, quiet.with_(fault="motor_loss"), quiet.with_(fault="payload"))
+
+
+def calibration_peaks(sc: AutopilotScenario) -> dict:
+    """The largest ``|e|`` (per axis), ``|u_a|`` (per axis) and estimate rate (1/s) of
+    :func:`calibration_flights` after the first second (the start-up), over
+    :data:`CALIBRATION_RUNS` noise streams each."""
+    from adaptflight.controllers.augment.assurance import ESTIMATE_KEYS
+
+    e_pk, ua_pk, rate_pk = 0.0, 0.0, 0.0
+    for fl in calibration_flights(sc):
+        res = ground_contact(simulate(autopilot_loop(fl), sim_config(fl), n_runs=CALIBRATION_RUNS))
+        if not all(st == "ok" for st in res.status):
+            raise ConfigError(
+                f"scenario: the calibration flight ({fl.fault}, turbulence, IMU noise) of "
+                f"{sc.autopilot} {sc.scheme} is not ok ({set(res.status)}): no thresholds"
+            )
+        after = res.t >= 1.0
+        e_pk = np.maximum(e_pk, np.abs(res["e"][:, after]).max(axis=(0, 1)))
+        ua_pk = np.maximum(ua_pk, np.abs(res["u_a"][:, after]).max(axis=(0, 1)))
+        est = np.concatenate([res[k] for k in ESTIMATE_KEYS if k in res.signals], axis=2)
+        rate = np.abs(np.diff(est[:, after], axis=1)).max() * fl.rate
+        rate_pk = max(rate_pk, float(rate))
+    return {"e": e_pk, "u_a": ua_pk, "estimate_rate": rate_pk}
+
+
+def scenario_assurance(sc: AutopilotScenario):
+    """The runtime assurance of ``sc``'s augmentation: monitors at :data:`ASSURANCE_MARGIN`
+    times :func:`calibration_peaks` (a calibrated bound, not a guarantee of the design: the
+    decoupled per-axis designs of these cases carry no L1 performance bound), ``|u_a|`` within
+    the normalised authority 1, a body rate repeating for 50 ms while the baseline's torque
+    changes is stale; trip after 20 ms, ramps of 0.2 s, re-engage after 2 s below half the
+    thresholds, the estimates restarted while off, latched at the third trip."""
+    key = sc.with_(fault="none", sensor_fault="none", design_b_factor=1.0, extra_delay=0,
+                   assurance=False, wind="none", sensors=False)  # fmt: skip
+    return _scenario_assurance(key)
+
+
+@lru_cache(maxsize=32)
+def _scenario_assurance(key: AutopilotScenario):
+    from adaptflight.controllers import Assurance
+
+    return Assurance.calibrated(
+        1.0 / key.rate, calibration_peaks(key), margin=ASSURANCE_MARGIN, authority=1.0,
+        origin="the scenario's calibration flights (hover in Dryden turbulence with IMU noise: "
+               "nominal, 30 % motor loss, 0.5 kg payload)",
+        trip_time=0.02, ramp_time=0.2, reengage_time=2.0, clear_ratio=0.5, while_off="reset",
+        max_trips=3, stale_time=0.05,
+    )  # fmt: skip
+
+
+def sensor_fault_of(sc: AutopilotScenario, value=None) -> SensorFault:
+    """The :class:`SensorFault` of ``sc`` (``value`` per run replaces its size)."""
+    kind, default = SENSOR_FAULT_DEFAULTS[sc.sensor_fault]
+    k = "xyz".index(sc.sensor_fault_axis)
+    size = default if sc.sensor_fault_value is None else sc.sensor_fault_value
+    return SensorFault(kind=kind, time=sc.t_fault, channels=((6 if kind == "drift" else 9) + k,),
+                       value=size if value is None else value)  # fmt: skip
 
 
 def _events(sc: AutopilotScenario) -> tuple:
@@ -449,7 +576,7 @@ def autopilot_loop(sc: AutopilotScenario, controller=None, **plant_overrides) ->
         plant=sc.vehicle_model.plant(aero=aero, wind=wind, **plant_overrides),
         controller=autopilot_controller(sc) if controller is None else controller,
         reference=reference,
-        command=CommandPath(delay_samples=1),
+        command=CommandPath(delay_samples=1, extra_delay_samples=sc.extra_delay),
         events=_events(sc),
     )
 

@@ -11,6 +11,9 @@ g u_a`` with the gain ``g`` in [0, 1]. Per run and per tick the monitors compare
 * the share of recent ticks with a command at the actuators' limit (an exponential average
   over ``saturation_window``) with ``saturation_max``,
 * the input guard's verdict (:mod:`~adaptflight.controllers.augment.input_guard`): any fault,
+* a stale measurement: a component of the state the adaptive part sees repeats its value
+  exactly for ``stale_time`` while the baseline's command keeps changing (a gyro that stopped
+  updating; a real sensor's noise never repeats, and a quiet simulation holds the command too),
 
 and the policy acts on them:
 
@@ -56,6 +59,7 @@ __all__ = [
     "REASON_ESTIMATE_RATE",
     "REASON_GUARD",
     "REASON_SATURATION",
+    "REASON_STALE",
     "Assurance",
     "reason_names",
 ]
@@ -66,6 +70,7 @@ MODE_ENGAGED, MODE_RAMP_OUT, MODE_DISENGAGED, MODE_RAMP_IN, MODE_LATCHED = 0, 1,
 REASON_ERROR, REASON_AUTHORITY, REASON_ESTIMATE_RATE, REASON_GUARD, REASON_SATURATION = (
     1, 2, 4, 8, 16,
 )  # fmt: skip
+REASON_STALE = 32
 #: Transitions, one per tick at most (0: none).
 EVENT_TRIP, EVENT_OFF, EVENT_REENGAGE, EVENT_ON, EVENT_LATCH = 1, 2, 3, 4, 5
 #: The adaptive parts' estimate extras whose rate of change is monitored.
@@ -76,6 +81,7 @@ _REASONS = {
     REASON_ESTIMATE_RATE: "estimate rate",
     REASON_GUARD: "input guard",
     REASON_SATURATION: "saturation",
+    REASON_STALE: "stale measurement",
 }
 _WHILE_OFF = ("run", "freeze", "reset")
 
@@ -118,6 +124,8 @@ class Assurance:
         Largest share of saturated ticks (exponential average over ``saturation_window``).
     saturation_window : float
         s.
+    stale_time : float
+        s a measured state may repeat exactly while the baseline's command changes (inf: off).
     trip_time, reengage_time, ramp_time : float
         Persistence before a trip, dwell before re-engaging, length of either ramp, s.
     clear_ratio : float
@@ -138,6 +146,7 @@ class Assurance:
     saturation_level: object = np.inf
     saturation_max: float = 1.0
     saturation_window: float = 0.5
+    stale_time: float = math.inf
     trip_time: float = 0.02
     clear_ratio: float = 0.5
     reengage_time: float = 2.0
@@ -156,6 +165,8 @@ class Assurance:
             )
         number("saturation_max", self.saturation_max, lo=0.0, lo_open=True, hi=1.0)
         number("saturation_window", self.saturation_window, lo=self.ts, unit="s")
+        if not (isinstance(self.stale_time, int | float) and self.stale_time > 0):
+            raise ParameterError(describe("stale_time", "> 0 s (inf: off)", self.stale_time))
         number("trip_time", self.trip_time, lo=0.0, hi=60.0, unit="s")
         number("reengage_time", self.reengage_time, lo=0.0, hi=3600.0, unit="s")
         number("ramp_time", self.ramp_time, lo=self.ts, hi=60.0, unit="s")
@@ -166,6 +177,24 @@ class Assurance:
         if not isinstance(self.origin, str):
             raise ParameterError(describe("origin", "a string", self.origin))
 
+    @classmethod
+    def calibrated(cls, ts: float, peaks: dict, *, margin: float = 2.0, authority=np.inf,
+                   origin: str = "", **policy) -> Assurance:  # fmt: skip
+        """The monitors at ``margin`` times the ``peaks`` of calibration flights the design
+        must fly (``{"e": (n_e,), "u_a": (n_ch,), "estimate_rate": float}``: the largest
+        ``|e|``, ``|u_a|`` and estimate rate seen), ``u_a`` also within ``authority``; the
+        policy's settings in ``policy``. ``origin`` says which flights."""
+        number("margin", margin, lo=1.0)
+        floor = 1e-9  # a quantity the calibration never moved still gets a positive bound
+        e = np.maximum(margin * np.asarray(peaks["e"], float), floor)
+        ua = np.minimum(np.maximum(margin * np.asarray(peaks["u_a"], float), floor),
+                        np.asarray(authority, float))  # fmt: skip
+        rate = max(margin * float(peaks.get("estimate_rate", np.inf)), floor)
+        text = (
+            f"{margin:g} x the peaks of {origin}" if origin else f"{margin:g} x calibration peaks"
+        )
+        return cls(ts=ts, error_max=e, ua_max=ua, estimate_rate_max=rate, origin=text, **policy)
+
     def init(self, n_runs: int) -> dict:
         z = np.zeros(n_runs)
         return {
@@ -173,6 +202,7 @@ class Assurance:
             "t_clear": z.copy(), "trips": np.zeros(n_runs, np.int64), "sat": z.copy(),
             "est": None, "reason": np.zeros(n_runs, np.int64),
             "fresh": np.zeros(n_runs, bool),  # restarted estimates: no rate on the next tick
+            "x": None, "u_b": None, "t_stale": z.copy(), "live": np.zeros(n_runs, bool),
         }  # fmt: skip
 
     def _estimates(self, extras: dict, n: int) -> np.ndarray | None:
@@ -189,12 +219,24 @@ class Assurance:
             )
         return np.any(~(a <= scale * bound), axis=1)  # NaN is over
 
-    def conditions(self, state: dict, u_a, extras: dict, guard_code, u) -> tuple:
-        """``(trip bits, clear bits, estimates, saturation average)``: the reason bits whose
-        condition holds at the threshold and at ``clear_ratio`` of it, this tick."""
+    def conditions(self, state: dict, u_a, extras: dict, guard_code, u, x=None, u_b=None):
+        """``(trip bits, clear bits, estimates, saturation average, (stale time, live))``: the
+        reason bits whose condition holds at the threshold and at ``clear_ratio`` of it, this
+        tick; ``live``: the measurement has been seen changing in every component."""
         n = u_a.shape[0]
         trip = np.zeros(n, np.int64)
         clear = np.zeros(n, np.int64)
+        t_stale, live = state["t_stale"], state["live"]
+        if math.isfinite(self.stale_time) and x is not None and state["x"] is not None:
+            xr, xp = np.reshape(x, (n, -1)), np.reshape(state["x"], (n, -1))
+            same = np.any(xr == xp, axis=1)
+            live = state["live"] | np.all(xr != xp, axis=1)  # the sensor has been seen moving
+            moving = np.any(np.reshape(u_b, (n, -1)) != np.reshape(state["u_b"], (n, -1)), axis=1)
+            t_stale = np.where(same & moving & live, t_stale + self.ts,
+                               np.where(same, t_stale, 0.0))  # fmt: skip
+            stale = np.where(t_stale >= self.stale_time - 1e-9 * self.ts, REASON_STALE, 0)
+            trip |= stale
+            clear |= stale
         e = extras.get("e")
         if isinstance(e, np.ndarray) and np.isfinite(self.error_max).any():
             trip |= np.where(self._over(e, self.error_max, 1.0, "error_max"), REASON_ERROR, 0)
@@ -222,18 +264,20 @@ class Assurance:
             g = np.where(np.asarray(guard_code) != 0, REASON_GUARD, 0)
             trip |= g
             clear |= g
-        return trip, clear, est, sat
+        return trip, clear, est, sat, (t_stale, live)
 
-    def step(self, state: dict, u_a, extras: dict, guard_code=None, u=None):
+    def step(self, state: dict, u_a, extras: dict, guard_code=None, u=None, x=None, u_b=None):
         """One tick. ``u_a`` (n_runs, n_ch) the augmentation's command, ``extras`` the adaptive
         part's (``e`` and the estimates), ``guard_code`` (n_runs,) the input guard's fault code
         or None, ``u`` (n_runs, n_ch) the augmented channels' total command (for the saturation
-        monitor; default ``u_a``). Returns ``(state, gain (n_runs,), info)``: the gain applied to
-        ``u_a`` this tick and, per run, ``mode``, ``event``, ``reason`` (the bits of the trip or
-        of the conditions now), ``reset``/``freeze`` (what to do with the adaptive state)."""
+        monitor; default ``u_a``), ``x`` and ``u_b`` the state and baseline command the
+        adaptive part saw (for the stale monitor). Returns ``(state, gain (n_runs,), info)``:
+        the gain applied to ``u_a`` this tick and, per run, ``mode``, ``event``, ``reason``
+        (the bits of the trip or of the conditions now), ``reset``/``freeze`` (what to do with
+        the adaptive state)."""
         n = u_a.shape[0]
-        trip_bits, clear_bits, est, sat = self.conditions(
-            state, u_a, extras, guard_code, u_a if u is None else u
+        trip_bits, clear_bits, est, sat, (t_stale, live) = self.conditions(
+            state, u_a, extras, guard_code, u_a if u is None else u, x, u_b
         )
         mode, gain, trips = state["mode"], state["gain"], state["trips"]
         t_trip, t_clear, reason = state["t_trip"], state["t_clear"], state["reason"]
@@ -275,7 +319,9 @@ class Assurance:
         reason = np.where((event == 0) & (mode == MODE_ENGAGED), trip_bits, reason)
         new = {"mode": mode, "gain": gain, "t_trip": t_trip, "t_clear": t_clear,
                "trips": trips, "sat": sat, "est": est, "reason": reason,
-               "fresh": np.zeros(n, bool)}  # fmt: skip
+               "fresh": np.zeros(n, bool), "t_stale": t_stale, "live": live,
+               "x": None if x is None else np.array(x, float, copy=True),
+               "u_b": None if u_b is None else np.array(u_b, float, copy=True)}  # fmt: skip
         idle = (mode == MODE_DISENGAGED) | (mode == MODE_LATCHED)
         info = {
             "mode": mode, "event": event, "reason": reason,

@@ -231,7 +231,7 @@ class Augmented:
         on = engaged(self.engage, t)
         ra = None
         if self.assurance is not None:
-            new, on, ra = self._assured(state, new, u_a, ea, code, u_b, ch, on)
+            new, on, ra = self._assured(state, new, u_a, ea, code, u_b, ch, on, x)
         if ch is None:
             u = u_b + on * u_a
         else:
@@ -245,14 +245,15 @@ class Augmented:
             extras["fault"] = code[:, None].astype(float)
         return new, u, extras
 
-    def _assured(self, old: dict, new: dict, u_a, ea: dict, code, u_b, ch, on):
+    def _assured(self, old: dict, new: dict, u_a, ea: dict, code, u_b, ch, on, x):
         """The assurance policy's gain ``(n_runs, 1)`` times ``on``, its state and extras; the
         adaptive state of runs it disengages is re-initialised (``while_off = "reset"``) or held
         (``"freeze"``)."""
         asr = self.assurance
         sa = old["assurance"]
-        u_ch = (u_b if ch is None else u_b[:, ch]) + sa["gain"][:, None] * u_a  # what is sent
-        ra, gain, info = asr.step(sa, u_a, ea, code, u_ch)
+        ub_ch = u_b if ch is None else u_b[:, ch]
+        u_ch = ub_ch + sa["gain"][:, None] * u_a  # what is sent
+        ra, gain, info = asr.step(sa, u_a, ea, code, u_ch, x=x, u_b=ub_ch)
         out = dict(new)
         out["assurance"] = ra
         n = u_a.shape[0]
