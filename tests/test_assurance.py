@@ -20,6 +20,7 @@ from adaptflight.controllers.augment.assurance import (
     MODE_DISENGAGED,
     MODE_ENGAGED,
     MODE_LATCHED,
+    MODE_RAMP_OUT,
     REASON_AUTHORITY,
     REASON_ERROR,
     REASON_ESTIMATE_RATE,
@@ -165,18 +166,26 @@ def _mrac():
 
 @pytest.mark.parametrize("while_off", ["reset", "freeze", "run"])
 def test_inside_augmented_the_gain_scales_u_a_and_the_state_follows_the_policy(while_off):
-    asr = Assurance(ts=TS, error_max=0.05, trip_time=0.0, ramp_time=0.02, reengage_time=100.0,
+    asr = Assurance(ts=TS, error_max=0.05, trip_time=0.0, ramp_time=0.05, reengage_time=100.0,
                     while_off=while_off)  # fmt: skip
     aug = Augmented(baseline=_Const(), adaptive=_mrac(), assurance=asr)
     ref = Augmented(baseline=_Const(), adaptive=_mrac())
     st, st0 = aug.init(1), ref.init(1)
     r = np.zeros((1, 1))
     snap = None
+    ramped = 0
     for k in range(60):
         y = np.array([[0.5 * math.sin(0.3 * k)]])  # a state the model does not predict
         st, u, ex = aug.step(st, k * TS, r, y)
         st0, _, _ = ref.step(st0, k * TS, r, y)
-        np.testing.assert_allclose(u, 0.2 + ex["ra_gain"] * ex["u_a"], rtol=0, atol=1e-15)
+        np.testing.assert_allclose(u, 0.2 + ex["ra_u_a"], rtol=0, atol=1e-15)
+        if ex["ra_event"][0, 0] == EVENT_TRIP:
+            held = ex["u_a"].copy()
+        if ex["ra_mode"][0, 0] == MODE_RAMP_OUT:  # the trip tick's u_a, scaled down
+            np.testing.assert_allclose(ex["ra_u_a"], ex["ra_gain"] * held, rtol=0, atol=1e-15)
+            ramped += 1
+        elif ex["ra_mode"][0, 0] == MODE_ENGAGED:
+            np.testing.assert_array_equal(ex["ra_u_a"], ex["u_a"])
         if ex["ra_event"][0, 0] == EVENT_OFF:
             snap = k
             th = st["adaptive"]["theta"]["theta"].copy()
@@ -188,5 +197,5 @@ def test_inside_augmented_the_gain_scales_u_a_and_the_state_follows_the_policy(w
                 assert not np.array_equal(now, th)  # keeps adapting
             else:
                 np.testing.assert_array_equal(now, th)  # held
-    assert snap is not None
+    assert snap is not None and ramped == 4  # 0.8 ... 0.2, then 0 on the OFF tick
     assert np.all(ex["ra_gain"] == 0.0)

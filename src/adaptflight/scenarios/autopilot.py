@@ -462,6 +462,14 @@ def autopilot_controller(sc: AutopilotScenario, scheme: str | None = None, imu_s
 ASSURANCE_MARGIN = 2.0
 #: IMU noise streams per calibration flight.
 CALIBRATION_RUNS = 4
+#: The fallback policy of the autopilot cases' assurance (:class:`~adaptflight.controllers.
+#: Assurance`'s settings): trip after 20 ms, a body rate repeating for 50 ms while the
+#: baseline's torque changes is stale, ramps of 0.2 s, re-engage after 2 s below half the
+#: thresholds, the estimates restarted while off, latched at the third trip.
+ASSURANCE_POLICY = {
+    "trip_time": 0.02, "stale_time": 0.05, "ramp_time": 0.2, "reengage_time": 2.0,
+    "clear_ratio": 0.5, "while_off": "reset", "max_trips": 3,
+}  # fmt: skip
 
 
 def calibration_flights(sc: AutopilotScenario) -> tuple[AutopilotScenario, ...]:
@@ -501,9 +509,7 @@ def scenario_assurance(sc: AutopilotScenario):
     """The runtime assurance of ``sc``'s augmentation: monitors at :data:`ASSURANCE_MARGIN`
     times :func:`calibration_peaks` (a calibrated bound, not a guarantee of the design: the
     decoupled per-axis designs of these cases carry no L1 performance bound), ``|u_a|`` within
-    the normalised authority 1, a body rate repeating for 50 ms while the baseline's torque
-    changes is stale; trip after 20 ms, ramps of 0.2 s, re-engage after 2 s below half the
-    thresholds, the estimates restarted while off, latched at the third trip."""
+    the normalised authority 1; the policy :data:`ASSURANCE_POLICY`."""
     key = sc.with_(fault="none", sensor_fault="none", design_b_factor=1.0, extra_delay=0,
                    assurance=False, wind="none", sensors=False)  # fmt: skip
     return _scenario_assurance(key)
@@ -517,8 +523,7 @@ def _scenario_assurance(key: AutopilotScenario):
         1.0 / key.rate, calibration_peaks(key), margin=ASSURANCE_MARGIN, authority=1.0,
         origin="the scenario's calibration flights (hover in Dryden turbulence with IMU noise: "
                "nominal, 30 % motor loss, 0.5 kg payload)",
-        trip_time=0.02, ramp_time=0.2, reengage_time=2.0, clear_ratio=0.5, while_off="reset",
-        max_trips=3, stale_time=0.05,
+        **ASSURANCE_POLICY,
     )  # fmt: skip
 
 

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from adaptflight.controllers.augment.assurance import Assurance
+from adaptflight.controllers.augment.assurance import EVENT_TRIP, MODE_RAMP_OUT, Assurance
 from adaptflight.controllers.augment.input_guard import (
     FAULT_RESET,
     FAULT_STATE,
@@ -143,8 +143,9 @@ class Augmented:
         Runtime assurance (:mod:`~adaptflight.controllers.augment.assurance`): its monitors
         and fallback policy scale ``u_a`` by a gain in [0, 1] per run, ramping it out on a trip
         and back after a dwell, and reset or freeze the adaptive state while disengaged; the
-        extras ``ra_gain``, ``ra_mode``, ``ra_event``, ``ra_reason`` log every transition.
-        Default: none.
+        extras ``ra_gain``, ``ra_mode``, ``ra_event``, ``ra_reason`` log every transition and
+        ``ra_u_a`` what was added (ramping out, the trip tick's ``u_a`` scaled down). Default:
+        none.
     """
 
     baseline: object
@@ -206,6 +207,7 @@ class Augmented:
             st["faults_in_a_row"] = np.zeros(n_runs, np.int64)
         if self.assurance is not None:
             st["assurance"] = self.assurance.init(n_runs)
+            st["ua_hold"] = np.zeros((n_runs, len(self.channels or ()) or self.n_outputs))
         return st
 
     def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
@@ -231,24 +233,26 @@ class Augmented:
         on = engaged(self.engage, t)
         ra = None
         if self.assurance is not None:
-            new, on, ra = self._assured(state, new, u_a, ea, code, u_b, ch, on, x)
+            new, on, ra, u_a_out = self._assured(state, new, u_a, ea, code, u_b, ch, on, x)
+        applied = u_a if ra is None else u_a_out
         if ch is None:
-            u = u_b + on * u_a
+            u = u_b + on * applied
         else:
             u = u_b.copy()
-            u[:, ch] += on * u_a
+            u[:, ch] += on * applied
         extras = {**eb, **ea, "u_b": u_b, "u_a": u_a}
         if ra is not None:
             extras.update(ra)
+            extras["ra_u_a"] = on * applied  # what the augmentation added
         if code is not None:
             u = np.where(np.isfinite(u), u, 0.0)  # a non-finite u_b entry is passed on as 0
             extras["fault"] = code[:, None].astype(float)
         return new, u, extras
 
     def _assured(self, old: dict, new: dict, u_a, ea: dict, code, u_b, ch, on, x):
-        """The assurance policy's gain ``(n_runs, 1)`` times ``on``, its state and extras; the
-        adaptive state of runs it disengages is re-initialised (``while_off = "reset"``) or held
-        (``"freeze"``)."""
+        """``(state, gain (n_runs, 1) times on, extras, the u_a to scale)`` of the assurance
+        policy; the adaptive state of runs it disengages is re-initialised (``while_off =
+        "reset"``) or held (``"freeze"``)."""
         asr = self.assurance
         sa = old["assurance"]
         ub_ch = u_b if ch is None else u_b[:, ch]
@@ -264,7 +268,13 @@ class Augmented:
             ra["fresh"] = info["reset"]
         extras = {f"ra_{k}": info[k][:, None].astype(float) for k in ("mode", "event", "reason")}
         extras["ra_gain"] = gain[:, None]
-        return out, on * gain[:, None], extras
+        # ramping out, the u_a of the trip tick is held and scaled down: the estimates that
+        # tripped the monitors no longer steer the command on the way out
+        hold = old["ua_hold"] if "ua_hold" in old else np.zeros_like(u_a)
+        hold = np.where((info["event"] == EVENT_TRIP)[:, None], u_a, hold)
+        out["ua_hold"] = hold
+        ramping = (info["mode"] == MODE_RAMP_OUT)[:, None]
+        return out, on * gain[:, None], extras, np.where(ramping, hold, u_a)
 
     def _guarded(self, old: dict, new: dict, u_a, ea: dict, code):
         """The guard's decision per run (see :mod:`~adaptflight.controllers.augment.input_guard`):
