@@ -1,4 +1,5 @@
-"""``adaptflight campaign|tune``: Monte Carlo campaigns, sweeps and tuning studies."""
+"""``adaptflight campaign|tune|safety``: Monte Carlo campaigns, sweeps, tuning studies and the
+safety table of runtime assurance."""
 
 from __future__ import annotations
 
@@ -95,3 +96,32 @@ def tune(
                f"{res.n_evaluations} evaluations ({doc['feasible']} feasible)")  # fmt: skip
     for k, v in res.best.items():
         typer.echo(f"  {k} = {v:.6g}")
+
+
+@app.command()
+@user_errors
+def safety(
+    autopilot: str = typer.Option("px4", "--autopilot", help="px4 or ardupilot."),
+    families: str = typer.Option(None, "--families", help="Comma-separated (default all)."),
+    schemes: str = typer.Option("l1,l1pwc,mrac", "--schemes", help="Comma-separated."),
+    runs: int = typer.Option(100, "--runs", min=1, help="Runs per family (>= 1)."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Seed of the vehicles and fault sizes."),
+    json_path: str = typer.Option(None, "--json", help="Also write the rows to this JSON file."),
+):
+    """The safety table of runtime assurance: per fault family and scheme, the baseline alone,
+    the augmentation and the monitored augmentation on the same sampled vehicles and faults
+    (failure rates, peak tilt, worse-than-baseline share, benefit kept, time to disengage,
+    trips per simulated hour)."""
+    from pathlib import Path
+
+    from adaptflight.scenarios.safety import safety_campaign, safety_markdown, safety_rows
+
+    fams = None if families is None else [f.strip() for f in families.split(",") if f.strip()]
+    sch = tuple(s.strip() for s in schemes.split(",") if s.strip())
+    camp = safety_campaign(autopilot, families=fams, schemes=sch, n_runs=runs, seed=seed,
+                           progress=lambda m: typer.echo(m, err=True))  # fmt: skip
+    rows = safety_rows(camp)
+    if json_path is not None:
+        Path(json_path).write_text(dumps({"autopilot": autopilot, "runs": runs, "seed": seed,
+                                          "rows": rows}))  # fmt: skip
+    typer.echo(safety_markdown(rows, autopilot))

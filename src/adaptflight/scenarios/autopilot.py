@@ -463,12 +463,14 @@ ASSURANCE_MARGIN = 2.0
 #: IMU noise streams per calibration flight.
 CALIBRATION_RUNS = 4
 #: The fallback policy of the autopilot cases' assurance (:class:`~adaptflight.controllers.
-#: Assurance`'s settings): trip after 20 ms, a body rate repeating for 50 ms while the
-#: baseline's torque changes is stale, ramps of 0.2 s, re-engage after 2 s below half the
-#: thresholds, the estimates restarted while off, latched at the third trip.
+#: Assurance`'s settings): trip after 20 ms over a threshold, at once on a body rate that
+#: repeats for 30 ms while the baseline's torque changes (stale); ramps of 0.1 s; re-engage
+#: after 2 s below half the thresholds, the estimates restarted while off; the second trip
+#: latches (one second chance per flight). Chosen on 24-run trials with another seed than the
+#: safety table's (docs/reproduction.md).
 ASSURANCE_POLICY = {
-    "trip_time": 0.02, "stale_time": 0.05, "ramp_time": 0.2, "reengage_time": 2.0,
-    "clear_ratio": 0.5, "while_off": "reset", "max_trips": 3,
+    "trip_time": 0.02, "stale_time": 0.03, "ramp_time": 0.1, "reengage_time": 2.0,
+    "clear_ratio": 0.5, "while_off": "reset", "max_trips": 2,
 }  # fmt: skip
 
 

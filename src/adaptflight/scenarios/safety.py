@@ -37,7 +37,14 @@ from adaptflight.signals import MotorLoss
 from adaptflight.sim import simulate
 from adaptflight.validate import integer
 
-__all__ = ["FAIL_TILT_DEG", "SAFETY_FAMILIES", "SafetyFamily", "safety_campaign", "safety_rows"]
+__all__ = [
+    "FAIL_TILT_DEG",
+    "SAFETY_FAMILIES",
+    "SafetyFamily",
+    "safety_campaign",
+    "safety_markdown",
+    "safety_rows",
+]
 
 #: A run fails beyond this tilt error after the fault, deg (or when it crashes).
 FAIL_TILT_DEG = 30.0
@@ -208,16 +215,15 @@ def safety_rows(campaign: dict, t_flight: float = 10.0) -> list[dict]:
             tilt_m = np.where(m["failed"], np.nan, m["tilt"])
             both = ~b["failed"] & ~m["failed"]
             worse = (m["failed"] & ~b["failed"]) | (both & (m["tilt"] > 1.1 * b["tilt"]))
-            gain_a = np.nanmean(tilt_b) - np.nanmean(tilt_a)
-            gain_m = np.nanmean(tilt_b) - np.nanmean(tilt_m)
+            mb, ma, mm = (float(np.nanmean(v)) if np.isfinite(v).any() else np.nan
+                          for v in (tilt_b, tilt_a, tilt_m))  # fmt: skip
+            gain_a, gain_m = mb - ma, mb - mm
             kept = gain_m / gain_a if np.isfinite(gain_a) and gain_a > 0 else np.nan
             rows.append({
                 "family": name, "scheme": s, "runs": n,
                 "fail_baseline": float(b["failed"].mean()), "fail_aug": float(a["failed"].mean()),
                 "fail_monitored": float(m["failed"].mean()),
-                "tilt_baseline": float(np.nanmean(tilt_b)) if (~b["failed"]).any() else np.nan,
-                "tilt_aug": float(np.nanmean(tilt_a)) if (~a["failed"]).any() else np.nan,
-                "tilt_monitored": float(np.nanmean(tilt_m)) if (~m["failed"]).any() else np.nan,
+                "tilt_baseline": mb, "tilt_aug": ma, "tilt_monitored": mm,
                 "worse_than_baseline": float(worse.mean()),
                 "benefit_kept": float(kept),
                 "disengage_median_s": (float(np.nanmedian(m["first_trip"]))
@@ -226,3 +232,30 @@ def safety_rows(campaign: dict, t_flight: float = 10.0) -> list[dict]:
                 "trips_per_hour": float(m["trips"].sum() / (n * t_flight / 3600.0)),
             })  # fmt: skip
     return rows
+
+
+def _pct(v: float) -> str:
+    return "-" if not np.isfinite(v) else f"{100 * v:.1f}"
+
+
+def _num(v: float, fmt: str = ".3g") -> str:
+    return "-" if not np.isfinite(v) else format(v, fmt)
+
+
+def safety_markdown(rows: list[dict], autopilot: str) -> str:
+    """The table of :func:`safety_rows` as Markdown (failure rates in %, tilt in deg)."""
+    head = (
+        f"| {autopilot} family | scheme | runs | fail % base / aug / mon | mean peak tilt (deg) "
+        "base / aug / mon | mon worse than base % | benefit kept | median s to disengage | "
+        "disengaged % | trips per hour |\n|---|---|---|---|---|---|---|---|---|---|\n"
+    )
+    body = "".join(
+        f"| {r['family']} | {r['scheme']} | {r['runs']} | {_pct(r['fail_baseline'])} / "
+        f"{_pct(r['fail_aug'])} / {_pct(r['fail_monitored'])} | {_num(r['tilt_baseline'])} / "
+        f"{_num(r['tilt_aug'])} / {_num(r['tilt_monitored'])} | "
+        f"{_pct(r['worse_than_baseline'])} | {_num(r['benefit_kept'], '.2f')} | "
+        f"{_num(r['disengage_median_s'], '.3f')} | {_pct(r['disengaged_share'])} | "
+        f"{_num(r['trips_per_hour'], '.0f')} |\n"
+        for r in rows
+    )
+    return head + body

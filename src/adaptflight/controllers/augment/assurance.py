@@ -17,7 +17,8 @@ g u_a`` with the gain ``g`` in [0, 1]. Per run and per tick the monitors compare
 
 and the policy acts on them:
 
-1. a condition that holds for ``trip_time`` trips: ``g`` ramps from its value to 0 over
+1. a condition that holds for ``trip_time`` trips (a stale measurement or a guard fault at
+   once): ``g`` ramps from its value to 0 over
    ``ramp_time`` (``EVENT_TRIP``; never a step in ``u``), then the run is disengaged
    (``EVENT_OFF``) and, with ``while_off = "reset"``, its adaptive state restarts from the
    design's initial estimates; with ``"freeze"`` it is held; with ``"run"`` it keeps adapting;
@@ -290,7 +291,9 @@ class Assurance:
             clear_bits = np.where(idle, clear_bits & keep, clear_bits)
         watching = (mode == MODE_ENGAGED) | (mode == MODE_RAMP_IN)
         t_trip = np.where(watching & (trip_bits != 0), t_trip + self.ts, 0.0)
-        tripped = watching & (trip_bits != 0) & (t_trip >= self.trip_time - eps)
+        # a stale measurement and a guard fault carry their own evidence: no extra persistence
+        at_once = (trip_bits & (REASON_STALE | REASON_GUARD)) != 0
+        tripped = watching & (trip_bits != 0) & ((t_trip >= self.trip_time - eps) | at_once)
         trips = np.where(tripped, trips + 1, trips)
         reason = np.where(tripped, trip_bits, reason)
         event = np.where(tripped, EVENT_TRIP, event)
