@@ -285,10 +285,13 @@ def _bounds(aug):
 
 def _uncovered():
     from adaptflight.controllers import (
+        Assurance,
+        Augmented,
         AugmentedMRAC,
         DirectMRAC,
         IndirectMRAC,
         L1PiecewiseConstant,
+        LinearBaseline,
     )
     from adaptflight.laws import AdaptiveLaw, CovarianceGain, KModification
     from adaptflight.scenarios.cases import case_controller, get_case
@@ -353,10 +356,20 @@ def _uncovered():
             ),
             "printed",
         ),  # fmt: skip
+        (
+            lambda: Augmented(
+                baseline=LinearBaseline(
+                    R=([[-1.0]], [[1.0]], [[1.0]], [[0.0]]), C=[[1.0, 0.0]], ts=0.01
+                ),
+                adaptive=AugmentedMRAC(A=A, B=B, lambda_law=law, theta_law=law, ts=0.01),
+                assurance=Assurance(ts=0.01, error_max=1.0),
+            ),
+            "Augmented.assurance: the runtime-assurance monitors",
+        ),  # fmt: skip
     ]
 
 
-@pytest.mark.parametrize("i", range(8))
+@pytest.mark.parametrize("i", range(9))
 def test_uncovered_components_are_named(tmp_path, i):
     build, needle = _uncovered()[i]
     with pytest.raises(ExportError, match=needle):

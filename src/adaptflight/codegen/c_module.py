@@ -136,6 +136,12 @@ def augmentation_of(ctrl) -> Augmentation:
     if isinstance(ctrl, Augmented):
         adaptive = ctrl.adaptive
         guard = ctrl.guard if ctrl.guard is not None else NO_ENVELOPE
+        if getattr(ctrl, "assurance", None) is not None:
+            raise ExportError(
+                "Augmented.assurance: the runtime-assurance monitors and fallback policy are "
+                "not in the exported module yet (it has the input guard only); export the "
+                "augmentation without them, or supervise it in the autopilot"
+            )
         if ctrl.deficiency_of is not None:
             raise ExportError(
                 "Augmented.deficiency_of: the measured-deficiency hedge is not covered by the "
