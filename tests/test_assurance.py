@@ -199,3 +199,26 @@ def test_inside_augmented_the_gain_scales_u_a_and_the_state_follows_the_policy(w
                 np.testing.assert_array_equal(now, th)  # held
     assert snap is not None and ramped == 4  # 0.8 ... 0.2, then 0 on the OFF tick
     assert np.all(ex["ra_gain"] == 0.0)
+
+
+def test_a_guard_fault_trips_at_once_and_leaves_no_false_rate_behind():
+    # a NaN measurement for one tick: the input guard refuses it (u_a = 0, state kept) and the
+    # assurance trips on REASON_GUARD alone; the estimates of the refused tick are not compared
+    # with the last good ones, so no estimate-rate or stale reason follows
+    from adaptflight.controllers import InputGuard
+
+    asr = Assurance(ts=TS, estimate_rate_max=1e3, stale_time=0.05, trip_time=0.05,
+                    ramp_time=0.02, reengage_time=0.05)  # fmt: skip
+    aug = Augmented(baseline=_Const(), adaptive=_mrac(), guard=InputGuard(), assurance=asr)
+    st = aug.init(1)
+    r = np.zeros((1, 1))
+    reasons, events = [], []
+    for k in range(40):
+        y = np.array([[np.nan if k == 10 else 0.1 * math.sin(0.5 * k)]])
+        st, u, ex = aug.step(st, k * TS, r, y)
+        reasons.append(int(ex["ra_reason"][0, 0]))
+        events.append(int(ex["ra_event"][0, 0]))
+        assert np.isfinite(u).all()
+    assert events[10] == EVENT_TRIP and reasons[10] == REASON_GUARD
+    assert all(r in (0, REASON_GUARD) for r in reasons)
+    assert EVENT_REENGAGE in events[11:]  # clear after the dwell: back on

@@ -227,10 +227,13 @@ class Assurance:
         n = u_a.shape[0]
         trip = np.zeros(n, np.int64)
         clear = np.zeros(n, np.int64)
+        # a row the input guard refused carries no measurement: its estimates, state and
+        # command are not compared with the last good ones (they are kept for the next tick)
+        refused = np.zeros(n, bool) if guard_code is None else np.asarray(guard_code) != 0
         t_stale, live = state["t_stale"], state["live"]
         if math.isfinite(self.stale_time) and x is not None and state["x"] is not None:
             xr, xp = np.reshape(x, (n, -1)), np.reshape(state["x"], (n, -1))
-            same = np.any(xr == xp, axis=1)
+            same = np.any(xr == xp, axis=1) & ~refused
             live = state["live"] | np.all(xr != xp, axis=1)  # the sensor has been seen moving
             moving = np.any(np.reshape(u_b, (n, -1)) != np.reshape(state["u_b"], (n, -1)), axis=1)
             t_stale = np.where(same & moving & live, t_stale + self.ts,
@@ -240,6 +243,7 @@ class Assurance:
             clear |= stale
         e = extras.get("e")
         if isinstance(e, np.ndarray) and np.isfinite(self.error_max).any():
+            e = np.where(refused.reshape((-1,) + (1,) * (e.ndim - 1)), 0.0, e)
             trip |= np.where(self._over(e, self.error_max, 1.0, "error_max"), REASON_ERROR, 0)
             clear |= np.where(self._over(e, self.error_max, self.clear_ratio, "error_max"),
                               REASON_ERROR, 0)  # fmt: skip
@@ -251,7 +255,8 @@ class Assurance:
             prev = est if state["est"] is None else np.where(state["fresh"][:, None], est,
                                                              state["est"])  # fmt: skip
             rate = np.max(np.abs(est - prev), axis=1) / self.ts
-            rate = np.where(np.isfinite(rate), rate, np.inf)
+            rate = np.where(refused, 0.0, np.where(np.isfinite(rate), rate, np.inf))
+            est = np.where(refused[:, None], prev, est)
             trip |= np.where(rate > self.estimate_rate_max, REASON_ESTIMATE_RATE, 0)
             clear |= np.where(rate > self.clear_ratio * self.estimate_rate_max,
                               REASON_ESTIMATE_RATE, 0)  # fmt: skip
@@ -266,6 +271,17 @@ class Assurance:
             trip |= g
             clear |= g
         return trip, clear, est, sat, (t_stale, live)
+
+    @staticmethod
+    def _kept(now, last, guard_code):
+        """``now`` for the stale monitor's memory, ``last`` on the rows the guard refused."""
+        if now is None:
+            return None
+        now = np.array(now, float, copy=True)
+        if guard_code is None or last is None:
+            return now
+        bad = (np.asarray(guard_code) != 0).reshape((-1,) + (1,) * (now.ndim - 1))
+        return np.where(bad, last, now)
 
     def step(self, state: dict, u_a, extras: dict, guard_code=None, u=None, x=None, u_b=None):
         """One tick. ``u_a`` (n_runs, n_ch) the augmentation's command, ``extras`` the adaptive
@@ -323,8 +339,8 @@ class Assurance:
         new = {"mode": mode, "gain": gain, "t_trip": t_trip, "t_clear": t_clear,
                "trips": trips, "sat": sat, "est": est, "reason": reason,
                "fresh": np.zeros(n, bool), "t_stale": t_stale, "live": live,
-               "x": None if x is None else np.array(x, float, copy=True),
-               "u_b": None if u_b is None else np.array(u_b, float, copy=True)}  # fmt: skip
+               "x": self._kept(x, state["x"], guard_code),
+               "u_b": self._kept(u_b, state["u_b"], guard_code)}  # fmt: skip
         idle = (mode == MODE_DISENGAGED) | (mode == MODE_LATCHED)
         info = {
             "mode": mode, "event": event, "reason": reason,
