@@ -61,3 +61,20 @@ def test_nominal_flight_with_imu_noise_does_not_trip():
     assert not (out.result["ra_event"][0, :, 0] == EVENT_TRIP).any()
     asr = scenario_assurance(sc)
     assert "calibration flights" in asr.origin and np.all(np.isfinite(asr.error_max))
+
+
+def test_the_safety_table_pairs_the_runs_and_names_bad_families():
+    # two nominal-vehicle runs of the motor-loss family: the three variants fly the same winds;
+    # nothing fails, the monitors never trip, so the whole benefit is kept
+    from adaptflight.errors import ParameterError
+    from adaptflight.scenarios.safety import safety_campaign, safety_markdown, safety_rows
+
+    camp = safety_campaign("ardupilot", families=["motor_loss"], schemes=("l1",), n_runs=2,
+                           sample_vehicles=False)  # fmt: skip
+    (row,) = safety_rows(camp)
+    assert row["fail_baseline"] == row["fail_aug"] == row["fail_monitored"] == 0.0
+    assert row["trips_per_hour"] == 0.0 and row["benefit_kept"] == pytest.approx(1.0)
+    assert row["tilt_aug"] < 0.6 * row["tilt_baseline"]  # the augmentation's benefit
+    assert "| motor_loss | l1 | 2 |" in safety_markdown([row], "ardupilot")
+    with pytest.raises(ParameterError, match=r"families must be names of"):
+        safety_campaign("px4", families=["meteor"], n_runs=1)

@@ -107,6 +107,7 @@ def safety(
     runs: int = typer.Option(100, "--runs", min=1, help="Runs per family (>= 1)."),
     seed: int = typer.Option(0, "--seed", min=0, help="Seed of the vehicles and fault sizes."),
     json_path: str = typer.Option(None, "--json", help="Also write the rows to this JSON file."),
+    nominal: bool = typer.Option(False, "--nominal", help="Every run on the nominal vehicle."),
 ):
     """The safety table of runtime assurance: per fault family and scheme, the baseline alone,
     the augmentation and the monitored augmentation on the same sampled vehicles and faults
@@ -119,9 +120,10 @@ def safety(
     fams = None if families is None else [f.strip() for f in families.split(",") if f.strip()]
     sch = tuple(s.strip() for s in schemes.split(",") if s.strip())
     camp = safety_campaign(autopilot, families=fams, schemes=sch, n_runs=runs, seed=seed,
-                           progress=lambda m: typer.echo(m, err=True))  # fmt: skip
+                           progress=lambda m: typer.echo(m, err=True),
+                           sample_vehicles=not nominal)  # fmt: skip
     rows = safety_rows(camp)
     if json_path is not None:
         Path(json_path).write_text(dumps({"autopilot": autopilot, "runs": runs, "seed": seed,
-                                          "rows": rows}))  # fmt: skip
+                                          "nominal_vehicle": nominal, "rows": rows}))  # fmt: skip
     typer.echo(safety_markdown(rows, autopilot))

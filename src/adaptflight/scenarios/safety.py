@@ -165,10 +165,15 @@ def _variant(sc: AutopilotScenario, fam: SafetyFamily, sizes, vehicles) -> dict:
 
 
 def safety_campaign(autopilot: str, families=None, schemes=("l1", "l1pwc", "mrac"),
-                    n_runs: int = 100, seed: int = 0, progress=None) -> dict:  # fmt: skip
+                    n_runs: int = 100, seed: int = 0, progress=None,
+                    sample_vehicles: bool = True) -> dict:  # fmt: skip
     """Per family: the sizes and, per scheme, the three variants' per-run results (and the
-    baseline's once); the same sampled vehicles, winds and sizes for every variant."""
+    baseline's once); the same vehicles, winds and sizes for every variant. The vehicles are
+    sampled within the vehicle file's uncertainty, or all nominal (``sample_vehicles`` False:
+    the runs then differ by their turbulence streams and fault sizes)."""
     integer("n_runs", n_runs, lo=1, hi=100_000)
+    if not isinstance(sample_vehicles, bool):
+        raise ParameterError(describe("sample_vehicles", "True or False", sample_vehicles))
     names = [f.name for f in SAFETY_FAMILIES] if families is None else list(families)
     for name in names:
         if name not in _BY_NAME:
@@ -179,7 +184,7 @@ def safety_campaign(autopilot: str, families=None, schemes=("l1", "l1pwc", "mrac
         rng = np.random.default_rng([seed, j])
         base = AutopilotScenario(autopilot=autopilot, scheme="baseline", wind="turbulence",
                                  **{"fault": "none", **fam.changes})  # fmt: skip
-        vehicles = base.vehicle_model.sample(n_runs, rng)
+        vehicles = base.vehicle_model.sample(n_runs, rng) if sample_vehicles else {}
         sizes = (np.full(n_runs, np.nan) if fam.size is None
                  else rng.uniform(*fam.size, n_runs))  # fmt: skip
         if fam.name == "delay":
