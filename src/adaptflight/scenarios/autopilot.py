@@ -168,7 +168,7 @@ class AutopilotScenario:
         Extra command delay, rate-loop ticks (e.g. beyond the delay margin).
     assurance : bool
         Runtime assurance on the augmentation: monitors and fallback
-        (:func:`~adaptflight.scenarios.assurance.scenario_assurance`, thresholds calibrated on
+        (:func:`scenario_assurance`, thresholds calibrated on
         the scenario's own nominal and design-fault flights).
 
     Notes
