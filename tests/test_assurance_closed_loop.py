@@ -78,3 +78,25 @@ def test_the_safety_table_pairs_the_runs_and_names_bad_families():
     assert "| motor_loss | l1 | 2 |" in safety_markdown([row], "ardupilot")
     with pytest.raises(ParameterError, match=r"families must be names of"):
         safety_campaign("px4", families=["meteor"], n_runs=1)
+
+
+def test_the_safety_command_refuses_bad_input_before_any_flight(tmp_path):
+    # bad input: named, exit 2, nothing flown (a bad --json path would otherwise be found after
+    # an hour of flights) and nothing written
+    from typer.testing import CliRunner
+
+    from adaptflight.cli import app
+
+    runner = CliRunner()
+    for args, needle in (
+        (["--json", str(tmp_path / "no" / "x.json")], "--json: cannot write in"),
+        (["--json", str(tmp_path)], "is a directory"),
+        (["--schemes", "baseline"], "schemes must be a non-empty selection"),
+        (["--autopilot", "foo"], "autopilot must be one of"),
+    ):
+        res = runner.invoke(app, ["safety", "--runs", "1", *args])
+        assert res.exit_code == 2, (args, res.output)
+        assert needle in res.output, (args, res.output)
+        assert "Traceback" not in res.output
+        assert " + monitors" not in res.output and ": baseline" not in res.output
+    assert list(tmp_path.iterdir()) == []

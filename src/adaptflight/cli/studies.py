@@ -3,9 +3,12 @@ safety table of runtime assurance."""
 
 from __future__ import annotations
 
+import os
+
 import typer
 
 from adaptflight._cli_util import (
+    UsageError,
     dumps,
     user_errors,
 )
@@ -117,6 +120,16 @@ def safety(
 
     from adaptflight.scenarios.safety import safety_campaign, safety_markdown, safety_rows
 
+    if json_path is not None:  # checked before an hour of flights, not after
+        p = Path(json_path)
+        if p.is_dir():
+            raise UsageError(f"--json: {json_path!r} is a directory; give a file name")
+        parent = p.parent if str(p.parent) else Path(".")
+        if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+            raise UsageError(f"--json: cannot write in {str(parent)!r} (no such writable "
+                             "directory)")  # fmt: skip
+        if p.exists() and not os.access(p, os.W_OK):
+            raise UsageError(f"--json: {json_path!r} exists and cannot be overwritten")
     fams = None if families is None else [f.strip() for f in families.split(",") if f.strip()]
     sch = tuple(s.strip() for s in schemes.split(",") if s.strip())
     camp = safety_campaign(autopilot, families=fams, schemes=sch, n_runs=runs, seed=seed,

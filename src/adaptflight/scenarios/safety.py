@@ -172,6 +172,13 @@ def safety_campaign(autopilot: str, families=None, schemes=("l1", "l1pwc", "mrac
     sampled within the vehicle file's uncertainty, or all nominal (``sample_vehicles`` False:
     the runs then differ by their turbulence streams and fault sizes)."""
     integer("n_runs", n_runs, lo=1, hi=100_000)
+    augmenting = ("l1", "l1pwc", "mrac")
+    if not (isinstance(schemes, tuple | list) and schemes
+            and all(s in augmenting for s in schemes)):  # fmt: skip
+        raise ParameterError(
+            describe("schemes", f"a non-empty selection of {augmenting} (the baseline always "
+                     "flies)", schemes)
+        )  # fmt: skip
     if not isinstance(sample_vehicles, bool):
         raise ParameterError(describe("sample_vehicles", "True or False", sample_vehicles))
     names = [f.name for f in SAFETY_FAMILIES] if families is None else list(families)
