@@ -474,13 +474,20 @@ ASSURANCE_POLICY = {
 }  # fmt: skip
 
 
+def _design_of(sc: AutopilotScenario) -> AutopilotScenario:
+    """``sc`` with only what its monitors' calibration depends on: no fault, no sensor fault, a
+    matched design, no extra delay, no wind, no sensors, no assurance (the calibration flights
+    set their own wind, sensors and faults)."""
+    return sc.with_(fault="none", sensor_fault="none", design_b_factor=1.0, extra_delay=0,
+                    assurance=False, wind="none", sensors=False, loss=0.3,
+                    payload_mass=0.5)  # fmt: skip
+
+
 def calibration_flights(sc: AutopilotScenario) -> tuple[AutopilotScenario, ...]:
     """The flights the design must fly, on which the monitors are calibrated: ``sc``'s vehicle
     hovering in Dryden turbulence with the x500's IMU noise and estimator, without a fault,
     with its 30 % motor loss and with its 0.5 kg payload (the faults the augmentation is for)."""
-    quiet = sc.with_(fault="none", sensor_fault="none", design_b_factor=1.0, extra_delay=0,
-                     assurance=False, wind="turbulence", sensors=True, loss=0.3,
-                     payload_mass=0.5)  # fmt: skip
+    quiet = _design_of(sc).with_(wind="turbulence", sensors=True)
     return (quiet, quiet.with_(fault="motor_loss"), quiet.with_(fault="payload"))
 
 
@@ -512,9 +519,7 @@ def scenario_assurance(sc: AutopilotScenario):
     times :func:`calibration_peaks` (a calibrated bound, not a guarantee of the design: the
     decoupled per-axis designs of these cases carry no L1 performance bound), ``|u_a|`` within
     the normalised authority 1; the policy :data:`ASSURANCE_POLICY`."""
-    key = sc.with_(fault="none", sensor_fault="none", design_b_factor=1.0, extra_delay=0,
-                   assurance=False, wind="none", sensors=False)  # fmt: skip
-    return _scenario_assurance(key)
+    return _scenario_assurance(_design_of(sc))
 
 
 @lru_cache(maxsize=32)

@@ -40,6 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from adaptflight.controllers.augment.input_guard import positive_bounds
 from adaptflight.errors import ParameterError, describe
 from adaptflight.validate import integer, number
 
@@ -91,15 +92,6 @@ def reason_names(bits: int) -> str:
     """``"prediction error + saturation"`` for the reason bits (``"none"`` for 0)."""
     names = [v for k, v in _REASONS.items() if int(bits) & k]
     return " + ".join(names) if names else "none"
-
-
-def _thresholds(name: str, v) -> np.ndarray:
-    a = np.atleast_1d(np.asarray(v, dtype=float))
-    if a.ndim != 1 or a.size == 0 or np.isnan(a).any() or (a <= 0).any():
-        raise ParameterError(
-            describe(name, "a positive bound or a 1-D array of them (inf: off)", v)
-        )
-    return a
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -159,7 +151,7 @@ class Assurance:
     def __post_init__(self):
         number("ts", self.ts, lo=0.0, lo_open=True, unit="s")
         for name in ("error_max", "ua_max", "saturation_level"):
-            object.__setattr__(self, name, _thresholds(name, getattr(self, name)))
+            object.__setattr__(self, name, positive_bounds(name, getattr(self, name), "off"))
         if not (isinstance(self.estimate_rate_max, int | float) and self.estimate_rate_max > 0):
             raise ParameterError(
                 describe("estimate_rate_max", "> 0 (inf: off)", self.estimate_rate_max)
@@ -212,13 +204,14 @@ class Assurance:
         return np.concatenate(parts, axis=1) if parts else None
 
     @staticmethod
-    def _over(v: np.ndarray, bound: np.ndarray, scale: float, name: str) -> np.ndarray:
+    def _over(v: np.ndarray, bound: np.ndarray, scales: tuple, name: str) -> list:
+        """Per scale, per run: some ``|v[j]|`` above ``scale * bound[j]`` (NaN is above)."""
         a = np.abs(np.reshape(v, (v.shape[0], -1)))
         if bound.size not in (1, a.shape[1]):
             raise ParameterError(
                 describe(name, f"one bound or {a.shape[1]} (one per component)", bound)
             )
-        return np.any(~(a <= scale * bound), axis=1)  # NaN is over
+        return [np.any(~(a <= k * bound), axis=1) for k in scales]
 
     def conditions(self, state: dict, u_a, extras: dict, guard_code, u, x=None, u_b=None):
         """``(trip bits, clear bits, estimates, saturation average, (stale time, live))``: the
@@ -244,12 +237,12 @@ class Assurance:
         e = extras.get("e")
         if isinstance(e, np.ndarray) and np.isfinite(self.error_max).any():
             e = np.where(refused.reshape((-1,) + (1,) * (e.ndim - 1)), 0.0, e)
-            trip |= np.where(self._over(e, self.error_max, 1.0, "error_max"), REASON_ERROR, 0)
-            clear |= np.where(self._over(e, self.error_max, self.clear_ratio, "error_max"),
-                              REASON_ERROR, 0)  # fmt: skip
-        trip |= np.where(self._over(u_a, self.ua_max, 1.0, "ua_max"), REASON_AUTHORITY, 0)
-        clear |= np.where(self._over(u_a, self.ua_max, self.clear_ratio, "ua_max"),
-                          REASON_AUTHORITY, 0)  # fmt: skip
+            at, near = self._over(e, self.error_max, (1.0, self.clear_ratio), "error_max")
+            trip |= np.where(at, REASON_ERROR, 0)
+            clear |= np.where(near, REASON_ERROR, 0)
+        at, near = self._over(u_a, self.ua_max, (1.0, self.clear_ratio), "ua_max")
+        trip |= np.where(at, REASON_AUTHORITY, 0)
+        clear |= np.where(near, REASON_AUTHORITY, 0)
         est = self._estimates(extras, n)
         if est is not None and math.isfinite(self.estimate_rate_max):
             prev = est if state["est"] is None else np.where(state["fresh"][:, None], est,
@@ -262,7 +255,7 @@ class Assurance:
                               REASON_ESTIMATE_RATE, 0)  # fmt: skip
         sat = state["sat"]
         if np.isfinite(self.saturation_level).any():
-            hit = self._over(u, self.saturation_level, 1.0 - 1e-9, "saturation_level")
+            (hit,) = self._over(u, self.saturation_level, (1.0 - 1e-9,), "saturation_level")
             sat = sat + (self.ts / self.saturation_window) * (hit - sat)
             trip |= np.where(sat > self.saturation_max, REASON_SATURATION, 0)
             clear |= np.where(sat > self.clear_ratio * self.saturation_max, REASON_SATURATION, 0)

@@ -231,10 +231,9 @@ class Augmented:
         if code is not None:
             new, u_a, ea, code = self._guarded(state, new, u_a, ea, code)
         on = engaged(self.engage, t)
-        ra = None
+        ra, applied = None, u_a
         if self.assurance is not None:
-            new, on, ra, u_a_out = self._assured(state, new, u_a, ea, code, u_b, ch, on, x)
-        applied = u_a if ra is None else u_a_out
+            new, on, ra, applied = self._assured(state, new, u_a, ea, code, u_b, ch, on, x)
         if ch is None:
             u = u_b + on * applied
         else:
@@ -270,8 +269,7 @@ class Augmented:
         extras["ra_gain"] = gain[:, None]
         # ramping out, the u_a of the trip tick is held and scaled down: the estimates that
         # tripped the monitors no longer steer the command on the way out
-        hold = old["ua_hold"] if "ua_hold" in old else np.zeros_like(u_a)
-        hold = np.where((info["event"] == EVENT_TRIP)[:, None], u_a, hold)
+        hold = np.where((info["event"] == EVENT_TRIP)[:, None], u_a, old["ua_hold"])
         out["ua_hold"] = hold
         ramping = (info["mode"] == MODE_RAMP_OUT)[:, None]
         return out, on * gain[:, None], extras, np.where(ramping, hold, u_a)

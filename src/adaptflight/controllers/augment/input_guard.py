@@ -34,6 +34,7 @@ __all__ = [
     "FAULT_STATE",
     "InputGuard",
     "all_finite_rows",
+    "positive_bounds",
     "select_rows",
 ]
 
@@ -41,11 +42,13 @@ __all__ = [
 FAULT_INPUT, FAULT_RATE, FAULT_STATE, FAULT_ENVELOPE, FAULT_RESET = 1, 2, 4, 8, 16
 
 
-def _bounds(name: str, v) -> np.ndarray:
+def positive_bounds(name: str, v, inf_means: str = "none") -> np.ndarray:
+    """``v`` as a 1-D array of positive bounds (``inf`` allowed: it means ``inf_means``); else
+    a ParameterError naming ``name``."""
     a = np.atleast_1d(np.asarray(v, dtype=float))
     if a.ndim != 1 or a.size == 0 or np.isnan(a).any() or (a <= 0).any():
         raise ParameterError(
-            describe(name, "a positive bound or a 1-D array of them (inf: none)", v)
+            describe(name, f"a positive bound or a 1-D array of them (inf: {inf_means})", v)
         )
     return a
 
@@ -74,8 +77,8 @@ class InputGuard:
     origin: str = "set by the user"
 
     def __post_init__(self):
-        object.__setattr__(self, "u_b_max", _bounds("u_b_max", self.u_b_max))
-        object.__setattr__(self, "x_max", _bounds("x_max", self.x_max))
+        object.__setattr__(self, "u_b_max", positive_bounds("u_b_max", self.u_b_max))
+        object.__setattr__(self, "x_max", positive_bounds("x_max", self.x_max))
         integer("reset_after", self.reset_after, lo=1, hi=10**9)
         if not isinstance(self.origin, str):
             raise ParameterError(describe("origin", "a string", self.origin))

@@ -181,14 +181,12 @@ class APRatePID:
         return Butterworth2(self.rate, self.gyro_filter)
 
     def init(self, n_runs: int) -> dict:
-        from adaptflight.controllers.baseline.autopilot_kernel import N_SLEW, NEVER_MS
+        from adaptflight.controllers.baseline.autopilot_kernel import slew_init
 
         z = np.zeros((n_runs, 3))
-        slew = np.zeros((n_runs, 3, N_SLEW))
-        slew[:, :, [4, 5, 7, 8, 9, 10]] = NEVER_MS
         return {
             "target": z.copy(), "error": z.copy(), "deriv": z.copy(), "integ": z.copy(),
-            "pd_last": z.copy(), "slew": slew, "reset": np.ones((n_runs, 1), bool),
+            "pd_last": z.copy(), "slew": slew_init(n_runs), "reset": np.ones((n_runs, 1), bool),
             "gyro": np.zeros((n_runs, 2, 3)), "tick": np.zeros(n_runs),
         }  # fmt: skip
 
@@ -282,6 +280,12 @@ def ang_vel_limit(w: np.ndarray, rate_max) -> np.ndarray:
     return out
 
 
+def _clip_heading(err: np.ndarray, heading_max: float) -> None:
+    """Clip the heading part ``err[:, 2]`` to ``heading_max`` (rad; inf: none), in place."""
+    if math.isfinite(heading_max):
+        err[:, 2] = np.clip(err[:, 2], -heading_max, heading_max)
+
+
 @dataclass(frozen=True, kw_only=True)
 class APAttitudeControl:
     """ArduPilot's quaternion attitude controller (angle P through the square-root controller),
@@ -371,8 +375,7 @@ class APAttitudeControl:
         """``thrust_heading_rotation_angles``: :meth:`rotation_angles`' error with the heading
         part clipped to ``heading_max`` (rad), shape (n_runs, 3)."""
         err, _ = self.rotation_angles(q, qt)
-        if math.isfinite(heading_max):
-            err[:, 2] = np.clip(err[:, 2], -heading_max, heading_max)
+        _clip_heading(err, heading_max)
         return err
 
     def command(self, q, qt, gyro_z, rate_yaw_p: float) -> tuple[np.ndarray, np.ndarray]:
@@ -380,9 +383,7 @@ class APAttitudeControl:
         ``q`` and target ``qt`` with the measured yaw rate ``gyro_z`` (n_runs,) rad/s, and the
         yaw feed-forward's scalar (n_runs,)."""
         err, tilt = self.rotation_angles(q, qt)
-        hmax = self.heading_error_max(rate_yaw_p)
-        if math.isfinite(hmax):
-            err[:, 2] = np.clip(err[:, 2], -hmax, hmax)
+        _clip_heading(err, self.heading_error_max(rate_yaw_p))
         w = sqrt_controller(err, np.asarray(self.p), self.sqrt_accel, 1.0 / self.rate)
         w = ang_vel_limit(w, self.rate_max)
         T = THRUST_ERROR_ANGLE
@@ -584,8 +585,7 @@ class ArduCopter:
         limit = y[:, 12:15] > 0.5 if y.shape[1] >= 15 else np.zeros((y.shape[0], 3), bool)
         rs, out, ff = self.rate.update_all(rst, used["rate_sp"], meas, limit)
         rs["gyro"] = gyro
-        ff = ff * np.stack([np.ones_like(first, float), np.ones_like(first, float),
-                            used["ff_scale"]], axis=1)  # fmt: skip
+        ff[:, 2] *= used["ff_scale"]  # _feedforward_scalar on the yaw feed-forward only
         u = np.concatenate([used["throttle"][:, None], out + ff], axis=1)
         new = {"pos": pos, "rate": rs, "rate_sp": w_t, "attitude_ref": att_ref,
                "throttle": throttle, "ff_scale": ff_scale}  # fmt: skip

@@ -18,7 +18,7 @@ import numpy as np
 from adaptflight._numba import njit, sign
 from adaptflight.controllers.baseline.kernel import position_loops_step
 
-__all__ = ["N_SLEW", "NEVER_MS", "slew_modifier", "slew_modifiers"]
+__all__ = ["N_SLEW", "NEVER_MS", "slew_init", "slew_modifier", "slew_modifiers"]
 
 #: Per axis, the slew limiter's state (``SlewLimiter``'s members, ArduPilot
 #: ``libraries/Filter/SlewLimiter.cpp`` @0057b570, ``N_EVENTS = 2``, ``WINDOW_MS = 300`` of
@@ -31,6 +31,14 @@ N_SLEW = 15
 NEVER_MS = -1.0e9
 _N_EVENTS = 2
 _WINDOW_MS = 300.0
+
+
+def slew_init(n_runs: int) -> np.ndarray:
+    """The slew limiter's state of every run and axis before the first sample ``(n_runs, 3,
+    N_SLEW)``: zeros, the peak and event times at :data:`NEVER_MS`."""
+    s = np.zeros((n_runs, 3, N_SLEW))
+    s[:, :, [4, 5, 7, 8, 9, 10]] = NEVER_MS
+    return s
 
 
 @njit(cache=True, error_model="numpy", inline="always")

@@ -71,13 +71,22 @@ class PositionLoops:
     def init(self, n_runs: int) -> dict:
         return self._vel.init(n_runs)
 
+    @staticmethod
+    def earth_velocity(y: np.ndarray) -> np.ndarray:
+        """The earth-frame (NED) velocity ``(n_runs, 3)`` of the 6-DOF output ``y``:
+        ``T_BE^T V_b``."""
+        ang = y[:, 6:9]
+        T = dcm_body_from_earth(ang[:, 0], ang[:, 1], ang[:, 2])
+        return np.einsum("rji,rj->ri", T, y[:, 3:6])
+
+    def velocity_setpoint(self, r: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """The position loop's velocity setpoint ``k_pos (p_ref - p)``, NED, ``(n_runs, 3)``."""
+        return np.asarray(self.k_pos) * (r[:, :3] - y[:, :3])
+
     def step(self, state, r: np.ndarray, y: np.ndarray):
         """Returns ``(state, att_ref (n_runs, 3) rad, thrust (n_runs,) N)``."""
         ang = y[:, 6:9]
-        T = dcm_body_from_earth(ang[:, 0], ang[:, 1], ang[:, 2])
-        v_e = np.einsum("rji,rj->ri", T, y[:, 3:6])  # T_BE^T V_b
-        v_ref = np.asarray(self.k_pos) * (r[:, :3] - y[:, :3])
-        vel, a, _ = self._vel.step(state, v_ref - v_e)
+        vel, a, _ = self._vel.step(state, self.velocity_setpoint(r, y) - self.earth_velocity(y))
         psi = r[:, 3]
         c, s = np.cos(psi), np.sin(psi)
         lim = self.tilt_max

@@ -39,7 +39,6 @@ from adaptflight.quaternion import (
     quat_mul,
     quat_rotate,
 )
-from adaptflight.rigid_body import dcm_body_from_earth
 from adaptflight.validate import integer
 from adaptflight.vehicle.geometry import RotorGeometry
 
@@ -470,12 +469,10 @@ class PX4Multicopter:
             return None, None
         st = state["land"]
         if state["k"] % self.land_divider == 0:
-            ang = y[:, 6:9]
-            T = dcm_body_from_earth(ang[:, 0], ang[:, 1], ang[:, 2])
-            v_e = np.einsum("rji,rj->ri", T, y[:, 3:6])
-            vz_sp = self.position.k_pos[2] * (r[:, 2] - y[:, 2])
-            st = ld.update(st, state["k"] * self.rate.ts, v_e, vz_sp, state["thrust"], y[:, 9:11],
-                           self.hover_thrust)  # fmt: skip
+            pos = self.position
+            vz_sp = pos.velocity_setpoint(r, y)[:, 2]
+            st = ld.update(st, state["k"] * self.rate.ts, pos.earth_velocity(y), vz_sp,
+                           state["thrust"], y[:, 9:11], self.hover_thrust)  # fmt: skip
         return st, ld.gate(st)
 
     def step(self, state: dict, t: float, r: np.ndarray, y: np.ndarray):
