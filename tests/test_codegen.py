@@ -362,9 +362,9 @@ def _uncovered():
                     R=([[-1.0]], [[1.0]], [[1.0]], [[0.0]]), C=[[1.0, 0.0]], ts=0.01
                 ),
                 adaptive=AugmentedMRAC(A=A, B=B, lambda_law=law, theta_law=law, ts=0.01),
-                assurance=Assurance(ts=0.01, error_max=1.0),
+                assurance=Assurance(ts=0.02, error_max=1.0),
             ),
-            "Augmented.assurance: the runtime-assurance monitors",
+            "Assurance.ts: 0.02 must be the augmentation's period",
         ),  # fmt: skip
     ]
 

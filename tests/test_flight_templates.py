@@ -31,14 +31,16 @@ pytestmark = pytest.mark.skipif(
 
 @pytest.fixture(scope="module")
 def exports(tmp_path_factory):
-    """A 3-axis design on PX4's normalised loop (float) and a single-axis one in N m (double),
-    exported through the case path (their signals, scales and envelopes)."""
+    """A 3-axis design on PX4's normalised loop (float), a single-axis one in N m (double) and
+    ArduPilot's 3-axis design with its runtime assurance (double), exported through the case
+    path (their signals, scales, envelopes and calibrated monitors)."""
     from adaptflight.codegen.from_case import export_case
     from adaptflight.scenarios.cases import get_case
 
     root = tmp_path_factory.mktemp("tpl")
     out = {}
-    for cid, real in (("px4-motorloss-l1", "float"), ("pitch-load-l1pwc", "double")):
+    for cid, real in (("px4-motorloss-l1", "float"), ("pitch-load-l1pwc", "double"),
+                      ("ardupilot-stuckgyro-l1-assured", "double")):  # fmt: skip
         name = cid.replace("-", "_")
         res, _ = export_case(get_case(cid), root / name, name=name, real=real,
                              measure_float=False)  # fmt: skip
@@ -65,7 +67,8 @@ def _compile_cxx(comp, flagset: str, cpp, obj, *extra) -> None:
 
 
 @pytest.mark.parametrize("compiler", ["gcc", "clang", "arm-cortex-m4f"])
-@pytest.mark.parametrize("cid", ["px4-motorloss-l1", "pitch-load-l1pwc"])
+@pytest.mark.parametrize("cid", ["px4-motorloss-l1", "pitch-load-l1pwc",
+                                 "ardupilot-stuckgyro-l1-assured"])
 def test_px4_module_compiles(exports, cid, compiler, tmp_path):
     comp = need(compiler)
     res = exports[cid]
@@ -81,7 +84,8 @@ def test_px4_module_compiles(exports, cid, compiler, tmp_path):
 
 
 @pytest.mark.parametrize("compiler", ["gcc", "clang", "arm-cortex-m4f"])
-@pytest.mark.parametrize("cid", ["px4-motorloss-l1", "pitch-load-l1pwc"])
+@pytest.mark.parametrize("cid", ["px4-motorloss-l1", "pitch-load-l1pwc",
+                                 "ardupilot-stuckgyro-l1-assured"])
 def test_ardupilot_backend_compiles(exports, cid, compiler, tmp_path):
     comp = need(compiler)
     res = exports[cid]
@@ -120,6 +124,28 @@ def test_ardupilot_template_review_points(exports):
     assert 'AP_GROUPINFO("SCL_R"' in cpp and "AP_GROUPEND" in cpp
     assert "CUSTOMCONTROL_MAX_TYPES" in reg and "AP_SUBGROUPVARPTR" in reg
     assert "set_integrator(0.0)" in reg  # the frontend's integrator reset is named
+
+
+def test_assurance_status_is_published(exports):
+    # issue 32: the templates report every transition of the module's assurance with its mode
+    # and reason (PX4: an event and a trip counter, the mode in `status`; ArduPilot: a GCS
+    # text); the README states where the thresholds come from and the policy
+    res = exports["ardupilot-stuckgyro-l1-assured"]
+    px4 = next(p for n, p in _files(res, "px4").items() if n.endswith(".cpp")).read_text()
+    ap = next(p for n, p in _files(res, "ardupilot").items() if n.endswith(".cpp")).read_text()
+    assert "report_assurance(out);" in px4 and "report_assurance(out);" in ap
+    assert 'events::ID("adaptflight_aug_assurance")' in px4 and "_trip_perf" in px4
+    assert "assurance mode %d" in px4
+    assert '"adaptflight: assurance event %d, mode %d, reason %d"' in ap
+    readme = next(p for p in res.files if p.name == "README.md").read_text()
+    assert "**Thresholds: 2 x the peaks of the scenario's calibration flights" in readme
+    assert "stale) | 0.03 s (12 ticks)" in readme  # ASSURANCE_POLICY's stale time at 400 Hz
+    header = next(p for p in res.files if p.name.endswith(".h")).read_text()
+    assert "RA_EVENT_TRIP 1" in header and "ra_reason;" in header
+    # a design without assurance has none of it
+    plain = exports["px4-motorloss-l1"]
+    assert "report_assurance" not in next(
+        p for n, p in _files(plain, "px4").items() if n.endswith(".cpp")).read_text()
 
 
 def test_measured_float_bound_is_written_and_met(tmp_path):

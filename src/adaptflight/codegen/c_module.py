@@ -27,7 +27,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from adaptflight import __version__
+from adaptflight.codegen.assurance_c import (
+    assurance_code,
+    assurance_macros,
+    assurance_params,
+    assurance_state,
+    estimate_mask,
+)
 from adaptflight.codegen.blocks import Block, ExportError, Field, block_of
+from adaptflight.controllers.augment.assurance import Assurance
 from adaptflight.controllers.augment.input_guard import (
     FAULT_ENVELOPE,
     FAULT_INPUT,
@@ -54,6 +62,8 @@ class Augmentation:
     ts: float
     source: object
     guard: InputGuard = NO_ENVELOPE
+    assurance: Assurance | None = None
+    est_mask: np.ndarray | None = None  # estimates whose rate the assurance watches
 
     @property
     def n_ua(self) -> int:
@@ -110,6 +120,8 @@ class Augmentation:
             out += [Field("act_a", np.array([self.actuator.lag_factor]), "exp(-ts/tau) of the lag")]
         for b in self.blocks:
             out += b.params
+        if self.assurance is not None:
+            out += assurance_params(self.assurance, self.n_x, self.n_ua, self.est_mask)
         return out  # fmt: skip
 
     def state(self):
@@ -124,7 +136,13 @@ class Augmentation:
             ]
         for b in self.blocks:
             out += b.state
+        if self.assurance is not None:
+            out += assurance_state(self.assurance, self.n_x, self.n_ua, self.n_est)
         return out
+
+    def adaptive_state(self) -> list[Field]:
+        """The adaptive blocks' state (what the policy re-initialises or holds)."""
+        return [f for b in self.blocks for f in b.state]
 
 
 def augmentation_of(ctrl) -> Augmentation:
@@ -136,12 +154,6 @@ def augmentation_of(ctrl) -> Augmentation:
     if isinstance(ctrl, Augmented):
         adaptive = ctrl.adaptive
         guard = ctrl.guard if ctrl.guard is not None else NO_ENVELOPE
-        if getattr(ctrl, "assurance", None) is not None:
-            raise ExportError(
-                "Augmented.assurance: the runtime-assurance monitors and fallback policy are "
-                "not in the exported module yet (it has the input guard only); export the "
-                "augmentation without them, or supervise it in the autopilot"
-            )
         if ctrl.deficiency_of is not None:
             raise ExportError(
                 "Augmented.deficiency_of: the measured-deficiency hedge is not covered by the "
@@ -196,6 +208,14 @@ def augmentation_of(ctrl) -> Augmentation:
     if len(ts) != 1:
         raise ExportError(f"ts: the parts run at different periods {sorted(ts)}")
     aug = Augmentation(blocks, actuator, channels, n_ub, ts.pop(), ctrl, guard)
+    asr = ctrl.assurance if isinstance(ctrl, Augmented) else None
+    if asr is not None:
+        if abs(asr.ts - aug.ts) > 1e-9 * aug.ts:
+            raise ExportError(f"Assurance.ts: {asr.ts!r} must be the augmentation's period "
+                              f"{aug.ts!r} s")  # fmt: skip
+        aug.assurance = asr
+        aug.est_mask = estimate_mask(blocks, parts)
+        aug.params()  # every bound sized to the module, or a clear error
     guard.bound("u_b", n_ub)  # one bound per baseline output and per state, or a clear error
     guard.bound("x", aug.n_x)
     return aug
@@ -474,9 +494,14 @@ def render(aug: Augmentation, name: str, real: str = "double") -> tuple[str, str
  *         dt (s), engage (0/1).  Outputs: u[{aug.n_ub}] = u_b + engage * u_a on channels
  *         {list(aug.channels)}, u_a[{aug.n_ua}], estimates[{aug.n_est}] ({est_doc}),
  *         e / x_hat[{aug.n_x}], on_bound[{aug.n_est}], {_fault_doc()}.
- * Envelope: {aug.guard.origin}.
+ * Envelope: {aug.guard.origin}.{_assurance_doc(aug)}
  * Generated file: do not edit; regenerate with `adaptflight export`.
  */"""
+    asr = aug.assurance is not None
+    ra_out = (f"  {N}_real ra_gain;\n  int ra_mode;\n  int ra_event;\n  int ra_reason;\n"
+              f"  {N}_real ra_u_a[{aug.n_ua}];\n") if asr else ""  # fmt: skip
+    ra_flat = f",\n                  {N}_real *ra" if asr else ""
+    ra_macros = f"#define {U}_HAS_ASSURANCE 1\n{assurance_macros(U)}\n" if asr else ""
     header = f"""{head}
 {_prologue(N, real)}
 #define {U}_N_UB {aug.n_ub}
@@ -484,7 +509,7 @@ def render(aug: Augmentation, name: str, real: str = "double") -> tuple[str, str
 #define {U}_N_X {aug.n_x}
 #define {U}_N_EST {aug.n_est}
 {_fault_macros(U)}
-
+{ra_macros}
 {_structs(params, state, N)}
 typedef struct {{
   {N}_real u_b[{aug.n_ub}];
@@ -501,7 +526,7 @@ typedef struct {{
   {N}_real x_hat[{aug.n_x}];
   unsigned char on_bound[{aug.n_est}];
   int fault;
-}} {N}_outputs;
+{ra_out}}} {N}_outputs;
 
 extern const {N}_params {N}_PARAMS;
 
@@ -513,11 +538,11 @@ int {N}_step({N}_state *state, const {N}_inputs *in, {N}_outputs *out);
 size_t {N}_state_size(void);
 int {N}_step_flat(void *state, const {N}_real *u_b, const {N}_real *x, {N}_real dt, int engage,
                   {N}_real *u, {N}_real *u_a, {N}_real *est, {N}_real *e, {N}_real *x_hat,
-                  unsigned char *on_bound);
+                  unsigned char *on_bound{ra_flat});
 #endif
 {_closing(U)}"""
     pinit, sinit = _tables(params, state, real)
-    real_state = [f for f in state if not f.integer]
+    real_state = [f for f in state if not f.integer and not f.name.startswith("ra_")]
     finite_checks = (
         " &&\n      ".join(f"af_all_finite({max(f.size, 1)}, w.{f.name})" for f in real_state)
         or "1"
@@ -558,29 +583,14 @@ int {N}_step_flat(void *state, const {N}_real *u_b, const {N}_real *x, {N}_real 
     pass_in = (f"    for (i = 0; i < {aug.n_ub}; ++i) out->u[i] = af_finite(in->u_b[i]) ? "
                "in->u_b[i] : R_(0.0);\n")  # fmt: skip
     pass_state = f"    for (i = 0; i < {aug.n_ub}; ++i) out->u[i] = in->u_b[i];\n"
+    ra_copy = ("  ra[0] = out.ra_gain;\n  ra[1] = (real)out.ra_mode;\n"
+               "  ra[2] = (real)out.ra_event;\n  ra[3] = (real)out.ra_reason;\n"
+               f"  memcpy(ra + 4, out.ra_u_a, sizeof(out.ra_u_a));\n") if asr else ""  # fmt: skip
     calls_code = "\n".join(calls)
-    source = f"""{head}
-#include <math.h>
-#include <stdint.h>
-#include <string.h>
-
-#include "{N}.h"
-{_runtime(N, real)}{helpers}
-const {N}_params {N}_PARAMS = {{
-{pinit}
-}};
-
-static const {N}_state {U}_STATE0 = {{
-{sinit}
-}};
-
-static const int {U}_CHANNELS[{aug.n_ua}] = {{{ch}}};
-{"".join(blocks)}
-void {N}_init({N}_state *state) {{ *state = {U}_STATE0; }}
-
-void {N}_reset({N}_state *state) {{ *state = {U}_STATE0; }}
-
-int {N}_step({N}_state *state, const {N}_inputs *in, {N}_outputs *out)
+    if asr:
+        step = _assured_step(aug, N, U, actuator, calls_code, finite_checks)
+    else:
+        step = f"""int {N}_step({N}_state *state, const {N}_inputs *in, {N}_outputs *out)
 {{
   const {N}_params *P = &{N}_PARAMS;
   {N}_state w = *state; /* the step works on a copy: committed only if it stays finite */
@@ -603,11 +613,34 @@ int {N}_step({N}_state *state, const {N}_inputs *in, {N}_outputs *out)
   return 0;
 }}
 
+"""
+    source = f"""{head}
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "{N}.h"
+{_runtime(N, real)}{helpers}
+const {N}_params {N}_PARAMS = {{
+{pinit}
+}};
+
+static const {N}_state {U}_STATE0 = {{
+{sinit}
+}};
+
+static const int {U}_CHANNELS[{aug.n_ua}] = {{{ch}}};
+{"".join(blocks)}
+void {N}_init({N}_state *state) {{ *state = {U}_STATE0; }}
+
+void {N}_reset({N}_state *state) {{ *state = {U}_STATE0; }}
+
+{step}
 #ifdef ADAPTFLIGHT_FLAT_API
 size_t {N}_state_size(void) {{ return sizeof({N}_state); }}
 
 int {N}_step_flat(void *state, const real *u_b, const real *x, real dt, int engage, real *u,
-                  real *u_a, real *est, real *e, real *x_hat, unsigned char *on_bound)
+                  real *u_a, real *est, real *e, real *x_hat, unsigned char *on_bound{ra_flat})
 {{
   {N}_inputs in;
   {N}_outputs out;
@@ -623,11 +656,103 @@ int {N}_step_flat(void *state, const real *u_b, const real *x, real dt, int enga
   memcpy(e, out.e, sizeof(out.e));
   memcpy(x_hat, out.x_hat, sizeof(out.x_hat));
   memcpy(on_bound, out.on_bound, sizeof(out.on_bound));
-  return r;
+{ra_copy}  return r;
 }}
 #endif
 {_epilogue()}"""
     return header, source
+
+
+def _assurance_doc(aug: Augmentation) -> str:
+    if aug.assurance is None:
+        return ""
+    a = aug.assurance
+    return (
+        f"\n * Runtime assurance: thresholds {a.origin}; policy: trip after {a.trip_time:g} s,"
+        f"\n *   ramp {a.ramp_time:g} s, re-engage after {a.reengage_time:g} s clear"
+        f" (< {a.clear_ratio:g} x thresholds),\n *   while off: {a.while_off}, latched at trip "
+        f"{a.max_trips}. Outputs ra_gain, ra_mode, ra_event, ra_reason, ra_u_a\n *   "
+        "(RA_MODE_*, RA_EVENT_*, RA_REASON_* bits); u = u_b + engage * ra_gain * u_a."
+    )
+
+
+def _copy_fields(fields, dst: str, src: str) -> str:
+    return "".join(f"  memcpy({dst}->{f.name}, {src}.{f.name}, sizeof({dst}->{f.name}));\n"
+                   for f in fields)  # fmt: skip
+
+
+def _assured_step(aug: Augmentation, N: str, U: str, actuator: str, calls_code: str,
+                  finite_checks: str) -> str:  # fmt: skip
+    """The step of a module with runtime assurance: the guard decides a fault code (no early
+    return), the blocks run on a good input, then the monitors and the policy on every tick;
+    ``u = u_b + engage * gain * u_a`` (ramping out: the trip tick's ``u_a``)."""
+    core = [f for f in aug.state() if not f.name.startswith("ra_")]
+    adaptive = aug.adaptive_state()
+    n_ub, n_ua = aug.n_ub, aug.n_ua
+    return f"""
+/* the guard's re-initialisation: every state but the assurance's */
+static void {N}_guard_init({N}_state *s)
+{{
+{_copy_fields(core, "s", f"{U}_STATE0")}}}
+
+/* the policy's: the adaptive blocks' state from src */
+static void {N}_adaptive_from({N}_state *s, const {N}_state *src)
+{{
+{_copy_fields(adaptive, "s", "(*src)")}}}
+{assurance_code(N, U, aug.n_x, n_ua, aug.n_est)}
+int {N}_step({N}_state *state, const {N}_inputs *in, {N}_outputs *out)
+{{
+  const {N}_params *P = &{N}_PARAMS;
+  {N}_state w = *state; /* the step works on a copy: committed at the end */
+  {N}_state *S = &w;
+  real gb[{n_ua}], uall[{n_ua}], ap[{n_ua}], v;
+  int i, code = 0, act;
+  memset(out, 0, sizeof(*out));
+  if (!af_all_finite({n_ub}, in->u_b) || !af_all_finite({aug.n_x}, in->x) || !af_finite(in->dt))
+    code = {U}_FAULT_INPUT;
+  else if (!af_within({n_ub}, in->u_b, P->env_in) || !af_within({aug.n_x}, in->x, P->env_x))
+    code = {U}_FAULT_ENVELOPE;
+  else if (AF_FABS(in->dt - P->ts[0]) > P->dt_tol[0] * P->ts[0])
+    code = {U}_FAULT_RATE;
+  for (i = 0; i < {n_ua}; ++i) uall[i] = R_(0.0);
+  if (code == 0) {{
+    for (i = 0; i < {n_ua}; ++i) gb[i] = in->u_b[{U}_CHANNELS[i]];
+{actuator}{calls_code}
+    if (!({finite_checks}) || !af_all_finite({n_ua}, uall)) {{
+      w = *state; /* a state fault: the old state, counted */
+      memset(out, 0, sizeof(*out));
+      for (i = 0; i < {n_ua}; ++i) uall[i] = R_(0.0);
+      w.faults_in_a_row[0] += 1;
+      code = {U}_FAULT_STATE;
+      if (w.faults_in_a_row[0] >= P->reset_after[0]) {{
+        {N}_guard_init(&w);
+        code = {U}_FAULT_STATE | {U}_FAULT_RESET;
+      }}
+    }} else {{
+      w.faults_in_a_row[0] = 0;
+    }}
+  }}
+  act = {N}_assure(S, P, in, code, uall, out);
+  if (act == 2) {N}_adaptive_from(&w, state);
+  if (act == 1) {N}_adaptive_from(&w, &{U}_STATE0);
+  w.ra_fresh[0] = act == 1;
+  if (out->ra_event == {U}_RA_EVENT_TRIP)
+    for (i = 0; i < {n_ua}; ++i) w.ra_hold[i] = uall[i];
+  for (i = 0; i < {n_ua}; ++i) ap[i] = out->ra_mode == {U}_RA_MODE_RAMP_OUT ? w.ra_hold[i] : uall[i];
+  for (i = 0; i < {n_ub}; ++i) out->u[i] = af_finite(in->u_b[i]) ? in->u_b[i] : R_(0.0);
+  for (i = 0; i < {n_ua}; ++i) {{
+    out->u_a[i] = uall[i];
+    if (in->engage) {{
+      out->ra_u_a[i] = out->ra_gain * ap[i];
+      v = in->u_b[{U}_CHANNELS[i]] + out->ra_u_a[i];
+      out->u[{U}_CHANNELS[i]] = af_finite(v) ? v : R_(0.0);
+    }}
+  }}
+  out->fault = code;
+  *state = w;
+  return code;
+}}
+"""
 
 
 def _render_standalone(aug: Augmentation, name: str, real: str) -> tuple[str, str]:

@@ -48,6 +48,9 @@ ESTIMATE_KEYS = {
     "DirectMRAC": ("theta", "k_r"),
     "L1PiecewiseConstant": ("sigma",),
 }
+#: The assurance's per-tick outputs the replay checks (``ra_gain`` to the tolerance, the rest
+#: exactly).
+RA_SIGNALS = ("gain", "mode", "event", "reason")
 #: Tolerances of the replay check: |c - python| <= tol (1 + |python|), per value.
 REPLAY_TOL = {"double": 1e-9, "float": 2e-3}
 
@@ -79,7 +82,30 @@ def _signals(aug: Augmentation, n: int) -> tuple[np.ndarray, np.ndarray]:
         limit = 0.5 * aug.guard.bound(which, sig.shape[1])
         peak = np.max(np.abs(sig), axis=0)
         sig *= np.minimum(1.0, limit / np.maximum(peak, 1e-300))
+    held = _stale_window(aug, n)
+    if held is not None:  # a measurement that stops updating: the assurance trips, re-engages
+        x[held] = x[held.start - 1]
     return ub, x
+
+
+def _stale_window(aug: Augmentation, n: int) -> slice | None:
+    """The ticks over which the replay holds ``x`` (the assurance's stale monitor must trip
+    and, after its dwell, re-engage within the vectors), or None."""
+    if aug.assurance is None or aug.assurance.ticks["stale"] is None:
+        return None
+    start = max(2, n // 8)
+    return slice(start, min(n, start + aug.assurance.ticks["stale"] + 4))
+
+
+def replay_length(aug: Augmentation, n_vectors: int) -> int:
+    """Ticks of the test vectors: ``n_vectors``, longer for a module with runtime assurance
+    so that the replay sees the trip, the ramp out, the dwell and the ramp in (at most
+    100000)."""
+    if aug.assurance is None or aug.assurance.ticks["stale"] is None:
+        return n_vectors
+    tk = aug.assurance.ticks
+    cycle = tk["stale"] + 4 + 2 * tk["ramp"] + tk["reengage"] + 8
+    return int(min(100_000, max(n_vectors, (max(2, n_vectors // 8) + cycle) * 8 // 7 + 1)))
 
 
 class _Replay:
@@ -122,14 +148,19 @@ def python_replay(aug: Augmentation, ub: np.ndarray, x: np.ndarray, engage: np.n
         channels=aug.channels,
         engage=window,
         guard=src.guard if isinstance(src, Augmented) else None,
+        assurance=aug.assurance,
     )
     st = rep.init(1)
     out = {"u": [], "u_a": [], "estimates": []}
+    if aug.assurance is not None:
+        out["ra"] = []
     for k in range(n):
         st, u, ex = rep.step(st, k * aug.ts, None, x[k][None, :])
         out["u"].append(u[0])
         out["u_a"].append(ex["u_a"][0])
         out["estimates"].append(_estimates(aug, ex))
+        if "ra" in out:
+            out["ra"].append([float(ex[f"ra_{j}"][0, 0]) for j in RA_SIGNALS])
     return {k: np.asarray(v) for k, v in out.items()}
 
 
@@ -191,6 +222,8 @@ def _vectors_header(aug: Augmentation, name: str, n: int, real: str) -> tuple[st
     VR, VD = f"{U}_VR", f"{U}_VD"
     exp = lambda key, a: _c_rows(f"{U}_VEC_{key}", a, "double", VD, "double")  # noqa: E731
     ua_rows = "" if aug.standalone else exp("UA", ref["u_a"])
+    if "ra" in ref:
+        ua_rows += exp("RA", ref["ra"])
     vr = "(x##f)" if real == "float" else "((double)(x##L))"
     text = f"""/* Test vectors of {name}: the Python controller (adaptflight {__version__}) driven by
  * recorded inputs; the expected values are double, every constant exact. Generated file. */
@@ -231,6 +264,13 @@ def _check_program(aug: Augmentation, name: str, real: str, tol: float, tol_orig
             f'    for (i = 0; i < {U}_N_UB; ++i) {name}_cmp("u", k, i, (double)out.u[i], {U}_VEC_U[k][i]);\n'
             f'    for (i = 0; i < {U}_N_UA; ++i) {name}_cmp("u_a", k, i, (double)out.u_a[i], {U}_VEC_UA[k][i]);'
         )
+        if aug.assurance is not None:  # every transition on its tick, the gain to the tolerance
+            loop_out += (
+                f'\n    {name}_cmp("ra_gain", k, 0, (double)out.ra_gain, {U}_VEC_RA[k][0]);\n'
+                f"    {name}_cmp_state(k, out.ra_mode, {U}_VEC_RA[k][1]);\n"
+                f"    {name}_cmp_state(k, out.ra_event, {U}_VEC_RA[k][2]);\n"
+                f"    {name}_cmp_state(k, out.ra_reason, {U}_VEC_RA[k][3]);"
+            )
     return f"""/* check_{name}: replays the test vectors recorded from the Python controller and exits
  * non-zero on a mismatch. Build: cc -std=c99 -O2 check_{name}.c {name}.c -lm
  * Tolerance per value: |c - python| <= tol (1 + |python|), tol {tol:.3g} ({real}: {tol_origin}).
@@ -261,6 +301,7 @@ static void {name}_cmp(const char *what, int k, int i, double c, double py)
   }}
 }}
 
+{_same_helper(name) if aug.assurance is not None else ""}
 int {U}_CHECK_MAIN(void)
 {{
   {name}_state s;
@@ -282,6 +323,18 @@ int {U}_CHECK_MAIN(void)
   printf("{name}: %d ticks, worst relative deviation %.3g (tolerance %.3g): %s\\n",
          {U}_N_VEC, {name}_worst, {U}_TOL, {name}_bad ? "MISMATCH" : "ok");
   return {name}_bad ? 1 : 0;
+}}
+"""
+
+
+def _same_helper(name: str) -> str:
+    return f"""
+static void {name}_cmp_state(int k, int c, double py)
+{{
+  if ((double)c < py || (double)c > py) {{
+    if ({name}_bad < 10) printf("mismatch assurance state at tick %d: c %d python %g\\n", k, c, py);
+    ++{name}_bad;
+  }}
 }}
 """
 
@@ -349,7 +402,7 @@ def export_c(
         raise ExportError(f"n_vectors: {n_vectors!r} must be an integer in [1, 100000]")
     aug = augmentation_of(controller)
     header, source = render(aug, name, real)
-    vectors, _ = _vectors_header(aug, name, n_vectors, real)
+    vectors, _ = _vectors_header(aug, name, replay_length(aug, n_vectors), real)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     files = {

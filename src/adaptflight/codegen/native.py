@@ -73,6 +73,7 @@ class CompiledAugmentation:
     real: str = "double"
     standalone: bool = False
     n_r: int = 0
+    assured: bool = False  # the module has the runtime assurance (its ra_* outputs)
 
     def __post_init__(self):
         self._lib = ctypes.CDLL(str(self.lib_path))
@@ -89,7 +90,9 @@ class CompiledAugmentation:
         if self.standalone:
             self._step.argtypes = [p, p, p, ct_real, p, p, p, p, p]
         else:
-            self._step.argtypes = [p, p, p, ct_real, ctypes.c_int, p, p, p, p, p, p]
+            self._step.argtypes = [p, p, p, ct_real, ctypes.c_int, p, p, p, p, p, p] + (
+                [p] if self.assured else []
+            )
 
     def init_states(self, n_runs: int) -> np.ndarray:
         st = np.zeros((n_runs, self.state_size), np.uint8)
@@ -112,6 +115,8 @@ class CompiledAugmentation:
             "on_bound": np.zeros((n, self.n_est), np.uint8),
             "fault": np.zeros(n, np.int64),
         }
+        if self.assured:  # gain, mode, event, reason, then u_a as added
+            out["ra"] = np.zeros((n, 4 + self.n_ua), dt_)
         eng = np.broadcast_to(np.asarray(engage, int), (n,))
         ptr = lambda a: a.ctypes.data_as(ctypes.c_void_p)  # noqa: E731
         if self.standalone:  # u_b is the reference r here; u is the controller's command
@@ -124,10 +129,11 @@ class CompiledAugmentation:
             out["u"] = out["u_a"]
             return out
         for i in range(n):
+            extra = (ptr(out["ra"][i]),) if self.assured else ()
             out["fault"][i] = self._step(
                 ptr(states[i]), ptr(u_b[i]), ptr(x[i]), self._ct_real(dt), int(eng[i]),
                 ptr(out["u"][i]), ptr(out["u_a"][i]), ptr(out["estimates"][i]),
-                ptr(out["e"][i]), ptr(out["x_hat"][i]), ptr(out["on_bound"][i]),
+                ptr(out["e"][i]), ptr(out["x_hat"][i]), ptr(out["on_bound"][i]), *extra,
             )  # fmt: skip
         return out
 
@@ -168,6 +174,11 @@ class CompiledController:
             "e": out["e"].astype(float),
             "fault": out["fault"][:, None].astype(float),
         }
+        if "ra" in out:  # the Python Augmented's assurance extras
+            ra = out["ra"].astype(float)
+            for j, k in enumerate(("ra_gain", "ra_mode", "ra_event", "ra_reason")):
+                extras[k] = ra[:, j : j + 1]
+            extras["ra_u_a"] = ra[:, 4:]
         return {"baseline": sb, "c": cst}, u, extras
 
 
@@ -193,7 +204,7 @@ def load_export(result, real: str | None = None, workdir: str | Path | None = No
         build(src, lib)
     aug = result.augmentation
     return CompiledAugmentation(lib, result.name, aug.n_ub, aug.n_ua, aug.n_x, aug.n_est, real,
-                                aug.standalone, aug.n_r)  # fmt: skip
+                                aug.standalone, aug.n_r, aug.assurance is not None)  # fmt: skip
 
 
 def compiled_controller(result, real: str | None = None) -> CompiledController:

@@ -24,6 +24,8 @@ trees here (docs/flight-code.md says what that leaves to the integrator).
 
 from __future__ import annotations
 
+import numpy as np
+
 __all__ = ["ardupilot_backend", "px4_module", "readme"]
 
 
@@ -134,7 +136,7 @@ Components: {", ".join(b.kind for b in aug.blocks)}.
 
 {_envelope_doc(aug, aug.n_ub, "u_b")}
 
-## Engaging
+{_assurance_readme(aug, name)}## Engaging
 
 The augmentation keeps running while `engage = 0` (its observer and laws track the loop), so
 switching `engage` only adds or removes `u_a`: the baseline is never touched. Where the
@@ -163,6 +165,54 @@ no recursion and no global mutable state. Templates for PX4 (`px4/`) and ArduPil
 """
 
 
+def _bounds_text(v) -> str:
+    a = np.atleast_1d(np.asarray(v, float))
+    return "off" if not np.isfinite(a).any() else ", ".join(f"{x:.4g}" for x in a)
+
+
+def _assurance_readme(aug, name: str) -> str:
+    """The README's runtime-assurance section: where the thresholds come from, the monitors,
+    the policy and the status outputs (empty without assurance)."""
+    a = aug.assurance
+    if a is None:
+        return ""
+    tk = a.ticks
+    rate = f"{a.estimate_rate_max:.4g} 1/s" if np.isfinite(a.estimate_rate_max) else "off"
+    stale = (f"{a.stale_time:g} s ({tk['stale']} ticks)" if tk["stale"] is not None else "off")
+    sat = (f"{a.saturation_max:g} over {a.saturation_window:g} s, the limits "
+           f"{_bounds_text(a.saturation_level)}" if np.isfinite(a.saturation_level).any()
+           else "off")  # fmt: skip
+    return f"""## Runtime assurance
+
+The module supervises its own `u_a` (adaptflight's `Assurance`, the same step tick for tick;
+the replay check compares every transition). **Thresholds: {a.origin}.**
+
+| monitor | threshold |
+|---|---|
+| prediction error, `abs(e[i])` per component | {_bounds_text(a.error_max)} |
+| authority, `abs(u_a[j])` per channel | {_bounds_text(a.ua_max)} |
+| fastest estimate rate | {rate} |
+| share of ticks with a channel at its limit | {sat} |
+| a state value that repeats exactly while `u_b` changes (stale) | {stale} |
+| the guard (any `fault` above) | at once |
+
+Policy: a condition that holds for {a.trip_time:g} s ({tk["trip"]} ticks; stale and guard at
+once) trips; `u_a` then ramps to 0 over {a.ramp_time:g} s ({tk["ramp"]} ticks, the trip tick's
+`u_a` held: no step in `u`); disengaged, the adaptive state is **{a.while_off}**
+({"re-initialised" if a.while_off == "reset" else "held" if a.while_off == "freeze" else "kept running"});
+after {a.reengage_time:g} s ({tk["reengage"]} ticks) with every quantity below
+{a.clear_ratio:g} x its threshold the ramp brings `u_a` back; trip {a.max_trips} latches the
+augmentation off until `{name}_init`. `u = u_b + engage * ra_gain * u_a`.
+
+Status outputs, every tick: `ra_gain` (0..1), `ra_mode` (`RA_MODE_ENGAGED` 0, `RAMP_OUT` 1,
+`DISENGAGED` 2, `RAMP_IN` 3, `LATCHED` 4), `ra_event` (0 or `RA_EVENT_TRIP` 1, `OFF` 2,
+`REENGAGE` 3, `ON` 4, `LATCH` 5), `ra_reason` (bits: 1 prediction error, 2 authority,
+4 estimate rate, 8 guard, 16 saturation, 32 stale), `ra_u_a` (what was added). The templates
+report every event with its reason.
+
+"""
+
+
 def _cfloat(v: float) -> str:
     """A C/C++ float literal of ``v`` (``1000.0f``, ``0.001f``)."""
     r = repr(float(v))
@@ -173,6 +223,70 @@ def _three_axis(aug) -> bool:
     """Whether the design is a 3-axis one (``u_b = [T, L, M, N]``, the torques augmented); else
     it is a single-axis (pitch) one."""
     return aug.n_ub == 4 and aug.n_ua == 3 and tuple(aug.channels) == (1, 2, 3)
+
+
+def _px4_assurance(aug, name: str, cls: str) -> tuple[str, str, str, str]:
+    """The PX4 module's report of the runtime assurance (empty without one): an event on every
+    transition with its mode and reason bits, a trip counter, the mode in ``status``."""
+    if aug.assurance is None:
+        return "", "", "", ""
+    decl = (
+        f"\tvoid report_assurance(const {name}_outputs &out);\n"
+        "\tint _ra_mode{0};\n"
+        '\tperf_counter_t _trip_perf{perf_alloc(PC_COUNT, MODULE_NAME": assurance trips")};\n'
+    )
+    call = "\t\treport_assurance(out);\n"
+    define = f"""void {cls}::report_assurance(const {name}_outputs &out)
+{{
+\t_ra_mode = out.ra_mode;
+
+\tif (out.ra_event == 0) {{
+\t\treturn;
+\t}}
+
+\tif (out.ra_event == {name.upper()}_RA_EVENT_TRIP) {{
+\t\tperf_count(_trip_perf);
+\t}}
+
+\t/* every transition once: 1 trip, 2 off, 3 re-engage, 4 on, 5 latched; reason bits as the README */
+\tconst bool worse = out.ra_event == {name.upper()}_RA_EVENT_TRIP || out.ra_event == {name.upper()}_RA_EVENT_LATCH;
+\tevents::send<int32_t, int32_t, int32_t>(events::ID("adaptflight_aug_assurance"),
+\t\t\t\t\t\t  worse ? events::Log::Warning : events::Log::Info,
+\t\t\t\t\t\t  "adaptflight augmentation: assurance event {{1}}, mode {{2}}, reason {{3}}",
+\t\t\t\t\t\t  static_cast<int32_t>(out.ra_event), static_cast<int32_t>(out.ra_mode),
+\t\t\t\t\t\t  static_cast<int32_t>(out.ra_reason));
+}}
+
+"""
+    status = (
+        '\tPX4_INFO("assurance mode %d (0 engaged, 1 ramping out, 2 off, 3 ramping in, 4 latched)",'
+        " _ra_mode);\n\tperf_print_counter(_trip_perf);\n"
+    )
+    return decl, call, define, status
+
+
+def _ardupilot_assurance(aug, name: str, cls: str) -> tuple[str, str, str]:
+    """The ArduPilot backend's report of the runtime assurance (empty without one): a GCS text
+    on every transition with its mode and reason bits."""
+    if aug.assurance is None:
+        return "", "", ""
+    U = name.upper()
+    decl = f"    void report_assurance(const {name}_outputs &out);\n"
+    call = "    report_assurance(out);\n"
+    define = f"""void {cls}::report_assurance(const {name}_outputs &out)
+{{
+    if (out.ra_event == 0) {{
+        return;
+    }}
+    // every transition once: 1 trip, 2 off, 3 re-engage, 4 on, 5 latched; reason bits as the README
+    const bool worse = out.ra_event == {U}_RA_EVENT_TRIP || out.ra_event == {U}_RA_EVENT_LATCH;
+    GCS_SEND_TEXT(worse ? MAV_SEVERITY_WARNING : MAV_SEVERITY_INFO,
+                  "adaptflight: assurance event %d, mode %d, reason %d",
+                  out.ra_event, out.ra_mode, out.ra_reason);
+}}
+
+"""
+    return decl, call, define
 
 
 def px4_module(aug, name: str, scale_default: float = 1.0) -> dict[str, str]:
@@ -207,6 +321,7 @@ def px4_module(aug, name: str, scale_default: float = 1.0) -> dict[str, str]:
         publish = (
             "\tout_sp.xyz[AXIS] = static_cast<float>(out.u[0]) / scale[AXIS]; /* others pass */"
         )
+    ra_decl, ra_call, ra_def, ra_status = _px4_assurance(aug, name, cls)
     hpp = f"""/* {cls}: adaptflight augmentation of the PX4 multicopter rate controller.
  * Generated by adaptflight for the module {name}.c (design rate {hz:g} Hz).
  *
@@ -254,7 +369,7 @@ private:
 \tvoid Run() override;
 \tvoid publish(const vehicle_torque_setpoint_s &sp);
 \tvoid report(int fault);
-
+{ra_decl}
 \tuORB::SubscriptionCallbackWorkItem _baseline_sub{{this, ORB_ID(vehicle_torque_setpoint_baseline)}};
 \tuORB::Subscription _rates_sub{{ORB_ID(vehicle_angular_velocity)}};
 \tuORB::Subscription _armed_sub{{ORB_ID(actuator_armed)}};
@@ -347,7 +462,7 @@ void {cls}::report(int fault)
 \t}}
 }}
 
-void {cls}::Run()
+{ra_def}void {cls}::Run()
 {{
 \tif (should_exit()) {{
 \t\t_baseline_sub.unregisterCallback();
@@ -403,7 +518,7 @@ void {cls}::Run()
 
 \t\tconst int fault = {name}_step(&_state, &in, &out); /* fault: out.u is the baseline */
 \t\treport(fault);
-{publish}
+{ra_call}{publish}
 \t}}
 
 \tout_sp.timestamp = hrt_absolute_time();
@@ -418,7 +533,7 @@ int {cls}::print_status()
 \tperf_print_counter(_cycle_perf);
 \tperf_print_counter(_fault_perf);
 \tperf_print_counter(_mismatch_perf);
-\treturn 0;
+{ra_status}\treturn 0;
 }}
 
 int {cls}::task_spawn(int argc, char *argv[])
@@ -565,6 +680,7 @@ def ardupilot_backend(aug, name: str, scale_default: float = 1.0) -> dict[str, s
             f"    in.x[0] = static_cast<{name}_real>(gyro.y);"
         )
         ret = "    const Vector3f u(ub.x, static_cast<float>(out.u[0]) / _scale_pitch, ub.z);"
+    ap_ra_decl, ap_ra_call, ap_ra_def = _ardupilot_assurance(aug, name, cls)
     h = f"""// {cls}: adaptflight augmentation ({name}.c, {hz:g} Hz) as an ArduPilot custom
 // controller backend. Generated by adaptflight; register it as REGISTER.md says.
 //
@@ -590,7 +706,7 @@ public:
 
 private:
     void report(int fault);
-
+{ap_ra_decl}
     {name}_state _state;
     uint64_t _last_us;
     int _last_fault;
@@ -657,7 +773,7 @@ void {cls}::report(int fault)
     }}
 }}
 
-Vector3f {cls}::update(void)
+{ap_ra_def}Vector3f {cls}::update(void)
 {{
     // u_b: what the main rate controller left in the motors, feed-forward included
     const Vector3f ub(_motors->get_roll() + _motors->get_roll_ff(),
@@ -683,7 +799,7 @@ Vector3f {cls}::update(void)
     in.dt = static_cast<{name}_real>(dt);   // measured: a late or early call is fault 2
     in.engage = _engage ? 1 : 0;
     report({name}_step(&_state, &in, &out));  // on a fault out.u is u_b itself
-{ret}
+{ap_ra_call}{ret}
     return u - ff;  // motor_set() writes set_roll(u - ff); the motors add ff back
 }}
 

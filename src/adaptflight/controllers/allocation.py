@@ -140,10 +140,12 @@ class WrenchAllocator:
 
 def _wrapped(controller):
     """The controller a wrapper flies (an :class:`Allocated` before its allocation, an
-    ``Estimated`` on its estimates), or None for a controller that wraps none."""
+    ``Estimated`` on its estimates, a ``FaultedSensors`` on its faulty measurements), or None
+    for a controller that wraps none."""
     from adaptflight.controllers.estimation import Estimated
+    from adaptflight.controllers.sensor_faults import FaultedSensors
 
-    if isinstance(controller, Allocated | Estimated):
+    if isinstance(controller, Allocated | Estimated | FaultedSensors):
         return controller.controller
     return None
 

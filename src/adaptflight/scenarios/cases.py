@@ -343,8 +343,39 @@ def _autopilot_cases() -> dict[str, Case]:
     return out
 
 
+def _assured_cases() -> dict[str, Case]:
+    """Our cases of runtime assurance (issue 32): ArduPilot's x500 with its roll gyro stuck at
+    4 s (the baseline survives it, the L1 augmentation alone does not), the baseline alone, the
+    L1 alone and the L1 with its calibrated monitors; PX4's x500 with its 30 % motor loss (what
+    the augmentation is for) with the monitors, which must not trip."""
+    gyro = "x500, ArduPilot rate/attitude loops from its parameter file: roll gyro stuck at 4 s"
+    monitored = "with runtime assurance (monitors calibrated on the design's own flights)"
+    out = {}
+    for cid, scheme, assured, what in (
+        ("ardupilot-stuckgyro-baseline", "baseline", False, "baseline alone"),
+        ("ardupilot-stuckgyro-l1", "l1", False, "+ L1 at the torque setpoint, no monitors"),
+        ("ardupilot-stuckgyro-l1-assured", "l1", True, f"+ L1 {monitored}"),
+    ):
+        out[cid] = Case(
+            cid,
+            f"{gyro}, {what}",
+            AutopilotScenario(autopilot="ardupilot", scheme=scheme, fault="none",
+                              wind="turbulence", sensor_fault="gyro_stuck",
+                              assurance=assured),  # fmt: skip
+            source="our case (docs/reproduction.md, runtime assurance)",
+        )
+    out["px4-motorloss-l1-assured"] = Case(
+        "px4-motorloss-l1-assured",
+        "x500, PX4 rate/attitude loops from its parameter file: 30 % thrust loss of motor 1 at "
+        f"4 s, + L1 {monitored}",
+        AutopilotScenario(autopilot="px4", scheme="l1", fault="motor_loss", assurance=True),
+        source="our case (docs/reproduction.md, runtime assurance)",
+    )
+    return out
+
+
 CASES: dict[str, Case] = {
-    **_pitch_cases(), **_other_cases(), **_autopilot_cases(), **_law_cases()
+    **_pitch_cases(), **_other_cases(), **_autopilot_cases(), **_assured_cases(), **_law_cases()
 }  # fmt: skip
 
 

@@ -28,7 +28,10 @@ and the policy acts on them:
 3. the ``max_trips``-th trip latches the run disengaged for the rest of the flight
    (``EVENT_LATCH``): an augmentation that keeps failing is not re-engaged, so it never chatters.
 
-Every transition is reported with the reason bits of the conditions that tripped it. With
+Every transition is reported with the reason bits of the conditions that tripped it. The times
+are counted in ticks (:attr:`Assurance.ticks`: a time of ``T`` s takes ``ceil(T / ts)`` ticks, a
+ramp ``round(ramp_time / ts)`` levels of ``g``), so the exported C module, in float as in double,
+makes every transition on the same tick as this step. With
 ``while_off = "freeze"`` the error and estimate monitors are not evaluated while disengaged (the
 predictor is held); re-engagement then rests on the guard, the authority and the dwell.
 """
@@ -97,8 +100,8 @@ def reason_names(bits: int) -> str:
 @dataclass(frozen=True, kw_only=True)
 class Assurance:
     """Monitors and fallback policy of an augmentation (validated configuration); the state is
-    per run: ``mode``, ``gain``, the trip and clear timers, the trip count, the last estimates
-    and the saturation average.
+    per run: ``mode``, the ramp ``level`` (``g = level / ticks["ramp"]``), the trip, clear and
+    stale tick counters, the trip count, the last estimates and the saturation average.
 
     Parameters
     ----------
@@ -188,15 +191,37 @@ class Assurance:
         )
         return cls(ts=ts, error_max=e, ua_max=ua, estimate_rate_max=rate, origin=text, **policy)
 
-    def init(self, n_runs: int) -> dict:
-        z = np.zeros(n_runs)
+    @staticmethod
+    def _ticks(seconds: float, ts: float) -> int:
+        """Ticks a time takes: the first whole tick count at or past ``seconds`` (a relative
+        1e-9 of a tick absorbs the round-off of ``seconds / ts``)."""
+        return max(0, math.ceil(seconds / ts - 1e-9))
+
+    @property
+    def ticks(self) -> dict:
+        """The policy's times in ticks (what the step and the exported C count): ``trip``,
+        ``reengage``, ``stale`` (None: off) and ``ramp`` (``round(ramp_time / ts)`` >= 1)."""
         return {
-            "mode": np.zeros(n_runs, np.int64), "gain": np.ones(n_runs), "t_trip": z.copy(),
-            "t_clear": z.copy(), "trips": np.zeros(n_runs, np.int64), "sat": z.copy(),
-            "est": None, "reason": np.zeros(n_runs, np.int64),
-            "fresh": np.zeros(n_runs, bool),  # restarted estimates: no rate on the next tick
-            "x": None, "u_b": None, "t_stale": z.copy(), "live": np.zeros(n_runs, bool),
+            "trip": self._ticks(self.trip_time, self.ts),
+            "reengage": self._ticks(self.reengage_time, self.ts),
+            "stale": (self._ticks(self.stale_time, self.ts) if math.isfinite(self.stale_time)
+                      else None),
+            "ramp": max(1, round(self.ramp_time / self.ts)),
         }  # fmt: skip
+
+    def init(self, n_runs: int) -> dict:
+        z = np.zeros(n_runs, np.int64)
+        return {
+            "mode": z.copy(), "level": np.full(n_runs, self.ticks["ramp"], np.int64),
+            "n_trip": z.copy(), "n_clear": z.copy(), "trips": z.copy(),
+            "sat": np.zeros(n_runs), "est": None, "reason": z.copy(),
+            "fresh": np.zeros(n_runs, bool),  # restarted estimates: no rate on the next tick
+            "x": None, "u_b": None, "n_stale": z.copy(), "live": np.zeros(n_runs, bool),
+        }  # fmt: skip
+
+    def gain_of(self, state: dict) -> np.ndarray:
+        """The gain on ``u_a`` (n_runs,): the ramp level over its length."""
+        return state["level"] / self.ticks["ramp"]
 
     def _estimates(self, extras: dict, n: int) -> np.ndarray | None:
         parts = [np.reshape(extras[k], (n, -1)) for k in ESTIMATE_KEYS
@@ -214,7 +239,7 @@ class Assurance:
         return [np.any(~(a <= k * bound), axis=1) for k in scales]
 
     def conditions(self, state: dict, u_a, extras: dict, guard_code, u, x=None, u_b=None):
-        """``(trip bits, clear bits, estimates, saturation average, (stale time, live))``: the
+        """``(trip bits, clear bits, estimates, saturation average, (stale ticks, live))``: the
         reason bits whose condition holds at the threshold and at ``clear_ratio`` of it, this
         tick; ``live``: the measurement has been seen changing in every component."""
         n = u_a.shape[0]
@@ -223,15 +248,15 @@ class Assurance:
         # a row the input guard refused carries no measurement: its estimates, state and
         # command are not compared with the last good ones (they are kept for the next tick)
         refused = np.zeros(n, bool) if guard_code is None else np.asarray(guard_code) != 0
-        t_stale, live = state["t_stale"], state["live"]
-        if math.isfinite(self.stale_time) and x is not None and state["x"] is not None:
+        n_stale, live = state["n_stale"], state["live"]
+        limit = self.ticks["stale"]
+        if limit is not None and x is not None and state["x"] is not None:
             xr, xp = np.reshape(x, (n, -1)), np.reshape(state["x"], (n, -1))
             same = np.any(xr == xp, axis=1) & ~refused
             live = state["live"] | np.all(xr != xp, axis=1)  # the sensor has been seen moving
             moving = np.any(np.reshape(u_b, (n, -1)) != np.reshape(state["u_b"], (n, -1)), axis=1)
-            t_stale = np.where(same & moving & live, t_stale + self.ts,
-                               np.where(same, t_stale, 0.0))  # fmt: skip
-            stale = np.where(t_stale >= self.stale_time - 1e-9 * self.ts, REASON_STALE, 0)
+            n_stale = np.where(same & moving & live, n_stale + 1, np.where(same, n_stale, 0))
+            stale = np.where(n_stale >= limit, REASON_STALE, 0)
             trip |= stale
             clear |= stale
         e = extras.get("e")
@@ -263,7 +288,7 @@ class Assurance:
             g = np.where(np.asarray(guard_code) != 0, REASON_GUARD, 0)
             trip |= g
             clear |= g
-        return trip, clear, est, sat, (t_stale, live)
+        return trip, clear, est, sat, (n_stale, live)
 
     @staticmethod
     def _kept(now, last, guard_code):
@@ -286,54 +311,52 @@ class Assurance:
         (the bits of the trip or of the conditions now), ``reset``/``freeze`` (what to do with
         the adaptive state)."""
         n = u_a.shape[0]
-        trip_bits, clear_bits, est, sat, (t_stale, live) = self.conditions(
+        trip_bits, clear_bits, est, sat, (n_stale, live) = self.conditions(
             state, u_a, extras, guard_code, u_a if u is None else u, x, u_b
         )
-        mode, gain, trips = state["mode"], state["gain"], state["trips"]
-        t_trip, t_clear, reason = state["t_trip"], state["t_clear"], state["reason"]
+        tk = self.ticks
+        mode, level, trips = state["mode"], state["level"], state["trips"]
+        n_trip, n_clear, reason = state["n_trip"], state["n_clear"], state["reason"]
         event = np.zeros(n, np.int64)
-        eps = 1e-9 * self.ts
-        step = self.ts / self.ramp_time
         if self.while_off == "freeze":  # the held predictor says nothing while off
             idle = (mode == MODE_DISENGAGED) | (mode == MODE_LATCHED)
             keep = ~(REASON_ERROR | REASON_ESTIMATE_RATE)
             clear_bits = np.where(idle, clear_bits & keep, clear_bits)
         watching = (mode == MODE_ENGAGED) | (mode == MODE_RAMP_IN)
-        t_trip = np.where(watching & (trip_bits != 0), t_trip + self.ts, 0.0)
+        n_trip = np.where(watching & (trip_bits != 0), n_trip + 1, 0)
         # a stale measurement and a guard fault carry their own evidence: no extra persistence
         at_once = (trip_bits & (REASON_STALE | REASON_GUARD)) != 0
-        tripped = watching & (trip_bits != 0) & ((t_trip >= self.trip_time - eps) | at_once)
+        tripped = watching & (trip_bits != 0) & ((n_trip >= tk["trip"]) | at_once)
         trips = np.where(tripped, trips + 1, trips)
         reason = np.where(tripped, trip_bits, reason)
         event = np.where(tripped, EVENT_TRIP, event)
         mode = np.where(tripped, MODE_RAMP_OUT, mode)
-        # the ramps
+        # the ramps: one level per tick, from wherever the gain is
         out = mode == MODE_RAMP_OUT
-        down = gain - step
-        gain = np.where(out, np.where(down <= 1e-12, 0.0, down), gain)  # no rounding residue
-        done_out = out & (gain <= 0.0) & ~tripped
+        level = np.where(out, np.maximum(level - 1, 0), level)
+        done_out = out & (level == 0) & ~tripped
         latch = done_out & (trips >= self.max_trips)
         mode = np.where(done_out, np.where(latch, MODE_LATCHED, MODE_DISENGAGED), mode)
         event = np.where(done_out, np.where(latch, EVENT_LATCH, EVENT_OFF), event)
         ramp_in = (mode == MODE_RAMP_IN) & ~tripped
-        up = gain + step
-        gain = np.where(ramp_in, np.where(up >= 1.0 - 1e-12, 1.0, up), gain)
-        done_in = ramp_in & (gain >= 1.0)
+        level = np.where(ramp_in, np.minimum(level + 1, tk["ramp"]), level)
+        done_in = ramp_in & (level == tk["ramp"])
         mode = np.where(done_in, MODE_ENGAGED, mode)
         event = np.where(done_in, EVENT_ON, event)
         # the dwell before re-engaging
         off = (mode == MODE_DISENGAGED) & ~done_out
-        t_clear = np.where(off & (clear_bits == 0), t_clear + self.ts, 0.0)
-        back = off & (t_clear >= self.reengage_time - eps)
+        n_clear = np.where(off & (clear_bits == 0), n_clear + 1, 0)
+        back = off & (n_clear >= tk["reengage"])
         mode = np.where(back, MODE_RAMP_IN, mode)
         event = np.where(back, EVENT_REENGAGE, event)
-        t_clear = np.where(back, 0.0, t_clear)
+        n_clear = np.where(back, 0, n_clear)
         reason = np.where((event == 0) & (mode == MODE_ENGAGED), trip_bits, reason)
-        new = {"mode": mode, "gain": gain, "t_trip": t_trip, "t_clear": t_clear,
+        new = {"mode": mode, "level": level, "n_trip": n_trip, "n_clear": n_clear,
                "trips": trips, "sat": sat, "est": est, "reason": reason,
-               "fresh": np.zeros(n, bool), "t_stale": t_stale, "live": live,
+               "fresh": np.zeros(n, bool), "n_stale": n_stale, "live": live,
                "x": self._kept(x, state["x"], guard_code),
                "u_b": self._kept(u_b, state["u_b"], guard_code)}  # fmt: skip
+        gain = self.gain_of(new)
         idle = (mode == MODE_DISENGAGED) | (mode == MODE_LATCHED)
         info = {
             "mode": mode, "event": event, "reason": reason,

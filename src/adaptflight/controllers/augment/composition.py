@@ -255,7 +255,7 @@ class Augmented:
         asr = self.assurance
         sa = old["assurance"]
         ub_ch = u_b if ch is None else u_b[:, ch]
-        u_ch = ub_ch + sa["gain"][:, None] * u_a  # what is sent
+        u_ch = ub_ch + asr.gain_of(sa)[:, None] * u_a  # what is sent
         ra, gain, info = asr.step(sa, u_a, ea, code, u_ch, x=x, u_b=ub_ch)
         out = dict(new)
         out["assurance"] = ra
