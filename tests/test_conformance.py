@@ -72,6 +72,8 @@ BLOCK_SAMPLES = {
         "lambda0": lambda p: 0.05,
         "theta0": lambda p: [0.005],
         "hedge": lambda p: ControlDeficiencyHedge(saturation=0.05),
+        "error_bound": lambda p: [0.5],
+        "u_a_bound": lambda p: 0.1,
     },
     AugmentedMRAC: {
         "A": lambda p: [[-2.0]],
@@ -88,6 +90,7 @@ BLOCK_SAMPLES = {
         "ts": lambda p: 0.005,
         "law_substeps": lambda p: 2,
         "hedge": lambda p: ControlDeficiencyHedge(saturation=0.05),
+        "error_bound": lambda p: [0.5],
     },
     AugmentedL1PiecewiseConstant: {
         "A": lambda p: [[-2.0]],

@@ -297,6 +297,11 @@ def _mrac(ctrl, pfx: str) -> Block:
     b.params += pt + pl
     b_theta = ct.replace("{off}", "0") or f"for (i = 0; i < {N}; ++i) onb[i] = 0;"
     b_lam = cl.replace("{off}", str(N)) or f"onb[{N}] = 0;"
+    post = _predictor_post(pfx, n, "ub[0]")
+    if m["error_bound"] is not None:  # the observer's state bound around the measurement
+        b.params.append(Field(f"{pfx}eb", m["error_bound"].copy(), "|x_hat - x| bound"))
+        post = post.replace("  S->" + f"{pfx}started[0] = 1;", _clip_to_x(pfx, n)
+                            + f"  S->{pfx}started[0] = 1;")  # fmt: skip
     b.code = f"""
   real e[{n}], xh0[{n}], psi[{N}], ubv[1], drive[{n}], t1[{n}], t2[{n}], ePB, ua0;
   int i;{_predictor_pre(pfx, n, f" * P->{pfx}sgn[0]")}
@@ -309,8 +314,15 @@ def _mrac(ctrl, pfx: str) -> Block:
   {b_theta}
   {b_lam}
 {bt}
-{bl}{_predictor_post(pfx, n, "ub[0]")}"""
+{bl}{post}"""
     return b
+
+
+def _clip_to_x(pfx: str, n: int, var: str = "S->{pfx}xh") -> str:
+    """``x_hat`` clipped to ``x +- eb`` (``np.minimum(np.maximum(v, x - eb), x + eb)``)."""
+    v = var.format(pfx=pfx)
+    return (f"  for (i = 0; i < {n}; ++i) {v}[i] = AF_FMIN(AF_FMAX({v}[i], x[i] - P->{pfx}eb[i]),"
+            f" x[i] + P->{pfx}eb[i]);\n")
 
 
 def _l1(ctrl, pfx: str) -> Block:
@@ -355,6 +367,20 @@ def _l1(ctrl, pfx: str) -> Block:
         Field(f"{pfx}ua", np.zeros(1), "u_a (filter output)"),
         Field(f"{pfx}xd", np.zeros(nd), "state of D(s)"),
     ]
+    bounded = ""
+    if m["u_a_bound"] is not None:  # anti-windup: the filter state gives the clipped output
+        b.params.append(Field(f"{pfx}uab", m["u_a_bound"].copy(), "|u_a| bound"))
+        back = ""
+        if ctrl.mode == "KD":
+            b.params.append(Field(f"{pfx}Dcc", np.array([m["Dcc"]]), "Dc . Dc"))
+            back = (f"\n      for (i = 0; i < {nd}; ++i) S->{pfx}xd[i] = S->{pfx}xd[i] - "
+                    f"((y - yc) / P->{pfx}Dcc[0]) * P->{pfx}Dc[i];")  # fmt: skip
+        bounded += f"""
+    {{ real y = S->{pfx}ua[0], yc = AF_FMIN(AF_FMAX(y, -P->{pfx}uab[0]), P->{pfx}uab[0]);{back}
+      S->{pfx}ua[0] = yc; }}"""
+    if m["error_bound"] is not None:
+        b.params.append(Field(f"{pfx}eb", m["error_bound"].copy(), "|x_hat - x| bound"))
+        bounded += "\n" + _clip_to_x(pfx, n, "xk").rstrip("\n").replace("  for", "    for", 1)
     pl, code_law, bound = _law(law, N, f"{pfx}pl_", f"S->{pfx}p", "reg", "ePB", "e", n, "p",
                                step=f"P->{pfx}h[0]")  # fmt: skip
     b.params += pl
@@ -412,7 +438,7 @@ def _l1(ctrl, pfx: str) -> Block:
     for (i = 0; i < {N}; ++i) p0[i] = S->{pfx}p[i];
     eta = af_dot({N}, p0, reg);{pre_law}
 {code_law}
-{filt}{post_law}
+{filt}{post_law}{bounded}
   }}
   for (i = 0; i < {n}; ++i) S->{pfx}xh[i] = xk[i];
   S->{pfx}started[0] = 1;
@@ -771,9 +797,11 @@ def _c_kinds() -> dict:
     return {
         AugmentedL1: (("A", "B", "K", "gammas", "omega_bounds", "lambda_bounds", "theta_bounds",
                        "sigma_bound", "L", "Q", "eps", "omega0", "ts", "mode", "sign", "D",
-                       "law_substeps", "law_integrator", "lambda0", "theta0"), _l1),
+                       "law_substeps", "law_integrator", "lambda0", "theta0", "error_bound",
+                       "u_a_bound"), _l1),
         AugmentedMRAC: (("A", "B", "theta_law", "lambda_law", "L", "Q", "psi", "theta0",
-                         "lambda0", "lambda_sign", "P", "ts", "law_substeps"), _mrac),
+                         "lambda0", "lambda_sign", "P", "ts", "law_substeps", "error_bound"),
+                        _mrac),
         AugmentedMRACActuator: (("A", "B", "F", "theta_law", "xi_law", "L", "Q", "psi", "ts"),
                                 _mrac_actuator),
         AugmentedL1PiecewiseConstant: (("A", "B", "K", "L", "g", "ts", "zeta_bound",

@@ -6,7 +6,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from adaptflight.controllers.augment.predictor import d_filter, omega_bounds, validated_predictor
+from adaptflight.controllers.augment.predictor import (
+    d_filter,
+    omega_bounds,
+    state_bound,
+    validated_predictor,
+)
 from adaptflight.errors import ParameterError, describe
 from adaptflight.laws import interval_law
 from adaptflight.laws.hedging import as_hedge
@@ -86,6 +91,14 @@ class AugmentedL1:
         -ts psi^T Gamma psi s``: one scalar division); the fast predictor-law mode (per-tick gain
         ``Gamma psi^2 ts``) is then damped at any step and the loop converges at first order
         in the step to the continuous-time system (docs/reproduction.md).
+    error_bound : float or array_like (n,), optional
+        ``|x_hat_i - x_i| <= error_bound_i`` after each predictor update: the predictor's state
+        bound (the thesis library's bounded observer), so it cannot wind up away from the
+        measurement whatever the estimates do. Default: unbounded.
+    u_a_bound : float, optional
+        ``|u_a| <= u_a_bound``: the filter's output clipped, its state ``x_D`` moved back along
+        ``D``'s output vector to that output (anti-windup; with ``D = 1/s`` and mode "C" the
+        state is ``u_a`` itself). Default: unbounded.
     """
 
     A: object
@@ -110,6 +123,8 @@ class AugmentedL1:
     lambda0: float = 0.0
     theta0: object = None
     hedge: object = None
+    error_bound: object = None
+    u_a_bound: float | None = None
 
     @property
     def law_ts(self) -> float:
@@ -172,6 +187,9 @@ class AugmentedL1:
                 Bp=np.linalg.pinv(pred["B"]),
                 held=np.array([True, True] + [False] * n + [False]),  # u_a, u_b are held
                 c1=float(pred["PB"][:, 0] @ (pred["GamT"].T @ pred["B"])[:, 0]),
+                error_bound=state_bound("error_bound", self.error_bound, n),
+                u_a_bound=state_bound("u_a_bound", self.u_a_bound, 1),
+                Dcc=float(Dc[0] @ Dc[0]),
             ),
         )
 
@@ -221,6 +239,15 @@ class AugmentedL1:
         if implicit:  # ... and corrected by the estimates' change over the step
             eta_new = np.sum(p_new["theta"][:, :, 0] * reg, axis=1, keepdims=True)
             x_hat_0 = x_hat_0 + (eta_new - eta) * m["GamB"]
+        if m["u_a_bound"] is not None:  # anti-windup: the filter state gives the clipped output
+            b = m["u_a_bound"]
+            clipped = np.minimum(np.maximum(u_a_new, -b), b)
+            if self.mode == "KD":
+                x_D = x_D - ((u_a_new - clipped) / m["Dcc"]) * m["DcT"][:, 0]
+            u_a_new = clipped
+        if m["error_bound"] is not None:  # the predictor's state bound around the measurement
+            b = m["error_bound"]
+            x_hat_0 = np.minimum(np.maximum(x_hat_0, x - b), x + b)
         return x_hat_0, p_new, u_a_new, x_D, e, p
 
     def step(self, state: dict, u_b: np.ndarray, x: np.ndarray):

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from adaptflight.controllers.augment.predictor import state_bound
 from adaptflight.controllers.l1_pwc import pwc_gains
 from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.laws.features import identity
@@ -15,18 +16,6 @@ from adaptflight.lti import spectral_abscissa
 from adaptflight.lti.discrete import zoh_discretize
 
 __all__ = ["AugmentedL1PiecewiseConstant"]
-
-
-def _bound(name: str, value, n: int):
-    """A bound as ``(n,)`` of finite numbers > 0, or None."""
-    if value is None:
-        return None
-    b = np.broadcast_to(np.asarray(value, float), (n,)) if np.size(value) in (1, n) else None
-    if b is None or not np.all(np.isfinite(b) & (b > 0)):
-        raise ParameterError(
-            describe(name, f"None or finite numbers > 0 (a scalar or {n} values)", value)
-        )
-    return b.copy()
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -94,7 +83,7 @@ class AugmentedL1PiecewiseConstant:
         positive("ts", self.ts)
         Ge, Gh = pwc_gains(Ae, B, self.ts)
         Pp, Gp = zoh_discretize(Ae, np.eye(n), self.ts)
-        bounds = {name: _bound(name, getattr(self, name), n)
+        bounds = {name: state_bound(name, getattr(self, name), n)
                   for name in ("zeta_bound", "error_bound", "u_a_bound")}  # fmt: skip
         object.__setattr__(
             self,

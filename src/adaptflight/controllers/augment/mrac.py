@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from adaptflight.controllers.augment.predictor import validated_predictor
+from adaptflight.controllers.augment.predictor import state_bound, validated_predictor
 from adaptflight.errors import DimensionError, ParameterError, describe
 from adaptflight.laws import AdaptiveLaw
 from adaptflight.laws.features import identity
@@ -56,6 +56,9 @@ class AugmentedMRAC:
     law_substeps : int
         Sub-steps per period of the observer and the laws, with ``x`` and ``u_b`` held over the
         period (as :class:`AugmentedL1`); ``u_a`` still changes once per period.
+    error_bound : float or array_like (n,), optional
+        ``|x_hat_i - x_i| <= error_bound_i`` after each observer update: the observer's state
+        bound (the thesis library's bounded observer). Default: unbounded.
 
     Identification data for a ``memory`` term of ``theta_law`` (once per period): the plant
     ``x' = A x + B Lambda (u_b + u_a + theta^T psi)`` with ``Lambda = 1/(1 - lambda_hat)``
@@ -77,6 +80,7 @@ class AugmentedMRAC:
     ts: float = 0.001
     law_substeps: int = 1
     hedge: object = None
+    error_bound: object = None
 
     @property
     def law_ts(self) -> float:
@@ -107,7 +111,8 @@ class AugmentedMRAC:
                 raise ParameterError(describe(name, "inside its projection set", v.ravel()))
         object.__setattr__(
             self, "_m", dict(m, BT=B.T, th0=th0.reshape(N, 1), Bp=np.linalg.pinv(B),
-                             A=np.atleast_2d(np.asarray(self.A, float)))
+                             A=np.atleast_2d(np.asarray(self.A, float)),
+                             error_bound=state_bound("error_bound", self.error_bound, n))
         )  # fmt: skip
 
     @property
@@ -161,6 +166,8 @@ class AugmentedMRAC:
                 self.lambda_law.step(s_lam, h, u_b, ePB_k, e_k),
             )
             xh = xh @ m["PhiT"] + drive
+            if m["error_bound"] is not None:  # the observer's state bound around x
+                xh = np.minimum(np.maximum(xh, x - m["error_bound"]), x + m["error_bound"])
         new = {"theta": s_th, "lambda": s_lam, "x_hat": xh}
         if h_state is not None:
             new["hedge"] = h_state

@@ -11,7 +11,26 @@ from adaptflight.lti import as_ss, lyapunov, spectral_abscissa
 from adaptflight.lti.discrete import zoh_discretize
 from adaptflight.validate import as_matrix
 
-__all__ = ["affine_coefficients", "d_filter", "omega_bounds", "validated_predictor"]
+__all__ = [
+    "affine_coefficients",
+    "d_filter",
+    "omega_bounds",
+    "state_bound",
+    "validated_predictor",
+]
+
+
+def state_bound(name: str, value, n: int):
+    """A bound of an internal state as ``(n,)`` of finite numbers > 0 (a scalar is one for
+    every component), or None (unbounded)."""
+    if value is None:
+        return None
+    b = np.broadcast_to(np.asarray(value, float), (n,)) if np.size(value) in (1, n) else None
+    if b is None or not np.all(np.isfinite(b) & (b > 0)):
+        raise ParameterError(
+            describe(name, f"None or finite numbers > 0 (a scalar or {n} values)", value)
+        )
+    return b.copy()
 
 
 def validated_predictor(A, B, L, Q, ts: float, what: str = "predictor") -> dict:
