@@ -197,8 +197,12 @@ def test_fuzz_c_is_the_python_step_and_never_steps_the_gain(tmp_path):
     gains, seen = [1.0], set()
     for k in range(n):
         # the exported unit as Python flies it (its actuator model too), on the replayed u_b
-        py_ctrl = dataclasses.replace(ctrl, baseline=Replay(), state_of=lambda y: y,
-                                      engage=(0.0, np.inf) if engage[k] else (1e9, 2e9))
+        py_ctrl = dataclasses.replace(
+            ctrl,
+            baseline=Replay(),
+            state_of=lambda y: y,
+            engage=(0.0, np.inf) if engage[k] else (1e9, 2e9),
+        )
         st_py = py_ctrl.init(1) if st_py is None else st_py
         st_py, u_py, ex = py_ctrl.step(st_py, k * aug.ts, None, x[k][None, :])
         o = comp.step(st_c, ub[k][None, :], x[k][None, :], aug.ts, int(engage[k]))
@@ -228,8 +232,9 @@ def test_export_refuses_a_mismatched_assurance(tmp_path):
     bad = dataclasses.replace(ctrl, assurance=dataclasses.replace(ctrl.assurance, ts=0.02))
     with pytest.raises(ExportError, match=r"Assurance.ts: 0.02 must be the augmentation's period"):
         export_c(bad, tmp_path, name="bad_ts")
-    two = dataclasses.replace(ctrl, assurance=dataclasses.replace(ctrl.assurance,
-                                                                  error_max=[1.0, 2.0, 3.0, 4.0]))
+    two = dataclasses.replace(
+        ctrl, assurance=dataclasses.replace(ctrl.assurance, error_max=[1.0, 2.0, 3.0, 4.0])
+    )
     with pytest.raises(ExportError, match=r"Assurance.error_max: 4 bounds"):
         export_c(two, tmp_path, name="bad_e")
     assert not any(tmp_path.iterdir())  # refused before anything is written

@@ -67,8 +67,9 @@ def _compile_cxx(comp, flagset: str, cpp, obj, *extra) -> None:
 
 
 @pytest.mark.parametrize("compiler", ["gcc", "clang", "arm-cortex-m4f"])
-@pytest.mark.parametrize("cid", ["px4-motorloss-l1", "pitch-load-l1pwc",
-                                 "ardupilot-stuckgyro-l1-assured"])
+@pytest.mark.parametrize(
+    "cid", ["px4-motorloss-l1", "pitch-load-l1pwc", "ardupilot-stuckgyro-l1-assured"]
+)
 def test_px4_module_compiles(exports, cid, compiler, tmp_path):
     comp = need(compiler)
     res = exports[cid]
@@ -84,8 +85,9 @@ def test_px4_module_compiles(exports, cid, compiler, tmp_path):
 
 
 @pytest.mark.parametrize("compiler", ["gcc", "clang", "arm-cortex-m4f"])
-@pytest.mark.parametrize("cid", ["px4-motorloss-l1", "pitch-load-l1pwc",
-                                 "ardupilot-stuckgyro-l1-assured"])
+@pytest.mark.parametrize(
+    "cid", ["px4-motorloss-l1", "pitch-load-l1pwc", "ardupilot-stuckgyro-l1-assured"]
+)
 def test_ardupilot_backend_compiles(exports, cid, compiler, tmp_path):
     comp = need(compiler)
     res = exports[cid]
@@ -144,8 +146,10 @@ def test_assurance_status_is_published(exports):
     assert "RA_EVENT_TRIP 1" in header and "ra_reason;" in header
     # a design without assurance has none of it
     plain = exports["px4-motorloss-l1"]
-    assert "report_assurance" not in next(
-        p for n, p in _files(plain, "px4").items() if n.endswith(".cpp")).read_text()
+    assert (
+        "report_assurance"
+        not in next(p for n, p in _files(plain, "px4").items() if n.endswith(".cpp")).read_text()
+    )
 
 
 def test_measured_float_bound_is_written_and_met(tmp_path):

@@ -321,8 +321,10 @@ def _mrac(ctrl, pfx: str) -> Block:
 def _clip_to_x(pfx: str, n: int, var: str = "S->{pfx}xh") -> str:
     """``x_hat`` clipped to ``x +- eb`` (``np.minimum(np.maximum(v, x - eb), x + eb)``)."""
     v = var.format(pfx=pfx)
-    return (f"  for (i = 0; i < {n}; ++i) {v}[i] = AF_FMIN(AF_FMAX({v}[i], x[i] - P->{pfx}eb[i]),"
-            f" x[i] + P->{pfx}eb[i]);\n")
+    return (
+        f"  for (i = 0; i < {n}; ++i) {v}[i] = AF_FMIN(AF_FMAX({v}[i], x[i] - P->{pfx}eb[i]),"
+        f" x[i] + P->{pfx}eb[i]);\n"
+    )
 
 
 def _l1(ctrl, pfx: str) -> Block:

@@ -585,7 +585,7 @@ int {N}_step_flat(void *state, const {N}_real *u_b, const {N}_real *x, {N}_real 
     pass_state = f"    for (i = 0; i < {aug.n_ub}; ++i) out->u[i] = in->u_b[i];\n"
     ra_copy = ("  ra[0] = out.ra_gain;\n  ra[1] = (real)out.ra_mode;\n"
                "  ra[2] = (real)out.ra_event;\n  ra[3] = (real)out.ra_reason;\n"
-               f"  memcpy(ra + 4, out.ra_u_a, sizeof(out.ra_u_a));\n") if asr else ""  # fmt: skip
+               "  memcpy(ra + 4, out.ra_u_a, sizeof(out.ra_u_a));\n") if asr else ""  # fmt: skip
     calls_code = "\n".join(calls)
     if asr:
         step = _assured_step(aug, N, U, actuator, calls_code, finite_checks)

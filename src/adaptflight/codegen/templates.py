@@ -178,7 +178,7 @@ def _assurance_readme(aug, name: str) -> str:
         return ""
     tk = a.ticks
     rate = f"{a.estimate_rate_max:.4g} 1/s" if np.isfinite(a.estimate_rate_max) else "off"
-    stale = (f"{a.stale_time:g} s ({tk['stale']} ticks)" if tk["stale"] is not None else "off")
+    stale = f"{a.stale_time:g} s ({tk['stale']} ticks)" if tk["stale"] is not None else "off"
     sat = (f"{a.saturation_max:g} over {a.saturation_window:g} s, the limits "
            f"{_bounds_text(a.saturation_level)}" if np.isfinite(a.saturation_level).any()
            else "off")  # fmt: skip

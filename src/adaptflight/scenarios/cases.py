@@ -359,9 +359,14 @@ def _assured_cases() -> dict[str, Case]:
         out[cid] = Case(
             cid,
             f"{gyro}, {what}",
-            AutopilotScenario(autopilot="ardupilot", scheme=scheme, fault="none",
-                              wind="turbulence", sensor_fault="gyro_stuck",
-                              assurance=assured),  # fmt: skip
+            AutopilotScenario(
+                autopilot="ardupilot",
+                scheme=scheme,
+                fault="none",
+                wind="turbulence",
+                sensor_fault="gyro_stuck",
+                assurance=assured,
+            ),  # fmt: skip
             source="our case (docs/reproduction.md, runtime assurance)",
         )
     out["px4-motorloss-l1-assured"] = Case(
