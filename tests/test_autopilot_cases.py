@@ -12,10 +12,10 @@ from __future__ import annotations
 import json
 import math
 import os
-from pathlib import Path
 
 import numpy as np
 import pytest
+from logdata import need_ulog
 from scipy.optimize import brentq
 from typer.testing import CliRunner
 
@@ -34,7 +34,6 @@ from adaptflight.scenarios.case_analysis import autopilot_delay_margin, case_rat
 from adaptflight.scenarios.cases import get_case
 
 RUNNER = CliRunner()
-ULOGS = Path(__file__).resolve().parents[2] / "shared" / "data" / "ulog"
 
 
 @pytest.fixture(scope="module")
@@ -154,10 +153,7 @@ def test_identification_recovers_a_known_rate_axis():
 
 
 def _ulog(name):
-    p = ULOGS / name
-    if not p.exists():
-        pytest.skip(f"shared/data/ulog/{name} is not on this machine")
-    return p
+    return need_ulog(name)
 
 
 @pytest.mark.parametrize(

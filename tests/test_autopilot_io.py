@@ -10,6 +10,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from logdata import LOGS as ALL_LOGS
+from logdata import need_ulog
 
 from adaptflight.io import (
     ParamFileError,
@@ -22,20 +24,11 @@ from adaptflight.io import (
 )
 from adaptflight.scenarios.autopilot import params_file
 
-ULOGS = Path(__file__).resolve().parents[2] / "shared" / "data" / "ulog"
-LOGS = [
-    "sample.ulg",
-    "sample_log_small.ulg",
-    "sample_logging_tagged_and_default_params.ulg",
-    "sample_px4_events.ulg",
-]
+LOGS = list(ALL_LOGS)
 
 
 def _ulog(name: str) -> Path:
-    p = ULOGS / name
-    if not p.exists():
-        pytest.skip(f"shared/data/ulog/{name} is not on this machine (see its README)")
-    return p
+    return need_ulog(name)
 
 
 def test_shipped_px4_params_map_onto_the_baseline():

@@ -5,27 +5,22 @@ applied to a parsed public PX4 log (shared/data/ulog, pyulog's test data) in mem
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
+from logdata import ULOGS, need_ulog
 
 from adaptflight.io.params import ParamFileError
 from adaptflight.io.ulog import clean_samples, rate_log_of
 
-ULOGS = Path(__file__).resolve().parents[2] / "shared" / "data" / "ulog"
 LOG = ULOGS / "sample_px4_events.ulg"
 
 
 @pytest.fixture()
 def parsed():
-    if not LOG.exists():
-        pytest.skip(
-            "shared/data/ulog/sample_px4_events.ulg is not on this machine (see its README)"
-        )
+    log = need_ulog("sample_px4_events.ulg")
     from pyulog import ULog
 
-    return ULog(str(LOG))
+    return ULog(str(log))
 
 
 def _topic(ulog, name):

@@ -10,24 +10,18 @@ with pyulog directly, not from the reader.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
+from logdata import need_ulog
 
 from adaptflight.io import load_vehicle
 from adaptflight.io.params import ParamFileError, px4_baseline, read_ulog_params
 from adaptflight.io.ulog import read_rate_log
 from adaptflight.io.ulog_integrity import ulog_integrity
 
-ULOGS = Path(__file__).resolve().parents[2] / "shared" / "data" / "ulog"
-
 
 def _ulog(name):
-    p = ULOGS / name
-    if not p.exists():
-        pytest.skip(f"shared/data/ulog/{name} is not on this machine (see its README)")
-    return p
+    return need_ulog(name)
 
 
 @pytest.mark.parametrize("name", ["sample.ulg", "sample_log_small.ulg", "sample_px4_events.ulg",
