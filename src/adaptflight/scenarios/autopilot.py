@@ -725,8 +725,28 @@ def load_replay_design(path) -> dict:
     design = data.get("design", {})
     if not isinstance(design, dict):
         raise ConfigError(f"{path}: design must be a table; got {design!r}")
-    return {"scheme": scheme, "vehicle": str(data.get("vehicle", "x500")), "design": design,
+    vehicle = data.get("vehicle", "x500")
+    if not isinstance(vehicle, str):
+        raise ConfigError(f"{path}: vehicle must be a name or a path; got {vehicle!r}")
+    # the vehicle and the design's fields checked now, before any log is read
+    try:
+        load_vehicle(vehicle)
+    except (OSError, ParameterError) as exc:
+        raise ConfigError(f"{path}: vehicle {vehicle!r}: {exc}") from None
+    try:
+        sc = AutopilotScenario(autopilot=data.get("autopilot") or "px4", scheme=scheme,
+                               vehicle=vehicle)  # fmt: skip
+        over = {k: v for k, v in design.items() if k != "law_substeps"}
+        axis_design(sc, "x").with_(**over)
+    except (TypeError, ParameterError) as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+    return {"scheme": scheme, "vehicle": vehicle, "design": design,
             "autopilot": data.get("autopilot")}  # fmt: skip
+
+
+#: The most law steps (samples x law sub-steps) a shadow replay runs: about 80 s at the measured
+#: 80 us per step of the three-axis replay (the 31 s PX4 log at 10 kHz is 3.1e5 and takes 24 s).
+REPLAY_MAX_STEPS = 1_000_000
 
 
 def replay_log(log_path, design: dict, rate: int | None = None) -> dict:
@@ -780,6 +800,13 @@ def replay_log(log_path, design: dict, rate: int | None = None) -> dict:
         check = check_design(AxisWise(tuple(parts)))
         if check.passed:
             break
+    work = log.t.size * max(int(getattr(p, "law_substeps", 1)) for p in parts)
+    if work > REPLAY_MAX_STEPS:  # a work bound, checked before the replay runs
+        raise ConfigError(
+            f"{log_path}: replaying {log.duration:.1f} s at {log.rate} Hz with "
+            f"{work // log.t.size} law sub-step(s) is {work:.2e} law steps, more than "
+            f"{REPLAY_MAX_STEPS:.0e} (about 80 us each: minutes); pass a lower --rate"
+        )
     im = ActuatorModel(tau=sc.vehicle_model.tau_motor, delay_samples=1, ts=1.0 / log.rate, width=3)
     rep = shadow_replay(AxisWise(tuple(parts)), log.t, log.rates, log.torque_sp, im)
     fits = [

@@ -26,6 +26,7 @@ from adaptflight.controllers.augment.assurance import (
 )
 from adaptflight.errors import ParameterError, describe
 from adaptflight.scenarios.autopilot import (
+    AUTOPILOTS,
     AutopilotScenario,
     autopilot_loop,
     autopilot_metrics,
@@ -35,7 +36,7 @@ from adaptflight.scenarios.autopilot import (
 from adaptflight.scenarios.envelope import ground_contact
 from adaptflight.signals import MotorLoss
 from adaptflight.sim import simulate
-from adaptflight.validate import integer
+from adaptflight.validate import integer, one_of
 
 __all__ = [
     "FAIL_TILT_DEG",
@@ -181,7 +182,13 @@ def safety_campaign(autopilot: str, families=None, schemes=("l1", "l1pwc", "mrac
         )  # fmt: skip
     if not isinstance(sample_vehicles, bool):
         raise ParameterError(describe("sample_vehicles", "True or False", sample_vehicles))
+    integer("seed", seed, lo=0, hi=2**63 - 1)
+    one_of("autopilot", autopilot, AUTOPILOTS)
     names = [f.name for f in SAFETY_FAMILIES] if families is None else list(families)
+    if not names:
+        raise ParameterError(
+            describe("families", f"a non-empty selection of {tuple(_BY_NAME)}", families)
+        )
     for name in names:
         if name not in _BY_NAME:
             raise ParameterError(describe("families", f"names of {tuple(_BY_NAME)}", name))

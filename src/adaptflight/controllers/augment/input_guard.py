@@ -45,7 +45,10 @@ FAULT_INPUT, FAULT_RATE, FAULT_STATE, FAULT_ENVELOPE, FAULT_RESET = 1, 2, 4, 8, 
 def positive_bounds(name: str, v, inf_means: str = "none") -> np.ndarray:
     """``v`` as a 1-D array of positive bounds (``inf`` allowed: it means ``inf_means``); else
     a ParameterError naming ``name``."""
-    a = np.atleast_1d(np.asarray(v, dtype=float))
+    try:
+        a = np.atleast_1d(np.asarray(v, dtype=float))
+    except (TypeError, ValueError):
+        a = np.array([np.nan])  # not numbers: refused below, naming the value
     if a.ndim != 1 or a.size == 0 or np.isnan(a).any() or (a <= 0).any():
         raise ParameterError(
             describe(name, f"a positive bound or a 1-D array of them (inf: {inf_means})", v)

@@ -25,7 +25,10 @@ def state_bound(name: str, value, n: int):
     every component), or None (unbounded)."""
     if value is None:
         return None
-    b = np.broadcast_to(np.asarray(value, float), (n,)) if np.size(value) in (1, n) else None
+    try:
+        b = np.broadcast_to(np.asarray(value, float), (n,)) if np.size(value) in (1, n) else None
+    except (TypeError, ValueError):  # not numbers
+        b = None
     if b is None or not np.all(np.isfinite(b) & (b > 0)):
         raise ParameterError(
             describe(name, f"None or finite numbers > 0 (a scalar or {n} values)", value)

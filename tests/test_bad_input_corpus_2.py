@@ -1,0 +1,270 @@
+"""The second pass of the bad-input corpus (issue 33): the commands and components that came after
+the first (``safety``, ``export``, ``replay``, ``boundary``, the autopilot scenario's faults and
+runtime assurance, ``Assurance``, ``SensorFault``, ``InputGuard``, the bounded states).
+
+The rules are the first corpus's (tests/test_bad_input_corpus.py): the CLI refuses with exit
+code 2, one message naming the field (or option), no traceback and nothing run; the API raises
+the documented ``ParameterError`` / ``DimensionError`` naming the parameter. Each value breaks
+exactly one rule of the field's docstring.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from test_bad_input_corpus import CAMPAIGN_FILES, CASE_FILES, CLI_CASES, _assert_refused, _names
+from test_bad_input_corpus import _api_cases as _first_api_cases
+from typer.testing import CliRunner
+
+from adaptflight.cli import app
+from adaptflight.errors import DimensionError, ParameterError
+
+RUNNER = CliRunner()
+nan, inf = math.nan, math.inf
+
+# (field, bad values) of the autopilot scenario, through `run CASE --set scenario.F=V`
+AUTOPILOT_SCENARIO = {
+    "sensor_fault": ['"gyro_melted"', "1", "true"],
+    "sensor_fault_axis": ['"w"', "0"],
+    "sensor_fault_value": ["nan", "inf", "1e9", '"big"'],
+    "design_b_factor": ["0.0", "-1.0", "nan", "inf", "1e9", '"x"'],
+    "extra_delay": ["-1", "1.5", "1000000", '"one"'],
+    "assurance": ['"yes"', "1", "2"],
+    "estimate_bounds": ['"on"', "1"],
+    "loss": ["1.5", "-0.1", "nan", '"half"'],
+    "t_fault": ["-1.0", "nan", "100.0"],
+    "t_end": ["0.0", "-1.0", "nan", "1e9"],
+    "wind": ['"hurricane"', "3"],
+    "wind_speed": ["-1.0", "nan", "1e3"],
+    "gust_amplitude": ["-1.0", "nan", "1e3"],
+    "gust_duration": ["0.0", "-2.0", "nan", "1e3"],
+    "payload_mass": ["nan", "-1.0", '"heavy"'],
+    "failure_detection": ["-1.0", "nan", "0.1"],
+    "autopilot": ['"betaflight"', "4"],
+    "scheme": ['"pid"', "0"],
+    "colour": ["1"],
+}
+
+
+def _cli_cases() -> list:
+    out = []
+    for field, values in AUTOPILOT_SCENARIO.items():
+        for v in values:
+            out.append(("ap-set", ["run", "ardupilot-motorloss-l1", "--set",
+                                   f"scenario.{field}={v}"], field))  # fmt: skip
+    # failure_detection is PX4 motor_stop only (valid number, wrong context)
+    out.append(("ap-set", ["run", "px4-motorloss-l1", "--set", "scenario.failure_detection=0.1"],
+                "failure_detection"))  # fmt: skip
+    # the safety table
+    for args, field in [
+        (["--autopilot", "betaflight"], "autopilot"),
+        (["--autopilot", "px4", "--families", "meteor"], "families"),
+        (["--autopilot", "px4", "--families", ""], "families"),
+        (["--autopilot", "px4", "--schemes", "pid"], "schemes"),
+        (["--autopilot", "px4", "--schemes", "baseline"], "schemes"),
+        (["--autopilot", "px4", "--runs", "0"], "runs"),
+        (["--autopilot", "px4", "--runs", "-5"], "runs"),
+        (["--autopilot", "px4", "--runs", "many"], "--runs"),
+        (["--autopilot", "px4", "--runs", "100000000"], "runs"),
+        (["--autopilot", "px4", "--seed", "-1"], "seed"),
+        (["--autopilot", "px4", "--json", "/nonexistent/dir/s.json"], "json"),
+        (["--autopilot", "px4", "--seed", "x"], "--seed"),
+    ]:
+        out.append(("safety", ["safety", *args], field))
+    # the export
+    for args, field in [
+        (["export", "pitch-loss-l1pwc", "--out", "OUT", "--real", "half"], "real"),
+        (["export", "pitch-loss-l1pwc", "--out", "OUT", "--name", "_"], "name"),
+        (["export", "pitch-loss-l1pwc", "--out", "OUT", "--name", "while"], "name"),
+        (["export", "pitch-loss-l1pwc", "--out", "OUT", "--name", "Bad-Name"], "name"),
+        (["export", "pitch-loss-l1pwc", "--out", "OUT", "--envelope-factor", "0.5"], "envelope"),
+        (["export", "pitch-loss-l1pwc", "--out", "OUT", "--envelope-factor", "nan"], "envelope"),
+        (["export", "pitch-loss-baseline", "--out", "OUT"], "augmentation"),
+        (["export", "ardupilot-stuckgyro-baseline", "--out", "OUT"], "augmentation"),
+        (["export", "nosuch-case", "--out", "OUT"], "scenario"),
+        (["export", "pitch-loss-l1pwc", "--out", "OUT", "--set", "design.K=-1"], "K"),
+    ]:
+        out.append(("export", args, field))
+    # the failure boundary
+    bnd = ["boundary", "quad-thrustloss-l1", "--limit", "2.0"]
+    for args, field in [
+        ([*bnd, "--family", "meteor"], "family"),
+        ([*bnd, "--family", "loss", "--steps", "1000000"], "steps"),
+        ([*bnd, "--family", "loss", "--steps", "-1"], "steps"),
+        ([*bnd, "--family", "loss", "--mc", "-1"], "mc"),
+        ([*bnd, "--family", "loss", "--lo", "0.9", "--hi", "0.1"], "hi"),
+        ([*bnd, "--family", "loss", "--schemes", "pid"], "schemes"),
+        ([*bnd, "--family", "loss", "--metric", "happiness"], "metric"),
+        (["boundary", "nosuch", "--family", "loss", "--limit", "2.0"], "scenario"),
+    ]:
+        out.append(("boundary", args, field))
+    return out
+
+
+CLI2 = _cli_cases()
+
+
+@pytest.mark.parametrize(("cls", "args", "needle"), CLI2, ids=lambda x: str(x)[:70])
+def test_cli_refuses(cls, args, needle, tmp_path):
+    args = [str(tmp_path / "out") if a == "OUT" else a for a in args]
+    res = RUNNER.invoke(app, args)
+    _assert_refused(res, needle)
+    assert not (tmp_path / "out").exists()  # nothing written
+
+
+def _replay_cases(tmp_path):
+    good = tmp_path / "d.toml"
+    good.write_text('scheme = "l1"\nvehicle = "x500"\n')
+    log = tmp_path / "not_a_log.ulg"
+    log.write_bytes(b"\x00" * 64)
+    text = tmp_path / "text.ulg"
+    text.write_text("hello")
+    return [
+        (["replay", str(log), "--design", str(good)], "not_a_log.ulg"),
+        (["replay", str(text), "--design", str(good)], "text.ulg"),
+        (["replay", str(tmp_path / "missing.ulg"), "--design", str(good)], "missing.ulg"),
+        (["replay", str(log), "--design", str(tmp_path / "nodesign.toml")], "nodesign.toml"),
+        (["replay", str(log), "--design", str(good), "--rate", "0"], "rate"),
+        (["replay", str(log), "--design", str(good), "--rate", "-5"], "rate"),
+        (["replay", str(log), "--design", str(good), "--rate", "1000000"], "rate"),
+        (["replay", str(log), "--design", str(good), "--rate", "fast"], "--rate"),
+        (["replay", str(log), "--design", str(good), "--plot", "x.xyz"], "--plot"),
+    ]
+
+
+def test_replay_refusals(tmp_path):
+    cases = _replay_cases(tmp_path)
+    for args, needle in cases:
+        _assert_refused(RUNNER.invoke(app, args), needle)
+    for body, needle in [
+        ('scheme = "pid"\n', "scheme"),
+        ('scheme = "l1"\nvehicle = "zeppelin"\n', "vehicle"),
+        ('scheme = "l1"\nautopilot = "betaflight"\n', "autopilot"),
+        ('scheme = "l1"\n[design]\nK = -1\n', "K"),
+        ('scheme = "l1"\n[design]\nnonsense = 1\n', "nonsense"),
+        ("scheme = \n", "d.toml"),
+    ]:
+        d = tmp_path / "d.toml"
+        d.write_text(body)
+        _assert_refused(RUNNER.invoke(app, ["replay", str(tmp_path / "text.ulg"), "--design",
+                                            str(d)]), needle)  # fmt: skip
+    assert len(cases) + 6 == 15
+
+
+# -- the Python API: the newer components ------------------------------------------------------
+
+
+def _api_cases():
+    from adaptflight.controllers import Assurance, AugmentedL1, AugmentedMRAC, InputGuard
+    from adaptflight.controllers.sensor_faults import FaultedSensors, SensorFault
+    from adaptflight.laws import AdaptiveLaw, IntervalProjection
+    from adaptflight.scenarios.autopilot import AutopilotScenario
+
+    def asr(**kw):
+        return Assurance(**{"ts": 0.01, **kw})
+
+    def fault(**kw):
+        return SensorFault(**{"kind": "stuck", "time": 1.0, "channels": (9,), **kw})
+
+    def l1(**kw):
+        return AugmentedL1(A=[[-1.0]], B=[[1.0]], K=10.0, gammas=(1.0, 1.0, 1.0, 1.0),
+                           omega_bounds=(0.5, 2.0), lambda_bounds=(-0.5, 0.5),
+                           theta_bounds=(-1.0, 1.0), ts=0.01, **kw)  # fmt: skip
+
+    def mrac(**kw):
+        law = AdaptiveLaw(gamma=1.0, projection=IntervalProjection(low=-1.0, high=1.0))
+        return AugmentedMRAC(A=[[-1.0]], B=[[1.0]], theta_law=law, lambda_law=law, ts=0.01, **kw)
+
+    def ap(**kw):
+        return AutopilotScenario(**{"autopilot": "px4", **kw})
+
+    cases = [
+        ("Assurance", lambda: asr(ts=0.0), "ts"),
+        ("Assurance", lambda: asr(ts=nan), "ts"),
+        ("Assurance", lambda: asr(error_max=-1.0), "error_max"),
+        ("Assurance", lambda: asr(error_max=nan), "error_max"),
+        ("Assurance", lambda: asr(error_max="big"), "error_max"),
+        ("Assurance", lambda: asr(ua_max=0.0), "ua_max"),
+        ("Assurance", lambda: asr(ua_max=[1.0, -1.0]), "ua_max"),
+        ("Assurance", lambda: asr(estimate_rate_max=0.0), "estimate_rate_max"),
+        ("Assurance", lambda: asr(estimate_rate_max="fast"), "estimate_rate_max"),
+        ("Assurance", lambda: asr(saturation_level=-2.0), "saturation_level"),
+        ("Assurance", lambda: asr(saturation_max=0.0), "saturation_max"),
+        ("Assurance", lambda: asr(saturation_max=1.5), "saturation_max"),
+        ("Assurance", lambda: asr(saturation_window=0.001), "saturation_window"),
+        ("Assurance", lambda: asr(stale_time=0.0), "stale_time"),
+        ("Assurance", lambda: asr(stale_time=-1.0), "stale_time"),
+        ("Assurance", lambda: asr(trip_time=-0.1), "trip_time"),
+        ("Assurance", lambda: asr(trip_time=nan), "trip_time"),
+        ("Assurance", lambda: asr(reengage_time=-1.0), "reengage_time"),
+        ("Assurance", lambda: asr(reengage_time=1e9), "reengage_time"),
+        ("Assurance", lambda: asr(ramp_time=0.001), "ramp_time"),
+        ("Assurance", lambda: asr(ramp_time=inf), "ramp_time"),
+        ("Assurance", lambda: asr(clear_ratio=0.0), "clear_ratio"),
+        ("Assurance", lambda: asr(clear_ratio=1.5), "clear_ratio"),
+        ("Assurance", lambda: asr(while_off="sleep"), "while_off"),
+        ("Assurance", lambda: asr(max_trips=0), "max_trips"),
+        ("Assurance", lambda: asr(max_trips=1.5), "max_trips"),
+        ("Assurance", lambda: asr(origin=3), "origin"),
+        (
+            "Assurance.calibrated",
+            lambda: Assurance.calibrated(0.01, {"e": [1.0], "u_a": [1.0]}, margin=0.5),
+            "margin",
+        ),
+        ("SensorFault", lambda: fault(kind="melted"), "kind"),
+        ("SensorFault", lambda: fault(time=-1.0), "time"),
+        ("SensorFault", lambda: fault(time=nan), "time"),
+        ("SensorFault", lambda: fault(channels=()), "channels"),
+        ("SensorFault", lambda: fault(channels=(-1,)), "channels"),
+        ("SensorFault", lambda: fault(channels=[9]), "channels"),
+        ("SensorFault", lambda: fault(value=nan), "value"),
+        ("SensorFault", lambda: fault(value=[[1.0]]), "value"),
+        ("SensorFault", lambda: fault(kind="dropout", value=2.0), "value"),
+        ("SensorFault", lambda: fault(duration=0.0), "duration"),
+        ("SensorFault", lambda: fault(period=0.0), "period"),
+        ("SensorFault", lambda: fault(period=inf), "period"),
+        ("FaultedSensors", lambda: FaultedSensors(controller=object()), "controller"),
+        ("FaultedSensors", lambda: FaultedSensors(controller=l1(), faults=[fault()]), "faults"),
+        ("InputGuard", lambda: InputGuard(u_b_max=-1.0), "u_b_max"),
+        ("InputGuard", lambda: InputGuard(x_max=nan), "x_max"),
+        ("InputGuard", lambda: InputGuard(reset_after=0), "reset_after"),
+        ("AugmentedL1", lambda: l1(error_bound=-0.1), "error_bound"),
+        ("AugmentedL1", lambda: l1(error_bound=[0.1, 0.2]), "error_bound"),
+        ("AugmentedL1", lambda: l1(u_a_bound=nan), "u_a_bound"),
+        ("AugmentedL1", lambda: l1(u_a_bound=0.0), "u_a_bound"),
+        ("AugmentedMRAC", lambda: mrac(error_bound=inf), "error_bound"),
+        ("AugmentedMRAC", lambda: mrac(error_bound="tight"), "error_bound"),
+        ("AutopilotScenario", lambda: ap(sensor_fault="melted"), "sensor_fault"),
+        ("AutopilotScenario", lambda: ap(sensor_fault_axis="w"), "sensor_fault_axis"),
+        ("AutopilotScenario", lambda: ap(sensor_fault_value=nan), "sensor_fault_value"),
+        ("AutopilotScenario", lambda: ap(design_b_factor=0.0), "design_b_factor"),
+        ("AutopilotScenario", lambda: ap(extra_delay=-1), "extra_delay"),
+        ("AutopilotScenario", lambda: ap(assurance="yes"), "assurance"),
+        ("AutopilotScenario", lambda: ap(autopilot="betaflight"), "autopilot"),
+        ("AutopilotScenario", lambda: ap(estimate_bounds=True, scheme="l1"), "estimate_bounds"),
+    ]
+    return cases
+
+
+API2 = _api_cases()
+
+
+@pytest.mark.parametrize(("cls", "build", "needle"), API2, ids=lambda x: str(x)[:40])
+def test_api_refuses(cls, build, needle):
+    with pytest.raises((ParameterError, DimensionError)) as exc:
+        build()
+    _names(needle, str(exc.value))
+
+
+def test_corpus_size():
+    # the issue's aim: at least 450 bad inputs in all, across both passes (the first corpus's
+    # CLI, TOML (case files through run and tdm), unreadable files (6 kinds x 4 commands),
+    # output paths (12), campaign options (6) and API cases; this file's CLI, replay and API)
+    first = (len(CLI_CASES) + 2 * len(CASE_FILES) + len(CAMPAIGN_FILES) + 6 * 4 + 12 + 6
+             + len(_first_api_cases()))  # fmt: skip
+    second = len(CLI2) + 15 + len(API2)
+    print({"first pass": first, "second pass": second, "total": first + second})
+    assert first + second >= 450, (first, second)
+    assert np.isfinite(first + second)
