@@ -268,3 +268,25 @@ def test_corpus_size():
     print({"first pass": first, "second pass": second, "total": first + second})
     assert first + second >= 450, (first, second)
     assert np.isfinite(first + second)
+
+
+def test_the_replay_work_bound_is_checked_before_it_runs(tmp_path, monkeypatch):
+    # the bound on samples x law sub-steps (REPLAY_MAX_STEPS), lowered so the shared 31 s PX4
+    # log at 1 kHz exceeds it: refused naming the work and the remedy, before the replay runs
+    from logdata import need_ulog
+
+    import adaptflight.analysis.replay as replay
+    import adaptflight.scenarios.autopilot as ap
+    from adaptflight.errors import ConfigError
+
+    log = need_ulog("sample_px4_events.ulg")
+    design = tmp_path / "d.toml"
+    design.write_text('scheme = "l1"\nvehicle = "x500"\n')
+    monkeypatch.setattr(ap, "REPLAY_MAX_STEPS", 1000)
+
+    def never(*a, **k):
+        raise AssertionError("the replay ran")
+
+    monkeypatch.setattr(replay, "shadow_replay", never)
+    with pytest.raises(ConfigError, match=r"law steps, more than 1e\+03 .*pass a lower --rate"):
+        ap.replay_log(log, ap.load_replay_design(design), 1000)
