@@ -290,3 +290,39 @@ def test_the_replay_work_bound_is_checked_before_it_runs(tmp_path, monkeypatch):
     monkeypatch.setattr(replay, "shadow_replay", never)
     with pytest.raises(ConfigError, match=r"law steps, more than 1e\+03 .*pass a lower --rate"):
         ap.replay_log(log, ap.load_replay_design(design), 1000)
+
+
+def _sweep_file(tmp_path, k_values, l_values, t_values):
+    def arr(vs):
+        return "[" + ", ".join(str(v) for v in vs) + "]"
+
+    f = tmp_path / "sweep.toml"
+    f.write_text(f'name = "s"\ncase = "pitch-loss-l1"\nkind = "sweep"\n[sweep]\n'
+                 f'"design.K" = {arr(k_values)}\n"design.L" = {arr(l_values)}\n'
+                 f'"scenario.t_end" = {arr(t_values)}\n')  # fmt: skip
+    return f
+
+
+def test_sweep_validation_is_proportional_to_the_distinct_settings(tmp_path, monkeypatch):
+    # 20 x 20 x 20 = 8000 points: the scenario's 20 settings and the design's 400 combinations
+    # are each validated once (was: all 8000 points built, 25 s); a bad value anywhere in the
+    # grid is still refused, naming it
+    import adaptflight.campaigns.config as config
+    from adaptflight.campaigns import load_campaign
+    from adaptflight.errors import ConfigError
+
+    calls = []
+    real = config.with_overrides
+    monkeypatch.setattr(config, "with_overrides", lambda *a, **k: calls.append(1) or real(*a, **k))
+    ks, ls, ts = (
+        [20 + i for i in range(20)],
+        [-10 - i for i in range(20)],
+        [10 + i for i in range(20)],
+    )
+    cfg = load_campaign(_sweep_file(tmp_path, ks, ls, ts))
+    assert cfg.n_runs == 8000 and len(cfg.points(7990)) == 10
+    assert len(calls) <= 1 + 20 + 400  # the base case, the scenario's, the design's
+    with pytest.raises(ConfigError, match=r"t_end"):
+        load_campaign(_sweep_file(tmp_path, ks, ls, [*ts[:-1], -1.0]))
+    with pytest.raises(ConfigError, match=r"\bK\b"):
+        load_campaign(_sweep_file(tmp_path, [*ks[:-1], -5.0], ls, ts))

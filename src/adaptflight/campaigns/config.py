@@ -37,6 +37,7 @@ from adaptflight.scenarios.cases import (
     Case,
     ConfigError,
     case_memory_bytes,
+    check_case_design,
     get_case,
     with_overrides,
 )
@@ -105,8 +106,7 @@ class CampaignConfig:
             size = math.prod(len(v) for v in self.sweep.values())  # before building the grid
             if size > _MAX_RUNS:
                 bad("sweep", f"a grid of at most {_MAX_RUNS} points", size)
-            # every grid point must be a valid case (built once, also for the memory estimate)
-            cases = [with_overrides(base, point) for point in self.points()]
+            cases = _validated_sweep(base, self.sweep)
         self._check_memory(base, cases if self.kind == "sweep" else ())
 
     def _check_memory(self, base: Case, cases) -> None:
@@ -126,18 +126,18 @@ class CampaignConfig:
     def base_case(self) -> Case:
         return with_overrides(get_case(self.case), self.set, origin="set: ")
 
-    def points(self) -> list[dict]:
-        """The sweep's grid points (row-major), each a dict of settings."""
+    def points(self, start: int = 0, stop: int | None = None) -> list[dict]:
+        """The sweep's grid points ``start:stop`` (row-major), each a dict of settings (only
+        those are built)."""
         keys = list(self.sweep)
-        return [
-            dict(zip(keys, vals, strict=True)) for vals in itertools.product(*self.sweep.values())
-        ]
+        grid = itertools.islice(itertools.product(*self.sweep.values()), start, stop)
+        return [dict(zip(keys, vals, strict=True)) for vals in grid]
 
     @property
     def n_runs(self) -> int:
         if self.kind == "monte_carlo":
             return 1000 if self.runs is None else self.runs
-        return len(self.points())
+        return math.prod(len(v) for v in self.sweep.values())
 
     @property
     def n_shards(self) -> int:
@@ -156,6 +156,32 @@ class CampaignConfig:
         """SHA-256 of the canonical configuration (the manifest's identity)."""
         text = json.dumps(self.as_dict(), sort_keys=True, default=str)
         return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _validated_sweep(base: Case, sweep: dict) -> list[Case]:
+    """Every point of the grid is a valid case, checked in work proportional to the distinct
+    settings, not the points: each distinct combination of the scenario's settings and each of
+    the design's is validated once (their types and their dataclasses' own rules), and each
+    distinct design is built with each distinct prefilter (the one rule that spans both).
+    Returns the distinct scenario cases (their sizes give the memory estimate)."""
+    by_head: dict[str, list[str]] = {"scenario": [], "design": []}
+    for path in sweep:
+        head = path.partition(".")[0]
+        if head not in by_head:  # with_overrides names the setting and the rule
+            with_overrides(base, {path: sweep[path][0]})
+        by_head[head].append(path)
+
+    def sub_grid(keys):
+        return [dict(zip(keys, vals, strict=True))
+                for vals in itertools.product(*(sweep[k] for k in keys))]  # fmt: skip
+
+    scen = [with_overrides(base, pt) for pt in sub_grid(by_head["scenario"])]
+    designs = [with_overrides(base, pt) for pt in sub_grid(by_head["design"])]
+    if by_head["scenario"] and by_head["design"]:  # the designs under each distinct prefilter
+        for prefilter in {bool(getattr(c.scenario, "prefilter", True)) for c in scen}:
+            for d in designs:
+                check_case_design(d.design, prefilter)
+    return scen
 
 
 def load_campaign(path: str | Path) -> CampaignConfig:

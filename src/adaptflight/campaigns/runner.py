@@ -91,7 +91,7 @@ def run_shard(cfg: CampaignConfig, shard: int) -> pa.Table:
         cols.update({k: met[k] for k in keys})
         cols["status"] = met["status"]
     else:
-        points = cfg.points()[start:stop]
+        points = cfg.points(start, stop)
         rows = []
         for p in points:
             try:

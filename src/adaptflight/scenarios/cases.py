@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import tomllib
 import typing
 from collections.abc import Mapping
@@ -47,6 +48,7 @@ __all__ = [
     "ALIASES",
     "case_controller",
     "case_memory_bytes",
+    "check_case_design",
     "get_case",
     "load_case",
     "list_cases",
@@ -480,8 +482,43 @@ def _nan_like(v):
 
 
 def _field_types(obj) -> dict:
-    hints = typing.get_type_hints(type(obj))
-    return {f.name: hints[f.name] for f in dataclasses.fields(obj) if f.init}
+    return _types_of(type(obj))
+
+
+@functools.lru_cache(maxsize=64)
+def _types_of(cls) -> dict:
+    """A dataclass's init fields and their types (resolved once per class: a sweep validates
+    thousands of points)."""
+    hints = typing.get_type_hints(cls)
+    return {f.name: hints[f.name] for f in dataclasses.fields(cls) if f.init}
+
+
+@functools.lru_cache(maxsize=256)
+def _adapter(tp):
+    """The pydantic validator of a field type (built once per type)."""
+    import pydantic  # 37 ms to import: only overrides need it, not 'adaptflight list'
+
+    return pydantic.TypeAdapter(tp)
+
+
+def check_case_design(design, prefilter: bool, origin: str = "") -> None:
+    """The design builds with the scenario's prefilter (its own rules, e.g. a Hurwitz
+    ``A + L``), or ConfigError naming it; each distinct design and prefilter built once."""
+    if design is None:
+        return
+    try:
+        try:
+            _built(design, prefilter)
+        except TypeError:  # a design holding an unhashable value: built without the cache
+            pitch_controller(design, prefilter=prefilter)
+    except ParameterError as exc:
+        raise ConfigError(f"{origin}design: {exc}") from None
+
+
+@functools.lru_cache(maxsize=4096)
+def _built(design, prefilter: bool) -> bool:
+    pitch_controller(design, prefilter=prefilter)
+    return True
 
 
 def _set_fields(obj, changes: Mapping[str, object], where: str, origin: str):
@@ -495,10 +532,10 @@ def _set_fields(obj, changes: Mapping[str, object], where: str, origin: str):
             )
         if isinstance(value, list):  # TOML arrays are lists; the dataclasses hold tuples
             value = tuple(value)
-        import pydantic  # 37 ms to import: only overrides need it, not 'adaptflight list'
+        import pydantic
 
         try:
-            new[name] = pydantic.TypeAdapter(types[name]).validate_python(value, strict=True)
+            new[name] = _adapter(types[name]).validate_python(value, strict=True)
         except pydantic.ValidationError as exc:
             rule = exc.errors()[0]["msg"]
             raise ConfigError(
@@ -546,10 +583,7 @@ def with_overrides(case: Case, overrides: Mapping[str, object], origin: str = ""
             "runs at 100 Hz: ts must be 0.01 s)"
         )
     if design is not None and design is not case.design:
-        try:
-            pitch_controller(design, prefilter=getattr(sc, "prefilter", True))
-        except ParameterError as exc:
-            raise ConfigError(f"{origin}design: {exc}") from None
+        check_case_design(design, bool(getattr(sc, "prefilter", True)), origin)
     return dataclasses.replace(case, scenario=sc, design=design)
 
 
