@@ -326,3 +326,69 @@ def test_sweep_validation_is_proportional_to_the_distinct_settings(tmp_path, mon
         load_campaign(_sweep_file(tmp_path, ks, ls, [*ts[:-1], -1.0]))
     with pytest.raises(ConfigError, match=r"\bK\b"):
         load_campaign(_sweep_file(tmp_path, [*ks[:-1], -5.0], ls, ts))
+
+
+# -- one schema per file kind: the vehicle file (adaptflight.io.vehicle.VehicleFile) ------------
+
+
+def _toml(data: dict) -> str:
+    """A TOML text of a vehicle table (scalars, strings, lists; JSON's literals are TOML's)."""
+    import json
+
+    top = [f"{k} = {json.dumps(v)}" for k, v in data.items() if not isinstance(v, dict)]
+    secs = [f"[{k}]\n" + "\n".join(f"{a} = {json.dumps(b)}" for a, b in v.items())
+            for k, v in data.items() if isinstance(v, dict)]  # fmt: skip
+    return "\n".join(top) + "\n\n" + "\n\n".join(secs) + "\n"
+
+
+VEHICLE_EDITS = [
+    # (dotted path, bad value, the message's words)
+    ("body", "heavy", "[body] must be a table; got 'heavy'"),
+    ("rotors", 3, "[rotors] must be a table; got 3"),
+    ("aero", [1, 2], "[aero] must be a table; got [1, 2]"),
+    ("body.mass", True, "body.mass must be a number; got True"),
+    ("body.mass", -2.0, "body.mass must be a number > 0; got -2.0"),
+    ("body.mass", 5000.0, "body.mass must be a number <= 1000; got 5000.0"),
+    ("body.inertia", [0.02, 0.02], "body.inertia must be a list of 3 values"),
+    ("body.inertia", "diag", "body.inertia must be a list; got 'diag'"),
+    ("body.damping", [0.0, 0.1, 0.0], "body.damping[1] must be a number <= 0; got 0.1"),
+    ("body.colour", "red", "[body] colour is not a known field (known: mass, inertia, damping)"),
+    ("rotors.frame", "tricopter", "rotors.frame must be one of"),
+    ("rotors.k_thrust", "big", "rotors.k_thrust must be a number; got 'big'"),
+    ("rotors.tau_motor", 0.0, "rotors.tau_motor must be a number > 0; got 0.0"),
+    ("rotors.thrust_curve", 1.5, "rotors.thrust_curve must be a number <= 1; got 1.5"),
+    ("uncertainty.mass", 2.0, "uncertainty.mass must be a number <= 0.9; got 2.0"),
+    ("uncertainty.speed", 0.1, "[uncertainty] speed is not a known field"),
+    ("sources.mass", [1], "sources.mass"),
+    ("name", 5, "name must be a string; got 5"),
+    ("wheels", 4, "wheels is not a known field"),
+]
+
+
+@pytest.mark.parametrize(("path", "value", "needle"), VEHICLE_EDITS, ids=lambda x: str(x)[:30])
+def test_the_vehicle_schema_gives_one_refusal_by_api_file_and_cli(tmp_path, path, value, needle):
+    # the same mistake gives the same message from a dict (API), from the file, and through the
+    # CLI (`--set scenario.vehicle=FILE`, exit 2, no traceback)
+    import tomllib
+    from importlib import resources
+
+    from adaptflight.io.vehicle import VehicleFileError, load_vehicle, vehicle_from_dict
+
+    data = tomllib.loads(
+        resources.files("adaptflight").joinpath("data/vehicles/x500.toml").read_text()
+    )
+    head, _, key = path.partition(".")
+    if key:
+        data.setdefault(head, {})[key] = value
+    else:
+        data[head] = value
+    with pytest.raises(VehicleFileError) as exc:
+        vehicle_from_dict(data)
+    assert needle in str(exc.value)
+    f = tmp_path / "v.toml"
+    f.write_text(_toml(data))
+    with pytest.raises(VehicleFileError) as exc:
+        load_vehicle(f)
+    assert needle in str(exc.value) and str(f) in str(exc.value)
+    res = RUNNER.invoke(app, ["run", "ardupilot-motorloss-l1", "--set", f"scenario.vehicle={f}"])
+    _assert_refused(res, needle)

@@ -17,17 +17,19 @@ Every field is validated; an error names the file, the field, the value and the 
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
+from typing import Annotated, Literal
 
 import numpy as np
+from pydantic import Field
 
 from adaptflight.errors import ParameterError
 from adaptflight.plants.quadrotor.aero import AeroParams
 from adaptflight.plants.quadrotor.params import QuadrotorParams
 from adaptflight.plants.quadrotor.six_dof import Quadrotor6DOF
+from adaptflight.schema import FileModel, Real, Text, real, validate_file
 from adaptflight.validate import read_toml_file
 from adaptflight.vehicle.geometry import (
     RotorGeometry,
@@ -37,7 +39,14 @@ from adaptflight.vehicle.geometry import (
     thesis_quad_x,
 )
 
-__all__ = ["SHIPPED_VEHICLES", "Vehicle", "VehicleFileError", "load_vehicle", "vehicle_from_dict"]
+__all__ = [
+    "SHIPPED_VEHICLES",
+    "Vehicle",
+    "VehicleFile",
+    "VehicleFileError",
+    "load_vehicle",
+    "vehicle_from_dict",
+]
 
 SHIPPED_VEHICLES = ("thesis", "x500")
 _FRAMES = {
@@ -142,110 +151,100 @@ class Vehicle:
         return out
 
 
-def _number(origin, name, v, lo=None, hi=None, lo_open=False):
-    ok = isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
-    ok = ok and (lo is None or (v > lo if lo_open else v >= lo)) and (hi is None or v <= hi)
-    if not ok:
-        rng = f"{'>' if lo_open else '>='} {lo}" if lo is not None else "finite"
-        rng += f" and <= {hi}" if hi is not None else ""
-        raise VehicleFileError(f"{origin}{name} must be a number {rng}; got {v!r}")
-    return float(v)
+# -- the file's schema (one declaration: types, ranges, nesting, unknown keys) ------------------
+
+_Mass = real(gt=0, le=1000)
 
 
-def _triple(origin, name, v, lo=None, hi=None, lo_open=False):
-    if not (isinstance(v, list) and len(v) == 3):
-        raise VehicleFileError(f"{origin}{name} must be a list of 3 numbers (x, y, z); got {v!r}")
-    return tuple(_number(origin, f"{name}[{i}]", x, lo, hi, lo_open) for i, x in enumerate(v))
+class _Body(FileModel):
+    mass: _Mass  # kg
+    inertia: Annotated[list[real(gt=0, le=1000)], Field(min_length=3, max_length=3)]  # kg m^2
+    damping: Annotated[list[real(le=0)], Field(min_length=3, max_length=3)] = [0.0, 0.0, 0.0]
 
 
-def _known(origin: str, table: dict, where: str, names: tuple[str, ...]) -> None:
-    extra = sorted(set(table) - set(names))
-    if extra:
-        raise VehicleFileError(
-            f"{origin}[{where}] {extra[0]} is not a known field (known: {', '.join(names)})"
-        )
+class _Rotors(FileModel):
+    frame: Literal["thesis_quad_x", "px4_quad_x", "hex_x", "octo_x"] | None = None
+    arm: real(gt=0, le=10) | None = None  # m
+    positions: list[list[Real]] | None = None  # m, FRD
+    directions: list[Real] | None = None  # +1 CCW, -1 CW
+    k_thrust: real(gt=0, le=1)  # N/(rad/s)^2
+    k_torque: real(gt=0, le=1)  # N m/(rad/s)^2
+    tau_motor: real(gt=0, le=1)  # s
+    omega_max: real(gt=0, le=1e5)  # rad/s
+    thrust_curve: real(ge=0, le=1) = 0.0
+
+
+class _Aero(FileModel):
+    c_d: Annotated[list[real(ge=0, le=100)], Field(min_length=3, max_length=3)] = [0.0] * 3
+    k_d: real(ge=0, le=1) | None = None
+    k_z: real(ge=0, le=1) | None = None
+    k_flap: real(ge=0, le=1) | None = None
+
+
+class _Uncertainty(FileModel):
+    mass: real(ge=0, le=0.9) | None = None
+    inertia: real(ge=0, le=0.9) | None = None
+    tau_motor: real(ge=0, le=0.9) | None = None
+    k_thrust: real(ge=0, le=0.9) | None = None
+
+
+class VehicleFile(FileModel):
+    """The vehicle file's schema (the module docstring's layout)."""
+
+    name: Text = "unnamed vehicle"
+    body: _Body
+    rotors: _Rotors
+    aero: _Aero | None = None
+    uncertainty: _Uncertainty = _Uncertainty()
+    sources: dict[str, Text | Real] = {}
+
+
+def _geometry(rot: _Rotors, origin: str) -> RotorGeometry:
+    if rot.frame is not None:
+        if rot.positions is not None or rot.directions is not None:
+            raise VehicleFileError(f"{origin}rotors: give frame + arm or positions + directions")
+        if rot.arm is None:
+            raise VehicleFileError(f"{origin}rotors.arm is required with a frame")
+        try:
+            return _FRAMES[rot.frame](rot.arm)
+        except ParameterError as exc:
+            raise VehicleFileError(f"{origin}rotors.arm: {exc}") from None
+    try:
+        return RotorGeometry(positions=rot.positions, directions=tuple(rot.directions or ()))
+    except (ParameterError, TypeError, ValueError) as exc:
+        raise VehicleFileError(f"{origin}rotors.{exc}") from None
 
 
 def vehicle_from_dict(data: dict, origin: str = "") -> Vehicle:
-    """Validate the parsed TOML of a vehicle file (``origin``: ``"path: "`` for messages)."""
+    """Validate the parsed TOML of a vehicle file against :class:`VehicleFile` (``origin``:
+    ``"path: "`` for messages)."""
     if not isinstance(data, dict):
         raise VehicleFileError(f"{origin}a vehicle must be a table; got {type(data).__name__}")
-    _known(origin, data, "top", ("name", "body", "rotors", "aero", "uncertainty", "sources"))
-    for sec in ("uncertainty", "sources"):  # optional tables: a string or a number is refused
-        if sec in data and not isinstance(data[sec], dict):
-            raise VehicleFileError(f"{origin}[{sec}] must be a table; got {data[sec]!r}")
-    if "name" in data and not isinstance(data["name"], str):
-        raise VehicleFileError(f"{origin}name must be a string; got {data['name']!r}")
-    for sec in ("body", "rotors"):
-        if not isinstance(data.get(sec), dict):
-            raise VehicleFileError(f"{origin}[{sec}] is required (a table)")
-    body, rot = data["body"], data["rotors"]
-    _known(origin, body, "body", ("mass", "inertia", "damping"))
-    _known(
-        origin, rot, "rotors",
-        ("frame", "arm", "positions", "directions", "k_thrust", "k_torque", "tau_motor",
-         "omega_max", "thrust_curve"),
-    )  # fmt: skip
-    for name in ("mass", "inertia"):
-        if name not in body:
-            raise VehicleFileError(f"{origin}body.{name} is required")
-    for name in ("k_thrust", "k_torque", "tau_motor", "omega_max"):
-        if name not in rot:
-            raise VehicleFileError(f"{origin}rotors.{name} is required")
-    if "frame" in rot:
-        if rot["frame"] not in _FRAMES:
-            raise VehicleFileError(
-                f"{origin}rotors.frame must be one of {sorted(_FRAMES)}; got {rot['frame']!r}"
-            )
-        if "positions" in rot or "directions" in rot:
-            raise VehicleFileError(f"{origin}rotors: give frame + arm or positions + directions")
-        arm = _number(origin, "rotors.arm", rot.get("arm"), 0, 10, True)
-        try:
-            geom = _FRAMES[rot["frame"]](arm)
-        except ParameterError as exc:
-            raise VehicleFileError(f"{origin}rotors.arm: {exc}") from None
-    else:
-        try:
-            geom = RotorGeometry(
-                positions=rot.get("positions"), directions=rot.get("directions", ())
-            )
-        except (ParameterError, TypeError, ValueError) as exc:
-            raise VehicleFileError(f"{origin}rotors.{exc}") from None
+    f = validate_file(VehicleFile, data, origin, VehicleFileError)
     aero = None
-    if "aero" in data:
-        a = data["aero"]
-        if not isinstance(a, dict):
-            raise VehicleFileError(f"{origin}[aero] must be a table; got {a!r}")
-        _known(origin, a, "aero", ("c_d", "k_d", "k_z", "k_flap"))
+    if f.aero is not None:
+        extra = {k: getattr(f.aero, k) for k in ("k_d", "k_z", "k_flap")
+                 if getattr(f.aero, k) is not None}  # fmt: skip
         try:
-            aero = AeroParams(
-                c_d=_triple(origin, "aero.c_d", a.get("c_d", [0.0, 0.0, 0.0]), 0.0, 100.0),
-                **{
-                    k: _number(origin, f"aero.{k}", a[k], 0.0, 1.0)
-                    for k in ("k_d", "k_z", "k_flap")
-                    if k in a
-                },
-            )
+            aero = AeroParams(c_d=tuple(f.aero.c_d), **extra)
         except ParameterError as exc:
             raise VehicleFileError(f"{origin}aero.{exc}") from None
-    unc = data.get("uncertainty", {})
-    _known(origin, unc, "uncertainty", _UNCERTAIN)
-    for k, v in unc.items():
-        _number(origin, f"uncertainty.{k}", v, 0.0, 0.9)
+    unc = {k: v for k, v in f.uncertainty.model_dump().items() if v is not None}
+    r = f.rotors
     v = Vehicle(
-        name=str(data.get("name", "unnamed vehicle")),
-        mass=_number(origin, "body.mass", body["mass"], 0, 1000, True),
-        inertia=_triple(origin, "body.inertia", body["inertia"], 0, 1000, True),
-        damping=_triple(origin, "body.damping", body.get("damping", [0.0, 0.0, 0.0]), None, 0.0),
-        rotors=geom,
-        k_thrust=_number(origin, "rotors.k_thrust", rot["k_thrust"], 0, 1, True),
-        k_torque=_number(origin, "rotors.k_torque", rot["k_torque"], 0, 1, True),
-        tau_motor=_number(origin, "rotors.tau_motor", rot["tau_motor"], 0, 1, True),
-        omega_max=_number(origin, "rotors.omega_max", rot["omega_max"], 0, 1e5, True),
-        thrust_curve=_number(origin, "rotors.thrust_curve", rot.get("thrust_curve", 0.0), 0, 1),
+        name=f.name,
+        mass=f.body.mass,
+        inertia=tuple(f.body.inertia),
+        damping=tuple(f.body.damping),
+        rotors=_geometry(r, origin),
+        k_thrust=r.k_thrust,
+        k_torque=r.k_torque,
+        tau_motor=r.tau_motor,
+        omega_max=r.omega_max,
+        thrust_curve=r.thrust_curve,
         aero=aero,
-        uncertainty={k: float(v) for k, v in unc.items()},
-        sources={str(k): str(v) for k, v in data.get("sources", {}).items()},
+        uncertainty=unc,
+        sources={str(k): str(val) for k, val in f.sources.items()},
     )
     if v.mass * v.g >= v.n_rotors * v.thrust_max:
         raise VehicleFileError(
