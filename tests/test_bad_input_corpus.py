@@ -512,9 +512,7 @@ def test_values_are_checked_not_coerced(tmp_path):
         read_params(p)
     t = tmp_path / "t.toml"
     t.write_text('case = "pitch-loss-mrac"\n[space]\ng1 = {low = 0.1, high = 10, log = "no"}\n')
-    with pytest.raises(
-        ParameterError, match=r"space.g1.log: value 'no' is invalid \(true or false\)"
-    ):
+    with pytest.raises(ParameterError, match=r"space.g1.log must be true or false; got 'no'"):
         load_tune_file(t)
 
 

@@ -392,3 +392,89 @@ def test_the_vehicle_schema_gives_one_refusal_by_api_file_and_cli(tmp_path, path
     assert needle in str(exc.value) and str(f) in str(exc.value)
     res = RUNNER.invoke(app, ["run", "ardupilot-motorloss-l1", "--set", f"scenario.vehicle={f}"])
     _assert_refused(res, needle)
+
+
+# -- the tuning file's schema (scenarios.pitch_tuning) --------------------------------------------
+
+_TUNE_OK = 'case = "pitch-loss-mrac"\n[space]\ng1 = {low = 0.1, high = 10, log = true}\n'
+TUNE_FILES = [
+    ('case = "pitch-loss-mrac"\ncolour = 1\n[space]\ng1 = {low = 0.1, high = 10}\n', "colour"),
+    ("[space]\ng1 = {low = 0.1, high = 10}\n", "case is required"),
+    ("case = 5\n[space]\ng1 = {low = 0.1, high = 10}\n", "case must be a string"),
+    ('case = "pitch-loss-mrac"\n', "space is required"),
+    ('case = "pitch-loss-mrac"\nspace = 5\n', "[space] must be a table"),
+    ('case = "pitch-loss-mrac"\n[space]\n', "space must have at least 1 entries"),
+    ('case = "pitch-loss-mrac"\n[space]\ng1 = 5\n', "[space.g1] must be a table"),
+    ('case = "pitch-loss-mrac"\n[space]\ng1 = {high = 10}\n', "space.g1.low is required"),
+    ('case = "pitch-loss-mrac"\n[space]\ng1 = {low = "a", high = 10}\n', "space.g1.low must be"),
+    ('case = "pitch-loss-mrac"\n[space]\ng1 = {low = 0.1, high = 10, step = 1}\n', "step"),
+    (
+        'case = "pitch-loss-mrac"\n[space]\ng1 = {low = 0.1, high = 10, integer = 1}\n',
+        "space.g1.integer must be true or false",
+    ),
+    ('case = "pitch-loss-mrac"\n[space]\nzz = {low = 0.1, high = 10}\n', "space.zz"),
+    ('case = "pitch-loss-mrac"\n[space]\ng1 = {low = 10, high = 0.1}\n', "g1"),
+    ('case = "pitch-step-nominal"\n[space]\ng1 = {low = 0.1, high = 10}\n', "case"),
+    ('case = "no-such-case"\n[space]\ng1 = {low = 0.1, high = 10}\n', "no-such-case"),
+    (_TUNE_OK.replace("[space]", "trials = 0\n[space]"), "trials must be a number >= 1; got 0"),
+    (_TUNE_OK.replace("[space]", 'trials = "many"\n[space]'), "trials must be an integer"),
+    (_TUNE_OK.replace("[space]", "trials = 2.5\n[space]"), "trials must be an integer"),
+    (_TUNE_OK.replace("[space]", "batch = 1000000\n[space]"), "batch must be a number <= 100000"),
+    (_TUNE_OK.replace("[space]", "seed = -1\n[space]"), "seed must be a number >= 0"),
+    (_TUNE_OK.replace("[space]", 'maximize = "yes"\n[space]'), "maximize must be true or false"),
+    (_TUNE_OK.replace("[space]", 'storage = ""\n[space]'), "storage"),
+    (_TUNE_OK.replace("[space]", 'objective = "speed"\n[space]'), "objective must be one of"),
+    (_TUNE_OK.replace("[space]", "constraints = [1, 2]\n[space]"), "[constraints] must be a table"),
+    (_TUNE_OK + '[constraints]\nmax_error_deg = ["~", 5.0]\n', "constraints.max_error_deg[0]"),
+    (_TUNE_OK + '[constraints]\nmax_error_deg = ["<=", nan]\n', "constraints.max_error_deg[1]"),
+    (_TUNE_OK + '[constraints]\nmax_error_deg = ["<=", 5.0, 1]\n', "constraints.max_error_deg"),
+    (_TUNE_OK + '[constraints]\nhappiness = ["<=", 5.0]\n', "constraints.happiness"),
+]
+
+
+@pytest.mark.parametrize(("text", "needle"), TUNE_FILES, ids=lambda x: str(x)[:40])
+def test_tuning_file_refused_by_file_and_cli(tmp_path, text, needle):
+    from adaptflight.errors import ConfigError
+    from adaptflight.scenarios.pitch_tuning import load_tune_file
+
+    f = tmp_path / "t.toml"
+    f.write_text(text)
+    with pytest.raises(ConfigError) as exc:
+        load_tune_file(f)
+    assert needle in str(exc.value) and str(f) in str(exc.value), str(exc.value)
+    _assert_refused(RUNNER.invoke(app, ["tune", str(f)]), needle)
+
+
+@pytest.mark.parametrize(
+    ("changes", "needle"),
+    [
+        ({"runs": 0}, "runs must be a number >= 1; got 0"),
+        ({"runs": "many"}, "runs must be an integer; got 'many'"),
+        ({"shard_size": True}, "shard_size must be an integer; got True"),
+        ({"seed": -3}, "seed must be a number >= 0; got -3"),
+        ({"kind": "grid"}, "kind must be one of"),
+        ({"set": [1]}, "[set] must be a table; got [1]"),
+        ({"colour": 1}, "colour is not a known field"),
+    ],
+    ids=lambda x: str(x)[:30],
+)
+def test_a_campaign_mistake_is_refused_alike_by_the_api_and_the_file(tmp_path, changes, needle):
+    # the campaign file's schema is CampaignConfig's too: one message for one mistake
+    import json
+
+    from adaptflight.campaigns import CampaignConfig, load_campaign
+    from adaptflight.errors import ConfigError
+
+    base = {"name": "mc", "case": "pitch-loss-mrac", "kind": "monte_carlo", "runs": 4}
+    data = {**base, **changes}
+    if "colour" not in changes:
+        with pytest.raises(ConfigError) as api:
+            CampaignConfig(**data)
+        assert needle in str(api.value)
+    f = tmp_path / "c.toml"
+    f.write_text("\n".join(f"{k} = {json.dumps(v)}" for k, v in data.items()) + "\n")
+    with pytest.raises(ConfigError) as file:
+        load_campaign(f)
+    assert needle in str(file.value) and str(f) in str(file.value)
+    res = RUNNER.invoke(app, ["campaign", str(f), "--out", str(tmp_path / "o")])
+    _assert_refused(res, needle)

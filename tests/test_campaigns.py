@@ -115,16 +115,16 @@ shard_size = 2
 @pytest.mark.parametrize(
     "text, message",
     [
-        ("colour = 1\n" + MC, "colour: unknown key"),
+        ("colour = 1\n" + MC, "colour is not a known field"),
         (MC + "colour = 1\n", "set: colour: unknown setting"),
-        (MC.replace("runs = 60", 'runs = "many"'), "runs: value 'many' is invalid"),
-        (MC.replace("runs = 60", "runs = 0"), "runs: value 0 is invalid (an integer in [1, 1"),
+        (MC.replace("runs = 60", 'runs = "many"'), "runs must be an integer; got 'many'"),
+        (MC.replace("runs = 60", "runs = 0"), "runs must be a number >= 1; got 0"),
         (MC.replace("pitch-loss-mrac", "aircraft-l1-k300"), "a pitch disturbance case"),
         (MC.replace('"scenario.t_end" = 10.0', '"design.L" = 3.0'), "A + L must be Hurwitz"),
         (MC.replace('kind = "monte_carlo"', "") + '[sweep]\n"design.K" = [1.0]\n', "sweep: value"),
         ('name = "x"\ncase = "pitch-load-l1"\nkind = "sweep"\n[sweep]\n"design.K" = 3\n',
-         "sweep.design.K: value 3 is invalid"),
-        ('case = "pitch-load-l1"\n', "name: required"),
+         "sweep.design.K must be a list; got 3"),
+        ('case = "pitch-load-l1"\n', "name is required"),
     ],
 )  # fmt: skip
 def test_bad_campaign_files(tmp_path, text, message):

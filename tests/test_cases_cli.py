@@ -130,11 +130,11 @@ def test_case_file(tmp_path):
 @pytest.mark.parametrize(
     "text, message",
     [
-        ('case = "pitch-load-mrac"\nsolver = 1\n', "solver: unknown key"),
+        ('case = "pitch-load-mrac"\nsolver = 1\n', "solver is not a known field"),
         ('case = "pitch-load-mrac"\n[scenario]\nt_end = "long"\n', "scenario.t_end: value 'long'"),
         ('case = "pitch-load-mrac"\n[design]\nfoo = 1\n', "design.foo: unknown field"),
         ('case = "nope"\n', "scenario must be a registered id"),
-        ("[scenario]\nt_end = 1.0\n", "case: required"),
+        ("[scenario]\nt_end = 1.0\n", "case is required"),
         ("case = \n", "not valid TOML"),
     ],
 )

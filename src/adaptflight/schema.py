@@ -65,8 +65,11 @@ def _name(loc: tuple) -> str:
 
 
 def first_error(exc: pydantic.ValidationError, model: type[BaseModel], origin: str = "") -> str:
-    """The project's message for the first error of ``exc`` (validating ``model``)."""
-    err = exc.errors(include_url=False)[0]
+    """The project's message for the first error of ``exc`` (validating ``model``); an unknown
+    key is reported before the rest."""
+    errors = exc.errors(include_url=False)
+    # an unknown key first: a misspelt key is why its real one is missing
+    err = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
     loc, kind, value = tuple(err["loc"]), err["type"], err.get("input")
     where = _name(loc)
     ctx = err.get("ctx") or {}
@@ -93,6 +96,10 @@ def first_error(exc: pydantic.ValidationError, model: type[BaseModel], origin: s
         return f"{origin}{where} must be a number {_RULES[kind](ctx)}; got {value!r}"
     if kind in ("too_short", "too_long"):
         n = ctx.get("min_length") if kind == "too_short" else ctx.get("max_length")
+        if ctx.get("field_type") == "Dictionary":
+            return f"{origin}{where} must have at least {n} entries; got {value!r}"
+        if ctx.get("field_type") == "Tuple":
+            return f"{origin}{where} must be a list of the right length; got {value!r}"
         return f"{origin}{where} must be a list of {n} values; got {value!r}"
     if kind in ("list_type", "tuple_type"):
         return f"{origin}{where} must be a list; got {value!r}"

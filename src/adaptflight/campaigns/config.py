@@ -24,6 +24,7 @@ and thrust coefficient within its ``[uncertainty]`` ranges (``Vehicle.sample``),
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import itertools
 import json
@@ -42,6 +43,7 @@ from adaptflight.scenarios.cases import (
     with_overrides,
 )
 from adaptflight.scenarios.outcome import monte_carlo_reason
+from adaptflight.schema import validate_file
 from adaptflight.sim.engine import check_memory
 from adaptflight.validate import read_toml_file
 
@@ -69,25 +71,13 @@ class CampaignConfig:
         def bad(key, rule, value):
             raise ConfigError(f"{key}: value {value!r} is invalid ({rule})")
 
-        if not (isinstance(self.name, str) and _NAME.fullmatch(self.name)):
+        # the file's schema (types, ranges, unknown keys) is the API's too
+        validate_file(_campaign_model(), {k: getattr(self, k) for k in _KEYS}, "", ConfigError)
+        if not _NAME.fullmatch(self.name):
             bad("name", "1-64 letters, digits, '.', '_' or '-', not starting with '.' "
                 "(it names the output directory: no path separators)", self.name)  # fmt: skip
-        if not isinstance(self.case, str):
-            bad("case", "the id of a registered case (a string)", self.case)
-        if self.kind not in ("monte_carlo", "sweep"):
-            bad("kind", "'monte_carlo' or 'sweep'", self.kind)
         if self.kind == "sweep" and self.runs is not None:
             bad("runs", "absent for kind = 'sweep' (its size is the grid's)", self.runs)
-        for key in ("runs", "shard_size"):
-            v = getattr(self, key)
-            if v is None and key == "runs":
-                continue
-            if not (isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= _MAX_RUNS):
-                bad(key, f"an integer in [1, {_MAX_RUNS}]", v)
-        if not isinstance(self.set, dict) or not isinstance(self.sweep, dict):
-            bad("set" if not isinstance(self.set, dict) else "sweep", "a table", self.set)
-        if not (isinstance(self.seed, int) and not isinstance(self.seed, bool) and self.seed >= 0):
-            bad("seed", "an integer >= 0", self.seed)
         base = self.base_case()  # the case exists and the overrides are valid
         if self.kind == "monte_carlo":
             why = monte_carlo_reason(base.scenario)
@@ -100,9 +90,6 @@ class CampaignConfig:
         else:
             if not self.sweep:
                 bad("sweep", "at least one setting with a list of values", self.sweep)
-            for path, values in self.sweep.items():
-                if not isinstance(values, list) or not values:
-                    bad(f"sweep.{path}", "a non-empty list of values", values)
             size = math.prod(len(v) for v in self.sweep.values())  # before building the grid
             if size > _MAX_RUNS:
                 bad("sweep", f"a grid of at most {_MAX_RUNS} points", size)
@@ -184,20 +171,37 @@ def _validated_sweep(base: Case, sweep: dict) -> list[Case]:
     return scen
 
 
+@functools.lru_cache(maxsize=1)
+def _campaign_model():
+    """The campaign file's schema (the module notes' layout), the API's too."""
+    from typing import Annotated, Any, Literal
+
+    from pydantic import Field
+
+    from adaptflight.schema import FileModel, Text
+
+    Runs = Annotated[int, Field(strict=True, ge=1, le=_MAX_RUNS)]
+
+    class CampaignFile(FileModel):
+        name: Text
+        case: Text
+        kind: Literal["monte_carlo", "sweep"] = "monte_carlo"
+        runs: Runs | None = None
+        shard_size: Runs = 1000
+        seed: Annotated[int, Field(strict=True, ge=0)] = 0
+        set: dict[str, Any] = {}
+        sweep: dict[str, Annotated[list[Any], Field(min_length=1)]] = {}
+
+    return CampaignFile
+
+
 def load_campaign(path: str | Path) -> CampaignConfig:
-    """Read and validate a campaign file; errors name the file, the key, the value and the rule."""
+    """Read and validate a campaign file against its schema, then its case and grid; errors
+    name the file, the key, the value and the rule."""
     p = Path(path)
     data = read_toml_file(p, ConfigError)
-    unknown = sorted(set(data) - _KEYS)
-    if unknown:
-        raise ConfigError(f"{p}: {unknown[0]}: unknown key; allowed: {sorted(_KEYS)}")
-    for key in ("name", "case"):
-        if key not in data:
-            raise ConfigError(f"{p}: {key}: required")
-    for key in ("set", "sweep"):
-        if key in data and not isinstance(data[key], dict):
-            raise ConfigError(f"{p}: {key}: must be a table, got {data[key]!r}")
+    model = validate_file(_campaign_model(), data, f"{p}: ", ConfigError)
     try:
-        return CampaignConfig(**data)
+        return CampaignConfig(**model.model_dump())
     except ConfigError as exc:
         raise ConfigError(f"{p}: {exc}") from None

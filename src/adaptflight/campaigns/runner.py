@@ -21,6 +21,7 @@ stops the campaign with a clear error; what was done stays done and ``--resume``
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -208,33 +209,62 @@ def _write_manifest(out: Path, man: dict) -> None:
     _atomic_write(out / "manifest.json", lambda p: p.write_text(json.dumps(man, indent=2)))
 
 
+@functools.lru_cache(maxsize=1)
+def _manifest_model():
+    """The manifest's schema: ``n_runs`` an integer >= 1; ``shards`` a non-empty list of tables,
+    each with its ``index``, ``file`` and ``state`` (pending or done), a done shard with its
+    ``rows``, ``sha256`` and ``failed``; the other keys (config, digest...) as written."""
+    from typing import Annotated, Literal
+
+    from pydantic import ConfigDict, Field, model_validator
+
+    from adaptflight.schema import FileModel, Text
+
+    Count = Annotated[int, Field(strict=True, ge=0)]
+
+    class Shard(FileModel):
+        model_config = ConfigDict(extra="allow", frozen=True)
+        index: Count
+        file: Text
+        state: Literal["pending", "done"]
+        rows: Count | None = None
+        sha256: Text | None = None
+        failed: Count | None = None
+
+        @model_validator(mode="after")
+        def _done_has_its_record(self):
+            if self.state == "done" and None in (self.rows, self.sha256, self.failed):
+                raise ValueError("is done but lacks rows, sha256 or failed")
+            return self
+
+    class Manifest(FileModel):
+        model_config = ConfigDict(extra="allow", frozen=True)
+        n_runs: Annotated[int, Field(strict=True, ge=1)]
+        shards: Annotated[list[Shard], Field(min_length=1)]
+
+    return Manifest
+
+
 def _manifest_problem(man) -> str | None:
-    """Why ``man`` is not a campaign manifest (its schema: ``n_runs`` an integer >= 1;
-    ``shards`` a non-empty list of tables, entry ``i`` with ``index`` i, ``file`` a name,
-    ``state`` pending or done, and a done shard's ``rows``, ``sha256`` and ``failed``), or None."""
+    """Why ``man`` is not a campaign manifest (its schema, :func:`_manifest_model`, then the
+    shards' order and count), or None."""
+    import pydantic
+
+    from adaptflight.schema import first_error
+
     if not isinstance(man, dict):
         return "it is not a JSON table"
-    n = man.get("n_runs")
-    if not (isinstance(n, int) and not isinstance(n, bool) and n >= 1):
-        return f"n_runs must be an integer >= 1; got {n!r}"
-    shards = man.get("shards")
-    if not (isinstance(shards, list) and shards):
-        return f"shards must be a non-empty list; got {shards!r}"[:200]
+    try:
+        m = _manifest_model().model_validate(man)
+    except pydantic.ValidationError as exc:
+        return first_error(exc, _manifest_model())[:200]
+    n, shards = m.n_runs, m.shards
     size = man.get("config", {}).get("shard_size") if isinstance(man.get("config"), dict) else None
     if isinstance(size, int) and size >= 1 and len(shards) != -(-n // size):
         return f"shards must have {-(-n // size)} entries ({n} runs of {size}); got {len(shards)}"
     for i, e in enumerate(shards):
-        if not isinstance(e, dict):
-            return f"shards[{i}] must be a table; got {e!r}"[:200]
-        if e.get("index") != i or not isinstance(e.get("file"), str):
-            return f"shards[{i}] must have index {i} and a file name"
-        if e.get("state") not in ("pending", "done"):
-            return f"shards[{i}].state must be 'pending' or 'done'; got {e.get('state')!r}"
-        if e["state"] == "done" and not (
-            isinstance(e.get("rows"), int) and isinstance(e.get("sha256"), str)
-            and isinstance(e.get("failed"), int)
-        ):  # fmt: skip
-            return f"shards[{i}] is done but lacks rows, sha256 or failed"
+        if e.index != i:
+            return f"shards[{i}] must have index {i}; got {e.index}"
     return None
 
 

@@ -615,27 +615,35 @@ def load_case_file(path: str | Path) -> Case:
     Unknown keys, wrong types and invalid values are reported with the file and field; nothing
     runs until the whole file is valid.
     """
+    from adaptflight.schema import validate_file
+
     p = Path(path)
     origin = f"{p}: "
-    data = read_toml_file(p, ConfigError)
-    unknown = sorted(set(data) - {"case", "scenario", "design", "description"})
-    if unknown:
-        raise ConfigError(
-            f"{origin}{unknown[0]}: unknown key; allowed: case, description, scenario, design"
-        )
-    if "case" not in data or not isinstance(data["case"], str):
-        raise ConfigError(f"{origin}case: required, the id of a registered case (a string)")
+    f = validate_file(_case_file_model(), read_toml_file(p, ConfigError), origin, ConfigError)
     try:
-        base = get_case(data["case"])
+        base = get_case(f.case)
     except ConfigError as exc:
         raise ConfigError(f"{origin}{exc}") from None
-    flat = {}
-    for head in ("scenario", "design"):
-        table = data.get(head, {})
-        if not isinstance(table, dict):
-            raise ConfigError(f"{origin}{head}: must be a table, got {table!r}")
-        flat.update({f"{head}.{k}": v for k, v in table.items()})
-    case = with_overrides(base, flat, origin)
-    if "description" in data:
-        case = dataclasses.replace(case, description=str(data["description"]))
+    flat = {f"scenario.{k}": v for k, v in f.scenario.items()}
+    flat.update({f"design.{k}": v for k, v in f.design.items()})
+    case = with_overrides(base, flat, origin)  # the tables against the dataclasses' own fields
+    if f.description is not None:
+        case = dataclasses.replace(case, description=f.description)
     return case
+
+
+@functools.lru_cache(maxsize=1)
+def _case_file_model():
+    """The case file's top level (its ``scenario`` and ``design`` tables are checked against
+    the dataclasses' own field declarations by :func:`with_overrides`)."""
+    from typing import Any
+
+    from adaptflight.schema import FileModel, Text
+
+    class CaseFile(FileModel):
+        case: Text
+        description: Text | None = None
+        scenario: dict[str, Any] = {}
+        design: dict[str, Any] = {}
+
+    return CaseFile

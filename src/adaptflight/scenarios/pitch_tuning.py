@@ -187,8 +187,6 @@ def design_evaluator(scenario: str = "S4", scheme: str = "mrac", base=None):
 
 # -- tuning files (adaptflight tune FILE.toml) -------------------------------------------------
 
-_TUNE_KEYS = {"case", "objective", "maximize", "trials", "batch", "seed", "storage", "space",
-              "constraints", "description"}  # fmt: skip
 _METRICS = ("e_inf", "max_error_deg", "sampled_radius")
 
 
@@ -215,88 +213,78 @@ class TuneConfig:
         return c.design.scheme, c.scenario.name
 
 
+def _tune_models():
+    """The tuning file's schema (built on first use: pydantic is imported lazily)."""
+    from typing import Annotated, Literal
+
+    from pydantic import Field, StrictBool
+
+    from adaptflight.schema import FileModel, Real, Text
+
+    Count = Annotated[int, Field(strict=True, ge=1, le=100_000)]
+
+    class Dim(FileModel):
+        low: Real
+        high: Real
+        log: StrictBool = False
+        integer: StrictBool = False
+
+    class TuneFile(FileModel):
+        case: Text
+        description: Text = ""
+        objective: Literal["e_inf", "max_error_deg", "sampled_radius"] = "e_inf"
+        maximize: StrictBool = False
+        trials: Count = 200
+        batch: Count = 50
+        seed: Annotated[int, Field(strict=True, ge=0, le=100_000)] = 0
+        storage: Annotated[str, Field(strict=True, min_length=1)] | None = None
+        space: Annotated[dict[str, Dim], Field(min_length=1)]
+        constraints: dict[str, tuple[Literal["<=", ">=", "<", ">"], Real]] = {}
+
+    return TuneFile
+
+
 def load_tune_file(path) -> TuneConfig:
-    """Read and validate a tuning file; errors name the file, the key, the value and the rule."""
+    """Read and validate a tuning file against its schema, then against the case it tunes;
+    errors name the file, the key, the value and the rule."""
     from pathlib import Path
 
     from adaptflight.analysis.tuning import Dimension
     from adaptflight.scenarios.cases import get_case
+    from adaptflight.schema import validate_file
     from adaptflight.validate import read_toml_file
 
     p = Path(path)
-    data = read_toml_file(p, ConfigError)
+    f = validate_file(_tune_models(), read_toml_file(p, ConfigError), f"{p}: ", ConfigError)
 
     def bad(key, rule, value):
         raise ConfigError(f"{p}: {key}: value {value!r} is invalid ({rule})")
 
-    for k in sorted(set(data) - _TUNE_KEYS):
-        bad(k, f"an unknown key; allowed: {sorted(_TUNE_KEYS)}", data[k])
-    if not isinstance(data.get("case"), str):
-        bad("case", "required, the id of a pitch disturbance case with an adaptive design",
-            data.get("case"))  # fmt: skip
     try:
-        case = get_case(data["case"])
+        case = get_case(f.case)
     except ConfigError as exc:
         raise ConfigError(f"{p}: {exc}") from None
     scheme = getattr(case.design, "scheme", None)
     if scheme not in GAIN_AXES or getattr(case.scenario, "disturbance", None) is None:
-        bad("case", "a pitch-load-* or pitch-loss-* case of the mrac or l1 scheme", data["case"])
-    obj = data.get("objective", "e_inf")
-    if obj not in _METRICS:
-        bad("objective", f"one of {list(_METRICS)}", obj)
-    for key, lo in (("trials", 1), ("batch", 1), ("seed", 0)):
-        v = data.get(key, {"trials": 200, "batch": 50, "seed": 0}[key])
-        if not (isinstance(v, int) and not isinstance(v, bool) and lo <= v <= 100_000):
-            bad(key, f"an integer in [{lo}, 100000]", v)
-    if not isinstance(data.get("maximize", False), bool):
-        bad("maximize", "true or false", data.get("maximize"))
-    storage = data.get("storage")
-    if storage is not None and not (isinstance(storage, str) and storage):
-        bad("storage", "a file name for the study (SQLite)", storage)
-    space_t = data.get("space")
-    if not isinstance(space_t, dict) or not space_t:
-        bad("space", "a table of fields to tune, e.g. g1 = {low = 1e-4, high = 10, log = true}",
-            space_t)  # fmt: skip
+        bad("case", "a pitch-load-* or pitch-loss-* case of the mrac or l1 scheme", f.case)
     allowed = [*GAIN_AXES[scheme], *DESIGN_FIELDS]
     space = []
-    for name, spec in space_t.items():
+    for name, spec in f.space.items():
         if name not in allowed:
-            bad(f"space.{name}", f"a field among {allowed}", spec)
-        if not isinstance(spec, dict) or set(spec) - {"low", "high", "log", "integer"}:
-            bad(f"space.{name}", "a table {low, high[, log][, integer]}", spec)
-        for flag in ("log", "integer"):  # a TOML boolean, not a truthy string such as "no"
-            if not isinstance(spec.get(flag, False), bool):
-                bad(f"space.{name}.{flag}", "true or false", spec[flag])
+            bad(f"space.{name}", f"a field among {allowed}", spec.model_dump())
         try:
-            space.append(
-                Dimension(
-                    name,
-                    spec.get("low"),
-                    spec.get("high"),
-                    bool(spec.get("log", False)),
-                    bool(spec.get("integer", False)),
-                )
-            )
+            space.append(Dimension(name, spec.low, spec.high, spec.log, spec.integer))
         except ParameterError as exc:  # fmt: skip
             raise ConfigError(f"{p}: {exc}") from None
     cons = {}
-    cons_t = data.get("constraints") or {}
-    if not isinstance(cons_t, dict):
-        bad("constraints", 'a table of metric = [op, bound], e.g. max_error_deg = ["<=", 5.0]',
-            cons_t)  # fmt: skip
-    for name, spec in cons_t.items():
+    for name, (op, bound) in f.constraints.items():
         if name not in _METRICS:
-            bad(f"constraints.{name}", f"a metric among {list(_METRICS)}", spec)
-        ok = (isinstance(spec, list) and len(spec) == 2 and spec[0] in ("<=", ">=", "<", ">")
-              and isinstance(spec[1], int | float) and math.isfinite(spec[1]))  # fmt: skip
-        if not ok:
-            bad(f"constraints.{name}", 'a pair [op, bound], e.g. ["<=", 5.0]', spec)
-        cons[name] = (spec[0], float(spec[1]))
+            bad(f"constraints.{name}", f"a metric among {list(_METRICS)}", [op, bound])
+        cons[name] = (op, float(bound))
     cons.setdefault("sampled_radius", ("<", 1.0))  # the sampled law must be stable
     return TuneConfig(
-        case=data["case"], space=tuple(space), objective=obj,
-        maximize=data.get("maximize", False), trials=data.get("trials", 200),
-        batch=data.get("batch", 50), seed=data.get("seed", 0), storage=storage,
+        case=f.case, space=tuple(space), objective=f.objective, maximize=f.maximize,
+        trials=f.trials, batch=f.batch, seed=f.seed, storage=f.storage,
         constraints=tuple(cons.items()),
     )  # fmt: skip
 
