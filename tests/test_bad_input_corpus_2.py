@@ -478,3 +478,16 @@ def test_a_campaign_mistake_is_refused_alike_by_the_api_and_the_file(tmp_path, c
     assert needle in str(file.value) and str(f) in str(file.value)
     res = RUNNER.invoke(app, ["campaign", str(f), "--out", str(tmp_path / "o")])
     _assert_refused(res, needle)
+
+
+def test_the_safety_table_says_its_work_before_it_starts():
+    # issue 33: no command runs for minutes without saying so first; the estimate is the
+    # measured wall time per flight (safety.FLIGHT_SECONDS) times the flights
+    from adaptflight.scenarios.safety import FLIGHT_SECONDS, safety_campaign
+
+    said = []
+    safety_campaign("ardupilot", families=["motor_loss"], schemes=("l1",), n_runs=1,
+                    progress=said.append, sample_vehicles=False)  # fmt: skip
+    assert said[0].startswith("ardupilot: 3 flights (1 families x 3 variants x 1 runs)")
+    big = 11 * 7 * 1000 * FLIGHT_SECONDS["px4"] / 60
+    assert 20 < big < 60  # the PX4 table at 1000 runs: about 40 min (docs/reproduction.md)

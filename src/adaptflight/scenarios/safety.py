@@ -165,6 +165,12 @@ def _variant(sc: AutopilotScenario, fam: SafetyFamily, sizes, vehicles) -> dict:
     return {"failed": failed, "tilt": tilt, "first_trip": first, "trips": trips}
 
 
+#: Wall time per 10 s flight of the safety table, s, measured on a 2-core machine in batches of
+#: 1000 (ArduPilot: 77,000 flights in about 15 min; PX4: in about 40 min): the estimate printed
+#: before a campaign starts.
+FLIGHT_SECONDS = {"ardupilot": 0.012, "px4": 0.031}
+
+
 def safety_campaign(autopilot: str, families=None, schemes=("l1", "l1pwc", "mrac"),
                     n_runs: int = 100, seed: int = 0, progress=None,
                     sample_vehicles: bool = True) -> dict:  # fmt: skip
@@ -192,6 +198,12 @@ def safety_campaign(autopilot: str, families=None, schemes=("l1", "l1pwc", "mrac
     for name in names:
         if name not in _BY_NAME:
             raise ParameterError(describe("families", f"names of {tuple(_BY_NAME)}", name))
+    if progress:  # the work, said before it starts
+        flights = len(names) * (1 + 2 * len(schemes)) * n_runs
+        minutes = flights * FLIGHT_SECONDS[autopilot] / 60
+        progress(f"{autopilot}: {flights} flights ({len(names)} families x "
+                 f"{1 + 2 * len(schemes)} variants x {n_runs} runs), about {minutes:.0f} min "
+                 "on a 2-core machine")  # fmt: skip
     out = {}
     for j, name in enumerate(names):
         fam = _BY_NAME[name]
