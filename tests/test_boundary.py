@@ -108,7 +108,7 @@ def test_cli_boundary(tmp_path):
         "--set", "scenario.t_end=3.0", "--set", "scenario.t_fault=1.0", "--json",
     ])  # fmt: skip
     assert r.exit_code == 0, r.output
-    doc = json.loads(r.output)
+    doc = json.loads(r.stdout)  # the work notice goes to stderr
     b, a = doc["boundary"]["baseline"]["value"], doc["boundary"]["l1pwc"]["value"]
     assert a >= b  # the augmentation tolerates at least the loss the baseline does
     r = CliRunner().invoke(app, ["boundary", "pitch-loss-l1", "--family", "loss", "--limit", "4"])

@@ -126,6 +126,10 @@ def boundary(
                   "noise": 50.0, "delay": 0.1 * rate}  # fmt: skip
     top = default_hi[family] if hi is None else hi
     unit = FAMILIES[family][0]
+    # the work, said before it starts: per scheme a first grid and `steps` refinements of a few
+    # intensities, each a batch of max(1, mc) flights
+    typer.echo(f"{case.id}: {len(names)} scheme(s) x {steps + 1} bisection batches of up to "
+               f"{max(1, mc) * 6} flights", err=True)  # fmt: skip
     results = {}
     with Progress("boundary") as bar:
         for i, sname in enumerate(names):

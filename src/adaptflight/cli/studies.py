@@ -41,6 +41,9 @@ def campaign(
     if scheduler is not None:
         check_scheduler_address(scheduler)
     warn_sampled(cfg.base_case())
+    # the work, said before it starts (stderr: --json keeps stdout for the result)
+    typer.echo(f"{cfg.name}: {cfg.n_runs} runs of {cfg.case} in {cfg.n_shards} shard(s) of "
+               f"{cfg.shard_size} (resumable: --resume)", err=True)  # fmt: skip
     res = run_campaign(
         cfg, out or cfg.name, resume=resume, scheduler=scheduler, progress=not json_out,
         max_shards=max_shards,
@@ -78,6 +81,8 @@ def tune(
     from adaptflight.scenarios.pitch_tuning import load_tune_file, run_tune
 
     cfg = load_tune_file(file)
+    typer.echo(f"{cfg.case}: {cfg.trials} trials in batches of {cfg.batch} (each a batched run "
+               f"of the case)", err=True)  # fmt: skip
     res = run_tune(cfg, progress=not json_out, base_dir=Path(file).parent)
     doc = {
         "case": cfg.case,
