@@ -106,15 +106,34 @@ def test_bounds_are_validated():
         _mrac(error_bound=np.inf)
 
 
-def test_the_compiled_step_refuses_what_it_does_not_run_and_auto_falls_back():
-    from adaptflight.controllers.augment.packing import compiled_coverage
+@pytest.mark.parametrize("make", [_l1, _mrac], ids=["l1", "mrac"])
+def test_the_compiled_engine_runs_the_bounds_as_the_numpy_step(make):
+    # the saturating loop of tests/test_pwc_bounds.py (a disturbance beyond the actuator's
+    # authority) with active bounds: the compiled engine equals the numpy step (1e-12, the
+    # conformance matrix's rule) and implements them (no refusal)
+    from test_pwc_bounds import BASE, PLANT, RATE
 
-    why = compiled_coverage(_l1(error_bound=0.1, u_a_bound=0.5))
-    if why is not None:  # refused by name, never packed and ignored
-        assert "error_bound" in why and "u_a_bound" in why
-    why = compiled_coverage(_mrac(error_bound=0.1))
-    if why is not None:
-        assert "error_bound" in why
+    from adaptflight.controllers import Augmented
+    from adaptflight.controllers.augment.packing import compiled_coverage
+    from adaptflight.signals import DisturbanceStep
+    from adaptflight.sim import CommandPath, Loop, SimConfig, simulate
+
+    kw = dict(error_bound=0.02) | (dict(u_a_bound=0.3) if make is _l1 else {})
+    part = make(**kw)
+    assert compiled_coverage(part) is None
+    loop = Loop(plant=PLANT, controller=Augmented(baseline=BASE, adaptive=part),
+                reference=lambda t: np.zeros_like(t),
+                command=CommandPath(delay_samples=0, saturation=1.0),
+                events=(DisturbanceStep(time=1.0, value=1.5),
+                        DisturbanceStep(time=4.0, value=-1.5)))  # fmt: skip
+    runs = {e: simulate(loop, SimConfig(t_end=6.0, controller_rate=RATE, plant_rate=RATE,
+                                        engine=e)) for e in ("numpy", "compiled")}  # fmt: skip
+    a, b = runs["compiled"]["u"], runs["numpy"]["u"]
+    assert np.max(np.abs(a - b)) <= 1e-12 * np.max(np.abs(b))
+    free = simulate(dataclasses.replace(loop, controller=Augmented(baseline=BASE,
+                                                                   adaptive=make())),
+                    SimConfig(t_end=6.0, controller_rate=RATE, plant_rate=RATE))  # fmt: skip
+    assert not np.allclose(free["u"], b)  # the bounds are active in this loop
 
 
 @pytest.mark.skipif(

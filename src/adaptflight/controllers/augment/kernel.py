@@ -31,7 +31,10 @@ SC_LOPT, SC_MOPT = 10, 17
 OPT_DZ, OPT_E0, OPT_DELTA, OPT_MODS = 0, 1, 2, 3
 MOD_NONE, MOD_SIGMA, MOD_E = 0, 1, 2
 MAX_MODS = 2
-N_SCALARS = 24
+# the bounded states: the predictor's bound on (the row's ``eb``), the L1 filter's output
+# bound and on, ``Dc . Dc`` (its anti-windup)
+SC_EB_ON, SC_UAB, SC_UAB_ON, SC_DCC = 24, 25, 26, 27
+N_SCALARS = 28
 
 __all__ = []
 
@@ -40,13 +43,14 @@ __all__ = []
 def prm_layout(na, N, nd):
     """Offsets into a parameter row of a block with ``na`` states, ``N`` estimates and an L1
     filter of order ``nd``: ``(Phi, Gam, B, L, PB, M, c, Dphi, Dgam, Dc, GB, Ge, Gh, law,
-    mlaw, scalars, size)``.
+    mlaw, scalars, eb, size)``.
 
     ``Phi``, ``Gam`` (``na x na``, row-major): the predictor's exact ZOH; ``B``, ``L``, ``PB``
     ``= P B``; ``M`` (``N x na``), ``c`` (``N``): the MRAC regressor ``psi = M x + c``;
     ``Dphi``, ``Dgam``, ``Dc``: the L1 filter ``D(s)``'s discrete realisation; ``GB = Gam B``;
     ``Ge``, ``Gh``: the PWC gains; ``law``: the estimates' projection ``c, tm, lo, hi, inner``
-    (``N`` each), ``mlaw`` that of lambda (one each); the scalars ``SC_*``.
+    (``N`` each), ``mlaw`` that of lambda (one each); the scalars ``SC_*``; ``eb`` (``na``): the
+    predictor state's bound ``|x_hat - x|`` (used where ``SC_EB_ON``).
     """
     o_phi = 0
     o_gam = o_phi + na * na
@@ -64,9 +68,10 @@ def prm_layout(na, N, nd):
     o_law = o_gh + na * na
     o_mlaw = o_law + 5 * N
     o_sc = o_mlaw + 5
-    size = o_sc + N_SCALARS
+    o_eb = o_sc + N_SCALARS
+    size = o_eb + na
     return (o_phi, o_gam, o_b, o_l, o_pb, o_m, o_c, o_dphi, o_dgam, o_dc, o_gb, o_ge, o_gh,
-            o_law, o_mlaw, o_sc, size)  # fmt: skip
+            o_law, o_mlaw, o_sc, o_eb, size)  # fmt: skip
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -179,7 +184,7 @@ def adaptive_tick(kind, n_sub, h, na, N, nd, xa, xo, gb, started, st, sr, prm, p
     grid); ``n_sub`` sub-steps of ``h`` (law_substeps); ``wk``: scratch (:func:`work_size`).
     """
     (o_phi, o_gam, o_b, o_l, o_pb, o_m, o_c, o_dphi, o_dgam, o_dc, o_gb, o_ge, o_gh, o_law,
-     o_mlaw, o_sc, _) = prm_layout(na, N, nd)  # fmt: skip
+     o_mlaw, o_sc, o_eb, _) = prm_layout(na, N, nd)  # fmt: skip
     o_xh, o_p, o_lam, o_uas, o_xd, o_hp, _ = state_layout(na, N, nd)
     o_reg, o_yv, o_dth, o_ylam, o_dlam = 0, N, 2 * N, 3 * N, 3 * N + 1
     o_tmpd = 3 * N + 2
@@ -267,6 +272,19 @@ def adaptive_tick(kind, n_sub, h, na, N, nd, xa, xo, gb, started, st, sr, prm, p
                     st[sr, o_xd + i] = wk[o_tmpd + i]
                     acc += prm[pr, o_dc + i] * wk[o_tmpd + i]
                 st[sr, o_uas] = acc
+            if prm[pr, o_sc + SC_UAB_ON] != 0.0:  # the output bound; the state gives it back
+                y = st[sr, o_uas]
+                b = prm[pr, o_sc + SC_UAB]
+                yc = y
+                if yc < -b:
+                    yc = -b
+                if yc > b:
+                    yc = b
+                if prm[pr, o_sc + SC_MODE_C] == 0.0:
+                    for i in range(nd):
+                        st[sr, o_xd + i] = (st[sr, o_xd + i]
+                                            - ((y - yc) / prm[pr, o_sc + SC_DCC]) * prm[pr, o_dc + i])  # fmt: skip
+                st[sr, o_uas] = yc
             dr = gb + eta
         else:  # MRAC: psi = M x + c, u_a = -lambda g_b - theta^T psi
             ePB = ePB * prm[pr, o_sc + SC_SGN]
@@ -294,6 +312,16 @@ def adaptive_tick(kind, n_sub, h, na, N, nd, xa, xo, gb, started, st, sr, prm, p
         if not (implicit and kind == KIND_L1):
             _predict(prm, pr, o_phi, o_gam, o_b, o_l, na, xa, xo, out, sr, o_xs, dr, wk, o_drv,
                      o_xnew)  # fmt: skip
+        if prm[pr, o_sc + SC_EB_ON] != 0.0:  # the predictor's state bound around x
+            for i in range(na):
+                lo = xa[xo + i] - prm[pr, o_eb + i]
+                hi = xa[xo + i] + prm[pr, o_eb + i]
+                v = wk[o_xnew + i]
+                if v < lo:
+                    v = lo
+                if v > hi:
+                    v = hi
+                wk[o_xnew + i] = v
         for i in range(na):
             out[sr, o_xs + i] = wk[o_xnew + i]
     return ua

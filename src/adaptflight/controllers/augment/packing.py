@@ -104,7 +104,7 @@ def _block_refusals(ad, gain_grid: bool) -> list[str]:
         any_ = dict.fromkeys(
             ("A", "B", "K", "gammas", "omega_bounds", "lambda_bounds", "theta_bounds",
              "sigma_bound", "L", "Q", "eps", "omega0", "lambda0", "theta0", "ts", "mode", "D",
-             "law_substeps", "law_integrator")
+             "law_substeps", "law_integrator", "error_bound", "u_a_bound")
         )  # fmt: skip
         any_["sign"] = lambda s: None if s == "corrected" else f"{s!r} (only 'corrected')"
         return _refusals(ad, any_, "AugmentedL1") + law_refusals(
@@ -113,7 +113,7 @@ def _block_refusals(ad, gain_grid: bool) -> list[str]:
     if type(ad) is AugmentedMRAC:
         n = ad._m["n"]
         implemented = dict.fromkeys(
-            ("A", "B", "L", "Q", "P", "theta0", "lambda0", "lambda_sign", "ts")
+            ("A", "B", "L", "Q", "P", "theta0", "lambda0", "lambda_sign", "ts", "error_bound")
         )
         implemented["psi"] = lambda fn: _affine_reason(fn, n)
         implemented["theta_law"] = implemented["lambda_law"] = None  # below
@@ -250,6 +250,8 @@ def kernel_block(ad) -> KernelBlock:
             float(ad.K), m["a"], ad.mode == "C", ad.law_integrator == "implicit",
             float(m["PB"][:, 0] @ GB),
         )  # fmt: skip
+        if m["u_a_bound"] is not None:  # the filter's output bound and its anti-windup
+            sc[[kern.SC_UAB_ON, kern.SC_UAB, kern.SC_DCC]] = 1.0, m["u_a_bound"][0], m["Dcc"]
     else:
         M, c = affine_coefficients(ad.psi, m["n"])
         kind, N, nd = kern.KIND_MRAC, M.shape[0], 0
@@ -283,6 +285,10 @@ def kernel_block(ad) -> KernelBlock:
         if proj is not None:
             put(i, proj)
             sc[flag] = 1.0
+    eb = m.get("error_bound") if kind != kern.KIND_PWC else None
+    if eb is not None:  # the predictor / observer state bound around the measurement
+        sc[kern.SC_EB_ON] = 1.0
+        put(16, eb)
     put(15, sc)
     s = kern.state_layout.py_func(na, N, nd)
     st0 = np.zeros(s[-1])
