@@ -281,9 +281,9 @@ def adaptive_tick(kind, n_sub, h, na, N, nd, xa, xo, gb, started, st, sr, prm, p
                 if yc > b:
                     yc = b
                 if prm[pr, o_sc + SC_MODE_C] == 0.0:
+                    back = (y - yc) / prm[pr, o_sc + SC_DCC]
                     for i in range(nd):
-                        st[sr, o_xd + i] = (st[sr, o_xd + i]
-                                            - ((y - yc) / prm[pr, o_sc + SC_DCC]) * prm[pr, o_dc + i])  # fmt: skip
+                        st[sr, o_xd + i] = st[sr, o_xd + i] - back * prm[pr, o_dc + i]
                 st[sr, o_uas] = yc
             dr = gb + eta
         else:  # MRAC: psi = M x + c, u_a = -lambda g_b - theta^T psi
