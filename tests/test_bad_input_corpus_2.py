@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 import pytest
 from test_bad_input_corpus import CAMPAIGN_FILES, CASE_FILES, CLI_CASES, _assert_refused, _names
 from test_bad_input_corpus import _api_cases as _first_api_cases
@@ -264,10 +263,9 @@ def test_corpus_size():
     # output paths (12), campaign options (6) and API cases; this file's CLI, replay and API)
     first = (len(CLI_CASES) + 2 * len(CASE_FILES) + len(CAMPAIGN_FILES) + 6 * 4 + 12 + 6
              + len(_first_api_cases()))  # fmt: skip
-    second = len(CLI2) + 15 + len(API2)
+    second = len(CLI2) + 15 + len(API2) + len(VEHICLE_EDITS) + len(TUNE_FILES) + 7
     print({"first pass": first, "second pass": second, "total": first + second})
     assert first + second >= 450, (first, second)
-    assert np.isfinite(first + second)
 
 
 def test_the_replay_work_bound_is_checked_before_it_runs(tmp_path, monkeypatch):
