@@ -456,11 +456,16 @@ def _simulate_huge():
 API_CASES = _api_cases()
 
 
-@pytest.mark.parametrize(("cls", "build", "needle"), API_CASES, ids=lambda x: str(x)[:40])
-def test_api_refuses(cls, build, needle):
+def _assert_api_refused(build, needle: str) -> None:
+    """``build()`` raises the documented error, naming ``needle``."""
     with pytest.raises((ParameterError, DimensionError)) as exc:
         build()
     _names(needle, str(exc.value))
+
+
+@pytest.mark.parametrize(("cls", "build", "needle"), API_CASES, ids=lambda x: str(x)[:40])
+def test_api_refuses(cls, build, needle):
+    _assert_api_refused(build, needle)
 
 
 def test_corpus_size():

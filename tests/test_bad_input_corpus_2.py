@@ -13,12 +13,17 @@ from __future__ import annotations
 import math
 
 import pytest
-from test_bad_input_corpus import CAMPAIGN_FILES, CASE_FILES, CLI_CASES, _assert_refused, _names
+from test_bad_input_corpus import (
+    CAMPAIGN_FILES,
+    CASE_FILES,
+    CLI_CASES,
+    _assert_api_refused,
+    _assert_refused,
+)
 from test_bad_input_corpus import _api_cases as _first_api_cases
 from typer.testing import CliRunner
 
 from adaptflight.cli import app
-from adaptflight.errors import DimensionError, ParameterError
 
 RUNNER = CliRunner()
 nan, inf = math.nan, math.inf
@@ -252,9 +257,7 @@ API2 = _api_cases()
 
 @pytest.mark.parametrize(("cls", "build", "needle"), API2, ids=lambda x: str(x)[:40])
 def test_api_refuses(cls, build, needle):
-    with pytest.raises((ParameterError, DimensionError)) as exc:
-        build()
-    _names(needle, str(exc.value))
+    _assert_api_refused(build, needle)
 
 
 def test_corpus_size():

@@ -125,6 +125,13 @@ class Augmentation:
         return out  # fmt: skip
 
     def state(self):
+        out = self.core_state()
+        if self.assurance is not None:
+            out += assurance_state(self.assurance, self.n_x, self.n_ua, self.n_est)
+        return out
+
+    def core_state(self):
+        """The state but the assurance's: the guard, the actuator model and the blocks."""
         out = [Field("faults_in_a_row", np.array([0]), "consecutive state faults", integer=True)]
         if self.actuator is not None:
             d = int(self.actuator.delay_samples)
@@ -136,8 +143,6 @@ class Augmentation:
             ]
         for b in self.blocks:
             out += b.state
-        if self.assurance is not None:
-            out += assurance_state(self.assurance, self.n_x, self.n_ua, self.n_est)
         return out
 
     def adaptive_state(self) -> list[Field]:
@@ -419,21 +424,53 @@ def _fault_macros(U: str) -> str:
     )  # fmt: skip
 
 
+def _input_faults(U: str, n_in: int, n_x: int, in_name: str) -> list[tuple[str, str]]:
+    """The input half of the guard, in its order: ``(condition, fault code)`` -- non-finite,
+    then out-of-envelope, then the rate."""
+    return [
+        (f"!af_all_finite({n_in}, in->{in_name}) || !af_all_finite({n_x}, in->x) ||\n"
+         "      !af_finite(in->dt)", f"{U}_FAULT_INPUT"),
+        (f"!af_within({n_in}, in->{in_name}, P->env_in) || !af_within({n_x}, in->x, P->env_x)",
+         f"{U}_FAULT_ENVELOPE"),
+        ("AF_FABS(in->dt - P->ts[0]) > P->dt_tol[0] * P->ts[0]", f"{U}_FAULT_RATE"),
+    ]  # fmt: skip
+
+
 def _guard_code(U: str, n_in: int, n_x: int, in_name: str, pass_through: str) -> str:
-    """The input half of the guard: non-finite, then out-of-envelope, then the rate."""
-    return f"""  if (!af_all_finite({n_in}, in->{in_name}) || !af_all_finite({n_x}, in->x) ||
-      !af_finite(in->dt)) {{
-{pass_through}    out->fault = {U}_FAULT_INPUT;
-    return out->fault;
-  }}
-  if (!af_within({n_in}, in->{in_name}, P->env_in) || !af_within({n_x}, in->x, P->env_x)) {{
-{pass_through}    out->fault = {U}_FAULT_ENVELOPE;
-    return out->fault;
-  }}
-  if (AF_FABS(in->dt - P->ts[0]) > P->dt_tol[0] * P->ts[0]) {{
-{pass_through}    out->fault = {U}_FAULT_RATE;
-    return out->fault;
-  }}
+    """The input half of the guard, returning on the first fault."""
+    return "".join(
+        f"  if ({cond}) {{\n{pass_through}    out->fault = {code};\n    return out->fault;\n  }}\n"
+        for cond, code in _input_faults(U, n_in, n_x, in_name)
+    )
+
+
+def _guard_verdict(U: str, n_in: int, n_x: int) -> str:
+    """The input half of the guard as a fault code in ``code`` (0: none), no return: the runtime
+    assurance runs on every tick."""
+    return "".join(
+        f"  {'if' if k == 0 else 'else if'} ({cond})\n    code = {fault};\n"
+        for k, (cond, fault) in enumerate(_input_faults(U, n_in, n_x, "u_b"))
+    )
+
+
+def _source_head(head: str, N: str, U: str, real: str, helpers: str, pinit: str,
+                 sinit: str) -> str:  # fmt: skip
+    """The ``.c`` file's opening: the includes, the runtime, the parameters and the initial
+    state (every module alike)."""
+    return f"""{head}
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "{N}.h"
+{_runtime(N, real)}{helpers}
+const {N}_params {N}_PARAMS = {{
+{pinit}
+}};
+
+static const {N}_state {U}_STATE0 = {{
+{sinit}
+}};
 """
 
 
@@ -542,7 +579,7 @@ int {N}_step_flat(void *state, const {N}_real *u_b, const {N}_real *x, {N}_real 
 #endif
 {_closing(U)}"""
     pinit, sinit = _tables(params, state, real)
-    real_state = [f for f in state if not f.integer and not f.name.startswith("ra_")]
+    real_state = [f for f in aug.core_state() if not f.integer]
     finite_checks = (
         " &&\n      ".join(f"af_all_finite({max(f.size, 1)}, w.{f.name})" for f in real_state)
         or "1"
@@ -614,21 +651,7 @@ int {N}_step_flat(void *state, const {N}_real *u_b, const {N}_real *x, {N}_real 
 }}
 
 """
-    source = f"""{head}
-#include <math.h>
-#include <stdint.h>
-#include <string.h>
-
-#include "{N}.h"
-{_runtime(N, real)}{helpers}
-const {N}_params {N}_PARAMS = {{
-{pinit}
-}};
-
-static const {N}_state {U}_STATE0 = {{
-{sinit}
-}};
-
+    source = f"""{_source_head(head, N, U, real, helpers, pinit, sinit)}
 static const int {U}_CHANNELS[{aug.n_ua}] = {{{ch}}};
 {"".join(blocks)}
 void {N}_init({N}_state *state) {{ *state = {U}_STATE0; }}
@@ -686,7 +709,7 @@ def _assured_step(aug: Augmentation, N: str, U: str, actuator: str, calls_code: 
     """The step of a module with runtime assurance: the guard decides a fault code (no early
     return), the blocks run on a good input, then the monitors and the policy on every tick;
     ``u = u_b + engage * gain * u_a`` (ramping out: the trip tick's ``u_a``)."""
-    core = [f for f in aug.state() if not f.name.startswith("ra_")]
+    core = aug.core_state()
     adaptive = aug.adaptive_state()
     n_ub, n_ua = aug.n_ub, aug.n_ua
     return f"""
@@ -708,13 +731,7 @@ int {N}_step({N}_state *state, const {N}_inputs *in, {N}_outputs *out)
   real gb[{n_ua}], uall[{n_ua}], ap[{n_ua}], v;
   int i, code = 0, act;
   memset(out, 0, sizeof(*out));
-  if (!af_all_finite({n_ub}, in->u_b) || !af_all_finite({aug.n_x}, in->x) || !af_finite(in->dt))
-    code = {U}_FAULT_INPUT;
-  else if (!af_within({n_ub}, in->u_b, P->env_in) || !af_within({aug.n_x}, in->x, P->env_x))
-    code = {U}_FAULT_ENVELOPE;
-  else if (AF_FABS(in->dt - P->ts[0]) > P->dt_tol[0] * P->ts[0])
-    code = {U}_FAULT_RATE;
-  for (i = 0; i < {n_ua}; ++i) uall[i] = R_(0.0);
+{_guard_verdict(U, n_ub, aug.n_x)}  for (i = 0; i < {n_ua}; ++i) uall[i] = R_(0.0);
   if (code == 0) {{
     for (i = 0; i < {n_ua}; ++i) gb[i] = in->u_b[{U}_CHANNELS[i]];
 {actuator}{calls_code}
@@ -815,21 +832,7 @@ int {N}_step_flat(void *state, const {N}_real *r, const {N}_real *x, {N}_real dt
         f"af_all_finite({max(f.size, 1)}, w.{f.name})" for f in state if not f.integer
     )
     helpers = _used_helpers(b.code)
-    source = f"""{head}
-#include <math.h>
-#include <stdint.h>
-#include <string.h>
-
-#include "{N}.h"
-{_runtime(N, real)}{helpers}
-const {N}_params {N}_PARAMS = {{
-{pinit}
-}};
-
-static const {N}_state {U}_STATE0 = {{
-{sinit}
-}};
-{_block_function(N, 0, b, standalone=True)}
+    source = f"""{_source_head(head, N, U, real, helpers, pinit, sinit)}{_block_function(N, 0, b, standalone=True)}
 void {N}_init({N}_state *state) {{ *state = {U}_STATE0; }}
 
 void {N}_reset({N}_state *state) {{ *state = {U}_STATE0; }}
